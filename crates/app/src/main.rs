@@ -1,0 +1,38 @@
+//! `ltl-irl`: the command line. Thin glue over the library crates: it parses flags, reads
+//! files, prints summaries and writes results; every computation lives in a library.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod cmd;
+
+/// Learn policies from demonstrations with co-safe LTL side information.
+#[derive(Parser, Debug)]
+#[command(name = "ltl-irl", version, about, long_about = None)]
+struct Cli {
+    /// Print nothing but errors on stderr.
+    #[arg(long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Build the minimal complete DFA of a co-safe LTL formula and print it.
+    Dfa(cmd::dfa::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Dfa(args) => cmd::dfa::run(args, cli.quiet),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(cmd::exit_code(&err))
+        }
+    }
+}

@@ -1,0 +1,180 @@
+//! The sparse labelled MDP: compressed rows, one row per enabled state–action pair.
+//!
+//! ```text
+//!  state s ──state_row_ptr──▶ rows r0..r1 (one per enabled action, row_action[r])
+//!  row r   ──row_ptr────────▶ transitions t0..t1: (col[t], prob[t]) = (s', T(s,a,s'))
+//! ```
+//!
+//! A terminal state has no rows (its value is 0 and it has no actions). Labels are stored
+//! as an index into a table of the distinct label sets, so "the label sets that occur in
+//! the MDP" (what the DFA of the product is built over) is just that table.
+
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+
+/// A state of an [`Mdp`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct StateId(pub u32);
+
+impl StateId {
+    /// The state as an index into per-state tables.
+    pub fn idx(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// An action of an [`Mdp`] (an index into [`Mdp::action_names`]).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct ActionId(pub u32);
+
+impl ActionId {
+    /// The action as an index.
+    pub fn idx(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// A labelled MDP ⟨S, S_I, A, T, L⟩ stored as compressed rows. Build one with
+/// [`crate::MdpBuilder`]; every row is a probability distribution (checked there).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mdp {
+    /// `rows(s) = state_row_ptr[s]..state_row_ptr[s+1]`; length |S| + 1.
+    pub(crate) state_row_ptr: Vec<usize>,
+    /// The state each row belongs to; length = number of rows.
+    pub(crate) row_state: Vec<u32>,
+    /// The action of each row.
+    pub(crate) row_action: Vec<u32>,
+    /// `transitions(r) = row_ptr[r]..row_ptr[r+1]`; length = rows + 1.
+    pub(crate) row_ptr: Vec<usize>,
+    /// Target state of each transition.
+    pub(crate) col: Vec<u32>,
+    /// Probability of each transition (> 0).
+    pub(crate) prob: Vec<f64>,
+    /// Names of the actions, indexed by [`ActionId`].
+    pub(crate) action_names: Vec<String>,
+    /// Names of the states (for messages and exports).
+    pub(crate) state_names: Vec<String>,
+    /// Atomic propositions, indexed by the entries of `label_sets`.
+    pub(crate) aps: Vec<String>,
+    /// Distinct label sets (sorted AP indices), indexed by `state_label`.
+    pub(crate) label_sets: Vec<Vec<u32>>,
+    /// Label set of each state (index into `label_sets`).
+    pub(crate) state_label: Vec<u32>,
+    /// Initial states S_I.
+    pub(crate) initial: Vec<u32>,
+    /// `terminal[s]`: s has no actions and value 0.
+    pub(crate) terminal: Vec<bool>,
+}
+
+impl Mdp {
+    /// Number of states |S|.
+    pub fn n_states(&self) -> usize {
+        self.state_row_ptr.len() - 1
+    }
+
+    /// Number of rows (enabled state–action pairs).
+    pub fn n_rows(&self) -> usize {
+        self.row_state.len()
+    }
+
+    /// Number of transitions (nonzeros of T).
+    pub fn n_transitions(&self) -> usize {
+        self.col.len()
+    }
+
+    /// The rows of state `s` (empty for a terminal state).
+    pub fn rows(&self, s: usize) -> Range<usize> {
+        self.state_row_ptr[s]..self.state_row_ptr[s + 1]
+    }
+
+    /// The row pointer array, `|S| + 1` entries (for kernels that walk all states).
+    pub fn state_row_ptr(&self) -> &[usize] {
+        &self.state_row_ptr
+    }
+
+    /// The state of row `r`.
+    pub fn row_state(&self, r: usize) -> usize {
+        self.row_state[r] as usize
+    }
+
+    /// The action of row `r`.
+    pub fn row_action(&self, r: usize) -> ActionId {
+        ActionId(self.row_action[r])
+    }
+
+    /// The row of action `a` at state `s`, if `a` is enabled there.
+    pub fn row_of(&self, s: usize, a: ActionId) -> Option<usize> {
+        self.rows(s).find(|&r| self.row_action[r] == a.0)
+    }
+
+    /// Targets and probabilities of row `r`: T(s, a, ·).
+    pub fn transitions(&self, r: usize) -> (&[u32], &[f64]) {
+        let t = self.row_ptr[r]..self.row_ptr[r + 1];
+        (&self.col[t.clone()], &self.prob[t])
+    }
+
+    /// Row pointer into the transition arrays, rows + 1 entries.
+    pub fn row_ptr(&self) -> &[usize] {
+        &self.row_ptr
+    }
+
+    /// Target states of all transitions (CSR column indices).
+    pub fn cols(&self) -> &[u32] {
+        &self.col
+    }
+
+    /// Probabilities of all transitions (CSR values).
+    pub fn probs(&self) -> &[f64] {
+        &self.prob
+    }
+
+    /// Names of the actions.
+    pub fn action_names(&self) -> &[String] {
+        &self.action_names
+    }
+
+    /// Name of state `s`.
+    pub fn state_name(&self, s: usize) -> &str {
+        &self.state_names[s]
+    }
+
+    /// Atomic propositions of the labelling.
+    pub fn aps(&self) -> &[String] {
+        &self.aps
+    }
+
+    /// L(s) as AP indices (sorted).
+    pub fn label(&self, s: usize) -> &[u32] {
+        &self.label_sets[self.state_label[s] as usize]
+    }
+
+    /// L(s) as AP names.
+    pub fn label_names(&self, s: usize) -> impl Iterator<Item = &str> {
+        self.label(s).iter().map(|&p| self.aps[p as usize].as_str())
+    }
+
+    /// Whether AP `name` holds at `s`.
+    pub fn has_label(&self, s: usize, name: &str) -> bool {
+        self.label_names(s).any(|p| p == name)
+    }
+
+    /// The distinct label sets that occur, and each state's index into them.
+    pub fn label_sets(&self) -> (&[Vec<u32>], &[u32]) {
+        (&self.label_sets, &self.state_label)
+    }
+
+    /// Initial states S_I.
+    pub fn initial(&self) -> impl Iterator<Item = usize> + '_ {
+        self.initial.iter().map(|&s| s as usize)
+    }
+
+    /// Number of initial states.
+    pub fn n_initial(&self) -> usize {
+        self.initial.len()
+    }
+
+    /// Whether `s` is terminal (no actions, value 0).
+    pub fn is_terminal(&self, s: usize) -> bool {
+        self.terminal[s]
+    }
+}
