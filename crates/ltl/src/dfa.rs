@@ -11,7 +11,11 @@
 //!   state 1 [  ...                                  ]
 //! ```
 
+use crate::error::LtlError;
+use crate::formula::Formula;
+use crate::parse::{Spanned, parse_spanned};
 use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
 
 /// A state of a [`Dfa`].
 #[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -54,6 +58,30 @@ pub struct Dfa {
     pub(crate) trap: Option<u32>,
     /// A readable name of each state: the obligation it stands for.
     pub(crate) state_names: Vec<String>,
+    /// `dist[q]`: length of the shortest word from q to an accepting state, `u32::MAX`
+    /// when there is none.
+    pub(crate) dist: Vec<u32>,
+}
+
+/// Options of [`Dfa::build`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BuildOptions {
+    /// Most states the raw (unminimised) automaton may have before the construction stops
+    /// with [`LtlError::TooManyStates`]. Default 100 000.
+    pub max_states: usize,
+    /// `None`: build over the full alphabet 2^AP (at most
+    /// [`MAX_FULL_ALPHABET_APS`](crate::MAX_FULL_ALPHABET_APS) APs). `Some(label sets)`:
+    /// each entry is the set of AP names true in one letter; names the formula does not
+    /// mention are ignored, and the DFA is built and minimised over exactly the distinct
+    /// projected letters ([`Dfa::restricted_letters`] returns them sorted). The
+    /// construction then only ever reads these letters.
+    pub alphabet: Option<Vec<Vec<String>>>,
+}
+
+impl Default for BuildOptions {
+    fn default() -> Self {
+        BuildOptions { max_states: 100_000, alphabet: None }
+    }
 }
 
 impl Dfa {
@@ -139,5 +167,170 @@ impl Dfa {
     /// δ(q, ·) by letter index (see [`Dfa::letter_index`]): the fast path of the product.
     pub fn delta_idx(&self, q: DfaState, letter_idx: usize) -> DfaState {
         DfaState(self.delta[q.idx() * self.n_letters() + letter_idx])
+    }
+
+    /// Length of the shortest word leading from `q` to an accepting state (0 for an
+    /// accepting state); `None` when no accepting state is reachable (the trap).
+    pub fn distance_to_accepting(&self, q: DfaState) -> Option<usize> {
+        match self.dist.get(q.idx()) {
+            Some(&d) if d != u32::MAX => Some(d as usize),
+            _ => None,
+        }
+    }
+
+    /// Parses `formula`, simplifies it, converts it to negation normal form, checks that
+    /// it is syntactically co-safe, builds the automaton of its good prefixes by
+    /// progression, makes every state from which acceptance is unavoidable accepting and
+    /// minimises: the result is the minimal complete DFA of the good prefixes.
+    ///
+    /// [`Dfa::aps`] are the formula's propositions sorted by name (also those that
+    /// simplification removes). States are numbered breadth-first: the initial state is 0,
+    /// and successors are numbered in the order first met, reading states in order and
+    /// letters in index order. Accepting states are absorbing; the trap (the obligation
+    /// `false`), if any, is the only state from which acceptance is unreachable.
+    ///
+    /// ```
+    /// use ltl::{BuildOptions, Dfa};
+    /// let dfa = Dfa::build("F a & F b", &BuildOptions::default()).unwrap();
+    /// assert_eq!(dfa.n_states(), 4);
+    /// let q = dfa.delta(dfa.initial(), dfa.letter_of(["a", "b"])).unwrap();
+    /// assert!(dfa.is_accepting(q));
+    /// ```
+    pub fn build(formula: &str, opts: &BuildOptions) -> Result<Dfa, LtlError> {
+        let t = parse_spanned(formula)?;
+        crate::build::build_spanned(&t, opts)
+    }
+
+    /// [`Dfa::build`] from a parsed formula (errors then carry no spans).
+    pub fn from_formula(f: &Formula, opts: &BuildOptions) -> Result<Dfa, LtlError> {
+        crate::build::build_spanned(&Spanned::from_formula(f), opts)
+    }
+
+    /// A hand-built automaton, for tests of other crates. `delta` is the row-major table
+    /// `n_states × n_letters` (with `letters == None`, `n_letters = 2^aps.len()` and a
+    /// letter's index is its bit pattern; otherwise `letters` must be sorted and distinct,
+    /// over bits of `aps`). Checks the sizes, that every entry and `initial` is a state, and
+    /// that accepting states are absorbing. The trap is computed: the lowest-numbered
+    /// absorbing state from which no accepting state is reachable.
+    pub fn from_parts(
+        aps: Vec<String>,
+        letters: Option<Vec<Letter>>,
+        delta: Vec<u32>,
+        initial: u32,
+        accepting: Vec<bool>,
+        state_names: Vec<String>,
+    ) -> Result<Dfa, LtlError> {
+        let bad = |reason: String| Err(LtlError::InvalidDfa { reason });
+        let n = accepting.len();
+        if n == 0 {
+            return bad("no states: give at least one entry of accepting".to_string());
+        }
+        if aps.len() > 64 {
+            return bad(format!("{} APs, at most 64 fit a letter", aps.len()));
+        }
+        let m = match &letters {
+            None => {
+                if aps.len() > crate::MAX_FULL_ALPHABET_APS {
+                    return bad(format!(
+                        "{} APs is too many for the full alphabet: give letters",
+                        aps.len()
+                    ));
+                }
+                1usize << aps.len()
+            }
+            Some(ls) => {
+                if ls.is_empty() {
+                    return bad("the letter list is empty".to_string());
+                }
+                if ls.windows(2).any(|w| w[0] >= w[1]) {
+                    return bad("letters must be sorted and distinct".to_string());
+                }
+                if let Some(l) = ls.iter().find(|l| aps.len() < 64 && l.0 >> aps.len() != 0) {
+                    return bad(format!(
+                        "letter {:#b} sets a bit beyond the {} APs",
+                        l.0,
+                        aps.len()
+                    ));
+                }
+                ls.len()
+            }
+        };
+        if delta.len() != n * m {
+            return bad(format!(
+                "delta has {} entries, expected {n} states × {m} letters = {}",
+                delta.len(),
+                n * m
+            ));
+        }
+        if state_names.len() != n {
+            return bad(format!("{} state names for {n} states", state_names.len()));
+        }
+        if initial as usize >= n {
+            return bad(format!("initial state {initial} is not below {n}"));
+        }
+        if let Some(i) = delta.iter().position(|&s| s as usize >= n) {
+            return bad(format!(
+                "delta of state {} letter {} is {}, not a state below {n}",
+                i / m,
+                i % m,
+                delta[i]
+            ));
+        }
+        for q in 0..n {
+            if accepting[q] && delta[q * m..(q + 1) * m].iter().any(|&s| s as usize != q) {
+                return bad(format!(
+                    "accepting state {q} is not absorbing: every letter must loop on it"
+                ));
+            }
+        }
+        Ok(Dfa::assemble(aps, letters, delta, initial, accepting, state_names))
+    }
+
+    /// Computes the distances to acceptance and the trap of valid parts, and names the
+    /// trap `false`.
+    pub(crate) fn assemble(
+        aps: Vec<String>,
+        letters: Option<Vec<Letter>>,
+        delta: Vec<u32>,
+        initial: u32,
+        accepting: Vec<bool>,
+        mut state_names: Vec<String>,
+    ) -> Dfa {
+        let n = accepting.len();
+        let m = delta.len() / n.max(1);
+        let mut preds: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for q in 0..n {
+            let mut succ: Vec<u32> = delta[q * m..(q + 1) * m].to_vec();
+            succ.sort_unstable();
+            succ.dedup();
+            for s in succ {
+                preds[s as usize].push(q as u32);
+            }
+        }
+        let mut dist = vec![u32::MAX; n];
+        let mut queue = VecDeque::new();
+        for q in 0..n {
+            if accepting[q] {
+                dist[q] = 0;
+                queue.push_back(q);
+            }
+        }
+        while let Some(s) = queue.pop_front() {
+            for &p in &preds[s] {
+                if dist[p as usize] == u32::MAX {
+                    dist[p as usize] = dist[s] + 1;
+                    queue.push_back(p as usize);
+                }
+            }
+        }
+        let trap = (0..n)
+            .find(|&q| {
+                dist[q] == u32::MAX && delta[q * m..(q + 1) * m].iter().all(|&s| s as usize == q)
+            })
+            .map(|q| q as u32);
+        if let Some(t) = trap {
+            state_names[t as usize] = "false".to_string();
+        }
+        Dfa { aps, letters, delta, initial, accepting, trap, state_names, dist }
     }
 }

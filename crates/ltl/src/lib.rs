@@ -2,8 +2,25 @@
 //! the construction of the minimal complete DFA of a formula's good prefixes by
 //! progression, and its export as HOA v1, DOT and JSON.
 //!
+//! ```
+//! use ltl::{BuildOptions, Dfa};
+//! let dfa = Dfa::build("(r | y) | ((!r U y) & (!y U g1) & (!y U g2))", &BuildOptions::default())?;
+//! assert_eq!(dfa.n_states(), 7);
+//! # Ok::<(), ltl::LtlError>(())
+//! ```
+//!
 //! Architecture invariant: this crate knows nothing of probabilities, MDPs or numerics.
 
+mod build;
 mod dfa;
+mod error;
+mod export;
+mod formula;
+mod guard;
+mod parse;
 
-pub use dfa::{Dfa, DfaState, Letter};
+pub use build::MAX_FULL_ALPHABET_APS;
+pub use dfa::{BuildOptions, Dfa, DfaState, Letter};
+pub use error::LtlError;
+pub use formula::Formula;
+pub use parse::{MAX_DEPTH, parse};

@@ -1,0 +1,190 @@
+//! The typed errors of the `ltl` crate: parse errors with byte spans, co-safety violations,
+//! size limits and malformed hand-built automata, and their caret rendering.
+
+use std::ops::Range;
+
+/// Everything that can go wrong when parsing a formula or building its DFA.
+///
+/// Spans are byte ranges into the formula text; an empty span (`start == end`) points
+/// between two characters (for example at the end of the input).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LtlError {
+    /// A character that starts no token.
+    #[error("unknown token '{text}' at {}: expected a proposition, a constant, an operator or a parenthesis", span.start)]
+    UnknownToken {
+        /// The offending text.
+        text: String,
+        /// Where it is.
+        span: Range<usize>,
+    },
+    /// A double-quoted proposition without its closing quote.
+    #[error("unterminated quoted proposition at {}: add the closing '\"'", span.start)]
+    UnterminatedString {
+        /// From the opening quote to the end of the input.
+        span: Range<usize>,
+    },
+    /// An operator without the operand that must follow it.
+    #[error("expected a formula after '{op}' at {}", span.start)]
+    MissingOperand {
+        /// The operator, as written.
+        op: String,
+        /// Where the operand was expected.
+        span: Range<usize>,
+    },
+    /// A token where a formula must start (for example a leading `&` or an empty input).
+    #[error("expected a formula at {}, found {found}", span.start)]
+    ExpectedFormula {
+        /// What was found instead (`end of input` or the token in quotes).
+        found: String,
+        /// Where.
+        span: Range<usize>,
+    },
+    /// An opening parenthesis that is never closed.
+    #[error("unbalanced parenthesis: '(' at {} is never closed; add a ')'", span.start)]
+    UnclosedParen {
+        /// The opening parenthesis.
+        span: Range<usize>,
+    },
+    /// A closing parenthesis without a matching opening one.
+    #[error("unbalanced parenthesis: ')' at {} has no matching '('; remove it or add a '('", span.start)]
+    UnmatchedParen {
+        /// The closing parenthesis.
+        span: Range<usize>,
+    },
+    /// A token after a complete formula, such as a stray `)` or two adjacent propositions.
+    #[error("unexpected {found} at {}: expected an operator or the end of the formula", span.start)]
+    UnexpectedToken {
+        /// The token in quotes.
+        found: String,
+        /// Where.
+        span: Range<usize>,
+    },
+    /// Nesting deeper than the parser's limit (protects the stack).
+    #[error("formula nested deeper than {limit} levels at {}: simplify or split the formula", span.start)]
+    TooDeep {
+        /// The nesting limit.
+        limit: usize,
+        /// Where the limit was exceeded.
+        span: Range<usize>,
+    },
+    /// A numeric constant other than `0` and `1`.
+    #[error("unknown constant '{text}' at {}: only 0 (false) and 1 (true) are constants", span.start)]
+    BadConstant {
+        /// The digits.
+        text: String,
+        /// Where.
+        span: Range<usize>,
+    },
+    /// After simplification and negation normal form, the formula still uses an operator
+    /// outside the co-safe fragment.
+    #[error("'{op}' {}is not co-safe: `{formula}` {why}; co-safe formulas use F, U, X (and M) over literals, & and |", at_opt(.span))]
+    NotCoSafe {
+        /// The offending operator in negation normal form (`G`, `R` or `W`).
+        op: String,
+        /// The offending subformula, in negation normal form.
+        formula: String,
+        /// Why no finite prefix can witness it.
+        why: String,
+        /// Where the subformula was written, when the formula came from text.
+        span: Option<Range<usize>>,
+    },
+    /// More states than [`crate::BuildOptions::max_states`] allows.
+    #[error("the DFA has more than {limit} states: raise max_states or simplify the formula")]
+    TooManyStates {
+        /// The limit that was hit.
+        limit: usize,
+    },
+    /// Too many atomic propositions for the requested alphabet.
+    #[error("the formula has {n_aps} atomic propositions, more than {limit} for {what}: {fix}")]
+    TooManyAps {
+        /// Number of distinct APs.
+        n_aps: usize,
+        /// The limit.
+        limit: usize,
+        /// What the limit is for.
+        what: String,
+        /// How to get under it.
+        fix: String,
+    },
+    /// A restricted alphabet with no letters.
+    #[error("the restricted alphabet is empty: give at least one label set")]
+    EmptyAlphabet,
+    /// Parts handed to [`crate::Dfa::from_parts`] that do not form a valid DFA.
+    #[error("invalid DFA: {reason}")]
+    InvalidDfa {
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+fn at_opt(span: &Option<Range<usize>>) -> String {
+    match span {
+        Some(s) => format!("at {} ", s.start),
+        None => String::new(),
+    }
+}
+
+impl LtlError {
+    /// The byte span of the input the error points at, if it has one.
+    pub fn span(&self) -> Option<Range<usize>> {
+        match self {
+            LtlError::UnknownToken { span, .. }
+            | LtlError::UnterminatedString { span }
+            | LtlError::MissingOperand { span, .. }
+            | LtlError::ExpectedFormula { span, .. }
+            | LtlError::UnclosedParen { span }
+            | LtlError::UnmatchedParen { span }
+            | LtlError::UnexpectedToken { span, .. }
+            | LtlError::TooDeep { span, .. }
+            | LtlError::BadConstant { span, .. } => Some(span.clone()),
+            LtlError::NotCoSafe { span, .. } => span.clone(),
+            LtlError::TooManyStates { .. }
+            | LtlError::TooManyAps { .. }
+            | LtlError::EmptyAlphabet
+            | LtlError::InvalidDfa { .. } => None,
+        }
+    }
+
+    /// The message, then (when the error has a span) the input and a caret line under the
+    /// span:
+    ///
+    /// ```text
+    /// expected a formula after 'U' at 3
+    ///   a U
+    ///      ^
+    /// ```
+    ///
+    /// Multi-line inputs show the line holding the start of the span.
+    pub fn render(&self, input: &str) -> String {
+        let mut out = self.to_string();
+        let Some(span) = self.span() else {
+            return out;
+        };
+        let start = span.start.min(input.len());
+        let end = span.end.clamp(start, input.len());
+        let line_start = input[..floor_boundary(input, start)].rfind('\n').map_or(0, |i| i + 1);
+        let line_end = input[line_start..].find('\n').map_or(input.len(), |i| line_start + i);
+        let line = &input[line_start..line_end];
+        let col = input[line_start..floor_boundary(input, start)].chars().count();
+        let end_in_line = floor_boundary(input, end.min(line_end));
+        let width = input[floor_boundary(input, start).min(end_in_line)..end_in_line]
+            .chars()
+            .count()
+            .max(1);
+        out.push_str("\n  ");
+        out.push_str(line);
+        out.push_str("\n  ");
+        out.push_str(&" ".repeat(col));
+        out.push_str(&"^".repeat(width));
+        out
+    }
+}
+
+fn floor_boundary(s: &str, mut i: usize) -> usize {
+    i = i.min(s.len());
+    while !s.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}

@@ -1,0 +1,202 @@
+//! The LTL abstract syntax tree, its printer (Spot syntax that re-parses to the same tree)
+//! and small queries (atomic propositions, propositional evaluation).
+
+use std::collections::BTreeSet;
+use std::fmt;
+
+/// An LTL formula as written: one node per operator, binary operators kept binary (a chain
+/// `a & b & c` is `(a & b) & c`, left-associative as in Spot; `->`, `<->` and the binary
+/// temporal operators associate to the right).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Formula {
+    /// `true` / `1`.
+    True,
+    /// `false` / `0`.
+    False,
+    /// An atomic proposition.
+    Ap(String),
+    /// `!φ`.
+    Not(Box<Formula>),
+    /// `φ & ψ` (also `&&`).
+    And(Box<Formula>, Box<Formula>),
+    /// `φ | ψ` (also `||`).
+    Or(Box<Formula>, Box<Formula>),
+    /// `φ xor ψ` (also `^`).
+    Xor(Box<Formula>, Box<Formula>),
+    /// `φ -> ψ` (also `=>`).
+    Implies(Box<Formula>, Box<Formula>),
+    /// `φ <-> ψ` (also `<=>`).
+    Equiv(Box<Formula>, Box<Formula>),
+    /// `X φ`: φ holds at the next position.
+    Next(Box<Formula>),
+    /// `F φ` (also `<>`): φ holds eventually.
+    Finally(Box<Formula>),
+    /// `G φ` (also `[]`): φ holds always.
+    Globally(Box<Formula>),
+    /// `φ U ψ`: ψ eventually holds and φ holds until then.
+    Until(Box<Formula>, Box<Formula>),
+    /// `φ R ψ`: ψ holds up to and including the first position where φ holds, or forever.
+    Release(Box<Formula>, Box<Formula>),
+    /// `φ W ψ`: weak until, `(φ U ψ) | G φ`.
+    WeakUntil(Box<Formula>, Box<Formula>),
+    /// `φ M ψ`: strong release, `ψ U (φ & ψ)`.
+    StrongRelease(Box<Formula>, Box<Formula>),
+}
+
+/// Binding strength of an operator, loosest first (Spot's table: `->`/`<->` < `|` <
+/// `xor` < `&` < `U R W M` < unary `! X F G`).
+pub(crate) const PREC_IMP: u8 = 1;
+pub(crate) const PREC_OR: u8 = 2;
+pub(crate) const PREC_XOR: u8 = 3;
+pub(crate) const PREC_AND: u8 = 4;
+pub(crate) const PREC_TEMPORAL: u8 = 5;
+const PREC_UNARY: u8 = 6;
+const PREC_ATOM: u8 = 7;
+
+impl Formula {
+    /// The atomic propositions the formula mentions, sorted by name, without duplicates.
+    pub fn aps(&self) -> Vec<String> {
+        let mut set = BTreeSet::new();
+        self.collect_aps(&mut set);
+        set.into_iter().collect()
+    }
+
+    fn collect_aps(&self, set: &mut BTreeSet<String>) {
+        match self {
+            Formula::True | Formula::False => {}
+            Formula::Ap(a) => {
+                set.insert(a.clone());
+            }
+            Formula::Not(f) | Formula::Next(f) | Formula::Finally(f) | Formula::Globally(f) => {
+                f.collect_aps(set)
+            }
+            Formula::And(a, b)
+            | Formula::Or(a, b)
+            | Formula::Xor(a, b)
+            | Formula::Implies(a, b)
+            | Formula::Equiv(a, b)
+            | Formula::Until(a, b)
+            | Formula::Release(a, b)
+            | Formula::WeakUntil(a, b)
+            | Formula::StrongRelease(a, b) => {
+                a.collect_aps(set);
+                b.collect_aps(set);
+            }
+        }
+    }
+
+    /// For a propositional formula (no temporal operators), its truth value when exactly
+    /// the propositions for which `holds` returns true hold; `None` if the formula has a
+    /// temporal operator.
+    pub fn eval_propositional(&self, holds: &dyn Fn(&str) -> bool) -> Option<bool> {
+        Some(match self {
+            Formula::True => true,
+            Formula::False => false,
+            Formula::Ap(a) => holds(a),
+            Formula::Not(f) => !f.eval_propositional(holds)?,
+            Formula::And(a, b) => {
+                let (x, y) = (a.eval_propositional(holds)?, b.eval_propositional(holds)?);
+                x && y
+            }
+            Formula::Or(a, b) => {
+                let (x, y) = (a.eval_propositional(holds)?, b.eval_propositional(holds)?);
+                x || y
+            }
+            Formula::Xor(a, b) => a.eval_propositional(holds)? != b.eval_propositional(holds)?,
+            Formula::Implies(a, b) => {
+                let (x, y) = (a.eval_propositional(holds)?, b.eval_propositional(holds)?);
+                !x || y
+            }
+            Formula::Equiv(a, b) => a.eval_propositional(holds)? == b.eval_propositional(holds)?,
+            Formula::Next(_)
+            | Formula::Finally(_)
+            | Formula::Globally(_)
+            | Formula::Until(..)
+            | Formula::Release(..)
+            | Formula::WeakUntil(..)
+            | Formula::StrongRelease(..) => return None,
+        })
+    }
+
+    fn prec(&self) -> u8 {
+        match self {
+            Formula::True | Formula::False | Formula::Ap(_) => PREC_ATOM,
+            Formula::Not(_) | Formula::Next(_) | Formula::Finally(_) | Formula::Globally(_) => {
+                PREC_UNARY
+            }
+            Formula::Implies(..) | Formula::Equiv(..) => PREC_IMP,
+            Formula::Or(..) => PREC_OR,
+            Formula::Xor(..) => PREC_XOR,
+            Formula::And(..) => PREC_AND,
+            Formula::Until(..)
+            | Formula::Release(..)
+            | Formula::WeakUntil(..)
+            | Formula::StrongRelease(..) => PREC_TEMPORAL,
+        }
+    }
+}
+
+/// Whether `name` can be written without quotes: an identifier that is not a keyword.
+pub(crate) fn is_plain_ap(name: &str) -> bool {
+    let mut chars = name.chars();
+    let Some(c0) = chars.next() else {
+        return false;
+    };
+    (c0.is_ascii_alphabetic() || c0 == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && !is_keyword(name)
+}
+
+/// Words that are operators or constants, never propositions.
+pub(crate) fn is_keyword(word: &str) -> bool {
+    matches!(word, "true" | "false" | "xor" | "X" | "F" | "G" | "U" | "R" | "W" | "M")
+}
+
+/// Writes an AP name, quoted with `"` when it is not a plain identifier. Names containing
+/// `"` cannot be written (the parser has no escape), so the quote is dropped.
+pub(crate) fn write_ap(f: &mut impl fmt::Write, name: &str) -> fmt::Result {
+    if is_plain_ap(name) { f.write_str(name) } else { write!(f, "\"{}\"", name.replace('"', "")) }
+}
+
+impl fmt::Display for Formula {
+    /// Spot syntax with the fewest parentheses that keep the tree: parsing the output gives
+    /// back the same [`Formula`].
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let unary = |f: &mut fmt::Formatter<'_>, op: &str, x: &Formula| {
+            f.write_str(op)?;
+            if x.prec() < PREC_UNARY { write!(f, "({x})") } else { write!(f, "{x}") }
+        };
+        // `right`: right-associative operator.
+        let binary =
+            |f: &mut fmt::Formatter<'_>, op: &str, a: &Formula, b: &Formula, right: bool| {
+                let p = self.prec();
+                let paren_a = a.prec() < p || (a.prec() == p && right);
+                let paren_b = b.prec() < p || (b.prec() == p && !right);
+                if paren_a {
+                    write!(f, "({a})")?;
+                } else {
+                    write!(f, "{a}")?;
+                }
+                write!(f, " {op} ")?;
+                if paren_b { write!(f, "({b})") } else { write!(f, "{b}") }
+            };
+        match self {
+            Formula::True => f.write_str("true"),
+            Formula::False => f.write_str("false"),
+            Formula::Ap(a) => write_ap(f, a),
+            Formula::Not(x) => unary(f, "!", x),
+            Formula::Next(x) => unary(f, "X ", x),
+            Formula::Finally(x) => unary(f, "F ", x),
+            Formula::Globally(x) => unary(f, "G ", x),
+            Formula::And(a, b) => binary(f, "&", a, b, false),
+            Formula::Or(a, b) => binary(f, "|", a, b, false),
+            Formula::Xor(a, b) => binary(f, "xor", a, b, false),
+            Formula::Implies(a, b) => binary(f, "->", a, b, true),
+            Formula::Equiv(a, b) => binary(f, "<->", a, b, true),
+            Formula::Until(a, b) => binary(f, "U", a, b, true),
+            Formula::Release(a, b) => binary(f, "R", a, b, true),
+            Formula::WeakUntil(a, b) => binary(f, "W", a, b, true),
+            Formula::StrongRelease(a, b) => binary(f, "M", a, b, true),
+        }
+    }
+}
