@@ -1,5 +1,53 @@
-//! Project chores: `cargo xtask reproduce-paper`, `gen-demos`, `bench-solvers`.
+//! Project chores: `cargo xtask gen-demos` (and later `reproduce-paper`, `bench-solvers`).
+//! One module per subcommand; each exposes `Args` (clap) and `run`.
+
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+
+mod gen_demos;
+
+/// Project chores for ltl-irl.
+#[derive(Parser, Debug)]
+#[command(name = "xtask", about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Generate the paper task's demonstrations (fixtures/paper/demos.ron) with the
+    /// documented expert.
+    GenDemos(gen_demos::Args),
+}
 
 fn main() -> anyhow::Result<()> {
-    anyhow::bail!("no subcommands yet")
+    let cli = Cli::parse();
+    match cli.command {
+        Command::GenDemos(args) => gen_demos::run(args),
+    }
+}
+
+/// The workspace root (the parent of this crate's directory).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// Write `contents` to `path`, or with `check` compare and fail when they differ
+/// (matklad's `ensure_file_contents`). Writes go to a temporary file in the same
+/// directory that is then renamed, so no partial file is ever left.
+pub fn ensure_file_contents(path: &Path, contents: &str, check: bool, cmd: &str) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let old = std::fs::read_to_string(path).ok();
+    if old.as_deref() == Some(contents) {
+        return Ok(());
+    }
+    if check {
+        anyhow::bail!("{} is not up to date: run `cargo xtask {cmd}` and commit", path.display());
+    }
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, contents).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    eprintln!("updated {}", path.display());
+    Ok(())
 }

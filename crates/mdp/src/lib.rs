@@ -1,11 +1,32 @@
 //! Sparse labelled MDPs for `ltl-irl`: the checked builder, grid worlds, general MDPs read
 //! from RON, the product M × A_φ with a DFA, demonstrations and their image h(τ) in the
-//! product, and task files.
+//! product, task files, the random grid task generator and the paper's expert.
 //!
 //! Architecture invariants: no dense |S|×|A|×|S| array anywhere (memory grows with the
 //! number of transitions); this crate does not depend on faer and does no numerics beyond
-//! checking that rows are distributions.
+//! checking that rows are distributions; it reads files (task, map, model, demonstrations)
+//! but writes none: writing is for `app` and `xtask`.
 
+mod builder;
+pub mod demo;
+pub mod drn;
+mod error;
+pub mod expert;
+pub mod general;
+pub mod generator;
+pub mod grid;
 mod model;
+pub mod product;
+pub mod task;
 
+pub use builder::{MdpBuilder, ROW_SUM_TOL};
+pub use demo::{Trajectory, TrajectoryRecord};
+pub use error::MdpError;
+pub use generator::{GeneratedTask, GridTaskGen};
+pub use grid::{GRID_ACTIONS, Grid};
 pub use model::{ActionId, Mdp, StateId};
+pub use product::{Product, ProductTrajectory};
+pub use task::{
+    Aggregate, GradientSetting, InitTheta, LearningSettings, LoadedTask, ModelSpec,
+    OptimizerSetting, Task,
+};

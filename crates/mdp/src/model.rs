@@ -177,4 +177,61 @@ impl Mdp {
     pub fn is_terminal(&self, s: usize) -> bool {
         self.terminal[s]
     }
+
+    /// Number of actions |A| (declared; a state may enable fewer).
+    pub fn n_actions(&self) -> usize {
+        self.action_names.len()
+    }
+
+    /// The action called `name`.
+    pub fn action_by_name(&self, name: &str) -> Option<ActionId> {
+        self.action_names.iter().position(|a| a == name).map(|a| ActionId(a as u32))
+    }
+
+    /// Names of all states, indexed by [`StateId`].
+    pub fn state_names(&self) -> &[String] {
+        &self.state_names
+    }
+
+    /// A map from state name to state (build once when looking up many names).
+    pub fn state_index(&self) -> std::collections::HashMap<&str, StateId> {
+        self.state_names.iter().enumerate().map(|(s, n)| (n.as_str(), StateId(s as u32))).collect()
+    }
+
+    /// Initial states S_I as [`StateId`]s.
+    pub fn initial_ids(&self) -> Vec<StateId> {
+        self.initial.iter().map(|&s| StateId(s)).collect()
+    }
+
+    /// Whether `s` ∈ S_I.
+    pub fn is_initial(&self, s: usize) -> bool {
+        self.initial.contains(&(s as u32))
+    }
+
+    /// The same MDP with initial states `initial` (in the given order, duplicates dropped).
+    /// Errors on an empty set or a state out of range.
+    pub fn with_initial(mut self, initial: &[StateId]) -> Result<Mdp, crate::MdpError> {
+        if initial.is_empty() {
+            return Err(crate::MdpError::NoInitial);
+        }
+        let n_states = self.n_states();
+        let mut seen = vec![false; n_states];
+        let mut out = Vec::with_capacity(initial.len());
+        for &s in initial {
+            if s.idx() >= n_states {
+                return Err(crate::MdpError::StateOutOfRange { state: s.idx(), n_states });
+            }
+            if !std::mem::replace(&mut seen[s.idx()], true) {
+                out.push(s.0);
+            }
+        }
+        self.initial = out;
+        Ok(self)
+    }
+
+    /// The successor of row `r` when the row is deterministic (one target).
+    pub fn deterministic_target(&self, r: usize) -> Option<usize> {
+        let (cols, _) = self.transitions(r);
+        (cols.len() == 1).then(|| cols[0] as usize)
+    }
 }

@@ -1,0 +1,115 @@
+//! Export of the Markov chain a policy induces on the product in Storm's explicit DRN
+//! format.
+//!
+//! ```text
+//! // comment
+//! @type: DTMC
+//! @parameters
+//!
+//! @reward_models
+//!
+//! @nr_states
+//! 3
+//! @nr_choices
+//! 3
+//! @model
+//! state 0 init
+//! \taction 0
+//! \t\t1 : 0.5
+//! \t\t2 : 0.5
+//! state 1 accept
+//! \taction 0
+//! \t\t1 : 1
+//! ```
+//!
+//! States are the product's own numbering. P_π(i, j) = Σ_a π(i, a) T̄(i, a, j) with
+//! targets ascending (Storm's builder wants them sorted); a terminal state gets a
+//! self-loop with probability 1, because a DTMC state needs a distribution. Labels: `init`
+//! on the initial product states, `accept` on the accepting ones.
+
+use crate::{MdpError, Product};
+use std::fmt::Write;
+
+/// The uniform policy: π(s̄, a) = 1 / |A(s̄)| on every product row.
+pub fn uniform_policy(product: &Product) -> Vec<f64> {
+    let mdp = product.mdp();
+    let mut pi = vec![0.0; mdp.n_rows()];
+    for s in 0..mdp.n_states() {
+        let rows = mdp.rows(s);
+        let n = rows.len() as f64;
+        for r in rows {
+            pi[r] = 1.0 / n;
+        }
+    }
+    pi
+}
+
+/// The DRN text of the chain induced by `policy` (π per product row). Errors when the
+/// policy has the wrong length or is not a distribution (tolerance 1e-6) at some state.
+pub fn to_drn(product: &Product, policy: &[f64]) -> Result<String, MdpError> {
+    let mdp = product.mdp();
+    let n = mdp.n_states();
+    if policy.len() != mdp.n_rows() {
+        return Err(MdpError::Policy(format!(
+            "{} entries for {} product rows; give one probability per row",
+            policy.len(),
+            mdp.n_rows()
+        )));
+    }
+    let mut is_init = vec![false; n];
+    for s in mdp.initial() {
+        is_init[s] = true;
+    }
+    let mut out = String::with_capacity(64 * n);
+    out.push_str("// Markov chain induced by a policy on the product M x A_phi, exported by ltl-irl\n");
+    out.push_str("// states are product states in the product's own order\n");
+    out.push_str("@type: DTMC\n@parameters\n\n@reward_models\n\n");
+    let _ = write!(out, "@nr_states\n{n}\n@nr_choices\n{n}\n@model\n");
+    let mut acc: Vec<(u32, f64)> = Vec::new();
+    for s in 0..n {
+        let _ = write!(out, "state {s}");
+        if is_init[s] {
+            out.push_str(" init");
+        }
+        if product.is_accepting(s) {
+            out.push_str(" accept");
+        }
+        out.push_str("\n\taction 0\n");
+        let rows = mdp.rows(s);
+        if rows.is_empty() {
+            let _ = writeln!(out, "\t\t{s} : 1");
+            continue;
+        }
+        acc.clear();
+        let mut total = 0.0;
+        for r in rows {
+            let pi = policy[r];
+            if pi.is_nan() || pi < 0.0 {
+                return Err(MdpError::Policy(format!("π = {pi} at product row {r}")));
+            }
+            total += pi;
+            if pi == 0.0 {
+                continue;
+            }
+            let (cols, probs) = mdp.transitions(r);
+            acc.extend(cols.iter().zip(probs).map(|(&c, &p)| (c, pi * p)));
+        }
+        if (total - 1.0).abs() > 1e-6 {
+            return Err(MdpError::Policy(format!(
+                "π sums to {total} at product state {s}, not 1"
+            )));
+        }
+        acc.sort_by_key(|&(c, _)| c);
+        let mut k = 0;
+        while k < acc.len() {
+            let (c, mut p) = acc[k];
+            k += 1;
+            while k < acc.len() && acc[k].0 == c {
+                p += acc[k].1;
+                k += 1;
+            }
+            let _ = writeln!(out, "\t\t{c} : {p}");
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,456 @@
+//! The product M_φ = M × A_φ of a labelled MDP with the DFA of a co-safe formula (paper
+//! Sec. 4.1), with the standard convention for the first label.
+//!
+//! * Initial product states: (s0, δ(q_I, L(s0))) for every s0 ∈ S_I, in the order of S_I
+//!   (paper notes, "Which label the DFA reads first").
+//! * T̄((s,q), a, (s', δ(q, L(s')))) = T(s, a, s'); every non-terminal product state has
+//!   the rows (actions) of its base state, in the same order.
+//! * Terminal product states (no rows, value 0): the accepting ones (q ∈ Q_F) and those
+//!   whose base state is terminal (paper notes, "Terminal states"). The DFA's rejecting
+//!   trap is *not* terminal: the agent keeps moving there, and ȳ = 0.
+//! * Only states reachable from the initial ones are kept, numbered by breadth-first
+//!   search from the initial states, successors in row order then transition order.
+//!   That numbering is the product's state order in every export of the project.
+//!
+//! ```text
+//!   product state i ──origin──▶ (s, q)        product row r ──row_base──▶ base row
+//!   (s, q) ──state_of──▶ i  (dense |S|·|Q| table, or a hash map when that is large)
+//! ```
+//!
+//! Reach(S̄_F), the states from which acceptance is reachable with positive probability,
+//! comes from a backward breadth-first search on the transition graph (petgraph).
+
+use crate::{ActionId, Mdp, MdpError, StateId, Trajectory};
+use ltl::{Dfa, DfaState};
+use petgraph::graph::{DiGraph, NodeIndex};
+use petgraph::visit::{Bfs, Reversed};
+use std::collections::HashMap;
+
+/// Above this many (s, q) pairs the index from pairs to product states is a hash map.
+const DENSE_INDEX_LIMIT: usize = 1 << 24;
+
+#[derive(Clone, Debug)]
+enum PairIndex {
+    Dense { n_q: usize, table: Vec<u32> },
+    Sparse(HashMap<(u32, u32), u32>),
+}
+
+impl PairIndex {
+    fn new(n_s: usize, n_q: usize) -> PairIndex {
+        match n_s.checked_mul(n_q) {
+            Some(n) if n <= DENSE_INDEX_LIMIT => PairIndex::Dense { n_q, table: vec![u32::MAX; n] },
+            _ => PairIndex::Sparse(HashMap::new()),
+        }
+    }
+
+    fn get(&self, s: u32, q: u32) -> Option<u32> {
+        match self {
+            PairIndex::Dense { n_q, table } => {
+                if q as usize >= *n_q {
+                    return None;
+                }
+                let v = *table.get(s as usize * n_q + q as usize)?;
+                (v != u32::MAX).then_some(v)
+            }
+            PairIndex::Sparse(map) => map.get(&(s, q)).copied(),
+        }
+    }
+
+    /// The index of (s, q), inserting `next` if absent; returns (index, inserted).
+    fn get_or_insert(&mut self, s: u32, q: u32, next: u32) -> (u32, bool) {
+        match self {
+            PairIndex::Dense { n_q, table } => {
+                let slot = &mut table[s as usize * *n_q + q as usize];
+                if *slot == u32::MAX {
+                    *slot = next;
+                    (next, true)
+                } else {
+                    (*slot, false)
+                }
+            }
+            PairIndex::Sparse(map) => {
+                let mut inserted = false;
+                let v = *map.entry((s, q)).or_insert_with(|| {
+                    inserted = true;
+                    next
+                });
+                (v, inserted)
+            }
+        }
+    }
+}
+
+/// A demonstration's image h(τ) in the product: the product states visited and the
+/// product rows (state–action pairs) taken, `rows[t]` at `states[t]`.
+///
+/// `states.len()` is `rows.len() + 1` (the last state reached, possibly terminal) or
+/// `rows.len()` (the demonstration gives an action at its last state).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ProductTrajectory {
+    /// Product states s̄_0, s̄_1, ….
+    pub states: Vec<usize>,
+    /// Product rows (s̄_t, a_t).
+    pub rows: Vec<usize>,
+}
+
+impl ProductTrajectory {
+    /// The demonstrated (state, row) pairs.
+    pub fn pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.states.iter().copied().zip(self.rows.iter().copied())
+    }
+}
+
+/// The product M × A_φ (see the module docs).
+#[derive(Clone, Debug)]
+pub struct Product {
+    /// The product as a labelled MDP: label of (s, q) = L(s) with the base's APs (so it
+    /// can be multiplied with a second DFA).
+    mdp: Mdp,
+    /// (s, q) of each product state.
+    origin: Vec<(StateId, DfaState)>,
+    /// Product row → base row.
+    row_base: Vec<u32>,
+    /// q ∈ Q_F for each product state.
+    accepting: Vec<bool>,
+    /// Reach(S̄_F).
+    reach: Vec<bool>,
+    /// The DFA.
+    dfa: Dfa,
+    /// Letter index of each base label set (index into the base's label-set table).
+    letter_of_label: Vec<usize>,
+    /// (s, q) → product state.
+    index: PairIndex,
+    /// L(s) of every base state (index into the base's label-set table).
+    base_state_label: Vec<u32>,
+    /// Names of the base states (for messages).
+    base_state_names: Vec<String>,
+}
+
+impl Product {
+    /// Build A_φ over the label sets that occur in `base` (`opts.alphabet` is overridden)
+    /// and the product with it.
+    pub fn build(base: &Mdp, formula: &str, opts: &ltl::BuildOptions) -> Result<Product, MdpError> {
+        let dfa = build_dfa(base, formula, opts)?;
+        Product::with_dfa(base, dfa)
+    }
+
+    /// The product of `base` with an already built DFA. Every label set of `base` must be
+    /// a letter of the DFA's alphabet.
+    pub fn with_dfa(base: &Mdp, dfa: Dfa) -> Result<Product, MdpError> {
+        let (label_sets, _) = base.label_sets();
+        let mut letter_of_label = Vec::with_capacity(label_sets.len());
+        for set in label_sets {
+            let names = set.iter().map(|&p| base.aps()[p as usize].as_str());
+            let letter = dfa.letter_of(names.clone());
+            match dfa.letter_index(letter) {
+                Some(li) => letter_of_label.push(li),
+                None => {
+                    let shown: Vec<&str> = names.collect();
+                    return Err(MdpError::Product(format!(
+                        "the label set {{{}}} of the MDP is not in the DFA's alphabet; build the DFA over the MDP's label sets",
+                        shown.join(", ")
+                    )));
+                }
+            }
+        }
+        let n_base = base.n_states();
+        let n_q = dfa.n_states();
+        let (_, state_label) = base.label_sets();
+        let letter = |s: usize| letter_of_label[state_label[s] as usize];
+        let q_init = dfa.initial();
+
+        let mut index = PairIndex::new(n_base, n_q);
+        let mut origin: Vec<(StateId, DfaState)> = Vec::new();
+        let mut initial: Vec<u32> = Vec::with_capacity(base.n_initial());
+        for s0 in base.initial() {
+            let q0 = dfa.delta_idx(q_init, letter(s0));
+            let next = origin.len() as u32;
+            let (i, inserted) = index.get_or_insert(s0 as u32, q0.0, next);
+            if inserted {
+                origin.push((StateId(s0 as u32), q0));
+                initial.push(i);
+            }
+        }
+
+        let mut state_row_ptr = Vec::with_capacity(origin.len() + 1);
+        let mut row_state = Vec::new();
+        let mut row_action = Vec::new();
+        let mut row_ptr = vec![0usize];
+        let mut col = Vec::new();
+        let mut prob = Vec::new();
+        let mut row_base = Vec::new();
+        let mut accepting = Vec::new();
+        let mut terminal = Vec::new();
+
+        let mut i = 0;
+        while i < origin.len() {
+            let (s, q) = origin[i];
+            state_row_ptr.push(row_state.len());
+            let acc = dfa.is_accepting(q);
+            accepting.push(acc);
+            let term = acc || base.is_terminal(s.idx());
+            terminal.push(term);
+            if !term {
+                for r in base.rows(s.idx()) {
+                    row_state.push(i as u32);
+                    row_action.push(base.row_action(r).0);
+                    row_base.push(r as u32);
+                    let (targets, probs) = base.transitions(r);
+                    for (&t, &p) in targets.iter().zip(probs) {
+                        let q2 = dfa.delta_idx(q, letter(t as usize));
+                        let next = origin.len() as u32;
+                        let (j, inserted) = index.get_or_insert(t, q2.0, next);
+                        if inserted {
+                            origin.push((StateId(t), q2));
+                        }
+                        col.push(j);
+                        prob.push(p);
+                    }
+                    row_ptr.push(col.len());
+                }
+            }
+            i += 1;
+        }
+        let n_states = origin.len();
+        state_row_ptr.push(row_state.len());
+        if n_states > u32::MAX as usize - 1 {
+            return Err(MdpError::Product(format!("{n_states} product states do not fit in u32")));
+        }
+
+        // Labels: L̄(s, q) = L(s), keeping only the label sets that occur.
+        let mut remap = vec![u32::MAX; label_sets.len()];
+        let mut new_sets: Vec<Vec<u32>> = Vec::new();
+        let mut new_state_label = Vec::with_capacity(n_states);
+        for &(s, _) in &origin {
+            let l = state_label[s.idx()] as usize;
+            if remap[l] == u32::MAX {
+                remap[l] = new_sets.len() as u32;
+                new_sets.push(label_sets[l].clone());
+            }
+            new_state_label.push(remap[l]);
+        }
+        let state_names: Vec<String> =
+            origin.iter().map(|&(s, q)| format!("{},q{}", base.state_name(s.idx()), q.0)).collect();
+
+        let mdp = Mdp {
+            state_row_ptr,
+            row_state,
+            row_action,
+            row_ptr,
+            col,
+            prob,
+            action_names: base.action_names().to_vec(),
+            state_names,
+            aps: base.aps().to_vec(),
+            label_sets: new_sets,
+            state_label: new_state_label,
+            initial,
+            terminal,
+        };
+        let reach = reach_accepting(&mdp, &accepting);
+        Ok(Product {
+            mdp,
+            origin,
+            row_base,
+            accepting,
+            reach,
+            dfa,
+            letter_of_label,
+            index,
+            base_state_label: state_label.to_vec(),
+            base_state_names: base.state_names().to_vec(),
+        })
+    }
+
+    /// The product as a labelled MDP.
+    pub fn mdp(&self) -> &Mdp {
+        &self.mdp
+    }
+
+    /// The DFA A_φ.
+    pub fn dfa(&self) -> &Dfa {
+        &self.dfa
+    }
+
+    /// Number of (reachable) product states |S̄|.
+    pub fn n_states(&self) -> usize {
+        self.origin.len()
+    }
+
+    /// (s, q) of product state `i`.
+    pub fn origin(&self, i: usize) -> (StateId, DfaState) {
+        self.origin[i]
+    }
+
+    /// The base row of product row `r` (same state of M, same action).
+    pub fn row_base(&self, r: usize) -> usize {
+        self.row_base[r] as usize
+    }
+
+    /// Whether product state `i` is accepting (q ∈ Q_F).
+    pub fn is_accepting(&self, i: usize) -> bool {
+        self.accepting[i]
+    }
+
+    /// Whether product state `i` ∈ Reach(S̄_F).
+    pub fn can_reach_accepting(&self, i: usize) -> bool {
+        self.reach[i]
+    }
+
+    /// S̄_F as a mask.
+    pub fn accepting(&self) -> &[bool] {
+        &self.accepting
+    }
+
+    /// Reach(S̄_F) as a mask (accepting states included).
+    pub fn reach(&self) -> &[bool] {
+        &self.reach
+    }
+
+    /// The product state (s, q), if it is reachable.
+    pub fn state_of(&self, s: StateId, q: DfaState) -> Option<usize> {
+        self.index.get(s.0, q.0).map(|i| i as usize)
+    }
+
+    /// The product initial state (s0, δ(q_I, L(s0))) of base state `s` (whether or not
+    /// `s` is initial in M, provided that product state is reachable).
+    pub fn initial_of(&self, s: StateId) -> Option<usize> {
+        let q0 = self.first_dfa_state(s)?;
+        self.state_of(s, q0)
+    }
+
+    /// δ(q_I, L(s)): the DFA state after reading the first label.
+    fn first_dfa_state(&self, s: StateId) -> Option<DfaState> {
+        let li = *self.letter_of_label.get(*self.base_label(s)? as usize)?;
+        Some(self.dfa.delta_idx(self.dfa.initial(), li))
+    }
+
+    fn base_label(&self, s: StateId) -> Option<&u32> {
+        self.base_state_label.get(s.idx())
+    }
+
+    /// h(τ) for each demonstration: the run of the DFA alongside the demonstration,
+    /// starting at (s_0, δ(q_I, L(s_0))) and following
+    /// (s_{t+1}, δ(q_t, L(s_{t+1}))).
+    ///
+    /// A demonstration that goes on after the product reaches an accepting (terminal)
+    /// state is cut there: the accepting state is its last state and the later steps are
+    /// not demonstrated pairs of the product. Steps are checked against T (through
+    /// T̄ = T): an action that is not enabled, a step with zero probability, or an action
+    /// at a terminal base state is an error naming the trajectory and the step.
+    pub fn lift(&self, demos: &[Trajectory]) -> Result<Vec<ProductTrajectory>, MdpError> {
+        demos.iter().map(|d| self.lift_one(d)).collect()
+    }
+
+    fn lift_one(&self, d: &Trajectory) -> Result<ProductTrajectory, MdpError> {
+        let err = |step: usize, message: String| MdpError::Trajectory {
+            name: d.name.clone(),
+            step,
+            message,
+        };
+        d.check_lengths()?;
+        let n_base = self.base_state_label.len();
+        let base_name = |s: StateId| -> String {
+            self.base_state_names.get(s.idx()).cloned().unwrap_or_else(|| format!("#{}", s.0))
+        };
+        let action_name = |a: ActionId| -> String {
+            self.mdp.action_names.get(a.idx()).cloned().unwrap_or_else(|| format!("#{}", a.0))
+        };
+        let s0 = d.states[0];
+        if s0.idx() >= n_base {
+            return Err(err(0, format!("state index {} is out of range", s0.0)));
+        }
+        let Some(mut i) = self.initial_of(s0) else {
+            return Err(err(
+                0,
+                format!(
+                    "the product state of the first state {} is not reachable from the initial states; start at an initial state",
+                    base_name(s0)
+                ),
+            ));
+        };
+        let mut out = ProductTrajectory { states: vec![i], rows: Vec::new() };
+        for (t, &a) in d.actions.iter().enumerate() {
+            if self.accepting[i] {
+                break;
+            }
+            let s = d.states[t];
+            if self.mdp.is_terminal(i) {
+                return Err(err(
+                    t,
+                    format!("action {} at terminal state {}; end the trajectory there", action_name(a), base_name(s)),
+                ));
+            }
+            let Some(r) = self.mdp.row_of(i, a) else {
+                return Err(err(
+                    t,
+                    format!("action {} is not enabled at state {}", action_name(a), base_name(s)),
+                ));
+            };
+            out.rows.push(r);
+            let Some(&s_next) = d.states.get(t + 1) else {
+                break;
+            };
+            let (targets, _) = self.mdp.transitions(r);
+            let Some(&j) = targets.iter().find(|&&j| self.origin[j as usize].0 == s_next) else {
+                return Err(err(
+                    t,
+                    format!(
+                        "T({}, {}, {}) = 0: the step has zero probability",
+                        base_name(s),
+                        action_name(a),
+                        base_name(s_next)
+                    ),
+                ));
+            };
+            i = j as usize;
+            out.states.push(i);
+        }
+        Ok(out)
+    }
+}
+
+/// The DFA of `formula` over the label sets that occur in `base` (`opts.alphabet` is
+/// replaced by them).
+pub fn build_dfa(base: &Mdp, formula: &str, opts: &ltl::BuildOptions) -> Result<Dfa, MdpError> {
+    let (label_sets, _) = base.label_sets();
+    let alphabet: Vec<Vec<String>> = label_sets
+        .iter()
+        .map(|set| set.iter().map(|&p| base.aps()[p as usize].clone()).collect())
+        .collect();
+    let mut opts = opts.clone();
+    opts.alphabet = Some(alphabet);
+    Dfa::build(formula, &opts)
+        .map_err(|e| MdpError::Formula { what: "formula".into(), message: e.render(formula) })
+}
+
+/// Reach(S̄_F): breadth-first search from the accepting states on the reversed transition
+/// graph (petgraph's [`Bfs`] over [`Reversed`]); iterative, so it handles any size.
+fn reach_accepting(mdp: &Mdp, accepting: &[bool]) -> Vec<bool> {
+    let n = mdp.n_states();
+    let mut g: DiGraph<(), (), u32> = DiGraph::with_capacity(n, mdp.n_transitions());
+    for _ in 0..n {
+        g.add_node(());
+    }
+    for r in 0..mdp.n_rows() {
+        let from = NodeIndex::new(mdp.row_state(r));
+        for &t in mdp.transitions(r).0 {
+            g.add_edge(from, NodeIndex::new(t as usize), ());
+        }
+    }
+    let rev = Reversed(&g);
+    let mut reach = vec![false; n];
+    let mut bfs = Bfs::new(rev, NodeIndex::new(0));
+    bfs.stack.clear();
+    bfs.discovered.clear();
+    for (i, &acc) in accepting.iter().enumerate() {
+        if acc {
+            bfs.discovered.insert(i);
+            bfs.stack.push_back(NodeIndex::new(i));
+        }
+    }
+    while let Some(v) = bfs.next(rev) {
+        reach[v.index()] = true;
+    }
+    reach
+}
