@@ -297,7 +297,7 @@ impl Nnf<'_> {
                 // a -> b = !a | b;  !(a -> b) = a & !b
                 let a = self.go(&t.kids[0], !neg, None);
                 let b = self.go(&t.kids[1], neg, None);
-                self.arena.junction(!neg, vec![a, b], s)
+                self.arena.junction(neg, vec![a, b], s)
             }
             Kind::Equiv | Kind::Xor => {
                 // a <-> b = (a & b) | (!a & !b); a xor b = !(a <-> b)
