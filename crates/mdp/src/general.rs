@@ -126,6 +126,11 @@ impl MdpFile {
 pub fn load_mdp_file(path: &Path) -> Result<Mdp, MdpError> {
     let text = std::fs::read_to_string(path)
         .map_err(|source| MdpError::Io { path: path.to_path_buf(), source })?;
-    let file: MdpFile = crate::task::ron_from_str(&text, path)?;
+    parse_mdp(&text, path)
+}
+
+/// Parse an MDP file's text (`path` for messages).
+pub fn parse_mdp(text: &str, path: &Path) -> Result<Mdp, MdpError> {
+    let file: MdpFile = crate::task::ron_from_str(text, path)?;
     file.to_mdp(path)
 }

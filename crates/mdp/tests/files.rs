@@ -1,0 +1,121 @@
+//! Grid worlds, general MDP files, task files (errors name file, line and field) and the
+//! random grid task generator.
+
+use mdp::generator::{GridTaskGen, paper_legend};
+use mdp::{ActionId, Grid, MdpError, Task};
+use std::path::Path;
+
+#[test]
+fn grid_moves_stay_put_off_the_grid_and_slip_merges_targets() {
+    let g = Grid::parse("..\n.Y\n", paper_legend(), vec!["y".into()], 0.3).expect("grid");
+    assert_eq!((g.n_rows(), g.n_cols()), (2, 2));
+    let m = g.to_mdp().expect("mdp");
+    assert_eq!(m.state_name(g.state_idx(2, 1)), "r2c1");
+    assert_eq!(m.n_initial(), 3);
+    assert!(m.is_terminal(3));
+    // r1c1, up: intended stays (0.7); slips right → r1c2 (0.1), down → r2c1 (0.1),
+    // left → stays (0.1): merged to 0.8 on r1c1.
+    let r = m.row_of(0, ActionId(0)).expect("up");
+    let (cols, probs) = m.transitions(r);
+    assert_eq!(cols, &[0, 1, 2]);
+    assert!((probs[0] - 0.8).abs() < 1e-12 && (probs[1] - 0.1).abs() < 1e-12);
+}
+
+#[test]
+fn grid_map_errors_name_line_and_column() {
+    let e = Grid::parse("..\n.X\n", paper_legend(), vec![], 0.0).expect_err("X");
+    assert_eq!(e.to_string(), "grid map, line 2, column 2: character `X` is not in the legend; add it");
+    let e = Grid::parse("...\n..\n", paper_legend(), vec![], 0.0).expect_err("ragged");
+    assert!(e.to_string().starts_with("grid map, line 2, column 1: row has 2 cells"));
+}
+
+#[test]
+fn general_mdp_file_round_trip_and_errors() {
+    let text = r#"(
+        actions: ["go"],
+        states: [(name: "s0", labels: ["a"]), (name: "s1", terminal: true)],
+        initial: ["s0"],
+        transitions: [(from: "s0", action: "go", to: [("s1", 0.5), ("s0", 0.5)])],
+    )"#;
+    let m = mdp::general::parse_mdp(text, Path::new("m.ron")).expect("mdp");
+    assert_eq!((m.n_states(), m.n_rows(), m.n_transitions()), (2, 1, 2));
+    let bad = text.replace("(\"s0\", 0.5)", "(\"s0\", 0.4)");
+    let e = mdp::general::parse_mdp(&bad, Path::new("m.ron")).expect_err("sum");
+    assert!(e.to_string().starts_with("state s0, action go: probabilities sum to 0.9"));
+    let bad = text.replace("(\"s1\", 0.5)", "(\"s9\", 0.5)");
+    let e = mdp::general::parse_mdp(&bad, Path::new("m.ron")).expect_err("unknown");
+    assert!(e.to_string().contains("field `transitions[0].to`: unknown state `s9`"), "{e}");
+    let bad = text.replace("labels: [\"a\"]", "lables: [\"a\"]");
+    let e = mdp::general::parse_mdp(&bad, Path::new("m.ron")).expect_err("field");
+    assert!(matches!(&e, MdpError::Parse { line: 3, .. }), "{e}");
+    assert!(e.to_string().contains("lables"), "{e}");
+}
+
+const INLINE: &str = r#"(
+    name: "small",
+    model: Grid(rows: ["B.1", ".R2", "..Y"], legend: {'B': ["b"], 'Y': ["y"], 'R': ["r"], '1': ["g1"], '2': ["g2"], '.': ["w"]}, terminal: ["y"]),
+    initial: "!r & !y",
+    formula: "(r | y) | ((!r U y) & (!y U g1) & (!y U g2))",
+    learning: (gamma: 0.9),
+)
+"#;
+
+#[test]
+fn task_with_inline_grid_resolves() {
+    let task = Task::parse(INLINE, Path::new("small.ron")).expect("parse");
+    assert_eq!(task.learning.mu, 0.01, "defaults fill the rest");
+    let loaded = task.resolve(Path::new("small.ron"), Path::new("."), INLINE, true).expect("resolve");
+    assert_eq!(loaded.initial.len(), 7);
+    assert!(loaded.demonstrations.is_empty());
+}
+
+#[test]
+fn task_errors_name_file_line_and_field() {
+    let bad = INLINE.replace("gamma: 0.9", "gamma: 1.5");
+    let e = Task::parse(&bad, Path::new("t.ron")).expect_err("gamma");
+    assert_eq!(e.to_string(), "t.ron:6: field `learning.gamma`: γ = 1.5 is not in (0, 1)");
+    let bad = INLINE.replace("gamma: 0.9", "gamma: 0.9, mu: -1.0");
+    let e = Task::parse(&bad, Path::new("t.ron")).expect_err("mu");
+    assert!(e.to_string().contains("field `learning.mu`"), "{e}");
+    let bad = INLINE.replace("    formula:", "    fromula:");
+    let e = Task::parse(&bad, Path::new("t.ron")).expect_err("unknown field");
+    assert!(matches!(&e, MdpError::Parse { line: 5, .. }), "{e:?}");
+    assert!(e.to_string().starts_with("t.ron:5:") && e.to_string().contains("fromula"), "{e}");
+    let bad = INLINE.replace("!r & !y", "!r & F y");
+    let task = Task::parse(&bad, Path::new("t.ron")).expect("parses");
+    let e = task.resolve(Path::new("t.ron"), Path::new("."), &bad, true).expect_err("not propositional");
+    assert!(e.to_string().starts_with("t.ron:4: field `initial`"), "{e}");
+    let bad = INLINE.replace("(!y U g2))\"", "(!y U ))\"");
+    let task = Task::parse(&bad, Path::new("t.ron")).expect("parses");
+    let e = task.resolve(Path::new("t.ron"), Path::new("."), &bad, true).expect_err("formula");
+    assert!(e.to_string().starts_with("t.ron: field `formula`: "), "{e}");
+}
+
+#[test]
+fn generator_is_deterministic_per_seed_and_satisfiable() {
+    let make = |seed| GridTaskGen { n: 12, seed, obstacle_fraction: 0.25 }.generate().expect("task");
+    let a = make(7);
+    let b = make(7);
+    let c = make(8);
+    assert_eq!(a.grid, b.grid);
+    assert_eq!(a.task.to_ron(), b.task.to_ron());
+    assert_ne!(a.grid, c.grid);
+    let cells = a.grid.cells();
+    for (ch, n) in [('B', 1), ('1', 1), ('2', 1), ('Y', 1), ('R', 36)] {
+        assert_eq!(cells.iter().filter(|&&x| x == ch).count(), n, "{ch}");
+    }
+    // The written task reads back and is satisfiable from the start.
+    let text = a.task.to_ron();
+    let task = Task::parse(&text, Path::new("gen.ron")).expect("reparse");
+    let loaded = task.resolve(Path::new("gen.ron"), Path::new("."), &text, true).expect("resolve");
+    let p = loaded.product(&ltl::BuildOptions::default()).expect("product");
+    let start = (0..loaded.mdp.n_states()).find(|&s| loaded.mdp.has_label(s, "b")).expect("start");
+    let i = p.initial_of(mdp::StateId(start as u32)).expect("initial");
+    assert!(p.can_reach_accepting(i));
+}
+
+#[test]
+fn generator_rejects_bad_parameters() {
+    assert!(GridTaskGen { n: 1, seed: 0, obstacle_fraction: 0.1 }.generate().is_err());
+    assert!(GridTaskGen { n: 5, seed: 0, obstacle_fraction: 1.0 }.generate().is_err());
+}

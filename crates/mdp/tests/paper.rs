@@ -1,0 +1,119 @@
+//! The paper's task (`fixtures/paper`): initial states, product size, the committed
+//! demonstrations and their image in the product.
+
+use mdp::{LoadedTask, Product, StateId, Task};
+use std::path::PathBuf;
+
+fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper").join(name)
+}
+
+fn paper() -> LoadedTask {
+    match Task::load(fixture("task.ron")) {
+        Ok(t) => t,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn product(task: &LoadedTask) -> Product {
+    task.product(&ltl::BuildOptions::default()).expect("product")
+}
+
+#[test]
+fn paper_task_has_86_initial_states_and_the_map_of_the_notes() {
+    let task = paper();
+    assert_eq!(task.mdp.n_states(), 100);
+    assert_eq!(task.initial.len(), 86);
+    assert_eq!(task.mdp.n_initial(), 86);
+    let grid = task.grid.as_ref().expect("grid");
+    assert_eq!(grid.cell(2, 1), Some('B'));
+    assert_eq!(grid.cell(10, 5), Some('1'));
+    assert_eq!(grid.cell(8, 9), Some('2'));
+    assert_eq!(grid.cell(1, 2), Some('Y'));
+    // Yellow is terminal: no rows; every other cell has the four moves.
+    let y = grid.state_idx(1, 2);
+    assert!(task.mdp.is_terminal(y));
+    assert_eq!(task.mdp.n_rows(), 99 * 4);
+    assert_eq!(task.mdp.state_name(grid.state_idx(10, 5)), "r10c5");
+    assert_eq!(task.settings.gamma, 0.9);
+    assert_eq!(task.demonstrations.len(), 4);
+}
+
+#[test]
+fn paper_product_size() {
+    let task = paper();
+    let p = product(&task);
+    let dfa = p.dfa();
+    let mut per_q = vec![0usize; dfa.n_states()];
+    for i in 0..p.n_states() {
+        per_q[p.origin(i).1.idx()] += 1;
+    }
+    // The numbers reported in the issue thread; a change here changes every export.
+    assert_eq!(dfa.n_states(), 7, "per q {per_q:?}");
+    // 441 states: q_I itself is never a product state (the first label is read), 84 cells
+    // before any green (86 − the two greens), 85 after one green, 86 after both, the
+    // accepting (yellow, true), and the trap on all 100 cells. Terminal: (yellow, true)
+    // and (yellow, trap); the other 439 have 4 deterministic rows.
+    assert_eq!(per_q, [0, 84, 85, 85, 1, 100, 86]);
+    assert!(dfa.is_accepting(ltl::DfaState(4)) && dfa.is_trap(ltl::DfaState(5)));
+    assert_eq!((p.n_states(), p.mdp().n_rows(), p.mdp().n_transitions()), (441, 1756, 1756));
+    assert_eq!(p.mdp().n_initial(), 86);
+    // Initial product states come first, in the order of S_I.
+    for (k, s) in task.mdp.initial().enumerate() {
+        assert_eq!(p.initial_of(StateId(s as u32)), Some(k));
+    }
+    // Reach(S̄_F): everything but the trap's 100 states.
+    assert_eq!(p.reach().iter().filter(|&&r| r).count(), 341);
+    for i in 0..p.n_states() {
+        assert_eq!(p.can_reach_accepting(i), !p.dfa().is_trap(p.origin(i).1));
+    }
+}
+
+#[test]
+fn committed_demos_are_what_the_expert_generates() {
+    let task = Task::load_skipping_demos(fixture("task.ron")).expect("task");
+    let text = mdp::expert::paper_demos_ron(&task).expect("expert");
+    let committed = std::fs::read_to_string(fixture("demos.ron")).expect("demos.ron");
+    assert_eq!(text, committed, "run `cargo xtask gen-demos` and commit");
+}
+
+#[test]
+fn demos_visit_both_orders_avoid_red_and_the_corner_and_end_accepting() {
+    let task = paper();
+    let grid = task.grid.as_ref().expect("grid");
+    let p = product(&task);
+    let lifted = p.lift(&task.demonstrations).expect("lift");
+    let mut orders = Vec::new();
+    for (d, h) in task.demonstrations.iter().zip(&lifted) {
+        assert_eq!(d.states[0].idx(), grid.state_idx(2, 1), "{} starts at blue", d.name);
+        let last = *d.states.last().expect("nonempty");
+        assert!(task.mdp.has_label(last.idx(), "y"), "{} ends at yellow", d.name);
+        for s in &d.states {
+            let (r, c) = grid.row_col(s.idx());
+            assert!(!task.mdp.has_label(s.idx(), "r"), "{} enters red", d.name);
+            assert!(!(r <= 3 && c >= 8), "{} enters the corner", d.name);
+        }
+        let g1 = d.states.iter().position(|s| task.mdp.has_label(s.idx(), "g1"));
+        let g2 = d.states.iter().position(|s| task.mdp.has_label(s.idx(), "g2"));
+        orders.push(g1 < g2);
+        // h(τ): one row per action, ends in an accepting product state.
+        assert_eq!(h.rows.len(), d.actions.len());
+        assert_eq!(h.states.len(), d.states.len());
+        assert!(p.is_accepting(*h.states.last().expect("nonempty")));
+        for (&i, &s) in h.states.iter().zip(&d.states) {
+            assert_eq!(p.origin(i).0, s);
+        }
+    }
+    assert!(orders.contains(&true) && orders.contains(&false));
+}
+
+#[test]
+fn literal_and_no_safe_variants_load() {
+    for name in ["task-literal.ron", "task-no-safe.ron"] {
+        let task = Task::load(fixture(name)).expect(name);
+        assert_eq!(task.initial.len(), 86);
+        let p = product(&task);
+        assert!(p.n_states() >= 86);
+        assert!(p.lift(&task.demonstrations).is_ok());
+    }
+}
