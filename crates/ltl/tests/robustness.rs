@@ -1,0 +1,85 @@
+//! The parser and the builder never panic: arbitrary strings, mutations of valid formulas
+//! and deep nesting give `Ok` or `Err`.
+
+use ltl::{BuildOptions, Dfa, LtlError, parse};
+use proptest::prelude::*;
+
+fn small() -> BuildOptions {
+    BuildOptions { max_states: 500, alphabet: None }
+}
+
+const VALID: &[&str] = &[
+    "(r | y) | ((!r U y) & (!y U g1) & (!y U g2))",
+    "F a & F b & X (c U d)",
+    "a M (b -> X c) | \"q r\" U !d",
+    "X X X p",
+];
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(512))]
+
+    #[test]
+    fn arbitrary_strings_never_panic(s in any::<String>()) {
+        let _ = parse(&s);
+        let _ = Dfa::build(&s, &small());
+    }
+
+    #[test]
+    fn formula_like_strings_never_panic(s in "[abcFGXURWM!&|()<>\\[\\]x^=10 \"-]{0,40}") {
+        let _ = Dfa::build(&s, &small()).map_err(|e| e.render(&s));
+    }
+
+    #[test]
+    fn mutations_of_valid_formulas_never_panic(
+        which in 0..VALID.len(),
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), 0..3u8, "[ab()!&|UXF\"-]"), 1..4),
+    ) {
+        let mut s: Vec<char> = VALID[which].chars().collect();
+        for (at, kind, text) in edits {
+            let i = at.index(s.len() + 1);
+            let c = text.chars().next().unwrap_or('a');
+            match kind {
+                0 => s.insert(i, c),
+                1 if i < s.len() => { s.remove(i); }
+                _ if i < s.len() => s[i] = c,
+                _ => s.push(c),
+            }
+        }
+        let s: String = s.into_iter().collect();
+        if let Err(e) = Dfa::build(&s, &small()) {
+            let _ = e.render(&s);
+        }
+    }
+}
+
+#[test]
+fn ten_thousand_nested_parentheses_are_an_error() {
+    let s = format!("{}a{}", "(".repeat(10_000), ")".repeat(10_000));
+    assert!(matches!(parse(&s), Err(LtlError::TooDeep { .. })));
+    assert!(matches!(Dfa::build(&s, &small()), Err(LtlError::TooDeep { .. })));
+    let s = format!("{}a", "!".repeat(10_000));
+    assert!(matches!(parse(&s), Err(LtlError::TooDeep { .. })));
+    let s = vec!["a"; 10_000].join(" & ");
+    assert!(matches!(parse(&s), Err(LtlError::TooDeep { .. })));
+    let s = vec!["a"; 10_000].join(" U ");
+    assert!(matches!(parse(&s), Err(LtlError::TooDeep { .. })));
+}
+
+#[test]
+fn nesting_below_the_limit_builds() {
+    let depth = 300;
+    let s = format!("{}F a{}", "X (".repeat(depth), ")".repeat(depth));
+    let dfa = Dfa::build(&s, &BuildOptions::default()).unwrap();
+    assert_eq!(dfa.n_states(), depth + 2);
+    let s = format!("{}a{}", "(".repeat(900), ")".repeat(900));
+    assert!(parse(&s).is_ok());
+}
+
+#[test]
+fn the_state_limit_is_an_error() {
+    let f = (1..=10).map(|i| format!("F p{i}")).collect::<Vec<_>>().join(" & ");
+    let err = Dfa::build(&f, &small()).unwrap_err();
+    assert_eq!(err, LtlError::TooManyStates { limit: 500 });
+    let many = (0..25).map(|i| format!("p{i}")).collect::<Vec<_>>().join(" | ");
+    assert!(matches!(Dfa::build(&many, &small()), Err(LtlError::TooManyAps { .. })));
+}
