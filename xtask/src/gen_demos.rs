@@ -19,5 +19,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let task = mdp::Task::load_skipping_demos(&task_path)
         .with_context(|| format!("loading {}", task_path.display()))?;
     let text = mdp::expert::paper_demos_ron(&task)?;
-    crate::ensure_file_contents(&root.join("fixtures/paper/demos.ron"), &text, args.check, "gen-demos")
+    crate::ensure_file_contents(
+        &root.join("fixtures/paper/demos.ron"),
+        &text,
+        args.check,
+        "gen-demos",
+    )
 }

@@ -36,7 +36,12 @@ pub fn workspace_root() -> PathBuf {
 /// Write `contents` to `path`, or with `check` compare and fail when they differ
 /// (matklad's `ensure_file_contents`). Writes go to a temporary file in the same
 /// directory that is then renamed, so no partial file is ever left.
-pub fn ensure_file_contents(path: &Path, contents: &str, check: bool, cmd: &str) -> anyhow::Result<()> {
+pub fn ensure_file_contents(
+    path: &Path,
+    contents: &str,
+    check: bool,
+    cmd: &str,
+) -> anyhow::Result<()> {
     use anyhow::Context;
     let old = std::fs::read_to_string(path).ok();
     if old.as_deref() == Some(contents) {

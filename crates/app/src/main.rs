@@ -21,12 +21,21 @@ struct Cli {
 enum Command {
     /// Build the minimal complete DFA of a co-safe LTL formula and print it.
     Dfa(cmd::dfa::Args),
+    /// Print the sizes of a task's product M × A_φ (and its DFA with --format json).
+    Product(cmd::product::Args),
+    /// Export the Markov chain a policy induces on a task's product as Storm DRN.
+    ExportDrn(cmd::export_drn::Args),
+    /// Write a random N×N grid task with the paper's kinds of cells.
+    GenGrid(cmd::gen_grid::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Dfa(args) => cmd::dfa::run(args, cli.quiet),
+        Command::Product(args) => cmd::product::run(args, cli.quiet),
+        Command::ExportDrn(args) => cmd::export_drn::run(args, cli.quiet),
+        Command::GenGrid(args) => cmd::gen_grid::run(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

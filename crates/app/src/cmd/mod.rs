@@ -1,6 +1,9 @@
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
 pub mod dfa;
+pub mod export_drn;
+pub mod gen_grid;
+pub mod product;
 
 /// Marker for errors caused by bad input (exit code 2); anything else is a failed run (1).
 #[derive(Debug)]
