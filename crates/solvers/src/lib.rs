@@ -1,5 +1,55 @@
 //! The linear systems of the method: the softmax Q fixed point (paper Eq. 3) in V-form,
 //! dQ/dθ (Eq. 7 and the exact derivative), the satisfaction probability ȳ (Eq. 5) and
-//! dȳ/dθ (Eq. 9, corrected), with faer's sparse LU and with iterative methods.
+//! dȳ/dθ (Eq. 9, corrected), and gradients of scalar objectives by the adjoint method,
+//! with faer's sparse LU and with iterative methods.
 //!
-//! Architecture invariant: this crate does no I/O.
+//! The entry point is [`Evaluator`]: built once per task (the structure of every system,
+//! the strongly connected components and the symbolic LU analyses do not depend on θ),
+//! then asked for Q, ȳ and their derivatives at each θ.
+//!
+//! Architecture invariants: this crate does no I/O and prints nothing; every iterative
+//! result carries its residual; a solve that fails says so with an error, never with a
+//! value that is not a solution.
+#![allow(non_snake_case)]
+
+mod eval;
+mod features;
+mod iterative;
+mod policy;
+mod system;
+
+pub use eval::{DQ, EvalOptions, Evaluator, GradientMode, QMethod, QSolution, YBar};
+pub use features::Features;
+pub use policy::{bellman_residual, log_softmax_policy, softmax_policy};
+pub use system::{LinearMethod, SolverOptions, SystemStats};
+
+/// Errors of the solvers: each says which system failed and what the numbers were.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SolverError {
+    /// An iteration stopped at its limit or diverged.
+    #[error(
+        "{what} did not converge: residual {residual:.3e} after {iterations} iterations \
+         (raise the iteration limit, or lower |θ|: the softmax fixed point may not be unique)"
+    )]
+    NotConverged {
+        /// Which iteration.
+        what: String,
+        /// Iterations made.
+        iterations: usize,
+        /// Residual reached.
+        residual: f64,
+    },
+    /// A linear system was singular.
+    #[error("singular system: {what}")]
+    Singular {
+        /// Which system or block.
+        what: String,
+    },
+    /// Inputs of mismatched sizes.
+    #[error("dimension mismatch: {0}")]
+    Dimension(String),
+    /// A broken internal invariant (a bug: please report it).
+    #[error("internal error: {0}")]
+    Internal(String),
+}

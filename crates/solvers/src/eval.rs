@@ -1,0 +1,511 @@
+//! [`Evaluator`]: Q, π, ȳ and their derivatives for one MDP at any θ.
+//!
+//! Notation (paper Secs. 3–4, paper notes "Solve in V-form"): rows are the enabled
+//! state–action pairs, r = Fθ, Q over rows, V(s) = Σ_a π(s,a) Q(s,a) over states (0 at
+//! terminal states), P_x(s,s') = Σ_a x(s,a) T(s,a,s').
+
+use crate::policy::softmax_policy;
+use crate::system::{SolverOptions, StateSystem, SystemStats};
+use crate::{Features, SolverError};
+use mdp::Mdp;
+use serde::{Deserialize, Serialize};
+
+/// Which derivative of Q to use.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum GradientMode {
+    /// Paper Eq. (7): π held fixed, so dV solves (I − γP_π) dV = Σ_a π F.
+    Paper,
+    /// The true derivative of the fixed point (3): weights w = π(1 + Q − V) in place of π
+    /// (paper notes, "Eq. (7) is an approximation").
+    #[default]
+    Exact,
+}
+
+/// How the fixed point of Eq. (3) is found.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum QMethod {
+    /// A few fixed-point sweeps, then Newton on the V-form with backtracking.
+    #[default]
+    Newton,
+    /// Plain Boltzmann fixed-point iteration V ← Σ_a π_Q Q (may oscillate for large θ:
+    /// paper notes, "Eq. (3) may have no unique solution").
+    FixedPoint,
+}
+
+/// Settings of an [`Evaluator`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalOptions {
+    /// Linear solves.
+    pub linear: SolverOptions,
+    /// Fixed-point method for Q.
+    pub q_method: QMethod,
+    /// Stop when ‖Φ(V) − V‖∞ ≤ q_tol · max(1, ‖V‖∞).
+    pub q_tol: f64,
+    /// Largest number of fixed-point sweeps before Newton starts (the warm-up stops early
+    /// once ‖Φ(V) − V‖∞ ≤ 10⁻³·max(1, ‖V‖∞)).
+    pub warmup_sweeps: usize,
+    /// Iteration limit of Newton (or of the fixed-point iteration, times 100).
+    pub max_iters: usize,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Self {
+            linear: SolverOptions::default(),
+            q_method: QMethod::Newton,
+            q_tol: 1e-12,
+            warmup_sweeps: 50,
+            max_iters: 100,
+        }
+    }
+}
+
+/// The solution of Eq. (3) at one θ.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct QSolution {
+    /// Q over rows.
+    pub q: Vec<f64>,
+    /// V over states (0 at terminal states).
+    pub v: Vec<f64>,
+    /// π_Q over rows (Eq. 2).
+    pub pi: Vec<f64>,
+    /// Fixed-point sweeps plus Newton steps made.
+    pub iterations: usize,
+    /// Final ‖Φ(V) − V‖∞ (the Bellman residual of Q is at most γ times this).
+    pub residual: f64,
+}
+
+/// dQ/dθ and dV/dθ, column-major with one column per feature.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DQ {
+    /// Number of features k.
+    pub k: usize,
+    /// dQ/dθ: `dq[j * n_rows + row]`.
+    pub dq: Vec<f64>,
+    /// dV/dθ: `dv[j * n_states + s]`.
+    pub dv: Vec<f64>,
+}
+
+impl DQ {
+    /// Column j of dQ/dθ.
+    pub fn dq_col(&self, j: usize) -> &[f64] {
+        let n = self.dq.len() / self.k.max(1);
+        &self.dq[j * n..(j + 1) * n]
+    }
+}
+
+/// ȳ of Eq. (5) for one policy.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct YBar {
+    /// Probability of reaching S̄_F, per state.
+    pub y: Vec<f64>,
+    /// Relative residual of the transient system.
+    pub residual: f64,
+}
+
+/// Q, π, ȳ and derivatives for one MDP, with every θ-independent structure made once.
+pub struct Evaluator<'a> {
+    mdp: &'a Mdp,
+    gamma: f64,
+    opts: EvalOptions,
+    q_sys: StateSystem,
+    y: Option<YPart>,
+}
+
+struct YPart {
+    accepting: Vec<bool>,
+    sys: StateSystem,
+    /// The π of the current factorisation.
+    pi: Vec<f64>,
+}
+
+impl<'a> Evaluator<'a> {
+    /// An evaluator for `mdp` with discount `gamma` ∈ (0, 1). `accepting` and `reach`
+    /// (S̄_F and Reach(S̄_F), per state) enable ȳ; pass `None` for a plain MDP.
+    pub fn new(
+        mdp: &'a Mdp,
+        gamma: f64,
+        target: Option<(&[bool], &[bool])>,
+        opts: EvalOptions,
+    ) -> Result<Self, SolverError> {
+        if !(gamma > 0.0 && gamma < 1.0) {
+            return Err(SolverError::Dimension(format!("γ = {gamma} must lie in (0, 1)")));
+        }
+        let n = mdp.n_states();
+        let non_terminal: Vec<bool> = (0..n).map(|s| !mdp.is_terminal(s)).collect();
+        let q_sys = StateSystem::new(mdp, &non_terminal, gamma, &opts.linear)?;
+        let y = match target {
+            None => None,
+            Some((accepting, reach)) => {
+                if accepting.len() != n || reach.len() != n {
+                    return Err(SolverError::Dimension(format!(
+                        "accepting/reach have {}/{} entries for {n} states",
+                        accepting.len(),
+                        reach.len()
+                    )));
+                }
+                let transient: Vec<bool> =
+                    (0..n).map(|s| reach[s] && !accepting[s] && !mdp.is_terminal(s)).collect();
+                let sys = StateSystem::new(mdp, &transient, 1.0, &opts.linear)?;
+                Some(YPart { accepting: accepting.to_vec(), sys, pi: Vec::new() })
+            }
+        };
+        Ok(Self { mdp, gamma, opts, q_sys, y })
+    }
+
+    /// The MDP.
+    pub fn mdp(&self) -> &Mdp {
+        self.mdp
+    }
+
+    /// Statistics of the Q system and of the ȳ system.
+    pub fn stats(&self) -> (SystemStats, Option<SystemStats>) {
+        (self.q_sys.stats().clone(), self.y.as_ref().map(|y| y.sys.stats().clone()))
+    }
+
+    /// Q = r + γ T V, π = softmax(Q) and Φ(V) = Σ_a π Q.
+    fn bellman(&self, r: &[f64], v: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let mdp = self.mdp;
+        let mut q = vec![0.0; mdp.n_rows()];
+        for (row, qr) in q.iter_mut().enumerate() {
+            let (t, p) = mdp.transitions(row);
+            let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum();
+            *qr = r[row] + self.gamma * ev;
+        }
+        let pi = softmax_policy(mdp, &q);
+        let phi = (0..mdp.n_states()).map(|s| mdp.rows(s).map(|a| pi[a] * q[a]).sum()).collect();
+        (q, pi, phi)
+    }
+
+    fn gap(v: &[f64], phi: &[f64]) -> (f64, f64) {
+        let res = v.iter().zip(phi).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let scale = v.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        (res, scale)
+    }
+
+    /// The fixed point of paper Eq. (3) for rewards `r` (one per row), solved in V-form.
+    ///
+    /// Newton's method on G(V) = V − Φ(V), whose Jacobian is I − γP_w with
+    /// w = π(1 + Q − V) (paper notes, "Eq. (3) may have no unique solution"), started
+    /// from a few fixed-point sweeps and globalised by backtracking on ‖G‖∞.
+    pub fn solve_q(&mut self, r: &[f64]) -> Result<QSolution, SolverError> {
+        let mdp = self.mdp;
+        if r.len() != mdp.n_rows() {
+            return Err(SolverError::Dimension(format!(
+                "{} rewards for {} rows",
+                r.len(),
+                mdp.n_rows()
+            )));
+        }
+        let tol = self.opts.q_tol;
+        let mut v = vec![0.0; mdp.n_states()];
+        let (mut q, mut pi, mut phi) = self.bellman(r, &v);
+        let (mut res, mut scale) = Self::gap(&v, &phi);
+        let mut it = 0;
+        let fp_budget = self.opts.max_iters * 100;
+        let mut fp_sweeps = 0;
+        // A plain sweep V ← Φ(V).
+        macro_rules! sweep {
+            () => {{
+                v = std::mem::take(&mut phi);
+                (q, pi, phi) = self.bellman(r, &v);
+                (res, scale) = Self::gap(&v, &phi);
+                it += 1;
+                fp_sweeps += 1;
+            }};
+        }
+        match self.opts.q_method {
+            QMethod::FixedPoint => {
+                while res > tol * scale && res.is_finite() && fp_sweeps < fp_budget {
+                    sweep!();
+                }
+            }
+            QMethod::Newton => {
+                // Warm up until Newton's region is likely reached, then Newton steps; a
+                // rejected step (the Jacobian I − γP_w may be singular or the step may not
+                // decrease ‖Φ(V) − V‖∞ far from the solution) falls back to sweeps.
+                while res > 1e-3 * scale && res.is_finite() && fp_sweeps < self.opts.warmup_sweeps {
+                    sweep!();
+                }
+                let mut newton = 0;
+                while res > tol * scale && res.is_finite() {
+                    if newton >= self.opts.max_iters || fp_sweeps >= fp_budget {
+                        break;
+                    }
+                    newton += 1;
+                    it += 1;
+                    let w = Self::exact_weights(mdp, &q, &pi, &phi);
+                    let n = self.q_sys.n();
+                    let mut delta: Vec<f64> =
+                        (0..n).map(|p| phi[self.q_sys.state(p)] - v[self.q_sys.state(p)]).collect();
+                    let solved = self
+                        .q_sys
+                        .set_weights(mdp, &w)
+                        .and_then(|()| self.q_sys.solve(&mut delta, 1))
+                        .is_ok();
+                    let mut accepted = false;
+                    if solved {
+                        let mut t = 1.0;
+                        for _ in 0..20 {
+                            let mut v_new = v.clone();
+                            for (p, d) in delta.iter().enumerate() {
+                                v_new[self.q_sys.state(p)] += t * d;
+                            }
+                            let (q2, pi2, phi2) = self.bellman(r, &v_new);
+                            let (res2, scale2) = Self::gap(&v_new, &phi2);
+                            if res2.is_finite() && res2 < res * (1.0 - 1e-4 * t) {
+                                (v, q, pi, phi, res, scale) = (v_new, q2, pi2, phi2, res2, scale2);
+                                accepted = true;
+                                break;
+                            }
+                            t *= 0.5;
+                        }
+                    }
+                    if !accepted {
+                        let before = res;
+                        for _ in 0..20 {
+                            sweep!();
+                        }
+                        if !(res < before) && res <= 1e3 * tol * scale {
+                            // Both Newton and sweeps stall at the floating-point floor.
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        if !(res <= tol * scale) {
+            return Err(SolverError::NotConverged {
+                what: format!("the softmax fixed point of Eq. (3) ({:?})", self.opts.q_method),
+                iterations: it,
+                residual: res,
+            });
+        }
+        // Report the consistent triple: V = Σ π Q at the returned Q.
+        Ok(QSolution { q, v: phi, pi, iterations: it, residual: res })
+    }
+
+    /// w(s, a) = π(s,a)·(1 + Q(s,a) − V(s)): the weights of the exact derivative.
+    fn exact_weights(mdp: &Mdp, q: &[f64], pi: &[f64], v: &[f64]) -> Vec<f64> {
+        (0..mdp.n_rows()).map(|r| pi[r] * (1.0 + q[r] - v[mdp.row_state(r)])).collect()
+    }
+
+    /// The per-row weights x of the derivative system in `mode`: π or w.
+    pub fn weights(&self, sol: &QSolution, mode: GradientMode) -> Vec<f64> {
+        match mode {
+            GradientMode::Paper => sol.pi.clone(),
+            GradientMode::Exact => Self::exact_weights(self.mdp, &sol.q, &sol.pi, &sol.v),
+        }
+    }
+
+    /// dQ/dθ for all k features from one factorisation of I − γP_x (x = π for the paper's
+    /// Eq. (7), x = w for the exact derivative):
+    /// (I − γP_x) dV = Σ_a x(s,a) F(s,a), then dQ = F + γ T dV.
+    pub fn dq_dtheta(
+        &mut self,
+        sol: &QSolution,
+        features: &Features,
+        mode: GradientMode,
+    ) -> Result<DQ, SolverError> {
+        let mdp = self.mdp;
+        let k = features.n_features();
+        let x = self.weights(sol, mode);
+        self.q_sys.set_weights(mdp, &x)?;
+        let n = self.q_sys.n();
+        let mut z = vec![0.0; n * k];
+        for p in 0..n {
+            for r in mdp.rows(self.q_sys.state(p)) {
+                let (f, val) = features.row(r);
+                for (&j, &fv) in f.iter().zip(val) {
+                    z[j as usize * n + p] += x[r] * fv;
+                }
+            }
+        }
+        self.q_sys.solve(&mut z, k)?;
+        let ns = mdp.n_states();
+        let mut dv = vec![0.0; ns * k];
+        for j in 0..k {
+            for p in 0..n {
+                dv[j * ns + self.q_sys.state(p)] = z[j * n + p];
+            }
+        }
+        let nr = mdp.n_rows();
+        let mut dq = vec![0.0; nr * k];
+        for row in 0..nr {
+            let (t, pr) = mdp.transitions(row);
+            let (f, val) = features.row(row);
+            for (&jf, &fv) in f.iter().zip(val) {
+                dq[jf as usize * nr + row] += fv;
+            }
+            for j in 0..k {
+                let ev: f64 = t.iter().zip(pr).map(|(&s2, &p)| p * dv[j * ns + s2 as usize]).sum();
+                dq[j * nr + row] += self.gamma * ev;
+            }
+        }
+        Ok(DQ { k, dq, dv })
+    }
+
+    /// dπ/dθ of paper Eq. (8): π(s,a)(dQ(s,a) − Σ_ã π(s,ã) dQ(s,ã)), column-major.
+    pub fn dpi_dtheta(&self, sol: &QSolution, dq: &DQ) -> Vec<f64> {
+        let mdp = self.mdp;
+        let nr = mdp.n_rows();
+        let mut out = vec![0.0; nr * dq.k];
+        for j in 0..dq.k {
+            let d = dq.dq_col(j);
+            for s in 0..mdp.n_states() {
+                let mean: f64 = mdp.rows(s).map(|r| sol.pi[r] * d[r]).sum();
+                for r in mdp.rows(s) {
+                    out[j * nr + r] = sol.pi[r] * (d[r] - mean);
+                }
+            }
+        }
+        out
+    }
+
+    fn y_part(&mut self) -> Result<&mut YPart, SolverError> {
+        self.y.as_mut().ok_or_else(|| {
+            SolverError::Dimension(
+                "ȳ needs the accepting states: build the evaluator with them".into(),
+            )
+        })
+    }
+
+    fn factor_y(&mut self, pi: &[f64]) -> Result<(), SolverError> {
+        let mdp = self.mdp;
+        let y = self.y_part()?;
+        if y.pi.as_slice() != pi {
+            y.sys.set_weights(mdp, pi)?;
+            y.pi = pi.to_vec();
+        }
+        Ok(())
+    }
+
+    /// ȳ of paper Eq. (5) under policy π: 1 on S̄_F, 0 off Reach(S̄_F), and on the
+    /// transient states the solution of (I − P_π) ȳ = b, b(s) = Σ_a π Σ_{s'∈S̄_F} T(s,a,s'),
+    /// solved block by block over the strongly connected components.
+    pub fn y_bar(&mut self, pi: &[f64]) -> Result<YBar, SolverError> {
+        let mdp = self.mdp;
+        self.factor_y(pi)?;
+        let y = self.y_part()?;
+        let n = y.sys.n();
+        let mut b = vec![0.0; n];
+        for (p, bp) in b.iter_mut().enumerate() {
+            for r in mdp.rows(y.sys.state(p)) {
+                let (t, pr) = mdp.transitions(r);
+                let hit: f64 = t
+                    .iter()
+                    .zip(pr)
+                    .filter(|(s2, _)| y.accepting[**s2 as usize])
+                    .map(|(_, p)| p)
+                    .sum();
+                *bp += pi[r] * hit;
+            }
+        }
+        let mut z = b.clone();
+        y.sys.solve(&mut z, 1)?;
+        let residual = y.sys.residual(&z, &b);
+        let mut out: Vec<f64> = y.accepting.iter().map(|&a| if a { 1.0 } else { 0.0 }).collect();
+        for (p, zp) in z.iter().enumerate() {
+            out[y.sys.state(p)] = *zp;
+        }
+        Ok(YBar { y: out, residual })
+    }
+
+    /// c(s,a) = Σ_{s'} T(s,a,s') ȳ(s') − ȳ(s): the factor that multiplies dQ in Eq. (9).
+    fn y_contrast(&self, y: &YBar) -> Vec<f64> {
+        let mdp = self.mdp;
+        (0..mdp.n_rows())
+            .map(|r| {
+                let (t, pr) = mdp.transitions(r);
+                let ty: f64 = t.iter().zip(pr).map(|(&s2, &p)| p * y.y[s2 as usize]).sum();
+                ty - y.y[mdp.row_state(r)]
+            })
+            .collect()
+    }
+
+    /// dȳ/dθ of paper Eq. (9) with the π weight the printed equation drops (paper notes,
+    /// "Eq. (9) drops π"):
+    /// (I − P_π) dȳ = Σ_a π(s,a) (dQ(s,a) − Σ_ã π(s,ã) dQ(s,ã)) Σ_{s'} T(s,a,s') ȳ(s')
+    /// on the transient states, 0 elsewhere; it shares the factorisation of ȳ.
+    /// Returns `n_states × k`, column-major.
+    pub fn dy_dtheta(&mut self, pi: &[f64], y: &YBar, dq: &DQ) -> Result<Vec<f64>, SolverError> {
+        let mdp = self.mdp;
+        let c = self.y_contrast(y);
+        self.factor_y(pi)?;
+        let k = dq.k;
+        let yp = self.y_part()?;
+        let n = yp.sys.n();
+        let mut z = vec![0.0; n * k];
+        for j in 0..k {
+            let d = dq.dq_col(j);
+            for p in 0..n {
+                let rows = mdp.rows(yp.sys.state(p));
+                // Σ_a π c dQ − (Σ_a π c)(Σ_ã π dQ), and Σ_a π c = 0 on transient states
+                // by Eq. (5), so the first term is the whole right-hand side.
+                z[j * n + p] = rows.map(|r| pi[r] * c[r] * d[r]).sum();
+            }
+        }
+        yp.sys.solve(&mut z, k)?;
+        let ns = mdp.n_states();
+        let mut out = vec![0.0; ns * k];
+        for j in 0..k {
+            for p in 0..n {
+                out[j * ns + yp.sys.state(p)] = z[j * n + p];
+            }
+        }
+        Ok(out)
+    }
+
+    /// dJ/dθ of a scalar objective J(Q, ȳ) by the adjoint method: given the explicit
+    /// partial derivatives ∂J/∂Q (per row) and ∂J/∂ȳ (per state, or `None`), two
+    /// transposed solves replace the k forward columns:
+    ///
+    /// ψ = (I − P_π)⁻ᵀ ∂J/∂ȳ on the transient states, α = ∂J/∂Q + ψ(s) π c,
+    /// φ = (I − γP_x)⁻ᵀ γ Tᵀα, and dJ/dθ = Fᵀ(α + x φ(s)).
+    pub fn adjoint_gradient(
+        &mut self,
+        sol: &QSolution,
+        features: &Features,
+        mode: GradientMode,
+        dj_dq: &[f64],
+        dj_dy: Option<(&YBar, &[f64])>,
+    ) -> Result<Vec<f64>, SolverError> {
+        let mdp = self.mdp;
+        let nr = mdp.n_rows();
+        let mut alpha = dj_dq.to_vec();
+        if let Some((y, lambda)) = dj_dy {
+            let c = self.y_contrast(y);
+            self.factor_y(&sol.pi)?;
+            let yp = self.y_part()?;
+            let n = yp.sys.n();
+            let mut psi: Vec<f64> = (0..n).map(|p| lambda[yp.sys.state(p)]).collect();
+            yp.sys.solve_transpose(&mut psi, 1)?;
+            for (p, &ps) in psi.iter().enumerate() {
+                for r in mdp.rows(yp.sys.state(p)) {
+                    alpha[r] += ps * sol.pi[r] * c[r];
+                }
+            }
+        }
+        let x = self.weights(sol, mode);
+        self.q_sys.set_weights(mdp, &x)?;
+        let n = self.q_sys.n();
+        let mut beta = vec![0.0; mdp.n_states()];
+        for (row, &a) in alpha.iter().enumerate() {
+            let (t, pr) = mdp.transitions(row);
+            for (&s2, &p) in t.iter().zip(pr) {
+                beta[s2 as usize] += self.gamma * a * p;
+            }
+        }
+        let mut phi: Vec<f64> = (0..n).map(|p| beta[self.q_sys.state(p)]).collect();
+        self.q_sys.solve_transpose(&mut phi, 1)?;
+        let mut phi_state = vec![0.0; mdp.n_states()];
+        for (p, &v) in phi.iter().enumerate() {
+            phi_state[self.q_sys.state(p)] = v;
+        }
+        let total: Vec<f64> =
+            (0..nr).map(|r| alpha[r] + x[r] * phi_state[mdp.row_state(r)]).collect();
+        Ok(features.transpose_times(&total))
+    }
+}

@@ -1,0 +1,599 @@
+//! The sparse state-to-state systems of the method, (I − α P_x) z = b on a set of active
+//! states, where P_x(s, s') = Σ_a x(s, a) T(s, a, s') for per-row weights x:
+//!
+//! * α = γ, x = π on the non-terminal states: the V-form of Eq. (3) and the paper's
+//!   derivative, Eq. (7) (paper notes, "Solve in V-form");
+//! * α = γ, x = w = π(1 + Q − V): Newton's Jacobian and the exact derivative (paper notes,
+//!   "Eq. (7) is an approximation");
+//! * α = 1, x = π on the transient states Reach(S̄_F) ∖ S̄_F: ȳ (Eq. 5) and dȳ/dθ (Eq. 9).
+//!
+//! The pattern of P_x does not depend on x (the softmax never makes an action probability
+//! exactly 0, and explicit zeros are kept), so everything structural is computed once per
+//! task: the compressed rows over the active states, the map from each MDP transition to
+//! its slot, and the decomposition into strongly connected components. Active states are
+//! renumbered block by block in reverse topological order, so the matrix is block lower
+//! triangular and a solve is a forward sweep over the blocks (a transposed solve is a
+//! backward sweep):
+//!
+//! ```text
+//!   [ A₀₀            ] [z₀]   [b₀]     blocks in solve order (sinks of the
+//!   [ A₁₀ A₁₁        ] [z₁] = [b₁]     condensation first); each diagonal block is
+//!   [ A₂₀ A₂₁ A₂₂    ] [z₂]   [b₂]     scalar, factorised by faer's sparse LU (symbolic
+//!                                      analysis reused), or solved iteratively
+//! ```
+
+use crate::SolverError;
+use crate::iterative::{self, IterStats};
+use faer::linalg::solvers::SolveCore;
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{Conj, MatMut};
+use mdp::Mdp;
+use petgraph::graph::{DiGraph, NodeIndex};
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+
+const NONE: u32 = u32::MAX;
+
+/// How diagonal blocks of a system are solved.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearMethod {
+    /// Direct below [`SolverOptions::direct_max`] unknowns per block, iterative above.
+    #[default]
+    Auto,
+    /// faer sparse LU for every block.
+    Direct,
+    /// Iterative for every block (Gauss–Seidel where it converges, BiCGSTAB otherwise).
+    Iterative,
+}
+
+/// Settings of the linear solves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolverOptions {
+    /// How to solve the diagonal blocks.
+    pub method: LinearMethod,
+    /// Largest block solved directly by [`LinearMethod::Auto`].
+    pub direct_max: usize,
+    /// Relative residual tolerance of iterative solves, ‖b − Az‖∞ ≤ tol·max(‖b‖∞, tiny).
+    pub tol: f64,
+    /// Iteration limit of one iterative block solve.
+    pub max_iters: usize,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self { method: LinearMethod::Auto, direct_max: 20_000, tol: 1e-12, max_iters: 20_000 }
+    }
+}
+
+/// What the solves of one system did, accumulated since it was built.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SystemStats {
+    /// Unknowns of the system.
+    pub n: usize,
+    /// Nonzeros of P over the active states.
+    pub nnz: usize,
+    /// Number of diagonal blocks (strongly connected components).
+    pub n_blocks: usize,
+    /// Size of the largest block.
+    pub largest_block: usize,
+    /// Blocks factorised directly.
+    pub n_direct: usize,
+    /// Blocks solved iteratively.
+    pub n_iterative: usize,
+    /// Numeric factorisations made.
+    pub n_factorizations: usize,
+    /// Iterations of the iterative block solves, summed.
+    pub iterations: usize,
+    /// Largest relative residual of an iterative block solve.
+    pub max_residual: f64,
+}
+
+enum Kind {
+    Scalar,
+    Direct(Box<Direct>),
+    Iterative,
+}
+
+struct Direct {
+    pattern: SymbolicSparseColMat<usize>,
+    /// For each CSR entry of the block's rows whose column is in the block: its CSC slot.
+    csc_slot: Vec<usize>,
+    vals: Vec<f64>,
+    symbolic: Option<SymbolicLu<usize>>,
+    lu: Option<Lu<usize, f64>>,
+}
+
+struct Block {
+    range: Range<usize>,
+    kind: Kind,
+}
+
+/// A block-triangular sparse system (I − α P_x) over the active states of an MDP.
+pub(crate) struct StateSystem {
+    alpha: f64,
+    opts: SolverOptions,
+    /// MDP state of each active index.
+    state_of: Vec<u32>,
+    row_ptr: Vec<usize>,
+    col: Vec<u32>,
+    /// Values of P_x (not of I − αP_x).
+    p: Vec<f64>,
+    diag: Vec<usize>,
+    /// Slot in `p` of each MDP transition, `NONE` when its source or target is inactive.
+    trans_slot: Vec<u32>,
+    blocks: Vec<Block>,
+    /// Whether the current weights are all nonnegative (Gauss–Seidel is then safe for α < 1).
+    nonneg: bool,
+    stats: SystemStats,
+}
+
+impl StateSystem {
+    /// Builds the structure for the states where `active` holds.
+    pub(crate) fn new(
+        mdp: &Mdp,
+        active: &[bool],
+        alpha: f64,
+        opts: &SolverOptions,
+    ) -> Result<Self, SolverError> {
+        let n_states = mdp.n_states();
+        let active_states: Vec<usize> = (0..n_states).filter(|&s| active[s]).collect();
+        let n = active_states.len();
+        let mut tmp_pos = vec![NONE; n_states];
+        for (i, &s) in active_states.iter().enumerate() {
+            tmp_pos[s] = i as u32;
+        }
+        // The active subgraph, for the strongly connected components.
+        let mut g: DiGraph<(), (), u32> = DiGraph::with_capacity(n, mdp.n_transitions());
+        for _ in 0..n {
+            g.add_node(());
+        }
+        let mut mark = vec![NONE; n];
+        for (i, &s) in active_states.iter().enumerate() {
+            for r in mdp.rows(s) {
+                for &t in mdp.transitions(r).0 {
+                    let j = tmp_pos[t as usize];
+                    if j != NONE && j as usize != i && mark[j as usize] != i as u32 {
+                        mark[j as usize] = i as u32;
+                        g.add_edge(NodeIndex::new(i), NodeIndex::new(j as usize), ());
+                    }
+                }
+            }
+        }
+        let mut sccs = petgraph::algo::kosaraju_scc(&g);
+        drop(g);
+        // Renumber block by block; blocks must come sinks first. Check, and reverse if the
+        // components came the other way round.
+        let mut order = Self::block_order(&sccs, n);
+        if !Self::is_lower(mdp, &active_states, &tmp_pos, &order) {
+            sccs.reverse();
+            order = Self::block_order(&sccs, n);
+            if !Self::is_lower(mdp, &active_states, &tmp_pos, &order) {
+                return Err(SolverError::Internal(
+                    "strongly connected components are not in topological order".into(),
+                ));
+            }
+        }
+        let (block_of, ranges) = order;
+        let mut state_of = vec![0u32; n];
+        let mut pos_of = vec![NONE; n_states];
+        let mut next: Vec<usize> = ranges.iter().map(|r| r.start).collect();
+        // Within a block, keep the MDP's own order (good locality on grids).
+        for (i, &s) in active_states.iter().enumerate() {
+            let b = block_of[i];
+            let p = next[b];
+            next[b] += 1;
+            state_of[p] = s as u32;
+            pos_of[s] = p as u32;
+        }
+        // Compressed rows of P over active indices, columns sorted, diagonal explicit.
+        let mut row_ptr = Vec::with_capacity(n + 1);
+        row_ptr.push(0);
+        let mut col: Vec<u32> = Vec::new();
+        let mut diag = Vec::with_capacity(n);
+        let mut trans_slot = vec![NONE; mdp.n_transitions()];
+        let mut slot_of = vec![NONE; n];
+        for p in 0..n {
+            let s = state_of[p] as usize;
+            let start = col.len();
+            let mut cols_here: Vec<u32> = vec![p as u32];
+            for r in mdp.rows(s) {
+                for &t in mdp.transitions(r).0 {
+                    let j = pos_of[t as usize];
+                    if j != NONE && j as usize != p {
+                        cols_here.push(j);
+                    }
+                }
+            }
+            cols_here.sort_unstable();
+            cols_here.dedup();
+            for (k, &j) in cols_here.iter().enumerate() {
+                slot_of[j as usize] = (start + k) as u32;
+            }
+            diag.push(
+                start
+                    + cols_here.binary_search(&(p as u32)).map_err(|_| {
+                        SolverError::Internal("diagonal entry missing from the pattern".into())
+                    })?,
+            );
+            col.extend_from_slice(&cols_here);
+            let row_ptr_mdp = mdp.row_ptr();
+            for r in mdp.rows(s) {
+                for t in row_ptr_mdp[r]..row_ptr_mdp[r + 1] {
+                    let j = pos_of[mdp.cols()[t] as usize];
+                    if j != NONE {
+                        trans_slot[t] = slot_of[j as usize];
+                    }
+                }
+            }
+            row_ptr.push(col.len());
+        }
+        let nnz = col.len();
+        let mut sys = Self {
+            alpha,
+            opts: opts.clone(),
+            state_of,
+            row_ptr,
+            col,
+            p: vec![0.0; nnz],
+            diag,
+            trans_slot,
+            blocks: Vec::new(),
+            nonneg: true,
+            stats: SystemStats { n, nnz, n_blocks: ranges.len(), ..Default::default() },
+        };
+        for range in ranges {
+            let size = range.len();
+            sys.stats.largest_block = sys.stats.largest_block.max(size);
+            let direct = match opts.method {
+                LinearMethod::Direct => true,
+                LinearMethod::Iterative => false,
+                LinearMethod::Auto => size <= opts.direct_max,
+            };
+            let kind = if size == 1 {
+                Kind::Scalar
+            } else if direct {
+                sys.stats.n_direct += 1;
+                Kind::Direct(Box::new(sys.direct_pattern(&range)?))
+            } else {
+                sys.stats.n_iterative += 1;
+                Kind::Iterative
+            };
+            sys.blocks.push(Block { range, kind });
+        }
+        Ok(sys)
+    }
+
+    fn block_order(sccs: &[Vec<NodeIndex<u32>>], n: usize) -> (Vec<usize>, Vec<Range<usize>>) {
+        let mut block_of = vec![0usize; n];
+        let mut ranges = Vec::with_capacity(sccs.len());
+        let mut start = 0;
+        for (b, c) in sccs.iter().enumerate() {
+            for v in c {
+                block_of[v.index()] = b;
+            }
+            ranges.push(start..start + c.len());
+            start += c.len();
+        }
+        (block_of, ranges)
+    }
+
+    fn is_lower(
+        mdp: &Mdp,
+        active_states: &[usize],
+        tmp_pos: &[u32],
+        (block_of, _): &(Vec<usize>, Vec<Range<usize>>),
+    ) -> bool {
+        active_states.iter().enumerate().all(|(i, &s)| {
+            mdp.rows(s).all(|r| {
+                mdp.transitions(r).0.iter().all(|&t| {
+                    let j = tmp_pos[t as usize];
+                    j == NONE || block_of[j as usize] <= block_of[i]
+                })
+            })
+        })
+    }
+
+    fn direct_pattern(&self, range: &Range<usize>) -> Result<Direct, SolverError> {
+        let b0 = range.start;
+        let nb = range.len();
+        let mut count = vec![0usize; nb + 1];
+        for i in range.clone() {
+            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let j = self.col[e] as usize;
+                if j >= b0 {
+                    count[j - b0 + 1] += 1;
+                }
+            }
+        }
+        for c in 0..nb {
+            count[c + 1] += count[c];
+        }
+        let col_ptr = count.clone();
+        let mut fill = count;
+        let total = col_ptr[nb];
+        let mut row_idx = vec![0usize; total];
+        let mut csc_slot = Vec::with_capacity(total);
+        for i in range.clone() {
+            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let j = self.col[e] as usize;
+                if j >= b0 {
+                    let c = j - b0;
+                    row_idx[fill[c]] = i - b0;
+                    csc_slot.push(fill[c]);
+                    fill[c] += 1;
+                }
+            }
+        }
+        // Rows are visited in increasing order, so every column's row indices are sorted.
+        let pattern = SymbolicSparseColMat::new_checked(nb, nb, col_ptr, None, row_idx);
+        Ok(Direct { pattern, csc_slot, vals: vec![0.0; total], symbolic: None, lu: None })
+    }
+
+    /// Number of unknowns.
+    pub(crate) fn n(&self) -> usize {
+        self.state_of.len()
+    }
+
+    /// MDP state at active index `p`.
+    pub(crate) fn state(&self, p: usize) -> usize {
+        self.state_of[p] as usize
+    }
+
+    /// Statistics so far.
+    pub(crate) fn stats(&self) -> &SystemStats {
+        &self.stats
+    }
+
+    /// Sets P_x from per-row weights `x` and factorises the direct blocks.
+    pub(crate) fn set_weights(&mut self, mdp: &Mdp, x: &[f64]) -> Result<(), SolverError> {
+        self.p.iter_mut().for_each(|v| *v = 0.0);
+        self.nonneg = true;
+        let row_ptr = mdp.row_ptr();
+        let probs = mdp.probs();
+        for &s in &self.state_of {
+            for r in mdp.rows(s as usize) {
+                let xr = x[r];
+                if xr < 0.0 {
+                    self.nonneg = false;
+                }
+                for t in row_ptr[r]..row_ptr[r + 1] {
+                    let slot = self.trans_slot[t];
+                    if slot != NONE {
+                        self.p[slot as usize] += xr * probs[t];
+                    }
+                }
+            }
+        }
+        for bi in 0..self.blocks.len() {
+            let range = self.blocks[bi].range.clone();
+            if let Kind::Direct(d) = &mut self.blocks[bi].kind {
+                let b0 = range.start;
+                let mut k = 0;
+                for i in range.clone() {
+                    for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                        let j = self.col[e] as usize;
+                        if j >= b0 {
+                            let a = if j == i { 1.0 } else { 0.0 } - self.alpha * self.p[e];
+                            d.vals[d.csc_slot[k]] = a;
+                            k += 1;
+                        }
+                    }
+                }
+                let mat = SparseColMatRef::new(d.pattern.as_ref(), &d.vals);
+                if d.symbolic.is_none() {
+                    d.symbolic = Some(SymbolicLu::try_new(d.pattern.as_ref()).map_err(|e| {
+                        SolverError::Internal(format!("symbolic LU failed: {e:?}"))
+                    })?);
+                }
+                let symbolic = d.symbolic.clone().expect("symbolic analysis was just made");
+                d.lu = Some(Lu::try_new_with_symbolic(symbolic, mat).map_err(|e| {
+                    SolverError::Singular {
+                        what: format!("block of {} states (LU: {e:?})", range.len()),
+                    }
+                })?);
+                self.stats.n_factorizations += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves (I − αP_x) Z = B in place for `k` columns stored column-major in `z`
+    /// (`z.len() == n·k`).
+    pub(crate) fn solve(&mut self, z: &mut [f64], k: usize) -> Result<(), SolverError> {
+        let n = self.n();
+        for bi in 0..self.blocks.len() {
+            let range = self.blocks[bi].range.clone();
+            let b0 = range.start;
+            // Move the already solved lower blocks to the right-hand side.
+            for c in 0..k {
+                let zc = &mut z[c * n..(c + 1) * n];
+                for i in range.clone() {
+                    let mut acc = 0.0;
+                    for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                        let j = self.col[e] as usize;
+                        if j < b0 {
+                            acc += self.p[e] * zc[j];
+                        }
+                    }
+                    zc[i] += self.alpha * acc;
+                }
+            }
+            self.solve_block(bi, z, k, false)?;
+        }
+        Ok(())
+    }
+
+    /// Solves (I − αP_x)ᵀ Z = B in place (the adjoint system).
+    pub(crate) fn solve_transpose(&mut self, z: &mut [f64], k: usize) -> Result<(), SolverError> {
+        let n = self.n();
+        for bi in (0..self.blocks.len()).rev() {
+            let range = self.blocks[bi].range.clone();
+            let b0 = range.start;
+            self.solve_block(bi, z, k, true)?;
+            // Push this block's solution into the right-hand sides of the lower blocks.
+            for c in 0..k {
+                let zc = &mut z[c * n..(c + 1) * n];
+                for i in range.clone() {
+                    let zi = self.alpha * zc[i];
+                    for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                        let j = self.col[e] as usize;
+                        if j < b0 {
+                            zc[j] += self.p[e] * zi;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn solve_block(
+        &mut self,
+        bi: usize,
+        z: &mut [f64],
+        k: usize,
+        transpose: bool,
+    ) -> Result<(), SolverError> {
+        let n = self.n();
+        let range = self.blocks[bi].range.clone();
+        let nb = range.len();
+        match &self.blocks[bi].kind {
+            Kind::Scalar => {
+                let i = range.start;
+                let a = 1.0 - self.alpha * self.p[self.diag[i]];
+                if a.abs() < 1e-300 || !a.is_finite() {
+                    return Err(SolverError::Singular {
+                        what: format!("state {} (a closed class of one state)", self.state(i)),
+                    });
+                }
+                for c in 0..k {
+                    z[c * n + i] /= a;
+                }
+            }
+            Kind::Direct(d) => {
+                let lu = d.lu.as_ref().ok_or_else(|| {
+                    SolverError::Internal("solve before the weights were set".into())
+                })?;
+                let mut buf = vec![0.0; nb * k];
+                for c in 0..k {
+                    buf[c * nb..(c + 1) * nb]
+                        .copy_from_slice(&z[c * n + range.start..c * n + range.end]);
+                }
+                let rhs = MatMut::from_column_major_slice_mut(&mut buf, nb, k);
+                if transpose {
+                    lu.solve_transpose_in_place_with_conj(Conj::No, rhs);
+                } else {
+                    lu.solve_in_place_with_conj(Conj::No, rhs);
+                }
+                if buf.iter().any(|v| !v.is_finite()) {
+                    return Err(SolverError::Singular {
+                        what: format!("block of {nb} states (the LU solve gave non-finite values)"),
+                    });
+                }
+                for c in 0..k {
+                    z[c * n + range.start..c * n + range.end]
+                        .copy_from_slice(&buf[c * nb..(c + 1) * nb]);
+                }
+            }
+            Kind::Iterative => {
+                let block = iterative::BlockView {
+                    range: range.clone(),
+                    row_ptr: &self.row_ptr,
+                    col: &self.col,
+                    p: &self.p,
+                    diag: &self.diag,
+                    alpha: self.alpha,
+                };
+                let gauss_seidel = self.nonneg && self.alpha < 1.0 && !transpose;
+                for c in 0..k {
+                    let zc = &mut z[c * n..(c + 1) * n];
+                    let rhs: Vec<f64> = zc[range.clone()].to_vec();
+                    let st: IterStats = if gauss_seidel {
+                        iterative::gauss_seidel(&block, &rhs, &mut zc[range.clone()], &self.opts)?
+                    } else {
+                        iterative::bicgstab(
+                            &block,
+                            &rhs,
+                            &mut zc[range.clone()],
+                            transpose,
+                            &self.opts,
+                        )?
+                    };
+                    self.stats.iterations += st.iterations;
+                    self.stats.max_residual = self.stats.max_residual.max(st.residual);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// ‖B − (I − αP_x)Z‖∞ / max(‖B‖∞, 1e-300) for one column: the residual of a solve.
+    pub(crate) fn residual(&self, z: &[f64], b: &[f64]) -> f64 {
+        let mut worst: f64 = 0.0;
+        let mut scale: f64 = 1e-300;
+        for i in 0..self.n() {
+            let mut az = z[i];
+            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                az -= self.alpha * self.p[e] * z[self.col[e] as usize];
+            }
+            worst = worst.max((b[i] - az).abs());
+            scale = scale.max(b[i].abs());
+        }
+        worst / scale
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mdp::{ActionId, MdpBuilder, StateId};
+
+    /// A chain 0 → 1 → 2 → 0 (one block) plus 3 → 0 (a block of its own) and a terminal 4.
+    fn small() -> Mdp {
+        let mut b = MdpBuilder::new(vec!["a".into(), "b".into()]);
+        for i in 0..5 {
+            b.add_state(&format!("s{i}"), &[]);
+        }
+        let s = |i: u32| StateId(i);
+        b.add_row(s(0), ActionId(0), &[(s(1), 0.5), (s(4), 0.5)]);
+        b.add_row(s(0), ActionId(1), &[(s(0), 1.0)]);
+        b.add_row(s(1), ActionId(0), &[(s(2), 1.0)]);
+        b.add_row(s(2), ActionId(0), &[(s(0), 0.3), (s(2), 0.7)]);
+        b.add_row(s(3), ActionId(0), &[(s(0), 0.2), (s(3), 0.8)]);
+        b.set_terminal(s(4));
+        b.set_initial(s(3));
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn block_solves_have_small_residuals_for_signed_weights() {
+        let mdp = small();
+        let active = vec![true, true, true, true, false];
+        let x = vec![1.7, -0.7, 1.0, 1.0, 1.0];
+        for method in [LinearMethod::Direct, LinearMethod::Iterative] {
+            let opts = SolverOptions { method, ..Default::default() };
+            let mut sys = StateSystem::new(&mdp, &active, 0.9, &opts).unwrap();
+            assert_eq!(sys.stats().n_blocks, 2);
+            sys.set_weights(&mdp, &x).unwrap();
+            let b = vec![1.0, -2.0, 0.5, 3.0];
+            let mut z = b.clone();
+            sys.solve(&mut z, 1).unwrap();
+            assert!(sys.residual(&z, &b) < 1e-12, "{method:?}: {}", sys.residual(&z, &b));
+            // Transposed: check bᵀ z_forward = z_tᵀ b' identities via explicit Aᵀ.
+            let mut zt = b.clone();
+            sys.solve_transpose(&mut zt, 1).unwrap();
+            let n = sys.n();
+            let mut atz = zt.clone();
+            for i in 0..n {
+                for e in sys.row_ptr[i]..sys.row_ptr[i + 1] {
+                    atz[sys.col[e] as usize] -= 0.9 * sys.p[e] * zt[i];
+                }
+            }
+            for i in 0..n {
+                assert!((atz[i] - b[i]).abs() < 1e-12, "{method:?} transposed row {i}");
+            }
+        }
+    }
+}

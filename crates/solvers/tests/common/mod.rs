@@ -1,0 +1,133 @@
+//! Shared helpers of the solver tests: random small MDPs, an independent dense solver and
+//! an independent reachability search.
+#![allow(dead_code, missing_docs)]
+
+use mdp::{ActionId, Mdp, MdpBuilder, StateId};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use solvers::Features;
+
+/// A random MDP with `n` states, up to 3 actions a state, sparse rows, some terminal
+/// states, some self-loops; the last `n_acc` states are terminal "accepting" states and
+/// state `n - n_acc - 1` is a closed non-accepting class (it only loops on itself).
+pub fn random_mdp(seed: u64, n: usize, n_acc: usize) -> Mdp {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut b = MdpBuilder::new(vec!["a".into(), "b".into(), "c".into()]);
+    for i in 0..n {
+        b.add_state(&format!("s{i}"), &[]);
+    }
+    let trap = n - n_acc - 1;
+    for i in 0..n {
+        let s = StateId(i as u32);
+        if i >= n - n_acc {
+            b.set_terminal(s);
+            continue;
+        }
+        if i == trap {
+            b.add_row(s, ActionId(0), &[(s, 1.0)]);
+            b.add_row(s, ActionId(1), &[(s, 1.0)]);
+            continue;
+        }
+        let n_act = rng.random_range(1..=3);
+        for a in 0..n_act {
+            let n_t = rng.random_range(1..=3);
+            let mut ts: Vec<(StateId, f64)> = Vec::new();
+            let mut total = 0.0;
+            for _ in 0..n_t {
+                let t = if rng.random_bool(0.3) { i } else { rng.random_range(0..n) };
+                let w = rng.random_range(0.1..1.0);
+                total += w;
+                ts.push((StateId(t as u32), w));
+            }
+            let mut merged: Vec<(StateId, f64)> = Vec::new();
+            for (t, w) in ts {
+                match merged.iter_mut().find(|(u, _)| *u == t) {
+                    Some(e) => e.1 += w / total,
+                    None => merged.push((t, w / total)),
+                }
+            }
+            // Renormalise exactly.
+            let sum: f64 = merged.iter().map(|e| e.1).sum();
+            let last = merged.len() - 1;
+            let partial: f64 = merged[..last].iter().map(|e| e.1 / sum).sum();
+            for e in merged.iter_mut().take(last) {
+                e.1 /= sum;
+            }
+            merged[last].1 = 1.0 - partial;
+            b.add_row(s, ActionId(a), &merged);
+        }
+    }
+    b.set_initial(StateId(0));
+    b.build().expect("a valid random MDP")
+}
+
+/// Accepting = the last `n_acc` states.
+pub fn accepting(mdp: &Mdp, n_acc: usize) -> Vec<bool> {
+    let n = mdp.n_states();
+    (0..n).map(|s| s >= n - n_acc).collect()
+}
+
+/// Reach(target) by a plain fixed-point over the transition lists.
+pub fn reach(mdp: &Mdp, target: &[bool]) -> Vec<bool> {
+    let mut r = target.to_vec();
+    loop {
+        let mut changed = false;
+        for s in 0..mdp.n_states() {
+            if r[s] {
+                continue;
+            }
+            if mdp.rows(s).any(|row| mdp.transitions(row).0.iter().any(|&t| r[t as usize])) {
+                r[s] = true;
+                changed = true;
+            }
+        }
+        if !changed {
+            return r;
+        }
+    }
+}
+
+/// Random features, k columns, about half the entries nonzero.
+pub fn random_features(seed: u64, mdp: &Mdp, k: usize) -> Features {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xfeed);
+    let rows: Vec<Vec<(usize, f64)>> = (0..mdp.n_rows())
+        .map(|_| {
+            let mut row = Vec::new();
+            for j in 0..k {
+                if rng.random_bool(0.6) {
+                    row.push((j, rng.random_range(-1.0..1.0)));
+                }
+            }
+            row
+        })
+        .collect();
+    Features::from_rows((0..k).map(|j| format!("f{j}")).collect(), rows).expect("valid features")
+}
+
+pub fn random_theta(seed: u64, k: usize, scale: f64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xbeef);
+    (0..k).map(|_| rng.random_range(-scale..scale)).collect()
+}
+
+/// Solves A x = b densely by Gaussian elimination with partial pivoting.
+pub fn dense_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs())).unwrap();
+        a.swap(c, p);
+        b.swap(c, p);
+        for i in c + 1..n {
+            let f = a[i][c] / a[c][c];
+            for j in c..n {
+                a[i][j] -= f * a[c][j];
+            }
+            b[i] -= f * b[c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|j| a[i][j] * x[j]).sum();
+        x[i] = (b[i] - s) / a[i][i];
+    }
+    x
+}

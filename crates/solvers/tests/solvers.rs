@@ -1,0 +1,276 @@
+//! Correctness of the solvers against independent computations: Bellman residuals, a
+//! dense solve of Eq. (5), central finite differences of the fixed point and of the
+//! fixed-π system, forward against adjoint gradients, and the non-convergence error.
+
+mod common;
+
+use common::*;
+use mdp::{ActionId, MdpBuilder, StateId};
+use proptest::prelude::*;
+use solvers::{
+    EvalOptions, Evaluator, GradientMode, LinearMethod, QMethod, SolverError, SolverOptions,
+    bellman_residual,
+};
+
+fn opts(method: LinearMethod) -> EvalOptions {
+    EvalOptions { linear: SolverOptions { method, ..Default::default() }, ..Default::default() }
+}
+
+/// A scalar objective of Q and ȳ with fixed random weights, for the gradient checks.
+struct Objective {
+    cq: Vec<f64>,
+    cy: Vec<f64>,
+}
+
+impl Objective {
+    fn new(seed: u64, n_rows: usize, n_states: usize) -> Self {
+        Self { cq: random_theta(seed, n_rows, 1.0), cy: random_theta(seed + 7, n_states, 1.0) }
+    }
+    fn value(&self, ev: &mut Evaluator<'_>, f: &solvers::Features, theta: &[f64]) -> f64 {
+        let sol = ev.solve_q(&f.reward(theta)).expect("Q converges");
+        let y = ev.y_bar(&sol.pi).expect("ȳ solves");
+        let jq: f64 = sol.q.iter().zip(&self.cq).map(|(a, b)| a * b).sum();
+        let jy: f64 = y.y.iter().zip(&self.cy).map(|(a, b)| a * b).sum();
+        jq + jy
+    }
+}
+
+fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    let num = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let den = b.iter().map(|y| y * y).sum::<f64>().sqrt().max(1e-8);
+    num / den
+}
+
+#[test]
+fn q_fixed_point_has_small_bellman_residual_and_direct_equals_iterative() {
+    for seed in 0..40 {
+        let mdp = random_mdp(seed, 12, 2);
+        let f = random_features(seed, &mdp, 3);
+        let theta = random_theta(seed, 3, 3.0);
+        let r = f.reward(&theta);
+        let mut direct = Evaluator::new(&mdp, 0.9, None, opts(LinearMethod::Direct)).unwrap();
+        let mut iter = Evaluator::new(&mdp, 0.9, None, opts(LinearMethod::Iterative)).unwrap();
+        let a = direct.solve_q(&r).unwrap();
+        let b = iter.solve_q(&r).unwrap();
+        assert!(bellman_residual(&mdp, &r, 0.9, &a.q) < 1e-9, "seed {seed}");
+        assert!(bellman_residual(&mdp, &r, 0.9, &b.q) < 1e-9, "seed {seed}");
+        for (x, y) in a.q.iter().zip(&b.q) {
+            assert!((x - y).abs() < 1e-9 * (1.0 + x.abs()), "seed {seed}: {x} vs {y}");
+        }
+    }
+}
+
+#[test]
+fn q_is_stable_for_rewards_in_the_thousands() {
+    let mdp = random_mdp(3, 10, 1);
+    let f = random_features(3, &mdp, 2);
+    let r = f.reward(&[2000.0, -1500.0]);
+    let mut ev = Evaluator::new(&mdp, 0.9, None, EvalOptions::default()).unwrap();
+    let sol = ev.solve_q(&r).unwrap();
+    assert!(sol.pi.iter().all(|p| p.is_finite() && *p >= 0.0));
+    let scale = sol.q.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    assert!(bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-9 * scale);
+}
+
+#[test]
+fn y_bar_matches_a_dense_solve_of_eq_5() {
+    for seed in 0..40 {
+        let n_acc = 2;
+        let mdp = random_mdp(seed, 14, n_acc);
+        let acc = accepting(&mdp, n_acc);
+        let rch = reach(&mdp, &acc);
+        let f = random_features(seed, &mdp, 2);
+        for method in [LinearMethod::Direct, LinearMethod::Iterative] {
+            let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), opts(method)).unwrap();
+            let sol = ev.solve_q(&f.reward(&random_theta(seed, 2, 2.0))).unwrap();
+            let y = ev.y_bar(&sol.pi).unwrap();
+            // Dense: unknowns are the transient states.
+            let tr: Vec<usize> =
+                (0..mdp.n_states()).filter(|&s| rch[s] && !acc[s] && !mdp.is_terminal(s)).collect();
+            let idx = |s: usize| tr.iter().position(|&t| t == s);
+            let mut a = vec![vec![0.0; tr.len()]; tr.len()];
+            let mut b = vec![0.0; tr.len()];
+            for (i, &s) in tr.iter().enumerate() {
+                a[i][i] += 1.0;
+                for row in mdp.rows(s) {
+                    let (t, p) = mdp.transitions(row);
+                    for (&s2, &pr) in t.iter().zip(p) {
+                        let w = sol.pi[row] * pr;
+                        if acc[s2 as usize] {
+                            b[i] += w;
+                        } else if let Some(j) = idx(s2 as usize) {
+                            a[i][j] -= w;
+                        }
+                    }
+                }
+            }
+            let x = dense_solve(a, b);
+            for s in 0..mdp.n_states() {
+                let want = if acc[s] { 1.0 } else { idx(s).map_or(0.0, |i| x[i]) };
+                assert!(
+                    (y.y[s] - want).abs() < 1e-10,
+                    "seed {seed} state {s}: {} vs {want}",
+                    y.y[s]
+                );
+            }
+            // The closed class and the terminal non-accepting states are 0.
+            assert_eq!(y.y[mdp.n_states() - n_acc - 1], 0.0);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// Exact dQ/dθ and dȳ/dθ against central differences of the true fixed point.
+    #[test]
+    fn exact_gradient_matches_central_differences(seed in 0u64..10_000, scale in 0.1f64..1.5) {
+        let n_acc = 2;
+        let mdp = random_mdp(seed, 10, n_acc);
+        let acc = accepting(&mdp, n_acc);
+        let rch = reach(&mdp, &acc);
+        let k = 3;
+        let f = random_features(seed, &mdp, k);
+        let theta = random_theta(seed, k, scale);
+        let obj = Objective::new(seed, mdp.n_rows(), mdp.n_states());
+        // Solve to the floating-point floor so that the differences measure the derivative,
+        // not the stopping rule.
+        let tight = EvalOptions { q_tol: 1e-15, ..Default::default() };
+        let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), tight).unwrap();
+        let sol = ev.solve_q(&f.reward(&theta)).unwrap();
+        // A nearly deterministic policy on a self-loop makes ȳ a ratio of tiny numbers, and
+        // its differences measure rounding, not the derivative: such draws are not a check.
+        prop_assume!(sol.pi.iter().all(|&p| p > 1e-4));
+        let y = ev.y_bar(&sol.pi).unwrap();
+        let dq = ev.dq_dtheta(&sol, &f, GradientMode::Exact).unwrap();
+        let dy = ev.dy_dtheta(&sol.pi, &y, &dq).unwrap();
+        let ns = mdp.n_states();
+        let forward: Vec<f64> = (0..k).map(|j| {
+            let a: f64 = dq.dq_col(j).iter().zip(&obj.cq).map(|(a, b)| a * b).sum();
+            let b: f64 = dy[j * ns..(j + 1) * ns].iter().zip(&obj.cy).map(|(a, b)| a * b).sum();
+            a + b
+        }).collect();
+        let adjoint = ev.adjoint_gradient(&sol, &f, GradientMode::Exact, &obj.cq, Some((&y, &obj.cy))).unwrap();
+        // Central differences with one Richardson step: (4 D(h/2) − D(h)) / 3 is O(h⁴).
+        let h = 1e-4;
+        let mut central = |j: usize, h: f64| {
+            let mut tp = theta.clone();
+            tp[j] += h;
+            let mut tm = theta.clone();
+            tm[j] -= h;
+            (obj.value(&mut ev, &f, &tp) - obj.value(&mut ev, &f, &tm)) / (2.0 * h)
+        };
+        let fd: Vec<f64> = (0..k).map(|j| (4.0 * central(j, h / 2.0) - central(j, h)) / 3.0).collect();
+        prop_assert!(rel_err(&forward, &fd) < 1e-6, "forward {forward:?} fd {fd:?}");
+        prop_assert!(rel_err(&adjoint, &forward) < 1e-9, "adjoint {adjoint:?} forward {forward:?}");
+    }
+
+    /// The paper's Eq. (7) is the exact derivative of the fixed-π linear system.
+    #[test]
+    fn paper_gradient_matches_differences_of_the_fixed_pi_system(seed in 0u64..10_000) {
+        let mdp = random_mdp(seed, 10, 1);
+        let k = 3;
+        let f = random_features(seed, &mdp, k);
+        let theta = random_theta(seed, k, 1.5);
+        let mut ev = Evaluator::new(&mdp, 0.9, None, EvalOptions::default()).unwrap();
+        let sol = ev.solve_q(&f.reward(&theta)).unwrap();
+        let dq = ev.dq_dtheta(&sol, &f, GradientMode::Paper).unwrap();
+        // Q with π frozen at sol.pi: (I − γP_π) V = r_π, solved densely.
+        let q_fixed = |th: &[f64]| -> Vec<f64> {
+            let r = f.reward(th);
+            let n = mdp.n_states();
+            let mut a = vec![vec![0.0; n]; n];
+            let mut b = vec![0.0; n];
+            for s in 0..n {
+                a[s][s] = 1.0;
+                for row in mdp.rows(s) {
+                    b[s] += sol.pi[row] * r[row];
+                    let (t, p) = mdp.transitions(row);
+                    for (&s2, &pr) in t.iter().zip(p) {
+                        a[s][s2 as usize] -= 0.9 * sol.pi[row] * pr;
+                    }
+                }
+            }
+            let v = dense_solve(a, b);
+            (0..mdp.n_rows()).map(|row| {
+                let (t, p) = mdp.transitions(row);
+                r[row] + 0.9 * t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum::<f64>()
+            }).collect()
+        };
+        let h = 1e-5;
+        for j in 0..k {
+            let mut tp = theta.clone();
+            tp[j] += h;
+            let mut tm = theta.clone();
+            tm[j] -= h;
+            let (qp, qm) = (q_fixed(&tp), q_fixed(&tm));
+            let fd: Vec<f64> = qp.iter().zip(&qm).map(|(a, b)| (a - b) / (2.0 * h)).collect();
+            prop_assert!(rel_err(dq.dq_col(j), &fd) < 1e-7);
+        }
+    }
+}
+
+#[test]
+fn forward_and_adjoint_agree_in_paper_mode_too() {
+    for seed in 0..20 {
+        let mdp = random_mdp(seed, 12, 2);
+        let acc = accepting(&mdp, 2);
+        let rch = reach(&mdp, &acc);
+        let f = random_features(seed, &mdp, 4);
+        let obj = Objective::new(seed, mdp.n_rows(), mdp.n_states());
+        let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), EvalOptions::default()).unwrap();
+        let sol = ev.solve_q(&f.reward(&random_theta(seed, 4, 1.0))).unwrap();
+        let y = ev.y_bar(&sol.pi).unwrap();
+        let dq = ev.dq_dtheta(&sol, &f, GradientMode::Paper).unwrap();
+        let dy = ev.dy_dtheta(&sol.pi, &y, &dq).unwrap();
+        let ns = mdp.n_states();
+        let forward: Vec<f64> = (0..4)
+            .map(|j| {
+                dq.dq_col(j).iter().zip(&obj.cq).map(|(a, b)| a * b).sum::<f64>()
+                    + dy[j * ns..(j + 1) * ns].iter().zip(&obj.cy).map(|(a, b)| a * b).sum::<f64>()
+            })
+            .collect();
+        let adjoint = ev
+            .adjoint_gradient(&sol, &f, GradientMode::Paper, &obj.cq, Some((&y, &obj.cy)))
+            .unwrap();
+        assert!(rel_err(&adjoint, &forward) < 1e-9, "seed {seed}");
+    }
+}
+
+/// A three-state MDP (found by a random search) on which plain Boltzmann fixed-point
+/// iteration settles into a period-2 orbit (Asadi & Littman, ICML 2017, show such
+/// oscillations exist): the solver must say so, not return the last iterate. Newton's
+/// method on the V-form finds a true fixed point of the same equations.
+#[test]
+fn oscillating_boltzmann_iteration_reports_non_convergence() {
+    let mut b = MdpBuilder::new(vec!["a0".into(), "a1".into(), "a2".into()]);
+    let s: Vec<StateId> = (0..4).map(|i| b.add_state(&format!("s{i}"), &[])).collect();
+    let rows: [[&[(usize, f64)]; 3]; 3] = [
+        [&[(1, 1.0)], &[(1, 0.587), (2, 0.413)], &[(2, 1.0)]],
+        [&[(0, 1.0)], &[(2, 0.51), (1, 0.49)], &[(1, 1.0)]],
+        [&[(2, 1.0)], &[(3, 0.777), (0, 0.223)], &[(2, 0.467), (0, 0.533)]],
+    ];
+    for (i, acts) in rows.iter().enumerate() {
+        for (a, t) in acts.iter().enumerate() {
+            let t: Vec<(StateId, f64)> = t.iter().map(|&(j, p)| (s[j], p)).collect();
+            b.add_row(s[i], ActionId(a as u32), &t);
+        }
+    }
+    b.set_terminal(s[3]);
+    b.set_initial(s[0]);
+    let mdp = b.build().unwrap();
+    let r = vec![6.37, 0.29, -1.14, 0.96, 0.29, -3.46, -2.06, -8.85, -1.21];
+    let fixed_point =
+        EvalOptions { q_method: QMethod::FixedPoint, max_iters: 50, ..Default::default() };
+    let mut ev = Evaluator::new(&mdp, 0.98, None, fixed_point).unwrap();
+    match ev.solve_q(&r) {
+        Err(SolverError::NotConverged { iterations, residual, .. }) => {
+            assert_eq!(iterations, 5000);
+            assert!(residual > 1.0, "the orbit keeps a residual of about 7, got {residual}");
+        }
+        other => panic!("expected non-convergence, got {other:?}"),
+    }
+    let mut newton = Evaluator::new(&mdp, 0.98, None, EvalOptions::default()).unwrap();
+    let sol = newton.solve_q(&r).expect("Newton converges");
+    assert!(bellman_residual(&mdp, &r, 0.98, &sol.q) < 1e-9);
+}
