@@ -190,9 +190,7 @@ pub fn load_demonstrations(path: &Path, mdp: &Mdp) -> Result<Vec<Trajectory>, Md
 
 /// The demonstrations file text of `demos`: one trajectory per entry, one line per field.
 pub fn demonstrations_to_ron(demos: &[Trajectory], mdp: &Mdp) -> String {
-    let quote = |v: &[String]| {
-        v.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(", ")
-    };
+    let quote = |v: &[String]| v.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(", ");
     let mut out = String::from("[\n");
     for d in demos {
         let rec = d.to_record(mdp);

@@ -61,7 +61,9 @@ pub fn to_drn(product: &Product, policy: &[f64]) -> Result<String, MdpError> {
         is_init[s] = true;
     }
     let mut out = String::with_capacity(64 * n);
-    out.push_str("// Markov chain induced by a policy on the product M x A_phi, exported by ltl-irl\n");
+    out.push_str(
+        "// Markov chain induced by a policy on the product M x A_phi, exported by ltl-irl\n",
+    );
     out.push_str("// states are product states in the product's own order\n");
     out.push_str("@type: DTMC\n@parameters\n\n@reward_models\n\n");
     let _ = write!(out, "@nr_states\n{n}\n@nr_choices\n{n}\n@model\n");
@@ -95,9 +97,7 @@ pub fn to_drn(product: &Product, policy: &[f64]) -> Result<String, MdpError> {
             acc.extend(cols.iter().zip(probs).map(|(&c, &p)| (c, pi * p)));
         }
         if (total - 1.0).abs() > 1e-6 {
-            return Err(MdpError::Policy(format!(
-                "π sums to {total} at product state {s}, not 1"
-            )));
+            return Err(MdpError::Policy(format!("π sums to {total} at product state {s}, not 1")));
         }
         acc.sort_by_key(|&(c, _)| c);
         let mut k = 0;

@@ -96,15 +96,16 @@ impl Expert {
                     leg_blocked[later] = true;
                 }
                 leg_blocked[target] = false;
-                let path = shortest_path(mdp, grid, here, target, &leg_blocked, pref)
-                    .ok_or_else(|| {
+                let path = shortest_path(mdp, grid, here, target, &leg_blocked, pref).ok_or_else(
+                    || {
                         MdpError::Generator(format!(
                             "variant {}: no path from {} to {}",
                             k + 1,
                             mdp.state_name(here),
                             mdp.state_name(target)
                         ))
-                    })?;
+                    },
+                )?;
                 for (a, s) in path {
                     actions.push(a);
                     states.push(StateId(s as u32));
@@ -177,7 +178,8 @@ fn shortest_path(
         let step = pref.iter().find_map(|&a| {
             let row = mdp.row_of(s, ActionId(a))?;
             let t = mdp.deterministic_target(row)?;
-            (!blocked[t] && dist[t] != usize::MAX && dist[t] + 1 == dist[s]).then_some((ActionId(a), t))
+            (!blocked[t] && dist[t] != usize::MAX && dist[t] + 1 == dist[s])
+                .then_some((ActionId(a), t))
         })?;
         path.push(step);
         s = step.1;

@@ -90,10 +90,9 @@ impl MdpFile {
             }
         }
         let state = |name: &str, field: &str| {
-            index
-                .get(name)
-                .copied()
-                .ok_or_else(|| invalid(field, format!("unknown state `{name}`; declare it in `states`")))
+            index.get(name).copied().ok_or_else(|| {
+                invalid(field, format!("unknown state `{name}`; declare it in `states`"))
+            })
         };
         for name in &self.initial {
             b.set_initial(state(name, "initial")?);

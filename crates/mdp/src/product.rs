@@ -378,7 +378,11 @@ impl Product {
             if self.mdp.is_terminal(i) {
                 return Err(err(
                     t,
-                    format!("action {} at terminal state {}; end the trajectory there", action_name(a), base_name(s)),
+                    format!(
+                        "action {} at terminal state {}; end the trajectory there",
+                        action_name(a),
+                        base_name(s)
+                    ),
                 ));
             }
             let Some(r) = self.mdp.row_of(i, a) else {

@@ -246,13 +246,14 @@ pub struct LoadedTask {
 /// 1-based line of the first occurrence of `field:` in `text`, if any.
 fn field_line(text: &str, field: &str) -> Option<usize> {
     let key = field.rsplit('.').next().unwrap_or(field);
-    text.lines().position(|l| {
-        let l = l.trim_start();
-        l.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with(':'))
-            || l.contains(&format!("{key}:"))
-            || l.contains(&format!("{key} :"))
-    })
-    .map(|i| i + 1)
+    text.lines()
+        .position(|l| {
+            let l = l.trim_start();
+            l.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with(':'))
+                || l.contains(&format!("{key}:"))
+                || l.contains(&format!("{key} :"))
+        })
+        .map(|i| i + 1)
 }
 
 impl Task {
@@ -360,7 +361,9 @@ impl Task {
                         None => {
                             return Err(invalid(
                                 "initial",
-                                format!("`{init}` is not propositional; use only &, |, ! and labels"),
+                                format!(
+                                    "`{init}` is not propositional; use only &, |, ! and labels"
+                                ),
                             ));
                         }
                     }

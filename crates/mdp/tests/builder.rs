@@ -48,7 +48,10 @@ fn negative_probability_names_state_action_and_target() {
 
 #[test]
 fn nan_probability_is_an_error() {
-    check(|b, s0, s1| b.add_row(s0, ActionId(1), &[(s1, f64::NAN)]), "state s0, action stay: probability NaN");
+    check(
+        |b, s0, s1| b.add_row(s0, ActionId(1), &[(s1, f64::NAN)]),
+        "state s0, action stay: probability NaN",
+    );
 }
 
 #[test]
@@ -83,8 +86,13 @@ fn unknown_label_with_declared_aps() {
     b.set_terminal(s1);
     b.add_row(s0, ActionId(0), &[(s1, 1.0)]);
     let e = b.build().expect_err("unknown label");
-    assert!(matches!(&e, MdpError::UnknownLabel { state, label, .. } if state == "s1" && label == "b"));
-    assert_eq!(e.to_string(), "state s1: unknown label `b`; declare it among the atomic propositions (a)");
+    assert!(
+        matches!(&e, MdpError::UnknownLabel { state, label, .. } if state == "s1" && label == "b")
+    );
+    assert_eq!(
+        e.to_string(),
+        "state s1: unknown label `b`; declare it among the atomic propositions (a)"
+    );
 }
 
 #[test]

@@ -24,7 +24,10 @@ fn grid_moves_stay_put_off_the_grid_and_slip_merges_targets() {
 #[test]
 fn grid_map_errors_name_line_and_column() {
     let e = Grid::parse("..\n.X\n", paper_legend(), vec![], 0.0).expect_err("X");
-    assert_eq!(e.to_string(), "grid map, line 2, column 2: character `X` is not in the legend; add it");
+    assert_eq!(
+        e.to_string(),
+        "grid map, line 2, column 2: character `X` is not in the legend; add it"
+    );
     let e = Grid::parse("...\n..\n", paper_legend(), vec![], 0.0).expect_err("ragged");
     assert!(e.to_string().starts_with("grid map, line 2, column 1: row has 2 cells"));
 }
@@ -64,7 +67,8 @@ const INLINE: &str = r#"(
 fn task_with_inline_grid_resolves() {
     let task = Task::parse(INLINE, Path::new("small.ron")).expect("parse");
     assert_eq!(task.learning.mu, 0.01, "defaults fill the rest");
-    let loaded = task.resolve(Path::new("small.ron"), Path::new("."), INLINE, true).expect("resolve");
+    let loaded =
+        task.resolve(Path::new("small.ron"), Path::new("."), INLINE, true).expect("resolve");
     assert_eq!(loaded.initial.len(), 7);
     assert!(loaded.demonstrations.is_empty());
 }
@@ -83,7 +87,9 @@ fn task_errors_name_file_line_and_field() {
     assert!(e.to_string().starts_with("t.ron:5:") && e.to_string().contains("fromula"), "{e}");
     let bad = INLINE.replace("!r & !y", "!r & F y");
     let task = Task::parse(&bad, Path::new("t.ron")).expect("parses");
-    let e = task.resolve(Path::new("t.ron"), Path::new("."), &bad, true).expect_err("not propositional");
+    let e = task
+        .resolve(Path::new("t.ron"), Path::new("."), &bad, true)
+        .expect_err("not propositional");
     assert!(e.to_string().starts_with("t.ron:4: field `initial`"), "{e}");
     let bad = INLINE.replace("(!y U g2))\"", "(!y U ))\"");
     let task = Task::parse(&bad, Path::new("t.ron")).expect("parses");
@@ -93,7 +99,8 @@ fn task_errors_name_file_line_and_field() {
 
 #[test]
 fn generator_is_deterministic_per_seed_and_satisfiable() {
-    let make = |seed| GridTaskGen { n: 12, seed, obstacle_fraction: 0.25 }.generate().expect("task");
+    let make =
+        |seed| GridTaskGen { n: 12, seed, obstacle_fraction: 0.25 }.generate().expect("task");
     let a = make(7);
     let b = make(7);
     let c = make(8);

@@ -48,7 +48,8 @@ fn traj(name: &str, states: &[u32], actions: &[u32]) -> Trajectory {
 fn product_of_chain_with_eventually_b_by_hand() {
     let p = Product::with_dfa(&chain(&[0]), eventually_b()).expect("product");
     // 0 = (s0,q0); 1 = (s1,q1) accepting; 2 = (s2,q0); 3 = (s3,q0) base-terminal.
-    let origin: Vec<(u32, u32)> = (0..p.n_states()).map(|i| (p.origin(i).0.0, p.origin(i).1.0)).collect();
+    let origin: Vec<(u32, u32)> =
+        (0..p.n_states()).map(|i| (p.origin(i).0.0, p.origin(i).1.0)).collect();
     assert_eq!(origin, [(0, 0), (1, 1), (2, 0), (3, 0)]);
     let m = p.mdp();
     assert_eq!((m.n_rows(), m.n_transitions()), (3, 4));
@@ -78,7 +79,8 @@ fn built_dfa_gives_the_same_product_as_the_hand_written_one() {
 fn first_label_is_read_and_numbering_follows_initial_order() {
     // Initial order s2, s0; s1 is initial too and its first label b is read at once.
     let p = Product::with_dfa(&chain(&[2, 0, 1]), eventually_b()).expect("product");
-    let origin: Vec<(u32, u32)> = (0..p.n_states()).map(|i| (p.origin(i).0.0, p.origin(i).1.0)).collect();
+    let origin: Vec<(u32, u32)> =
+        (0..p.n_states()).map(|i| (p.origin(i).0.0, p.origin(i).1.0)).collect();
     // Initial: (s2,q0)=0, (s0,q0)=1, (s1,q1)=2; then BFS: from 0: (s2,q0) old, (s3,q0)=3.
     assert_eq!(origin, [(2, 0), (0, 0), (1, 1), (3, 0)]);
     assert_eq!(p.mdp().initial().collect::<Vec<_>>(), [0, 1, 2]);
@@ -102,7 +104,11 @@ fn trap_is_not_terminal() {
 #[test]
 fn lift_follows_the_dfa_and_cuts_at_acceptance() {
     let p = Product::with_dfa(&chain(&[0]), eventually_b()).expect("product");
-    let demos = [traj("t1", &[0, 2, 2, 3], &[0, 0, 1]), traj("t2", &[0, 1, 0, 2], &[0, 0, 0]), traj("t3", &[0, 2], &[0, 1])];
+    let demos = [
+        traj("t1", &[0, 2, 2, 3], &[0, 0, 1]),
+        traj("t2", &[0, 1, 0, 2], &[0, 0, 0]),
+        traj("t3", &[0, 2], &[0, 1]),
+    ];
     let h = p.lift(&demos).expect("lift");
     // t1: (s0,q0) go (s2,q0) go (s2,q0) stay (s3,q0): rows 0, 1, 2.
     assert_eq!(h[0], ProductTrajectory { states: vec![0, 2, 2, 3], rows: vec![0, 1, 2] });
@@ -118,8 +124,14 @@ fn bad_demonstrations_name_trajectory_and_step() {
     let p = Product::with_dfa(&base, eventually_b()).expect("product");
     let cases = [
         (traj("zero", &[0, 2, 0], &[0, 0]), "trajectory zero, step 1: T(s2, go, s0) = 0"),
-        (traj("off", &[0, 1], &[1]), "trajectory off, step 0: action stay is not enabled at state s0"),
-        (traj("term", &[0, 2, 3, 3], &[0, 1, 0]), "trajectory term, step 2: action go at terminal state s3"),
+        (
+            traj("off", &[0, 1], &[1]),
+            "trajectory off, step 0: action stay is not enabled at state s0",
+        ),
+        (
+            traj("term", &[0, 2, 3, 3], &[0, 1, 0]),
+            "trajectory term, step 2: action go at terminal state s3",
+        ),
         (traj("len", &[0], &[0, 0]), "trajectory len, step 1: 1 states and 2 actions"),
     ];
     for (d, expect) in cases {
@@ -130,12 +142,15 @@ fn bad_demonstrations_name_trajectory_and_step() {
     }
 }
 
+/// A DRN state as read back: its labels and its (target, probability) row.
+type DrnState = (Vec<String>, Vec<(usize, f64)>);
+
 /// A small reader of the DRN subset we write: (labels, row) per state.
-fn read_drn(text: &str) -> Vec<(Vec<String>, Vec<(usize, f64)>)> {
+fn read_drn(text: &str) -> Vec<DrnState> {
     let mut lines = text.lines().filter(|l| !l.starts_with("//"));
     assert_eq!(lines.next(), Some("@type: DTMC"));
     let mut n_states = None;
-    let mut states: Vec<(Vec<String>, Vec<(usize, f64)>)> = Vec::new();
+    let mut states: Vec<DrnState> = Vec::new();
     let mut in_model = false;
     while let Some(line) = lines.next() {
         if !in_model {
@@ -177,13 +192,17 @@ fn drn_of_uniform_policy_parses_back() {
     let labels: Vec<Vec<String>> = states.iter().map(|s| s.0.clone()).collect();
     assert_eq!(labels, [vec!["init".to_string()], vec!["accept".into()], vec![], vec![]]);
     let rows: Vec<Vec<(usize, f64)>> = states.into_iter().map(|s| s.1).collect();
-    assert_eq!(rows, [vec![(1, 0.5), (2, 0.5)], vec![(1, 1.0)], vec![(2, 0.5), (3, 0.5)], vec![(3, 1.0)]]);
+    assert_eq!(
+        rows,
+        [vec![(1, 0.5), (2, 0.5)], vec![(1, 1.0)], vec![(2, 0.5), (3, 0.5)], vec![(3, 1.0)]]
+    );
     assert!(mdp::drn::to_drn(&p, &[1.0]).is_err());
 }
 
 #[test]
 fn drn_of_paper_task_has_one_distribution_per_state() {
-    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper/task.ron");
+    let path =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper/task.ron");
     let task = mdp::Task::load(path).expect("task");
     let p = task.product(&ltl::BuildOptions::default()).expect("product");
     let text = mdp::drn::to_drn(&p, &mdp::drn::uniform_policy(&p)).expect("drn");
