@@ -126,3 +126,24 @@ fn generator_rejects_bad_parameters() {
     assert!(GridTaskGen { n: 1, seed: 0, obstacle_fraction: 0.1 }.generate().is_err());
     assert!(GridTaskGen { n: 5, seed: 0, obstacle_fraction: 1.0 }.generate().is_err());
 }
+
+#[test]
+fn task_over_a_general_mdp_file_loads_with_its_settings() {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/small/chain-task.ron");
+    let task = Task::load(&path).expect("chain task");
+    assert!(task.grid.is_none());
+    assert_eq!((task.mdp.n_states(), task.mdp.n_rows()), (4, 4));
+    assert_eq!(task.initial, [mdp::StateId(0)]);
+    assert_eq!(task.settings.g, mdp::Aggregate::SoftMin { tau: 0.1 });
+    assert_eq!(task.settings.optimizer, mdp::OptimizerSetting::Gd { step: 0.5 });
+    assert_eq!(task.settings.init, mdp::InitTheta::Random { seed: 3 });
+    assert_eq!(task.settings.max_iters, 500);
+    let p = task.product(&ltl::BuildOptions::default()).expect("product");
+    // (s0,q0), (s1,acc), (s2,q0), (s3,q0).
+    assert_eq!(p.n_states(), 4);
+    let h = p.lift(&task.demonstrations).expect("lift");
+    assert_eq!(h[0].states, [0, 1]);
+    assert_eq!(h[1].states, [0, 2, 2, 3]);
+    assert_eq!(h[1].rows.len(), 3);
+}
