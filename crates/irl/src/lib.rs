@@ -1,3 +1,55 @@
-//! Inverse reinforcement learning with side information: features (Table 1 and the
-//! automatic ones), the objectives J_mle (Eq. 4) and J_side (Eq. 6), optimisers, and the
-//! paper's three cases.
+//! Inverse reinforcement learning with side information (paper Secs. 3–5): reward
+//! features (Table 1 and the automatic ones), the objectives J_mle (Eq. 4) and J_side
+//! (Eq. 6) with exact or paper-mode gradients, optimisers (gradient descent as in the
+//! paper, L-BFGS), and the paper's three cases.
+//!
+//! Architecture invariants: no I/O and no printing (progress is reported through a
+//! callback); numerics live in `solvers`, structure in `mdp`; every result carries the
+//! names of its features next to their weights.
+
+pub mod cases;
+pub mod features;
+pub mod objective;
+pub mod optim;
+
+pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction};
+pub use objective::{Aggregate, Evaluation, GradientAssembly, Problem};
+pub use optim::{OptimResult, Optimizer, StopReason, StopRule, TraceEntry, minimize};
+pub use solvers::GradientMode;
+
+/// Errors of the `irl` crate; each names the setting, feature or input to fix.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum IrlError {
+    /// A feature name that is unknown or does not fit the model.
+    #[error("feature '{name}': {message}")]
+    Feature {
+        /// The name as written.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A learning setting out of range.
+    #[error("setting {field}: {message}")]
+    Setting {
+        /// The field, e.g. `learning.mu`.
+        field: String,
+        /// What is wrong and the fix.
+        message: String,
+    },
+    /// A θ that does not fit.
+    #[error("θ: {0}")]
+    Theta(String),
+    /// The demonstrations do not fit the model.
+    #[error("demonstrations: {0}")]
+    Demonstrations(String),
+    /// A model or task error.
+    #[error(transparent)]
+    Mdp(#[from] mdp::MdpError),
+    /// A solver failure.
+    #[error(transparent)]
+    SolverTyped(#[from] solvers::SolverError),
+    /// A solver-side inconsistency described in words.
+    #[error("solver: {0}")]
+    Solver(String),
+}

@@ -1,0 +1,489 @@
+//! The paper's three cases (Sec. 5) and the evaluation of learned policies against a
+//! specification.
+//!
+//! * Case 1: MLIRL in M with Case 1's features; the learned policy ignores the DFA state
+//!   and is lifted to the product to be judged (π̄(s̄, a) = π(s, a)).
+//! * Case 2: MLIRL (J_mle) in the product M × A_φ with Table 1's features.
+//! * Case 3: J_side in the product, μ = 0.01 and g = sum by default.
+//!
+//! A policy learned on one product can be judged by another specification (Figure 4
+//! learns without φ_safe and is judged by the full φ_cs): the product is itself a labelled
+//! MDP, so it is multiplied with the second DFA and the policy lifted through the rows.
+
+use crate::IrlError;
+use crate::features::{self, CASE1, FeatureContext, TABLE1};
+use crate::objective::{Aggregate, Evaluation, GradientAssembly, Problem};
+use crate::optim::{self, Optimizer, StopReason, StopRule, TraceEntry};
+use mdp::{LoadedTask, Mdp, Product};
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use solvers::{EvalOptions, Evaluator, Features, GradientMode, softmax_policy};
+use std::collections::BTreeSet;
+use std::time::Instant;
+
+/// One of the paper's cases.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Case {
+    /// MLIRL in M.
+    One,
+    /// MLIRL in the product.
+    Two,
+    /// J_side in the product.
+    Three,
+}
+
+impl Case {
+    /// From 1, 2 or 3.
+    pub fn from_number(n: u8) -> Result<Self, IrlError> {
+        match n {
+            1 => Ok(Case::One),
+            2 => Ok(Case::Two),
+            3 => Ok(Case::Three),
+            _ => Err(IrlError::Setting {
+                field: "case".into(),
+                message: format!(
+                    "{n} is not a case: use 1 (MLIRL in M), 2 (MLIRL in the product) or 3 (J_side)"
+                ),
+            }),
+        }
+    }
+
+    /// 1, 2 or 3.
+    pub fn number(self) -> u8 {
+        match self {
+            Case::One => 1,
+            Case::Two => 2,
+            Case::Three => 3,
+        }
+    }
+}
+
+/// The satisfaction probability of φ from every initial state (paper Fig. 3).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Satisfaction {
+    /// (base state name, ȳ) for every initial state, in the task's order.
+    pub per_initial: Vec<(String, f64)>,
+    /// Minimum over S_I.
+    pub min: f64,
+    /// Mean over S_I.
+    pub mean: f64,
+    /// The initial state of the minimum.
+    pub argmin: String,
+}
+
+/// Everything a fit produced.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct FitResult {
+    /// 1, 2 or 3.
+    pub case: u8,
+    /// `paper` or `exact`.
+    pub gradient: GradientMode,
+    /// The optimiser.
+    pub optimizer: Optimizer,
+    /// Feature names, in the order of θ.
+    pub features: Vec<String>,
+    /// The learned θ.
+    pub theta: Vec<f64>,
+    /// J_mle at θ (Eq. 4).
+    pub j_mle: f64,
+    /// The objective minimised at θ (J_side for Case 3).
+    pub j: f64,
+    /// μ.
+    pub mu: f64,
+    /// ‖∇J‖₂ at θ (of the gradient the optimiser used).
+    pub grad_norm: f64,
+    /// Iterations.
+    pub iterations: usize,
+    /// Objective evaluations.
+    pub evaluations: usize,
+    /// Why the optimiser stopped.
+    pub reason: StopReason,
+    /// The formula learned with (the product's), if any.
+    pub learn_formula: Option<String>,
+    /// The formula judged by.
+    pub eval_formula: String,
+    /// ȳ from every initial state under the learned policy.
+    pub satisfaction: Satisfaction,
+    /// Seconds for the learning.
+    pub seconds: f64,
+    /// Every iteration.
+    pub trace: Vec<TraceEntry>,
+}
+
+/// Settings of a fit.
+#[derive(Clone, Debug)]
+pub struct FitOptions {
+    /// Gradient mode.
+    pub gradient: GradientMode,
+    /// Optimiser.
+    pub optimizer: Optimizer,
+    /// μ (ignored for Cases 1 and 2, which are μ = 0).
+    pub mu: f64,
+    /// g.
+    pub g: Aggregate,
+    /// λ.
+    pub lambda: f64,
+    /// Starting θ (None: zeros).
+    pub theta0: Option<Vec<f64>>,
+    /// Seed for a random θ₀ (uniform in [−1, 1]) when `theta0` is None.
+    pub seed: Option<u64>,
+    /// Stopping rules.
+    pub stop: StopRule,
+    /// Solver settings.
+    pub eval: EvalOptions,
+    /// Forward or adjoint gradients.
+    pub assembly: GradientAssembly,
+}
+
+impl FitOptions {
+    /// The task's learning settings, checked; errors name the field.
+    pub fn from_settings(s: &mdp::LearningSettings) -> Result<Self, IrlError> {
+        s.validate().map_err(|(field, message)| IrlError::Setting { field, message })?;
+        Ok(Self {
+            gradient: match s.gradient {
+                mdp::GradientSetting::Exact => GradientMode::Exact,
+                mdp::GradientSetting::Paper => GradientMode::Paper,
+            },
+            optimizer: match s.optimizer {
+                mdp::OptimizerSetting::Lbfgs => Optimizer::Lbfgs,
+                mdp::OptimizerSetting::Gd { step } => Optimizer::Gd { step },
+                mdp::OptimizerSetting::GdBacktracking => Optimizer::GdBacktracking,
+            },
+            mu: s.mu,
+            g: match s.g {
+                mdp::Aggregate::Sum => Aggregate::Sum,
+                mdp::Aggregate::Mean => Aggregate::Mean,
+                mdp::Aggregate::SoftMin { tau } => Aggregate::SoftMin { tau },
+            },
+            lambda: s.lambda,
+            theta0: None,
+            seed: match s.init {
+                mdp::InitTheta::Zeros => None,
+                mdp::InitTheta::Random { seed } => Some(seed),
+            },
+            stop: StopRule { grad_tol: s.grad_tol, rel_tol: s.rel_tol, max_iters: s.max_iters },
+            eval: EvalOptions::default(),
+            assembly: GradientAssembly::Auto,
+        })
+    }
+
+    /// Checks μ (the command line may override the task's).
+    pub fn check(&self) -> Result<(), IrlError> {
+        if !(self.mu >= 0.0 && self.mu.is_finite()) {
+            return Err(IrlError::Setting {
+                field: "mu".into(),
+                message: format!("μ = {} must be a finite number ≥ 0", self.mu),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// How the judging product relates to the learning MDP.
+enum EvalKind {
+    /// Judged on the learning product itself.
+    Same,
+    /// The judging product was built on the learning MDP (Case 1: on M; Figure 4: on the
+    /// learning product).
+    Lifted(Product),
+}
+
+/// A task prepared for one case: the learning MDP, its features and demonstration
+/// counts, and the product that judges the learned policy.
+pub struct Learner<'t> {
+    task: &'t LoadedTask,
+    case: Case,
+    learn_product: Option<Product>,
+    learn_formula: Option<String>,
+    eval: EvalKind,
+    eval_formula: String,
+    features: Features,
+    counts: Vec<f64>,
+}
+
+impl<'t> Learner<'t> {
+    /// Prepares `task` for `case`. `features`: names (None: the task's list, or the case's
+    /// default); `learn_formula` overrides the task's formula for learning (Cases 2/3) and
+    /// `eval_formula` the one that judges (default: the task's).
+    pub fn new(
+        task: &'t LoadedTask,
+        case: Case,
+        features: Option<&[String]>,
+        learn_formula: Option<&str>,
+        eval_formula: Option<&str>,
+    ) -> Result<Self, IrlError> {
+        let opts = ltl::BuildOptions::default();
+        let eval_formula = eval_formula.unwrap_or(&task.formula).to_string();
+        let names: Vec<String> = match features {
+            Some(f) if !f.is_empty() => f.to_vec(),
+            _ if !task.settings.features.is_empty() => task.settings.features.clone(),
+            _ => match case {
+                Case::One => CASE1.iter().map(|s| s.to_string()).collect(),
+                _ => TABLE1.iter().map(|s| s.to_string()).collect(),
+            },
+        };
+        if task.demonstrations.is_empty() {
+            return Err(IrlError::Demonstrations(format!(
+                "the task {} has no demonstrations: learning needs at least one",
+                task.path.display()
+            )));
+        }
+        match case {
+            Case::One => {
+                let mdp = &task.mdp;
+                let mut counts = vec![0.0; mdp.n_rows()];
+                for (l, tau) in task.demonstrations.iter().enumerate() {
+                    for (t, (&s, &a)) in tau.states.iter().zip(&tau.actions).enumerate() {
+                        let r = mdp.row_of(s.idx(), a).ok_or_else(|| {
+                            IrlError::Demonstrations(format!(
+                                "trajectory {} ('{}') step {t}: action {} is not enabled at {}",
+                                l + 1,
+                                tau.name,
+                                mdp.action_names().get(a.idx()).map_or("?", |s| s.as_str()),
+                                mdp.state_name(s.idx())
+                            ))
+                        })?;
+                        counts[r] += 1.0;
+                    }
+                }
+                let demonstrated: BTreeSet<usize> =
+                    (0..mdp.n_rows()).filter(|&r| counts[r] > 0.0).collect();
+                let ctx = FeatureContext { mdp, product: None, demonstrated: &demonstrated };
+                let features = features::build(&names, &ctx)?;
+                let eval = Product::build(mdp, &eval_formula, &opts)?;
+                Ok(Self {
+                    task,
+                    case,
+                    learn_product: None,
+                    learn_formula: None,
+                    eval: EvalKind::Lifted(eval),
+                    eval_formula,
+                    features,
+                    counts,
+                })
+            }
+            Case::Two | Case::Three => {
+                let lf = learn_formula.unwrap_or(&task.formula);
+                let product = Product::build(&task.mdp, lf, &opts)?;
+                let lifted = product.lift(&task.demonstrations)?;
+                let mut counts = vec![0.0; product.mdp().n_rows()];
+                for tau in &lifted {
+                    for (_, r) in tau.pairs() {
+                        counts[r] += 1.0;
+                    }
+                }
+                let demonstrated: BTreeSet<usize> =
+                    (0..counts.len()).filter(|&r| counts[r] > 0.0).collect();
+                let ctx = FeatureContext {
+                    mdp: product.mdp(),
+                    product: Some(&product),
+                    demonstrated: &demonstrated,
+                };
+                let features = features::build(&names, &ctx)?;
+                let eval = if lf == eval_formula {
+                    EvalKind::Same
+                } else {
+                    EvalKind::Lifted(Product::build(product.mdp(), &eval_formula, &opts)?)
+                };
+                Ok(Self {
+                    task,
+                    case,
+                    learn_product: Some(product),
+                    learn_formula: Some(lf.to_string()),
+                    eval,
+                    eval_formula,
+                    features,
+                    counts,
+                })
+            }
+        }
+    }
+
+    /// The MDP learning happens in (M for Case 1, the product otherwise).
+    pub fn learning_mdp(&self) -> &Mdp {
+        match &self.learn_product {
+            Some(p) => p.mdp(),
+            None => &self.task.mdp,
+        }
+    }
+
+    /// The learning product (Cases 2 and 3).
+    pub fn learning_product(&self) -> Option<&Product> {
+        self.learn_product.as_ref()
+    }
+
+    /// The product that judges the learned policy.
+    pub fn eval_product(&self) -> &Product {
+        match (&self.eval, &self.learn_product) {
+            (EvalKind::Lifted(p), _) => p,
+            (EvalKind::Same, Some(p)) => p,
+            (EvalKind::Same, None) => unreachable!("Case 1 always judges on a lifted product"),
+        }
+    }
+
+    /// The features F of the learning MDP.
+    pub fn features(&self) -> &Features {
+        &self.features
+    }
+
+    /// Demonstration count of each row of the learning MDP.
+    pub fn counts(&self) -> &[f64] {
+        &self.counts
+    }
+
+    /// The case.
+    pub fn case(&self) -> Case {
+        self.case
+    }
+
+    /// The objective of this case at the given options.
+    pub fn problem(&self, opts: &FitOptions) -> Result<Problem<'_>, IrlError> {
+        opts.check()?;
+        let mdp = self.learning_mdp();
+        let target = self.learn_product.as_ref().map(|p| (p.accepting(), p.reach()));
+        let mut problem = Problem::new(
+            mdp,
+            target,
+            self.features.clone(),
+            self.counts.clone(),
+            self.task.settings.gamma,
+            opts.eval.clone(),
+        )?;
+        problem.mu = if self.case == Case::Three { opts.mu } else { 0.0 };
+        problem.g = opts.g;
+        problem.lambda = opts.lambda;
+        problem.mode = opts.gradient;
+        problem.assembly = opts.assembly;
+        Ok(problem)
+    }
+
+    /// The softmax policy π_θ on the learning MDP's rows.
+    pub fn policy(&self, theta: &[f64], eval: &EvalOptions) -> Result<Vec<f64>, IrlError> {
+        if theta.len() != self.features.n_features() {
+            return Err(IrlError::Theta(format!(
+                "{} values for the {} features {}",
+                theta.len(),
+                self.features.n_features(),
+                self.features.names().join(", ")
+            )));
+        }
+        let mdp = self.learning_mdp();
+        let mut ev = Evaluator::new(mdp, self.task.settings.gamma, None, eval.clone())?;
+        let q = ev.solve_q(&self.features.reward(theta))?;
+        Ok(softmax_policy(mdp, &q.q))
+    }
+
+    /// A policy on the learning MDP's rows, lifted to the judging product's rows.
+    pub fn lift_policy(&self, pi: &[f64]) -> Vec<f64> {
+        match &self.eval {
+            EvalKind::Same => pi.to_vec(),
+            EvalKind::Lifted(p) => (0..p.mdp().n_rows()).map(|r| pi[p.row_base(r)]).collect(),
+        }
+    }
+
+    /// The base MDP state of a state of the judging product.
+    pub fn base_state(&self, i: usize) -> usize {
+        let s = self.eval_product().origin(i).0.idx();
+        match (&self.eval, &self.learn_product) {
+            (EvalKind::Lifted(_), Some(lp)) => lp.origin(s).0.idx(),
+            _ => s,
+        }
+    }
+
+    /// ȳ over the judging product's states under a policy on the learning MDP's rows,
+    /// and the satisfaction summary over the initial states.
+    pub fn satisfaction(
+        &self,
+        pi: &[f64],
+        eval: &EvalOptions,
+    ) -> Result<(Vec<f64>, Satisfaction), IrlError> {
+        let ep = self.eval_product();
+        let pi_eval = self.lift_policy(pi);
+        let mut ev = Evaluator::new(
+            ep.mdp(),
+            self.task.settings.gamma,
+            Some((ep.accepting(), ep.reach())),
+            eval.clone(),
+        )?;
+        let y = ev.y_bar(&pi_eval)?;
+        let per_initial: Vec<(String, f64)> = ep
+            .mdp()
+            .initial()
+            .map(|i| (self.task.mdp.state_name(self.base_state(i)).to_string(), y.y[i]))
+            .collect();
+        let n = per_initial.len().max(1) as f64;
+        let (argmin, min) =
+            per_initial.iter().fold((String::new(), f64::INFINITY), |(a, m), (s, v)| {
+                if *v < m { (s.clone(), *v) } else { (a, m) }
+            });
+        let mean = per_initial.iter().map(|p| p.1).sum::<f64>() / n;
+        Ok((y.y, Satisfaction { per_initial, min, mean, argmin }))
+    }
+
+    /// θ₀ from the options: given, seeded random in [−1, 1]^k, or zeros.
+    pub fn theta0(&self, opts: &FitOptions) -> Result<Vec<f64>, IrlError> {
+        let k = self.features.n_features();
+        if let Some(t) = &opts.theta0 {
+            if t.len() != k {
+                return Err(IrlError::Theta(format!(
+                    "θ₀ has {} entries for {k} features",
+                    t.len()
+                )));
+            }
+            return Ok(t.clone());
+        }
+        Ok(match opts.seed {
+            Some(seed) => {
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+                (0..k).map(|_| rng.random_range(-1.0..1.0)).collect()
+            }
+            None => vec![0.0; k],
+        })
+    }
+
+    /// Learns θ and judges the learned policy. `on_iter` sees every trace entry.
+    pub fn fit(
+        &self,
+        opts: &FitOptions,
+        on_iter: &mut dyn FnMut(&TraceEntry),
+    ) -> Result<FitResult, IrlError> {
+        let start = Instant::now();
+        let mut problem = self.problem(opts)?;
+        let theta0 = self.theta0(opts)?;
+        let mut objective = |theta: &[f64]| -> Result<Evaluation, IrlError> {
+            problem.evaluate(theta, false, true)
+        };
+        let result = optim::minimize(&mut objective, &theta0, opts.optimizer, &opts.stop, on_iter)?;
+        let seconds = start.elapsed().as_secs_f64();
+        let last = &result.last;
+        let q = last
+            .q
+            .as_ref()
+            .ok_or_else(|| IrlError::Solver("the final evaluation kept no Q".into()))?;
+        let pi = softmax_policy(self.learning_mdp(), &q.q);
+        let (_, satisfaction) = self.satisfaction(&pi, &opts.eval)?;
+        let grad_norm = last
+            .gradient
+            .as_ref()
+            .map_or(f64::NAN, |g| g.iter().map(|x| x * x).sum::<f64>().sqrt());
+        Ok(FitResult {
+            case: self.case.number(),
+            gradient: opts.gradient,
+            optimizer: opts.optimizer,
+            features: self.features.names().to_vec(),
+            theta: last.theta.clone(),
+            j_mle: last.j_mle,
+            j: last.j,
+            mu: if self.case == Case::Three { opts.mu } else { 0.0 },
+            grad_norm,
+            iterations: result.trace.len().saturating_sub(1),
+            evaluations: result.trace.last().map_or(0, |t| t.evaluations),
+            reason: result.reason,
+            learn_formula: self.learn_formula.clone(),
+            eval_formula: self.eval_formula.clone(),
+            satisfaction,
+            seconds,
+            trace: result.trace,
+        })
+    }
+}

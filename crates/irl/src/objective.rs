@@ -1,0 +1,270 @@
+//! The objectives J_mle (paper Eq. 4) and J_side (Eq. 6) with their gradients.
+//!
+//! J_mle(θ) = −Σ_{(s̄,a) ∈ h(D)} log π_θ(s̄, a), every demonstrated pair counted (paper
+//! notes, "Eq. (4) indexes t from 1"); J_side(θ) = J_mle(θ) − μ·g(ȳ) + λ‖θ‖², with g the
+//! sum (the paper's experiment), the mean, or a smooth minimum of ȳ over the initial
+//! states (paper notes, "g maps to [0,1] in the text, but the experiment uses a sum").
+//!
+//! Gradients: ∂J_mle/∂Q(s̄,a) = −n(s̄,a) + n(s̄)·π(s̄,a) with n the demonstration counts,
+//! then either k forward columns of dQ/dθ and dȳ/dθ (Eqs. 7–9) or the adjoint method
+//! (two transposed solves, cost independent of k), chosen by k.
+
+use crate::IrlError;
+use serde::{Deserialize, Serialize};
+use solvers::{
+    EvalOptions, Evaluator, Features, GradientMode, QSolution, YBar, log_softmax_policy,
+};
+use std::time::Instant;
+
+/// The aggregate g(ȳ) over the initial states S̄_I.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Aggregate {
+    /// Σ_{s̄ ∈ S̄_I} ȳ(s̄) (the paper's experiment).
+    Sum,
+    /// The mean over S̄_I.
+    Mean,
+    /// −τ·log Σ exp(−ȳ/τ), a smooth minimum.
+    SoftMin {
+        /// Temperature τ > 0.
+        tau: f64,
+    },
+}
+
+impl Aggregate {
+    /// g(ȳ) and ∂g/∂ȳ(s̄) for the initial states' values.
+    pub fn eval(&self, y_init: &[f64]) -> (f64, Vec<f64>) {
+        let n = y_init.len().max(1) as f64;
+        match *self {
+            Aggregate::Sum => (y_init.iter().sum(), vec![1.0; y_init.len()]),
+            Aggregate::Mean => (y_init.iter().sum::<f64>() / n, vec![1.0 / n; y_init.len()]),
+            Aggregate::SoftMin { tau } => {
+                let m = y_init.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+                let e: Vec<f64> = y_init.iter().map(|y| (-(y - m) / tau).exp()).collect();
+                let z: f64 = e.iter().sum();
+                (m - tau * z.ln(), e.iter().map(|x| x / z).collect())
+            }
+        }
+    }
+}
+
+/// How the gradient is assembled.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum GradientAssembly {
+    /// Adjoint for k ≥ 2 (two transposed solves), forward for k = 1.
+    #[default]
+    Auto,
+    /// k forward columns of dQ/dθ and dȳ/dθ.
+    Forward,
+    /// The adjoint method.
+    Adjoint,
+}
+
+/// One learning problem: an MDP (plain or product), features, demonstrated rows, and the
+/// side objective's data.
+pub struct Problem<'a> {
+    /// Features F.
+    pub features: Features,
+    /// Demonstration count of each row.
+    pub counts: Vec<f64>,
+    /// γ.
+    pub gamma: f64,
+    /// μ ≥ 0 (0: J_mle alone).
+    pub mu: f64,
+    /// g.
+    pub g: Aggregate,
+    /// λ ≥ 0.
+    pub lambda: f64,
+    /// `paper` or `exact`.
+    pub mode: GradientMode,
+    /// Forward or adjoint.
+    pub assembly: GradientAssembly,
+    /// The initial states S̄_I of g.
+    pub initial: Vec<usize>,
+    evaluator: Evaluator<'a>,
+}
+
+/// Everything one evaluation of the objective produced.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// θ.
+    pub theta: Vec<f64>,
+    /// J_mle (Eq. 4).
+    pub j_mle: f64,
+    /// g(ȳ) (NaN when ȳ was not computed).
+    pub g: f64,
+    /// J_side = J_mle − μ g + λ‖θ‖² (Eq. 6); equals J_mle + λ‖θ‖² when μ = 0.
+    pub j: f64,
+    /// dJ/dθ (paper-mode: the Eq. 7–9 approximation), when asked for.
+    pub gradient: Option<Vec<f64>>,
+    /// The Q fixed point.
+    #[serde(skip)]
+    pub q: Option<QSolution>,
+    /// ȳ, when computed.
+    #[serde(skip)]
+    pub y: Option<YBar>,
+    /// Newton iterations of the Q solve.
+    pub q_iterations: usize,
+    /// Seconds spent.
+    pub seconds: f64,
+}
+
+impl<'a> Problem<'a> {
+    /// A problem on `mdp` with ȳ targets `target = (S̄_F, Reach(S̄_F))` when the side
+    /// objective or the satisfaction probability is wanted.
+    pub fn new(
+        mdp: &'a mdp::Mdp,
+        target: Option<(&[bool], &[bool])>,
+        features: Features,
+        counts: Vec<f64>,
+        gamma: f64,
+        opts: EvalOptions,
+    ) -> Result<Self, IrlError> {
+        if features.n_rows() != mdp.n_rows() || counts.len() != mdp.n_rows() {
+            return Err(IrlError::Solver(format!(
+                "features have {} rows and counts {} for an MDP of {} rows",
+                features.n_rows(),
+                counts.len(),
+                mdp.n_rows()
+            )));
+        }
+        let evaluator = Evaluator::new(mdp, gamma, target, opts)?;
+        Ok(Self {
+            features,
+            counts,
+            gamma,
+            mu: 0.0,
+            g: Aggregate::Sum,
+            lambda: 0.0,
+            mode: GradientMode::Exact,
+            assembly: GradientAssembly::Auto,
+            initial: mdp.initial().collect(),
+            evaluator,
+        })
+    }
+
+    /// The evaluator (for statistics and ȳ of other policies).
+    pub fn evaluator(&mut self) -> &mut Evaluator<'a> {
+        &mut self.evaluator
+    }
+
+    /// Number of features k.
+    pub fn k(&self) -> usize {
+        self.features.n_features()
+    }
+
+    /// J_mle of a solved Q.
+    fn j_mle(&self, q: &QSolution) -> f64 {
+        let logpi = log_softmax_policy(self.evaluator.mdp(), &q.q);
+        -self.counts.iter().zip(&logpi).filter(|(c, _)| **c != 0.0).map(|(c, l)| c * l).sum::<f64>()
+    }
+
+    /// ∂J_mle/∂Q(s̄, a) = −n(s̄,a) + n(s̄) π(s̄,a).
+    fn dj_dq(&self, q: &QSolution) -> Vec<f64> {
+        let mdp = self.evaluator.mdp();
+        let mut out = vec![0.0; mdp.n_rows()];
+        for s in 0..mdp.n_states() {
+            let n_s: f64 = mdp.rows(s).map(|r| self.counts[r]).sum();
+            if n_s == 0.0 {
+                continue;
+            }
+            for r in mdp.rows(s) {
+                out[r] = -self.counts[r] + n_s * q.pi[r];
+            }
+        }
+        out
+    }
+
+    /// Evaluates J at θ; `with_y` computes ȳ even when μ = 0; `with_gradient` the gradient.
+    pub fn evaluate(
+        &mut self,
+        theta: &[f64],
+        with_y: bool,
+        with_gradient: bool,
+    ) -> Result<Evaluation, IrlError> {
+        let start = Instant::now();
+        let k = self.k();
+        if theta.len() != k {
+            return Err(IrlError::Theta(format!("θ has {} entries for {k} features", theta.len())));
+        }
+        if theta.iter().any(|t| !t.is_finite()) {
+            return Err(IrlError::Theta(format!("θ = {theta:?} is not finite")));
+        }
+        let r = self.features.reward(theta);
+        let q = self.evaluator.solve_q(&r)?;
+        let j_mle = self.j_mle(&q);
+        let side = self.mu > 0.0;
+        let y = if side || with_y { Some(self.evaluator.y_bar(&q.pi)?) } else { None };
+        let (g, dg) = match &y {
+            Some(y) => {
+                let yi: Vec<f64> = self.initial.iter().map(|&s| y.y[s]).collect();
+                let (g, dg) = self.g.eval(&yi);
+                (g, Some(dg))
+            }
+            None => (f64::NAN, None),
+        };
+        let reg: f64 = self.lambda * theta.iter().map(|t| t * t).sum::<f64>();
+        let j = j_mle + reg - if side { self.mu * g } else { 0.0 };
+        let gradient = if with_gradient {
+            let dj_dq = self.dj_dq(&q);
+            // ∂J/∂ȳ = −μ ∂g/∂ȳ on the initial states.
+            let lambda_y = match (&dg, side) {
+                (Some(dg), true) => {
+                    let mut l = vec![0.0; self.evaluator.mdp().n_states()];
+                    for (&s, d) in self.initial.iter().zip(dg) {
+                        l[s] -= self.mu * d;
+                    }
+                    Some(l)
+                }
+                _ => None,
+            };
+            let adjoint = match self.assembly {
+                GradientAssembly::Adjoint => true,
+                GradientAssembly::Forward => false,
+                GradientAssembly::Auto => k >= 2,
+            };
+            let mut grad = if adjoint {
+                let yl = match (&y, &lambda_y) {
+                    (Some(y), Some(l)) => Some((y, l.as_slice())),
+                    _ => None,
+                };
+                self.evaluator.adjoint_gradient(&q, &self.features, self.mode, &dj_dq, yl)?
+            } else {
+                let dq = self.evaluator.dq_dtheta(&q, &self.features, self.mode)?;
+                let nr = dj_dq.len();
+                let mut grad: Vec<f64> = (0..k)
+                    .map(|j| {
+                        dq.dq[j * nr..(j + 1) * nr].iter().zip(&dj_dq).map(|(a, b)| a * b).sum()
+                    })
+                    .collect();
+                if let (Some(y), Some(l)) = (&y, &lambda_y) {
+                    let dy = self.evaluator.dy_dtheta(&q.pi, y, &dq)?;
+                    let ns = l.len();
+                    for (j, gj) in grad.iter_mut().enumerate() {
+                        *gj +=
+                            dy[j * ns..(j + 1) * ns].iter().zip(l).map(|(a, b)| a * b).sum::<f64>();
+                    }
+                }
+                grad
+            };
+            for (gj, t) in grad.iter_mut().zip(theta) {
+                *gj += 2.0 * self.lambda * t;
+            }
+            Some(grad)
+        } else {
+            None
+        };
+        Ok(Evaluation {
+            theta: theta.to_vec(),
+            j_mle,
+            g,
+            j,
+            gradient,
+            q_iterations: q.iterations,
+            q: Some(q),
+            y,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+}

@@ -1,0 +1,376 @@
+//! Optimisers of J(θ): gradient descent as in the paper (fixed step, and a backtracking
+//! variant) and L-BFGS with a line search that satisfies the strong Wolfe conditions.
+//!
+//! With the `paper` gradient (Eqs. 7–9), which is not the gradient of J, the Wolfe line
+//! search may fail: L-BFGS then resets its memory and takes a backtracking gradient step,
+//! and says so in the trace.
+//!
+//! ## Reference
+//! J. Nocedal and S. J. Wright, *Numerical Optimization*, 2nd ed., Springer 2006:
+//! Algorithm 7.4 (L-BFGS two-loop recursion), Algorithms 3.5–3.6 (strong Wolfe line search).
+
+use crate::IrlError;
+use crate::objective::Evaluation;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::time::Instant;
+
+/// Which optimiser.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Optimizer {
+    /// L-BFGS with memory 10 and a strong Wolfe line search.
+    Lbfgs,
+    /// θ ← θ − step·∇J (the paper's gradient descent).
+    Gd {
+        /// The fixed step.
+        step: f64,
+    },
+    /// Gradient descent with Armijo backtracking.
+    GdBacktracking,
+}
+
+/// Stopping rules.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StopRule {
+    /// Stop when ‖∇J‖₂ ≤ grad_tol.
+    pub grad_tol: f64,
+    /// Stop when |ΔJ| ≤ rel_tol · max(1, |J|).
+    pub rel_tol: f64,
+    /// Iteration limit.
+    pub max_iters: usize,
+}
+
+/// Why the optimiser stopped.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StopReason {
+    /// The gradient norm fell below the tolerance.
+    GradientNorm,
+    /// The relative change of J fell below the tolerance.
+    RelativeChange,
+    /// The iteration limit was reached.
+    IterationLimit,
+    /// No step along the search direction or the negative gradient decreased J.
+    NoDescent,
+}
+
+/// One iteration of the optimiser.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TraceEntry {
+    /// Iteration (0 = the starting point).
+    pub iter: usize,
+    /// J_mle.
+    pub j_mle: f64,
+    /// J_side (the objective minimised).
+    pub j: f64,
+    /// g(ȳ) (NaN when not computed).
+    pub g: f64,
+    /// ‖∇J‖₂.
+    pub grad_norm: f64,
+    /// θ.
+    pub theta: Vec<f64>,
+    /// Step length taken to get here.
+    pub step: f64,
+    /// Seconds since the start.
+    pub seconds: f64,
+    /// Objective evaluations so far.
+    pub evaluations: usize,
+    /// What happened (line-search fallback and the like).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}
+
+/// The optimiser's result.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct OptimResult {
+    /// The final evaluation (at the returned θ).
+    pub last: Evaluation,
+    /// Why it stopped.
+    pub reason: StopReason,
+    /// Every iteration.
+    pub trace: Vec<TraceEntry>,
+}
+
+fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn axpy(x: &[f64], a: f64, d: &[f64]) -> Vec<f64> {
+    x.iter().zip(d).map(|(xi, di)| xi + a * di).collect()
+}
+
+/// The objective as the optimiser sees it: value and gradient at θ.
+pub trait Objective {
+    /// Evaluates J and ∇J at θ.
+    fn eval(&mut self, theta: &[f64]) -> Result<Evaluation, IrlError>;
+}
+
+impl<F: FnMut(&[f64]) -> Result<Evaluation, IrlError>> Objective for F {
+    fn eval(&mut self, theta: &[f64]) -> Result<Evaluation, IrlError> {
+        self(theta)
+    }
+}
+
+struct Run<'o, O: Objective> {
+    obj: &'o mut O,
+    evals: usize,
+    start: Instant,
+    /// Called after each iteration (progress bars).
+    on_iter: &'o mut dyn FnMut(&TraceEntry),
+    trace: Vec<TraceEntry>,
+}
+
+impl<O: Objective> Run<'_, O> {
+    /// Evaluates; a failed solve (e.g. a θ so large that Eq. 3 has no unique fixed point)
+    /// is an infinitely bad point for the line search, not an abort.
+    fn try_eval(&mut self, theta: &[f64]) -> Result<Option<Evaluation>, IrlError> {
+        self.evals += 1;
+        match self.obj.eval(theta) {
+            Ok(e)
+                if e.j.is_finite()
+                    && e.gradient.as_ref().is_some_and(|g| g.iter().all(|x| x.is_finite())) =>
+            {
+                Ok(Some(e))
+            }
+            Ok(_) => Ok(None),
+            Err(IrlError::Solver(_)) | Err(IrlError::SolverTyped(_)) => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+
+    fn record(&mut self, iter: usize, e: &Evaluation, step: f64, note: Option<String>) {
+        let entry = TraceEntry {
+            iter,
+            j_mle: e.j_mle,
+            j: e.j,
+            g: e.g,
+            grad_norm: norm(e.gradient.as_deref().unwrap_or(&[])),
+            theta: e.theta.clone(),
+            step,
+            seconds: self.start.elapsed().as_secs_f64(),
+            evaluations: self.evals,
+            note,
+        };
+        (self.on_iter)(&entry);
+        self.trace.push(entry);
+    }
+
+    /// Armijo backtracking along `d` from `x` (value `f`, slope `slope` < 0).
+    fn backtrack(
+        &mut self,
+        x: &[f64],
+        f: f64,
+        d: &[f64],
+        slope: f64,
+        mut step: f64,
+    ) -> Result<Option<(Evaluation, f64)>, IrlError> {
+        for _ in 0..40 {
+            let xn = axpy(x, step, d);
+            if let Some(e) = self.try_eval(&xn)? {
+                if e.j <= f + 1e-4 * step * slope {
+                    return Ok(Some((e, step)));
+                }
+            }
+            step *= 0.5;
+        }
+        Ok(None)
+    }
+
+    /// Strong Wolfe line search (Nocedal & Wright Alg. 3.5 with the zoom of Alg. 3.6).
+    fn wolfe(
+        &mut self,
+        x: &[f64],
+        e0: &Evaluation,
+        d: &[f64],
+        step0: f64,
+    ) -> Result<Option<(Evaluation, f64)>, IrlError> {
+        let (c1, c2) = (1e-4, 0.9);
+        let f0 = e0.j;
+        let g0 = e0.gradient.as_deref().unwrap_or(&[]);
+        let dphi0 = dot(g0, d);
+        if dphi0 >= 0.0 {
+            return Ok(None);
+        }
+        let phi = |e: &Evaluation| e.j;
+        let dphi = |e: &Evaluation| dot(e.gradient.as_deref().unwrap_or(&[]), d);
+        let mut a_prev = 0.0;
+        let mut e_prev: Option<Evaluation> = None;
+        let mut a = step0;
+        let mut zoom: Option<(f64, Option<Evaluation>, f64)> = None;
+        for i in 0..30 {
+            let Some(e) = self.try_eval(&axpy(x, a, d))? else {
+                // Failed solve: treat as too far.
+                zoom = Some((a_prev, e_prev.clone(), a));
+                break;
+            };
+            let f_prev = e_prev.as_ref().map_or(f0, phi);
+            if phi(&e) > f0 + c1 * a * dphi0 || (i > 0 && phi(&e) >= f_prev) {
+                zoom = Some((a_prev, e_prev.clone(), a));
+                break;
+            }
+            let de = dphi(&e);
+            if de.abs() <= -c2 * dphi0 {
+                return Ok(Some((e, a)));
+            }
+            if de >= 0.0 {
+                zoom = Some((a, Some(e), a_prev));
+                break;
+            }
+            a_prev = a;
+            e_prev = Some(e);
+            a *= 2.0;
+        }
+        let Some((mut lo, mut e_lo, mut hi)) = zoom else {
+            return Ok(e_prev.map(|e| (e, a_prev)));
+        };
+        for _ in 0..40 {
+            let a = 0.5 * (lo + hi);
+            let f_lo = e_lo.as_ref().map_or(f0, phi);
+            let Some(e) = self.try_eval(&axpy(x, a, d))? else {
+                hi = a;
+                continue;
+            };
+            if phi(&e) > f0 + c1 * a * dphi0 || phi(&e) >= f_lo {
+                hi = a;
+            } else {
+                let de = dphi(&e);
+                if de.abs() <= -c2 * dphi0 {
+                    return Ok(Some((e, a)));
+                }
+                if de * (hi - lo) >= 0.0 {
+                    hi = lo;
+                }
+                lo = a;
+                e_lo = Some(e);
+            }
+            if (hi - lo).abs() < 1e-14 * lo.abs().max(1e-14) {
+                break;
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// Minimises the objective from θ₀. `on_iter` sees every trace entry as it is made.
+pub fn minimize(
+    obj: &mut impl Objective,
+    theta0: &[f64],
+    optimizer: Optimizer,
+    stop: &StopRule,
+    on_iter: &mut dyn FnMut(&TraceEntry),
+) -> Result<OptimResult, IrlError> {
+    let mut run = Run { obj, evals: 0, start: Instant::now(), on_iter, trace: Vec::new() };
+    let mut cur = run.try_eval(theta0)?.ok_or_else(|| {
+        IrlError::Theta(format!("the objective cannot be evaluated at the starting θ {theta0:?}"))
+    })?;
+    run.record(0, &cur, 0.0, None);
+    let mut memory: VecDeque<(Vec<f64>, Vec<f64>)> = VecDeque::new();
+    let mut gd_step = match optimizer {
+        Optimizer::Gd { step } => step,
+        _ => 1.0,
+    };
+    let mut reason = StopReason::IterationLimit;
+    for iter in 1..=stop.max_iters {
+        let g = cur.gradient.clone().unwrap_or_default();
+        if norm(&g) <= stop.grad_tol {
+            reason = StopReason::GradientNorm;
+            break;
+        }
+        let x = cur.theta.clone();
+        let mut note = None;
+        let next = match optimizer {
+            Optimizer::Gd { step } => {
+                let xn = axpy(&x, -step, &g);
+                match run.try_eval(&xn)? {
+                    Some(e) => Some((e, step)),
+                    None => {
+                        return Err(IrlError::Theta(format!(
+                            "gradient descent with step {step} left the region where Eq. (3) \
+                             can be solved at θ = {xn:?}: use a smaller step"
+                        )));
+                    }
+                }
+            }
+            Optimizer::GdBacktracking => {
+                let d: Vec<f64> = g.iter().map(|v| -v).collect();
+                let r = run.backtrack(&x, cur.j, &d, -dot(&g, &g), gd_step * 2.0)?;
+                if let Some((_, s)) = &r {
+                    gd_step = *s;
+                }
+                r.map(|(e, s)| (e, s * norm(&g)))
+            }
+            Optimizer::Lbfgs => {
+                // Two-loop recursion: d = −H∇J.
+                let mut q = g.clone();
+                let mut alphas = Vec::with_capacity(memory.len());
+                for (s, y) in memory.iter().rev() {
+                    let a = dot(s, &q) / dot(y, s);
+                    q = axpy(&q, -a, y);
+                    alphas.push(a);
+                }
+                let gamma = memory
+                    .back()
+                    .map_or(1.0 / norm(&g).max(1e-300), |(s, y)| dot(s, y) / dot(y, y));
+                let mut r: Vec<f64> = q.iter().map(|v| v * gamma).collect();
+                for ((s, y), a) in memory.iter().zip(alphas.iter().rev()) {
+                    let b = dot(y, &r) / dot(y, s);
+                    r = axpy(&r, a - b, s);
+                }
+                let d: Vec<f64> = r.iter().map(|v| -v).collect();
+                match run.wolfe(&x, &cur, &d, 1.0)? {
+                    Some((e, a)) => Some((e, a * norm(&d))),
+                    None => {
+                        memory.clear();
+                        note = Some(
+                            "the Wolfe line search failed (with the paper gradient the search \
+                             direction need not be a descent direction of J): took a \
+                             backtracking gradient step and reset the L-BFGS memory"
+                                .to_string(),
+                        );
+                        let dg: Vec<f64> = g.iter().map(|v| -v).collect();
+                        let step0 = 1.0 / norm(&g).max(1e-300);
+                        run.backtrack(&x, cur.j, &dg, -dot(&g, &g), step0)?
+                            .map(|(e, s)| (e, s * norm(&g)))
+                    }
+                }
+            }
+        };
+        let Some((e, step)) = next else {
+            reason = StopReason::NoDescent;
+            break;
+        };
+        let f_old = cur.j;
+        if optimizer == Optimizer::Lbfgs {
+            let s: Vec<f64> = e.theta.iter().zip(&x).map(|(a, b)| a - b).collect();
+            let gn = e.gradient.clone().unwrap_or_default();
+            let y: Vec<f64> = gn.iter().zip(&g).map(|(a, b)| a - b).collect();
+            if dot(&s, &y) > 1e-12 * norm(&s) * norm(&y) {
+                memory.push_back((s, y));
+                if memory.len() > 10 {
+                    memory.pop_front();
+                }
+            }
+        }
+        cur = e;
+        run.record(iter, &cur, step, note);
+        if (f_old - cur.j).abs() <= stop.rel_tol * f_old.abs().max(1.0) {
+            reason = if norm(cur.gradient.as_deref().unwrap_or(&[])) <= stop.grad_tol {
+                StopReason::GradientNorm
+            } else {
+                StopReason::RelativeChange
+            };
+            break;
+        }
+    }
+    if reason == StopReason::IterationLimit
+        && norm(cur.gradient.as_deref().unwrap_or(&[])) <= stop.grad_tol
+    {
+        reason = StopReason::GradientNorm;
+    }
+    Ok(OptimResult { last: cur, reason, trace: run.trace })
+}
