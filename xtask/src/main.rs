@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
+mod bench_solvers;
 mod gen_demos;
 
 /// Project chores for ltl-irl.
@@ -19,12 +20,16 @@ enum Command {
     /// Generate the paper task's demonstrations (fixtures/paper/demos.ron) with the
     /// documented expert.
     GenDemos(gen_demos::Args),
+    /// Time the solvers on generated grid tasks and print (or write) the table of
+    /// docs/results/bench-solvers.md.
+    BenchSolvers(bench_solvers::Args),
 }
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::GenDemos(args) => gen_demos::run(args),
+        Command::BenchSolvers(args) => bench_solvers::run(args),
     }
 }
 

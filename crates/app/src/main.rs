@@ -27,6 +27,9 @@ enum Command {
     ExportDrn(cmd::export_drn::Args),
     /// Write a random N×N grid task with the paper's kinds of cells.
     GenGrid(cmd::gen_grid::Args),
+    /// Print ȳ, the probability of satisfying the formula, for every product state under
+    /// a policy, with its min and mean over the initial states.
+    Evaluate(cmd::evaluate::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +39,7 @@ fn main() -> ExitCode {
         Command::Product(args) => cmd::product::run(args, cli.quiet),
         Command::ExportDrn(args) => cmd::export_drn::run(args, cli.quiet),
         Command::GenGrid(args) => cmd::gen_grid::run(args, cli.quiet),
+        Command::Evaluate(args) => cmd::evaluate::run(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

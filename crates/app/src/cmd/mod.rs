@@ -1,6 +1,7 @@
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
 pub mod dfa;
+pub mod evaluate;
 pub mod export_drn;
 pub mod gen_grid;
 pub mod product;

@@ -1,0 +1,226 @@
+//! `ltl-irl evaluate TASK --policy uniform [--format json]`: ȳ of paper Eq. (5), the
+//! probability of satisfying the task's formula, for every product state under a policy,
+//! with the minimum and mean over the product's initial states and the solver's
+//! statistics. States are numbered as in `export-drn` (the product's own numbering).
+//!
+//! [`evaluate_policy`] takes any policy vector π over product rows, so learned policies
+//! plug in next to [`super::export_drn::policy_vector`].
+
+use super::export_drn::{PolicyChoice, policy_vector};
+use super::product::{Format, bad_input, load_product, print_stdout};
+use anyhow::Context;
+use serde::Serialize;
+use solvers::{EvalOptions, Evaluator, LinearMethod, SolverOptions, SystemStats};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// How the ȳ system is solved (`solvers::LinearMethod`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MethodChoice {
+    /// Direct for small blocks, iterative for large ones.
+    #[default]
+    Auto,
+    /// faer sparse LU for every block.
+    Direct,
+    /// Iterative for every block.
+    Iterative,
+}
+
+impl From<MethodChoice> for LinearMethod {
+    fn from(m: MethodChoice) -> Self {
+        match m {
+            MethodChoice::Auto => LinearMethod::Auto,
+            MethodChoice::Direct => LinearMethod::Direct,
+            MethodChoice::Iterative => LinearMethod::Iterative,
+        }
+    }
+}
+
+/// Arguments of `ltl-irl evaluate`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The task file (RON).
+    pub task: PathBuf,
+    /// The policy.
+    #[arg(long, value_enum, default_value_t = PolicyChoice::Uniform)]
+    pub policy: PolicyChoice,
+    /// How the linear systems are solved.
+    #[arg(long, value_enum, default_value_t = MethodChoice::Auto)]
+    pub method: MethodChoice,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// Seconds spent in each phase.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Timings {
+    /// Building the evaluator (strongly connected components, patterns).
+    pub setup_s: f64,
+    /// Setting the weights of the ȳ system, factorising and solving it.
+    pub solve_s: f64,
+}
+
+/// ȳ under one policy, with what the solver did.
+#[derive(Clone, Debug, Serialize)]
+pub struct Evaluation {
+    /// ȳ(s̄) for every product state.
+    pub y_bar: Vec<f64>,
+    /// The product's initial states.
+    pub initial: Vec<usize>,
+    /// min over the initial states (NaN when there are none).
+    pub min_initial: f64,
+    /// Mean over the initial states (NaN when there are none).
+    pub mean_initial: f64,
+    /// Relative residual of the transient system.
+    pub residual: f64,
+    /// Statistics of the ȳ system.
+    pub system: SystemStats,
+    /// Seconds per phase.
+    pub timings: Timings,
+}
+
+/// ȳ of Eq. (5) for policy `pi` (one probability per product row) on `product`.
+/// A policy of the wrong length, or one that is not a distribution at some state, is
+/// bad input.
+pub fn evaluate_policy(
+    product: &mdp::Product,
+    gamma: f64,
+    pi: &[f64],
+    method: LinearMethod,
+) -> anyhow::Result<Evaluation> {
+    let pm = product.mdp();
+    if pi.len() != pm.n_rows() {
+        return Err(bad_input(
+            "checking the policy".into(),
+            format!("{} probabilities for {} product rows", pi.len(), pm.n_rows()),
+        ));
+    }
+    for s in 0..pm.n_states() {
+        let rows = pm.rows(s);
+        if rows.is_empty() {
+            continue;
+        }
+        let sum: f64 = pi[rows.clone()].iter().sum();
+        if pi[rows].iter().any(|p| p.is_nan() || *p < 0.0) || (sum - 1.0).abs() > 1e-6 {
+            return Err(bad_input(
+                "checking the policy".into(),
+                format!("π at product state {s} is not a distribution (sum {sum})"),
+            ));
+        }
+    }
+    let opts = EvalOptions {
+        linear: SolverOptions { method, ..Default::default() },
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let mut ev = Evaluator::new(pm, gamma, Some((product.accepting(), product.reach())), opts)
+        .context("building the evaluator")?;
+    let setup_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let y = ev.y_bar(pi).context("solving for ȳ (Eq. 5)")?;
+    let solve_s = t.elapsed().as_secs_f64();
+    let system = ev.stats().1.unwrap_or_default();
+    let initial: Vec<usize> = pm.initial().collect();
+    let (min_initial, mean_initial) = if initial.is_empty() {
+        (f64::NAN, f64::NAN)
+    } else {
+        let vals = initial.iter().map(|&s| y.y[s]);
+        (vals.clone().fold(f64::INFINITY, f64::min), vals.sum::<f64>() / initial.len() as f64)
+    };
+    Ok(Evaluation {
+        y_bar: y.y,
+        initial,
+        min_initial,
+        mean_initial,
+        residual: y.residual,
+        system,
+        timings: Timings { setup_s, solve_s },
+    })
+}
+
+/// Run `ltl-irl evaluate`.
+pub fn run(args: Args, quiet: bool) -> anyhow::Result<()> {
+    let t = Instant::now();
+    let (task, product) = load_product(&args.task)?;
+    let product_s = t.elapsed().as_secs_f64();
+    let pi = policy_vector(&product, args.policy)?;
+    let gamma = task.settings.gamma;
+    let method = LinearMethod::from(args.method);
+    let eval = evaluate_policy(&product, gamma, &pi, method)?;
+    if quiet {
+        return Ok(());
+    }
+    let s = &eval.system;
+    let mut out = match args.format {
+        Format::Json => {
+            let json = serde_json::json!({
+                "task": task.task.name,
+                "policy": format!("{:?}", args.policy).to_lowercase(),
+                "product_states": product.n_states(),
+                "initial_states": eval.initial,
+                "accepting": product.accepting(),
+                "y_bar": eval.y_bar,
+                "min_initial": eval.min_initial,
+                "mean_initial": eval.mean_initial,
+                "stats": {
+                    "method": method,
+                    "unknowns": s.n,
+                    "nonzeros": s.nnz,
+                    "blocks": s.n_blocks,
+                    "largest_block": s.largest_block,
+                    "direct_blocks": s.n_direct,
+                    "iterative_blocks": s.n_iterative,
+                    "factorizations": s.n_factorizations,
+                    "iterations": s.iterations,
+                    "max_block_residual": s.max_residual,
+                    "residual": eval.residual,
+                    "seconds": {
+                        "product": product_s,
+                        "setup": eval.timings.setup_s,
+                        "solve": eval.timings.solve_s,
+                    },
+                },
+            });
+            serde_json::to_string_pretty(&json).context("serialising")?
+        }
+        Format::Text => {
+            use std::fmt::Write as _;
+            let mut o = String::new();
+            let _ = writeln!(o, "task: {} (policy {:?})", task.task.name, args.policy);
+            let _ = writeln!(
+                o,
+                "ȳ over {} initial states: min {:.6}, mean {:.6}",
+                eval.initial.len(),
+                eval.min_initial,
+                eval.mean_initial
+            );
+            let _ = writeln!(
+                o,
+                "solver: {:?}, {} unknowns, {} blocks (largest {}, {} direct, {} iterative), {} iterations, residual {:.2e}",
+                method,
+                s.n,
+                s.n_blocks,
+                s.largest_block,
+                s.n_direct,
+                s.n_iterative,
+                s.iterations,
+                eval.residual
+            );
+            let _ = writeln!(
+                o,
+                "seconds: product {:.4}, setup {:.4}, solve {:.4}",
+                product_s, eval.timings.setup_s, eval.timings.solve_s
+            );
+            let _ = writeln!(o, "state ȳ");
+            for (i, y) in eval.y_bar.iter().enumerate() {
+                let _ = writeln!(o, "{i} {y:.12}");
+            }
+            o
+        }
+    };
+    if !out.ends_with('\n') {
+        out.push('\n');
+    }
+    print_stdout(&out)
+}

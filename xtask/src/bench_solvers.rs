@@ -1,0 +1,372 @@
+//! `cargo xtask bench-solvers [--sizes 10,50,…] [--write]`: seconds and peak memory of the
+//! solvers on generated N×N grid tasks (`mdp::GridTaskGen`, product with the paper's
+//! formula, k = 5 features, a fixed θ), printed as a markdown table and, with `--write`,
+//! committed to `docs/results/bench-solvers.md`.
+//!
+//! Every size runs in a child process (this binary re-invoked with the hidden `--one N`),
+//! so the peak resident memory (VmHWM of /proc/self/status) of one size is not that of an
+//! earlier, larger one. Inside the child the peak is reset before each phase (writing `5`
+//! to /proc/self/clear_refs), so each phase's column is the peak of the process while
+//! that phase ran: the task and product it needs included.
+//!
+//! Phases, each timed as the fastest of a few repetitions after a first (setup) call:
+//! * (a) Q of Eq. (3) and the exact dQ/dθ;
+//! * (b) ȳ of Eq. (5) and dȳ/dθ of Eq. (9) (π and dQ/dθ given), and ȳ alone;
+//! * (c) one objective-and-gradient evaluation: Q, ȳ and the adjoint gradient of
+//!   J = −Σ_{(s̄,a)∈D} log π(s̄,a) − μ Σ_{s̄∈S̄_I} ȳ(s̄) (a J_mle-like term over a fixed
+//!   pseudo-random set D of pairs, and the paper's g = sum, μ = 0.01).
+//!
+//! The baseline column is one plain sparse product z ← P_π x over the transient states of
+//! the ȳ system (the same chain), so the other columns can be read as multiples of it.
+
+use anyhow::{Context, bail};
+use solvers::{EvalOptions, Evaluator, Features, GradientMode};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `bench-solvers`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Grid sizes N.
+    #[arg(long, value_delimiter = ',', default_values_t = vec![10, 50, 100, 200, 300])]
+    pub sizes: Vec<usize>,
+    /// Also write docs/results/bench-solvers.md.
+    #[arg(long)]
+    pub write: bool,
+    /// Run one size in this process and print its row as JSON (used by the parent).
+    #[arg(long, hide = true)]
+    pub one: Option<usize>,
+}
+
+/// Seed of the generated grids.
+const SEED: u64 = 1;
+/// Fraction of red cells.
+const OBSTACLES: f64 = 0.1;
+/// Discount.
+const GAMMA: f64 = 0.9;
+/// Weight of the satisfaction term.
+const MU: f64 = 0.01;
+/// The fixed θ.
+const THETA: [f64; 5] = [2.0, 1.0, 0.5, 1.5, 0.3];
+
+/// The measured row of one size.
+#[derive(serde::Serialize, serde::Deserialize, Debug)]
+struct Row {
+    n: usize,
+    states: usize,
+    transitions: usize,
+    transient: usize,
+    largest_block: usize,
+    build_s: f64,
+    setup_s: f64,
+    q_s: f64,
+    q_mem: f64,
+    y_only_s: f64,
+    y_s: f64,
+    y_mem: f64,
+    full_s: f64,
+    full_mem: f64,
+    matvec_s: f64,
+    q_iterations: usize,
+}
+
+/// Run `bench-solvers`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(n) = args.one {
+        let row = one(n)?;
+        println!("{}", serde_json::to_string(&row)?);
+        return Ok(());
+    }
+    let exe = std::env::current_exe().context("finding the xtask binary")?;
+    let mut rows = Vec::new();
+    for &n in &args.sizes {
+        eprintln!("bench-solvers: N = {n}");
+        let out = std::process::Command::new(&exe)
+            .args(["bench-solvers", "--one", &n.to_string()])
+            .output()
+            .with_context(|| format!("running {} for N = {n}", exe.display()))?;
+        if !out.status.success() {
+            bail!("N = {n} failed: {}", String::from_utf8_lossy(&out.stderr));
+        }
+        let text = String::from_utf8_lossy(&out.stdout);
+        let line = text.lines().last().unwrap_or_default();
+        let row: Row = serde_json::from_str(line)
+            .with_context(|| format!("reading the row of N = {n}: {line:?}"))?;
+        rows.push(row);
+    }
+    let table = table(&rows);
+    print!("{table}");
+    if args.write {
+        let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
+        let doc = document(&table, &sizes.join(","));
+        let path: PathBuf = crate::workspace_root().join("docs/results/bench-solvers.md");
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        crate::ensure_file_contents(&path, &doc, false, "bench-solvers --write")?;
+    }
+    Ok(())
+}
+
+fn table(rows: &[Row]) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| N | product states | transitions | largest ȳ block | (a) Q + dQ/dθ | (b) ȳ + dȳ/dθ | ȳ alone | (c) full J + ∇J | mat-vec P_π x | (a) peak | (b) peak | (c) peak |"
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.n,
+            r.states,
+            r.transitions,
+            r.largest_block,
+            secs(r.q_s, r.matvec_s),
+            secs(r.y_s, r.matvec_s),
+            secs(r.y_only_s, r.matvec_s),
+            secs(r.full_s, r.matvec_s),
+            fmt_s(r.matvec_s),
+            mib(r.q_mem),
+            mib(r.y_mem),
+            mib(r.full_mem),
+        );
+    }
+    s
+}
+
+fn fmt_s(t: f64) -> String {
+    if t < 1e-3 {
+        format!("{:.1} µs", t * 1e6)
+    } else if t < 1.0 {
+        format!("{:.2} ms", t * 1e3)
+    } else {
+        format!("{t:.2} s")
+    }
+}
+
+fn secs(t: f64, base: f64) -> String {
+    format!("{} ({:.0}×)", fmt_s(t), t / base)
+}
+
+fn mib(bytes: f64) -> String {
+    format!("{:.0} MiB", bytes / (1024.0 * 1024.0))
+}
+
+fn document(table: &str, sizes: &str) -> String {
+    format!(
+        "# Solver benchmark\n\n\
+         Produced by `cargo xtask bench-solvers --sizes {sizes} --write` (release build, \
+         faer sequential, on the project's 2-core machine); see `xtask/src/bench_solvers.rs` \
+         for what each column measures. Grids from `GridTaskGen {{ seed: {SEED}, \
+         obstacle_fraction: {OBSTACLES} }}`, product with the paper's φ_cs, γ = {GAMMA}, \
+         k = 5 features, θ = {THETA:?}, μ = {MU}.\n\n\
+         Times are the fastest of several repetitions after a first call that makes the \
+         θ-independent structures; in brackets, the multiple of one sparse mat-vec \
+         P_π x over the transient states of the same chain. Peaks are the process's \
+         resident high-water mark while the phase ran (task and product included), one \
+         process per size.\n\n{table}"
+    )
+}
+
+/// The peak resident set size in bytes (VmHWM), or 0 where /proc is missing.
+fn peak_rss() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+        .map_or(0.0, |kb| kb * 1024.0)
+}
+
+/// Reset the peak to the current resident size (Linux ≥ 4.0; ignored elsewhere).
+fn reset_peak() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// Fastest of `reps` runs of `f` and the peak memory while they ran; the first call is
+/// made before (it may build caches) and not counted.
+fn measure<T>(reps: usize, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::Result<(f64, f64)> {
+    reset_peak();
+    f()?;
+    let mut best = f64::INFINITY;
+    for _ in 0..reps {
+        let t = Instant::now();
+        std::hint::black_box(f()?);
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    Ok((best, peak_rss()))
+}
+
+/// k = 5 sparse features of a product row: −1 everywhere (time), the probability of
+/// entering an accepting state, of entering a red cell (negated), and two pseudo-random
+/// sparse features (a fixed hash of the row, about a third of the rows each).
+pub fn bench_features(product: &mdp::Product) -> anyhow::Result<Features> {
+    let pm = product.mdp();
+    let red: Vec<bool> = (0..pm.n_states()).map(|s| pm.has_label(s, "r")).collect();
+    let names = ["time", "accept", "red", "rand1", "rand2"].map(String::from).to_vec();
+    let rows = (0..pm.n_rows()).map(|r| {
+        let (t, p) = pm.transitions(r);
+        let acc: f64 =
+            t.iter().zip(p).filter(|(s, _)| product.is_accepting(**s as usize)).map(|x| x.1).sum();
+        let bad: f64 = t.iter().zip(p).filter(|(s, _)| red[**s as usize]).map(|x| x.1).sum();
+        let h1 = splitmix(r as u64);
+        let h2 = splitmix(h1);
+        let mut e = vec![(0, -1.0), (1, acc), (2, -bad)];
+        if h1 % 3 == 0 {
+            e.push((3, (h1 >> 11) as f64 / (1u64 << 53) as f64));
+        }
+        if h2 % 3 == 0 {
+            e.push((4, (h2 >> 11) as f64 / (1u64 << 53) as f64));
+        }
+        e
+    });
+    Ok(Features::from_rows(names, rows)?)
+}
+
+fn splitmix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn one(n: usize) -> anyhow::Result<Row> {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let t0 = Instant::now();
+    let generated = mdp::GridTaskGen { n, seed: SEED, obstacle_fraction: OBSTACLES }.generate()?;
+    let grid_mdp = generated.grid.to_mdp()?;
+    let s_init: Vec<mdp::StateId> = (0..grid_mdp.n_states())
+        .filter(|&s| !grid_mdp.has_label(s, "r") && !grid_mdp.has_label(s, "y"))
+        .map(|s| mdp::StateId(s as u32))
+        .collect();
+    let grid_mdp = grid_mdp.with_initial(&s_init)?;
+    let product = mdp::Product::build(
+        &grid_mdp,
+        mdp::generator::PAPER_FORMULA,
+        &ltl::BuildOptions::default(),
+    )?;
+    let features = bench_features(&product)?;
+    let build_s = t0.elapsed().as_secs_f64();
+    let pm = product.mdp();
+    let t1 = Instant::now();
+    let mut ev = Evaluator::new(
+        pm,
+        GAMMA,
+        Some((product.accepting(), product.reach())),
+        EvalOptions::default(),
+    )?;
+    let setup_s = t1.elapsed().as_secs_f64();
+    let r = features.reward(&THETA);
+    let reps = if n <= 100 { 5 } else { 2 };
+
+    // (a) Q and dQ/dθ.
+    let mut q_iterations = 0;
+    let (q_s, q_mem) = measure(reps, || {
+        let sol = ev.solve_q(&r)?;
+        q_iterations = sol.iterations;
+        let dq = ev.dq_dtheta(&sol, &features, GradientMode::Exact)?;
+        Ok((sol, dq))
+    })?;
+    let sol = ev.solve_q(&r)?;
+    let dq = ev.dq_dtheta(&sol, &features, GradientMode::Exact)?;
+
+    // (b) ȳ and dȳ/dθ for the π and dQ/dθ of (a). A fresh copy of π every time, so the
+    // factorisation is redone (a new θ gives a new π).
+    let pi_a = sol.pi.clone();
+    let mut pi_b = sol.pi.clone();
+    if let Some(p0) = pi_b.first_mut() {
+        *p0 = f64::from_bits(p0.to_bits() + 1);
+    }
+    let mut flip = false;
+    let mut next_pi = || {
+        flip = !flip;
+        if flip { pi_b.clone() } else { pi_a.clone() }
+    };
+    let (y_s, y_mem) = measure(reps, || {
+        let pi = next_pi();
+        let y = ev.y_bar(&pi)?;
+        let dy = ev.dy_dtheta(&pi, &y, &dq)?;
+        Ok((y, dy))
+    })?;
+    let (y_only_s, _) = measure(reps, || Ok(ev.y_bar(&next_pi())?))?;
+
+    // (c) J and ∇J by the adjoint method.
+    let initial: Vec<usize> = pm.initial().collect();
+    let demo_rows: Vec<usize> = (0..pm.n_states())
+        .filter(|&s| !pm.rows(s).is_empty() && splitmix(s as u64 + 17) % 50 == 0)
+        .map(|s| {
+            let rows = pm.rows(s);
+            rows.start + (splitmix(s as u64) as usize) % rows.len()
+        })
+        .collect();
+    // θ moves a little every call, as in an optimiser, so no factorisation is reused.
+    let mut step = 0.0;
+    let (full_s, full_mem) = measure(reps, || {
+        step += 1e-9;
+        let mut theta = THETA;
+        theta[4] += step;
+        let sol = ev.solve_q(&features.reward(&theta))?;
+        let y = ev.y_bar(&sol.pi)?;
+        let mut dj_dq = vec![0.0; pm.n_rows()];
+        let mut j = 0.0;
+        for &row in &demo_rows {
+            j -= sol.pi[row].ln();
+            dj_dq[row] -= 1.0;
+            for a in pm.rows(pm.row_state(row)) {
+                dj_dq[a] += sol.pi[a];
+            }
+        }
+        let mut dj_dy = vec![0.0; pm.n_states()];
+        for &s in &initial {
+            j -= MU * y.y[s];
+            dj_dy[s] = -MU;
+        }
+        let grad =
+            ev.adjoint_gradient(&sol, &features, GradientMode::Exact, &dj_dq, Some((&y, &dj_dy)))?;
+        Ok((j, grad))
+    })?;
+
+    // Baseline: z ← P_π x over the transient states of the ȳ system.
+    let transient: Vec<usize> = (0..pm.n_states())
+        .filter(|&s| {
+            product.can_reach_accepting(s) && !product.is_accepting(s) && !pm.is_terminal(s)
+        })
+        .collect();
+    let x: Vec<f64> = (0..pm.n_states()).map(|s| (s % 7) as f64 / 7.0).collect();
+    let mut z = vec![0.0; pm.n_states()];
+    let mat_reps = (20_000_000 / pm.n_transitions().max(1)).clamp(5, 2000);
+    let (matvec_s, _) = measure(mat_reps, || {
+        for &s in &transient {
+            let mut acc = 0.0;
+            for row in pm.rows(s) {
+                let (t, p) = pm.transitions(row);
+                let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * x[s2 as usize]).sum();
+                acc += sol.pi[row] * ev;
+            }
+            z[s] = acc;
+        }
+        Ok(z[transient.first().copied().unwrap_or(0)])
+    })?;
+    let (_, y_stats) = ev.stats();
+    Ok(Row {
+        n,
+        states: product.n_states(),
+        transitions: pm.n_transitions(),
+        transient: transient.len(),
+        largest_block: y_stats.map_or(0, |s| s.largest_block),
+        build_s,
+        setup_s,
+        q_s,
+        q_mem,
+        y_only_s,
+        y_s,
+        y_mem,
+        full_s,
+        full_mem,
+        matvec_s,
+        q_iterations,
+    })
+}
