@@ -20,8 +20,9 @@
 use crate::dfa::{BuildOptions, Dfa, Letter};
 use crate::error::LtlError;
 use crate::formula::write_ap;
+use crate::hash::{FxMap, predecessors};
 use crate::parse::{Kind, Spanned};
-use std::collections::{BTreeSet, HashMap, VecDeque};
+use std::collections::{BTreeSet, VecDeque};
 use std::ops::Range;
 
 /// Most APs for which the full alphabet 2^AP is built.
@@ -53,13 +54,13 @@ enum Node {
 struct Arena {
     aps: Vec<String>,
     nodes: Vec<Node>,
-    index: HashMap<Node, Id>,
+    index: FxMap<Node, Id>,
     spans: Vec<Option<Range<usize>>>,
 }
 
 impl Arena {
     fn new(aps: Vec<String>) -> Arena {
-        let mut a = Arena { aps, nodes: Vec::new(), index: HashMap::new(), spans: Vec::new() };
+        let mut a = Arena { aps, nodes: Vec::new(), index: FxMap::default(), spans: Vec::new() };
         a.mk(Node::True, None);
         a.mk(Node::False, None);
         a
@@ -255,7 +256,7 @@ impl Arena {
 /// nested `<->` and `xor` stay linear.
 struct Nnf<'a> {
     arena: &'a mut Arena,
-    memo: HashMap<(*const Spanned, bool), Id>,
+    memo: FxMap<(*const Spanned, bool), Id>,
 }
 
 impl Nnf<'_> {
@@ -424,26 +425,40 @@ fn minimise(mut cubes: Dnf) -> Dnf {
 
 struct Progression {
     arena: Arena,
-    lit_neg: HashMap<Id, Id>,
-    support: HashMap<Id, u64>,
-    to_dnf_memo: HashMap<Id, Dnf>,
-    prog_memo: HashMap<(Id, u64), Dnf>,
+    lit_neg: FxMap<Id, Id>,
+    /// `support[id]`: the propositions progression of `id` reads from the current letter.
+    support: Vec<u64>,
+    to_dnf_memo: FxMap<Id, Dnf>,
+    prog_memo: FxMap<(Id, u64), Dnf>,
 }
 
 impl Progression {
     fn new(arena: Arena) -> Progression {
-        let mut lit_neg = HashMap::new();
+        let mut lit_neg = FxMap::default();
         for id in 0..arena.nodes.len() as Id {
             if let Some(n) = arena.lit_neg(id) {
                 lit_neg.insert(id, n);
             }
         }
+        // Children are created before their parents, so one pass in id order suffices.
+        let mut support = vec![0u64; arena.nodes.len()];
+        for (i, node) in arena.nodes.iter().enumerate() {
+            support[i] = match node {
+                Node::True | Node::False | Node::X(_) => 0,
+                Node::Lit(p, _) => 1u64 << p,
+                Node::And(ks) | Node::Or(ks) => ks.iter().fold(0, |m, &k| m | support[k as usize]),
+                Node::F(a) | Node::G(a) => support[*a as usize],
+                Node::U(a, b) | Node::R(a, b) | Node::W(a, b) | Node::M(a, b) => {
+                    support[*a as usize] | support[*b as usize]
+                }
+            };
+        }
         Progression {
             arena,
             lit_neg,
-            support: HashMap::new(),
-            to_dnf_memo: HashMap::new(),
-            prog_memo: HashMap::new(),
+            support,
+            to_dnf_memo: FxMap::default(),
+            prog_memo: FxMap::default(),
         }
     }
 
@@ -499,7 +514,7 @@ impl Progression {
         minimise(a)
     }
 
-    fn to_dnf(&mut self, id: Id) -> Dnf {
+    fn dnf_of(&mut self, id: Id) -> Dnf {
         if let Some(d) = self.to_dnf_memo.get(&id) {
             return d.clone();
         }
@@ -509,7 +524,7 @@ impl Progression {
             Node::And(ks) => {
                 let mut acc = dnf_true();
                 for k in ks {
-                    let dk = self.to_dnf(k);
+                    let dk = self.dnf_of(k);
                     acc = self.and(&acc, &dk);
                 }
                 acc
@@ -517,7 +532,7 @@ impl Progression {
             Node::Or(ks) => {
                 let mut acc = Vec::new();
                 for k in ks {
-                    let dk = self.to_dnf(k);
+                    let dk = self.dnf_of(k);
                     acc = self.or(acc, dk);
                 }
                 acc
@@ -528,22 +543,8 @@ impl Progression {
         d
     }
 
-    /// The propositions (as a bit mask) progression of `id` reads from the current letter.
-    fn support(&mut self, id: Id) -> u64 {
-        if let Some(&m) = self.support.get(&id) {
-            return m;
-        }
-        let m = match self.arena.nodes[id as usize].clone() {
-            Node::True | Node::False | Node::X(_) => 0,
-            Node::Lit(p, _) => 1u64 << p,
-            Node::And(ks) | Node::Or(ks) => ks.iter().fold(0, |m, &k| m | self.support(k)),
-            Node::F(a) | Node::G(a) => self.support(a),
-            Node::U(a, b) | Node::R(a, b) | Node::W(a, b) | Node::M(a, b) => {
-                self.support(a) | self.support(b)
-            }
-        };
-        self.support.insert(id, m);
-        m
+    fn support(&self, id: Id) -> u64 {
+        self.support[id as usize]
     }
 
     /// prog(id, letter) for any co-safe subformula.
@@ -593,7 +594,7 @@ impl Progression {
                 }
             }
             // prog(X φ) = φ
-            Node::X(a) => self.to_dnf(a),
+            Node::X(a) => self.dnf_of(a),
             // prog(F φ) = prog(φ) ∨ F φ
             Node::F(a) => {
                 let pa = self.prog(a, letter);
@@ -631,23 +632,61 @@ impl Progression {
         m
     }
 
+    /// The successor of state `d` under `letter`. Fast path: atoms whose progression is a
+    /// single cube are merged into one cube without the general product.
     fn progress_state(&mut self, d: &Dnf, letter: u64) -> Dnf {
-        let mut acc: Dnf = Vec::new();
         for c in d {
-            let mut cube = dnf_true();
             for &a in c {
-                let pa = self.prog_atom(a, letter);
-                cube = self.and(&cube, &pa);
-                if cube.is_empty() {
-                    break;
+                let _ = self.prog_atom_ref(a, letter);
+            }
+        }
+        let mut acc: Dnf = Vec::new();
+        'cubes: for c in d {
+            let mut single: Vec<Id> = Vec::new();
+            let mut general: Option<Dnf> = None;
+            for &a in c {
+                let Some(pa) = self.prog_memo.get(&(a, letter & self.support(a))) else {
+                    continue 'cubes; // unreachable: filled above
+                };
+                match pa.len() {
+                    0 => continue 'cubes,
+                    1 => single.extend_from_slice(&pa[0]),
+                    _ => {
+                        general = Some(match general {
+                            None => pa.clone(),
+                            Some(g) => self.and(&g, pa),
+                        })
+                    }
                 }
             }
+            single.sort_unstable();
+            single.dedup();
+            for &x in &single {
+                if let Some(n) = self.lit_neg.get(&x) {
+                    if single.binary_search(n).is_ok() {
+                        continue 'cubes;
+                    }
+                }
+            }
+            let cube = match general {
+                None => vec![single],
+                Some(g) => self.and(&g, &vec![single]),
+            };
             acc = self.or(acc, cube);
             if acc.len() == 1 && acc[0].is_empty() {
                 break;
             }
         }
         acc
+    }
+
+    /// Fills the progression memo for (atom, letter) and returns the entry.
+    fn prog_atom_ref(&mut self, id: Id, letter: u64) -> &Dnf {
+        let key = (id, letter & self.support(id));
+        if !self.prog_memo.contains_key(&key) {
+            let _ = self.prog_atom(id, letter);
+        }
+        &self.prog_memo[&key]
     }
 
     fn name(&self, d: &Dnf) -> String {
@@ -775,14 +814,15 @@ pub(crate) fn build_spanned(t: &Spanned, opts: &BuildOptions) -> Result<Dfa, Ltl
     let n_letters = letters.as_ref().map_or(1usize << aps.len(), Vec::len);
 
     let mut arena = Arena::new(aps.clone());
-    let root = Nnf { arena: &mut arena, memo: HashMap::new() }.go(t, false, None);
+    let root = Nnf { arena: &mut arena, memo: FxMap::default() }.go(t, false, None);
     check_co_safe(&arena, root)?;
 
     let mut pg = Progression::new(arena);
-    let init = pg.to_dnf(root);
+    let init = pg.dnf_of(root);
     let max_states = opts.max_states.min(MAX_TABLE_ENTRIES / n_letters.max(1)).max(1);
     let mut states: Vec<Dnf> = vec![init.clone()];
-    let mut index: HashMap<Dnf, u32> = HashMap::from([(init, 0)]);
+    let mut index: FxMap<Dnf, u32> = FxMap::default();
+    index.insert(init, 0);
     let mut delta: Vec<u32> = Vec::new();
     let mut q = 0;
     while q < states.len() {
@@ -811,7 +851,7 @@ pub(crate) fn build_spanned(t: &Spanned, opts: &BuildOptions) -> Result<Dfa, Ltl
                 delta.extend((0..n_letters as u64).map(|l| by_support[extract(l, support)]));
             }
             Some(ls) => {
-                let mut seen: HashMap<u64, u32> = HashMap::new();
+                let mut seen: FxMap<u64, u32> = FxMap::default();
                 for l in ls {
                     let key = l.0 & support;
                     let s = match seen.get(&key) {
@@ -847,17 +887,7 @@ fn minimise_dfa(
     let n = accepting.len();
     let m = delta.len() / n.max(1);
     // Attractor: q joins when every successor is in.
-    let mut preds: Vec<Vec<u32>> = vec![Vec::new(); n];
-    let mut out_deg = vec![0usize; n];
-    for q in 0..n {
-        let mut succ: Vec<u32> = delta[q * m..(q + 1) * m].to_vec();
-        succ.sort_unstable();
-        succ.dedup();
-        out_deg[q] = succ.len();
-        for s in succ {
-            preds[s as usize].push(q as u32);
-        }
-    }
+    let (preds, mut out_deg) = predecessors(&delta, n, m);
     let mut queue: VecDeque<usize> = (0..n).filter(|&q| accepting[q]).collect();
     while let Some(s) = queue.pop_front() {
         for &p in &preds[s] {
@@ -884,22 +914,41 @@ fn minimise_dfa(
         c.dedup();
         c.len()
     };
+    let mut next = vec![0u32; n];
     loop {
-        let mut sig_index: HashMap<Vec<u32>, u32> = HashMap::new();
-        let mut next = vec![0u32; n];
+        // Signature of q: (class[q], class of each successor); states are bucketed by the
+        // signature's hash and compared with the bucket's representatives.
+        let mut buckets: FxMap<u64, Vec<(usize, u32)>> = FxMap::default();
+        let mut k = 0u32;
         for q in 0..n {
-            let mut sig = Vec::with_capacity(m + 1);
-            sig.push(class[q]);
-            sig.extend(delta[q * m..(q + 1) * m].iter().map(|&s| class[s as usize]));
-            let len = sig_index.len() as u32;
-            next[q] = *sig_index.entry(sig).or_insert(len);
+            let row = &delta[q * m..(q + 1) * m];
+            let mut h = crate::hash::FxHasher::default();
+            std::hash::Hasher::write_u32(&mut h, class[q]);
+            for &s in row {
+                std::hash::Hasher::write_u32(&mut h, class[s as usize]);
+            }
+            let bucket = buckets.entry(std::hash::Hasher::finish(&h)).or_default();
+            let same = |r: usize| {
+                class[r] == class[q]
+                    && delta[r * m..(r + 1) * m]
+                        .iter()
+                        .zip(row)
+                        .all(|(&a, &b)| class[a as usize] == class[b as usize])
+            };
+            match bucket.iter().find(|&&(r, _)| same(r)) {
+                Some(&(_, c)) => next[q] = c,
+                None => {
+                    bucket.push((q, k));
+                    next[q] = k;
+                    k += 1;
+                }
+            }
         }
-        let k = sig_index.len();
-        class = next;
-        if k == n_classes {
+        std::mem::swap(&mut class, &mut next);
+        if k as usize == n_classes {
             break;
         }
-        n_classes = k;
+        n_classes = k as usize;
     }
     // Quotient, numbered breadth-first from the initial state over letters in index order.
     let mut new_of_class = vec![u32::MAX; n_classes];

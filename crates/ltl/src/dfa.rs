@@ -75,6 +75,13 @@ pub struct BuildOptions {
     /// mention are ignored, and the DFA is built and minimised over exactly the distinct
     /// projected letters ([`Dfa::restricted_letters`] returns them sorted). The
     /// construction then only ever reads these letters.
+    ///
+    /// Acceptance is then relative to the given letters: a state is accepting when every
+    /// infinite word *over these letters* eventually meets the obligation, so the
+    /// restricted DFA may accept a prefix earlier than the full one (for `F a | !b` over
+    /// the single letter `{a}`, already the empty prefix). Which words over the letters
+    /// satisfy the formula is unchanged, and so is every probability computed on a
+    /// product whose labels are among the letters; the trap of the full DFA stays a trap.
     pub alphabet: Option<Vec<Vec<String>>>,
 }
 
@@ -298,15 +305,7 @@ impl Dfa {
     ) -> Dfa {
         let n = accepting.len();
         let m = delta.len() / n.max(1);
-        let mut preds: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for q in 0..n {
-            let mut succ: Vec<u32> = delta[q * m..(q + 1) * m].to_vec();
-            succ.sort_unstable();
-            succ.dedup();
-            for s in succ {
-                preds[s as usize].push(q as u32);
-            }
-        }
+        let (preds, _) = crate::hash::predecessors(&delta, n, m);
         let mut dist = vec![u32::MAX; n];
         let mut queue = VecDeque::new();
         for q in 0..n {

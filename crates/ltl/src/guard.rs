@@ -152,7 +152,7 @@ mod tests {
     fn covers_are_small_and_use_dont_cares() {
         check(2, &[1, 3], &[], "p0");
         check(2, &[0, 1, 2, 3], &[], "true");
-        check(2, &[1, 2], &[], "(p0 & !p1) | (!p0 & p1)");
+        check(2, &[1, 2], &[], "(!p0 & p1) | (p0 & !p1)");
         check(2, &[1, 2, 3], &[], "p0 | p1");
         check(3, &[7], &[3, 5, 1], "p0");
         check(2, &[0], &[], "!p0 & !p1");

@@ -17,6 +17,7 @@ mod error;
 mod export;
 mod formula;
 mod guard;
+mod hash;
 mod parse;
 
 pub use build::MAX_FULL_ALPHABET_APS;

@@ -34,14 +34,38 @@ fn many_aps_are_fine_with_a_restricted_alphabet() {
     assert_eq!(dfa.n_letters(), 6);
 }
 
+/// The states of `full` from which every infinite word over `letters` reaches
+/// acceptance (least fixed point), computed independently of the crate.
+fn attractor(full: &Dfa, letters: &[Letter]) -> Vec<bool> {
+    let mut attr: Vec<bool> =
+        (0..full.n_states()).map(|q| full.is_accepting(DfaState(q as u32))).collect();
+    loop {
+        let mut changed = false;
+        for q in 0..full.n_states() {
+            if !attr[q]
+                && letters.iter().all(|&l| attr[full.delta(DfaState(q as u32), l).unwrap().idx()])
+            {
+                attr[q] = true;
+                changed = true;
+            }
+        }
+        if !changed {
+            return attr;
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(128))]
 
+    /// Over a restricted alphabet a state accepts when acceptance is unavoidable with the
+    /// given letters, so the restricted DFA is the full one read on those letters with that
+    /// attractor: checked on every reachable pair of states.
     #[test]
-    fn restricted_dfa_agrees_with_the_full_dfa_on_its_letters(
+    fn restricted_dfa_is_the_full_dfa_read_on_its_letters(
         f in co_safe(3),
         subset in proptest::collection::vec(proptest::collection::vec(any::<bool>(), 3), 1..6),
-        walks in proptest::collection::vec(proptest::collection::vec(any::<prop::sample::Index>(), 0..12), 4),
+        words in proptest::collection::vec(common::lasso(3), 4),
     ) {
         let sets: Vec<Vec<String>> = subset
             .iter()
@@ -51,21 +75,33 @@ proptest! {
         let opts = BuildOptions { alphabet: Some(sets.clone()), ..Default::default() };
         let small = Dfa::from_formula(&f, &opts).unwrap();
         prop_assert!(small.n_states() <= full.n_states());
-        for walk in walks {
-            let (mut p, mut q) = (full.initial(), small.initial());
-            prop_assert_eq!(full.is_accepting(p), small.is_accepting(q));
-            for i in walk {
-                let set = &sets[i.index(sets.len())];
-                let l = full.letter_of(set.iter().map(String::as_str));
-                let ls = small.letter_of(set.iter().map(String::as_str));
-                p = full.delta(p, l).unwrap();
-                q = small.delta(q, ls).unwrap();
-                prop_assert_eq!(full.is_accepting(p), small.is_accepting(q), "{}", f);
-                if full.is_trap(p) {
-                    prop_assert!(small.distance_to_accepting(q).is_none());
-                }
+        let pairs: Vec<(Letter, Letter)> = sets
+            .iter()
+            .map(|s| (full.letter_of(s.iter().map(String::as_str)), small.letter_of(s.iter().map(String::as_str))))
+            .collect();
+        let full_letters: Vec<Letter> = pairs.iter().map(|p| p.0).collect();
+        let attr = attractor(&full, &full_letters);
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![(full.initial(), small.initial())];
+        while let Some((p, q)) = stack.pop() {
+            if !seen.insert((p, q)) {
+                continue;
+            }
+            prop_assert_eq!(attr[p.idx()], small.is_accepting(q), "{}", f);
+            if full.is_trap(p) {
+                prop_assert!(small.is_trap(q));
+            }
+            for &(lf, ls) in &pairs {
+                stack.push((full.delta(p, lf).unwrap(), small.delta(q, ls).unwrap()));
             }
         }
-        let _ = DfaState(0);
+        // Both decide satisfaction the same on lasso words over the given letters.
+        for w in words {
+            let pick = |l: &Vec<String>| sets[l.len() % sets.len()].clone();
+            let w = common::Lasso { u: w.u.iter().map(pick).collect(), v: w.v.iter().map(pick).collect() };
+            let s = common::satisfies(&f, &w);
+            prop_assert_eq!(common::accepts_some_prefix(&small, &w), s);
+            prop_assert_eq!(common::accepts_some_prefix(&full, &w), s);
+        }
     }
 }

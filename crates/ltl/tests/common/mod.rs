@@ -52,7 +52,7 @@ pub struct Lasso {
 }
 
 impl Lasso {
-    fn len(&self) -> usize {
+    pub fn len(&self) -> usize {
         self.u.len() + self.v.len()
     }
 
