@@ -28,7 +28,7 @@ use std::ops::Range;
 /// Most APs for which the full alphabet 2^AP is built.
 pub const MAX_FULL_ALPHABET_APS: usize = 20;
 /// Most entries of a transition table (states × letters).
-const MAX_TABLE_ENTRIES: usize = 1 << 28;
+const MAX_TABLE_ENTRIES: usize = 1 << 26;
 
 type Id = u32;
 const TRUE: Id = 0;

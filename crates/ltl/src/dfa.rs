@@ -92,7 +92,8 @@ impl Default for BuildOptions {
 }
 
 impl Dfa {
-    /// The atomic propositions, in bit order.
+    /// The atomic propositions, in bit order; for a built automaton, the formula's
+    /// propositions sorted by name.
     pub fn aps(&self) -> &[String] {
         &self.aps
     }

@@ -83,3 +83,24 @@ fn the_state_limit_is_an_error() {
     let many = (0..25).map(|i| format!("p{i}")).collect::<Vec<_>>().join(" | ");
     assert!(matches!(Dfa::build(&many, &small()), Err(LtlError::TooManyAps { .. })));
 }
+
+#[test]
+fn formulas_just_below_the_depth_limit_build_on_a_test_thread() {
+    let n = ltl::MAX_DEPTH - 10;
+    let cases = [
+        format!("{}F a{}", "(".repeat(n), ")".repeat(n)),
+        format!("{}a", "!".repeat(n)),
+        format!("{}a", "F ".repeat(n)),
+        vec!["a"; n / 2].join(" & "),
+        vec!["a"; n / 2].join(" U "),
+        format!("{}G a", "X ".repeat(n - 2)),
+    ];
+    for s in &cases {
+        match Dfa::build(s, &BuildOptions::default()) {
+            Ok(d) => assert!(d.n_states() >= 1),
+            Err(e) => assert!(matches!(e, LtlError::NotCoSafe { .. }), "{e}"),
+        }
+        let f = parse(s).unwrap();
+        assert_eq!(parse(&f.to_string()).unwrap(), f);
+    }
+}
