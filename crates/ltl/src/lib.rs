@@ -9,6 +9,12 @@
 //! # Ok::<(), ltl::LtlError>(())
 //! ```
 //!
+//! Pipeline: [`parse`] (Spot syntax, byte spans in every [`LtlError`]) → simplification
+//! and negation normal form over hash-consed subformulas → syntactic co-safety check →
+//! Bacchus–Kabanza progression over canonical minimal-DNF states → acceptance made
+//! absorbing where unavoidable → Moore minimisation → [`Dfa`], exported with
+//! [`Dfa::to_hoa`], [`Dfa::to_dot`], [`Dfa::to_json`] and [`Dfa::edges`].
+//!
 //! Architecture invariant: this crate knows nothing of probabilities, MDPs or numerics.
 
 mod build;

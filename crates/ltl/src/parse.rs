@@ -355,7 +355,17 @@ pub(crate) fn parse_spanned(input: &str) -> Result<Spanned, LtlError> {
     }
 }
 
-/// Parses a formula in Spot's syntax (see the module documentation of the grammar).
+/// Parses a formula in Spot's syntax.
+///
+/// Constants `true`, `false`, `1`, `0`; unary `!`, `X`, `F` (also `<>`), `G` (also `[]`),
+/// binding tightest; binary operators from loosest to tightest: `->` (`=>`, `-->`) and
+/// `<->` (`<=>`, `<-->`), right-associative; `|` (`||`); `xor` (`^`); `&` (`&&`); `U`,
+/// `R`, `W`, `M`, right-associative. Atomic propositions are identifiers
+/// (`[A-Za-z_][A-Za-z0-9_]*` other than the keywords `true false xor X F G U R W M`) or
+/// double-quoted strings without escapes. Nesting is limited to [`MAX_DEPTH`] levels.
+///
+/// Departure from Spot: a word is one token, so `Fa` and `GFa` are propositions named
+/// `Fa` and `GFa`, not `F a` and `G F a`; write operators as separate words.
 ///
 /// ```
 /// let f = ltl::parse("a & b U c").unwrap();
