@@ -185,7 +185,7 @@ enum EvalKind {
     Same,
     /// The judging product was built on the learning MDP (Case 1: on M; Figure 4: on the
     /// learning product).
-    Lifted(Product),
+    Lifted(Box<Product>),
 }
 
 /// A task prepared for one case: the learning MDP, its features and demonstration
@@ -228,6 +228,10 @@ impl<'t> Learner<'t> {
                 task.path.display()
             )));
         }
+        // The loaded task checked its demonstrations; a task assembled in code may not have.
+        for tau in &task.demonstrations {
+            tau.validate(&task.mdp)?;
+        }
         match case {
             Case::One => {
                 let mdp = &task.mdp;
@@ -256,7 +260,7 @@ impl<'t> Learner<'t> {
                     case,
                     learn_product: None,
                     learn_formula: None,
-                    eval: EvalKind::Lifted(eval),
+                    eval: EvalKind::Lifted(Box::new(eval)),
                     eval_formula,
                     features,
                     counts,
@@ -283,7 +287,7 @@ impl<'t> Learner<'t> {
                 let eval = if lf == eval_formula {
                     EvalKind::Same
                 } else {
-                    EvalKind::Lifted(Product::build(product.mdp(), &eval_formula, &opts)?)
+                    EvalKind::Lifted(Box::new(Product::build(product.mdp(), &eval_formula, &opts)?))
                 };
                 Ok(Self {
                     task,

@@ -374,3 +374,87 @@ pub fn minimize(
     }
     Ok(OptimResult { last: cur, reason, trace: run.trace })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An Evaluation of a plain function with a given "gradient".
+    fn point(theta: &[f64], j: f64, g: Vec<f64>) -> Evaluation {
+        Evaluation {
+            theta: theta.to_vec(),
+            j_mle: j,
+            g: f64::NAN,
+            j,
+            gradient: Some(g),
+            q: None,
+            y: None,
+            q_iterations: 0,
+            seconds: 0.0,
+        }
+    }
+
+    /// Rosenbrock's function, the classic test of a quasi-Newton method.
+    fn rosenbrock(t: &[f64]) -> Result<Evaluation, IrlError> {
+        let (x, y) = (t[0], t[1]);
+        let f = (1.0 - x).powi(2) + 100.0 * (y - x * x).powi(2);
+        let g = vec![-2.0 * (1.0 - x) - 400.0 * x * (y - x * x), 200.0 * (y - x * x)];
+        Ok(point(t, f, g))
+    }
+
+    fn stop(max_iters: usize) -> StopRule {
+        StopRule { grad_tol: 1e-8, rel_tol: 0.0, max_iters }
+    }
+
+    #[test]
+    fn lbfgs_finds_the_rosenbrock_minimum() {
+        let mut obj = rosenbrock;
+        let r =
+            minimize(&mut obj, &[-1.2, 1.0], Optimizer::Lbfgs, &stop(200), &mut |_| {}).unwrap();
+        assert_eq!(r.reason, StopReason::GradientNorm);
+        assert!((r.last.theta[0] - 1.0).abs() < 1e-6 && (r.last.theta[1] - 1.0).abs() < 1e-6);
+        assert!(r.trace.len() < 100, "{} iterations", r.trace.len());
+        assert!(r.trace.iter().all(|e| e.note.is_none()));
+    }
+
+    #[test]
+    fn gradient_descent_converges_on_a_quadratic() {
+        let mut quad =
+            |t: &[f64]| Ok(point(t, t[0] * t[0] + 3.0 * t[1] * t[1], vec![2.0 * t[0], 6.0 * t[1]]));
+        for opt in [Optimizer::Gd { step: 0.1 }, Optimizer::GdBacktracking] {
+            let r = minimize(&mut quad, &[1.0, -2.0], opt, &stop(2000), &mut |_| {}).unwrap();
+            assert_eq!(r.reason, StopReason::GradientNorm, "{opt:?}");
+            assert!(r.last.theta.iter().all(|x| x.abs() < 1e-8), "{opt:?}: {:?}", r.last.theta);
+        }
+    }
+
+    #[test]
+    fn a_wrong_gradient_makes_lbfgs_fall_back_and_say_so() {
+        // The "gradient" is rotated by 80°: a descent direction, but not the gradient, so
+        // the curvature condition fails and the Wolfe search gives up.
+        let mut obj = |t: &[f64]| {
+            let g = [2.0 * t[0], 2.0 * t[1]];
+            let (c, s) = (80f64.to_radians().cos(), 80f64.to_radians().sin());
+            Ok(point(t, t[0] * t[0] + t[1] * t[1], vec![c * g[0] - s * g[1], s * g[0] + c * g[1]]))
+        };
+        let r = minimize(&mut obj, &[3.0, 1.0], Optimizer::Lbfgs, &stop(50), &mut |_| {}).unwrap();
+        assert!(
+            r.trace
+                .iter()
+                .any(|e| e.note.as_deref().is_some_and(|n| n.contains("line search failed")))
+        );
+        assert!(r.last.j < 10.0);
+    }
+
+    #[test]
+    fn every_iteration_is_traced_and_reported() {
+        let mut seen = 0;
+        let mut obj = rosenbrock;
+        let r = minimize(&mut obj, &[0.0, 0.0], Optimizer::Lbfgs, &stop(5), &mut |_| seen += 1)
+            .unwrap();
+        assert_eq!(r.reason, StopReason::IterationLimit);
+        assert_eq!(r.trace.len(), 6);
+        assert_eq!(seen, 6);
+        assert!(r.trace.windows(2).all(|w| w[1].j <= w[0].j));
+    }
+}
