@@ -8,6 +8,10 @@
 //! * Terminal product states (no rows, value 0): the accepting ones (q ∈ Q_F) and those
 //!   whose base state is terminal (paper notes, "Terminal states"). The DFA's rejecting
 //!   trap is *not* terminal: the agent keeps moving there, and ȳ = 0.
+//! * A terminal state of M is absorbing (the paper's yellow cell): its label repeats
+//!   forever, so (s, q) with s terminal is accepting when reading L(s) again and again
+//!   from q reaches Q_F (for the paper's formula this never changes anything, since
+//!   δ(q, L(yellow)) is already accepting or the trap; for `F (y & X y)` it does).
 //! * Only states reachable from the initial ones are kept, numbered by breadth-first
 //!   search from the initial states, successors in row order then transition order.
 //!   That numbering is the product's state order in every export of the project.
@@ -186,7 +190,8 @@ impl Product {
         while i < origin.len() {
             let (s, q) = origin[i];
             state_row_ptr.push(row_state.len());
-            let acc = dfa.is_accepting(q);
+            let acc = dfa.is_accepting(q)
+                || (base.is_terminal(s.idx()) && absorbing_accepts(&dfa, q, letter(s.idx())));
             accepting.push(acc);
             let term = acc || base.is_terminal(s.idx());
             terminal.push(term);
@@ -430,6 +435,22 @@ pub fn build_dfa(base: &Mdp, formula: &str, opts: &ltl::BuildOptions) -> Result<
 
 /// Reach(S̄_F): breadth-first search from the accepting states on the reversed transition
 /// graph (petgraph's [`Bfs`] over [`Reversed`]); iterative, so it handles any size.
+/// Whether reading the letter `li` forever from `q` reaches Q_F (the sequence
+/// q, δ(q, l), δ(δ(q, l), l), … either enters Q_F, which is absorbing, or cycles).
+fn absorbing_accepts(dfa: &Dfa, mut q: DfaState, li: usize) -> bool {
+    for _ in 0..=dfa.n_states() {
+        if dfa.is_accepting(q) {
+            return true;
+        }
+        let next = dfa.delta_idx(q, li);
+        if next == q {
+            return false;
+        }
+        q = next;
+    }
+    false
+}
+
 fn reach_accepting(mdp: &Mdp, accepting: &[bool]) -> Vec<bool> {
     let n = mdp.n_states();
     let mut g: DiGraph<(), (), u32> = DiGraph::with_capacity(n, mdp.n_transitions());

@@ -214,3 +214,23 @@ fn drn_of_paper_task_has_one_distribution_per_state() {
         assert!((sum - 1.0).abs() < 1e-12);
     }
 }
+
+#[test]
+fn a_terminal_state_is_absorbing_and_its_label_keeps_being_read() {
+    // s0 (w) → s1 (y, terminal). Under `F (y & X y)` the run needs a second y, which the
+    // absorbing yellow cell supplies; under `F (y & X w)` it never comes.
+    let mut b = MdpBuilder::new(vec!["go".into()]);
+    let s0 = b.add_state("s0", &["w"]);
+    let s1 = b.add_state("s1", &["y"]);
+    b.add_row(s0, ActionId(0), &[(s1, 1.0)]);
+    b.set_terminal(s1);
+    b.set_initial(s0);
+    let m = b.build().unwrap();
+    let twice = Product::build(&m, "F (y & X y)", &ltl::BuildOptions::default()).unwrap();
+    let end = twice.state_of(s1, twice.origin(1).1).unwrap();
+    assert_eq!(twice.n_states(), 2);
+    assert!(twice.is_accepting(end) && twice.can_reach_accepting(0));
+    let never = Product::build(&m, "F (y & X w)", &ltl::BuildOptions::default()).unwrap();
+    assert!(!never.accepting().iter().any(|&a| a));
+    assert!(!never.can_reach_accepting(0));
+}
