@@ -210,12 +210,17 @@ pub fn build(names: &[String], ctx: &FeatureContext<'_>) -> Result<Features, Irl
             }
         }
     }
-    let mut seen = BTreeSet::new();
-    for (name, _) in &columns {
-        if !seen.insert(name.clone()) {
+    // Two equal columns (an alias listed twice, or two names for one quantity on this
+    // model) leave θ unidentifiable: refuse them.
+    for (i, (name, col)) in columns.iter().enumerate() {
+        if let Some((other, _)) = columns[..i].iter().find(|(_, c)| c == col) {
             return Err(IrlError::Feature {
                 name: name.clone(),
-                message: "listed twice: each feature may appear once".into(),
+                message: if other == name {
+                    "listed twice: each feature may appear once".into()
+                } else {
+                    format!("is the same column as '{other}' on this model: keep one of them")
+                },
             });
         }
     }

@@ -45,18 +45,17 @@ fn automatic_features_reproduce_table_1_f2_f3_and_f4_up_to_premature_yellow() {
     assert!(dfa.is_accepting(run(dfa, &[w, &["g1"], &["g2"], &["y"]])));
     let none = BTreeSet::new();
     let ctx = FeatureContext { mdp, product: Some(&product), demonstrated: &none };
-    let f = features::build(
-        &names(&[
-            "f2_accept",
-            "f3_progress",
-            "f4_red",
-            "auto_accept",
-            "auto_progress",
-            "auto_trap",
-        ]),
-        &ctx,
-    )
-    .unwrap();
+    // Built separately: the two sets share columns, which one feature list refuses.
+    let table1 = features::build(&names(&["f2_accept", "f3_progress", "f4_red"]), &ctx).unwrap();
+    let auto =
+        features::build(&names(&["auto_accept", "auto_progress", "auto_trap"]), &ctx).unwrap();
+    struct Both<'a>(&'a solvers::Features, &'a solvers::Features);
+    impl Both<'_> {
+        fn get(&self, r: usize, j: usize) -> f64 {
+            if j < 3 { self.0.get(r, j) } else { self.1.get(r, j - 3) }
+        }
+    }
+    let f = Both(&table1, &auto);
     let mut exceptions = 0;
     for r in 0..mdp.n_rows() {
         let q = product.origin(mdp.row_state(r)).1;

@@ -433,8 +433,6 @@ pub fn build_dfa(base: &Mdp, formula: &str, opts: &ltl::BuildOptions) -> Result<
         .map_err(|e| MdpError::Formula { what: "formula".into(), message: e.render(formula) })
 }
 
-/// Reach(S̄_F): breadth-first search from the accepting states on the reversed transition
-/// graph (petgraph's [`Bfs`] over [`Reversed`]); iterative, so it handles any size.
 /// Whether reading the letter `li` forever from `q` reaches Q_F (the sequence
 /// q, δ(q, l), δ(δ(q, l), l), … either enters Q_F, which is absorbing, or cycles).
 fn absorbing_accepts(dfa: &Dfa, mut q: DfaState, li: usize) -> bool {
@@ -451,6 +449,8 @@ fn absorbing_accepts(dfa: &Dfa, mut q: DfaState, li: usize) -> bool {
     false
 }
 
+/// Reach(S̄_F): breadth-first search from the accepting states on the reversed transition
+/// graph (petgraph's [`Bfs`] over [`Reversed`]); iterative, so it handles any size.
 fn reach_accepting(mdp: &Mdp, accepting: &[bool]) -> Vec<bool> {
     let n = mdp.n_states();
     let mut g: DiGraph<(), (), u32> = DiGraph::with_capacity(n, mdp.n_transitions());

@@ -316,11 +316,18 @@ impl Task {
         };
         let (mdp, grid) = match &self.model {
             ModelSpec::Grid { map, rows, legend, terminal, slip } => {
+                if !(0.0..1.0).contains(slip) {
+                    return Err(invalid(
+                        "model.slip",
+                        format!("slip probability {slip} is not in [0, 1); use e.g. 0.0 or 0.1"),
+                    ));
+                }
                 let grid = match (map, rows) {
                     (Some(file), None) => {
                         let p = dir.join(file);
-                        let map_text = std::fs::read_to_string(&p)
-                            .map_err(|source| MdpError::Io { path: p.clone(), source })?;
+                        let map_text = std::fs::read_to_string(&p).map_err(|e| {
+                            invalid("model.map", format!("cannot read {}: {e}", p.display()))
+                        })?;
                         Grid::parse(&map_text, legend.clone(), terminal.clone(), *slip)
                             .map_err(|e| invalid("model.map", format!("{}: {e}", p.display())))?
                     }
@@ -335,15 +342,46 @@ impl Task {
                         ));
                     }
                 };
-                (grid.to_mdp()?, Some(grid))
+                let mdp = grid.to_mdp().map_err(|e| invalid("model", e.to_string()))?;
+                (mdp, Some(grid))
             }
-            ModelSpec::Mdp { file } => (crate::general::load_mdp_file(&dir.join(file))?, None),
+            ModelSpec::Mdp { file } => {
+                let p = dir.join(file);
+                let mdp = crate::general::load_mdp_file(&p).map_err(|e| match e {
+                    // Parse errors already name the MDP file, line and column.
+                    MdpError::Parse { .. } => e,
+                    other => invalid("model.file", format!("{}: {other}", p.display())),
+                })?;
+                (mdp, None)
+            }
         };
-        // The formula must parse.
-        ltl::parse(&self.formula).map_err(|e| MdpError::Formula {
-            what: format!("{}: field `formula`", path.display()),
-            message: e.render(&self.formula),
-        })?;
+        // The formula must parse, be co-safe, and speak of propositions the model has.
+        let formula_error = |message: String| MdpError::Formula {
+            what: format!(
+                "{}{}: field `formula`",
+                path.display(),
+                field_line(text, "formula").map(|l| format!(":{l}")).unwrap_or_default()
+            ),
+            message,
+        };
+        let parsed =
+            ltl::parse(&self.formula).map_err(|e| formula_error(e.render(&self.formula)))?;
+        let unknown: Vec<String> =
+            parsed.aps().into_iter().filter(|ap| !mdp.aps().contains(ap)).collect();
+        if !unknown.is_empty() {
+            return Err(formula_error(format!(
+                "the formula speaks of {}, which no state of the model carries (the labels are: \
+                 {}); check the spelling or the legend",
+                unknown.iter().map(|a| format!("'{a}'")).collect::<Vec<_>>().join(", "),
+                mdp.aps().join(", ")
+            )));
+        }
+        crate::product::build_dfa(&mdp, &self.formula, &ltl::BuildOptions::default()).map_err(
+            |e| match e {
+                MdpError::Formula { message, .. } => formula_error(message),
+                other => formula_error(other.to_string()),
+            },
+        )?;
         let initial: Vec<StateId> = match &self.initial {
             None => mdp.initial_ids(),
             Some(init) => {
@@ -379,7 +417,13 @@ impl Task {
         }
         let mdp = mdp.with_initial(&initial)?;
         let demonstrations = match (&self.demonstrations, with_demos) {
-            (Some(file), true) => crate::demo::load_demonstrations(&dir.join(file), &mdp)?,
+            (Some(file), true) => {
+                let p = dir.join(file);
+                crate::demo::load_demonstrations(&p, &mdp).map_err(|e| match e {
+                    MdpError::Parse { .. } => e,
+                    other => invalid("demonstrations", format!("{}: {other}", p.display())),
+                })?
+            }
             _ => Vec::new(),
         };
         Ok(LoadedTask {

@@ -94,7 +94,47 @@ fn task_errors_name_file_line_and_field() {
     let bad = INLINE.replace("(!y U g2))\"", "(!y U ))\"");
     let task = Task::parse(&bad, Path::new("t.ron")).expect("parses");
     let e = task.resolve(Path::new("t.ron"), Path::new("."), &bad, true).expect_err("formula");
-    assert!(e.to_string().starts_with("t.ron: field `formula`: "), "{e}");
+    assert!(e.to_string().starts_with("t.ron:5: field `formula`: "), "{e}");
+    // Checked at load, not later: co-safety, and propositions the model does not carry.
+    for (formula, needle) in [("G r", "not co-safe"), ("F zz & F g1", "'zz', which no state")] {
+        let bad = INLINE.replace("(r | y) | ((!r U y) & (!y U g1) & (!y U g2))", formula);
+        let task = Task::parse(&bad, Path::new("t.ron")).expect("parses");
+        let e = task.resolve(Path::new("t.ron"), Path::new("."), &bad, true).expect_err(formula);
+        assert!(e.to_string().starts_with("t.ron:5: field `formula`: "), "{e}");
+        assert!(e.to_string().contains(needle), "{e}");
+    }
+}
+
+#[test]
+fn file_and_slip_errors_name_the_task_field() {
+    let dir = std::env::temp_dir().join(format!("mdp-files-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let task = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/paper/task.ron"
+    ))
+    .unwrap();
+    let cases = [
+        (task.replace("\"map.txt\"", "\"nowhere.txt\""), "field `model.map`: cannot read"),
+        (
+            task.replace("slip: 0.0", "slip: 1.0"),
+            "field `model.slip`: slip probability 1 is not in [0, 1)",
+        ),
+        (task.replace("\"demos.ron\"", "\"nowhere.ron\""), "field `demonstrations`"),
+    ];
+    for (text, needle) in cases {
+        let p = dir.join("task.ron");
+        std::fs::write(&p, &text).unwrap();
+        std::fs::copy(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper/map.txt"),
+            dir.join("map.txt"),
+        )
+        .unwrap();
+        let e = Task::load(&p).expect_err(needle);
+        assert!(e.to_string().contains(needle), "{e}");
+        assert!(e.to_string().starts_with(&p.display().to_string()), "{e}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
