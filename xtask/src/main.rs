@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 mod bench_solvers;
 mod gen_demos;
+mod reproduce;
 
 /// Project chores for ltl-irl.
 #[derive(Parser, Debug)]
@@ -23,6 +24,9 @@ enum Command {
     /// Time the solvers on generated grid tasks and print (or write) the table of
     /// docs/results/bench-solvers.md.
     BenchSolvers(bench_solvers::Args),
+    /// Reproduce the paper's Figures 3, 4 and 5 on fixtures/paper/ into docs/results/
+    /// (Markdown tables, JSON, SVG); `--check` fails when the committed files are stale.
+    ReproducePaper(reproduce::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -30,6 +34,7 @@ fn main() -> anyhow::Result<()> {
     match cli.command {
         Command::GenDemos(args) => gen_demos::run(args),
         Command::BenchSolvers(args) => bench_solvers::run(args),
+        Command::ReproducePaper(args) => reproduce::run(args),
     }
 }
 

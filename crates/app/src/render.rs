@@ -305,7 +305,8 @@ fn draw_cell(
         let colour = if v.is_nan() || v < 0.55 { WHITE } else { BLACK };
         root.draw(&Text::new(
             cell_text(v),
-            (x0 + cell / 2, y0 + cell / 2 + cell / 8),
+            // Low in the cell: the demonstrations pass through its centre.
+            (x0 + cell / 2, y0 + cell - cell / 5),
             text_style((cell as f64 * 0.27).max(6.0), colour, HPos::Center, VPos::Center),
         ))
         .map_err(err)?;
