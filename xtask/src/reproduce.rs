@@ -1065,6 +1065,11 @@ fn ordering(a: f64, b: f64, c: f64) -> String {
     }
 }
 
+/// How much the mean over S_I drops without φ_safe (Figure 4 run `r` vs Figure 3 run `w`).
+fn w3_gap(r: &RunRecord, w: &RunRecord) -> f64 {
+    w.mean - r.mean
+}
+
 /// Whether a 4-neighbour of cell `name` carries `label`.
 fn next_to(grid: &mdp::Grid, name: &str, label: &str) -> bool {
     let Some((r, c)) = rc(name) else { return false };
@@ -1141,6 +1146,18 @@ fn claims_md(
             prob(m_rest)
         );
     }
+    let next_to_yellow =
+        PROCEDURES.iter().filter_map(|&p| find(fig3, 2, p)).all(|r| next_to(g, &r.argmin, "y"));
+    if next_to_yellow {
+        s.push_str(
+            "\nIn every configuration Case 2's lowest cells are next to the yellow cell, not in \
+             the upper right. A likely reason (an interpretation, not checked by this code): \
+             yellow is absorbing, so entering it before both greens ends the run in the \
+             rejecting trap with value 0; with f5_step = −1 at every non-final step and no \
+             feature for entering the trap, a policy next to yellow gains by ending the run at \
+             once.\n",
+        );
+    }
     s.push_str(
         "\n**Claim 3 (Figure 4): without φ_safe the overall performance is only slightly worse, \
          but significantly worse close to obstacles, such as the cell in row 7, column 5.**\n\n",
@@ -1169,6 +1186,34 @@ fn claims_md(
             w3.at(7, 5).map_or("–".into(), prob),
         );
     }
+    let r7c5_worse = fig4.iter().any(|r| {
+        let with = find(fig3, 3, Procedure::of(&r.procedure)).and_then(|w| w.at(7, 5));
+        matches!((r.at(7, 5), with), (Some(a), Some(b)) if a < b - 0.05)
+    });
+    let gaps: Vec<f64> = fig4
+        .iter()
+        .filter_map(|r| find(fig3, 3, Procedure::of(&r.procedure)).map(|w| w3_gap(r, w)))
+        .collect();
+    let argmin_near_red = fig4.iter().all(|r| next_to(g, &r.argmin, "r"));
+    let _ = writeln!(
+        s,
+        "\nVerdict: the mean drops by {} to {} without φ_safe; the lowest cell is {}; row 7, \
+         column 5 is {}.",
+        sig(gaps.iter().copied().fold(f64::INFINITY, f64::min), 2),
+        sig(gaps.iter().copied().fold(f64::NEG_INFINITY, f64::max), 2),
+        if argmin_near_red {
+            "next to a red cell in every configuration, as the paper says of cells close to \
+             obstacles"
+        } else {
+            "not always next to a red cell"
+        },
+        if r7c5_worse {
+            "worse without φ_safe, as in the paper"
+        } else {
+            "not worse without φ_safe (by more than 0.05) in any configuration: the paper's \
+             example cell does not reproduce on this fixture"
+        }
+    );
     s.push_str(
         "\n**Claim 4 (Figure 5): J_mle is only slightly affected by μ, while the average \
          probability of satisfying φ_cs is very sensitive to μ.**\n\n",
@@ -1203,6 +1248,31 @@ fn claims_md(
             prob(first.1),
             prob(last.1),
             threshold.map_or("none in the sweep".into(), |m| sig(m, 3)),
+        );
+        let j_rel = (j_hi - j_lo) / j_lo.abs().max(1e-300);
+        let mean_lo = per_mu.iter().map(|p| p.2).fold(f64::INFINITY, f64::min);
+        let mean_hi = per_mu.iter().map(|p| p.2).fold(f64::NEG_INFINITY, f64::max);
+        let min_lo = per_mu.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+        let min_hi = per_mu.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let (d_min, d_mean) = (min_hi - min_lo, mean_hi - mean_lo);
+        let holds = j_rel < 0.01 && d_min.max(d_mean) > 0.1;
+        let _ = writeln!(
+            s,
+            "- Verdict: J_mle varies by {}% over the sweep, min ȳ by {} and mean ȳ by {}: the \
+             claim **{}**{}.",
+            sig(100.0 * j_rel, 2),
+            sig(d_min, 2),
+            sig(d_mean, 2),
+            if holds { "holds" } else { "does not hold as stated" },
+            if holds && d_mean <= 0.1 {
+                format!(
+                    " for the minimum; the average moves less than in the paper because it is \
+                     already {} at μ = 0",
+                    prob(first.2)
+                )
+            } else {
+                String::new()
+            }
         );
     }
     if let (Some(c2), Some(c3)) =
