@@ -183,15 +183,23 @@ pub fn task_svg(
                     .map_err(err)?;
             }
         }
-        for s in 0..grid.n_states() {
-            let (r, c) = grid.row_col(s);
-            let (x0, y0) = (left + (c as i32 - 1) * cell, top + (r as i32 - 1) * cell);
-            draw_cell(root, grid, s, (x0, y0), cell, values.and_then(|v| v[s]), small)?;
+        // Cells, then the demonstrations, then the cells' text on top of both.
+        for text_pass in [false, true] {
+            for s in 0..grid.n_states() {
+                let (r, c) = grid.row_col(s);
+                let (x0, y0) = (left + (c as i32 - 1) * cell, top + (r as i32 - 1) * cell);
+                let v = values.and_then(|v| v[s]);
+                draw_cell(root, grid, s, (x0, y0), cell, v, small, text_pass)?;
+            }
+            if !text_pass {
+                root.draw(&Rectangle::new(
+                    [(left, top), (left + gw, top + gh)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(err)?;
+                draw_demos(root, grid, demos, (left, top), cell)?;
+            }
         }
-        // The grid's frame.
-        root.draw(&Rectangle::new([(left, top), (left + gw, top + gh)], BLACK.stroke_width(1)))
-            .map_err(err)?;
-        draw_demos(root, grid, demos, (left, top), cell)?;
         if values.is_some() {
             draw_colour_bar(root, (left + gw + 22, top), gh)?;
         }
@@ -199,7 +207,8 @@ pub fn task_svg(
     })
 }
 
-/// One cell: fill, hatching, marks and the printed value.
+/// One cell: fill, hatching and outlines (`text_pass` false), or its marks and printed
+/// value (`text_pass` true, drawn over the demonstrations).
 fn draw_cell(
     root: &Area<'_>,
     grid: &Grid,
@@ -208,8 +217,14 @@ fn draw_cell(
     cell: i32,
     value: Option<f64>,
     small: bool,
+    text_pass: bool,
 ) -> Result<(), String> {
     let k = kind(grid, s);
+    // Text colour that reads on the cell's fill.
+    let on_fill = if value.is_some_and(|v| v.is_nan() || v < 0.55) { WHITE } else { BLACK };
+    if text_pass {
+        return draw_cell_text(root, &k, (x0, y0), cell, value, small, on_fill);
+    }
     let fill = match (&k, value) {
         (_, Some(v)) => viridis(v),
         (Kind::Obstacle, None) => RGBColor(244, 214, 214),
@@ -234,24 +249,6 @@ fn draw_cell(
         }
         Ok(())
     };
-    let big = (cell as f64 * 0.42).max(6.0);
-    let corner = (cell as f64 * 0.26).max(5.0);
-    let mark_big = |text: &str, colour: RGBColor| -> Result<(), String> {
-        root.draw(&Text::new(
-            text.to_string(),
-            (x0 + cell / 2, y0 + cell / 2),
-            text_style(big, colour, HPos::Center, VPos::Center),
-        ))
-        .map_err(err)
-    };
-    let mark_corner = |text: &str, colour: RGBColor| -> Result<(), String> {
-        root.draw(&Text::new(
-            text.to_string(),
-            (x0 + 5, y0 + 4),
-            bold_style(corner, colour, HPos::Left, VPos::Top),
-        ))
-        .map_err(err)
-    };
     match &k {
         Kind::Obstacle => {
             // Hatching: diagonals every cell/4 pixels, clipped to the cell.
@@ -267,47 +264,69 @@ fn draw_cell(
                     .map_err(err)?;
                 d += step;
             }
-            inset_outline(DARK_RED, 2)?;
-            if small {
-                mark_big("R", DARK_RED)?;
-            }
+            inset_outline(DARK_RED, 2)
         }
-        Kind::Yellow => {
-            inset_outline(RGBColor(150, 120, 0), 2)?;
-            if small {
-                mark_big("Y", BLACK)?;
-            }
+        Kind::Yellow => inset_outline(RGBColor(150, 120, 0), 2),
+        Kind::Green(_) => inset_outline(GREEN_MARK, 3),
+        Kind::Blue => inset_outline(BLUE_MARK, 3),
+        Kind::Plain(_) => Ok(()),
+    }
+}
+
+/// The marks (`R`, `Y`, `1`, `2`, `B`, other map characters) and the printed value of a
+/// cell; only on grids of at most 12×12.
+fn draw_cell_text(
+    root: &Area<'_>,
+    k: &Kind,
+    (x0, y0): (i32, i32),
+    cell: i32,
+    value: Option<f64>,
+    small: bool,
+    on_fill: RGBColor,
+) -> Result<(), String> {
+    if !small {
+        return Ok(());
+    }
+    let big = (cell as f64 * 0.42).max(6.0);
+    let corner = (cell as f64 * 0.26).max(5.0);
+    let mark_big = |text: &str, colour: RGBColor| -> Result<(), String> {
+        // A light disc keeps the mark readable where a demonstration crosses it.
+        if !matches!(k, Kind::Obstacle) {
+            let r = (cell as f64 * 0.27) as i32;
+            root.draw(&Circle::new((x0 + cell / 2, y0 + cell / 2), r, WHITE.mix(0.8).filled()))
+                .map_err(err)?;
         }
-        Kind::Green(m) => {
-            inset_outline(GREEN_MARK, 3)?;
-            if small {
-                if value.is_some() {
-                    mark_corner(m, WHITE)?;
-                } else {
-                    mark_big(m, GREEN_MARK)?;
-                }
-            }
-        }
-        Kind::Blue => {
-            inset_outline(BLUE_MARK, 3)?;
-            if small {
-                if value.is_some() {
-                    mark_corner("B", WHITE)?;
-                } else {
-                    mark_big("B", BLUE_MARK)?;
-                }
-            }
-        }
-        Kind::Plain(Some(c)) if small && value.is_none() => mark_big(&c.to_string(), BLACK)?,
+        root.draw(&Text::new(
+            text.to_string(),
+            (x0 + cell / 2, y0 + cell / 2),
+            bold_style(big, colour, HPos::Center, VPos::Center),
+        ))
+        .map_err(err)
+    };
+    let mark_corner = |text: &str| -> Result<(), String> {
+        root.draw(&Text::new(
+            text.to_string(),
+            (x0 + 5, y0 + 4),
+            bold_style(corner, on_fill, HPos::Left, VPos::Top),
+        ))
+        .map_err(err)
+    };
+    match k {
+        Kind::Obstacle => mark_big("R", DARK_RED)?,
+        Kind::Yellow => mark_big("Y", BLACK)?,
+        Kind::Green(m) if value.is_some() => mark_corner(m)?,
+        Kind::Green(m) => mark_big(m, GREEN_MARK)?,
+        Kind::Blue if value.is_some() => mark_corner("B")?,
+        Kind::Blue => mark_big("B", BLUE_MARK)?,
+        Kind::Plain(Some(c)) if value.is_none() => mark_big(&c.to_string(), BLACK)?,
         Kind::Plain(_) => {}
     }
-    if let (Some(v), true) = (value, small) {
-        let colour = if v.is_nan() || v < 0.55 { WHITE } else { BLACK };
+    if let Some(v) = value {
         root.draw(&Text::new(
             cell_text(v),
             // Low in the cell: the demonstrations pass through its centre.
             (x0 + cell / 2, y0 + cell - cell / 5),
-            text_style((cell as f64 * 0.27).max(6.0), colour, HPos::Center, VPos::Center),
+            text_style((cell as f64 * 0.27).max(6.0), on_fill, HPos::Center, VPos::Center),
         ))
         .map_err(err)?;
     }
