@@ -10,9 +10,9 @@
 //! that phase ran: the task and product it needs included.
 //!
 //! Phases, each timed as the fastest of a few repetitions after a first (setup) call:
-//! * (a) Q of Eq. (3) and the exact dQ/dθ;
+//! * (a) Q of Eq. (3) and dQ/dθ of Eq. (7) (the paper mode: see `MODE`);
 //! * (b) ȳ of Eq. (5) and dȳ/dθ of Eq. (9) (π and dQ/dθ given), and ȳ alone;
-//! * (c) one objective-and-gradient evaluation: Q, ȳ and the adjoint gradient of
+//! * (c) one objective-and-gradient evaluation: Q, ȳ and the adjoint gradient (paper mode) of
 //!   J = −Σ_{(s̄,a)∈D} log π(s̄,a) − μ Σ_{s̄∈S̄_I} ȳ(s̄) (a J_mle-like term over a fixed
 //!   pseudo-random set D of pairs, and the paper's g = sum, μ = 0.01).
 //!
@@ -46,6 +46,9 @@ const OBSTACLES: f64 = 0.1;
 const GAMMA: f64 = 0.9;
 /// Weight of the satisfaction term.
 const MU: f64 = 0.01;
+/// The derivative: the paper's Eq. (7), whose systems have nonnegative weights (the exact
+/// mode's signed weights w defeat ILU(0)-BiCGSTAB on the largest blocks).
+const MODE: GradientMode = GradientMode::Paper;
 /// The fixed θ.
 const THETA: [f64; 5] = [2.0, 1.0, 0.5, 1.5, 0.3];
 
@@ -267,11 +270,11 @@ fn one(n: usize) -> anyhow::Result<Row> {
     let (q_s, q_mem) = measure(reps, || {
         let sol = ev.solve_q(&r)?;
         q_iterations = sol.iterations;
-        let dq = ev.dq_dtheta(&sol, &features, GradientMode::Exact)?;
+        let dq = ev.dq_dtheta(&sol, &features, MODE)?;
         Ok((sol, dq))
     })?;
     let sol = ev.solve_q(&r)?;
-    let dq = ev.dq_dtheta(&sol, &features, GradientMode::Exact)?;
+    let dq = ev.dq_dtheta(&sol, &features, MODE)?;
 
     // (b) ȳ and dȳ/dθ for the π and dQ/dθ of (a). A fresh copy of π every time, so the
     // factorisation is redone (a new θ gives a new π).
@@ -325,7 +328,7 @@ fn one(n: usize) -> anyhow::Result<Row> {
             dj_dy[s] = -MU;
         }
         let grad =
-            ev.adjoint_gradient(&sol, &features, GradientMode::Exact, &dj_dq, Some((&y, &dj_dy)))?;
+            ev.adjoint_gradient(&sol, &features, MODE, &dj_dq, Some((&y, &dj_dy)))?;
         Ok((j, grad))
     })?;
 

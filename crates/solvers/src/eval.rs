@@ -4,11 +4,19 @@
 //! state–action pairs, r = Fθ, Q over rows, V(s) = Σ_a π(s,a) Q(s,a) over states (0 at
 //! terminal states), P_x(s,s') = Σ_a x(s,a) T(s,a,s').
 
-use crate::policy::softmax_policy;
 use crate::system::{SolverOptions, StateSystem, SystemStats};
 use crate::{Features, SolverError};
 use mdp::Mdp;
 use serde::{Deserialize, Serialize};
+
+/// Above this many unknowns in the Q system, [`Evaluator::solve_q`] warms up longer before
+/// Newton (on the generated grids, Newton from max |ΔV| ≈ 10⁻³·‖V‖∞ stalls at 45 000
+/// states but converges in two steps from 10⁻⁵).
+const BIG_Q_SYSTEM: usize = 20_000;
+
+/// Iteration limit of one iterative block solve inside a Newton step: a Newton system
+/// that the Krylov method cannot solve quickly is abandoned for fixed-point sweeps.
+const NEWTON_MAX_ITERS: usize = 300;
 
 /// Which derivative of Q to use.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -112,6 +120,9 @@ pub struct Evaluator<'a> {
     opts: EvalOptions,
     q_sys: StateSystem,
     y: Option<YPart>,
+    /// Set when an iterative Newton system could not be solved within
+    /// `NEWTON_MAX_ITERS`: later solves skip Newton and converge by sweeps.
+    newton_off: bool,
 }
 
 struct YPart {
@@ -152,7 +163,7 @@ impl<'a> Evaluator<'a> {
                 Some(YPart { accepting: accepting.to_vec(), sys, pi: Vec::new() })
             }
         };
-        Ok(Self { mdp, gamma, opts, q_sys, y })
+        Ok(Self { mdp, gamma, opts, q_sys, y, newton_off: false })
     }
 
     /// The MDP.
@@ -165,18 +176,58 @@ impl<'a> Evaluator<'a> {
         (self.q_sys.stats().clone(), self.y.as_ref().map(|y| y.sys.stats().clone()))
     }
 
-    /// Q = r + γ T V, π = softmax(Q) and Φ(V) = Σ_a π Q.
-    fn bellman(&self, r: &[f64], v: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    /// Q = r + γ T V, π = softmax(Q) and Φ(V) = Σ_a π Q, into the given buffers.
+    fn bellman_into(&self, r: &[f64], v: &[f64], q: &mut [f64], pi: &mut [f64], phi: &mut [f64]) {
         let mdp = self.mdp;
-        let mut q = vec![0.0; mdp.n_rows()];
-        for (row, qr) in q.iter_mut().enumerate() {
+        for (s, phi_s) in phi.iter_mut().enumerate() {
+            *phi_s = self.state_update(r, v, s, q, pi);
+        }
+        debug_assert_eq!(phi.len(), mdp.n_states());
+    }
+
+    /// Q(s,·), π(s,·) from V, and returns Σ_a π(s,a) Q(s,a) (0 at a terminal state).
+    #[inline]
+    fn state_update(&self, r: &[f64], v: &[f64], s: usize, q: &mut [f64], pi: &mut [f64]) -> f64 {
+        let mdp = self.mdp;
+        let rows = mdp.rows(s);
+        if rows.is_empty() {
+            return 0.0;
+        }
+        let mut m = f64::NEG_INFINITY;
+        for row in rows.clone() {
             let (t, p) = mdp.transitions(row);
             let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum();
-            *qr = r[row] + self.gamma * ev;
+            let qr = r[row] + self.gamma * ev;
+            q[row] = qr;
+            m = m.max(qr);
         }
-        let pi = softmax_policy(mdp, &q);
-        let phi = (0..mdp.n_states()).map(|s| mdp.rows(s).map(|a| pi[a] * q[a]).sum()).collect();
-        (q, pi, phi)
+        let mut z = 0.0;
+        for row in rows.clone() {
+            let e = (q[row] - m).exp();
+            pi[row] = e;
+            z += e;
+        }
+        let mut acc = 0.0;
+        for row in rows {
+            pi[row] /= z;
+            acc += pi[row] * q[row];
+        }
+        acc
+    }
+
+    /// One nonlinear Gauss–Seidel sweep V(s) ← Σ_a π Q(s,a) in the solve order of the
+    /// Q system (sinks of the condensation first); returns max |ΔV| and max |V|.
+    fn gauss_seidel_sweep(&self, r: &[f64], v: &mut [f64], q: &mut [f64], pi: &mut [f64]) -> (f64, f64) {
+        let mut change: f64 = 0.0;
+        let mut scale: f64 = 1.0;
+        for p in 0..self.q_sys.n() {
+            let s = self.q_sys.state(p);
+            let new = self.state_update(r, v, s, q, pi);
+            change = change.max((new - v[s]).abs());
+            scale = scale.max(new.abs());
+            v[s] = new;
+        }
+        (change, scale)
     }
 
     fn gap(v: &[f64], phi: &[f64]) -> (f64, f64) {
@@ -189,7 +240,19 @@ impl<'a> Evaluator<'a> {
     ///
     /// Newton's method on G(V) = V − Φ(V), whose Jacobian is I − γP_w with
     /// w = π(1 + Q − V) (paper notes, "Eq. (3) may have no unique solution"), started
-    /// from a few fixed-point sweeps and globalised by backtracking on ‖G‖∞.
+    /// from nonlinear Gauss–Seidel sweeps and globalised by backtracking on ‖G‖∞.
+    ///
+    /// The warm-up runs until max |ΔV| ≤ 10⁻³·max(1, ‖V‖∞) on systems of up to 20 000
+    /// states, and to 10⁻⁵ (with up to 20× [`EvalOptions::warmup_sweeps`] sweeps) on
+    /// larger ones, where a Newton step costs a large factorisation or a Krylov solve and
+    /// Newton from farther away was seen to stall. A step that backtracking had to damp
+    /// is followed by 20 more sweeps. When an iterative Newton system cannot be solved in
+    /// a few hundred Krylov iterations (I − γP_w is not an M-matrix when some w < 0, and
+    /// ILU(0)-BiCGSTAB may then stall), this evaluator stops trying Newton and converges
+    /// by fixed-point sweeps, now and in later calls.
+    /// The Newton systems are solved inexactly, to the relative tolerance
+    /// η = min(10⁻², ‖G‖∞/max(1,‖V‖∞)) (but never tighter than needed to finish in this
+    /// step), which keeps the quadratic convergence (Dembo, Eisenstat & Steihaug 1982).
     pub fn solve_q(&mut self, r: &[f64]) -> Result<QSolution, SolverError> {
         let mdp = self.mdp;
         if r.len() != mdp.n_rows() {
@@ -201,16 +264,18 @@ impl<'a> Evaluator<'a> {
         }
         let tol = self.opts.q_tol;
         let mut v = vec![0.0; mdp.n_states()];
-        let (mut q, mut pi, mut phi) = self.bellman(r, &v);
-        let (mut res, mut scale) = Self::gap(&v, &phi);
+        let mut q = vec![0.0; mdp.n_rows()];
+        let mut pi = vec![0.0; mdp.n_rows()];
+        let mut phi = vec![0.0; mdp.n_states()];
         let mut it = 0;
         let fp_budget = self.opts.max_iters * 100;
         let mut fp_sweeps = 0;
+        let (mut res, mut scale);
         // A plain sweep V ← Φ(V).
         macro_rules! sweep {
             () => {{
-                v = std::mem::take(&mut phi);
-                (q, pi, phi) = self.bellman(r, &v);
+                std::mem::swap(&mut v, &mut phi);
+                self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
                 (res, scale) = Self::gap(&v, &phi);
                 it += 1;
                 fp_sweeps += 1;
@@ -218,6 +283,8 @@ impl<'a> Evaluator<'a> {
         }
         match self.opts.q_method {
             QMethod::FixedPoint => {
+                self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
+                (res, scale) = Self::gap(&v, &phi);
                 while res > tol * scale && res.is_finite() && fp_sweeps < fp_budget {
                     sweep!();
                 }
@@ -226,42 +293,89 @@ impl<'a> Evaluator<'a> {
                 // Warm up until Newton's region is likely reached, then Newton steps; a
                 // rejected step (the Jacobian I − γP_w may be singular or the step may not
                 // decrease ‖Φ(V) − V‖∞ far from the solution) falls back to sweeps.
-                while res > 1e-3 * scale && res.is_finite() && fp_sweeps < self.opts.warmup_sweeps {
-                    sweep!();
+                let big = self.q_sys.n() > BIG_Q_SYSTEM;
+                let (warm_tol, warm_max) = if big {
+                    (1e-5, 20 * self.opts.warmup_sweeps)
+                } else {
+                    (1e-3, self.opts.warmup_sweeps)
+                };
+                let mut n_warm = 0;
+                while n_warm < warm_max {
+                    let (change, sc) = self.gauss_seidel_sweep(r, &mut v, &mut q, &mut pi);
+                    n_warm += 1;
+                    if !(change > warm_tol * sc) {
+                        break;
+                    }
                 }
+                it += n_warm;
+                self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
+                (res, scale) = Self::gap(&v, &phi);
                 let mut newton = 0;
+                let n = self.q_sys.n();
+                let mut delta = vec![0.0; n];
+                let mut w = vec![0.0; mdp.n_rows()];
+                let mut v_new = vec![0.0; mdp.n_states()];
+                let mut q2 = vec![0.0; mdp.n_rows()];
+                let mut pi2 = vec![0.0; mdp.n_rows()];
+                let mut phi2 = vec![0.0; mdp.n_states()];
                 while res > tol * scale && res.is_finite() {
                     if newton >= self.opts.max_iters || fp_sweeps >= fp_budget {
                         break;
                     }
+                    if self.newton_off {
+                        sweep!();
+                        continue;
+                    }
                     newton += 1;
                     it += 1;
-                    let w = Self::exact_weights(mdp, &q, &pi, &phi);
-                    let n = self.q_sys.n();
-                    let mut delta: Vec<f64> =
-                        (0..n).map(|p| phi[self.q_sys.state(p)] - v[self.q_sys.state(p)]).collect();
+                    for (row, wr) in w.iter_mut().enumerate() {
+                        *wr = pi[row] * (1.0 + q[row] - phi[mdp.row_state(row)]);
+                    }
+                    for (p, d) in delta.iter_mut().enumerate() {
+                        let s = self.q_sys.state(p);
+                        *d = phi[s] - v[s];
+                    }
+                    let eta = (res / scale).min(1e-2).max(0.1 * tol * scale / res).min(1e-2);
+                    self.q_sys.set_tolerance(Some((eta.max(self.opts.linear.tol), NEWTON_MAX_ITERS)));
                     let solved = self
                         .q_sys
                         .set_weights(mdp, &w)
                         .and_then(|()| self.q_sys.solve(&mut delta, 1))
                         .is_ok();
+                    self.q_sys.set_tolerance(None);
+                    if !solved && self.q_sys.stats().n_iterative > 0 {
+                        self.newton_off = true;
+                    }
                     let mut accepted = false;
+                    let mut t = 1.0;
                     if solved {
-                        let mut t = 1.0;
                         for _ in 0..20 {
-                            let mut v_new = v.clone();
+                            v_new.copy_from_slice(&v);
                             for (p, d) in delta.iter().enumerate() {
                                 v_new[self.q_sys.state(p)] += t * d;
                             }
-                            let (q2, pi2, phi2) = self.bellman(r, &v_new);
+                            self.bellman_into(r, &v_new, &mut q2, &mut pi2, &mut phi2);
                             let (res2, scale2) = Self::gap(&v_new, &phi2);
                             if res2.is_finite() && res2 < res * (1.0 - 1e-4 * t) {
-                                (v, q, pi, phi, res, scale) = (v_new, q2, pi2, phi2, res2, scale2);
+                                std::mem::swap(&mut v, &mut v_new);
+                                std::mem::swap(&mut q, &mut q2);
+                                std::mem::swap(&mut pi, &mut pi2);
+                                std::mem::swap(&mut phi, &mut phi2);
+                                (res, scale) = (res2, scale2);
                                 accepted = true;
                                 break;
                             }
                             t *= 0.5;
                         }
+                    }
+                    if accepted && t < 1.0 {
+                        // A damped step: Newton's region is not reached yet, so sweep on.
+                        for _ in 0..20 {
+                            self.gauss_seidel_sweep(r, &mut v, &mut q, &mut pi);
+                        }
+                        it += 20;
+                        self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
+                        (res, scale) = Self::gap(&v, &phi);
                     }
                     if !accepted {
                         let before = res;

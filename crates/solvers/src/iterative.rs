@@ -1,16 +1,26 @@
 //! Iterative solvers for one diagonal block of a [`crate::system`] matrix A = I − αP:
 //! Gauss–Seidel for discounted systems with nonnegative weights (where it is a
-//! contraction), and Jacobi-preconditioned BiCGSTAB for the rest (undiscounted ȳ blocks,
-//! Newton and exact-derivative systems whose weights w may be negative, transposed solves).
+//! contraction), and BiCGSTAB right-preconditioned with an incomplete LU factorisation
+//! without fill, ILU(0), for the rest (undiscounted ȳ blocks, Newton and exact-derivative
+//! systems whose weights w may be negative, transposed solves).
 //! Every result carries its iteration count and relative residual; a solve that does not
 //! reach the tolerance is an error, never a silent approximation.
 //!
+//! ILU(0) keeps the pattern of the block, A ≈ L̃Ũ with L̃ unit lower and Ũ upper
+//! triangular and (L̃Ũ)_ij = A_ij wherever A_ij is in the pattern; the transposed
+//! system Aᵀx = b is preconditioned with (L̃Ũ)ᵀ = ŨᵀL̃ᵀ from the same factors.
+//!
+//! ```text
+//!   block-local CSR (columns sorted, diagonal explicit)
+//!   row i: col[row_ptr[i]..row_ptr[i+1]]   a = A values   lu = L̃ (below diag) + Ũ (rest)
+//! ```
+//!
 //! ## Reference
-//! H. A. van der Vorst, "Bi-CGSTAB: a fast and smoothly converging variant of Bi-CG for
+//! Y. Saad, "Iterative Methods for Sparse Linear Systems", 2nd ed., SIAM 2003, §10.3
+//! (ILU(0), Algorithm 10.4). H. A. van der Vorst, "Bi-CGSTAB: a fast and smoothly converging variant of Bi-CG for
 //! the solution of nonsymmetric linear systems", SIAM J. Sci. Stat. Comput. 13(2), 1992.
 
 use crate::SolverError;
-use crate::system::SolverOptions;
 use std::ops::Range;
 
 /// A diagonal block of a compressed-row matrix P: rows and columns in `range`.
@@ -80,14 +90,15 @@ pub(crate) fn gauss_seidel(
     a: &BlockView<'_>,
     b: &[f64],
     x: &mut [f64],
-    opts: &SolverOptions,
+    tol: f64,
+    max_iters: usize,
 ) -> Result<IterStats, SolverError> {
     let b0 = a.range.start;
     let b1 = a.range.end;
     let mut residual = a.residual(b, x, false);
     let mut it = 0;
-    while residual > opts.tol {
-        if it >= opts.max_iters || !residual.is_finite() {
+    while residual > tol {
+        if it >= max_iters || !residual.is_finite() {
             return Err(SolverError::NotConverged {
                 what: format!("Gauss–Seidel on a block of {} states", a.len()),
                 iterations: it,
@@ -112,29 +123,185 @@ pub(crate) fn gauss_seidel(
     Ok(IterStats { iterations: it, residual })
 }
 
-/// Jacobi-preconditioned BiCGSTAB for A x = b (or Aᵀ x = b), starting from `x`.
+/// A diagonal block of A = I − αP as its own compressed-row matrix (local indices), with
+/// room for its ILU(0) factors. The pattern is made once; [`BlockMatrix::refresh`] copies
+/// the current values of P and refactorises.
+pub(crate) struct BlockMatrix {
+    n: usize,
+    row_ptr: Vec<usize>,
+    col: Vec<u32>,
+    /// For each local entry, its slot in the global CSR of P.
+    src: Vec<usize>,
+    diag: Vec<usize>,
+    /// Values of A.
+    a: Vec<f64>,
+    /// ILU(0) factors: L̃ strictly below the diagonal (unit diagonal implied), Ũ on and above.
+    lu: Vec<f64>,
+    /// Whether `a` and `lu` match the current P.
+    pub fresh: bool,
+}
+
+impl BlockMatrix {
+    /// The pattern of the block `range` of the global CSR (`row_ptr`, `col`; diagonal
+    /// entries explicit, columns sorted).
+    pub(crate) fn new(range: Range<usize>, row_ptr: &[usize], col: &[u32]) -> Self {
+        let b0 = range.start;
+        let b1 = range.end;
+        let n = range.len();
+        let mut lrp = Vec::with_capacity(n + 1);
+        lrp.push(0);
+        let mut lcol = Vec::new();
+        let mut src = Vec::new();
+        let mut diag = Vec::with_capacity(n);
+        for i in range.clone() {
+            for e in row_ptr[i]..row_ptr[i + 1] {
+                let j = col[e] as usize;
+                if j >= b0 && j < b1 {
+                    if j == i {
+                        diag.push(lcol.len());
+                    }
+                    lcol.push((j - b0) as u32);
+                    src.push(e);
+                }
+            }
+            lrp.push(lcol.len());
+        }
+        let nnz = lcol.len();
+        Self {
+            n,
+            row_ptr: lrp,
+            col: lcol,
+            src,
+            diag,
+            a: vec![0.0; nnz],
+            lu: vec![0.0; nnz],
+            fresh: false,
+        }
+    }
+
+    /// Copies A = I − αP from the global values `p` and computes the ILU(0) factors
+    /// (Saad, Algorithm 10.4). A zero pivot is replaced by a tiny one: the preconditioner
+    /// stays usable and BiCGSTAB still checks the true residual.
+    pub(crate) fn refresh(&mut self, p: &[f64], alpha: f64) {
+        for i in 0..self.n {
+            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let d = if self.col[e] as usize == i { 1.0 } else { 0.0 };
+                self.a[e] = d - alpha * p[self.src[e]];
+            }
+        }
+        self.lu.copy_from_slice(&self.a);
+        // Position of each column of the current row, for the row updates.
+        let mut pos = vec![usize::MAX; self.n];
+        for i in 0..self.n {
+            let (r0, r1) = (self.row_ptr[i], self.row_ptr[i + 1]);
+            for e in r0..r1 {
+                pos[self.col[e] as usize] = e;
+            }
+            for e in r0..self.diag[i] {
+                let k = self.col[e] as usize;
+                let l_ik = self.lu[e] / self.lu[self.diag[k]];
+                self.lu[e] = l_ik;
+                for f in self.diag[k] + 1..self.row_ptr[k + 1] {
+                    let slot = pos[self.col[f] as usize];
+                    if slot != usize::MAX {
+                        self.lu[slot] -= l_ik * self.lu[f];
+                    }
+                }
+            }
+            let d = &mut self.lu[self.diag[i]];
+            if d.abs() < 1e-14 || !d.is_finite() {
+                *d = if *d < 0.0 { -1e-14 } else { 1e-14 };
+            }
+            for e in r0..r1 {
+                pos[self.col[e] as usize] = usize::MAX;
+            }
+        }
+        self.fresh = true;
+    }
+
+    /// y = A x, or Aᵀ x.
+    pub(crate) fn apply(&self, x: &[f64], y: &mut [f64], transpose: bool) {
+        if transpose {
+            y.iter_mut().for_each(|v| *v = 0.0);
+            for i in 0..self.n {
+                let xi = x[i];
+                for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                    y[self.col[e] as usize] += self.a[e] * xi;
+                }
+            }
+        } else {
+            for i in 0..self.n {
+                let mut acc = 0.0;
+                for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                    acc += self.a[e] * x[self.col[e] as usize];
+                }
+                y[i] = acc;
+            }
+        }
+    }
+
+    /// z = (L̃Ũ)⁻¹ r, or (L̃Ũ)⁻ᵀ r; `z` may not alias `r`.
+    pub(crate) fn precondition(&self, r: &[f64], z: &mut [f64], transpose: bool) {
+        let n = self.n;
+        if transpose {
+            // Ũᵀ w = r: forward, column-oriented over the rows of Ũ.
+            z.copy_from_slice(r);
+            for i in 0..n {
+                let zi = z[i] / self.lu[self.diag[i]];
+                z[i] = zi;
+                for e in self.diag[i] + 1..self.row_ptr[i + 1] {
+                    z[self.col[e] as usize] -= self.lu[e] * zi;
+                }
+            }
+            // L̃ᵀ z = w: backward.
+            for i in (0..n).rev() {
+                let zi = z[i];
+                for e in self.row_ptr[i]..self.diag[i] {
+                    z[self.col[e] as usize] -= self.lu[e] * zi;
+                }
+            }
+        } else {
+            for i in 0..n {
+                let mut acc = r[i];
+                for e in self.row_ptr[i]..self.diag[i] {
+                    acc -= self.lu[e] * z[self.col[e] as usize];
+                }
+                z[i] = acc;
+            }
+            for i in (0..n).rev() {
+                let mut acc = z[i];
+                for e in self.diag[i] + 1..self.row_ptr[i + 1] {
+                    acc -= self.lu[e] * z[self.col[e] as usize];
+                }
+                z[i] = acc / self.lu[self.diag[i]];
+            }
+        }
+    }
+
+    fn residual(&self, b: &[f64], x: &[f64], transpose: bool, work: &mut [f64]) -> f64 {
+        self.apply(x, work, transpose);
+        let scale = norm_inf(b).max(1e-300);
+        b.iter().zip(work.iter()).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max) / scale
+    }
+}
+
+/// ILU(0)-preconditioned BiCGSTAB for A x = b (or Aᵀ x = b), starting from `x`, to the
+/// relative residual `tol` (‖b − Ax‖∞ ≤ tol·‖b‖∞, confirmed with the true residual).
 pub(crate) fn bicgstab(
-    a: &BlockView<'_>,
+    a: &BlockMatrix,
     b: &[f64],
     x: &mut [f64],
     transpose: bool,
-    opts: &SolverOptions,
+    tol: f64,
+    max_iters: usize,
 ) -> Result<IterStats, SolverError> {
-    let n = a.len();
-    let inv_d: Vec<f64> = a
-        .range
-        .clone()
-        .map(|i| {
-            let d = a.diag_of(i);
-            if d.abs() > 1e-300 { 1.0 / d } else { 1.0 }
-        })
-        .collect();
+    let n = a.n;
     let b_norm = norm_inf(b).max(1e-300);
     let mut r = vec![0.0; n];
     a.apply(x, &mut r, transpose);
     r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
     let mut res = norm_inf(&r) / b_norm;
-    if res <= opts.tol {
+    if res <= tol {
         return Ok(IterStats { iterations: 0, residual: res });
     }
     let mut r_hat = r.clone();
@@ -145,79 +312,180 @@ pub(crate) fn bicgstab(
     let mut s = vec![0.0; n];
     let mut zv = vec![0.0; n];
     let mut t = vec![0.0; n];
-    for it in 1..=opts.max_iters {
+    let mut restarts = 0;
+    let mut it = 0;
+    while it < max_iters {
+        it += 1;
         let rho_new = dot(&r_hat, &r);
-        if rho_new.abs() < 1e-300 {
-            // Breakdown: restart from the current residual.
-            r_hat.copy_from_slice(&r);
-            rho = 1.0;
-            alpha = 1.0;
-            omega = 1.0;
-            v.iter_mut().for_each(|e| *e = 0.0);
-            p.iter_mut().for_each(|e| *e = 0.0);
-            continue;
-        }
-        let beta = (rho_new / rho) * (alpha / omega);
-        rho = rho_new;
-        for i in 0..n {
-            p[i] = r[i] + beta * (p[i] - omega * v[i]);
-            y[i] = inv_d[i] * p[i];
-        }
-        a.apply(&y, &mut v, transpose);
-        let rv = dot(&r_hat, &v);
-        if rv.abs() < 1e-300 {
-            r_hat.copy_from_slice(&r);
-            rho = 1.0;
-            alpha = 1.0;
-            omega = 1.0;
-            v.iter_mut().for_each(|e| *e = 0.0);
-            p.iter_mut().for_each(|e| *e = 0.0);
-            continue;
-        }
-        alpha = rho / rv;
-        for i in 0..n {
-            x[i] += alpha * y[i];
-            s[i] = r[i] - alpha * v[i];
-        }
-        if norm_inf(&s) / b_norm <= opts.tol {
-            res = a.residual(b, x, transpose);
-            if res <= opts.tol {
-                return Ok(IterStats { iterations: it, residual: res });
+        let mut breakdown = rho_new.abs() < 1e-300 * norm_inf(&r_hat).max(1e-300);
+        if !breakdown {
+            let beta = (rho_new / rho) * (alpha / omega);
+            rho = rho_new;
+            for i in 0..n {
+                p[i] = r[i] + beta * (p[i] - omega * v[i]);
+            }
+            a.precondition(&p, &mut y, transpose);
+            a.apply(&y, &mut v, transpose);
+            let rv = dot(&r_hat, &v);
+            breakdown = rv.abs() < 1e-300 || !rv.is_finite();
+            if !breakdown {
+                alpha = rho / rv;
+                for i in 0..n {
+                    x[i] += alpha * y[i];
+                    s[i] = r[i] - alpha * v[i];
+                }
+                if norm_inf(&s) / b_norm <= tol {
+                    res = a.residual(b, x, transpose, &mut t);
+                    if res <= tol {
+                        return Ok(IterStats { iterations: it, residual: res });
+                    }
+                }
+                a.precondition(&s, &mut zv, transpose);
+                a.apply(&zv, &mut t, transpose);
+                let tt = dot(&t, &t);
+                omega = if tt > 0.0 { dot(&t, &s) / tt } else { 0.0 };
+                for i in 0..n {
+                    x[i] += omega * zv[i];
+                    r[i] = s[i] - omega * t[i];
+                }
+                res = norm_inf(&r) / b_norm;
+                if !res.is_finite() {
+                    break;
+                }
+                if res <= tol {
+                    // Confirm with the true residual (the recursive one drifts).
+                    res = a.residual(b, x, transpose, &mut t);
+                    if res <= tol {
+                        return Ok(IterStats { iterations: it, residual: res });
+                    }
+                    breakdown = true;
+                }
+                breakdown |= omega == 0.0;
             }
         }
-        for i in 0..n {
-            zv[i] = inv_d[i] * s[i];
-        }
-        a.apply(&zv, &mut t, transpose);
-        let tt = dot(&t, &t);
-        omega = if tt > 0.0 { dot(&t, &s) / tt } else { 0.0 };
-        for i in 0..n {
-            x[i] += omega * zv[i];
-            r[i] = s[i] - omega * t[i];
-        }
-        res = norm_inf(&r) / b_norm;
-        if !res.is_finite() {
-            break;
-        }
-        if res <= opts.tol {
-            // Confirm with the true residual (the recursive one drifts).
-            res = a.residual(b, x, transpose);
-            if res <= opts.tol {
-                return Ok(IterStats { iterations: it, residual: res });
+        if breakdown {
+            // Restart from the true residual.
+            restarts += 1;
+            if restarts > 50 {
+                break;
             }
             a.apply(x, &mut r, transpose);
             r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-        }
-        if omega == 0.0 {
             r_hat.copy_from_slice(&r);
             rho = 1.0;
             alpha = 1.0;
             omega = 1.0;
+            v.iter_mut().for_each(|e| *e = 0.0);
+            p.iter_mut().for_each(|e| *e = 0.0);
         }
     }
     Err(SolverError::NotConverged {
-        what: format!("BiCGSTAB on a block of {n} states"),
-        iterations: opts.max_iters,
+        what: format!("ILU(0)-BiCGSTAB on a block of {n} states"),
+        iterations: it,
         residual: res,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A random sparse CSR P on an m×m grid (5-point pattern, diagonal explicit), rows
+    /// summing to 1; some entries negative when `signed`.
+    fn grid_p(m: usize, signed: bool, seed: u64) -> (Vec<usize>, Vec<u32>, Vec<f64>, Vec<usize>) {
+        let n = m * m;
+        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut rnd = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64) / ((1u64 << 53) as f64)
+        };
+        let (mut row_ptr, mut col, mut p, mut diag) = (vec![0], Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            let (r, c) = (i / m, i % m);
+            let mut cols = vec![i];
+            if r > 0 {
+                cols.push(i - m);
+            }
+            if r + 1 < m {
+                cols.push(i + m);
+            }
+            if c > 0 {
+                cols.push(i - 1);
+            }
+            if c + 1 < m {
+                cols.push(i + 1);
+            }
+            cols.sort_unstable();
+            // Positive weights π; with `signed`, w = π(1 + c) with Σπc = 0, like the
+            // weights w = π(1 + Q − V) of the exact derivative: rows still sum to 1.
+            let pi: Vec<f64> = cols.iter().map(|_| 0.1 + rnd()).collect();
+            let z: f64 = pi.iter().sum();
+            let pi: Vec<f64> = pi.iter().map(|x| x / z).collect();
+            let u: Vec<f64> = cols.iter().map(|_| rnd()).collect();
+            let mean: f64 = pi.iter().zip(&u).map(|(a, b)| a * b).sum();
+            let w: Vec<f64> = pi
+                .iter()
+                .zip(&u)
+                .map(|(p, x)| if signed { p * (1.0 + 1.5 * (x - mean)) } else { *p })
+                .collect();
+            let total = 1.0;
+            for (&j, &x) in cols.iter().zip(&w) {
+                if j == i {
+                    diag.push(col.len());
+                }
+                col.push(j as u32);
+                p.push(x / total);
+            }
+            row_ptr.push(col.len());
+        }
+        (row_ptr, col, p, diag)
+    }
+
+    fn dense_residual(m: &BlockMatrix, x: &[f64], b: &[f64], transpose: bool) -> f64 {
+        let mut ax = vec![0.0; b.len()];
+        m.apply(x, &mut ax, transpose);
+        ax.iter().zip(b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn ilu0_of_a_tridiagonal_matrix_is_its_exact_lu() {
+        // No fill for a tridiagonal pattern, so ILU(0) = LU and one preconditioner
+        // application solves the system, forward and transposed.
+        let n: usize = 6;
+        let (mut row_ptr, mut col, mut p) = (vec![0], Vec::new(), Vec::new());
+        for i in 0..n {
+            for j in i.saturating_sub(1)..(i + 2).min(n) {
+                col.push(j as u32);
+                p.push(if j == i { 0.2 } else { 0.3 + 0.05 * i as f64 });
+            }
+            row_ptr.push(col.len());
+        }
+        let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
+        m.refresh(&p, 0.9);
+        let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        for transpose in [false, true] {
+            let mut x = vec![0.0; n];
+            m.precondition(&b, &mut x, transpose);
+            assert!(dense_residual(&m, &x, &b, transpose) < 1e-12, "transpose {transpose}");
+        }
+    }
+
+    #[test]
+    fn ilu_bicgstab_solves_discounted_undiscounted_and_signed_grids_both_ways() {
+        let m_side = 30;
+        let n = m_side * m_side;
+        for (alpha, signed) in [(0.9, false), (0.9, true), (0.999, false)] {
+            let (row_ptr, col, p, _) = grid_p(m_side, signed, 7);
+            let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
+            m.refresh(&p, alpha);
+            let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+            for transpose in [false, true] {
+                let mut x = b.clone();
+                let st = bicgstab(&m, &b, &mut x, transpose, 1e-11, 2000).unwrap();
+                let res = dense_residual(&m, &x, &b, transpose) / 6.0;
+                assert!(res <= 1e-11, "α {alpha} signed {signed} transpose {transpose}: {res}");
+                assert!(st.iterations < 200, "ILU(0) should make this quick: {}", st.iterations);
+            }
+        }
+    }
 }

@@ -39,12 +39,21 @@ const NONE: u32 = u32::MAX;
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum LinearMethod {
-    /// Direct below [`SolverOptions::direct_max`] unknowns per block, iterative above.
+    /// Per block, by size: a block of one state is a division; a block of at most
+    /// [`SolverOptions::direct_max`] states gets faer's sparse LU (symbolic analysis once
+    /// per task, one numeric factorisation per θ, shared by all right-hand sides); a
+    /// larger one is iterative, as in [`LinearMethod::Iterative`]. The default limit
+    /// comes from `cargo xtask bench-solvers`: on the generated grids the LU of a 2D block
+    /// costs about as much as a few hundred ILU(0)-BiCGSTAB iterations at 10 000 states,
+    /// and its fill grows much faster than the block (10 GB at 540 000 states).
     #[default]
     Auto,
     /// faer sparse LU for every block.
     Direct,
-    /// Iterative for every block (Gauss–Seidel where it converges, BiCGSTAB otherwise).
+    /// Iterative for every block: Gauss–Seidel for a discounted system (α < 1) with
+    /// nonnegative weights, where it is a contraction; ILU(0)-preconditioned BiCGSTAB for
+    /// undiscounted (ȳ) blocks, signed weights (Newton, exact derivative) and every
+    /// transposed (adjoint) solve.
     Iterative,
 }
 
@@ -63,7 +72,7 @@ pub struct SolverOptions {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        Self { method: LinearMethod::Auto, direct_max: 20_000, tol: 1e-12, max_iters: 20_000 }
+        Self { method: LinearMethod::Auto, direct_max: 20_000, tol: 1e-10, max_iters: 20_000 }
     }
 }
 
@@ -93,7 +102,7 @@ pub struct SystemStats {
 enum Kind {
     Scalar,
     Direct(Box<Direct>),
-    Iterative,
+    Iterative(Box<iterative::BlockMatrix>),
 }
 
 struct Direct {
@@ -126,6 +135,10 @@ pub(crate) struct StateSystem {
     blocks: Vec<Block>,
     /// Whether the current weights are all nonnegative (Gauss–Seidel is then safe for α < 1).
     nonneg: bool,
+    /// Relative tolerance of the iterative block solves, when not `opts.tol`.
+    tol: f64,
+    /// Iteration limit of the iterative block solves, when not `opts.max_iters`.
+    max_iters: usize,
     stats: SystemStats,
 }
 
@@ -241,6 +254,8 @@ impl StateSystem {
             trans_slot,
             blocks: Vec::new(),
             nonneg: true,
+            tol: opts.tol,
+            max_iters: opts.max_iters,
             stats: SystemStats { n, nnz, n_blocks: ranges.len(), ..Default::default() },
         };
         for range in ranges {
@@ -258,7 +273,11 @@ impl StateSystem {
                 Kind::Direct(Box::new(sys.direct_pattern(&range)?))
             } else {
                 sys.stats.n_iterative += 1;
-                Kind::Iterative
+                Kind::Iterative(Box::new(iterative::BlockMatrix::new(
+                    range.clone(),
+                    &sys.row_ptr,
+                    &sys.col,
+                )))
             };
             sys.blocks.push(Block { range, kind });
         }
@@ -341,6 +360,14 @@ impl StateSystem {
         self.state_of[p] as usize
     }
 
+    /// Sets the relative tolerance and the iteration limit of the iterative block solves
+    /// (`None`: the options' own), for inexact Newton steps.
+    pub(crate) fn set_tolerance(&mut self, tol_and_limit: Option<(f64, usize)>) {
+        let (tol, limit) = tol_and_limit.unwrap_or((self.opts.tol, self.opts.max_iters));
+        self.tol = tol;
+        self.max_iters = limit;
+    }
+
     /// Statistics so far.
     pub(crate) fn stats(&self) -> &SystemStats {
         &self.stats
@@ -368,6 +395,9 @@ impl StateSystem {
         }
         for bi in 0..self.blocks.len() {
             let range = self.blocks[bi].range.clone();
+            if let Kind::Iterative(m) = &mut self.blocks[bi].kind {
+                m.fresh = false;
+            }
             if let Kind::Direct(d) = &mut self.blocks[bi].kind {
                 let b0 = range.start;
                 let mut k = 0;
@@ -497,32 +527,51 @@ impl StateSystem {
                         .copy_from_slice(&buf[c * nb..(c + 1) * nb]);
                 }
             }
-            Kind::Iterative => {
-                let block = iterative::BlockView {
-                    range: range.clone(),
-                    row_ptr: &self.row_ptr,
-                    col: &self.col,
-                    p: &self.p,
-                    diag: &self.diag,
-                    alpha: self.alpha,
-                };
+            Kind::Iterative(_) => {
                 let gauss_seidel = self.nonneg && self.alpha < 1.0 && !transpose;
-                for c in 0..k {
-                    let zc = &mut z[c * n..(c + 1) * n];
-                    let rhs: Vec<f64> = zc[range.clone()].to_vec();
-                    let st: IterStats = if gauss_seidel {
-                        iterative::gauss_seidel(&block, &rhs, &mut zc[range.clone()], &self.opts)?
-                    } else {
-                        iterative::bicgstab(
-                            &block,
+                let (tol, max_iters) = (self.tol, self.max_iters);
+                let mut rhs = vec![0.0; nb];
+                if gauss_seidel {
+                    let block = iterative::BlockView {
+                        range: range.clone(),
+                        row_ptr: &self.row_ptr,
+                        col: &self.col,
+                        p: &self.p,
+                        diag: &self.diag,
+                        alpha: self.alpha,
+                    };
+                    for c in 0..k {
+                        let zc = &mut z[c * n..(c + 1) * n];
+                        rhs.copy_from_slice(&zc[range.clone()]);
+                        let st =
+                            iterative::gauss_seidel(&block, &rhs, &mut zc[range.clone()], tol, max_iters)?;
+                        self.stats.iterations += st.iterations;
+                        self.stats.max_residual = self.stats.max_residual.max(st.residual);
+                    }
+                } else {
+                    let Kind::Iterative(m) = &mut self.blocks[bi].kind else {
+                        return Err(SolverError::Internal("block kind changed".into()));
+                    };
+                    if !m.fresh {
+                        m.refresh(&self.p, self.alpha);
+                        self.stats.n_factorizations += 1;
+                    }
+                    for c in 0..k {
+                        let zc = &mut z[c * n..(c + 1) * n];
+                        rhs.copy_from_slice(&zc[range.clone()]);
+                        // The right-hand side is a fair start: A = I − αP is near I.
+                        let st = iterative::bicgstab(
+                            m,
                             &rhs,
                             &mut zc[range.clone()],
                             transpose,
-                            &self.opts,
-                        )?
-                    };
-                    self.stats.iterations += st.iterations;
-                    self.stats.max_residual = self.stats.max_residual.max(st.residual);
+                            tol,
+                            max_iters,
+                        );
+                        let st: IterStats = st?;
+                        self.stats.iterations += st.iterations;
+                        self.stats.max_residual = self.stats.max_residual.max(st.residual);
+                    }
                 }
             }
         }
@@ -593,6 +642,64 @@ mod tests {
             }
             for i in 0..n {
                 assert!((atz[i] - b[i]).abs() < 1e-12, "{method:?} transposed row {i}");
+            }
+        }
+    }
+
+    /// An m×m grid, four deterministic moves (off the grid stays put), the last cell
+    /// terminal: one strongly connected block of m² − 1 states.
+    fn grid(m: usize) -> Mdp {
+        let mut b = MdpBuilder::new(vec!["u".into(), "r".into(), "d".into(), "l".into()]);
+        for i in 0..m * m {
+            b.add_state(&format!("s{i}"), &[]);
+        }
+        for i in 0..m * m - 1 {
+            let (r, c) = (i / m, i % m);
+            let moves = [
+                if r > 0 { i - m } else { i },
+                if c + 1 < m { i + 1 } else { i },
+                if r + 1 < m { i + m } else { i },
+                if c > 0 { i - 1 } else { i },
+            ];
+            for (a, &t) in moves.iter().enumerate() {
+                b.add_row(StateId(i as u32), ActionId(a as u32), &[(StateId(t as u32), 1.0)]);
+            }
+        }
+        b.set_terminal(StateId((m * m - 1) as u32));
+        b.set_initial(StateId(0));
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn ilu_bicgstab_blocks_agree_with_lu_forward_and_transposed_on_a_grid() {
+        let m = 15;
+        let mdp = grid(m);
+        let n_states = mdp.n_states();
+        let active: Vec<bool> = (0..n_states).map(|s| !mdp.is_terminal(s)).collect();
+        // Policy-like weights (rows of a state sum to 1), and signed w-like ones.
+        let pi: Vec<f64> = (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
+        let w: Vec<f64> = pi.iter().enumerate().map(|(r, p)| p * (1.0 + [0.6, -0.2, 0.1, -1.0][r % 4])).collect();
+        for (alpha, x) in [(1.0, &pi), (0.9, &pi), (0.9, &w)] {
+            let solve = |method: LinearMethod, transpose: bool| {
+                let opts = SolverOptions { method, ..Default::default() };
+                let mut sys = StateSystem::new(&mdp, &active, alpha, &opts).unwrap();
+                assert_eq!(sys.stats().largest_block, m * m - 1);
+                sys.set_weights(&mdp, x).unwrap();
+                let mut z: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
+                if transpose {
+                    sys.solve_transpose(&mut z, 1).unwrap();
+                } else {
+                    sys.solve(&mut z, 1).unwrap();
+                }
+                (z, sys.stats().n_iterative)
+            };
+            for transpose in [false, true] {
+                let (direct, n_it_direct) = solve(LinearMethod::Direct, transpose);
+                let (iter, n_it) = solve(LinearMethod::Iterative, transpose);
+                assert_eq!((n_it_direct, n_it), (0, 1));
+                for (a, b) in direct.iter().zip(&iter) {
+                    assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()), "α {alpha} T {transpose}: {a} vs {b}");
+                }
             }
         }
     }
