@@ -327,8 +327,7 @@ fn one(n: usize) -> anyhow::Result<Row> {
             j -= MU * y.y[s];
             dj_dy[s] = -MU;
         }
-        let grad =
-            ev.adjoint_gradient(&sol, &features, MODE, &dj_dq, Some((&y, &dj_dy)))?;
+        let grad = ev.adjoint_gradient(&sol, &features, MODE, &dj_dq, Some((&y, &dj_dy)))?;
         Ok((j, grad))
     })?;
 

@@ -81,7 +81,8 @@ fn bench(c: &mut Criterion) {
     for (name, product) in &cases {
         let pm = product.mdp();
         let f = features(product);
-        let demo: Vec<usize> = (0..pm.n_states()).step_by(37).filter_map(|s| pm.rows(s).next()).collect();
+        let demo: Vec<usize> =
+            (0..pm.n_states()).step_by(37).filter_map(|s| pm.rows(s).next()).collect();
         let mut ev = Evaluator::new(
             pm,
             0.9,

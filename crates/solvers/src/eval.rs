@@ -167,7 +167,7 @@ impl<'a> Evaluator<'a> {
     }
 
     /// The MDP.
-    pub fn mdp(&self) -> &Mdp {
+    pub fn mdp(&self) -> &'a Mdp {
         self.mdp
     }
 
@@ -217,7 +217,13 @@ impl<'a> Evaluator<'a> {
 
     /// One nonlinear Gauss–Seidel sweep V(s) ← Σ_a π Q(s,a) in the solve order of the
     /// Q system (sinks of the condensation first); returns max |ΔV| and max |V|.
-    fn gauss_seidel_sweep(&self, r: &[f64], v: &mut [f64], q: &mut [f64], pi: &mut [f64]) -> (f64, f64) {
+    fn gauss_seidel_sweep(
+        &self,
+        r: &[f64],
+        v: &mut [f64],
+        q: &mut [f64],
+        pi: &mut [f64],
+    ) -> (f64, f64) {
         let mut change: f64 = 0.0;
         let mut scale: f64 = 1.0;
         for p in 0..self.q_sys.n() {
@@ -303,7 +309,7 @@ impl<'a> Evaluator<'a> {
                 while n_warm < warm_max {
                     let (change, sc) = self.gauss_seidel_sweep(r, &mut v, &mut q, &mut pi);
                     n_warm += 1;
-                    if !(change > warm_tol * sc) {
+                    if change.is_nan() || change <= warm_tol * sc {
                         break;
                     }
                 }
@@ -336,7 +342,8 @@ impl<'a> Evaluator<'a> {
                         *d = phi[s] - v[s];
                     }
                     let eta = (res / scale).min(1e-2).max(0.1 * tol * scale / res).min(1e-2);
-                    self.q_sys.set_tolerance(Some((eta.max(self.opts.linear.tol), NEWTON_MAX_ITERS)));
+                    self.q_sys
+                        .set_tolerance(Some((eta.max(self.opts.linear.tol), NEWTON_MAX_ITERS)));
                     let solved = self
                         .q_sys
                         .set_weights(mdp, &w)
@@ -382,7 +389,7 @@ impl<'a> Evaluator<'a> {
                         for _ in 0..20 {
                             sweep!();
                         }
-                        if !(res < before) && res <= 1e3 * tol * scale {
+                        if (res.is_nan() || res >= before) && res <= 1e3 * tol * scale {
                             // Both Newton and sweeps stall at the floating-point floor.
                             break;
                         }
@@ -390,7 +397,7 @@ impl<'a> Evaluator<'a> {
                 }
             }
         }
-        if !(res <= tol * scale) {
+        if res.is_nan() || res > tol * scale {
             return Err(SolverError::NotConverged {
                 what: format!("the softmax fixed point of Eq. (3) ({:?})", self.opts.q_method),
                 iterations: it,

@@ -543,8 +543,13 @@ impl StateSystem {
                     for c in 0..k {
                         let zc = &mut z[c * n..(c + 1) * n];
                         rhs.copy_from_slice(&zc[range.clone()]);
-                        let st =
-                            iterative::gauss_seidel(&block, &rhs, &mut zc[range.clone()], tol, max_iters)?;
+                        let st = iterative::gauss_seidel(
+                            &block,
+                            &rhs,
+                            &mut zc[range.clone()],
+                            tol,
+                            max_iters,
+                        )?;
                         self.stats.iterations += st.iterations;
                         self.stats.max_residual = self.stats.max_residual.max(st.residual);
                     }
@@ -677,8 +682,10 @@ mod tests {
         let n_states = mdp.n_states();
         let active: Vec<bool> = (0..n_states).map(|s| !mdp.is_terminal(s)).collect();
         // Policy-like weights (rows of a state sum to 1), and signed w-like ones.
-        let pi: Vec<f64> = (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
-        let w: Vec<f64> = pi.iter().enumerate().map(|(r, p)| p * (1.0 + [0.6, -0.2, 0.1, -1.0][r % 4])).collect();
+        let pi: Vec<f64> =
+            (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
+        let w: Vec<f64> =
+            pi.iter().enumerate().map(|(r, p)| p * (1.0 + [0.6, -0.2, 0.1, -1.0][r % 4])).collect();
         for (alpha, x) in [(1.0, &pi), (0.9, &pi), (0.9, &w)] {
             let solve = |method: LinearMethod, transpose: bool| {
                 let opts = SolverOptions { method, ..Default::default() };
@@ -698,7 +705,10 @@ mod tests {
                 let (iter, n_it) = solve(LinearMethod::Iterative, transpose);
                 assert_eq!((n_it_direct, n_it), (0, 1));
                 for (a, b) in direct.iter().zip(&iter) {
-                    assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()), "α {alpha} T {transpose}: {a} vs {b}");
+                    assert!(
+                        (a - b).abs() < 1e-9 * (1.0 + a.abs()),
+                        "α {alpha} T {transpose}: {a} vs {b}"
+                    );
                 }
             }
         }
