@@ -1,4 +1,4 @@
-//! Project chores: `cargo xtask gen-demos` (and later `reproduce-paper`, `bench-solvers`).
+//! Project chores: `cargo xtask gen-demos`, `reproduce-paper`, `bench-solvers`.
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
 use clap::{Parser, Subcommand};

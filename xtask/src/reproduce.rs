@@ -1023,16 +1023,18 @@ fn readme_md(
         let _ = writeln!(s, "| [`{n}`]({n}) | {what} |");
     }
     s.push_str("\n## Figure 3 with the paper's numbers\n\n");
-    s.push_str("| case | configuration | min over S_I | mean over S_I | paper min | paper mean |\n|---|---|---:|---:|---:|---:|\n");
+    s.push_str("| case | configuration | min over S_I | mean over S_I | J_mle | iterations | paper min | paper mean |\n|---|---|---:|---:|---:|---:|---:|---:|\n");
     for r in fig3 {
         let (_, pmin, pmean, _) = PAPER[(r.case - 1) as usize];
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             r.case,
             Procedure::of(&r.procedure).short(),
             prob(r.min),
             prob(r.mean),
+            sig(r.j_mle, 5),
+            r.iterations,
             sig(pmin, 3),
             sig(pmean, 3)
         );
