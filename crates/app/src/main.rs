@@ -30,6 +30,15 @@ enum Command {
     /// Print ȳ, the probability of satisfying the formula, for every product state under
     /// a policy, with its min and mean over the initial states.
     Evaluate(cmd::evaluate::Args),
+    /// Learn θ for one of the paper's cases and print the learned weights and satisfaction.
+    Learn(cmd::learn::Args),
+    /// Print J_mle, J_side, the gradient and ȳ at a given θ as JSON.
+    Objective(cmd::objective::Args),
+    /// Export a case's whole optimisation problem (states, transitions, features,
+    /// demonstrations) as JSON.
+    ExportProblem(cmd::export_problem::Args),
+    /// Render a task: the grid with its labels and the demonstrations, as text or SVG.
+    Show(cmd::show::Args),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +49,10 @@ fn main() -> ExitCode {
         Command::ExportDrn(args) => cmd::export_drn::run(args, cli.quiet),
         Command::GenGrid(args) => cmd::gen_grid::run(args, cli.quiet),
         Command::Evaluate(args) => cmd::evaluate::run(args, cli.quiet),
+        Command::Learn(args) => cmd::learn::run(args, cli.quiet),
+        Command::Objective(args) => cmd::objective::run(args, cli.quiet),
+        Command::ExportProblem(args) => cmd::export_problem::run(args, cli.quiet),
+        Command::Show(args) => cmd::show::run(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,13 +1,14 @@
-//! `ltl-irl evaluate TASK --policy uniform [--format json]`: ȳ of paper Eq. (5), the
-//! probability of satisfying the task's formula, for every product state under a policy,
-//! with the minimum and mean over the product's initial states and the solver's
-//! statistics. States are numbered as in `export-drn` (the product's own numbering).
+//! `ltl-irl evaluate TASK [--policy uniform | --case N --theta a,b,…] [--format json]`:
+//! ȳ of paper Eq. (5), the probability of satisfying the task's formula, for every product
+//! state under a policy, with the minimum and mean over the product's initial states and
+//! the solver's statistics. States are numbered as in `export-drn` (the product's own
+//! numbering); a learned policy (`--case`) is judged on its learner's judging product,
+//! which for the task's formula is that same product.
 //!
-//! [`evaluate_policy`] takes any policy vector π over product rows, so learned policies
-//! plug in next to [`super::export_drn::policy_vector`].
+//! [`evaluate_policy`] takes any policy vector π over product rows.
 
-use super::export_drn::{PolicyChoice, policy_vector};
-use super::product::{Format, bad_input, load_product, print_stdout};
+use super::export_drn::PolicyChoice;
+use super::product::{Format, bad_input, print_stdout};
 use anyhow::Context;
 use serde::Serialize;
 use solvers::{EvalOptions, Evaluator, LinearMethod, SolverOptions, SystemStats};
@@ -38,12 +39,18 @@ impl From<MethodChoice> for LinearMethod {
 
 /// Arguments of `ltl-irl evaluate`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = example!(
+    "evaluate fixtures/paper/task.ron --policy uniform",
+    "evaluate fixtures/paper/task.ron --case 3 --theta 25,1.8,1,1.4,27.6 --format json"
+))]
 pub struct Args {
     /// The task file (RON).
     pub task: PathBuf,
     /// The policy.
     #[arg(long, value_enum, default_value_t = PolicyChoice::Uniform)]
     pub policy: PolicyChoice,
+    #[command(flatten)]
+    pub learned: super::LearnedArgs,
     /// How the linear systems are solved.
     #[arg(long, value_enum, default_value_t = MethodChoice::Auto)]
     pub method: MethodChoice,
@@ -142,12 +149,13 @@ pub fn evaluate_policy(
 /// Run `ltl-irl evaluate`.
 pub fn run(args: Args, quiet: bool) -> anyhow::Result<()> {
     let t = Instant::now();
-    let (task, product) = load_product(&args.task)?;
+    let task = super::load_task(&args.task)?;
+    let policy = super::policy_on_product(&task, &args.learned, args.policy)?;
+    let product = policy.product();
     let product_s = t.elapsed().as_secs_f64();
-    let pi = policy_vector(&product, args.policy)?;
     let gamma = task.settings.gamma;
     let method = LinearMethod::from(args.method);
-    let eval = evaluate_policy(&product, gamma, &pi, method)?;
+    let eval = evaluate_policy(product, gamma, &policy.pi, method)?;
     if quiet {
         return Ok(());
     }
@@ -156,7 +164,7 @@ pub fn run(args: Args, quiet: bool) -> anyhow::Result<()> {
         Format::Json => {
             let json = serde_json::json!({
                 "task": task.task.name,
-                "policy": format!("{:?}", args.policy).to_lowercase(),
+                "policy": policy.description,
                 "product_states": product.n_states(),
                 "initial_states": eval.initial,
                 "accepting": product.accepting(),
@@ -187,7 +195,7 @@ pub fn run(args: Args, quiet: bool) -> anyhow::Result<()> {
         Format::Text => {
             use std::fmt::Write as _;
             let mut o = String::new();
-            let _ = writeln!(o, "task: {} (policy {:?})", task.task.name, args.policy);
+            let _ = writeln!(o, "task: {} (policy {})", task.task.name, policy.description);
             let _ = writeln!(
                 o,
                 "ȳ over {} initial states: min {:.6}, mean {:.6}",

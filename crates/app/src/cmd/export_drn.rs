@@ -1,9 +1,10 @@
-//! `ltl-irl export-drn TASK --policy uniform --output FILE.drn`: the Markov chain a policy
-//! induces on the task's product, in Storm's explicit DRN format (`mdp::drn`). Policies
-//! are vectors π over product rows; [`policy_vector`] is where learned policies plug in.
+//! `ltl-irl export-drn TASK [--policy uniform | --case N --theta a,b,…] --output FILE.drn`:
+//! the Markov chain a policy induces on the task's product, in Storm's explicit DRN format
+//! (`mdp::drn`). Policies are vectors π over product rows: [`policy_vector`] for the fixed
+//! ones, `irl::Learner::policy` lifted to the judging product for learned ones.
 
 use anyhow::Context;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Which policy to export.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -14,12 +15,18 @@ pub enum PolicyChoice {
 
 /// Arguments of `ltl-irl export-drn`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = example!(
+    "export-drn fixtures/paper/task.ron --policy uniform --output uniform.drn",
+    "export-drn fixtures/paper/task.ron --case 3 --theta 25,1.8,1,1.4,27.6 --output case3.drn"
+))]
 pub struct Args {
     /// The task file (RON).
     pub task: PathBuf,
     /// The policy.
     #[arg(long, value_enum, default_value_t = PolicyChoice::Uniform)]
     pub policy: PolicyChoice,
+    #[command(flatten)]
+    pub learned: super::LearnedArgs,
     /// Where to write the DRN file.
     #[arg(long)]
     pub output: PathBuf,
@@ -32,26 +39,17 @@ pub fn policy_vector(product: &mdp::Product, choice: PolicyChoice) -> anyhow::Re
     }
 }
 
-/// Write `contents` to a temporary file next to `path` and rename it, so a failed run
-/// never leaves a partial file.
-pub(crate) fn write_atomic(path: &Path, contents: &str) -> anyhow::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    std::fs::write(&tmp, contents).with_context(|| format!("writing {}", tmp.display()))?;
-    if let Err(e) = std::fs::rename(&tmp, path) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()));
-    }
-    Ok(())
-}
+/// Kept for the callers that import it from here; the helper lives in `cmd`.
+pub(crate) use super::write_atomic;
 
 /// Run `ltl-irl export-drn`.
 pub fn run(args: Args, quiet: bool) -> anyhow::Result<()> {
-    let (_task, product) = super::product::load_product(&args.task)?;
-    let pi = policy_vector(&product, args.policy)?;
-    let text = mdp::drn::to_drn(&product, &pi).context("exporting the induced chain")?;
-    write_atomic(&args.output, &text)?;
+    super::check_output(&args.output, "--output")?;
+    let task = super::load_task(&args.task)?;
+    let policy = super::policy_on_product(&task, &args.learned, args.policy)?;
+    let product = policy.product();
+    let text = mdp::drn::to_drn(product, &policy.pi).context("exporting the induced chain")?;
+    super::write_output(&args.output, &text)?;
     if !quiet {
         eprintln!(
             "wrote {} ({} states, {} initial)",

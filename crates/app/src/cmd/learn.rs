@@ -1,0 +1,228 @@
+//! `ltl-irl learn TASK --case 1|2|3 [...] [--output FILE.json|-]`: fit θ for one of the
+//! paper's cases (`irl::Learner::fit`), with a progress bar on stderr (J and ‖∇J‖ live),
+//! a summary table on stdout and the whole `irl::FitResult` as JSON.
+
+use super::{GradientChoice, LearnerArgs, bad_input, check_output, fit_options, irl_error};
+use anyhow::Context;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// The optimiser (`irl::Optimizer`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OptimizerChoice {
+    /// L-BFGS with a strong Wolfe line search.
+    Lbfgs,
+    /// Gradient descent with a fixed step (`--step`, the paper's).
+    Gd,
+    /// Gradient descent with Armijo backtracking.
+    GdBacktracking,
+}
+
+/// Arguments of `ltl-irl learn`.
+#[derive(clap::Args, Debug)]
+#[command(
+    long_about = "Learn θ for one of the paper's cases from the task's demonstrations.\n\n\
+        Settings not given on the command line come from the task's `learning` block. \
+        Progress (J and ‖∇J‖ per iteration) goes to stderr, a summary table (θ by feature \
+        name, J_mle, J, iterations, stop reason, satisfaction over the initial states) to \
+        stdout, and with --output the whole result (θ, J values, satisfaction per initial \
+        state, the trace) as JSON; `--output -` prints the JSON on stdout instead of the \
+        table.",
+    after_help = example!(
+        "learn fixtures/paper/task.ron --case 3 --output case3.json",
+        "learn fixtures/paper/task.ron --case 2 --gradient paper --optimizer gd --step 0.05",
+        "learn fixtures/paper/task.ron --case 3 --mu 0.1 --seed 7 --output - | jq .theta"
+    )
+)]
+pub struct Args {
+    /// The task file (RON).
+    pub task: PathBuf,
+    #[command(flatten)]
+    pub learner: LearnerArgs,
+    /// Which gradient (default: the task's `learning.gradient`).
+    #[arg(long, value_enum)]
+    pub gradient: Option<GradientChoice>,
+    /// The optimiser (default: the task's `learning.optimizer`).
+    #[arg(long, value_enum)]
+    pub optimizer: Option<OptimizerChoice>,
+    /// Step of `--optimizer gd` (default: the task's, else 0.01).
+    #[arg(long, value_name = "S")]
+    pub step: Option<f64>,
+    /// Weight μ ≥ 0 of the side objective (Case 3; default: the task's `learning.mu`).
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    pub mu: Option<f64>,
+    /// Start from a random θ₀ in [−1, 1]^k drawn with this seed (default: the task's
+    /// `learning.init`).
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Iteration limit (default: the task's `learning.max_iters`).
+    #[arg(long, value_name = "N")]
+    pub max_iters: Option<usize>,
+    /// Where to write the result as JSON (`-`: stdout, then no table).
+    #[arg(long, value_name = "FILE.json")]
+    pub output: Option<PathBuf>,
+}
+
+/// The optimiser from the flags over the task's.
+fn optimizer(args: &Args, task_opt: irl::Optimizer) -> anyhow::Result<irl::Optimizer> {
+    let task_step = match task_opt {
+        irl::Optimizer::Gd { step } => Some(step),
+        _ => None,
+    };
+    let opt = match args.optimizer {
+        None => match (task_opt, args.step) {
+            (irl::Optimizer::Gd { .. }, Some(step)) => irl::Optimizer::Gd { step },
+            (o, _) => o,
+        },
+        Some(OptimizerChoice::Lbfgs) => irl::Optimizer::Lbfgs,
+        Some(OptimizerChoice::GdBacktracking) => irl::Optimizer::GdBacktracking,
+        Some(OptimizerChoice::Gd) => {
+            irl::Optimizer::Gd { step: args.step.or(task_step).unwrap_or(0.01) }
+        }
+    };
+    if let irl::Optimizer::Gd { step } = opt {
+        if !(step > 0.0 && step.is_finite()) {
+            return Err(bad_input(format!("--step {step}"), "the step must be a number > 0"));
+        }
+    } else if args.step.is_some() {
+        return Err(bad_input(
+            "--step".into(),
+            "only `--optimizer gd` takes a fixed step; add `--optimizer gd` or drop --step",
+        ));
+    }
+    Ok(opt)
+}
+
+/// The progress bar: hidden with `--quiet`; indicatif hides it when stderr is not a
+/// terminal.
+fn progress(quiet: bool, max_iters: usize) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(max_iters as u64);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] iteration {pos}/{len} {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    pb
+}
+
+/// The summary table of a fit.
+fn summary(task: &mdp::LoadedTask, r: &irl::FitResult) -> String {
+    let mut o = String::new();
+    let width = r.features.iter().map(|f| f.chars().count()).max().unwrap_or(0).max(12);
+    let _ = writeln!(
+        o,
+        "task {} · Case {} · gradient {} · optimizer {}",
+        task.task.name,
+        r.case,
+        serde_plain(&r.gradient),
+        serde_plain(&r.optimizer)
+    );
+    let _ = writeln!(o, "{:<width$}  θ", "feature");
+    for (name, t) in r.features.iter().zip(&r.theta) {
+        let _ = writeln!(o, "{name:<width$}  {t:+.6}");
+    }
+    let s = &r.satisfaction;
+    let rows = [
+        ("J_mle", format!("{:.6}", r.j_mle)),
+        (
+            "J",
+            format!(
+                "{:.6}{}",
+                r.j,
+                if r.case == 3 { format!(" (μ = {})", r.mu) } else { String::new() }
+            ),
+        ),
+        ("‖∇J‖", format!("{:.3e}", r.grad_norm)),
+        ("iterations", format!("{} ({} evaluations)", r.iterations, r.evaluations)),
+        ("stop reason", serde_plain(&r.reason)),
+        (
+            "satisfaction",
+            format!(
+                "min {:.6} at {}, mean {:.6} over {} initial states",
+                s.min,
+                s.argmin,
+                s.mean,
+                s.per_initial.len()
+            ),
+        ),
+        ("seconds", format!("{:.3}", r.seconds)),
+    ];
+    for (k, v) in rows {
+        let _ = writeln!(o, "{k:<width$}  {v}");
+    }
+    o
+}
+
+/// A serde enum as its plain name (`gradient-norm`, `lbfgs`, `{"gd":{"step":0.1}}`).
+fn serde_plain<T: serde::Serialize>(v: &T) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(_) => "?".into(),
+    }
+}
+
+/// Run `ltl-irl learn`.
+pub fn run(args: Args, quiet: bool) -> anyhow::Result<()> {
+    if let Some(out) = &args.output {
+        check_output(out, "--output")?;
+    }
+    let task = super::load_task(&args.task)?;
+    let learner = args.learner.learner(&task)?;
+    let mut opts = fit_options(&task, args.gradient, args.mu)?;
+    opts.optimizer = optimizer(&args, opts.optimizer)?;
+    if let Some(seed) = args.seed {
+        opts.seed = Some(seed);
+    }
+    if let Some(n) = args.max_iters {
+        opts.stop.max_iters = n;
+    }
+    let pb = progress(quiet, opts.stop.max_iters);
+    let mut n_notes = 0usize;
+    let mut on_iter = |e: &irl::TraceEntry| {
+        pb.set_position(e.iter as u64);
+        pb.set_message(format!("J {:.6}  ‖∇J‖ {:.3e}", e.j, e.grad_norm));
+        if let Some(note) = &e.note {
+            if n_notes == 0 && !quiet {
+                pb.suspend(|| eprintln!("note (iteration {}): {note}", e.iter));
+            }
+            n_notes += 1;
+        }
+    };
+    let result = learner.fit(&opts, &mut on_iter);
+    pb.finish_and_clear();
+    let result = result.map_err(|e| {
+        irl_error(format!("learning Case {} on {}", args.learner.case, task.path.display()), e)
+    })?;
+    if !quiet {
+        if n_notes > 1 {
+            eprintln!("note: the line-search fallback happened {n_notes} times");
+        }
+        if matches!(result.reason, irl::StopReason::IterationLimit | irl::StopReason::NoDescent) {
+            eprintln!(
+                "warning: stopped by {} with ‖∇J‖ = {:.3e} above grad_tol = {:.1e}: θ is not \
+                 a stationary point",
+                serde_plain(&result.reason),
+                result.grad_norm,
+                opts.stop.grad_tol
+            );
+        }
+    }
+    let to_stdout = args.output.as_deref().is_some_and(super::is_stdout);
+    if let Some(out) = &args.output {
+        let mut json = serde_json::to_string_pretty(&result).context("serialising the result")?;
+        json.push('\n');
+        super::write_output(out, &json)?;
+        if !to_stdout && !quiet {
+            eprintln!("wrote {}", out.display());
+        }
+    }
+    if !to_stdout {
+        super::print_stdout(&summary(&task, &result))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,151 @@
+//! Every error path of the learning commands, on the real binary: the exit code (2 for bad
+//! input, 1 for a failed run), a message naming the file, flag or field, and no output
+//! file (not even a temporary one) left behind.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+/// Runs `args`, expects exit code `code` and every piece of `needles` in stderr, and
+/// returns stderr.
+fn fails(args: &[&str], code: i32, needles: &[&str]) -> String {
+    let out = run(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: stderr lacks {n:?}:\n{err}");
+    }
+    assert!(out.stdout.is_empty(), "{args:?}: stdout {:?}", String::from_utf8_lossy(&out.stdout));
+    err
+}
+
+/// A task file in `dir` like the paper's, reading the fixture's map and `demos` (RON).
+fn task_with_demos(dir: &Path, demos: &str) -> String {
+    let map = fixture("map.txt");
+    let text = std::fs::read_to_string(fixture("task.ron"))
+        .unwrap()
+        .replace("\"map.txt\"", &format!("{:?}", map.to_str().unwrap()));
+    std::fs::write(dir.join("demos.ron"), demos).unwrap();
+    let path = dir.join("task.ron");
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn missing_task_file_is_bad_input_naming_the_file() {
+    let dir = scratch("missing");
+    let out = dir.join("r.json");
+    let out = out.to_str().unwrap();
+    for cmd in ["learn", "objective", "export-problem"] {
+        let mut args = vec![cmd, "no/such/task.ron", "--case", "2", "--output", out];
+        if cmd == "objective" {
+            args.truncate(4);
+            args.extend(["--theta", "0,0,0,0,0"]);
+        }
+        fails(&args, 2, &["no/such/task.ron"]);
+    }
+    fails(&["show", "no/such/task.ron"], 2, &["no/such/task.ron"]);
+    assert!(files_in(&dir).is_empty());
+}
+
+#[test]
+fn malformed_ron_is_bad_input_with_file_and_line() {
+    let dir = scratch("malformed");
+    let path = dir.join("task.ron");
+    std::fs::write(&path, "(\n    name: \"broken\",\n    model: Grid(\n").unwrap();
+    let p = path.to_str().unwrap();
+    let out = dir.join("r.json");
+    fails(&["learn", p, "--case", "2", "--output", out.to_str().unwrap()], 2, &[&format!("{p}:")]);
+    assert_eq!(files_in(&dir), ["task.ron"]);
+}
+
+#[test]
+fn theta_of_the_wrong_length_or_not_a_number_is_bad_input() {
+    let task = paper_task();
+    fails(
+        &["objective", &task, "--case", "2", "--theta", "1,2,3,4"],
+        2,
+        &["--theta", "4 values for the 5 features", "f1_demo"],
+    );
+    fails(&["objective", &task, "--case", "2", "--theta", "1,2,x,4,5"], 2, &["entry 3 `x`"]);
+    fails(
+        &["evaluate", &task, "--case", "1", "--theta", "1,2,3,4,5,6"],
+        2,
+        &["6 values for the 5 features"],
+    );
+    // --case and --theta go together.
+    fails(&["evaluate", &task, "--case", "1"], 2, &["--theta"]);
+}
+
+#[test]
+fn unknown_feature_name_is_bad_input_naming_it() {
+    let dir = scratch("feature");
+    let out = dir.join("r.json");
+    fails(
+        &[
+            "learn",
+            &paper_task(),
+            "--case",
+            "2",
+            "--features",
+            "f1_demo,f9_nope",
+            "--output",
+            out.to_str().unwrap(),
+        ],
+        2,
+        &["f9_nope"],
+    );
+    assert!(files_in(&dir).is_empty());
+}
+
+#[test]
+fn negative_mu_is_bad_input_naming_mu() {
+    let task = paper_task();
+    fails(&["learn", &task, "--case", "3", "--mu", "-1"], 2, &["--mu", "μ = -1"]);
+    fails(&["objective", &task, "--case", "3", "--mu", "-0.5", "--theta", "0,0,0,0,0"], 2, &["μ"]);
+}
+
+#[test]
+fn case_four_is_bad_input_listing_the_cases() {
+    let task = paper_task();
+    fails(&["learn", &task, "--case", "4"], 2, &["--case 4", "use 1", "2", "3"]);
+    fails(&["export-problem", &task, "--case", "4", "--output", "-"], 2, &["--case 4"]);
+}
+
+#[test]
+fn demonstration_outside_the_task_is_bad_input_naming_the_trajectory() {
+    let dir = scratch("bad-demo");
+    // r2c1 → up is r1c1, not r2c2: not a run of the grid.
+    let task =
+        task_with_demos(&dir, r#"[(name: "wrong", states: ["r2c1", "r2c2"], actions: ["up"])]"#);
+    let out = dir.join("r.json");
+    fails(&["learn", &task, "--case", "2", "--output", out.to_str().unwrap()], 2, &["wrong"]);
+    // A state the grid does not have.
+    let task =
+        task_with_demos(&dir, r#"[(name: "far", states: ["r2c1", "r99c1"], actions: ["down"])]"#);
+    fails(&["learn", &task, "--case", "1", "--output", out.to_str().unwrap()], 2, &["far"]);
+    assert_eq!(files_in(&dir), ["demos.ron", "task.ron"]);
+}
+
+#[test]
+fn missing_output_directory_is_bad_input_and_nothing_is_written() {
+    let dir = scratch("no-dir");
+    let out = dir.join("missing/r.json");
+    let out = out.to_str().unwrap();
+    let task = paper_task();
+    fails(&["learn", &task, "--case", "2", "--output", out], 2, &["--output", "does not exist"]);
+    fails(&["export-problem", &task, "--case", "2", "--output", out], 2, &["does not exist"]);
+    fails(&["export-drn", &task, "--output", out], 2, &["does not exist"]);
+    fails(&["show", &task, "--svg", out], 2, &["--svg", "does not exist"]);
+    assert!(files_in(&dir).is_empty());
+}
+
+#[test]
+fn a_solve_that_does_not_converge_is_a_failed_run_not_bad_input() {
+    // θ = 1e300 puts rewards of 1e300 into Eq. (3): Newton cannot reach the fixed point.
+    fails(
+        &["objective", &paper_task(), "--case", "2", "--theta", "1e300,0,0,0,0"],
+        1,
+        &["evaluating the objective at θ = 1e300,0,0,0,0", "did not converge"],
+    );
+}
