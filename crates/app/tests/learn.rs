@@ -6,8 +6,12 @@
 mod common;
 use common::*;
 
-/// The task's stopping tolerance `learning.grad_tol` of the fixture.
-const GRAD_TOL: f64 = 1e-6;
+/// The stopping tolerance `learning.grad_tol` of the paper's task file.
+fn grad_tol() -> f64 {
+    let text = std::fs::read_to_string(fixture("task.ron")).unwrap();
+    let line = text.lines().find(|l| l.trim_start().starts_with("grad_tol:")).expect("grad_tol");
+    line.split(':').nth(1).unwrap().trim().trim_end_matches(',').parse().expect("a number")
+}
 
 /// Learns `case` into a file and returns the parsed result.
 fn learn(case: &str, extra: &[&str]) -> serde_json::Value {
@@ -42,7 +46,7 @@ fn learn_each_case_reaches_a_stationary_point_and_writes_the_result() {
             assert!(names.contains(&"f2_accept".to_string()), "{names:?}");
         }
         let grad_norm = r["grad_norm"].as_f64().unwrap();
-        assert!(grad_norm < GRAD_TOL, "case {case}: ‖∇J‖ = {grad_norm}");
+        assert!(grad_norm < grad_tol(), "case {case}: ‖∇J‖ = {grad_norm}");
         assert_eq!(r["reason"], "gradient-norm", "case {case}");
         let s = &r["satisfaction"];
         let (min, mean) = (s["min"].as_f64().unwrap(), s["mean"].as_f64().unwrap());
@@ -118,7 +122,7 @@ fn objective_at_the_learned_theta_agrees_with_learn_and_evaluate() {
         assert_eq!(floats(&obj["gradient"]).len(), 5);
         let j_mle = obj["j_mle"].as_f64().unwrap();
         assert!((j_mle - r["j_mle"].as_f64().unwrap()).abs() < 1e-9 * j_mle.abs().max(1.0));
-        assert!(obj["grad_norm"].as_f64().unwrap() < GRAD_TOL);
+        assert!(obj["grad_norm"].as_f64().unwrap() < grad_tol());
         if case == "1" {
             assert!(obj["g"].is_null(), "Case 1 has no side term");
         } else {
