@@ -16,6 +16,8 @@ fn fails(args: &[&str], code: i32, needles: &[&str]) -> String {
         assert!(err.contains(n), "{args:?}: stderr lacks {n:?}:\n{err}");
     }
     assert!(out.stdout.is_empty(), "{args:?}: stdout {:?}", String::from_utf8_lossy(&out.stdout));
+    // The marker that selects exit code 2 is not part of the message.
+    assert!(!err.contains("bad input"), "{args:?}: {err}");
     err
 }
 

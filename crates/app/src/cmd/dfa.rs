@@ -35,9 +35,9 @@ pub struct Args {
 
 /// The error for a formula that does not parse or is not co-safe: exit code 2 (the
 /// [`BadInput`] marker is the source, since [`crate::cmd::exit_code`] walks the chain),
-/// message: the error, the formula with a caret line, then `invalid formula: bad input`.
+/// message: `invalid formula:`, the error, then the formula with a caret line.
 fn bad_formula(e: &ltl::LtlError, formula: &str) -> anyhow::Error {
-    anyhow::Error::new(BadInput).context(format!("{}\ninvalid formula", e.render(formula)))
+    anyhow::Error::new(BadInput).context(format!("invalid formula: {}", e.render(formula)))
 }
 
 /// Run `ltl-irl dfa`: print the DFA on stdout; a bad formula is a [`BadInput`] error
@@ -75,8 +75,8 @@ mod tests {
         let err = bad_formula(&e, f);
         assert_eq!(crate::cmd::exit_code(&err), 2);
         assert_eq!(
-            format!("{err:#}"),
-            "expected a formula after 'U' at 3\n  a U\n     ^\ninvalid formula: bad input"
+            crate::cmd::message(&err),
+            "invalid formula: expected a formula after 'U' at 3\n  a U\n     ^"
         );
     }
 }

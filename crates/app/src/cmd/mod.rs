@@ -120,6 +120,16 @@ impl std::fmt::Display for BadInput {
 
 impl std::error::Error for BadInput {}
 
+/// The message of an error: its chain joined by ": ", without the [`BadInput`] marker
+/// (which only selects the exit code).
+pub fn message(err: &anyhow::Error) -> String {
+    err.chain()
+        .filter(|e| !e.is::<BadInput>())
+        .map(|e| e.to_string())
+        .collect::<Vec<_>>()
+        .join(": ")
+}
+
 /// Exit code for an error: 2 for bad input or usage, 1 for a failed run.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
     if err.chain().any(|e| e.is::<BadInput>()) { 2 } else { 1 }
