@@ -62,11 +62,11 @@ fn every_subcommand_help_has_an_example_on_the_paper_fixture() {
     for (name, _) in subcommands() {
         let help = stdout(&[&name, "--help"]);
         assert!(help.contains("Usage: ltl-irl"), "{name}: {help}");
-        let learning_side =
-            ["learn", "objective", "export-problem", "show", "evaluate", "export-drn"];
-        if learning_side.contains(&name.as_str()) {
+        assert!(help.contains("Example:"), "{name} --help has no example:\n{help}");
+        // Every command that reads a task shows it on the paper's fixture.
+        if !["dfa", "gen-grid"].contains(&name.as_str()) {
             assert!(
-                help.contains("Example:") && help.contains("fixtures/paper/task.ron"),
+                help.contains("fixtures/paper/task.ron"),
                 "{name} --help has no example on the paper fixture:\n{help}"
             );
         }

@@ -18,7 +18,7 @@ pub enum Format {
 
 /// Arguments of `ltl-irl dfa`.
 #[derive(clap::Args, Debug)]
-#[command(after_help = "Examples:\n  \
+#[command(after_help = "Example:\n  \
     ltl-irl dfa '(r | y) | ((!r U y) & (!y U g1) & (!y U g2))'\n  \
     ltl-irl dfa 'F a & F b' --format hoa\n  \
     ltl-irl dfa 'a U (b & X c)' --format json | jq .edges")]

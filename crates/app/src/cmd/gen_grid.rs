@@ -6,6 +6,15 @@ use std::path::PathBuf;
 
 /// Arguments of `ltl-irl gen-grid`.
 #[derive(clap::Args, Debug)]
+#[command(
+    long_about = "Write a random N×N grid task with the paper's kinds of cells (a start, two \
+        greens, one absorbing yellow, red obstacles) and the paper's specification, checked \
+        to be satisfiable from the start. The same size and seed always give the same task.",
+    after_help = example!(
+        "gen-grid --size 50 --seed 1 --output grid50.ron",
+        "gen-grid --size 300 --seed 7 --obstacles 0.2 --output big.ron"
+    )
+)]
 pub struct Args {
     /// Side length N of the N×N grid.
     #[arg(long)]

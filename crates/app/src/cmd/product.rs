@@ -26,6 +26,16 @@ pub enum Format {
 
 /// Arguments of `ltl-irl product`.
 #[derive(clap::Args, Debug)]
+#[command(
+    long_about = "Build the product M × A_φ of a task's MDP with the DFA of its formula and \
+        print its sizes: MDP states, DFA states, reachable product states, rows and \
+        transitions, and how many product states each DFA state has. With --format json \
+        the DFA itself is included. Product states are numbered as in every other export.",
+    after_help = example!(
+        "product fixtures/paper/task.ron",
+        "product fixtures/paper/task.ron --format json | jq .dfa.states"
+    )
+)]
 pub struct Args {
     /// The task file (RON).
     pub task: PathBuf,
