@@ -94,19 +94,77 @@ impl Config {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let root = crate::workspace_root();
     let fixtures = root.join("fixtures/paper");
+    let readme_target = args.out.is_none() && !args.quick;
     let out = args.out.unwrap_or_else(|| root.join("docs/results"));
     let cfg = if args.quick { Config::quick() } else { Config::full() };
+    // The top-level README carries Figure 3's summary table when the committed results
+    // are the target (not with --out or --quick).
+    let readme = readme_target.then(|| root.join("README.md"));
     if args.check {
         let tmp = tempfile::tempdir().context("creating a temporary folder")?;
         let files = generate(&fixtures, tmp.path(), &cfg, true)?;
         check_dir(&out, tmp.path(), &files)?;
+        if let Some(readme) = &readme {
+            let fresh = readme_block(tmp.path())?;
+            let text = std::fs::read_to_string(readme)
+                .with_context(|| format!("reading {}", readme.display()))?;
+            let committed = between_markers(&text).unwrap_or_default();
+            if let Err(e) = compare::compare_text(committed, &fresh) {
+                bail!(
+                    "{NOT_UP_TO_DATE} (README.md's Figure 3 table; numbers compared with \
+                     |a − b| ≤ {:e}·max(1, |a|); first difference: {e})",
+                    compare::REL_TOL
+                );
+            }
+        }
         eprintln!("{} is up to date ({} files)", out.display(), files.len());
     } else {
         std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
         let files = generate(&fixtures, &out, &cfg, true)?;
+        if let Some(readme) = &readme {
+            let block = readme_block(&out)?;
+            let text = std::fs::read_to_string(readme)
+                .with_context(|| format!("reading {}", readme.display()))?;
+            let Some(range) = marker_range(&text) else {
+                bail!("{} has no `{README_BEGIN}` … `{README_END}` markers", readme.display());
+            };
+            let new_text = format!("{}{block}{}", &text[..range.start], &text[range.end..]);
+            let dir = readme.parent().unwrap_or(Path::new("."));
+            write_atomic(dir, "README.md", &new_text)?;
+        }
         eprintln!("wrote {} files to {}", files.len(), out.display());
     }
     Ok(())
+}
+
+/// The markers around the Figure 3 table in the top-level README.
+const README_BEGIN: &str = "<!-- reproduce-paper: figure 3 begin -->";
+/// See [`README_BEGIN`].
+const README_END: &str = "<!-- reproduce-paper: figure 3 end -->";
+
+/// The byte range between the README markers (exclusive), if both are there.
+fn marker_range(text: &str) -> Option<std::ops::Range<usize>> {
+    let start = text.find(README_BEGIN)? + README_BEGIN.len();
+    let end = start + text[start..].find(README_END)?;
+    Some(start..end)
+}
+
+/// The text between the README markers, if both are there.
+fn between_markers(text: &str) -> Option<&str> {
+    marker_range(text).map(|r| &text[r])
+}
+
+/// The Figure 3 summary of the generated results README, as the top-level README's block.
+fn readme_block(results: &Path) -> anyhow::Result<String> {
+    let p = results.join("README.md");
+    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+    let heading = "## Figure 3 with the paper's numbers\n";
+    let start =
+        text.find(heading).context("the results README has no Figure 3 summary")? + heading.len();
+    let end = text[start..].find("\n## ").map_or(text.len(), |e| start + e);
+    // The table only: the prose around it speaks of the results README's own sections.
+    let table: Vec<&str> = text[start..end].lines().filter(|l| l.starts_with('|')).collect();
+    Ok(format!("\n{}\n", table.join("\n")))
 }
 
 /// Compares the files `names` of `committed` with those of `fresh`; the error starts
