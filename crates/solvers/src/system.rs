@@ -40,12 +40,23 @@ const NONE: u32 = u32::MAX;
 #[serde(rename_all = "kebab-case")]
 pub enum LinearMethod {
     /// Per block, by size: a block of one state is a division; a block of at most
-    /// [`SolverOptions::direct_max`] states gets faer's sparse LU (symbolic analysis once
-    /// per task, one numeric factorisation per θ, shared by all right-hand sides); a
-    /// larger one is iterative, as in [`LinearMethod::Iterative`]. The default limit
-    /// comes from `cargo xtask bench-solvers`: on the generated grids the LU of a 2D block
-    /// costs about as much as a few hundred ILU(0)-BiCGSTAB iterations at 10 000 states,
-    /// and its fill grows much faster than the block (10 GB at 540 000 states).
+    /// [`SolverOptions::direct_max`] states (discounted systems, α = γ) or
+    /// [`SolverOptions::direct_max_undiscounted`] states (ȳ systems, α = 1) gets faer's
+    /// sparse LU (symbolic analysis once per task, one numeric factorisation per θ, shared
+    /// by all right-hand sides); a larger one is iterative, as in
+    /// [`LinearMethod::Iterative`].
+    ///
+    /// The defaults (20 000 and 2 000) come from `cargo xtask bench-solvers`
+    /// (docs/results/bench-solvers.md). ȳ blocks are M-matrices on which ILU(0)-BiCGSTAB
+    /// converges in tens of iterations, several times faster than an LU from 2 000
+    /// states up (9 000-state grid blocks: 0.23 s direct, 0.04 s iterative, uniform
+    /// policy; ȳ alone at N = 100 went from 0.18 s to 0.07 s when the limit went from
+    /// 20 000 to 2 000), and LU fill grows much faster than the block (10 GB at 540 000
+    /// states). The price: dȳ/dθ's k forward columns share one LU but need k Krylov
+    /// solves, so ȳ with dȳ/dθ got slower (0.20 s to 0.43 s at N = 100); the adjoint
+    /// gradient needs one transposed solve whatever k is, and is the path to prefer.
+    /// Discounted blocks stay direct up to 20 000 states because Newton's Jacobian
+    /// I − γP_w has signed weights, where ILU(0)-BiCGSTAB may stall while an LU does not.
     #[default]
     Auto,
     /// faer sparse LU for every block.
@@ -62,8 +73,12 @@ pub enum LinearMethod {
 pub struct SolverOptions {
     /// How to solve the diagonal blocks.
     pub method: LinearMethod,
-    /// Largest block solved directly by [`LinearMethod::Auto`].
+    /// Largest block of a discounted system (Q, dQ/dθ: α = γ < 1) solved directly by
+    /// [`LinearMethod::Auto`].
     pub direct_max: usize,
+    /// Largest block of an undiscounted system (ȳ, dȳ/dθ: α = 1) solved directly by
+    /// [`LinearMethod::Auto`].
+    pub direct_max_undiscounted: usize,
     /// Relative residual tolerance of iterative solves, ‖b − Az‖∞ ≤ tol·max(‖b‖∞, tiny).
     pub tol: f64,
     /// Iteration limit of one iterative block solve.
@@ -72,7 +87,13 @@ pub struct SolverOptions {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        Self { method: LinearMethod::Auto, direct_max: 20_000, tol: 1e-10, max_iters: 20_000 }
+        Self {
+            method: LinearMethod::Auto,
+            direct_max: 20_000,
+            direct_max_undiscounted: 2_000,
+            tol: 1e-10,
+            max_iters: 20_000,
+        }
     }
 }
 
@@ -264,7 +285,8 @@ impl StateSystem {
             let direct = match opts.method {
                 LinearMethod::Direct => true,
                 LinearMethod::Iterative => false,
-                LinearMethod::Auto => size <= opts.direct_max,
+                LinearMethod::Auto if alpha < 1.0 => size <= opts.direct_max,
+                LinearMethod::Auto => size <= opts.direct_max_undiscounted,
             };
             let kind = if size == 1 {
                 Kind::Scalar
@@ -712,5 +734,24 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn auto_rule_picks_direct_or_iterative_by_block_size_and_discount() {
+        let mdp = grid(10);
+        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
+        let opts =
+            SolverOptions { direct_max: 100, direct_max_undiscounted: 50, ..Default::default() };
+        let kinds = |alpha: f64, opts: &SolverOptions| {
+            let st = StateSystem::new(&mdp, &active, alpha, opts).unwrap().stats().clone();
+            (st.largest_block, st.n_direct, st.n_iterative)
+        };
+        // One block of 99 states: direct under the discounted limit, iterative over the
+        // undiscounted one.
+        assert_eq!(kinds(0.9, &opts), (99, 1, 0));
+        assert_eq!(kinds(1.0, &opts), (99, 0, 1));
+        let opts = SolverOptions { direct_max: 98, direct_max_undiscounted: 99, ..opts };
+        assert_eq!(kinds(0.9, &opts), (99, 0, 1));
+        assert_eq!(kinds(1.0, &opts), (99, 1, 0));
     }
 }
