@@ -1,6 +1,7 @@
 //! `cargo xtask bench-solvers [--sizes 10,50,…] [--write]`: seconds and peak memory of the
-//! solvers on generated N×N grid tasks (`mdp::GridTaskGen`, product with the paper's
-//! formula, k = 5 features, a fixed θ), printed as a markdown table and, with `--write`,
+//! solvers on the paper's task (row `paper`) and on generated N×N grid tasks
+//! (`mdp::GridTaskGen`, product with the paper's formula, k = 5 features, a fixed θ),
+//! printed as a markdown table with the issue's targets checked and, with `--write`,
 //! committed to `docs/results/bench-solvers.md`.
 //!
 //! Every size runs in a child process (this binary re-invoked with the hidden `--one N`),
@@ -82,7 +83,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let exe = std::env::current_exe().context("finding the xtask binary")?;
     let mut rows = Vec::new();
-    for &n in &args.sizes {
+    // 0 stands for the paper's task (fixtures/paper/task.ron).
+    for &n in std::iter::once(&0).chain(&args.sizes) {
         eprintln!("bench-solvers: N = {n}");
         let out = std::process::Command::new(&exe)
             .args(["bench-solvers", "--one", &n.to_string()])
@@ -97,7 +99,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .with_context(|| format!("reading the row of N = {n}: {line:?}"))?;
         rows.push(row);
     }
-    let table = table(&rows);
+    let table = table(&rows) + &targets(&rows);
     print!("{table}");
     if args.write {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
@@ -120,10 +122,11 @@ fn table(rows: &[Row]) -> String {
     );
     let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
+        let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.n,
+            name,
             r.states,
             r.transitions,
             r.largest_block,
@@ -135,6 +138,36 @@ fn table(rows: &[Row]) -> String {
             mib(r.q_mem),
             mib(r.y_mem),
             mib(r.full_mem),
+        );
+    }
+    s
+}
+
+/// Issue 4's targets, checked against the rows: at the largest N, ȳ alone under 3.4 s,
+/// the full evaluation under 4 s, peak memory under 2 GB; on the paper's task one full
+/// evaluation well under a millisecond.
+fn targets(rows: &[Row]) -> String {
+    let verdict = |ok: bool| if ok { "met" } else { "not met" };
+    let mut s = String::from("\nIssue 4 targets:\n\n");
+    if let Some(r) = rows.iter().filter(|r| r.n > 0).max_by_key(|r| r.n) {
+        let peak = r.q_mem.max(r.y_mem).max(r.full_mem);
+        s += &format!(
+            "* N = {}: ȳ alone {} (< 3.4 s: {}); full evaluation {} (< 4 s: {}); peak {} (< 2 GB: {}).\n",
+            r.n,
+            fmt_s(r.y_only_s),
+            verdict(r.y_only_s < 3.4),
+            fmt_s(r.full_s),
+            verdict(r.full_s < 4.0),
+            mib(peak),
+            verdict(peak < 2e9),
+        );
+    }
+    if let Some(r) = rows.iter().find(|r| r.n == 0) {
+        s += &format!(
+            "* paper's task ({} product states): full evaluation {} (< 1 ms: {}).\n",
+            r.states,
+            fmt_s(r.full_s),
+            verdict(r.full_s < 1e-3)
         );
     }
     s
@@ -239,18 +272,25 @@ fn splitmix(x: u64) -> u64 {
 fn one(n: usize) -> anyhow::Result<Row> {
     faer::set_global_parallelism(faer::Par::Seq);
     let t0 = Instant::now();
-    let generated = mdp::GridTaskGen { n, seed: SEED, obstacle_fraction: OBSTACLES }.generate()?;
-    let grid_mdp = generated.grid.to_mdp()?;
-    let s_init: Vec<mdp::StateId> = (0..grid_mdp.n_states())
-        .filter(|&s| !grid_mdp.has_label(s, "r") && !grid_mdp.has_label(s, "y"))
-        .map(|s| mdp::StateId(s as u32))
-        .collect();
-    let grid_mdp = grid_mdp.with_initial(&s_init)?;
-    let product = mdp::Product::build(
-        &grid_mdp,
-        mdp::generator::PAPER_FORMULA,
-        &ltl::BuildOptions::default(),
-    )?;
+    let product = if n == 0 {
+        let path = crate::workspace_root().join("fixtures/paper/task.ron");
+        let task = mdp::Task::load(&path).with_context(|| format!("loading {}", path.display()))?;
+        task.product(&ltl::BuildOptions::default())?
+    } else {
+        let generated =
+            mdp::GridTaskGen { n, seed: SEED, obstacle_fraction: OBSTACLES }.generate()?;
+        let grid_mdp = generated.grid.to_mdp()?;
+        let s_init: Vec<mdp::StateId> = (0..grid_mdp.n_states())
+            .filter(|&s| !grid_mdp.has_label(s, "r") && !grid_mdp.has_label(s, "y"))
+            .map(|s| mdp::StateId(s as u32))
+            .collect();
+        let grid_mdp = grid_mdp.with_initial(&s_init)?;
+        mdp::Product::build(
+            &grid_mdp,
+            mdp::generator::PAPER_FORMULA,
+            &ltl::BuildOptions::default(),
+        )?
+    };
     let features = bench_features(&product)?;
     let build_s = t0.elapsed().as_secs_f64();
     let pm = product.mdp();
@@ -263,7 +303,11 @@ fn one(n: usize) -> anyhow::Result<Row> {
     )?;
     let setup_s = t1.elapsed().as_secs_f64();
     let r = features.reward(&THETA);
-    let reps = if n <= 100 { 5 } else { 2 };
+    let reps = match n {
+        0..=10 => 50,
+        11..=100 => 5,
+        _ => 2,
+    };
 
     // (a) Q and dQ/dθ.
     let mut q_iterations = 0;
