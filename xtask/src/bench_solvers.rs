@@ -11,9 +11,9 @@
 //! that phase ran: the task and product it needs included.
 //!
 //! Phases, each timed as the fastest of a few repetitions after a first (setup) call:
-//! * (a) Q of Eq. (3) and dQ/dθ of Eq. (7) (the paper mode: see `MODE`);
+//! * (a) Q of Eq. (3) and dQ/dθ (Eq. 7 by default; `--gradient exact` for the exact one);
 //! * (b) ȳ of Eq. (5) and dȳ/dθ of Eq. (9) (π and dQ/dθ given), and ȳ alone;
-//! * (c) one objective-and-gradient evaluation: Q, ȳ and the adjoint gradient (paper mode) of
+//! * (c) one objective-and-gradient evaluation: Q, ȳ and the adjoint gradient (same mode) of
 //!   J = −Σ_{(s̄,a)∈D} log π(s̄,a) − μ Σ_{s̄∈S̄_I} ȳ(s̄) (a J_mle-like term over a fixed
 //!   pseudo-random set D of pairs, and the paper's g = sum, μ = 0.01).
 //!
@@ -37,6 +37,34 @@ pub struct Args {
     /// Run one size in this process and print its row as JSON (used by the parent).
     #[arg(long, hide = true)]
     pub one: Option<usize>,
+    /// Which derivative: `paper` (Eq. 7, nonnegative weights) or `exact` (signed weights w).
+    #[arg(long, value_enum, default_value_t = Gradient::Paper)]
+    pub gradient: Gradient,
+}
+
+/// The derivative the benchmark differentiates with.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gradient {
+    /// Paper Eq. (7).
+    Paper,
+    /// The exact derivative of the fixed point.
+    Exact,
+}
+
+impl Gradient {
+    fn mode(self) -> GradientMode {
+        match self {
+            Gradient::Paper => GradientMode::Paper,
+            Gradient::Exact => GradientMode::Exact,
+        }
+    }
+
+    fn flag(self) -> &'static str {
+        match self {
+            Gradient::Paper => "paper",
+            Gradient::Exact => "exact",
+        }
+    }
 }
 
 /// Seed of the generated grids.
@@ -47,9 +75,6 @@ const OBSTACLES: f64 = 0.1;
 const GAMMA: f64 = 0.9;
 /// Weight of the satisfaction term.
 const MU: f64 = 0.01;
-/// The derivative: the paper's Eq. (7), whose systems have nonnegative weights (the exact
-/// mode's signed weights w defeat ILU(0)-BiCGSTAB on the largest blocks).
-const MODE: GradientMode = GradientMode::Paper;
 /// The fixed θ.
 const THETA: [f64; 5] = [2.0, 1.0, 0.5, 1.5, 0.3];
 
@@ -77,7 +102,7 @@ struct Row {
 /// Run `bench-solvers`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(n) = args.one {
-        let row = one(n)?;
+        let row = one(n, args.gradient.mode())?;
         println!("{}", serde_json::to_string(&row)?);
         return Ok(());
     }
@@ -87,7 +112,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for &n in std::iter::once(&0).chain(&args.sizes) {
         eprintln!("bench-solvers: N = {n}");
         let out = std::process::Command::new(&exe)
-            .args(["bench-solvers", "--one", &n.to_string()])
+            .args(["bench-solvers", "--one", &n.to_string(), "--gradient", args.gradient.flag()])
             .output()
             .with_context(|| format!("running {} for N = {n}", exe.display()))?;
         if !out.status.success() {
@@ -103,7 +128,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     print!("{table}");
     if args.write {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
-        let doc = document(&table, &sizes.join(","));
+        let doc = document(&table, &sizes.join(","), args.gradient);
         let path: PathBuf = crate::workspace_root().join("docs/results/bench-solvers.md");
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -191,10 +216,12 @@ fn mib(bytes: f64) -> String {
     format!("{:.0} MiB", bytes / (1024.0 * 1024.0))
 }
 
-fn document(table: &str, sizes: &str) -> String {
+fn document(table: &str, sizes: &str, gradient: Gradient) -> String {
+    let flag = gradient.flag();
     format!(
         "# Solver benchmark\n\n\
-         Produced by `cargo xtask bench-solvers --sizes {sizes} --write` (release build, \
+         Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag} --write` \
+         (derivatives in `{flag}` mode; release build, \
          faer sequential, on the project's 2-core machine); see `xtask/src/bench_solvers.rs` \
          for what each column measures. Grids from `GridTaskGen {{ seed: {SEED}, \
          obstacle_fraction: {OBSTACLES} }}`, product with the paper's φ_cs, γ = {GAMMA}, \
@@ -269,7 +296,7 @@ fn splitmix(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-fn one(n: usize) -> anyhow::Result<Row> {
+fn one(n: usize, mode: GradientMode) -> anyhow::Result<Row> {
     faer::set_global_parallelism(faer::Par::Seq);
     let t0 = Instant::now();
     let product = if n == 0 {
@@ -314,11 +341,11 @@ fn one(n: usize) -> anyhow::Result<Row> {
     let (q_s, q_mem) = measure(reps, || {
         let sol = ev.solve_q(&r)?;
         q_iterations = sol.iterations;
-        let dq = ev.dq_dtheta(&sol, &features, MODE)?;
+        let dq = ev.dq_dtheta(&sol, &features, mode)?;
         Ok((sol, dq))
     })?;
     let sol = ev.solve_q(&r)?;
-    let dq = ev.dq_dtheta(&sol, &features, MODE)?;
+    let dq = ev.dq_dtheta(&sol, &features, mode)?;
 
     // (b) ȳ and dȳ/dθ for the π and dQ/dθ of (a). A fresh copy of π every time, so the
     // factorisation is redone (a new θ gives a new π).
@@ -371,7 +398,7 @@ fn one(n: usize) -> anyhow::Result<Row> {
             j -= MU * y.y[s];
             dj_dy[s] = -MU;
         }
-        let grad = ev.adjoint_gradient(&sol, &features, MODE, &dj_dq, Some((&y, &dj_dy)))?;
+        let grad = ev.adjoint_gradient(&sol, &features, mode, &dj_dq, Some((&y, &dj_dy)))?;
         Ok((j, grad))
     })?;
 

@@ -17,7 +17,7 @@ use crate::optim::{self, Optimizer, StopReason, StopRule, TraceEntry};
 use mdp::{LoadedTask, Mdp, Product};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
-use solvers::{EvalOptions, Evaluator, Features, GradientMode, softmax_policy};
+use solvers::{EvalOptions, Evaluator, Features, GradientMode, SystemStats, softmax_policy};
 use std::collections::BTreeSet;
 use std::time::Instant;
 
@@ -106,8 +106,20 @@ pub struct FitResult {
     pub satisfaction: Satisfaction,
     /// Seconds for the learning.
     pub seconds: f64,
+    /// What the linear solves of the learning did (the Q system, and the ȳ system when the
+    /// objective used ȳ), accumulated over every evaluation.
+    pub solver_stats: SolverStats,
     /// Every iteration.
     pub trace: Vec<TraceEntry>,
+}
+
+/// Statistics of the two systems of an evaluator.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SolverStats {
+    /// The Q system (I − γP_x).
+    pub q: SystemStats,
+    /// The ȳ system (I − P_π) on the transient states, when built.
+    pub y: Option<SystemStats>,
 }
 
 /// Settings of a fit.
@@ -459,6 +471,7 @@ impl<'t> Learner<'t> {
         };
         let result = optim::minimize(&mut objective, &theta0, opts.optimizer, &opts.stop, on_iter)?;
         let seconds = start.elapsed().as_secs_f64();
+        let (q_stats, y_stats) = problem.evaluator().stats();
         let last = &result.last;
         let q = last
             .q
@@ -487,6 +500,7 @@ impl<'t> Learner<'t> {
             eval_formula: self.eval_formula.clone(),
             satisfaction,
             seconds,
+            solver_stats: SolverStats { q: q_stats, y: y_stats },
             trace: result.trace,
         })
     }

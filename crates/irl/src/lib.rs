@@ -12,7 +12,7 @@ pub mod features;
 pub mod objective;
 pub mod optim;
 
-pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction};
+pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction, SolverStats};
 pub use objective::{Aggregate, Evaluation, GradientAssembly, Problem};
 pub use optim::{OptimResult, Optimizer, StopReason, StopRule, TraceEntry, minimize};
 pub use solvers::GradientMode;

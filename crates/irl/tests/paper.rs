@@ -201,6 +201,8 @@ fn each_case_learns_a_stationary_point_whose_satisfaction_is_the_policys() {
             fit.reason
         );
         assert_eq!(fit.features.len(), 5);
+        assert!(fit.solver_stats.q.n_factorizations > 0, "{:?}", fit.solver_stats);
+        assert_eq!(fit.solver_stats.y.is_some(), case != Case::One);
         assert_eq!(fit.satisfaction.per_initial.len(), 86);
         // The reported ȳ is that of the learned policy, recomputed independently.
         let pi = learner.lift_policy(&learner.policy(&fit.theta, &opts.eval).unwrap());

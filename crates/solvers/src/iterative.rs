@@ -285,6 +285,48 @@ impl BlockMatrix {
     }
 }
 
+/// Jacobi iteration x ← x + D⁻¹(b − Ax) for A x = b (or Aᵀ x = b), D = diag(A), starting
+/// from `x`. The fallback when BiCGSTAB fails on a signed system: for A = I − γP_w at a
+/// stable softmax fixed point, ρ(γP_w) < 1 is the very condition under which the
+/// fixed-point iteration of Eq. (3) converges, and Jacobi then converges at about its rate.
+pub(crate) fn jacobi(
+    a: &BlockMatrix,
+    b: &[f64],
+    x: &mut [f64],
+    transpose: bool,
+    tol: f64,
+    max_iters: usize,
+) -> Result<IterStats, SolverError> {
+    let n = a.n;
+    let b_norm = norm_inf(b).max(1e-300);
+    let inv_d: Vec<f64> = (0..n)
+        .map(|i| {
+            let d = a.a[a.diag[i]];
+            if d.abs() > 1e-300 { 1.0 / d } else { 1.0 }
+        })
+        .collect();
+    let mut ax = vec![0.0; n];
+    let mut res = f64::INFINITY;
+    for it in 0..=max_iters {
+        a.apply(x, &mut ax, transpose);
+        res = b.iter().zip(&ax).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max) / b_norm;
+        if res <= tol {
+            return Ok(IterStats { iterations: it, residual: res });
+        }
+        if !res.is_finite() {
+            break;
+        }
+        for i in 0..n {
+            x[i] += inv_d[i] * (b[i] - ax[i]);
+        }
+    }
+    Err(SolverError::NotConverged {
+        what: format!("Jacobi (after BiCGSTAB) on a block of {n} states"),
+        iterations: max_iters,
+        residual: res,
+    })
+}
+
 /// ILU(0)-preconditioned BiCGSTAB for A x = b (or Aᵀ x = b), starting from `x`, to the
 /// relative residual `tol` (‖b − Ax‖∞ ≤ tol·‖b‖∞, confirmed with the true residual).
 pub(crate) fn bicgstab(
@@ -487,5 +529,33 @@ mod tests {
                 assert!(st.iterations < 200, "ILU(0) should make this quick: {}", st.iterations);
             }
         }
+    }
+
+    #[test]
+    fn jacobi_solves_discounted_and_signed_grids_both_ways() {
+        let m_side = 20;
+        let n = m_side * m_side;
+        for (alpha, signed) in [(0.9, false), (0.9, true)] {
+            let (row_ptr, col, p, _) = grid_p(m_side, signed, 3);
+            let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
+            m.refresh(&p, alpha);
+            let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+            for transpose in [false, true] {
+                let mut x = b.clone();
+                jacobi(&m, &b, &mut x, transpose, 1e-11, 5000).unwrap();
+                let res = dense_residual(&m, &x, &b, transpose) / 6.0;
+                assert!(res <= 1e-11, "α {alpha} signed {signed} transpose {transpose}: {res}");
+            }
+        }
+        // Undiscounted with no escape is singular: Jacobi must say it did not converge.
+        let (row_ptr, col, p, _) = grid_p(m_side, false, 3);
+        let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
+        m.refresh(&p, 1.0);
+        let b = vec![1.0; n];
+        let mut x = b.clone();
+        assert!(matches!(
+            jacobi(&m, &b, &mut x, false, 1e-11, 50),
+            Err(SolverError::NotConverged { .. })
+        ));
     }
 }

@@ -64,7 +64,8 @@ pub enum LinearMethod {
     /// Iterative for every block: Gauss–Seidel for a discounted system (α < 1) with
     /// nonnegative weights, where it is a contraction; ILU(0)-preconditioned BiCGSTAB for
     /// undiscounted (ȳ) blocks, signed weights (Newton, exact derivative) and every
-    /// transposed (adjoint) solve.
+    /// transposed (adjoint) solve, with Jacobi as the fallback where BiCGSTAB fails (it
+    /// converges wherever the softmax fixed point is stable, see `iterative::jacobi`).
     Iterative,
 }
 
@@ -118,6 +119,8 @@ pub struct SystemStats {
     pub iterations: usize,
     /// Largest relative residual of an iterative block solve.
     pub max_residual: f64,
+    /// Iterative block solves where BiCGSTAB failed and Jacobi took over.
+    pub n_fallbacks: usize,
 }
 
 enum Kind {
@@ -595,7 +598,26 @@ impl StateSystem {
                             tol,
                             max_iters,
                         );
-                        let st: IterStats = st?;
+                        let st: IterStats = match st {
+                            Ok(st) => st,
+                            Err(SolverError::NotConverged { iterations, .. }) => {
+                                // ILU(0) is no help on some signed (exact-derivative)
+                                // systems; Jacobi converges wherever the fixed point is
+                                // stable. Restart from the right-hand side.
+                                self.stats.iterations += iterations;
+                                self.stats.n_fallbacks += 1;
+                                zc[range.clone()].copy_from_slice(&rhs);
+                                iterative::jacobi(
+                                    m,
+                                    &rhs,
+                                    &mut zc[range.clone()],
+                                    transpose,
+                                    tol,
+                                    max_iters,
+                                )?
+                            }
+                            Err(e) => return Err(e),
+                        };
                         self.stats.iterations += st.iterations;
                         self.stats.max_residual = self.stats.max_residual.max(st.residual);
                     }

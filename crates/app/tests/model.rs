@@ -1,0 +1,113 @@
+//! The model-side commands on the real binary: `dfa` in its three formats and on bad
+//! formulas, `product` (sizes of the paper's product), `gen-grid` (deterministic per seed,
+//! and the task it writes loads), and `export-drn` with the uniform policy.
+
+mod common;
+use common::*;
+
+fn json(args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&stdout(args)).expect("valid JSON")
+}
+
+const PAPER_FORMULA: &str = "(r | y) | ((!r U y) & (!y U g1) & (!y U g2))";
+
+#[test]
+fn dfa_prints_json_hoa_and_dot_of_the_papers_formula() {
+    let d = json(&["dfa", PAPER_FORMULA, "--format", "json"]);
+    assert_eq!(d["states"], 7);
+    assert_eq!(d["initial"], 0);
+    assert_eq!(d["aps"], serde_json::json!(["g1", "g2", "r", "y"]));
+    assert_eq!(d["accepting"].as_array().unwrap().len(), 1);
+    assert_eq!(d["rejecting"].as_array().unwrap().len(), 1);
+    let hoa = stdout(&["dfa", PAPER_FORMULA, "--format", "hoa"]);
+    for needle in ["HOA: v1", "States: 7", "Acceptance: 1 Inf(0)", "deterministic", "--END--"] {
+        assert!(hoa.contains(needle), "{needle}: {hoa}");
+    }
+    let dot = stdout(&["dfa", PAPER_FORMULA, "--format", "dot"]);
+    assert!(dot.starts_with("digraph") && dot.trim_end().ends_with('}'), "{dot}");
+}
+
+#[test]
+fn dfa_rejects_bad_and_non_co_safe_formulas_with_a_caret() {
+    for (formula, needle) in
+        [("a U", "expected a formula after 'U'"), ("G a", "not co-safe"), ("(a", "")]
+    {
+        let out = run(&["dfa", formula]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{formula}: {err}");
+        assert!(err.contains(needle) && err.contains('^'), "{formula}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn product_reports_the_papers_sizes() {
+    let p = json(&["product", &paper_task(), "--format", "json"]);
+    assert_eq!(p["mdp_states"], 100);
+    assert_eq!(p["dfa_states"], 7);
+    assert_eq!(p["initial_states"], 86);
+    assert_eq!(p["product_states"], 441);
+    assert_eq!(p["product_rows"], 1756);
+    let per: u64 = p["per_dfa_state"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|q| q["product_states"].as_u64().unwrap())
+        .sum();
+    assert_eq!(per, 441);
+    let text = stdout(&["product", &paper_task()]);
+    assert!(text.contains("441"), "{text}");
+}
+
+#[test]
+fn gen_grid_is_deterministic_per_seed_and_writes_a_loadable_task() {
+    let dir = scratch("gen-grid");
+    let a = dir.join("a.ron");
+    let b = dir.join("b.ron");
+    let c = dir.join("c.ron");
+    for (path, seed) in [(&a, "3"), (&b, "3"), (&c, "4")] {
+        stdout(&["gen-grid", "--size", "12", "--seed", seed, "--output", path.to_str().unwrap()]);
+    }
+    let (ta, tb, tc) = (
+        std::fs::read_to_string(&a).unwrap(),
+        std::fs::read_to_string(&b).unwrap(),
+        std::fs::read_to_string(&c).unwrap(),
+    );
+    assert_eq!(ta, tb);
+    assert_ne!(ta, tc);
+    let p = json(&["product", a.to_str().unwrap(), "--format", "json"]);
+    assert_eq!(p["mdp_states"], 144);
+    assert!(p["reach_accepting_states"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn export_drn_of_the_uniform_policy_has_one_distribution_per_product_state() {
+    let dir = scratch("drn");
+    let out = dir.join("uniform.drn");
+    stdout(&[
+        "export-drn",
+        &paper_task(),
+        "--policy",
+        "uniform",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("@type: DTMC"));
+    let states = text.lines().filter(|l| l.starts_with("state ")).count();
+    assert_eq!(states, 441);
+    assert_eq!(text.lines().filter(|l| l.starts_with("state ") && l.contains("init")).count(), 86);
+    assert_eq!(text.lines().filter(|l| l.starts_with("state ") && l.contains("accept")).count(), 1);
+    // No output into a directory that does not exist, and no partial file.
+    let bad = dir.join("no/such/dir/x.drn");
+    let r = run(&[
+        "export-drn",
+        &paper_task(),
+        "--policy",
+        "uniform",
+        "--output",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(!bad.exists());
+}
