@@ -600,7 +600,11 @@ impl StateSystem {
                         );
                         let st: IterStats = match st {
                             Ok(st) => st,
-                            Err(SolverError::NotConverged { iterations, .. }) => {
+                            // Not inside an inexact Newton step: there Jacobi would be no
+                            // faster than the fixed-point sweeps the caller falls back to.
+                            Err(SolverError::NotConverged { iterations, .. })
+                                if max_iters == self.opts.max_iters =>
+                            {
                                 // ILU(0) is no help on some signed (exact-derivative)
                                 // systems; Jacobi converges wherever the fixed point is
                                 // stable. Restart from the right-hand side.
