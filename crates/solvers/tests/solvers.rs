@@ -274,3 +274,33 @@ fn oscillating_boltzmann_iteration_reports_non_convergence() {
     let sol = newton.solve_q(&r).expect("Newton converges");
     assert!(bellman_residual(&mdp, &r, 0.98, &sol.q) < 1e-9);
 }
+
+/// The paper's product (fixtures/paper): Bellman residual of Q below 1e-9 and the same Q
+/// and ȳ from the direct and the iterative paths, at a few random θ.
+#[test]
+fn paper_task_q_and_y_bar_agree_across_methods_with_small_residuals() {
+    let task =
+        mdp::Task::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper/task.ron"))
+            .expect("the fixture loads");
+    let product = task.product(&ltl::BuildOptions::default()).expect("the product builds");
+    let m = product.mdp();
+    let f = random_features(42, m, 5);
+    let target = Some((product.accepting(), product.reach()));
+    for seed in 0..4 {
+        let theta = random_theta(seed, 5, 3.0);
+        let r = f.reward(&theta);
+        let mut direct = Evaluator::new(m, 0.9, target, opts(LinearMethod::Direct)).unwrap();
+        let mut iterative = Evaluator::new(m, 0.9, target, opts(LinearMethod::Iterative)).unwrap();
+        let a = direct.solve_q(&r).unwrap();
+        let b = iterative.solve_q(&r).unwrap();
+        assert!(bellman_residual(m, &r, 0.9, &a.q) < 1e-9, "seed {seed}");
+        assert!(bellman_residual(m, &r, 0.9, &b.q) < 1e-9, "seed {seed}");
+        for (x, y) in a.q.iter().zip(&b.q) {
+            assert!((x - y).abs() < 1e-8 * (1.0 + x.abs()), "seed {seed}: {x} vs {y}");
+        }
+        let (ya, yb) = (direct.y_bar(&a.pi).unwrap(), iterative.y_bar(&a.pi).unwrap());
+        for (x, y) in ya.y.iter().zip(&yb.y) {
+            assert!((x - y).abs() < 1e-8, "seed {seed}: ȳ {x} vs {y}");
+        }
+    }
+}
