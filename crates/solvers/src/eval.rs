@@ -18,6 +18,98 @@ const BIG_Q_SYSTEM: usize = 20_000;
 /// that the Krylov method cannot solve quickly is abandoned for fixed-point sweeps.
 const NEWTON_MAX_ITERS: usize = 300;
 
+/// Damped or rejected Newton steps after which a solve continues by accelerated sweeps.
+const MAX_BAD_NEWTON_STEPS: usize = 5;
+
+/// History length of the Anderson acceleration of the sweeps.
+const ANDERSON_DEPTH: usize = 6;
+
+/// Anderson acceleration (type II) of the fixed-point map V ↦ Φ(V): from the last m
+/// differences of residuals f = Φ(V) − V and of images Φ(V), the next iterate is
+/// Φ(V) − ΔG γ with γ = argmin ‖f − ΔF γ‖₂ (a small regularised least-squares problem).
+/// Used where Newton's linear systems cannot be solved (the sweeps alone converge at the
+/// rate ρ(γP_w), which can be close to 1).
+///
+/// ## Reference
+/// H. F. Walker and P. Ni, "Anderson acceleration for fixed-point iterations", SIAM J.
+/// Numer. Anal. 49(4), 2011.
+struct Anderson {
+    depth: usize,
+    df: std::collections::VecDeque<Vec<f64>>,
+    dg: std::collections::VecDeque<Vec<f64>>,
+    last: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+impl Anderson {
+    fn new(depth: usize) -> Self {
+        Self { depth, df: Default::default(), dg: Default::default(), last: None }
+    }
+
+    fn clear(&mut self) {
+        self.df.clear();
+        self.dg.clear();
+        self.last = None;
+    }
+
+    /// The accelerated successor of `x` whose image is `g = Φ(x)`.
+    fn step(&mut self, x: &[f64], g: &[f64]) -> Vec<f64> {
+        let f: Vec<f64> = g.iter().zip(x).map(|(a, b)| a - b).collect();
+        if let Some((f_prev, g_prev)) = self.last.take() {
+            self.df.push_back(f.iter().zip(&f_prev).map(|(a, b)| a - b).collect());
+            self.dg.push_back(g.iter().zip(&g_prev).map(|(a, b)| a - b).collect());
+            if self.df.len() > self.depth {
+                self.df.pop_front();
+                self.dg.pop_front();
+            }
+        }
+        let m = self.df.len();
+        let mut out = g.to_vec();
+        if m > 0 {
+            // Normal equations (ΔFᵀΔF + εI) γ = ΔFᵀ f, solved by Gaussian elimination.
+            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+            let mut a = vec![vec![0.0; m + 1]; m];
+            for i in 0..m {
+                for j in 0..m {
+                    a[i][j] = dot(&self.df[i], &self.df[j]);
+                }
+                a[i][m] = dot(&self.df[i], &f);
+            }
+            let trace: f64 = (0..m).map(|i| a[i][i]).sum::<f64>().max(1e-300);
+            for (i, row) in a.iter_mut().enumerate() {
+                row[i] += 1e-10 * trace;
+            }
+            for c in 0..m {
+                let p =
+                    (c..m).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs())).unwrap_or(c);
+                a.swap(c, p);
+                if a[c][c].abs() < 1e-300 {
+                    self.clear();
+                    self.last = Some((f, g.to_vec()));
+                    return out;
+                }
+                for i in c + 1..m {
+                    let factor = a[i][c] / a[c][c];
+                    for j in c..=m {
+                        a[i][j] -= factor * a[c][j];
+                    }
+                }
+            }
+            let mut gamma = vec![0.0; m];
+            for i in (0..m).rev() {
+                let s: f64 = (i + 1..m).map(|j| a[i][j] * gamma[j]).sum();
+                gamma[i] = (a[i][m] - s) / a[i][i];
+            }
+            for (gj, dgj) in gamma.iter().zip(&self.dg) {
+                for (o, d) in out.iter_mut().zip(dgj) {
+                    *o -= gj * d;
+                }
+            }
+        }
+        self.last = Some((f, g.to_vec()));
+        out
+    }
+}
+
 /// Which derivative of Q to use.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -40,6 +132,9 @@ pub enum QMethod {
     /// Plain Boltzmann fixed-point iteration V ← Σ_a π_Q Q (may oscillate for large θ:
     /// paper notes, "Eq. (3) may have no unique solution").
     FixedPoint,
+    /// Gauss–Seidel warm-up, then Anderson-accelerated sweeps, no linear solves: what
+    /// Newton falls back to when its systems cannot be solved iteratively.
+    Anderson,
 }
 
 /// Settings of an [`Evaluator`].
@@ -295,7 +390,7 @@ impl<'a> Evaluator<'a> {
                     sweep!();
                 }
             }
-            QMethod::Newton => {
+            QMethod::Newton | QMethod::Anderson => {
                 // Warm up until Newton's region is likely reached, then Newton steps; a
                 // rejected step (the Jacobian I − γP_w may be singular or the step may not
                 // decrease ‖Φ(V) − V‖∞ far from the solution) falls back to sweeps.
@@ -324,12 +419,36 @@ impl<'a> Evaluator<'a> {
                 let mut q2 = vec![0.0; mdp.n_rows()];
                 let mut pi2 = vec![0.0; mdp.n_rows()];
                 let mut phi2 = vec![0.0; mdp.n_states()];
+                let mut anderson = Anderson::new(ANDERSON_DEPTH);
+                // Damped or rejected Newton steps in this solve: past a few, Newton is not
+                // in its region of fast convergence (seen on small MDPs where damped steps
+                // and sweeps undid each other) and the solve continues by accelerated sweeps.
+                let mut bad_steps = 0;
                 while res > tol * scale && res.is_finite() {
                     if newton >= self.opts.max_iters || fp_sweeps >= fp_budget {
                         break;
                     }
-                    if self.newton_off {
-                        sweep!();
+                    if self.newton_off
+                        || bad_steps >= MAX_BAD_NEWTON_STEPS
+                        || self.opts.q_method == QMethod::Anderson
+                    {
+                        // Anderson-accelerated sweeps; a step that does not lower the
+                        // residual is replaced by a plain one and the history restarts.
+                        let candidate = anderson.step(&v, &phi);
+                        self.bellman_into(r, &candidate, &mut q2, &mut pi2, &mut phi2);
+                        let (res2, scale2) = Self::gap(&candidate, &phi2);
+                        it += 1;
+                        fp_sweeps += 1;
+                        if res2.is_finite() && res2 < res {
+                            v.copy_from_slice(&candidate);
+                            std::mem::swap(&mut q, &mut q2);
+                            std::mem::swap(&mut pi, &mut pi2);
+                            std::mem::swap(&mut phi, &mut phi2);
+                            (res, scale) = (res2, scale2);
+                        } else {
+                            anderson.clear();
+                            sweep!();
+                        }
                         continue;
                     }
                     newton += 1;
@@ -374,6 +493,9 @@ impl<'a> Evaluator<'a> {
                             }
                             t *= 0.5;
                         }
+                    }
+                    if !accepted || t < 1.0 {
+                        bad_steps += 1;
                     }
                     if accepted && t < 1.0 {
                         // A damped step: Newton's region is not reached yet, so sweep on.
@@ -628,5 +750,39 @@ impl<'a> Evaluator<'a> {
         let total: Vec<f64> =
             (0..nr).map(|r| alpha[r] + x[r] * phi_state[mdp.row_state(r)]).collect();
         Ok(features.transpose_times(&total))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Anderson;
+
+    /// On a linear contraction x ↦ Mx + b with spectral radius 0.99, Anderson reaches
+    /// 1e-12 in a small fraction of the plain iteration's ~2700 steps.
+    #[test]
+    fn anderson_accelerates_a_slow_linear_contraction() {
+        let n = 50;
+        let map = |x: &[f64]| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    let left = if i > 0 { x[i - 1] } else { 0.0 };
+                    let right = if i + 1 < n { x[i + 1] } else { 0.0 };
+                    0.99 * (0.5 * x[i] + 0.25 * (left + right)) + (i as f64).sin()
+                })
+                .collect()
+        };
+        let mut aa = Anderson::new(6);
+        let mut x = vec![0.0; n];
+        let mut steps = 0;
+        loop {
+            let g = map(&x);
+            let res = g.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            if res < 1e-12 {
+                break;
+            }
+            x = aa.step(&x, &g);
+            steps += 1;
+            assert!(steps < 300, "no convergence in 300 accelerated steps (residual {res})");
+        }
     }
 }

@@ -61,6 +61,50 @@ fn q_fixed_point_has_small_bellman_residual_and_direct_equals_iterative() {
 }
 
 #[test]
+fn anderson_sweeps_reach_the_same_fixed_point_as_newton() {
+    for seed in 0..40 {
+        let mdp = random_mdp(seed, 12, 2);
+        let f = random_features(seed, &mdp, 3);
+        let r = f.reward(&random_theta(seed, 3, 3.0));
+        let newton =
+            Evaluator::new(&mdp, 0.9, None, EvalOptions::default()).unwrap().solve_q(&r).unwrap();
+        let o = EvalOptions { q_method: QMethod::Anderson, ..Default::default() };
+        let anderson = Evaluator::new(&mdp, 0.9, None, o).unwrap().solve_q(&r).unwrap();
+        assert!(bellman_residual(&mdp, &r, 0.9, &anderson.q) < 1e-9, "seed {seed}");
+        for (x, y) in newton.q.iter().zip(&anderson.q) {
+            assert!((x - y).abs() < 1e-9 * (1.0 + x.abs()), "seed {seed}: {x} vs {y}");
+        }
+    }
+}
+
+/// Newton (with its fall-back to accelerated sweeps) converges on every draw of a wide
+/// sweep of random MDPs and reward scales, including draws where damped Newton steps and
+/// plain sweeps used to undo each other.
+#[test]
+fn newton_converges_on_random_mdps_across_reward_scales() {
+    for seed in 0..200 {
+        for scale in [1.0, 3.0, 6.0] {
+            let mdp = random_mdp(seed, 14, 2);
+            let f = random_features(seed, &mdp, 3);
+            let r = f.reward(&random_theta(seed, 3, scale));
+            let mut ev = Evaluator::new(&mdp, 0.9, None, EvalOptions::default()).unwrap();
+            let sol = ev.solve_q(&r).unwrap_or_else(|e| panic!("seed {seed} scale {scale}: {e}"));
+            let big = sol.q.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            assert!(
+                bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-9 * big,
+                "seed {seed} scale {scale}"
+            );
+        }
+    }
+    // The draw that once failed: damped steps and sweeps cycling at a residual of 8e-3.
+    let mdp = random_mdp(187, 10, 2);
+    let f = random_features(187, &mdp, 3);
+    let r = f.reward(&random_theta(187, 3, 1.0616203695001658));
+    let o = EvalOptions { q_tol: 1e-15, ..Default::default() };
+    Evaluator::new(&mdp, 0.9, None, o).unwrap().solve_q(&r).expect("converges");
+}
+
+#[test]
 fn q_is_stable_for_rewards_in_the_thousands() {
     let mdp = random_mdp(3, 10, 1);
     let f = random_features(3, &mdp, 2);
