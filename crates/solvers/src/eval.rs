@@ -395,7 +395,11 @@ impl<'a> Evaluator<'a> {
                 // rejected step (the Jacobian I − γP_w may be singular or the step may not
                 // decrease ‖Φ(V) − V‖∞ far from the solution) falls back to sweeps.
                 let big = self.q_sys.n() > BIG_Q_SYSTEM;
-                let (warm_tol, warm_max) = if big {
+                let sweeps_only = self.newton_off || self.opts.q_method == QMethod::Anderson;
+                let (warm_tol, warm_max) = if sweeps_only {
+                    // Anderson needs no long warm-up: that is for Newton's region.
+                    (1e-3, self.opts.warmup_sweeps)
+                } else if big {
                     (1e-5, 20 * self.opts.warmup_sweeps)
                 } else {
                     (1e-3, self.opts.warmup_sweeps)
