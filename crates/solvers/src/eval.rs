@@ -395,7 +395,7 @@ impl<'a> Evaluator<'a> {
                 // rejected step (the Jacobian I − γP_w may be singular or the step may not
                 // decrease ‖Φ(V) − V‖∞ far from the solution) falls back to sweeps.
                 let big = self.q_sys.n() > BIG_Q_SYSTEM;
-                let sweeps_only = self.newton_off || self.opts.q_method == QMethod::Anderson;
+                let sweeps_only = self.opts.q_method == QMethod::Anderson;
                 let (warm_tol, warm_max) = if sweeps_only {
                     // Anderson needs no long warm-up: that is for Newton's region.
                     (1e-3, self.opts.warmup_sweeps)
@@ -432,9 +432,15 @@ impl<'a> Evaluator<'a> {
                     if newton >= self.opts.max_iters || fp_sweeps >= fp_budget {
                         break;
                     }
-                    if self.newton_off
-                        || bad_steps >= MAX_BAD_NEWTON_STEPS
-                        || self.opts.q_method == QMethod::Anderson
+                    if self.newton_off && self.opts.q_method != QMethod::Anderson {
+                        // Newton's systems cannot be solved iteratively here: plain
+                        // sweeps (measured on the N = 300 grid of `cargo xtask
+                        // bench-solvers`: 41 s for Q + dQ/dθ, against 71 s with Anderson's
+                        // safeguarded steps, which were faster at N = 200).
+                        sweep!();
+                        continue;
+                    }
+                    if bad_steps >= MAX_BAD_NEWTON_STEPS || self.opts.q_method == QMethod::Anderson
                     {
                         // Anderson-accelerated sweeps; a step that does not lower the
                         // residual is replaced by a plain one and the history restarts.
