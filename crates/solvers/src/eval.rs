@@ -578,12 +578,7 @@ impl<'a> Evaluator<'a> {
         }
         self.q_sys.solve(&mut z, k)?;
         let ns = mdp.n_states();
-        let mut dv = vec![0.0; ns * k];
-        for j in 0..k {
-            for p in 0..n {
-                dv[j * ns + self.q_sys.state(p)] = z[j * n + p];
-            }
-        }
+        let dv = self.q_sys.scatter(&z, k, ns);
         let nr = mdp.n_rows();
         let mut dq = vec![0.0; nr * k];
         for row in 0..nr {
@@ -701,14 +696,7 @@ impl<'a> Evaluator<'a> {
             }
         }
         yp.sys.solve(&mut z, k)?;
-        let ns = mdp.n_states();
-        let mut out = vec![0.0; ns * k];
-        for j in 0..k {
-            for p in 0..n {
-                out[j * ns + yp.sys.state(p)] = z[j * n + p];
-            }
-        }
-        Ok(out)
+        Ok(yp.sys.scatter(&z, k, mdp.n_states()))
     }
 
     /// dJ/dθ of a scalar objective J(Q, ȳ) by the adjoint method: given the explicit
@@ -753,10 +741,7 @@ impl<'a> Evaluator<'a> {
         }
         let mut phi: Vec<f64> = (0..n).map(|p| beta[self.q_sys.state(p)]).collect();
         self.q_sys.solve_transpose(&mut phi, 1)?;
-        let mut phi_state = vec![0.0; mdp.n_states()];
-        for (p, &v) in phi.iter().enumerate() {
-            phi_state[self.q_sys.state(p)] = v;
-        }
+        let phi_state = self.q_sys.scatter(&phi, 1, mdp.n_states());
         let total: Vec<f64> =
             (0..nr).map(|r| alpha[r] + x[r] * phi_state[mdp.row_state(r)]).collect();
         Ok(features.transpose_times(&total))

@@ -393,6 +393,19 @@ impl StateSystem {
         self.max_iters = limit;
     }
 
+    /// `k` columns over the active states (column-major, `n·k`) spread to `n_states`
+    /// entries each, 0 at the inactive states.
+    pub(crate) fn scatter(&self, z: &[f64], k: usize, n_states: usize) -> Vec<f64> {
+        let n = self.n();
+        let mut out = vec![0.0; n_states * k];
+        for j in 0..k {
+            for p in 0..n {
+                out[j * n_states + self.state(p)] = z[j * n + p];
+            }
+        }
+        out
+    }
+
     /// Statistics so far.
     pub(crate) fn stats(&self) -> &SystemStats {
         &self.stats
