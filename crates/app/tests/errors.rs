@@ -143,11 +143,13 @@ fn missing_output_directory_is_bad_input_and_nothing_is_written() {
 }
 
 #[test]
-fn a_solve_that_does_not_converge_is_a_failed_run_not_bad_input() {
-    // θ = 1e300 puts rewards of 1e300 into Eq. (3): Newton cannot reach the fixed point.
+fn a_solve_that_fails_is_a_failed_run_not_bad_input() {
+    // θ = 1e300 puts rewards of 1e300 into Eq. (3). The quasi-Newton steps of the Q solve
+    // still reach its fixed point, but there π underflows to exact zeros and the ȳ system
+    // of Eq. (5) is singular: a failed run (exit 1) that says where, not bad input.
     fails(
         &["objective", &paper_task(), "--case", "2", "--theta", "1e300,0,0,0,0"],
         1,
-        &["evaluating the objective at θ = 1e300,0,0,0,0", "did not converge"],
+        &["evaluating the objective at θ = 1e300,0,0,0,0", "singular system"],
     );
 }

@@ -9,17 +9,30 @@ use crate::{Features, SolverError};
 use mdp::Mdp;
 use serde::{Deserialize, Serialize};
 
-/// Above this many unknowns in the Q system, [`Evaluator::solve_q`] warms up longer before
-/// Newton (on the generated grids, Newton from max |ΔV| ≈ 10⁻³·‖V‖∞ stalls at 45 000
-/// states but converges in two steps from 10⁻⁵).
-const BIG_Q_SYSTEM: usize = 20_000;
+/// Relative residual ‖Φ(V) − V‖∞ / max(1, ‖V‖∞) below which [`Evaluator::solve_q`]
+/// tries Newton steps (from the quasi-Newton steps before). On the generated grids Newton
+/// converged from 10⁻³ in 3–4 steps and cycled or stalled from 10⁻².
+const NEWTON_SWITCH: f64 = 1e-3;
 
-/// Iteration limit of one iterative block solve inside a Newton step: a Newton system
-/// that the Krylov method cannot solve quickly is abandoned for fixed-point sweeps.
+/// λ of the quasi-Newton weights π·max(0, 1 + λ(Q − V)).
+const QUASI_LAMBDA: f64 = 0.5;
+
+/// Relative tolerance of the quasi-Newton steps' linear solves.
+const QUASI_TOL: f64 = 0.3;
+
+/// Quasi-Newton steps without a new best residual after which the solve continues by
+/// accelerated sweeps.
+const MAX_QUASI_STALL: usize = 30;
+
+/// Iteration limit of one iterative block solve inside a (quasi-)Newton step: a system
+/// that the Krylov method cannot solve quickly is abandoned for other steps.
 const NEWTON_MAX_ITERS: usize = 300;
 
 /// Damped or rejected Newton steps after which a solve continues by accelerated sweeps.
 const MAX_BAD_NEWTON_STEPS: usize = 5;
+
+/// Gauss–Seidel sweeps before the accelerated sweeps of [`QMethod::Anderson`] at least.
+const ANDERSON_WARMUP: usize = 50;
 
 /// History length of the Anderson acceleration of the sweeps.
 const ANDERSON_DEPTH: usize = 6;
@@ -126,7 +139,8 @@ pub enum GradientMode {
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum QMethod {
-    /// A few fixed-point sweeps, then Newton on the V-form with backtracking.
+    /// Quasi-Newton steps with nonnegative weights, then Newton on the V-form with
+    /// backtracking (see [`Evaluator::solve_q`]).
     #[default]
     Newton,
     /// Plain Boltzmann fixed-point iteration V ← Σ_a π_Q Q (may oscillate for large θ:
@@ -146,10 +160,11 @@ pub struct EvalOptions {
     pub q_method: QMethod,
     /// Stop when ‖Φ(V) − V‖∞ ≤ q_tol · max(1, ‖V‖∞).
     pub q_tol: f64,
-    /// Largest number of fixed-point sweeps before Newton starts (the warm-up stops early
-    /// once ‖Φ(V) − V‖∞ ≤ 10⁻³·max(1, ‖V‖∞)).
+    /// Largest number of Gauss–Seidel sweeps before the first (quasi-)Newton step (the
+    /// warm-up stops early once max |ΔV| ≤ 10⁻³·max(1, ‖V‖∞)).
     pub warmup_sweeps: usize,
-    /// Iteration limit of Newton (or of the fixed-point iteration, times 100).
+    /// Iteration limit of the quasi-Newton and Newton steps together (of the fixed-point
+    /// iteration and of the accelerated sweeps: 100 times this).
     pub max_iters: usize,
 }
 
@@ -159,7 +174,7 @@ impl Default for EvalOptions {
             linear: SolverOptions::default(),
             q_method: QMethod::Newton,
             q_tol: 1e-12,
-            warmup_sweeps: 50,
+            warmup_sweeps: 0,
             max_iters: 100,
         }
     }
@@ -215,9 +230,6 @@ pub struct Evaluator<'a> {
     opts: EvalOptions,
     q_sys: StateSystem,
     y: Option<YPart>,
-    /// Set when an iterative Newton system could not be solved within
-    /// `NEWTON_MAX_ITERS`: later solves skip Newton and converge by sweeps.
-    newton_off: bool,
 }
 
 struct YPart {
@@ -258,7 +270,7 @@ impl<'a> Evaluator<'a> {
                 Some(YPart { accepting: accepting.to_vec(), sys, pi: Vec::new() })
             }
         };
-        Ok(Self { mdp, gamma, opts, q_sys, y, newton_off: false })
+        Ok(Self { mdp, gamma, opts, q_sys, y })
     }
 
     /// The MDP.
@@ -339,21 +351,27 @@ impl<'a> Evaluator<'a> {
 
     /// The fixed point of paper Eq. (3) for rewards `r` (one per row), solved in V-form.
     ///
-    /// Newton's method on G(V) = V − Φ(V), whose Jacobian is I − γP_w with
-    /// w = π(1 + Q − V) (paper notes, "Eq. (3) may have no unique solution"), started
-    /// from nonlinear Gauss–Seidel sweeps and globalised by backtracking on ‖G‖∞.
+    /// [`QMethod::Newton`] solves G(V) = V − Φ(V) = 0 by linearised steps
+    /// (I − γP_x) δ = Φ(V) − V with two choices of per-row weights x:
     ///
-    /// The warm-up runs until max |ΔV| ≤ 10⁻³·max(1, ‖V‖∞) on systems of up to 20 000
-    /// states, and to 10⁻⁵ (with up to 20× [`EvalOptions::warmup_sweeps`] sweeps) on
-    /// larger ones, where a Newton step costs a large factorisation or a Krylov solve and
-    /// Newton from farther away was seen to stall. A step that backtracking had to damp
-    /// is followed by 20 more sweeps. When an iterative Newton system cannot be solved in
-    /// a few hundred Krylov iterations (I − γP_w is not an M-matrix when some w < 0, and
-    /// ILU(0)-BiCGSTAB may then stall), this evaluator stops trying Newton and converges
-    /// by fixed-point sweeps, now and in later calls.
-    /// The Newton systems are solved inexactly, to the relative tolerance
-    /// η = min(10⁻², ‖G‖∞/max(1,‖V‖∞)) (but never tighter than needed to finish in this
-    /// step), which keeps the quadratic convergence (Dembo, Eisenstat & Steihaug 1982).
+    /// * far from the solution (‖G‖∞ > 10⁻³·max(1, ‖V‖∞)), quasi-Newton steps with
+    ///   x = π·max(0, 1 + λ(Q − V)), λ = 1/2, taken in full. λ = 0 is soft policy
+    ///   iteration, λ = 1 is Newton; the clipped weights are nonnegative, so I − γP_x is
+    ///   an M-matrix that ILU(0) and LU handle without trouble, and the
+    ///   systems are solved only to a relative 0.3. On the generated grids λ = 1/2
+    ///   converged at 0.5–0.7 per step where λ ≥ 3/4 diverged;
+    /// * near it, Newton steps with x = w = π(1 + Q − V) (paper notes, "Eq. (3) may have
+    ///   no unique solution"), globalised by backtracking on ‖G‖∞, the systems solved to
+    ///   η ≤ 10⁻⁵ (looser steps were seen to cycle: ‖(I − γP_w)⁻¹‖ can be in the tens)
+    ///   by GMRES preconditioned with the ILU(0) of the quasi-Newton M-matrix.
+    ///
+    /// Full Newton from farther away stalls on these problems (I − γP_w is nearly
+    /// singular between the start and the solution); the quasi-Newton steps are what gets
+    /// it into its region. A damped or rejected Newton step sends the solve back to
+    /// quasi-Newton steps with a 10× tighter switch; a solve that stops improving (no
+    /// new best ‖G‖∞ in 30 quasi-Newton steps), or where 5 Newton steps went wrong,
+    /// continues by Anderson-accelerated sweeps. [`EvalOptions::warmup_sweeps`]
+    /// Gauss–Seidel sweeps come first.
     pub fn solve_q(&mut self, r: &[f64]) -> Result<QSolution, SolverError> {
         let mdp = self.mdp;
         if r.len() != mdp.n_rows() {
@@ -391,57 +409,39 @@ impl<'a> Evaluator<'a> {
                 }
             }
             QMethod::Newton | QMethod::Anderson => {
-                // Warm up until Newton's region is likely reached, then Newton steps; a
-                // rejected step (the Jacobian I − γP_w may be singular or the step may not
-                // decrease ‖Φ(V) − V‖∞ far from the solution) falls back to sweeps.
-                let big = self.q_sys.n() > BIG_Q_SYSTEM;
-                let sweeps_only = self.opts.q_method == QMethod::Anderson;
-                let (warm_tol, warm_max) = if sweeps_only {
-                    // Anderson needs no long warm-up: that is for Newton's region.
-                    (1e-3, self.opts.warmup_sweeps)
-                } else if big {
-                    (1e-5, 20 * self.opts.warmup_sweeps)
+                let warm = if self.opts.q_method == QMethod::Anderson {
+                    self.opts.warmup_sweeps.max(ANDERSON_WARMUP)
                 } else {
-                    (1e-3, self.opts.warmup_sweeps)
+                    self.opts.warmup_sweeps
                 };
-                let mut n_warm = 0;
-                while n_warm < warm_max {
+                for _ in 0..warm {
                     let (change, sc) = self.gauss_seidel_sweep(r, &mut v, &mut q, &mut pi);
-                    n_warm += 1;
-                    if change.is_nan() || change <= warm_tol * sc {
+                    it += 1;
+                    if change.is_nan() || change <= 1e-3 * sc {
                         break;
                     }
                 }
-                it += n_warm;
                 self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
                 (res, scale) = Self::gap(&v, &phi);
-                let mut newton = 0;
                 let n = self.q_sys.n();
                 let mut delta = vec![0.0; n];
                 let mut w = vec![0.0; mdp.n_rows()];
+                let mut xq = vec![0.0; mdp.n_rows()];
                 let mut v_new = vec![0.0; mdp.n_states()];
                 let mut q2 = vec![0.0; mdp.n_rows()];
                 let mut pi2 = vec![0.0; mdp.n_rows()];
                 let mut phi2 = vec![0.0; mdp.n_states()];
                 let mut anderson = Anderson::new(ANDERSON_DEPTH);
-                // Damped or rejected Newton steps in this solve: past a few, Newton is not
-                // in its region of fast convergence (seen on small MDPs where damped steps
-                // and sweeps undid each other) and the solve continues by accelerated sweeps.
-                let mut bad_steps = 0;
+                let mut steps = 0;
+                let mut bad_newton = 0;
+                let mut switch = NEWTON_SWITCH;
+                let (mut best, mut since_best) = (res / scale, 0);
+                let mut sweeps_only = self.opts.q_method == QMethod::Anderson;
                 while res > tol * scale && res.is_finite() {
-                    if newton >= self.opts.max_iters || fp_sweeps >= fp_budget {
+                    if steps >= self.opts.max_iters || fp_sweeps >= fp_budget {
                         break;
                     }
-                    if self.newton_off && self.opts.q_method != QMethod::Anderson {
-                        // Newton's systems cannot be solved iteratively here: plain
-                        // sweeps (measured on the N = 300 grid of `cargo xtask
-                        // bench-solvers`: 41 s for Q + dQ/dθ, against 71 s with Anderson's
-                        // safeguarded steps, which were faster at N = 200).
-                        sweep!();
-                        continue;
-                    }
-                    if bad_steps >= MAX_BAD_NEWTON_STEPS || self.opts.q_method == QMethod::Anderson
-                    {
+                    if sweeps_only {
                         // Anderson-accelerated sweeps; a step that does not lower the
                         // residual is replaced by a plain one and the history restarts.
                         let candidate = anderson.step(&v, &phi);
@@ -461,26 +461,58 @@ impl<'a> Evaluator<'a> {
                         }
                         continue;
                     }
-                    newton += 1;
+                    steps += 1;
                     it += 1;
-                    for (row, wr) in w.iter_mut().enumerate() {
-                        *wr = pi[row] * (1.0 + q[row] - phi[mdp.row_state(row)]);
+                    let rel = res / scale;
+                    let newton = rel <= switch;
+                    for (row, (wr, xr)) in w.iter_mut().zip(xq.iter_mut()).enumerate() {
+                        let c = q[row] - phi[mdp.row_state(row)];
+                        *wr = pi[row] * (1.0 + c);
+                        *xr = pi[row] * (1.0 + QUASI_LAMBDA * c).max(0.0);
                     }
                     for (p, d) in delta.iter_mut().enumerate() {
                         let s = self.q_sys.state(p);
                         *d = phi[s] - v[s];
                     }
-                    let eta = (res / scale).min(1e-2).max(0.1 * tol * scale / res).min(1e-2);
-                    self.q_sys
-                        .set_tolerance(Some((eta.max(self.opts.linear.tol), NEWTON_MAX_ITERS)));
-                    let solved = self
-                        .q_sys
-                        .set_weights(mdp, &w)
-                        .and_then(|()| self.q_sys.solve(&mut delta, 1))
-                        .is_ok();
+                    let lin_tol = self.opts.linear.tol;
+                    let solved = if newton {
+                        // Not tighter than needed to finish in this step.
+                        let eta = (1e-2 * rel).max(0.1 * tol * scale / res).clamp(lin_tol, 1e-5);
+                        self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
+                        self.q_sys.set_weights_preconditioned(mdp, &w, Some(&xq))
+                    } else {
+                        self.q_sys.set_tolerance(Some((QUASI_TOL.max(lin_tol), NEWTON_MAX_ITERS)));
+                        self.q_sys.set_weights(mdp, &xq)
+                    }
+                    .and_then(|()| self.q_sys.solve(&mut delta, 1))
+                    .is_ok();
                     self.q_sys.set_tolerance(None);
-                    if !solved && self.q_sys.stats().n_iterative > 0 {
-                        self.newton_off = true;
+                    if !newton {
+                        // A full quasi-Newton step.
+                        if solved {
+                            v_new.copy_from_slice(&v);
+                            for (p, d) in delta.iter().enumerate() {
+                                v_new[self.q_sys.state(p)] += d;
+                            }
+                            self.bellman_into(r, &v_new, &mut q2, &mut pi2, &mut phi2);
+                            let (res2, scale2) = Self::gap(&v_new, &phi2);
+                            if res2.is_finite() {
+                                std::mem::swap(&mut v, &mut v_new);
+                                std::mem::swap(&mut q, &mut q2);
+                                std::mem::swap(&mut pi, &mut pi2);
+                                std::mem::swap(&mut phi, &mut phi2);
+                                (res, scale) = (res2, scale2);
+                            }
+                            if res / scale < best {
+                                (best, since_best) = (res / scale, 0);
+                            } else {
+                                since_best += 1;
+                            }
+                        }
+                        if !solved || since_best >= MAX_QUASI_STALL {
+                            sweeps_only = true;
+                        }
+                        continue;
                     }
                     let mut accepted = false;
                     let mut t = 1.0;
@@ -504,32 +536,23 @@ impl<'a> Evaluator<'a> {
                             t *= 0.5;
                         }
                     }
+                    best = best.min(res / scale);
                     if !accepted || t < 1.0 {
-                        bad_steps += 1;
-                    }
-                    if accepted && t < 1.0 {
-                        // A damped step: Newton's region is not reached yet, so sweep on.
-                        for _ in 0..20 {
-                            self.gauss_seidel_sweep(r, &mut v, &mut q, &mut pi);
+                        // Not in Newton's region yet: more quasi-Newton steps first.
+                        bad_newton += 1;
+                        switch = 0.1 * (res / scale).min(switch);
+                        if bad_newton >= MAX_BAD_NEWTON_STEPS {
+                            sweeps_only = true;
                         }
-                        it += 20;
-                        self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
-                        (res, scale) = Self::gap(&v, &phi);
-                    }
-                    if !accepted {
-                        let before = res;
-                        for _ in 0..20 {
-                            sweep!();
-                        }
-                        if (res.is_nan() || res >= before) && res <= 1e3 * tol * scale {
-                            // Both Newton and sweeps stall at the floating-point floor.
-                            break;
+                        if !accepted && res <= 1e3 * tol * scale && !solved {
+                            // Newton's system cannot be solved this close: finish by sweeps.
+                            sweeps_only = true;
                         }
                     }
                 }
             }
         }
-        if res.is_nan() || res > tol * scale {
+        if res.is_nan() || res > tol * scale || !scale.is_finite() {
             return Err(SolverError::NotConverged {
                 what: format!("the softmax fixed point of Eq. (3) ({:?})", self.opts.q_method),
                 iterations: it,

@@ -1,8 +1,8 @@
-//! Iterative solvers for one diagonal block of a [`crate::system`] matrix A = I − αP:
-//! Gauss–Seidel for discounted systems with nonnegative weights (where it is a
-//! contraction), and BiCGSTAB right-preconditioned with an incomplete LU factorisation
-//! without fill, ILU(0), for the rest (undiscounted ȳ blocks, Newton and exact-derivative
-//! systems whose weights w may be negative, transposed solves).
+//! Iterative solvers for one diagonal block of a [`crate::system`] matrix A = I − αP,
+//! right-preconditioned with an incomplete LU factorisation without fill, ILU(0):
+//! BiCGSTAB for M-matrices (nonnegative weights, discounted or not, forward or
+//! transposed), GMRES for the signed Newton and exact-derivative systems (and where
+//! BiCGSTAB fails), Jacobi as the last resort.
 //! Every result carries its iteration count and relative residual; a solve that does not
 //! reach the tolerance is an error, never a silent approximation.
 //!
@@ -23,58 +23,11 @@
 use crate::SolverError;
 use std::ops::Range;
 
-/// A diagonal block of a compressed-row matrix P: rows and columns in `range`.
-pub(crate) struct BlockView<'a> {
-    pub range: Range<usize>,
-    pub row_ptr: &'a [usize],
-    pub col: &'a [u32],
-    pub p: &'a [f64],
-    pub diag: &'a [usize],
-    pub alpha: f64,
-}
-
 /// Iterations and final relative residual of an iterative solve.
 #[derive(Copy, Clone, Debug)]
 pub(crate) struct IterStats {
     pub iterations: usize,
     pub residual: f64,
-}
-
-impl BlockView<'_> {
-    fn len(&self) -> usize {
-        self.range.len()
-    }
-
-    /// y = A x (or Aᵀ x) restricted to the block, local indices.
-    fn apply(&self, x: &[f64], y: &mut [f64], transpose: bool) {
-        let b0 = self.range.start;
-        let b1 = self.range.end;
-        y.copy_from_slice(x);
-        for i in self.range.clone() {
-            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                let j = self.col[e] as usize;
-                if j >= b0 && j < b1 {
-                    let a = self.alpha * self.p[e];
-                    if transpose {
-                        y[j - b0] -= a * x[i - b0];
-                    } else {
-                        y[i - b0] -= a * x[j - b0];
-                    }
-                }
-            }
-        }
-    }
-
-    fn diag_of(&self, i: usize) -> f64 {
-        1.0 - self.alpha * self.p[self.diag[i]]
-    }
-
-    fn residual(&self, b: &[f64], x: &[f64], transpose: bool) -> f64 {
-        let mut ax = vec![0.0; self.len()];
-        self.apply(x, &mut ax, transpose);
-        let scale = norm_inf(b).max(1e-300);
-        b.iter().zip(&ax).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max) / scale
-    }
 }
 
 fn norm_inf(x: &[f64]) -> f64 {
@@ -83,44 +36,6 @@ fn norm_inf(x: &[f64]) -> f64 {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// Gauss–Seidel sweeps x_i ← (b_i + α Σ_{j≠i} P_ij x_j) / (1 − α P_ii), starting from `x`.
-pub(crate) fn gauss_seidel(
-    a: &BlockView<'_>,
-    b: &[f64],
-    x: &mut [f64],
-    tol: f64,
-    max_iters: usize,
-) -> Result<IterStats, SolverError> {
-    let b0 = a.range.start;
-    let b1 = a.range.end;
-    let mut residual = a.residual(b, x, false);
-    let mut it = 0;
-    while residual > tol {
-        if it >= max_iters || !residual.is_finite() {
-            return Err(SolverError::NotConverged {
-                what: format!("Gauss–Seidel on a block of {} states", a.len()),
-                iterations: it,
-                residual,
-            });
-        }
-        for _ in 0..8 {
-            for i in a.range.clone() {
-                let mut acc = b[i - b0];
-                for e in a.row_ptr[i]..a.row_ptr[i + 1] {
-                    let j = a.col[e] as usize;
-                    if j >= b0 && j < b1 && j != i {
-                        acc += a.alpha * a.p[e] * x[j - b0];
-                    }
-                }
-                x[i - b0] = acc / a.diag_of(i);
-            }
-        }
-        it += 8;
-        residual = a.residual(b, x, false);
-    }
-    Ok(IterStats { iterations: it, residual })
 }
 
 /// A diagonal block of A = I − αP as its own compressed-row matrix (local indices), with
@@ -180,16 +95,31 @@ impl BlockMatrix {
     }
 
     /// Copies A = I − αP from the global values `p` and computes the ILU(0) factors
-    /// (Saad, Algorithm 10.4). A zero pivot is replaced by a tiny one: the preconditioner
-    /// stays usable and BiCGSTAB still checks the true residual.
-    pub(crate) fn refresh(&mut self, p: &[f64], alpha: f64) {
-        for i in 0..self.n {
-            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                let d = if self.col[e] as usize == i { 1.0 } else { 0.0 };
-                self.a[e] = d - alpha * p[self.src[e]];
+    /// (Saad, Algorithm 10.4) of A, or of I − αP' when `p_prec` gives other values P' of
+    /// the same pattern (a signed Newton matrix preconditioned by a nearby M-matrix, whose
+    /// ILU(0) is stable where that of the signed matrix is not). A zero pivot is replaced
+    /// by a tiny one: the preconditioner stays usable and the Krylov methods still check
+    /// the true residual.
+    pub(crate) fn refresh(&mut self, p: &[f64], p_prec: Option<&[f64]>, alpha: f64) {
+        let fill = |out: &mut [f64], vals: &[f64]| {
+            for i in 0..self.n {
+                for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                    let d = if self.col[e] as usize == i { 1.0 } else { 0.0 };
+                    out[e] = d - alpha * vals[self.src[e]];
+                }
             }
+        };
+        let mut a = std::mem::take(&mut self.a);
+        fill(&mut a, p);
+        self.a = a;
+        match p_prec {
+            Some(pp) => {
+                let mut lu = std::mem::take(&mut self.lu);
+                fill(&mut lu, pp);
+                self.lu = lu;
+            }
+            None => self.lu.copy_from_slice(&self.a),
         }
-        self.lu.copy_from_slice(&self.a);
         // Position of each column of the current row, for the row updates.
         let mut pos = vec![usize::MAX; self.n];
         for i in 0..self.n {
@@ -286,7 +216,7 @@ impl BlockMatrix {
 }
 
 /// Jacobi iteration x ← x + D⁻¹(b − Ax) for A x = b (or Aᵀ x = b), D = diag(A), starting
-/// from `x`. The fallback when BiCGSTAB fails on a signed system: for A = I − γP_w at a
+/// from `x`. The last fallback when the Krylov methods fail: for A = I − γP_w at a
 /// stable softmax fixed point, ρ(γP_w) < 1 is the very condition under which the
 /// fixed-point iteration of Eq. (3) converges, and Jacobi then converges at about its rate.
 pub(crate) fn jacobi(
@@ -321,7 +251,7 @@ pub(crate) fn jacobi(
         }
     }
     Err(SolverError::NotConverged {
-        what: format!("Jacobi (after BiCGSTAB) on a block of {n} states"),
+        what: format!("Jacobi (after the Krylov methods) on a block of {n} states"),
         iterations: max_iters,
         residual: res,
     })
@@ -428,6 +358,109 @@ pub(crate) fn bicgstab(
     })
 }
 
+/// Restarted GMRES(m) for A x = b (or Aᵀ x = b), right-preconditioned with the block's
+/// ILU(0) factors (A M⁻¹ u = b, x = M⁻¹ u), starting from `x`, to the relative residual
+/// `tol` in the ∞-norm like [`bicgstab`] (the Arnoldi estimate of ‖b − Ax‖₂ bounds the
+/// ∞-norm, and the true residual confirms it at every restart). Unlike BiCGSTAB it never
+/// breaks down and its residual never grows, which is what the signed Newton and
+/// exact-derivative systems need (Saad, Algorithm 9.5, with Givens rotations).
+pub(crate) fn gmres(
+    a: &BlockMatrix,
+    b: &[f64],
+    x: &mut [f64],
+    transpose: bool,
+    tol: f64,
+    max_iters: usize,
+) -> Result<IterStats, SolverError> {
+    const RESTART: usize = 30;
+    let n = a.n;
+    let b_norm = norm_inf(b).max(1e-300);
+    let mut r = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    let mut z = vec![0.0; n];
+    // Krylov basis, RESTART + 1 vectors of n, allocated once.
+    let mut basis = vec![0.0; (RESTART + 1) * n];
+    let mut h = vec![0.0; (RESTART + 1) * RESTART];
+    let (mut cs, mut sn, mut g) = (vec![0.0; RESTART], vec![0.0; RESTART], vec![0.0; RESTART + 1]);
+    let mut it = 0;
+    let mut res;
+    loop {
+        a.apply(x, &mut r, transpose);
+        r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
+        res = norm_inf(&r) / b_norm;
+        if res <= tol {
+            return Ok(IterStats { iterations: it, residual: res });
+        }
+        if it >= max_iters || !res.is_finite() {
+            break;
+        }
+        let beta = dot(&r, &r).sqrt();
+        // Stop the cycle when its 2-norm estimate, scaled by ‖r‖∞/‖r‖₂ of its start,
+        // reaches the target; the true residual above decides.
+        let target = tol * b_norm * beta / norm_inf(&r).max(1e-300);
+        for (v, ri) in basis[..n].iter_mut().zip(&r) {
+            *v = ri / beta;
+        }
+        g.iter_mut().for_each(|e| *e = 0.0);
+        g[0] = beta;
+        let mut k = 0;
+        while k < RESTART && it < max_iters {
+            let (done, rest) = basis.split_at_mut((k + 1) * n);
+            let vk = &done[k * n..];
+            a.precondition(vk, &mut z, transpose);
+            a.apply(&z, &mut w, transpose);
+            // Modified Gram–Schmidt.
+            for i in 0..=k {
+                let vi = &done[i * n..(i + 1) * n];
+                let hij = dot(&w, vi);
+                h[i * RESTART + k] = hij;
+                w.iter_mut().zip(vi).for_each(|(wv, v)| *wv -= hij * v);
+            }
+            let hn = dot(&w, &w).sqrt();
+            for i in 0..k {
+                let (h1, h2) = (h[i * RESTART + k], h[(i + 1) * RESTART + k]);
+                h[i * RESTART + k] = cs[i] * h1 + sn[i] * h2;
+                h[(i + 1) * RESTART + k] = -sn[i] * h1 + cs[i] * h2;
+            }
+            let hkk = h[k * RESTART + k];
+            let d = hkk.hypot(hn);
+            (cs[k], sn[k]) = if d > 0.0 { (hkk / d, hn / d) } else { (1.0, 0.0) };
+            h[k * RESTART + k] = d;
+            g[k + 1] = -sn[k] * g[k];
+            g[k] *= cs[k];
+            let next = &mut rest[..n];
+            let inv = if hn > 0.0 { 1.0 / hn } else { 0.0 };
+            next.iter_mut().zip(&w).for_each(|(v, wv)| *v = wv * inv);
+            it += 1;
+            k += 1;
+            if g[k].abs() <= target || hn == 0.0 || !g[k].is_finite() {
+                break;
+            }
+        }
+        // x += M⁻¹ V y with H y = g (upper triangular after the rotations).
+        let mut y = vec![0.0; k];
+        for i in (0..k).rev() {
+            let mut acc = g[i];
+            for l in i + 1..k {
+                acc -= h[i * RESTART + l] * y[l];
+            }
+            let d = h[i * RESTART + i];
+            y[i] = if d != 0.0 { acc / d } else { 0.0 };
+        }
+        w.iter_mut().for_each(|e| *e = 0.0);
+        for (l, yl) in y.iter().enumerate() {
+            w.iter_mut().zip(&basis[l * n..(l + 1) * n]).for_each(|(wv, v)| *wv += yl * v);
+        }
+        a.precondition(&w, &mut z, transpose);
+        x.iter_mut().zip(&z).for_each(|(xv, zv)| *xv += zv);
+    }
+    Err(SolverError::NotConverged {
+        what: format!("ILU(0)-GMRES({RESTART}) on a block of {n} states"),
+        iterations: it,
+        residual: res,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -503,12 +536,50 @@ mod tests {
             row_ptr.push(col.len());
         }
         let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-        m.refresh(&p, 0.9);
+        m.refresh(&p, None, 0.9);
         let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
         for transpose in [false, true] {
             let mut x = vec![0.0; n];
             m.precondition(&b, &mut x, transpose);
             assert!(dense_residual(&m, &x, &b, transpose) < 1e-12, "transpose {transpose}");
+        }
+    }
+
+    /// GMRES on signed grids, preconditioned by the ILU(0) of the signed matrix itself
+    /// and by that of the nonnegative matrix with the same π (the Newton set-up), forward
+    /// and transposed, from a zero and from a nonzero start.
+    #[test]
+    fn ilu_gmres_solves_signed_grids_with_either_preconditioner_both_ways() {
+        let m_side = 30;
+        let n = m_side * m_side;
+        let (row_ptr, col, p_signed, _) = grid_p(m_side, true, 11);
+        let (_, _, p_pi, _) = grid_p(m_side, false, 11);
+        assert_ne!(p_signed, p_pi);
+        for prec in [None, Some(p_pi.as_slice())] {
+            let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
+            m.refresh(&p_signed, prec, 0.95);
+            let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+            for transpose in [false, true] {
+                for start in [0.0, 3.0] {
+                    let mut x = vec![start; n];
+                    let st = gmres(&m, &b, &mut x, transpose, 1e-11, 2000).unwrap();
+                    let res = dense_residual(&m, &x, &b, transpose) / 6.0;
+                    assert!(res <= 1e-11, "prec {} transpose {transpose}: {res}", prec.is_some());
+                    assert!(st.residual <= 1e-11 && st.iterations < 300, "{st:?}");
+                }
+            }
+        }
+        // An iteration limit that cannot be met is an error with the residual reached.
+        let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
+        m.refresh(&p_signed, Some(&p_pi), 0.95);
+        let b = vec![1.0; n];
+        let mut x = vec![0.0; n];
+        match gmres(&m, &b, &mut x, false, 1e-14, 2) {
+            Err(SolverError::NotConverged { iterations, residual, .. }) => {
+                assert_eq!(iterations, 2);
+                assert!(residual > 1e-14 && residual.is_finite(), "{residual}");
+            }
+            other => panic!("expected NotConverged, got {other:?}"),
         }
     }
 
@@ -519,7 +590,7 @@ mod tests {
         for (alpha, signed) in [(0.9, false), (0.9, true), (0.999, false)] {
             let (row_ptr, col, p, _) = grid_p(m_side, signed, 7);
             let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-            m.refresh(&p, alpha);
+            m.refresh(&p, None, alpha);
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
@@ -538,7 +609,7 @@ mod tests {
         for (alpha, signed) in [(0.9, false), (0.9, true)] {
             let (row_ptr, col, p, _) = grid_p(m_side, signed, 3);
             let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-            m.refresh(&p, alpha);
+            m.refresh(&p, None, alpha);
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
@@ -550,7 +621,7 @@ mod tests {
         // Undiscounted with no escape is singular: Jacobi must say it did not converge.
         let (row_ptr, col, p, _) = grid_p(m_side, false, 3);
         let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-        m.refresh(&p, 1.0);
+        m.refresh(&p, None, 1.0);
         let b = vec![1.0; n];
         let mut x = b.clone();
         assert!(matches!(

@@ -46,7 +46,7 @@ pub enum LinearMethod {
     /// by all right-hand sides); a larger one is iterative, as in
     /// [`LinearMethod::Iterative`].
     ///
-    /// The defaults (20 000 and 2 000) come from `cargo xtask bench-solvers`
+    /// The defaults (0 and 2 000) come from `cargo xtask bench-solvers`
     /// (docs/results/bench-solvers.md). ȳ blocks are M-matrices on which ILU(0)-BiCGSTAB
     /// converges in tens of iterations, several times faster than an LU from 2 000
     /// states up (9 000-state grid blocks: 0.23 s direct, 0.04 s iterative, uniform
@@ -55,17 +55,22 @@ pub enum LinearMethod {
     /// states). The price: dȳ/dθ's k forward columns share one LU but need k Krylov
     /// solves, so ȳ with dȳ/dθ got slower (0.20 s to 0.43 s at N = 100); the adjoint
     /// gradient needs one transposed solve whatever k is, and is the path to prefer.
-    /// Discounted blocks stay direct up to 20 000 states because Newton's Jacobian
-    /// I − γP_w has signed weights, where ILU(0)-BiCGSTAB may stall while an LU does not.
+    /// Discounted blocks are iterative at every size: the Q solve factorises once per
+    /// (quasi-)Newton step, and with an LU per step the full evaluation took 3.8 ms on the
+    /// paper's task and 3.1 s at N = 100, against 2.0 ms and 0.66 s with Krylov solves
+    /// (GMRES preconditioned by the ILU(0) of a nearby M-matrix for the signed systems).
     #[default]
     Auto,
     /// faer sparse LU for every block.
     Direct,
-    /// Iterative for every block: Gauss–Seidel for a discounted system (α < 1) with
-    /// nonnegative weights, where it is a contraction; ILU(0)-preconditioned BiCGSTAB for
-    /// undiscounted (ȳ) blocks, signed weights (Newton, exact derivative) and every
-    /// transposed (adjoint) solve, with Jacobi as the fallback where BiCGSTAB fails (it
-    /// converges wherever the softmax fixed point is stable, see `iterative::jacobi`).
+    /// Iterative for every block: ILU(0)-preconditioned BiCGSTAB for nonnegative weights
+    /// (discounted or ȳ blocks, forward or transposed: on the generated grids it beat
+    /// Gauss–Seidel sweeps, Q with dQ/dθ 0.51 s against 0.78 s at N = 100 and 7.2 s
+    /// against 9.1 s at N = 300);
+    /// ILU(0)-preconditioned GMRES for signed weights (Newton, exact derivative), with the
+    /// ILU(0) of a nearby M-matrix where the caller gives one. Where BiCGSTAB fails,
+    /// GMRES; where GMRES fails, Jacobi (it converges wherever the softmax fixed point is
+    /// stable, see `iterative::jacobi`).
     Iterative,
 }
 
@@ -90,7 +95,7 @@ impl Default for SolverOptions {
     fn default() -> Self {
         Self {
             method: LinearMethod::Auto,
-            direct_max: 20_000,
+            direct_max: 0,
             direct_max_undiscounted: 2_000,
             tol: 1e-10,
             max_iters: 20_000,
@@ -119,7 +124,8 @@ pub struct SystemStats {
     pub iterations: usize,
     /// Largest relative residual of an iterative block solve.
     pub max_residual: f64,
-    /// Iterative block solves where BiCGSTAB failed and Jacobi took over.
+    /// Iterative block solves where the first Krylov method failed and a fallback
+    /// (GMRES, then Jacobi) took over.
     pub n_fallbacks: usize,
 }
 
@@ -153,11 +159,14 @@ pub(crate) struct StateSystem {
     col: Vec<u32>,
     /// Values of P_x (not of I − αP_x).
     p: Vec<f64>,
+    /// Values of P_x' for the ILU(0) preconditioner of the iterative blocks, when set
+    /// apart from P_x by [`StateSystem::set_weights_preconditioned`].
+    p_prec: Option<Vec<f64>>,
     diag: Vec<usize>,
     /// Slot in `p` of each MDP transition, `NONE` when its source or target is inactive.
     trans_slot: Vec<u32>,
     blocks: Vec<Block>,
-    /// Whether the current weights are all nonnegative (Gauss–Seidel is then safe for α < 1).
+    /// Whether the current weights are all nonnegative (BiCGSTAB then, GMRES otherwise).
     nonneg: bool,
     /// Relative tolerance of the iterative block solves, when not `opts.tol`.
     tol: f64,
@@ -274,6 +283,7 @@ impl StateSystem {
             row_ptr,
             col,
             p: vec![0.0; nnz],
+            p_prec: None,
             diag,
             trans_slot,
             blocks: Vec::new(),
@@ -411,26 +421,57 @@ impl StateSystem {
         &self.stats
     }
 
-    /// Sets P_x from per-row weights `x` and factorises the direct blocks.
-    pub(crate) fn set_weights(&mut self, mdp: &Mdp, x: &[f64]) -> Result<(), SolverError> {
-        self.p.iter_mut().for_each(|v| *v = 0.0);
-        self.nonneg = true;
+    /// P_x for per-row weights `x` into `out` (same pattern as `self.p`); whether x ≥ 0.
+    fn assemble(&self, mdp: &Mdp, x: &[f64], out: &mut [f64]) -> bool {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        let mut nonneg = true;
         let row_ptr = mdp.row_ptr();
         let probs = mdp.probs();
         for &s in &self.state_of {
             for r in mdp.rows(s as usize) {
                 let xr = x[r];
                 if xr < 0.0 {
-                    self.nonneg = false;
+                    nonneg = false;
                 }
                 for t in row_ptr[r]..row_ptr[r + 1] {
                     let slot = self.trans_slot[t];
                     if slot != NONE {
-                        self.p[slot as usize] += xr * probs[t];
+                        out[slot as usize] += xr * probs[t];
                     }
                 }
             }
         }
+        nonneg
+    }
+
+    /// Sets P_x from per-row weights `x` and factorises the direct blocks.
+    pub(crate) fn set_weights(&mut self, mdp: &Mdp, x: &[f64]) -> Result<(), SolverError> {
+        self.set_weights_preconditioned(mdp, x, None)
+    }
+
+    /// As [`StateSystem::set_weights`], with the ILU(0) preconditioners of the iterative
+    /// blocks made from other weights `x_prec` when given: for a signed x (Newton's
+    /// Jacobian, the exact derivative) a nonnegative x_prec close to it makes I − αP_x'
+    /// an M-matrix, whose ILU(0) is stable and makes a good preconditioner for GMRES on
+    /// I − αP_x (the ILU(0) of the signed matrix itself was seen to be useless on the
+    /// generated grids from N = 100). Direct blocks are factorised exactly from x.
+    pub(crate) fn set_weights_preconditioned(
+        &mut self,
+        mdp: &Mdp,
+        x: &[f64],
+        x_prec: Option<&[f64]>,
+    ) -> Result<(), SolverError> {
+        let mut p = std::mem::take(&mut self.p);
+        self.nonneg = self.assemble(mdp, x, &mut p);
+        self.p = p;
+        self.p_prec = match x_prec {
+            Some(xp) if self.blocks.iter().any(|b| matches!(b.kind, Kind::Iterative(_))) => {
+                let mut pp = self.p_prec.take().unwrap_or_else(|| vec![0.0; self.p.len()]);
+                self.assemble(mdp, xp, &mut pp);
+                Some(pp)
+            }
+            _ => None,
+        };
         for bi in 0..self.blocks.len() {
             let range = self.blocks[bi].range.clone();
             if let Kind::Iterative(m) = &mut self.blocks[bi].kind {
@@ -566,72 +607,68 @@ impl StateSystem {
                 }
             }
             Kind::Iterative(_) => {
-                let gauss_seidel = self.nonneg && self.alpha < 1.0 && !transpose;
                 let (tol, max_iters) = (self.tol, self.max_iters);
                 let mut rhs = vec![0.0; nb];
-                if gauss_seidel {
-                    let block = iterative::BlockView {
-                        range: range.clone(),
-                        row_ptr: &self.row_ptr,
-                        col: &self.col,
-                        p: &self.p,
-                        diag: &self.diag,
-                        alpha: self.alpha,
-                    };
-                    for c in 0..k {
-                        let zc = &mut z[c * n..(c + 1) * n];
-                        rhs.copy_from_slice(&zc[range.clone()]);
-                        let st = iterative::gauss_seidel(
-                            &block,
-                            &rhs,
-                            &mut zc[range.clone()],
-                            tol,
-                            max_iters,
-                        )?;
-                        self.stats.iterations += st.iterations;
-                        self.stats.max_residual = self.stats.max_residual.max(st.residual);
-                    }
-                } else {
+                {
                     let Kind::Iterative(m) = &mut self.blocks[bi].kind else {
                         return Err(SolverError::Internal("block kind changed".into()));
                     };
                     if !m.fresh {
-                        m.refresh(&self.p, self.alpha);
+                        m.refresh(&self.p, self.p_prec.as_deref(), self.alpha);
                         self.stats.n_factorizations += 1;
                     }
+                    let signed = !self.nonneg;
                     for c in 0..k {
                         let zc = &mut z[c * n..(c + 1) * n];
                         rhs.copy_from_slice(&zc[range.clone()]);
                         // The right-hand side is a fair start: A = I − αP is near I.
-                        let st = iterative::bicgstab(
-                            m,
-                            &rhs,
-                            &mut zc[range.clone()],
-                            transpose,
-                            tol,
-                            max_iters,
-                        );
+                        // GMRES for signed weights, where BiCGSTAB was seen to diverge.
+                        let krylov = if signed { iterative::gmres } else { iterative::bicgstab };
+                        let st = krylov(m, &rhs, &mut zc[range.clone()], transpose, tol, max_iters);
                         let st: IterStats = match st {
                             Ok(st) => st,
-                            // Not inside an inexact Newton step: there Jacobi would be no
-                            // faster than the fixed-point sweeps the caller falls back to.
+                            // Not inside an inexact Newton step: there the caller has
+                            // other steps to take and a slow fallback would not pay.
                             Err(SolverError::NotConverged { iterations, .. })
                                 if max_iters == self.opts.max_iters =>
                             {
-                                // ILU(0) is no help on some signed (exact-derivative)
-                                // systems; Jacobi converges wherever the fixed point is
-                                // stable. Restart from the right-hand side.
+                                // BiCGSTAB may break down for good (seen on the transposed
+                                // ȳ block of 81 000 states at N = 300): GMRES, which does
+                                // not; then Jacobi, which converges wherever the softmax
+                                // fixed point is stable. Each restarts from the
+                                // right-hand side.
                                 self.stats.iterations += iterations;
                                 self.stats.n_fallbacks += 1;
                                 zc[range.clone()].copy_from_slice(&rhs);
-                                iterative::jacobi(
-                                    m,
-                                    &rhs,
-                                    &mut zc[range.clone()],
-                                    transpose,
-                                    tol,
-                                    max_iters,
-                                )?
+                                let again = if signed {
+                                    Err(SolverError::Internal("GMRES failed already".into()))
+                                } else {
+                                    iterative::gmres(
+                                        m,
+                                        &rhs,
+                                        &mut zc[range.clone()],
+                                        transpose,
+                                        tol,
+                                        max_iters,
+                                    )
+                                };
+                                match again {
+                                    Ok(st) => st,
+                                    Err(e) => {
+                                        if let SolverError::NotConverged { iterations, .. } = e {
+                                            self.stats.iterations += iterations;
+                                        }
+                                        zc[range.clone()].copy_from_slice(&rhs);
+                                        iterative::jacobi(
+                                            m,
+                                            &rhs,
+                                            &mut zc[range.clone()],
+                                            transpose,
+                                            tol,
+                                            max_iters,
+                                        )?
+                                    }
+                                }
                             }
                             Err(e) => return Err(e),
                         };
