@@ -568,6 +568,24 @@ impl<'a> Evaluator<'a> {
         (0..mdp.n_rows()).map(|r| pi[r] * (1.0 + q[r] - v[mdp.row_state(r)])).collect()
     }
 
+    /// The preconditioner weights for a derivative system in `mode`: `None` for π (an
+    /// M-matrix already), the clipped π·max(0, 1 + λ(Q − V)) of the quasi-Newton steps
+    /// for the signed w.
+    fn preconditioner_weights(&self, sol: &QSolution, mode: GradientMode) -> Option<Vec<f64>> {
+        let mdp = self.mdp;
+        match mode {
+            GradientMode::Paper => None,
+            GradientMode::Exact => Some(
+                (0..mdp.n_rows())
+                    .map(|r| {
+                        let c = sol.q[r] - sol.v[mdp.row_state(r)];
+                        sol.pi[r] * (1.0 + QUASI_LAMBDA * c).max(0.0)
+                    })
+                    .collect(),
+            ),
+        }
+    }
+
     /// The per-row weights x of the derivative system in `mode`: π or w.
     pub fn weights(&self, sol: &QSolution, mode: GradientMode) -> Vec<f64> {
         match mode {
@@ -588,7 +606,8 @@ impl<'a> Evaluator<'a> {
         let mdp = self.mdp;
         let k = features.n_features();
         let x = self.weights(sol, mode);
-        self.q_sys.set_weights(mdp, &x)?;
+        let prec = self.preconditioner_weights(sol, mode);
+        self.q_sys.set_weights_preconditioned(mdp, &x, prec.as_deref())?;
         let n = self.q_sys.n();
         let mut z = vec![0.0; n * k];
         for p in 0..n {
@@ -753,7 +772,8 @@ impl<'a> Evaluator<'a> {
             }
         }
         let x = self.weights(sol, mode);
-        self.q_sys.set_weights(mdp, &x)?;
+        let prec = self.preconditioner_weights(sol, mode);
+        self.q_sys.set_weights_preconditioned(mdp, &x, prec.as_deref())?;
         let n = self.q_sys.n();
         let mut beta = vec![0.0; mdp.n_states()];
         for (row, &a) in alpha.iter().enumerate() {
