@@ -14,6 +14,11 @@ use serde::{Deserialize, Serialize};
 /// converged from 10⁻³ in 3–4 steps and cycled or stalled from 10⁻².
 const NEWTON_SWITCH: f64 = 1e-3;
 
+/// [`NEWTON_SWITCH`] where every block of the Q system is solved exactly (band or sparse
+/// LU): exact Newton steps from 3·10⁻² converged on the paper's task, and the full
+/// evaluation went from 1.69 ms to 1.41 ms.
+const NEWTON_SWITCH_EXACT: f64 = 3e-2;
+
 /// λ of the quasi-Newton weights π·max(0, 1 + λ(Q − V)).
 const QUASI_LAMBDA: f64 = 0.5;
 
@@ -354,7 +359,8 @@ impl<'a> Evaluator<'a> {
     /// [`QMethod::Newton`] solves G(V) = V − Φ(V) = 0 by linearised steps
     /// (I − γP_x) δ = Φ(V) − V with two choices of per-row weights x:
     ///
-    /// * far from the solution (‖G‖∞ > 10⁻³·max(1, ‖V‖∞)), quasi-Newton steps with
+    /// * far from the solution (‖G‖∞ > 10⁻³·max(1, ‖V‖∞), or 3·10⁻² when every block
+    ///   is solved exactly), quasi-Newton steps with
     ///   x = π·max(0, 1 + λ(Q − V)), λ = 1/2, taken in full. λ = 0 is soft policy
     ///   iteration, λ = 1 is Newton; the clipped weights are nonnegative, so I − γP_x is
     ///   an M-matrix that ILU(0) and LU handle without trouble, and the
@@ -434,7 +440,8 @@ impl<'a> Evaluator<'a> {
                 let mut anderson = Anderson::new(ANDERSON_DEPTH);
                 let mut steps = 0;
                 let mut bad_newton = 0;
-                let mut switch = NEWTON_SWITCH;
+                let mut switch =
+                    if self.q_sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
                 let (mut best, mut since_best) = (res / scale, 0);
                 let mut sweeps_only = self.opts.q_method == QMethod::Anderson;
                 while res > tol * scale && res.is_finite() {

@@ -12,6 +12,7 @@
 //! value that is not a solution.
 #![allow(non_snake_case)]
 
+mod band;
 mod eval;
 mod features;
 mod iterative;

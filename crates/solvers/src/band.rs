@@ -1,0 +1,320 @@
+//! Banded LU with partial pivoting for small diagonal blocks of a [`crate::system`]
+//! matrix, after a reverse Cuthill–McKee ordering that makes the band narrow.
+//!
+//! On grid-like blocks of a hundred states (the paper's task) the band is about 10 wide,
+//! so a factorisation costs n·kl·(kl+ku) ≈ 20 000 flops: far less than an ILU(0) refresh
+//! followed by a Krylov solve, or than a general sparse LU with its set-up per call, and
+//! the solve is exact. Partial pivoting keeps it stable for the signed Newton matrices
+//! too; the upper band grows from ku to kl + ku, as in LAPACK's `dgbtrf`.
+//!
+//! Storage is by rows: row i keeps columns i − kl ..= i + kl + ku at
+//! `a[i·w + (j − i + kl)]`, w = 2kl + ku + 1. Row interchanges are applied to the columns
+//! from the pivot on (LAPACK's convention), so the multipliers of L stay where they were
+//! computed and the solves replay the interchanges in order.
+//!
+//! ## Reference
+//! E. Cuthill and J. McKee, "Reducing the bandwidth of sparse symmetric matrices", 1969;
+//! A. George, "Computer implementation of the finite element method", 1971 (the reversal);
+//! G. H. Golub and C. F. Van Loan, "Matrix Computations", 4th ed., §4.3 (band LU with
+//! partial pivoting).
+
+use std::collections::VecDeque;
+
+/// A block-local reverse Cuthill–McKee ordering of the pattern `row_ptr`/`col` (local
+/// indices, `n` rows), symmetrised: `order[k]` is the row placed k-th.
+pub(crate) fn rcm_order(n: usize, row_ptr: &[usize], col: &[u32]) -> Vec<usize> {
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for i in 0..n {
+        for &j in &col[row_ptr[i]..row_ptr[i + 1]] {
+            let j = j as usize;
+            if j != i {
+                adj[i].push(j as u32);
+                adj[j].push(i as u32);
+            }
+        }
+    }
+    for a in &mut adj {
+        a.sort_unstable();
+        a.dedup();
+    }
+    let mut seen = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    let mut queue = VecDeque::new();
+    while order.len() < n {
+        // Start each component at a vertex of least degree.
+        let start = (0..n).filter(|&v| !seen[v]).min_by_key(|&v| adj[v].len()).unwrap_or(0);
+        seen[start] = true;
+        queue.push_back(start);
+        while let Some(v) = queue.pop_front() {
+            order.push(v);
+            let mut next: Vec<usize> =
+                adj[v].iter().map(|&u| u as usize).filter(|&u| !seen[u]).collect();
+            next.sort_by_key(|&u| adj[u].len());
+            for u in next {
+                seen[u] = true;
+                queue.push_back(u);
+            }
+        }
+    }
+    order.reverse();
+    order
+}
+
+/// A block as a band matrix in a fixed ordering, with room for its LU factors.
+pub(crate) struct BandLu {
+    n: usize,
+    kl: usize,
+    ku: usize,
+    /// Band position of each block-local index.
+    pub pos: Vec<u32>,
+    /// For each entry of the block's pattern (in the order the caller fills them), its slot
+    /// in `a`.
+    pub slot: Vec<u32>,
+    a: Vec<f64>,
+    piv: Vec<u32>,
+}
+
+impl BandLu {
+    /// The band structure of the block-local pattern `row_ptr`/`col` in the ordering
+    /// `order` (from [`rcm_order`]).
+    pub(crate) fn new(n: usize, row_ptr: &[usize], col: &[u32], order: &[usize]) -> Self {
+        let mut pos = vec![0u32; n];
+        for (k, &v) in order.iter().enumerate() {
+            pos[v] = k as u32;
+        }
+        let (kl, ku) = Self::bandwidths(n, row_ptr, col, order);
+        let w = 2 * kl + ku + 1;
+        let mut slot = Vec::with_capacity(row_ptr[n]);
+        for i in 0..n {
+            let pi = pos[i] as usize;
+            for &j in &col[row_ptr[i]..row_ptr[i + 1]] {
+                let pj = pos[j as usize] as usize;
+                slot.push((pi * w + pj + kl - pi) as u32);
+            }
+        }
+        Self { n, kl, ku, pos, slot, a: vec![0.0; n * w], piv: vec![0; n] }
+    }
+
+    /// Flops of one factorisation, about n·kl·(kl + ku).
+    pub(crate) fn cost(n: usize, row_ptr: &[usize], col: &[u32], order: &[usize]) -> usize {
+        let (kl, ku) = Self::bandwidths(n, row_ptr, col, order);
+        n * kl.max(1) * (kl + ku).max(1)
+    }
+
+    /// Lower and upper bandwidths (kl, ku) of the pattern in the ordering `order`.
+    fn bandwidths(n: usize, row_ptr: &[usize], col: &[u32], order: &[usize]) -> (usize, usize) {
+        let mut pos = vec![0usize; n];
+        for (k, &v) in order.iter().enumerate() {
+            pos[v] = k;
+        }
+        let (mut kl, mut ku) = (0usize, 0usize);
+        for i in 0..n {
+            for &j in &col[row_ptr[i]..row_ptr[i + 1]] {
+                let (pi, pj) = (pos[i], pos[j as usize]);
+                if pj < pi {
+                    kl = kl.max(pi - pj);
+                } else {
+                    ku = ku.max(pj - pi);
+                }
+            }
+        }
+        (kl, ku)
+    }
+
+    fn width(&self) -> usize {
+        2 * self.kl + self.ku + 1
+    }
+
+    /// Zeroes the matrix before the caller adds its entries with [`BandLu::add`].
+    pub(crate) fn clear(&mut self) {
+        self.a.iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    /// Adds `v` to the entry of pattern slot `k`.
+    #[inline]
+    pub(crate) fn add(&mut self, k: usize, v: f64) {
+        self.a[self.slot[k] as usize] += v;
+    }
+
+    /// Factorises in place; `Err(position)` on an exactly singular (or non-finite) pivot.
+    pub(crate) fn factorize(&mut self) -> Result<(), usize> {
+        let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width());
+        let idx = |i: usize, j: usize| i * w + j + kl - i;
+        for k in 0..n {
+            let last = (k + kl).min(n - 1);
+            let mut p = k;
+            let mut best = self.a[idx(k, k)].abs();
+            for i in k + 1..=last {
+                let v = self.a[idx(i, k)].abs();
+                if v > best {
+                    (p, best) = (i, v);
+                }
+            }
+            if best == 0.0 || !best.is_finite() {
+                return Err(k);
+            }
+            self.piv[k] = p as u32;
+            let right = (k + kl + ku).min(n - 1);
+            if p != k {
+                for j in k..=right {
+                    self.a.swap(idx(k, j), idx(p, j));
+                }
+            }
+            let d = self.a[idx(k, k)];
+            let len = right - k;
+            for i in k + 1..=last {
+                let l = self.a[idx(i, k)] / d;
+                self.a[idx(i, k)] = l;
+                if l != 0.0 {
+                    // Row i, columns k+1..=right, minus l times the same columns of row k:
+                    // two contiguous runs of the row-wise storage.
+                    let (top, bottom) = self.a.split_at_mut(i * w);
+                    let row_k = &top[k * w + kl + 1..k * w + kl + 1 + len];
+                    let start = k + 1 + kl - i;
+                    let row_i = &mut bottom[start..start + len];
+                    for (x, &y) in row_i.iter_mut().zip(row_k) {
+                        *x -= l * y;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves A x = b (or Aᵀ x = b) in place; `x` in band order.
+    pub(crate) fn solve(&self, x: &mut [f64], transpose: bool) {
+        let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width());
+        let idx = |i: usize, j: usize| i * w + j + kl - i;
+        if !transpose {
+            // L with the interchanges, then U.
+            for k in 0..n {
+                let p = self.piv[k] as usize;
+                x.swap(k, p);
+                let xk = x[k];
+                for i in k + 1..=(k + kl).min(n - 1) {
+                    x[i] -= self.a[idx(i, k)] * xk;
+                }
+            }
+            for i in (0..n).rev() {
+                let mut acc = x[i];
+                for j in i + 1..=(i + kl + ku).min(n - 1) {
+                    acc -= self.a[idx(i, j)] * x[j];
+                }
+                x[i] = acc / self.a[idx(i, i)];
+            }
+        } else {
+            // Uᵀ, then Lᵀ with the interchanges in reverse.
+            for i in 0..n {
+                let xi = x[i] / self.a[idx(i, i)];
+                x[i] = xi;
+                for j in i + 1..=(i + kl + ku).min(n - 1) {
+                    x[j] -= self.a[idx(i, j)] * xi;
+                }
+            }
+            for k in (0..n).rev() {
+                let mut acc = x[k];
+                for i in k + 1..=(k + kl).min(n - 1) {
+                    acc -= self.a[idx(i, k)] * x[i];
+                }
+                x[k] = acc;
+                let p = self.piv[k] as usize;
+                x.swap(k, p);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dense random matrix's band part on a scrambled grid pattern, with a weak
+    /// diagonal so that pivoting is needed; solves checked against the matrix, both ways.
+    #[test]
+    fn band_lu_with_pivoting_solves_a_scrambled_grid_both_ways() {
+        let m = 7;
+        let n = m * m;
+        // A scrambled numbering of an m×m grid, so the natural band is wide.
+        let scramble: Vec<usize> = (0..n).map(|i| (i * 17 + 5) % n).collect();
+        let mut state = 12345u64;
+        let mut rnd = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
+        };
+        let mut dense = vec![0.0; n * n];
+        let (mut row_ptr, mut col) = (vec![0usize], Vec::new());
+        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for g in 0..n {
+            let (r, c) = (g / m, g % m);
+            let mut nb = vec![g];
+            if r > 0 {
+                nb.push(g - m);
+            }
+            if r + 1 < m {
+                nb.push(g + m);
+            }
+            if c > 0 {
+                nb.push(g - 1);
+            }
+            if c + 1 < m {
+                nb.push(g + 1);
+            }
+            rows[scramble[g]] = nb.iter().map(|&h| scramble[h]).collect();
+        }
+        for (i, r) in rows.iter_mut().enumerate() {
+            r.sort_unstable();
+            for &j in r.iter() {
+                col.push(j as u32);
+                // Diagonal 0.05 against off-diagonals up to 0.5: pivoting is needed.
+                dense[i * n + j] = if j == i { 0.05 } else { rnd() };
+            }
+            row_ptr.push(col.len());
+        }
+        let order = rcm_order(n, &row_ptr, &col);
+        let natural: Vec<usize> = (0..n).collect();
+        assert!(
+            BandLu::cost(n, &row_ptr, &col, &order) * 4 < BandLu::cost(n, &row_ptr, &col, &natural),
+            "RCM narrows the band of a scrambled grid"
+        );
+        let mut lu = BandLu::new(n, &row_ptr, &col, &order);
+        lu.clear();
+        for i in 0..n {
+            for e in row_ptr[i]..row_ptr[i + 1] {
+                lu.add(e, dense[i * n + col[e] as usize]);
+            }
+        }
+        lu.factorize().unwrap();
+        assert!(lu.piv.iter().enumerate().any(|(k, &p)| p as usize != k), "no pivoting");
+        let b: Vec<f64> = (0..n).map(|i| (i % 5) as f64 - 2.0).collect();
+        for transpose in [false, true] {
+            let mut x = vec![0.0; n];
+            for i in 0..n {
+                x[lu.pos[i] as usize] = b[i];
+            }
+            lu.solve(&mut x, transpose);
+            let x: Vec<f64> = (0..n).map(|i| x[lu.pos[i] as usize]).collect();
+            for i in 0..n {
+                let ax: f64 = (0..n)
+                    .map(|j| if transpose { dense[j * n + i] } else { dense[i * n + j] } * x[j])
+                    .sum();
+                assert!(
+                    (ax - b[i]).abs() < 1e-10,
+                    "transpose {transpose} row {i}: {ax} vs {}",
+                    b[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_exactly_singular_band_is_reported_with_its_position() {
+        // [[1, 1], [1, 1]]
+        let (row_ptr, col) = (vec![0, 2, 4], vec![0u32, 1, 0, 1]);
+        let mut lu = BandLu::new(2, &row_ptr, &col, &[0, 1]);
+        lu.clear();
+        for e in 0..4 {
+            lu.add(e, 1.0);
+        }
+        assert_eq!(lu.factorize(), Err(1));
+    }
+}
