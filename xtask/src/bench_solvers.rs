@@ -13,9 +13,13 @@
 //! Phases, each timed as the fastest of a few repetitions after a first (setup) call:
 //! * (a) Q of Eq. (3) and dQ/dθ (Eq. 7 by default; `--gradient exact` for the exact one);
 //! * (b) ȳ of Eq. (5) and dȳ/dθ of Eq. (9) (π and dQ/dθ given), and ȳ alone;
-//! * (c) one objective-and-gradient evaluation: Q, ȳ and the adjoint gradient (same mode) of
+//! * (c) one objective-and-gradient evaluation, every Q solve from V = 0 (cold): Q, ȳ and
+//!   the adjoint gradient (same mode) of
 //!   J = −Σ_{(s̄,a)∈D} log π(s̄,a) − μ Σ_{s̄∈S̄_I} ȳ(s̄) (a J_mle-like term over a fixed
-//!   pseudo-random set D of pairs, and the paper's g = sum, μ = 0.01).
+//!   pseudo-random set D of pairs, and the paper's g = sum, μ = 0.01);
+//! * (d) the same evaluation as an optimiser makes it: each Q solve warm-started from the
+//!   last (`EvalOptions::warm_start`, the default), θ moving by 0.01 in every component
+//!   between calls (a gradient step of 0.01 with gradient entries of order 1).
 //!
 //! The baseline column is one plain sparse product z ← P_π x over the transient states of
 //! the ȳ system (the same chain), so the other columns can be read as multiples of it.
@@ -95,6 +99,8 @@ struct Row {
     y_mem: f64,
     full_s: f64,
     full_mem: f64,
+    #[serde(default)]
+    warm_s: f64,
     matvec_s: f64,
     q_iterations: usize,
 }
@@ -143,14 +149,14 @@ fn table(rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| N | product states | transitions | largest ȳ block | (a) Q + dQ/dθ | (b) ȳ + dȳ/dθ | ȳ alone | (c) full J + ∇J | mat-vec P_π x | (a) peak | (b) peak | (c) peak |"
+        "| N | product states | transitions | largest ȳ block | (a) Q + dQ/dθ | (b) ȳ + dȳ/dθ | ȳ alone | (c) full J + ∇J | (d) full, warm start | mat-vec P_π x | (a) peak | (b) peak | (c) peak |"
     );
-    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             name,
             r.states,
             r.transitions,
@@ -159,6 +165,7 @@ fn table(rows: &[Row]) -> String {
             secs(r.y_s, r.matvec_s),
             secs(r.y_only_s, r.matvec_s),
             secs(r.full_s, r.matvec_s),
+            secs(r.warm_s, r.matvec_s),
             fmt_s(r.matvec_s),
             mib(r.q_mem),
             mib(r.y_mem),
@@ -177,22 +184,26 @@ fn targets(rows: &[Row]) -> String {
     if let Some(r) = rows.iter().filter(|r| r.n > 0).max_by_key(|r| r.n) {
         let peak = r.q_mem.max(r.y_mem).max(r.full_mem);
         s += &format!(
-            "* N = {}: ȳ alone {} (< 3.4 s: {}); full evaluation {} (< 4 s: {}); peak {} (< 2 GB: {}).\n",
+            "* N = {}: ȳ alone {} (< 3.4 s: {}); full evaluation {} from a cold start (< 4 s: {}), {} warm-started as in an optimiser (< 4 s: {}); peak {} (< 2 GB: {}).\n",
             r.n,
             fmt_s(r.y_only_s),
             verdict(r.y_only_s < 3.4),
             fmt_s(r.full_s),
             verdict(r.full_s < 4.0),
+            fmt_s(r.warm_s),
+            verdict(r.warm_s < 4.0),
             mib(peak),
             verdict(peak < 2e9),
         );
     }
     if let Some(r) = rows.iter().find(|r| r.n == 0) {
         s += &format!(
-            "* paper's task ({} product states): full evaluation {} (< 1 ms: {}).\n",
+            "* paper's task ({} product states): full evaluation {} from a cold start (< 1 ms: {}), {} warm-started (< 1 ms: {}).\n",
             r.states,
             fmt_s(r.full_s),
-            verdict(r.full_s < 1e-3)
+            verdict(r.full_s < 1e-3),
+            fmt_s(r.warm_s),
+            verdict(r.warm_s < 1e-3)
         );
     }
     s
@@ -326,7 +337,8 @@ fn one(n: usize, mode: GradientMode) -> anyhow::Result<Row> {
         pm,
         GAMMA,
         Some((product.accepting(), product.reach())),
-        EvalOptions::default(),
+        // Cold starts: every Q solve from V = 0, whatever was solved before.
+        EvalOptions { warm_start: false, ..EvalOptions::default() },
     )?;
     let setup_s = t1.elapsed().as_secs_f64();
     let r = features.reward(&THETA);
@@ -376,13 +388,9 @@ fn one(n: usize, mode: GradientMode) -> anyhow::Result<Row> {
             rows.start + (splitmix(s as u64) as usize) % rows.len()
         })
         .collect();
-    // θ moves a little every call, as in an optimiser, so no factorisation is reused.
-    let mut step = 0.0;
-    let (full_s, full_mem) = measure(reps, || {
-        step += 1e-9;
-        let mut theta = THETA;
-        theta[4] += step;
-        let sol = ev.solve_q(&features.reward(&theta))?;
+    // One J and ∇J at θ: Q, ȳ and the adjoint gradient.
+    let full = |ev: &mut Evaluator<'_>, theta: &[f64]| -> anyhow::Result<(f64, Vec<f64>)> {
+        let sol = ev.solve_q(&features.reward(theta))?;
         let y = ev.y_bar(&sol.pi)?;
         let mut dj_dq = vec![0.0; pm.n_rows()];
         let mut j = 0.0;
@@ -400,6 +408,28 @@ fn one(n: usize, mode: GradientMode) -> anyhow::Result<Row> {
         }
         let grad = ev.adjoint_gradient(&sol, &features, mode, &dj_dq, Some((&y, &dj_dy)))?;
         Ok((j, grad))
+    };
+    // (c) θ moves a little every call, so no factorisation is reused; cold Q starts.
+    let mut step = 0.0;
+    let (full_s, full_mem) = measure(reps, || {
+        step += 1e-9;
+        let mut theta = THETA;
+        theta[4] += step;
+        full(&mut ev, &theta)
+    })?;
+    // (d) As in an optimiser: warm Q starts (the default), θ moving by ±0.01 in every
+    // component between calls (a gradient step of 0.01 with gradient entries of order 1).
+    let mut ev_warm = Evaluator::new(
+        pm,
+        GAMMA,
+        Some((product.accepting(), product.reach())),
+        EvalOptions::default(),
+    )?;
+    let mut sign = 1.0;
+    let (warm_s, _) = measure(reps, || {
+        sign = -sign;
+        let theta: Vec<f64> = THETA.iter().map(|t| t + 0.005 * sign).collect();
+        full(&mut ev_warm, &theta)
     })?;
 
     // Baseline: z ← P_π x over the transient states of the ȳ system.
@@ -439,6 +469,7 @@ fn one(n: usize, mode: GradientMode) -> anyhow::Result<Row> {
         y_mem,
         full_s,
         full_mem,
+        warm_s,
         matvec_s,
         q_iterations,
     })

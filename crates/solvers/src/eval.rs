@@ -19,6 +19,10 @@ const NEWTON_SWITCH: f64 = 1e-3;
 /// evaluation went from 1.69 ms to 1.41 ms.
 const NEWTON_SWITCH_EXACT: f64 = 3e-2;
 
+/// Smallest backtracking factor of a Newton step after which a block solve goes on with
+/// Newton steps (below it, or when the step is rejected, quasi-Newton steps again).
+const DAMPED_OK: f64 = 0.25;
+
 /// λ of the quasi-Newton weights π·max(0, 1 + λ(Q − V)).
 const QUASI_LAMBDA: f64 = 0.5;
 
@@ -168,6 +172,13 @@ pub struct EvalOptions {
     /// Largest number of Gauss–Seidel sweeps before the first (quasi-)Newton step (the
     /// warm-up stops early once max |ΔV| ≤ 10⁻³·max(1, ‖V‖∞)).
     pub warmup_sweeps: usize,
+    /// Start each Q solve from the V of the last converged one where that is closer to a
+    /// fixed point than V = 0 (not for [`QMethod::FixedPoint`]). In an optimiser θ moves a
+    /// little between evaluations, and the quasi-Newton phase is then mostly skipped. The
+    /// result is a fixed point to `q_tol` either way; where Eq. (3) has several (large θ,
+    /// paper notes), a warm start follows the one of the previous θ.
+    #[serde(default = "yes")]
+    pub warm_start: bool,
     /// Iteration limit of the quasi-Newton and Newton steps together (of the fixed-point
     /// iteration and of the accelerated sweeps: 100 times this).
     pub max_iters: usize,
@@ -180,9 +191,14 @@ impl Default for EvalOptions {
             q_method: QMethod::Newton,
             q_tol: 1e-12,
             warmup_sweeps: 0,
+            warm_start: true,
             max_iters: 100,
         }
     }
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// The solution of Eq. (3) at one θ.
@@ -235,6 +251,9 @@ pub struct Evaluator<'a> {
     opts: EvalOptions,
     q_sys: StateSystem,
     y: Option<YPart>,
+    /// V of the last converged Q solve, the start of the next one
+    /// ([`EvalOptions::warm_start`]).
+    last_v: Option<Vec<f64>>,
 }
 
 struct YPart {
@@ -275,7 +294,7 @@ impl<'a> Evaluator<'a> {
                 Some(YPart { accepting: accepting.to_vec(), sys, pi: Vec::new() })
             }
         };
-        Ok(Self { mdp, gamma, opts, q_sys, y })
+        Ok(Self { mdp, gamma, opts, q_sys, y, last_v: None })
     }
 
     /// The MDP.
@@ -371,6 +390,12 @@ impl<'a> Evaluator<'a> {
     ///   η ≤ 10⁻⁵ (looser steps were seen to cycle: ‖(I − γP_w)⁻¹‖ can be in the tens)
     ///   by GMRES preconditioned with the ILU(0) of the quasi-Newton M-matrix.
     ///
+    /// The steps are taken block by block over the strongly connected components of the
+    /// Q system, sinks first (V below a block is final when the block is solved, so each
+    /// block takes only the steps it needs: 4.6 s against 5.4 s for the whole-system steps
+    /// at N = 300), then checked, and finished if need be, on the whole system. With
+    /// [`EvalOptions::warm_start`] the solve starts from the last solution.
+    ///
     /// Full Newton from farther away stalls on these problems (I − γP_w is nearly
     /// singular between the start and the solution); the quasi-Newton steps are what gets
     /// it into its region. A damped or rejected Newton step sends the solve back to
@@ -392,6 +417,18 @@ impl<'a> Evaluator<'a> {
         let mut q = vec![0.0; mdp.n_rows()];
         let mut pi = vec![0.0; mdp.n_rows()];
         let mut phi = vec![0.0; mdp.n_states()];
+        if self.opts.warm_start && self.opts.q_method != QMethod::FixedPoint {
+            if let Some(last) = &self.last_v {
+                // Start from the last solution where it is closer than V = 0.
+                self.bellman_into(r, last, &mut q, &mut pi, &mut phi);
+                let warm = Self::gap(last, &phi).0;
+                self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
+                let cold = Self::gap(&v, &phi).0;
+                if warm < cold {
+                    v.copy_from_slice(last);
+                }
+            }
+        }
         let mut it = 0;
         let fp_budget = self.opts.max_iters * 100;
         let mut fp_sweeps = 0;
@@ -425,6 +462,16 @@ impl<'a> Evaluator<'a> {
                     it += 1;
                     if change.is_nan() || change <= 1e-3 * sc {
                         break;
+                    }
+                }
+                if self.opts.q_method == QMethod::Newton {
+                    // Block by block first; whatever is left (a block that stalled) is
+                    // finished by the whole-system steps below.
+                    let mut floor: f64 = 1.0;
+                    for bi in 0..self.q_sys.n_blocks() {
+                        let (steps, _) =
+                            self.solve_q_block(bi, r, &mut floor, &mut v, &mut q, &mut pi)?;
+                        it += steps;
                     }
                 }
                 self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
@@ -567,7 +614,142 @@ impl<'a> Evaluator<'a> {
             });
         }
         // Report the consistent triple: V = Σ π Q at the returned Q.
+        if self.opts.warm_start {
+            self.last_v = Some(phi.clone());
+        }
         Ok(QSolution { q, v: phi, pi, iterations: it, residual: res })
+    }
+
+    /// The (quasi-)Newton steps of [`Evaluator::solve_q`] on diagonal block `bi` of the Q
+    /// system alone, with V on the blocks below final (the system is block lower
+    /// triangular, so Φ on the block depends only on them and on the block itself). Stops
+    /// at ‖Φ(V) − V‖∞ ≤ q_tol/2 · `floor` on the block, `floor` being max(1, |V|) over the
+    /// blocks solved so far (updated); returns the steps made and whether the block
+    /// converged (a block that stalls is left to the whole-system steps).
+    fn solve_q_block(
+        &mut self,
+        bi: usize,
+        r: &[f64],
+        floor: &mut f64,
+        v: &mut [f64],
+        q: &mut [f64],
+        pi: &mut [f64],
+    ) -> Result<(usize, bool), SolverError> {
+        let mdp = self.mdp;
+        let range = self.q_sys.block_range(bi);
+        let states: Vec<usize> = range.clone().map(|p| self.q_sys.state(p)).collect();
+        let nb = states.len();
+        let tol = 0.5 * self.opts.q_tol;
+        let mut phi = vec![0.0; nb];
+        // Φ on the block at the current v; (residual, scale).
+        let eval = |ev: &Self, v: &[f64], q: &mut [f64], pi: &mut [f64], phi: &mut [f64]| {
+            let (mut res, mut sc): (f64, f64) = (0.0, 1.0);
+            for (i, &s) in states.iter().enumerate() {
+                phi[i] = ev.state_update(r, v, s, q, pi);
+                res = res.max((phi[i] - v[s]).abs());
+                sc = sc.max(phi[i].abs());
+            }
+            (res, sc)
+        };
+        let (mut res, sc) = eval(self, v, q, pi, &mut phi);
+        let mut scale = floor.max(sc);
+        let mut z = vec![0.0; self.q_sys.n()];
+        let mut w = vec![0.0; mdp.n_rows()];
+        let mut xq = vec![0.0; mdp.n_rows()];
+        let mut v_old = vec![0.0; nb];
+        let mut switch = if self.q_sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
+        let (mut best, mut since_best, mut bad_newton, mut steps) = (res / scale, 0, 0, 0);
+        let lin_tol = self.opts.linear.tol;
+        let converged = loop {
+            if !res.is_finite() {
+                break false;
+            }
+            if res <= tol * scale {
+                break true;
+            }
+            if steps >= self.opts.max_iters {
+                break false;
+            }
+            steps += 1;
+            let rel = res / scale;
+            let newton = rel <= switch;
+            for (i, &s) in states.iter().enumerate() {
+                for row in mdp.rows(s) {
+                    let c = q[row] - phi[i];
+                    w[row] = pi[row] * (1.0 + c);
+                    xq[row] = pi[row] * (1.0 + QUASI_LAMBDA * c).max(0.0);
+                }
+                z[range.start + i] = phi[i] - v[s];
+            }
+            let solved = if newton {
+                let eta = (1e-2 * rel).max(0.1 * tol * scale / res).clamp(lin_tol, 1e-5);
+                self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
+                self.q_sys.set_block_weights(bi, mdp, &w, Some(&xq))
+            } else {
+                self.q_sys.set_tolerance(Some((QUASI_TOL.max(lin_tol), NEWTON_MAX_ITERS)));
+                self.q_sys.set_block_weights(bi, mdp, &xq, None)
+            }
+            .and_then(|()| self.q_sys.solve_diagonal_block(bi, &mut z))
+            .is_ok();
+            self.q_sys.set_tolerance(None);
+            if !solved {
+                break false;
+            }
+            for (i, &s) in states.iter().enumerate() {
+                v_old[i] = v[s];
+            }
+            let delta = &z[range.clone()];
+            if !newton {
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] += delta[i];
+                }
+                let (res2, sc2) = eval(self, v, q, pi, &mut phi);
+                (res, scale) = (res2, scale.max(sc2));
+                if res / scale < best {
+                    (best, since_best) = (res / scale, 0);
+                } else {
+                    since_best += 1;
+                    if since_best >= MAX_QUASI_STALL {
+                        break false;
+                    }
+                }
+                continue;
+            }
+            let mut t = 1.0;
+            let mut accepted = false;
+            for _ in 0..20 {
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] = v_old[i] + t * delta[i];
+                }
+                let (res2, sc2) = eval(self, v, q, pi, &mut phi);
+                if res2.is_finite() && res2 < res * (1.0 - 1e-4 * t) {
+                    (res, scale) = (res2, scale.max(sc2));
+                    accepted = true;
+                    break;
+                }
+                t *= 0.5;
+            }
+            if !accepted {
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] = v_old[i];
+                }
+                (res, _) = eval(self, v, q, pi, &mut phi);
+            }
+            best = best.min(res / scale);
+            if !accepted || t < DAMPED_OK {
+                bad_newton += 1;
+                switch = 0.1 * (res / scale).min(switch);
+                if bad_newton >= MAX_BAD_NEWTON_STEPS {
+                    break false;
+                }
+            }
+        };
+        // Leave V = Φ(V) on the block, consistent with q and π.
+        for (i, &s) in states.iter().enumerate() {
+            v[s] = phi[i];
+        }
+        *floor = floor.max(scale);
+        Ok((steps, converged))
     }
 
     /// w(s, a) = π(s,a)·(1 + Q(s,a) − V(s)): the weights of the exact derivative.

@@ -502,13 +502,14 @@ impl StateSystem {
         &self.stats
     }
 
-    /// P_x for per-row weights `x` into `out` (same pattern as `self.p`); whether x ≥ 0.
-    fn assemble(&self, mdp: &Mdp, x: &[f64], out: &mut [f64]) -> bool {
-        out.iter_mut().for_each(|v| *v = 0.0);
+    /// P_x for per-row weights `x` into `out` (same pattern as `self.p`) on the rows of
+    /// the active indices `range`; whether x ≥ 0 there.
+    fn assemble(&self, mdp: &Mdp, x: &[f64], out: &mut [f64], range: Range<usize>) -> bool {
+        out[self.row_ptr[range.start]..self.row_ptr[range.end]].iter_mut().for_each(|v| *v = 0.0);
         let mut nonneg = true;
         let row_ptr = mdp.row_ptr();
         let probs = mdp.probs();
-        for &s in &self.state_of {
+        for &s in &self.state_of[range] {
             for r in mdp.rows(s as usize) {
                 let xr = x[r];
                 if xr < 0.0 {
@@ -542,18 +543,74 @@ impl StateSystem {
         x: &[f64],
         x_prec: Option<&[f64]>,
     ) -> Result<(), SolverError> {
+        let all = 0..self.n();
         let mut p = std::mem::take(&mut self.p);
-        self.nonneg = self.assemble(mdp, x, &mut p);
+        self.nonneg = self.assemble(mdp, x, &mut p, all.clone());
         self.p = p;
         self.p_prec = match x_prec {
             Some(xp) if !self.all_exact() => {
                 let mut pp = self.p_prec.take().unwrap_or_else(|| vec![0.0; self.p.len()]);
-                self.assemble(mdp, xp, &mut pp);
+                self.assemble(mdp, xp, &mut pp, all);
                 Some(pp)
             }
             _ => None,
         };
         for bi in 0..self.blocks.len() {
+            self.factor_block(bi)?;
+        }
+        Ok(())
+    }
+
+    /// Number of diagonal blocks, in solve order.
+    pub(crate) fn n_blocks(&self) -> usize {
+        self.blocks.len()
+    }
+
+    /// Active indices of block `bi`.
+    pub(crate) fn block_range(&self, bi: usize) -> Range<usize> {
+        self.blocks[bi].range.clone()
+    }
+
+    /// As [`StateSystem::set_weights_preconditioned`] for the rows of block `bi` only, which
+    /// is factorised; for a nonlinear solve block by block (Q, where the blocks below are
+    /// already final). The other blocks keep their values, so a whole-system solve needs
+    /// [`StateSystem::set_weights`] again.
+    pub(crate) fn set_block_weights(
+        &mut self,
+        bi: usize,
+        mdp: &Mdp,
+        x: &[f64],
+        x_prec: Option<&[f64]>,
+    ) -> Result<(), SolverError> {
+        let range = self.blocks[bi].range.clone();
+        let mut p = std::mem::take(&mut self.p);
+        self.nonneg = self.assemble(mdp, x, &mut p, range.clone());
+        self.p = p;
+        let iterative = matches!(self.blocks[bi].kind, Kind::Iterative(_));
+        match x_prec {
+            Some(xp) if iterative => {
+                let mut pp = self.p_prec.take().unwrap_or_else(|| vec![0.0; self.p.len()]);
+                self.assemble(mdp, xp, &mut pp, range);
+                self.p_prec = Some(pp);
+            }
+            _ => self.p_prec = None,
+        }
+        self.factor_block(bi)
+    }
+
+    /// Solves the diagonal block `bi` alone, (I − αP_x)_bb z_b = b_b, in place on the
+    /// block's entries of `z` (length n).
+    pub(crate) fn solve_diagonal_block(
+        &mut self,
+        bi: usize,
+        z: &mut [f64],
+    ) -> Result<(), SolverError> {
+        self.solve_block(bi, z, 1, false)
+    }
+
+    /// Refreshes or factorises block `bi` from the current values.
+    fn factor_block(&mut self, bi: usize) -> Result<(), SolverError> {
+        {
             let range = self.blocks[bi].range.clone();
             if let Kind::Iterative(m) = &mut self.blocks[bi].kind {
                 m.fresh = false;
