@@ -38,6 +38,21 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// What an iterative solve's relative residual is relative to.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Stop {
+    /// ‖b − Ax‖∞ ≤ tol·‖b‖∞: for the inexact Newton steps, whose forcing terms are
+    /// relative to the right-hand side.
+    Rhs,
+    /// ‖b − Ax‖∞ ≤ tol·(‖b‖∞ + ‖A‖∞‖x‖∞), the normwise backward error (Rigal & Gaches
+    /// 1967; Higham, "Accuracy and Stability of Numerical Algorithms", §7.1): x solves
+    /// exactly a system within relative distance tol of A x = b. It differs from `Rhs`
+    /// where x is much larger than b, as for the adjoint of ȳ (expected numbers of visits
+    /// from the initial states): on its four 81 000-state blocks at N = 300, GMRES took
+    /// 924 iterations to 1e-10 relative to b, 508 on the backward error.
+    Backward,
+}
+
 /// A diagonal block of A = I − αP as its own compressed-row matrix (local indices), with
 /// room for its ILU(0) factors. The pattern is made once; [`BlockMatrix::refresh`] copies
 /// the current values of P and refactorises.
@@ -54,6 +69,8 @@ pub(crate) struct BlockMatrix {
     lu: Vec<f64>,
     /// Whether `a` and `lu` match the current P.
     pub fresh: bool,
+    /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`].
+    norm: [f64; 2],
 }
 
 impl BlockMatrix {
@@ -91,6 +108,15 @@ impl BlockMatrix {
             a: vec![0.0; nnz],
             lu: vec![0.0; nnz],
             fresh: false,
+            norm: [0.0; 2],
+        }
+    }
+
+    /// The denominator of the relative residual of a solve with A (or Aᵀ) at x.
+    fn scale(&self, b_norm: f64, x: &[f64], transpose: bool, stop: Stop) -> f64 {
+        match stop {
+            Stop::Rhs => b_norm,
+            Stop::Backward => b_norm + self.norm[usize::from(transpose)] * norm_inf(x),
         }
     }
 
@@ -112,6 +138,17 @@ impl BlockMatrix {
         let mut a = std::mem::take(&mut self.a);
         fill(&mut a, p);
         self.a = a;
+        let mut cols = vec![0.0; self.n];
+        let mut rows: f64 = 0.0;
+        for i in 0..self.n {
+            let mut sum = 0.0;
+            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                sum += self.a[e].abs();
+                cols[self.col[e] as usize] += self.a[e].abs();
+            }
+            rows = rows.max(sum);
+        }
+        self.norm = [rows, cols.iter().fold(0.0, |m: f64, &c| m.max(c))];
         match p_prec {
             Some(pp) => {
                 let mut lu = std::mem::take(&mut self.lu);
@@ -208,9 +245,9 @@ impl BlockMatrix {
         }
     }
 
-    fn residual(&self, b: &[f64], x: &[f64], transpose: bool, work: &mut [f64]) -> f64 {
+    /// ‖b − Ax‖∞ (or with Aᵀ), relative to `scale`.
+    fn residual(&self, b: &[f64], x: &[f64], transpose: bool, work: &mut [f64], scale: f64) -> f64 {
         self.apply(x, work, transpose);
-        let scale = norm_inf(b).max(1e-300);
         b.iter().zip(work.iter()).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max) / scale
     }
 }
@@ -226,6 +263,7 @@ pub(crate) fn jacobi(
     transpose: bool,
     tol: f64,
     max_iters: usize,
+    stop: Stop,
 ) -> Result<IterStats, SolverError> {
     let n = a.n;
     let b_norm = norm_inf(b).max(1e-300);
@@ -239,7 +277,8 @@ pub(crate) fn jacobi(
     let mut res = f64::INFINITY;
     for it in 0..=max_iters {
         a.apply(x, &mut ax, transpose);
-        res = b.iter().zip(&ax).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max) / b_norm;
+        res = b.iter().zip(&ax).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max)
+            / a.scale(b_norm, x, transpose, stop);
         if res <= tol {
             return Ok(IterStats { iterations: it, residual: res });
         }
@@ -266,13 +305,14 @@ pub(crate) fn bicgstab(
     transpose: bool,
     tol: f64,
     max_iters: usize,
+    stop: Stop,
 ) -> Result<IterStats, SolverError> {
     let n = a.n;
     let b_norm = norm_inf(b).max(1e-300);
     let mut r = vec![0.0; n];
     a.apply(x, &mut r, transpose);
     r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-    let mut res = norm_inf(&r) / b_norm;
+    let mut res = norm_inf(&r) / a.scale(b_norm, x, transpose, stop);
     if res <= tol {
         return Ok(IterStats { iterations: 0, residual: res });
     }
@@ -306,8 +346,9 @@ pub(crate) fn bicgstab(
                     x[i] += alpha * y[i];
                     s[i] = r[i] - alpha * v[i];
                 }
-                if norm_inf(&s) / b_norm <= tol {
-                    res = a.residual(b, x, transpose, &mut t);
+                let scale = a.scale(b_norm, x, transpose, stop);
+                if norm_inf(&s) / scale <= tol {
+                    res = a.residual(b, x, transpose, &mut t, scale);
                     if res <= tol {
                         return Ok(IterStats { iterations: it, residual: res });
                     }
@@ -320,13 +361,14 @@ pub(crate) fn bicgstab(
                     x[i] += omega * zv[i];
                     r[i] = s[i] - omega * t[i];
                 }
-                res = norm_inf(&r) / b_norm;
+                let scale = a.scale(b_norm, x, transpose, stop);
+                res = norm_inf(&r) / scale;
                 if !res.is_finite() {
                     break;
                 }
                 if res <= tol {
                     // Confirm with the true residual (the recursive one drifts).
-                    res = a.residual(b, x, transpose, &mut t);
+                    res = a.residual(b, x, transpose, &mut t, scale);
                     if res <= tol {
                         return Ok(IterStats { iterations: it, residual: res });
                     }
@@ -371,6 +413,7 @@ pub(crate) fn gmres(
     transpose: bool,
     tol: f64,
     max_iters: usize,
+    stop: Stop,
 ) -> Result<IterStats, SolverError> {
     const RESTART: usize = 30;
     let n = a.n;
@@ -387,7 +430,8 @@ pub(crate) fn gmres(
     loop {
         a.apply(x, &mut r, transpose);
         r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-        res = norm_inf(&r) / b_norm;
+        let scale = a.scale(b_norm, x, transpose, stop);
+        res = norm_inf(&r) / scale;
         if res <= tol {
             return Ok(IterStats { iterations: it, residual: res });
         }
@@ -397,7 +441,7 @@ pub(crate) fn gmres(
         let beta = dot(&r, &r).sqrt();
         // Stop the cycle when its 2-norm estimate, scaled by ‖r‖∞/‖r‖₂ of its start,
         // reaches the target; the true residual above decides.
-        let target = tol * b_norm * beta / norm_inf(&r).max(1e-300);
+        let target = tol * scale * beta / norm_inf(&r).max(1e-300);
         for (v, ri) in basis[..n].iter_mut().zip(&r) {
             *v = ri / beta;
         }
@@ -562,7 +606,7 @@ mod tests {
             for transpose in [false, true] {
                 for start in [0.0, 3.0] {
                     let mut x = vec![start; n];
-                    let st = gmres(&m, &b, &mut x, transpose, 1e-11, 2000).unwrap();
+                    let st = gmres(&m, &b, &mut x, transpose, 1e-11, 2000, Stop::Rhs).unwrap();
                     let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                     assert!(res <= 1e-11, "prec {} transpose {transpose}: {res}", prec.is_some());
                     assert!(st.residual <= 1e-11 && st.iterations < 300, "{st:?}");
@@ -574,7 +618,7 @@ mod tests {
         m.refresh(&p_signed, Some(&p_pi), 0.95);
         let b = vec![1.0; n];
         let mut x = vec![0.0; n];
-        match gmres(&m, &b, &mut x, false, 1e-14, 2) {
+        match gmres(&m, &b, &mut x, false, 1e-14, 2, Stop::Rhs) {
             Err(SolverError::NotConverged { iterations, residual, .. }) => {
                 assert_eq!(iterations, 2);
                 assert!(residual > 1e-14 && residual.is_finite(), "{residual}");
@@ -594,7 +638,7 @@ mod tests {
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
-                let st = bicgstab(&m, &b, &mut x, transpose, 1e-11, 2000).unwrap();
+                let st = bicgstab(&m, &b, &mut x, transpose, 1e-11, 2000, Stop::Rhs).unwrap();
                 let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                 assert!(res <= 1e-11, "α {alpha} signed {signed} transpose {transpose}: {res}");
                 assert!(st.iterations < 200, "ILU(0) should make this quick: {}", st.iterations);
@@ -613,7 +657,7 @@ mod tests {
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
-                jacobi(&m, &b, &mut x, transpose, 1e-11, 5000).unwrap();
+                jacobi(&m, &b, &mut x, transpose, 1e-11, 5000, Stop::Rhs).unwrap();
                 let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                 assert!(res <= 1e-11, "α {alpha} signed {signed} transpose {transpose}: {res}");
             }
@@ -625,7 +669,7 @@ mod tests {
         let b = vec![1.0; n];
         let mut x = b.clone();
         assert!(matches!(
-            jacobi(&m, &b, &mut x, false, 1e-11, 50),
+            jacobi(&m, &b, &mut x, false, 1e-11, 50, Stop::Rhs),
             Err(SolverError::NotConverged { .. })
         ));
     }

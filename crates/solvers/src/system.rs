@@ -94,7 +94,11 @@ pub struct SolverOptions {
     /// block that [`LinearMethod::Auto`] factorises as a band, before any other rule.
     #[serde(default = "default_band_max")]
     pub band_max: usize,
-    /// Relative residual tolerance of iterative solves, ‖b − Az‖∞ ≤ tol·max(‖b‖∞, tiny).
+    /// Relative residual tolerance of the iterative solves: ‖b − Az‖∞ ≤ tol·‖b‖∞ for the
+    /// forward solves (ȳ, dQ/dθ, dȳ/dθ); on the normwise backward error,
+    /// ‖b − Aᵀz‖∞ ≤ tol·(‖b‖∞ + ‖Aᵀ‖∞‖z‖∞), for the transposed (adjoint) ones, whose
+    /// solutions (expected numbers of visits for ȳ) can be far larger than their
+    /// right-hand side. Inexact Newton steps use their own tolerance on ‖b‖∞.
     pub tol: f64,
     /// Iteration limit of one iterative block solve.
     pub max_iters: usize,
@@ -211,6 +215,9 @@ pub(crate) struct StateSystem {
     tol: f64,
     /// Iteration limit of the iterative block solves, when not `opts.max_iters`.
     max_iters: usize,
+    /// What the tolerance is relative to: the backward error, or the right-hand side
+    /// inside inexact Newton steps.
+    stop: iterative::Stop,
     stats: SystemStats,
 }
 
@@ -329,6 +336,7 @@ impl StateSystem {
             nonneg: true,
             tol: opts.tol,
             max_iters: opts.max_iters,
+            stop: iterative::Stop::Backward,
             stats: SystemStats { n, nnz, n_blocks: ranges.len(), ..Default::default() },
         };
         for range in ranges {
@@ -471,9 +479,14 @@ impl StateSystem {
         self.state_of[p] as usize
     }
 
-    /// Sets the relative tolerance and the iteration limit of the iterative block solves
-    /// (`None`: the options' own), for inexact Newton steps.
+    /// Sets the tolerance, relative to the right-hand side, and the iteration limit of the
+    /// iterative block solves, for inexact Newton steps (`None`: the options' own, on the
+    /// backward error).
     pub(crate) fn set_tolerance(&mut self, tol_and_limit: Option<(f64, usize)>) {
+        self.stop = match tol_and_limit {
+            Some(_) => iterative::Stop::Rhs,
+            None => iterative::Stop::Backward,
+        };
         let (tol, limit) = tol_and_limit.unwrap_or((self.opts.tol, self.opts.max_iters));
         self.tol = tol;
         self.max_iters = limit;
@@ -788,8 +801,22 @@ impl StateSystem {
                         rhs.copy_from_slice(&zc[range.clone()]);
                         // The right-hand side is a fair start: A = I − αP is near I.
                         // GMRES for signed weights, where BiCGSTAB was seen to diverge.
-                        let krylov = if signed { iterative::gmres } else { iterative::bicgstab };
-                        let st = krylov(m, &rhs, &mut zc[range.clone()], transpose, tol, max_iters);
+                        // GMRES also for the transposed ȳ blocks (α = 1), where BiCGSTAB
+                        // took up to 867 iterations to GMRES's 186 at N = 300.
+                        let gmres = signed || (transpose && self.alpha == 1.0);
+                        let krylov = if gmres { iterative::gmres } else { iterative::bicgstab };
+                        // The backward error for the adjoint solves only: forward solutions
+                        // (ȳ, dQ/dθ, dȳ/dθ) stay accurate relative to their right-hand side.
+                        let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
+                        let st = krylov(
+                            m,
+                            &rhs,
+                            &mut zc[range.clone()],
+                            transpose,
+                            tol,
+                            max_iters,
+                            stop,
+                        );
                         let st: IterStats = match st {
                             Ok(st) => st,
                             // Not inside an inexact Newton step: there the caller has
@@ -815,6 +842,7 @@ impl StateSystem {
                                         transpose,
                                         tol,
                                         max_iters,
+                                        self.stop,
                                     )
                                 };
                                 match again {
@@ -831,6 +859,7 @@ impl StateSystem {
                                             transpose,
                                             tol,
                                             max_iters,
+                                            self.stop,
                                         )?
                                     }
                                 }
