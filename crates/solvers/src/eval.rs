@@ -11,8 +11,16 @@ use serde::{Deserialize, Serialize};
 
 /// Relative residual ‖Φ(V) − V‖∞ / max(1, ‖V‖∞) below which [`Evaluator::solve_q`]
 /// tries Newton steps (from the quasi-Newton steps before). On the generated grids Newton
-/// converged from 10⁻³ in 3–4 steps and cycled or stalled from 10⁻².
-const NEWTON_SWITCH: f64 = 1e-3;
+/// converged from 10⁻³ in 3–4 steps and cycled or stalled from 10⁻²; a quasi-Newton step
+/// costs a few mat-vecs and a Newton step tens, and from 3·10⁻⁴ the Q solve at N = 300
+/// took 4.1 s against 4.35 s from 10⁻³ (with the η below).
+const NEWTON_SWITCH: f64 = 3e-4;
+
+/// Largest relative tolerance η of a Newton step's linear solve; η = the relative residual
+/// below it. Quadratic convergence needs κ·η·‖G‖ ≲ C‖G‖² with ‖(I − γP_w)⁻¹‖ = κ of a few
+/// tens here; η = 10⁻² from 2·10⁻³ was seen to cycle, η = min(rel, 10⁻³) cut the Q solve
+/// at N = 300 from 5.0 s (η ≤ 10⁻⁵) to 4.1 s.
+const NEWTON_ETA_MAX: f64 = 1e-3;
 
 /// [`NEWTON_SWITCH`] where every block of the Q system is solved exactly (band or sparse
 /// LU): exact Newton steps from 3·10⁻² converged on the paper's task, and the full
@@ -378,7 +386,7 @@ impl<'a> Evaluator<'a> {
     /// [`QMethod::Newton`] solves G(V) = V − Φ(V) = 0 by linearised steps
     /// (I − γP_x) δ = Φ(V) − V with two choices of per-row weights x:
     ///
-    /// * far from the solution (‖G‖∞ > 10⁻³·max(1, ‖V‖∞), or 3·10⁻² when every block
+    /// * far from the solution (‖G‖∞ > 3·10⁻⁴·max(1, ‖V‖∞), or 3·10⁻² when every block
     ///   is solved exactly), quasi-Newton steps with
     ///   x = π·max(0, 1 + λ(Q − V)), λ = 1/2, taken in full. λ = 0 is soft policy
     ///   iteration, λ = 1 is Newton; the clipped weights are nonnegative, so I − γP_x is
@@ -387,8 +395,9 @@ impl<'a> Evaluator<'a> {
     ///   converged at 0.5–0.7 per step where λ ≥ 3/4 diverged;
     /// * near it, Newton steps with x = w = π(1 + Q − V) (paper notes, "Eq. (3) may have
     ///   no unique solution"), globalised by backtracking on ‖G‖∞, the systems solved to
-    ///   η ≤ 10⁻⁵ (looser steps were seen to cycle: ‖(I − γP_w)⁻¹‖ can be in the tens)
-    ///   by GMRES preconditioned with the ILU(0) of the quasi-Newton M-matrix.
+    ///   η = min(relative residual, 10⁻³) (η = 10⁻² was seen to cycle:
+    ///   ‖(I − γP_w)⁻¹‖ can be in the tens) by GMRES preconditioned with the ILU(0) of the
+    ///   quasi-Newton M-matrix.
     ///
     /// The steps are taken block by block over the strongly connected components of the
     /// Q system, sinks first (V below a block is final when the block is solved, so each
@@ -531,7 +540,7 @@ impl<'a> Evaluator<'a> {
                     let lin_tol = self.opts.linear.tol;
                     let solved = if newton {
                         // Not tighter than needed to finish in this step.
-                        let eta = (1e-2 * rel).max(0.1 * tol * scale / res).clamp(lin_tol, 1e-5);
+                        let eta = rel.max(0.1 * tol * scale / res).clamp(lin_tol, NEWTON_ETA_MAX);
                         self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
                         self.q_sys.set_weights_preconditioned(mdp, &w, Some(&xq))
                     } else {
@@ -682,7 +691,7 @@ impl<'a> Evaluator<'a> {
                 z[range.start + i] = phi[i] - v[s];
             }
             let solved = if newton {
-                let eta = (1e-2 * rel).max(0.1 * tol * scale / res).clamp(lin_tol, 1e-5);
+                let eta = rel.max(0.1 * tol * scale / res).clamp(lin_tol, NEWTON_ETA_MAX);
                 self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
                 self.q_sys.set_block_weights(bi, mdp, &w, Some(&xq))
             } else {
