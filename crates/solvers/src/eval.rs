@@ -34,6 +34,12 @@ const DAMPED_OK: f64 = 0.25;
 /// λ of the quasi-Newton weights π·max(0, 1 + λ(Q − V)).
 const QUASI_LAMBDA: f64 = 0.5;
 
+/// The quasi-Newton weight π·max(0, 1 + λ(Q − V)) of a row with policy `pi` and
+/// advantage `c` = Q − V (its Newton weight is π(1 + c)).
+fn quasi_weight(pi: f64, c: f64) -> f64 {
+    pi * (1.0 + QUASI_LAMBDA * c).max(0.0)
+}
+
 /// Relative tolerance of the quasi-Newton steps' linear solves.
 const QUASI_TOL: f64 = 0.3;
 
@@ -473,22 +479,27 @@ impl<'a> Evaluator<'a> {
                         break;
                     }
                 }
+                // Step buffers: δ over the active states, w and the quasi-Newton weights
+                // over rows.
+                let mut delta = vec![0.0; self.q_sys.n()];
+                let mut w = vec![0.0; mdp.n_rows()];
+                let mut xq = vec![0.0; mdp.n_rows()];
                 if self.opts.q_method == QMethod::Newton {
                     // Block by block first; whatever is left (a block that stalled) is
                     // finished by the whole-system steps below.
                     let mut floor: f64 = 1.0;
                     for bi in 0..self.q_sys.n_blocks() {
-                        let (steps, _) =
-                            self.solve_q_block(bi, r, &mut floor, &mut v, &mut q, &mut pi)?;
-                        it += steps;
+                        it += self.solve_q_block(
+                            bi,
+                            r,
+                            &mut floor,
+                            (&mut v, &mut q, &mut pi),
+                            (&mut delta, &mut w, &mut xq),
+                        );
                     }
                 }
                 self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
                 (res, scale) = Self::gap(&v, &phi);
-                let n = self.q_sys.n();
-                let mut delta = vec![0.0; n];
-                let mut w = vec![0.0; mdp.n_rows()];
-                let mut xq = vec![0.0; mdp.n_rows()];
                 let mut v_new = vec![0.0; mdp.n_states()];
                 let mut q2 = vec![0.0; mdp.n_rows()];
                 let mut pi2 = vec![0.0; mdp.n_rows()];
@@ -531,7 +542,7 @@ impl<'a> Evaluator<'a> {
                     for (row, (wr, xr)) in w.iter_mut().zip(xq.iter_mut()).enumerate() {
                         let c = q[row] - phi[mdp.row_state(row)];
                         *wr = pi[row] * (1.0 + c);
-                        *xr = pi[row] * (1.0 + QUASI_LAMBDA * c).max(0.0);
+                        *xr = quasi_weight(pi[row], c);
                     }
                     for (p, d) in delta.iter_mut().enumerate() {
                         let s = self.q_sys.state(p);
@@ -633,17 +644,17 @@ impl<'a> Evaluator<'a> {
     /// system alone, with V on the blocks below final (the system is block lower
     /// triangular, so Φ on the block depends only on them and on the block itself). Stops
     /// at ‖Φ(V) − V‖∞ ≤ q_tol/2 · `floor` on the block, `floor` being max(1, |V|) over the
-    /// blocks solved so far (updated); returns the steps made and whether the block
-    /// converged (a block that stalls is left to the whole-system steps).
+    /// blocks solved so far (updated); returns the steps made. A block that stalls is left
+    /// to the whole-system steps, which check every block afterwards. `(v, q, pi)` are
+    /// the iterate, `(z, w, xq)` the step buffers of [`Evaluator::solve_q`].
     fn solve_q_block(
         &mut self,
         bi: usize,
         r: &[f64],
         floor: &mut f64,
-        v: &mut [f64],
-        q: &mut [f64],
-        pi: &mut [f64],
-    ) -> Result<(usize, bool), SolverError> {
+        (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
+        (z, w, xq): (&mut [f64], &mut [f64], &mut [f64]),
+    ) -> usize {
         let mdp = self.mdp;
         let range = self.q_sys.block_range(bi);
         let states: Vec<usize> = range.clone().map(|p| self.q_sys.state(p)).collect();
@@ -662,22 +673,19 @@ impl<'a> Evaluator<'a> {
         };
         let (mut res, sc) = eval(self, v, q, pi, &mut phi);
         let mut scale = floor.max(sc);
-        let mut z = vec![0.0; self.q_sys.n()];
-        let mut w = vec![0.0; mdp.n_rows()];
-        let mut xq = vec![0.0; mdp.n_rows()];
         let mut v_old = vec![0.0; nb];
         let mut switch = if self.q_sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
         let (mut best, mut since_best, mut bad_newton, mut steps) = (res / scale, 0, 0, 0);
         let lin_tol = self.opts.linear.tol;
-        let converged = loop {
+        loop {
             if !res.is_finite() {
-                break false;
+                break;
             }
             if res <= tol * scale {
-                break true;
+                break;
             }
             if steps >= self.opts.max_iters {
-                break false;
+                break;
             }
             steps += 1;
             let rel = res / scale;
@@ -686,23 +694,23 @@ impl<'a> Evaluator<'a> {
                 for row in mdp.rows(s) {
                     let c = q[row] - phi[i];
                     w[row] = pi[row] * (1.0 + c);
-                    xq[row] = pi[row] * (1.0 + QUASI_LAMBDA * c).max(0.0);
+                    xq[row] = quasi_weight(pi[row], c);
                 }
                 z[range.start + i] = phi[i] - v[s];
             }
             let solved = if newton {
                 let eta = rel.max(0.1 * tol * scale / res).clamp(lin_tol, NEWTON_ETA_MAX);
                 self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
-                self.q_sys.set_block_weights(bi, mdp, &w, Some(&xq))
+                self.q_sys.set_block_weights(bi, mdp, w, Some(xq))
             } else {
                 self.q_sys.set_tolerance(Some((QUASI_TOL.max(lin_tol), NEWTON_MAX_ITERS)));
-                self.q_sys.set_block_weights(bi, mdp, &xq, None)
+                self.q_sys.set_block_weights(bi, mdp, xq, None)
             }
-            .and_then(|()| self.q_sys.solve_diagonal_block(bi, &mut z))
+            .and_then(|()| self.q_sys.solve_diagonal_block(bi, z))
             .is_ok();
             self.q_sys.set_tolerance(None);
             if !solved {
-                break false;
+                break;
             }
             for (i, &s) in states.iter().enumerate() {
                 v_old[i] = v[s];
@@ -719,7 +727,7 @@ impl<'a> Evaluator<'a> {
                 } else {
                     since_best += 1;
                     if since_best >= MAX_QUASI_STALL {
-                        break false;
+                        break;
                     }
                 }
                 continue;
@@ -749,16 +757,16 @@ impl<'a> Evaluator<'a> {
                 bad_newton += 1;
                 switch = 0.1 * (res / scale).min(switch);
                 if bad_newton >= MAX_BAD_NEWTON_STEPS {
-                    break false;
+                    break;
                 }
             }
-        };
+        }
         // Leave V = Φ(V) on the block, consistent with q and π.
         for (i, &s) in states.iter().enumerate() {
             v[s] = phi[i];
         }
         *floor = floor.max(scale);
-        Ok((steps, converged))
+        steps
     }
 
     /// w(s, a) = π(s,a)·(1 + Q(s,a) − V(s)): the weights of the exact derivative.
@@ -777,7 +785,7 @@ impl<'a> Evaluator<'a> {
                 (0..mdp.n_rows())
                     .map(|r| {
                         let c = sol.q[r] - sol.v[mdp.row_state(r)];
-                        sol.pi[r] * (1.0 + QUASI_LAMBDA * c).max(0.0)
+                        quasi_weight(sol.pi[r], c)
                     })
                     .collect(),
             ),

@@ -252,6 +252,11 @@ impl BlockMatrix {
     }
 }
 
+/// The shared signature of [`jacobi`], [`bicgstab`] and [`gmres`]: A x = b (or Aᵀ x = b)
+/// from the start in `x`, to `tol` measured by `stop`, in at most `max_iters` iterations.
+pub(crate) type Solver =
+    fn(&BlockMatrix, &[f64], &mut [f64], bool, f64, usize, Stop) -> Result<IterStats, SolverError>;
+
 /// Jacobi iteration x ← x + D⁻¹(b − Ax) for A x = b (or Aᵀ x = b), D = diag(A), starting
 /// from `x`. The last fallback when the Krylov methods fail: for A = I − γP_w at a
 /// stable softmax fixed point, ρ(γP_w) < 1 is the very condition under which the

@@ -23,7 +23,7 @@
 //! ```
 
 use crate::SolverError;
-use crate::iterative::{self, IterStats};
+use crate::iterative;
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
@@ -556,18 +556,8 @@ impl StateSystem {
         x: &[f64],
         x_prec: Option<&[f64]>,
     ) -> Result<(), SolverError> {
-        let all = 0..self.n();
-        let mut p = std::mem::take(&mut self.p);
-        self.nonneg = self.assemble(mdp, x, &mut p, all.clone());
-        self.p = p;
-        self.p_prec = match x_prec {
-            Some(xp) if !self.all_exact() => {
-                let mut pp = self.p_prec.take().unwrap_or_else(|| vec![0.0; self.p.len()]);
-                self.assemble(mdp, xp, &mut pp, all);
-                Some(pp)
-            }
-            _ => None,
-        };
+        let prec_wanted = !self.all_exact();
+        self.load_weights(mdp, x, x_prec.filter(|_| prec_wanted), 0..self.n());
         for bi in 0..self.blocks.len() {
             self.factor_block(bi)?;
         }
@@ -595,20 +585,22 @@ impl StateSystem {
         x: &[f64],
         x_prec: Option<&[f64]>,
     ) -> Result<(), SolverError> {
-        let range = self.blocks[bi].range.clone();
+        let iterative = matches!(self.blocks[bi].kind, Kind::Iterative(_));
+        self.load_weights(mdp, x, x_prec.filter(|_| iterative), self.blocks[bi].range.clone());
+        self.factor_block(bi)
+    }
+
+    /// P_x (and P_x' for the preconditioners, when `x_prec` is given) on the rows of the
+    /// active indices `range`; records whether x ≥ 0 there.
+    fn load_weights(&mut self, mdp: &Mdp, x: &[f64], x_prec: Option<&[f64]>, range: Range<usize>) {
         let mut p = std::mem::take(&mut self.p);
         self.nonneg = self.assemble(mdp, x, &mut p, range.clone());
         self.p = p;
-        let iterative = matches!(self.blocks[bi].kind, Kind::Iterative(_));
-        match x_prec {
-            Some(xp) if iterative => {
-                let mut pp = self.p_prec.take().unwrap_or_else(|| vec![0.0; self.p.len()]);
-                self.assemble(mdp, xp, &mut pp, range);
-                self.p_prec = Some(pp);
-            }
-            _ => self.p_prec = None,
-        }
-        self.factor_block(bi)
+        self.p_prec = x_prec.map(|xp| {
+            let mut pp = self.p_prec.take().unwrap_or_else(|| vec![0.0; self.p.len()]);
+            self.assemble(mdp, xp, &mut pp, range);
+            pp
+        });
     }
 
     /// Solves the diagonal block `bi` alone, (I − αP_x)_bb z_b = b_b, in place on the
@@ -623,13 +615,13 @@ impl StateSystem {
 
     /// Refreshes or factorises block `bi` from the current values.
     fn factor_block(&mut self, bi: usize) -> Result<(), SolverError> {
-        {
-            let range = self.blocks[bi].range.clone();
-            if let Kind::Iterative(m) = &mut self.blocks[bi].kind {
-                m.fresh = false;
-            }
-            let values = block_values(&self.row_ptr, &self.col, &self.p, self.alpha, &range);
-            if let Kind::Band(lu) = &mut self.blocks[bi].kind {
+        let range = self.blocks[bi].range.clone();
+        let values = block_values(&self.row_ptr, &self.col, &self.p, self.alpha, &range);
+        match &mut self.blocks[bi].kind {
+            Kind::Scalar => {}
+            // Refreshed (with its preconditioner) on the next solve.
+            Kind::Iterative(m) => m.fresh = false,
+            Kind::Band(lu) => {
                 lu.clear();
                 for (k, a) in values.enumerate() {
                     lu.add(k, a);
@@ -643,8 +635,7 @@ impl StateSystem {
                 })?;
                 self.stats.n_factorizations += 1;
             }
-            let values = block_values(&self.row_ptr, &self.col, &self.p, self.alpha, &range);
-            if let Kind::Direct(d) = &mut self.blocks[bi].kind {
+            Kind::Direct(d) => {
                 for (k, a) in values.enumerate() {
                     d.vals[d.csc_slot[k]] = a;
                 }
@@ -786,89 +777,61 @@ impl StateSystem {
             }
             Kind::Iterative(_) => {
                 let (tol, max_iters) = (self.tol, self.max_iters);
+                let Kind::Iterative(m) = &mut self.blocks[bi].kind else {
+                    return Err(SolverError::Internal("block kind changed".into()));
+                };
+                if !m.fresh {
+                    m.refresh(&self.p, self.p_prec.as_deref(), self.alpha);
+                    self.stats.n_factorizations += 1;
+                }
+                // GMRES first for signed weights, where BiCGSTAB was seen to diverge, and
+                // for the transposed ȳ blocks (α = 1), where BiCGSTAB took up to 867
+                // iterations to GMRES's 186 at N = 300. Where the first method fails
+                // (BiCGSTAB may break down for good), GMRES, which does not, then Jacobi,
+                // which converges wherever the softmax fixed point is stable; each from the
+                // right-hand side. Not inside an inexact Newton step (its own iteration
+                // limit): there the caller has other steps to take and a slow fallback
+                // would not pay.
+                let gmres_first = !self.nonneg || (transpose && self.alpha == 1.0);
+                let chain: &[iterative::Solver] = if gmres_first {
+                    &[iterative::gmres, iterative::jacobi]
+                } else {
+                    &[iterative::bicgstab, iterative::gmres, iterative::jacobi]
+                };
+                let chain = if max_iters == self.opts.max_iters { chain } else { &chain[..1] };
+                // The backward error for the adjoint solves only: forward solutions (ȳ,
+                // dQ/dθ, dȳ/dθ) stay accurate relative to their right-hand side.
+                let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
                 let mut rhs = vec![0.0; nb];
-                {
-                    let Kind::Iterative(m) = &mut self.blocks[bi].kind else {
-                        return Err(SolverError::Internal("block kind changed".into()));
-                    };
-                    if !m.fresh {
-                        m.refresh(&self.p, self.p_prec.as_deref(), self.alpha);
-                        self.stats.n_factorizations += 1;
-                    }
-                    let signed = !self.nonneg;
-                    for c in 0..k {
-                        let zc = &mut z[c * n..(c + 1) * n];
-                        rhs.copy_from_slice(&zc[range.clone()]);
+                for c in 0..k {
+                    let zc = &mut z[c * n + range.start..c * n + range.end];
+                    rhs.copy_from_slice(zc);
+                    let mut outcome = None;
+                    for (attempt, solver) in chain.iter().enumerate() {
+                        if attempt == 1 {
+                            self.stats.n_fallbacks += 1;
+                        }
+                        if attempt > 0 {
+                            zc.copy_from_slice(&rhs);
+                        }
                         // The right-hand side is a fair start: A = I − αP is near I.
-                        // GMRES for signed weights, where BiCGSTAB was seen to diverge.
-                        // GMRES also for the transposed ȳ blocks (α = 1), where BiCGSTAB
-                        // took up to 867 iterations to GMRES's 186 at N = 300.
-                        let gmres = signed || (transpose && self.alpha == 1.0);
-                        let krylov = if gmres { iterative::gmres } else { iterative::bicgstab };
-                        // The backward error for the adjoint solves only: forward solutions
-                        // (ȳ, dQ/dθ, dȳ/dθ) stay accurate relative to their right-hand side.
-                        let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
-                        let st = krylov(
-                            m,
-                            &rhs,
-                            &mut zc[range.clone()],
-                            transpose,
-                            tol,
-                            max_iters,
-                            stop,
-                        );
-                        let st: IterStats = match st {
-                            Ok(st) => st,
-                            // Not inside an inexact Newton step: there the caller has
-                            // other steps to take and a slow fallback would not pay.
-                            Err(SolverError::NotConverged { iterations, .. })
-                                if max_iters == self.opts.max_iters =>
-                            {
-                                // BiCGSTAB may break down for good (seen on the transposed
-                                // ȳ block of 81 000 states at N = 300): GMRES, which does
-                                // not; then Jacobi, which converges wherever the softmax
-                                // fixed point is stable. Each restarts from the
-                                // right-hand side.
+                        match solver(m, &rhs, zc, transpose, tol, max_iters, stop) {
+                            Ok(st) => {
+                                outcome = Some(Ok(st));
+                                break;
+                            }
+                            Err(e @ SolverError::NotConverged { iterations, .. }) => {
                                 self.stats.iterations += iterations;
-                                self.stats.n_fallbacks += 1;
-                                zc[range.clone()].copy_from_slice(&rhs);
-                                let again = if signed {
-                                    Err(SolverError::Internal("GMRES failed already".into()))
-                                } else {
-                                    iterative::gmres(
-                                        m,
-                                        &rhs,
-                                        &mut zc[range.clone()],
-                                        transpose,
-                                        tol,
-                                        max_iters,
-                                        self.stop,
-                                    )
-                                };
-                                match again {
-                                    Ok(st) => st,
-                                    Err(e) => {
-                                        if let SolverError::NotConverged { iterations, .. } = e {
-                                            self.stats.iterations += iterations;
-                                        }
-                                        zc[range.clone()].copy_from_slice(&rhs);
-                                        iterative::jacobi(
-                                            m,
-                                            &rhs,
-                                            &mut zc[range.clone()],
-                                            transpose,
-                                            tol,
-                                            max_iters,
-                                            self.stop,
-                                        )?
-                                    }
-                                }
+                                outcome = Some(Err(e));
                             }
                             Err(e) => return Err(e),
-                        };
-                        self.stats.iterations += st.iterations;
-                        self.stats.max_residual = self.stats.max_residual.max(st.residual);
+                        }
                     }
+                    let st = outcome.unwrap_or_else(|| {
+                        Err(SolverError::Internal("no iterative method to try".into()))
+                    })?;
+                    self.stats.iterations += st.iterations;
+                    self.stats.max_residual = self.stats.max_residual.max(st.residual);
                 }
             }
         }
