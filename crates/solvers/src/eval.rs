@@ -635,7 +635,10 @@ impl<'a> Evaluator<'a> {
         }
         // Report the consistent triple: V = Σ π Q at the returned Q.
         if self.opts.warm_start {
-            self.last_v = Some(phi.clone());
+            match &mut self.last_v {
+                Some(last) => last.copy_from_slice(&phi),
+                None => self.last_v = Some(phi.clone()),
+            }
         }
         Ok(QSolution { q, v: phi, pi, iterations: it, residual: res })
     }
