@@ -4,6 +4,7 @@
 //! state–action pairs, r = Fθ, Q over rows, V(s) = Σ_a π(s,a) Q(s,a) over states (0 at
 //! terminal states), P_x(s,s') = Σ_a x(s,a) T(s,a,s').
 
+use crate::continuation;
 use crate::system::{SolverOptions, StateSystem, SystemStats};
 use crate::{Features, SolverError};
 use mdp::Mdp;
@@ -39,6 +40,11 @@ const QUASI_LAMBDA: f64 = 0.5;
 fn quasi_weight(pi: f64, c: f64) -> f64 {
     pi * (1.0 + QUASI_LAMBDA * c).max(0.0)
 }
+
+/// Largest strongly connected block of the Q system on which a stalled Newton solve is
+/// finished by the homotopy of [`crate::continuation`] (dense LU of n + 1 unknowns per
+/// corrector step: about 3·10⁶ flops at 200).
+const HOMOTOPY_MAX_STATES: usize = 200;
 
 /// Relative tolerance of the quasi-Newton steps' linear solves.
 const QUASI_TOL: f64 = 0.3;
@@ -489,13 +495,19 @@ impl<'a> Evaluator<'a> {
                     // finished by the whole-system steps below.
                     let mut floor: f64 = 1.0;
                     for bi in 0..self.q_sys.n_blocks() {
-                        it += self.solve_q_block(
+                        let (steps, converged) = self.solve_q_block(
                             bi,
                             r,
                             &mut floor,
                             (&mut v, &mut q, &mut pi),
                             (&mut delta, &mut w, &mut xq),
                         );
+                        it += steps;
+                        if !converged && self.q_sys.block_range(bi).len() <= HOMOTOPY_MAX_STATES {
+                            let tol_abs = 0.5 * tol * floor;
+                            it += self
+                                .solve_q_block_homotopy(bi, r, tol_abs, &mut v, &mut q, &mut pi);
+                        }
                     }
                 }
                 self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
@@ -657,7 +669,7 @@ impl<'a> Evaluator<'a> {
         floor: &mut f64,
         (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
         (z, w, xq): (&mut [f64], &mut [f64], &mut [f64]),
-    ) -> usize {
+    ) -> (usize, bool) {
         let mdp = self.mdp;
         let range = self.q_sys.block_range(bi);
         let states: Vec<usize> = range.clone().map(|p| self.q_sys.state(p)).collect();
@@ -680,11 +692,13 @@ impl<'a> Evaluator<'a> {
         let mut switch = if self.q_sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
         let (mut best, mut since_best, mut bad_newton, mut steps) = (res / scale, 0, 0, 0);
         let lin_tol = self.opts.linear.tol;
+        let mut converged = false;
         loop {
             if !res.is_finite() {
                 break;
             }
             if res <= tol * scale {
+                converged = true;
                 break;
             }
             if steps >= self.opts.max_iters {
@@ -769,6 +783,66 @@ impl<'a> Evaluator<'a> {
             v[s] = phi[i];
         }
         *floor = floor.max(scale);
+        (steps, converged)
+    }
+
+    /// The fallback of [`Evaluator::solve_q`] for diagonal block `bi` when its
+    /// (quasi-)Newton steps stalled: the probability-one homotopy of
+    /// [`crate::continuation`] on G(x) = x − Φ(x) over the block (V below it final),
+    /// started at V = 0 and, failing that, at the block's current V, with the dense
+    /// Jacobian I − γP_w of the block. On success the block's V is the zero found, to
+    /// ‖G‖∞ ≤ `tol_abs`; otherwise V is left as it was. Returns the steps made.
+    fn solve_q_block_homotopy(
+        &self,
+        bi: usize,
+        r: &[f64],
+        tol_abs: f64,
+        v: &mut [f64],
+        q: &mut [f64],
+        pi: &mut [f64],
+    ) -> usize {
+        let mdp = self.mdp;
+        let states: Vec<usize> = self.q_sys.block_range(bi).map(|p| self.q_sys.state(p)).collect();
+        let nb = states.len();
+        let mut local = vec![u32::MAX; mdp.n_states()];
+        for (i, &s) in states.iter().enumerate() {
+            local[s] = i as u32;
+        }
+        let stuck: Vec<f64> = states.iter().map(|&s| v[s]).collect();
+        let mut vw = v.to_vec();
+        let mut steps = 0;
+        // From V = 0 first: the stalled iterate itself tends to sit next to the ghost that
+        // stalled it, where the curve makes hairpin turns.
+        for a in [vec![0.0; nb], stuck] {
+            let out = continuation::track(&a, tol_abs, |x, gx, jac| {
+                for (i, &s) in states.iter().enumerate() {
+                    vw[s] = x[i];
+                }
+                jac.iter_mut().for_each(|e| *e = 0.0);
+                for (i, &s) in states.iter().enumerate() {
+                    let phi = self.state_update(r, &vw, s, q, pi);
+                    gx[i] = x[i] - phi;
+                    jac[i * nb + i] = 1.0;
+                    for row in mdp.rows(s) {
+                        let wr = pi[row] * (1.0 + q[row] - phi);
+                        let (t, p) = mdp.transitions(row);
+                        for (&s2, &pr) in t.iter().zip(p) {
+                            let j = local[s2 as usize];
+                            if j != u32::MAX {
+                                jac[i * nb + j as usize] -= self.gamma * wr * pr;
+                            }
+                        }
+                    }
+                }
+            });
+            steps += out.steps;
+            if out.converged {
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] = out.x[i];
+                }
+                break;
+            }
+        }
         steps
     }
 

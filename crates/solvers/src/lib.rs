@@ -13,6 +13,7 @@
 #![allow(non_snake_case)]
 
 mod band;
+mod continuation;
 mod eval;
 mod features;
 mod iterative;

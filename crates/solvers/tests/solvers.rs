@@ -129,25 +129,8 @@ fn y_bar_matches_a_dense_solve_of_eq_5() {
             let sol = ev.solve_q(&f.reward(&random_theta(seed, 2, 2.0))).unwrap();
             let y = ev.y_bar(&sol.pi).unwrap();
             // Dense: unknowns are the transient states.
-            let tr: Vec<usize> =
-                (0..mdp.n_states()).filter(|&s| rch[s] && !acc[s] && !mdp.is_terminal(s)).collect();
+            let (tr, a, b) = dense_y_bar_system(&mdp, &sol.pi, &acc, &rch);
             let idx = |s: usize| tr.iter().position(|&t| t == s);
-            let mut a = vec![vec![0.0; tr.len()]; tr.len()];
-            let mut b = vec![0.0; tr.len()];
-            for (i, &s) in tr.iter().enumerate() {
-                a[i][i] += 1.0;
-                for row in mdp.rows(s) {
-                    let (t, p) = mdp.transitions(row);
-                    for (&s2, &pr) in t.iter().zip(p) {
-                        let w = sol.pi[row] * pr;
-                        if acc[s2 as usize] {
-                            b[i] += w;
-                        } else if let Some(j) = idx(s2 as usize) {
-                            a[i][j] -= w;
-                        }
-                    }
-                }
-            }
             let x = dense_solve(a, b);
             for s in 0..mdp.n_states() {
                 let want = if acc[s] { 1.0 } else { idx(s).map_or(0.0, |i| x[i]) };
@@ -180,11 +163,19 @@ proptest! {
         // Solve to the floating-point floor so that the differences measure the derivative,
         // not the stopping rule.
         let tight = EvalOptions { q_tol: 1e-15, ..Default::default() };
-        let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), tight).unwrap();
+        let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), tight.clone()).unwrap();
         let sol = ev.solve_q(&f.reward(&theta)).unwrap();
         // A nearly deterministic policy on a self-loop makes ȳ a ratio of tiny numbers, and
         // its differences measure rounding, not the derivative: such draws are not a check.
         prop_assume!(sol.pi.iter().all(|&p| p > 1e-4));
+        // The same holds where the chain lingers: rounding in ȳ is about ε‖(I − P_π)⁻¹‖∞,
+        // and since I − P_π is an M-matrix that norm is the longest expected time to
+        // absorption, max (I − P_π)⁻¹ 1. Past 1e5 steps the central differences below
+        // carry ε·1e5/h ≈ 2e-7 of noise, too close to the 1e-6 tolerance to check against
+        // (seed 1643 lingers 5e6 steps and its differences wander at 1e-5).
+        let (_, a, _) = dense_y_bar_system(&mdp, &sol.pi, &acc, &rch);
+        let steps = dense_solve(a.clone(), vec![1.0; a.len()]);
+        prop_assume!(steps.iter().all(|&t| t <= 1e5));
         let y = ev.y_bar(&sol.pi).unwrap();
         let dq = ev.dq_dtheta(&sol, &f, GradientMode::Exact).unwrap();
         let dy = ev.dy_dtheta(&sol.pi, &y, &dq).unwrap();
@@ -195,16 +186,25 @@ proptest! {
             a + b
         }).collect();
         let adjoint = ev.adjoint_gradient(&sol, &f, GradientMode::Exact, &obj.cq, Some((&y, &obj.cy))).unwrap();
-        // Central differences with one Richardson step: (4 D(h/2) − D(h)) / 3 is O(h⁴).
-        let h = 1e-4;
-        let mut central = |j: usize, h: f64| {
-            let mut tp = theta.clone();
-            tp[j] += h;
-            let mut tm = theta.clone();
-            tm[j] -= h;
-            (obj.value(&mut ev, &f, &tp) - obj.value(&mut ev, &f, &tm)) / (2.0 * h)
-        };
-        let fd: Vec<f64> = (0..k).map(|j| (4.0 * central(j, h / 2.0) - central(j, h)) / 3.0).collect();
+        // Ridders' extrapolated central differences, each from cold Q solves as `sol` was,
+        // so that a difference never follows a warm start onto another fixed point. Near a
+        // fold of Eq. (3) the fixed point jumps within a step of 1e-3 and its higher
+        // derivatives are large (seed 2990: a one-step Richardson pair at h = 1e-4 was off
+        // by 1.5e-6); the tableau's own error estimate says when the reference is not good
+        // enough to check a tolerance of 1e-6 against, and such draws are not a check.
+        let cold = EvalOptions { warm_start: false, ..tight };
+        let mut ev_fd = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), cold).unwrap();
+        let (fd, fd_err): (Vec<f64>, Vec<f64>) = (0..k)
+            .map(|j| {
+                ridders(|h| {
+                    let mut t = theta.clone();
+                    t[j] += h;
+                    obj.value(&mut ev_fd, &f, &t)
+                }, 1e-3)
+            })
+            .unzip();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        prop_assume!(norm(&fd_err) <= 1e-7 * norm(&fd).max(1e-8));
         prop_assert!(rel_err(&forward, &fd) < 1e-6, "forward {forward:?} fd {fd:?}");
         prop_assert!(rel_err(&adjoint, &forward) < 1e-9, "adjoint {adjoint:?} forward {forward:?}");
     }
@@ -317,6 +317,29 @@ fn oscillating_boltzmann_iteration_reports_non_convergence() {
     let mut newton = Evaluator::new(&mdp, 0.98, None, EvalOptions::default()).unwrap();
     let sol = newton.solve_q(&r).expect("Newton converges");
     assert!(bellman_residual(&mdp, &r, 0.98, &sol.q) < 1e-9);
+}
+
+/// A draw (proptest, seed 1900) on which a three-state block of Eq. (3) has one fixed
+/// point and, nearby, a "ghost": a region where Φ(V) − V is small but never 0. From V = 0
+/// the plain iteration, the Anderson-accelerated sweeps and Newton's steps all stall
+/// there (residuals 1e-3, 1e-4 and 3e-3 after 10⁴ iterations). The block is finished by
+/// the homotopy of `continuation.rs`; the fixed point is the one a damped iteration finds
+/// from a random start (V = (−2.60477, 0.58871, 0.90976) on states 3, 4, 6, computed
+/// independently in Python).
+#[test]
+fn newton_finishes_a_block_stalled_at_a_ghost_by_homotopy() {
+    let mdp = random_mdp(1900, 10, 2);
+    let f = random_features(1900, &mdp, 3);
+    let r = f.reward(&random_theta(1900, 3, 1.2372423251336104));
+    let fixed_point = EvalOptions { q_method: QMethod::FixedPoint, ..Default::default() };
+    let stalled = Evaluator::new(&mdp, 0.9, None, fixed_point).unwrap().solve_q(&r);
+    assert!(matches!(stalled, Err(SolverError::NotConverged { .. })), "{stalled:?}");
+    let o = EvalOptions { q_tol: 1e-15, ..Default::default() };
+    let sol = Evaluator::new(&mdp, 0.9, None, o).unwrap().solve_q(&r).expect("converges");
+    assert!(bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-13);
+    for (s, want) in [(3, -2.60477), (4, 0.58871), (6, 0.90976)] {
+        assert!((sol.v[s] - want).abs() < 1e-5, "V({s}) = {} vs {want}", sol.v[s]);
+    }
 }
 
 /// The paper's product (fixtures/paper): Bellman residual of Q below 1e-9 and the same Q

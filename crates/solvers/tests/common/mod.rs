@@ -87,6 +87,37 @@ pub fn reach(mdp: &Mdp, target: &[bool]) -> Vec<bool> {
     }
 }
 
+/// Eq. (5) written densely over the transient states (those that can reach acceptance,
+/// are not accepting and are not terminal): returns those states, the matrix I − P_π
+/// restricted to them and the one-step probability b of entering acceptance.
+pub fn dense_y_bar_system(
+    mdp: &Mdp,
+    pi: &[f64],
+    acc: &[bool],
+    rch: &[bool],
+) -> (Vec<usize>, Vec<Vec<f64>>, Vec<f64>) {
+    let tr: Vec<usize> =
+        (0..mdp.n_states()).filter(|&s| rch[s] && !acc[s] && !mdp.is_terminal(s)).collect();
+    let idx = |s: usize| tr.iter().position(|&t| t == s);
+    let mut a = vec![vec![0.0; tr.len()]; tr.len()];
+    let mut b = vec![0.0; tr.len()];
+    for (i, &s) in tr.iter().enumerate() {
+        a[i][i] += 1.0;
+        for row in mdp.rows(s) {
+            let (t, p) = mdp.transitions(row);
+            for (&s2, &pr) in t.iter().zip(p) {
+                let w = pi[row] * pr;
+                if acc[s2 as usize] {
+                    b[i] += w;
+                } else if let Some(j) = idx(s2 as usize) {
+                    a[i][j] -= w;
+                }
+            }
+        }
+    }
+    (tr, a, b)
+}
+
 /// Random features, k columns, about half the entries nonzero.
 pub fn random_features(seed: u64, mdp: &Mdp, k: usize) -> Features {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xfeed);
@@ -107,6 +138,41 @@ pub fn random_features(seed: u64, mdp: &Mdp, k: usize) -> Features {
 pub fn random_theta(seed: u64, k: usize, scale: f64) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xbeef);
     (0..k).map(|_| rng.random_range(-scale..scale)).collect()
+}
+
+/// The derivative of `f` at 0 by Ridders' method (Numerical Recipes' `dfridr`): central
+/// differences from step `h0` down by factors of 1.4, extrapolated in a Neville tableau.
+/// Returns the estimate and the method's own error estimate: the tableau's disagreement,
+/// which grows where rounding noise or a nearby kink (a jump between fixed points) spoils
+/// the differences.
+pub fn ridders(mut f: impl FnMut(f64) -> f64, h0: f64) -> (f64, f64) {
+    const CON: f64 = 1.4;
+    const CON2: f64 = CON * CON;
+    const NTAB: usize = 10;
+    const SAFE: f64 = 2.0;
+    let mut central = |h: f64| (f(h) - f(-h)) / (2.0 * h);
+    let mut a = [[0.0f64; NTAB]; NTAB];
+    let mut h = h0;
+    a[0][0] = central(h);
+    let (mut ans, mut err) = (a[0][0], f64::INFINITY);
+    for i in 1..NTAB {
+        h /= CON;
+        a[0][i] = central(h);
+        let mut fac = CON2;
+        for j in 1..=i {
+            a[j][i] = (a[j - 1][i] * fac - a[j - 1][i - 1]) / (fac - 1.0);
+            fac *= CON2;
+            let errt = (a[j][i] - a[j - 1][i]).abs().max((a[j][i] - a[j - 1][i - 1]).abs());
+            if errt <= err {
+                err = errt;
+                ans = a[j][i];
+            }
+        }
+        if (a[i][i] - a[i - 1][i - 1]).abs() >= SAFE * err {
+            break;
+        }
+    }
+    (ans, err)
 }
 
 /// Solves A x = b densely by Gaussian elimination with partial pivoting.

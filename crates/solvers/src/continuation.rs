@@ -1,0 +1,313 @@
+//! A probability-one homotopy for small nonlinear systems G(x) = 0: the fallback of the
+//! Q solve for a strongly connected block on which Newton's and the sweeps' iterates get
+//! stuck (near a "ghost" of a fixed point, where ‖G‖ has a positive local minimum, the
+//! sweeps crawl and Newton's steps cycle).
+//!
+//! The zero curve of the convex homotopy
+//!
+//! ```text
+//! H(x, λ) = (1 − λ)(x − a) + λ G(x)
+//! ```
+//!
+//! starts at (a, 0) and, for almost every start a, is a smooth curve without bifurcations
+//! that reaches λ = 1 at a zero of G as long as the zeros of H stay bounded for λ < 1.
+//! For the softmax fixed point G(x) = x − Φ(x) they do: H = 0 says
+//! x = λΦ(x) + (1 − λ)a, and Φ maps the box ‖x‖∞ ≤ max(‖a‖∞, ‖r‖∞/(1 − γ)) into itself.
+//! The curve may turn back in λ (where I − J_Φ is singular, which is what stalls Newton),
+//! so it is followed in arclength, not in λ: pseudo-arclength predictor–corrector steps
+//! with dense LU, the step length adapted to the corrector's progress.
+//!
+//! ## Reference
+//! S.-N. Chow, J. Mallet-Paret and J. A. Yorke, "Finding zeroes of maps: homotopy
+//! methods that are constructive with probability one", Math. Comp. 32(143), 1978;
+//! L. T. Watson, "Globally convergent homotopy methods: a tutorial", Appl. Math. Comput.
+//! 31, 1989.
+
+/// Largest number of predictor–corrector steps along the curve.
+const MAX_STEPS: usize = 20_000;
+
+/// Corrector iterations before a step is retried with half the length.
+const MAX_CORRECTOR: usize = 6;
+
+/// Smallest cosine between the tangents at the two ends of an accepted step.
+const MIN_COS: f64 = 0.9;
+
+/// Newton iterations at λ = 1 once the curve has crossed it.
+const MAX_END_GAME: usize = 50;
+
+/// A small dense system in row-major storage, solved by LU with partial pivoting.
+/// `Err(())` on an exactly singular or non-finite pivot.
+fn dense_solve(n: usize, a: &mut [f64], b: &mut [f64]) -> Result<(), ()> {
+    debug_assert_eq!(a.len(), n * n);
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs()));
+        let p = p.ok_or(())?;
+        let piv = a[p * n + c];
+        if piv == 0.0 || !piv.is_finite() {
+            return Err(());
+        }
+        if p != c {
+            for j in 0..n {
+                a.swap(c * n + j, p * n + j);
+            }
+            b.swap(c, p);
+        }
+        for i in c + 1..n {
+            let f = a[i * n + c] / piv;
+            if f != 0.0 {
+                for j in c + 1..n {
+                    a[i * n + j] -= f * a[c * n + j];
+                }
+                b[i] -= f * b[c];
+            }
+        }
+    }
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|j| a[i * n + j] * b[j]).sum();
+        b[i] = (b[i] - s) / a[i * n + i];
+    }
+    if b.iter().all(|x| x.is_finite()) { Ok(()) } else { Err(()) }
+}
+
+fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+/// The outcome of [`track`]: the point reached, and how far along the curve it went.
+#[derive(Debug)]
+pub(crate) struct Tracked {
+    /// A zero of G to `tol` when `converged`, else the last point on the curve.
+    pub x: Vec<f64>,
+    /// Whether ‖G(x)‖∞ ≤ tol.
+    pub converged: bool,
+    /// Predictor–corrector steps made (the work, for the caller's iteration count).
+    pub steps: usize,
+    /// How often the curve turned back in λ (read by the tests).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub turns: usize,
+}
+
+/// Follows the zero curve of H(x, λ) = (1 − λ)(x − a) + λ G(x) from (a, 0) to λ = 1 and
+/// finishes with Newton's method on G there, to ‖G(x)‖∞ ≤ `tol`.
+///
+/// `g(x, gx, jac)` writes G(x) into `gx` and its Jacobian, row-major n × n, into `jac`.
+pub(crate) fn track(
+    a: &[f64],
+    tol: f64,
+    mut g: impl FnMut(&[f64], &mut [f64], &mut [f64]),
+) -> Tracked {
+    let n = a.len();
+    let m = n + 1;
+    let mut gx = vec![0.0; n];
+    let mut jac = vec![0.0; n * n];
+    let mut aug = vec![0.0; m * m];
+    let mut rhs = vec![0.0; m];
+    // y = (x, λ) on the curve and its unit tangent t.
+    let mut y: Vec<f64> = a.iter().copied().chain([0.0]).collect();
+    let mut t = vec![0.0; m];
+    // The augmented Jacobian [H_x H_λ; tᵀ] at y into `aug`, and H(y) into `rhs[..n]`.
+    let mut augmented = |y: &[f64], t: &[f64], aug: &mut [f64], rhs: &mut [f64]| {
+        let (x, lam) = (&y[..n], y[n]);
+        g(x, &mut gx, &mut jac);
+        for i in 0..n {
+            for j in 0..n {
+                aug[i * m + j] = lam * jac[i * n + j];
+            }
+            aug[i * m + i] += 1.0 - lam;
+            aug[i * m + n] = gx[i] - (x[i] - a[i]);
+            rhs[i] = (1.0 - lam) * (x[i] - a[i]) + lam * gx[i];
+        }
+        aug[n * m..].copy_from_slice(t);
+        gx.iter().fold(0.0f64, |mx, v| mx.max(v.abs()))
+    };
+    // The tangent at y, oriented along `prev`: [H_x H_λ; prevᵀ] t = (0, 1).
+    let tangent = |aug: &mut [f64], rhs: &mut [f64]| -> Option<Vec<f64>> {
+        rhs.iter_mut().for_each(|v| *v = 0.0);
+        rhs[n] = 1.0;
+        dense_solve(m, aug, rhs).ok()?;
+        let s = norm(rhs);
+        Some(rhs.iter().map(|v| v / s).collect())
+    };
+    // At λ = 0, H_x = I: start along λ.
+    t[n] = 1.0;
+    augmented(&y, &t, &mut aug, &mut rhs);
+    match tangent(&mut aug, &mut rhs) {
+        Some(t0) => t = t0,
+        None => return Tracked { x: a.to_vec(), converged: false, steps: 0, turns: 0 },
+    }
+    let scale = 1.0 + a.iter().fold(0.0f64, |mx, v| mx.max(v.abs()));
+    let (h_min, h_max) = (1e-10 * scale, scale);
+    let mut h = 0.05 * scale;
+    let mut steps = 0;
+    let mut z = vec![0.0; m];
+    let mut y_pred = vec![0.0; m];
+    let mut crossed = false;
+    let mut turns = 0;
+    while steps < MAX_STEPS {
+        steps += 1;
+        for k in 0..m {
+            y_pred[k] = y[k] + h * t[k];
+        }
+        z.copy_from_slice(&y_pred);
+        // Corrector: Newton on H(z) = 0 within the hyperplane tᵀ(z − y_pred) = 0.
+        let mut ok = false;
+        let mut iters = 0;
+        let mut last_dz = f64::INFINITY;
+        for _ in 0..MAX_CORRECTOR {
+            iters += 1;
+            augmented(&z, &t, &mut aug, &mut rhs);
+            for v in rhs[..n].iter_mut() {
+                *v = -*v;
+            }
+            rhs[n] = -(0..m).map(|k| t[k] * (z[k] - y_pred[k])).sum::<f64>();
+            if dense_solve(m, &mut aug, &mut rhs).is_err() {
+                break;
+            }
+            // The corrections must shrink (by half at least, and the first is at most half
+            // the step): a corrector that wanders may be converging to another branch.
+            let dz = norm(&rhs);
+            if !dz.is_finite() || dz > 0.5 * h.min(last_dz) {
+                break;
+            }
+            for k in 0..m {
+                z[k] += rhs[k];
+            }
+            last_dz = dz;
+            if dz <= 1e-9 * scale {
+                ok = true;
+                break;
+            }
+        }
+        if !ok {
+            h *= 0.5;
+            if h < h_min {
+                break;
+            }
+            continue;
+        }
+        augmented(&z, &t, &mut aug, &mut rhs);
+        let Some(t_new) = tangent(&mut aug, &mut rhs) else { break };
+        // A step over which the tangent turned by more than about 25° is too long to be
+        // sure it stayed on the curve: a sharp turn can sit between two nearby branches.
+        let cos: f64 = t.iter().zip(&t_new).map(|(p, q)| p * q).sum();
+        if cos < MIN_COS {
+            h *= 0.5;
+            if h < h_min {
+                break;
+            }
+            continue;
+        }
+        if z[n] >= 1.0 {
+            // Between y and z the curve crosses λ = 1. A step that overshoots by more
+            // than a tenth of what was left may have jumped over a sharp turn onto
+            // another branch (near a ghost, (1 − λ)I + λ J_G has a pole just past
+            // λ = 1): λ = 1 is approached in shrinking steps.
+            if z[n] - 1.0 > 0.1 * (1.0 - y[n]) && h > h_min {
+                h *= 0.5;
+                continue;
+            }
+            // Start the end game from the secant's point at λ = 1.
+            let s = (1.0 - y[n]) / (z[n] - y[n]);
+            for k in 0..n {
+                y[k] += s * (z[k] - y[k]);
+            }
+            y[n] = 1.0;
+            crossed = true;
+            break;
+        }
+        y.copy_from_slice(&z);
+        if (t_new[n] < 0.0) != (t[n] < 0.0) {
+            turns += 1;
+        }
+        t = t_new;
+        if iters <= 3 && cos > 0.99 {
+            h = (1.5 * h).min(h_max);
+        }
+    }
+    let mut x = y[..n].to_vec();
+    if !crossed {
+        return Tracked { x, converged: false, steps, turns };
+    }
+    // End game: Newton on G at λ = 1.
+    let mut b = vec![0.0; n];
+    for _ in 0..MAX_END_GAME {
+        g(&x, &mut b, &mut jac);
+        let res = b.iter().fold(0.0f64, |mx, v| mx.max(v.abs()));
+        if res <= tol {
+            return Tracked { x, converged: true, steps, turns };
+        }
+        steps += 1;
+        if dense_solve(n, &mut jac, &mut b).is_err() {
+            break;
+        }
+        for (xi, d) in x.iter_mut().zip(&b) {
+            *xi -= d;
+        }
+    }
+    g(&x, &mut b, &mut jac);
+    let converged = b.iter().fold(0.0f64, |mx, v| mx.max(v.abs())) <= tol;
+    Tracked { x, converged, steps, turns }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Newton's method on x³ − 2x + 2 from 0 cycles 0 → 1 → 0; the homotopy from the
+    /// same start reaches the real root.
+    #[test]
+    fn finds_the_root_where_newton_cycles() {
+        let g = |x: &[f64], gx: &mut [f64], j: &mut [f64]| {
+            gx[0] = x[0].powi(3) - 2.0 * x[0] + 2.0;
+            j[0] = 3.0 * x[0] * x[0] - 2.0;
+        };
+        let mut x = 0.0f64;
+        for _ in 0..2 {
+            x -= (x.powi(3) - 2.0 * x + 2.0) / (3.0 * x * x - 2.0);
+        }
+        assert_eq!(x, 0.0, "Newton's 2-cycle");
+        let out = track(&[0.0], 1e-14, g);
+        assert!(out.converged, "{out:?}");
+        assert!((out.x[0] - -1.769_292_354_238_631_4).abs() < 1e-12, "{out:?}");
+    }
+
+    /// G(x) = x − 2 tanh(2x) − 1.2 has one root, x ≈ 3.2, and a ghost at x ≈ −0.66
+    /// where |G| has a local minimum of 0.126. Newton with backtracking from −3 stalls at
+    /// the ghost; the homotopy's curve from −3 turns back in λ twice around it and
+    /// reaches the root.
+    #[test]
+    fn follows_turning_points_past_a_ghost() {
+        let gs = |x: f64| x - 2.0 * (2.0 * x).tanh() - 1.2;
+        let dg = |x: f64| 1.0 - 4.0 / (2.0 * x).cosh().powi(2);
+        let mut x = -3.0f64;
+        for _ in 0..200 {
+            let d = -gs(x) / dg(x);
+            let mut t = 1.0;
+            while gs(x + t * d).abs() >= gs(x).abs() && t > 1e-12 {
+                t *= 0.5;
+            }
+            if t <= 1e-12 {
+                break;
+            }
+            x += t * d;
+        }
+        assert!(gs(x).abs() > 0.1 && (x + 0.66).abs() < 0.01, "backtracking Newton: {x}");
+        let out = track(&[-3.0], 1e-14, |x, gx, j| {
+            gx[0] = gs(x[0]);
+            j[0] = dg(x[0]);
+        });
+        assert!(out.converged, "{out:?}");
+        assert_eq!(out.turns, 2, "{out:?}");
+        assert!((out.x[0] - 3.199_988_956_452_372).abs() < 1e-12, "{out:?}");
+    }
+
+    #[test]
+    fn dense_solve_pivots_and_reports_singularity() {
+        let mut a = vec![0.0, 1.0, 1.0, 0.0];
+        let mut b = vec![2.0, 3.0];
+        dense_solve(2, &mut a, &mut b).unwrap();
+        assert_eq!(b, vec![3.0, 2.0]);
+        let mut a = vec![1.0, 2.0, 2.0, 4.0];
+        assert!(dense_solve(2, &mut a, &mut [1.0, 1.0]).is_err());
+    }
+}
