@@ -146,10 +146,16 @@ fn missing_output_directory_is_bad_input_and_nothing_is_written() {
 fn a_solve_that_fails_is_a_failed_run_not_bad_input() {
     // θ = 1e300 puts rewards of 1e300 into Eq. (3). The quasi-Newton steps of the Q solve
     // still reach its fixed point, but there π underflows to exact zeros and the ȳ system
-    // of Eq. (5) is singular: a failed run (exit 1) that says where, not bad input.
+    // of Eq. (5) is singular: a failed run (exit 1) that says where and why, and what to
+    // change, not bad input.
     fails(
         &["objective", &paper_task(), "--case", "2", "--theta", "1e300,0,0,0,0"],
         1,
-        &["evaluating the objective at θ = 1e300,0,0,0,0", "singular system"],
+        &[
+            "evaluating the objective at θ = 1e300,0,0,0,0",
+            "singular system",
+            "probability of exactly 0",
+            "lower |θ|",
+        ],
     );
 }

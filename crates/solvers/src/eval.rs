@@ -949,7 +949,23 @@ impl<'a> Evaluator<'a> {
         let mdp = self.mdp;
         let y = self.y_part()?;
         if y.pi.as_slice() != pi {
-            y.sys.set_weights(mdp, pi)?;
+            y.sys.set_weights(mdp, pi).map_err(|e| match e {
+                // The softmax gives an exact 0 only when Q values of one state are more
+                // than about 745 apart (e^−745 underflows); then whole regions of the
+                // chain can become closed, and the singular system is the symptom.
+                SolverError::Singular { what } if pi.contains(&0.0) => {
+                    let zeros = pi.iter().filter(|&&p| p == 0.0).count();
+                    SolverError::Singular {
+                        what: format!(
+                            "{what}; the policy gives {zeros} actions a probability of \
+                             exactly 0 (their Q values are more than about 745 below the \
+                             best action's, so e^(Q − max Q) underflows): lower |θ| or \
+                             rescale the features"
+                        ),
+                    }
+                }
+                e => e,
+            })?;
             y.pi = pi.to_vec();
         }
         Ok(())

@@ -7,8 +7,8 @@
 //!   "Eq. (7) is an approximation");
 //! * α = 1, x = π on the transient states Reach(S̄_F) ∖ S̄_F: ȳ (Eq. 5) and dȳ/dθ (Eq. 9).
 //!
-//! The pattern of P_x does not depend on x (the softmax never makes an action probability
-//! exactly 0, and explicit zeros are kept), so everything structural is computed once per
+//! The pattern of P_x does not depend on x (explicit zeros are kept, including an action
+//! probability that underflows to 0 at extreme θ), so everything structural is computed once per
 //! task: the compressed rows over the active states, the map from each MDP transition to
 //! its slot, and the decomposition into strongly connected components. Active states are
 //! renumbered block by block in reverse topological order, so the matrix is block lower
