@@ -68,31 +68,37 @@ pub struct Mdp {
 
 impl Mdp {
     /// Number of states |S|.
+    #[inline]
     pub fn n_states(&self) -> usize {
         self.state_row_ptr.len() - 1
     }
 
     /// Number of rows (enabled state–action pairs).
+    #[inline]
     pub fn n_rows(&self) -> usize {
         self.row_state.len()
     }
 
     /// Number of transitions (nonzeros of T).
+    #[inline]
     pub fn n_transitions(&self) -> usize {
         self.col.len()
     }
 
     /// The rows of state `s` (empty for a terminal state).
+    #[inline]
     pub fn rows(&self, s: usize) -> Range<usize> {
         self.state_row_ptr[s]..self.state_row_ptr[s + 1]
     }
 
     /// The row pointer array, `|S| + 1` entries (for kernels that walk all states).
+    #[inline]
     pub fn state_row_ptr(&self) -> &[usize] {
         &self.state_row_ptr
     }
 
     /// The state of row `r`.
+    #[inline]
     pub fn row_state(&self, r: usize) -> usize {
         self.row_state[r] as usize
     }
@@ -108,22 +114,26 @@ impl Mdp {
     }
 
     /// Targets and probabilities of row `r`: T(s, a, ·).
+    #[inline]
     pub fn transitions(&self, r: usize) -> (&[u32], &[f64]) {
         let t = self.row_ptr[r]..self.row_ptr[r + 1];
         (&self.col[t.clone()], &self.prob[t])
     }
 
     /// Row pointer into the transition arrays, rows + 1 entries.
+    #[inline]
     pub fn row_ptr(&self) -> &[usize] {
         &self.row_ptr
     }
 
     /// Target states of all transitions (CSR column indices).
+    #[inline]
     pub fn cols(&self) -> &[u32] {
         &self.col
     }
 
     /// Probabilities of all transitions (CSR values).
+    #[inline]
     pub fn probs(&self) -> &[f64] {
         &self.prob
     }
@@ -174,6 +184,7 @@ impl Mdp {
     }
 
     /// Whether `s` is terminal (no actions, value 0).
+    #[inline]
     pub fn is_terminal(&self, s: usize) -> bool {
         self.terminal[s]
     }

@@ -172,24 +172,11 @@ struct Direct {
 struct Block {
     range: Range<usize>,
     kind: Kind,
-}
-
-/// The entries of I − αP in the diagonal block `range`, row by row (columns sorted): the
-/// order of the block's own pattern.
-fn block_values<'a>(
-    row_ptr: &'a [usize],
-    col: &'a [u32],
-    p: &'a [f64],
-    alpha: f64,
-    range: &Range<usize>,
-) -> impl Iterator<Item = f64> + 'a {
-    let b0 = range.start;
-    range.clone().flat_map(move |i| {
-        (row_ptr[i]..row_ptr[i + 1]).filter_map(move |e| {
-            let j = col[e] as usize;
-            (j >= b0).then(|| if j == i { 1.0 } else { 0.0 } - alpha * p[e])
-        })
-    })
+    /// For the factorised kinds (band, sparse LU): the CSR entries of the block's own
+    /// pattern in row order, and which of them are diagonal, so that a factorisation
+    /// reads I − αP_x without searching the rows.
+    entries: Vec<u32>,
+    diag_at: Vec<u32>,
 }
 
 /// A block-triangular sparse system (I − α P_x) over the active states of an MDP.
@@ -367,7 +354,21 @@ impl StateSystem {
                     &sys.col,
                 )))
             };
-            sys.blocks.push(Block { range, kind });
+            let (mut entries, mut diag_at) = (Vec::new(), Vec::new());
+            if matches!(kind, Kind::Band(_) | Kind::Direct(_)) {
+                for i in range.clone() {
+                    for e in sys.row_ptr[i]..sys.row_ptr[i + 1] {
+                        let j = sys.col[e] as usize;
+                        if j >= range.start {
+                            if j == i {
+                                diag_at.push(entries.len() as u32);
+                            }
+                            entries.push(e as u32);
+                        }
+                    }
+                }
+            }
+            sys.blocks.push(Block { range, kind, entries, diag_at });
         }
         Ok(sys)
     }
@@ -615,9 +616,12 @@ impl StateSystem {
 
     /// Refreshes or factorises block `bi` from the current values.
     fn factor_block(&mut self, bi: usize) -> Result<(), SolverError> {
-        let range = self.blocks[bi].range.clone();
-        let values = block_values(&self.row_ptr, &self.col, &self.p, self.alpha, &range);
-        match &mut self.blocks[bi].kind {
+        let block = &mut self.blocks[bi];
+        let range = block.range.clone();
+        let (p, alpha) = (&self.p, self.alpha);
+        // The entries of (I − αP_x)_bb in the order of the block's own pattern.
+        let values = block.entries.iter().map(|&e| -alpha * p[e as usize]);
+        match &mut block.kind {
             Kind::Scalar => {}
             // Refreshed (with its preconditioner) on the next solve.
             Kind::Iterative(m) => m.fresh = false,
@@ -625,6 +629,9 @@ impl StateSystem {
                 lu.clear();
                 for (k, a) in values.enumerate() {
                     lu.add(k, a);
+                }
+                for &k in &block.diag_at {
+                    lu.add(k as usize, 1.0);
                 }
                 lu.factorize().map_err(|at| SolverError::Singular {
                     what: format!(
@@ -638,6 +645,9 @@ impl StateSystem {
             Kind::Direct(d) => {
                 for (k, a) in values.enumerate() {
                     d.vals[d.csc_slot[k]] = a;
+                }
+                for &k in &block.diag_at {
+                    d.vals[d.csc_slot[k as usize]] += 1.0;
                 }
                 let mat = SparseColMatRef::new(d.pattern.as_ref(), &d.vals);
                 if d.symbolic.is_none() {
