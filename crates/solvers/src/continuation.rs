@@ -23,8 +23,9 @@
 //! L. T. Watson, "Globally convergent homotopy methods: a tutorial", Appl. Math. Comput.
 //! 31, 1989.
 
-/// Largest number of predictor–corrector steps along the curve.
-const MAX_STEPS: usize = 20_000;
+/// Largest number of predictor–corrector steps along the curve (the curves seen took
+/// 26–80).
+const MAX_STEPS: usize = 1_000;
 
 /// Corrector iterations before a step is retried with half the length.
 const MAX_CORRECTOR: usize = 6;

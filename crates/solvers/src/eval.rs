@@ -42,9 +42,10 @@ fn quasi_weight(pi: f64, c: f64) -> f64 {
 }
 
 /// Largest strongly connected block of the Q system on which a stalled Newton solve is
-/// finished by the homotopy of [`crate::continuation`] (dense LU of n + 1 unknowns per
-/// corrector step: about 3·10⁶ flops at 200).
-const HOMOTOPY_MAX_STATES: usize = 200;
+/// finished by the homotopy of [`crate::continuation`]: a dense LU of n + 1 unknowns per
+/// corrector iteration, about 1.2·10⁶ flops at 120. The curves seen took 26–80 steps of
+/// a few iterations each; the step limit bounds the worst case near 10¹⁰ flops.
+const HOMOTOPY_MAX_STATES: usize = 120;
 
 /// Relative tolerance of the quasi-Newton steps' linear solves.
 const QUASI_TOL: f64 = 0.3;
