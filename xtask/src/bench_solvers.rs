@@ -44,6 +44,10 @@ pub struct Args {
     /// Which derivative: `paper` (Eq. 7, nonnegative weights) or `exact` (signed weights w).
     #[arg(long, value_enum, default_value_t = Gradient::Paper)]
     pub gradient: Gradient,
+    /// The θ of the evaluations, five comma-separated weights (time, accept, red, rand1,
+    /// rand2). The Q solve's cost depends much on it: see docs/results/bench-solvers.md.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_values_t = THETA.to_vec())]
+    pub theta: Vec<f64>,
 }
 
 /// The derivative the benchmark differentiates with.
@@ -79,7 +83,7 @@ const OBSTACLES: f64 = 0.1;
 const GAMMA: f64 = 0.9;
 /// Weight of the satisfaction term.
 const MU: f64 = 0.01;
-/// The fixed θ.
+/// The default θ.
 const THETA: [f64; 5] = [2.0, 1.0, 0.5, 1.5, 0.3];
 
 /// The measured row of one size.
@@ -107,8 +111,19 @@ struct Row {
 
 /// Run `bench-solvers`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let theta: [f64; 5] = args.theta.as_slice().try_into().map_err(|_| {
+        anyhow::anyhow!(
+            "--theta needs 5 weights (time, accept, red, rand1, rand2), got {}",
+            args.theta.len()
+        )
+    })?;
+    if let Some(bad) = theta.iter().find(|t| !t.is_finite()) {
+        bail!("--theta: {bad} is not a finite number");
+    }
+    let theta_flag: Vec<String> = theta.iter().map(|t| t.to_string()).collect();
+    let theta_flag = theta_flag.join(",");
     if let Some(n) = args.one {
-        let row = one(n, args.gradient.mode())?;
+        let row = one(n, args.gradient.mode(), theta)?;
         println!("{}", serde_json::to_string(&row)?);
         return Ok(());
     }
@@ -119,6 +134,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!("bench-solvers: N = {n}");
         let out = std::process::Command::new(&exe)
             .args(["bench-solvers", "--one", &n.to_string(), "--gradient", args.gradient.flag()])
+            .args(["--theta", &theta_flag])
             .output()
             .with_context(|| format!("running {} for N = {n}", exe.display()))?;
         if !out.status.success() {
@@ -134,7 +150,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     print!("{table}");
     if args.write {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
-        let doc = document(&table, &sizes.join(","), args.gradient);
+        let doc = document(&table, &sizes.join(","), args.gradient, &theta_flag, theta);
         let path: PathBuf = crate::workspace_root().join("docs/results/bench-solvers.md");
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -227,21 +243,29 @@ fn mib(bytes: f64) -> String {
     format!("{:.0} MiB", bytes / (1024.0 * 1024.0))
 }
 
-fn document(table: &str, sizes: &str, gradient: Gradient) -> String {
+fn document(
+    table: &str,
+    sizes: &str,
+    gradient: Gradient,
+    theta_flag: &str,
+    theta: [f64; 5],
+) -> String {
     let flag = gradient.flag();
+    let theta_arg = if theta == THETA { String::new() } else { format!(" --theta {theta_flag}") };
     format!(
         "# Solver benchmark\n\n\
-         Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag} --write` \
+         Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag}{theta_arg} --write` \
          (derivatives in `{flag}` mode; release build, \
          faer sequential, on the project's 2-core machine); see `xtask/src/bench_solvers.rs` \
          for what each column measures. Grids from `GridTaskGen {{ seed: {SEED}, \
          obstacle_fraction: {OBSTACLES} }}`, product with the paper's φ_cs, γ = {GAMMA}, \
-         k = 5 features, θ = {THETA:?}, μ = {MU}.\n\n\
+         k = 5 features, θ = {theta:?}, μ = {MU}.\n\n\
          Times are the fastest of several repetitions after a first call that makes the \
          θ-independent structures; in brackets, the multiple of one sparse mat-vec \
          P_π x over the transient states of the same chain. Peaks are the process's \
          resident high-water mark while the phase ran (task and product included), one \
-         process per size.\n\n{table}"
+         process per size. The Q solve's cost depends much on θ (how often its \
+         quasi-Newton steps stall on a block); `--theta` measures at another.\n\n{table}"
     )
 }
 
@@ -307,7 +331,7 @@ fn splitmix(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-fn one(n: usize, mode: GradientMode) -> anyhow::Result<Row> {
+fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
     faer::set_global_parallelism(faer::Par::Seq);
     let t0 = Instant::now();
     let product = if n == 0 {
@@ -341,7 +365,7 @@ fn one(n: usize, mode: GradientMode) -> anyhow::Result<Row> {
         EvalOptions { warm_start: false, ..EvalOptions::default() },
     )?;
     let setup_s = t1.elapsed().as_secs_f64();
-    let r = features.reward(&THETA);
+    let r = features.reward(&theta);
     let reps = match n {
         0..=10 => 50,
         11..=100 => 5,
@@ -413,9 +437,9 @@ fn one(n: usize, mode: GradientMode) -> anyhow::Result<Row> {
     let mut step = 0.0;
     let (full_s, full_mem) = measure(reps, || {
         step += 1e-9;
-        let mut theta = THETA;
-        theta[4] += step;
-        full(&mut ev, &theta)
+        let mut th = theta;
+        th[4] += step;
+        full(&mut ev, &th)
     })?;
     // (d) As in an optimiser: warm Q starts (the default), θ moving by ±0.01 in every
     // component between calls (a gradient step of 0.01 with gradient entries of order 1).
@@ -428,8 +452,8 @@ fn one(n: usize, mode: GradientMode) -> anyhow::Result<Row> {
     let mut sign = 1.0;
     let (warm_s, _) = measure(reps, || {
         sign = -sign;
-        let theta: Vec<f64> = THETA.iter().map(|t| t + 0.005 * sign).collect();
-        full(&mut ev_warm, &theta)
+        let th: Vec<f64> = theta.iter().map(|t| t + 0.005 * sign).collect();
+        full(&mut ev_warm, &th)
     })?;
 
     // Baseline: z ← P_π x over the transient states of the ȳ system.
