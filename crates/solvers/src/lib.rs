@@ -23,7 +23,7 @@ mod system;
 pub use eval::{DQ, EvalOptions, Evaluator, GradientMode, QMethod, QSolution, YBar};
 pub use features::Features;
 pub use policy::{bellman_residual, log_softmax_policy, softmax_policy};
-pub use system::{LinearMethod, SolverOptions, SystemStats};
+pub use system::{LU_FALLBACK_KRYLOV_ITERS, LinearMethod, SolverOptions, SystemStats};
 
 /// Errors of the solvers: each says which system failed and what the numbers were.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]

@@ -102,6 +102,25 @@ pub struct SolverOptions {
     pub tol: f64,
     /// Iteration limit of one iterative block solve.
     pub max_iters: usize,
+    /// Largest iterative block that is factorised by faer's sparse LU when its Krylov
+    /// solves fail (outside inexact Newton steps); larger ones go on to Jacobi. An LU is
+    /// exact whatever the conditioning: at N = 300 with θ = (3, 0.5, 0.2, 2, 1) the
+    /// adjoint of ȳ, whose chain lingers for very long, defeated GMRES(30) and Jacobi
+    /// (106 s, then an error). While this fallback is available the Krylov attempts stop
+    /// at [`LU_FALLBACK_KRYLOV_ITERS`] iterations, about the cost of the LU.
+    #[serde(default = "default_lu_fallback_max")]
+    pub lu_fallback_max: usize,
+}
+
+/// Iteration limit of a Krylov attempt on a block that has the LU fallback: on an
+/// 81 000-state block at N = 300, 500 GMRES(30) iterations take about 2 s and the LU
+/// about 1.5 s (the transposed ȳ blocks of the benchmark's θ take up to 269).
+pub const LU_FALLBACK_KRYLOV_ITERS: usize = 500;
+
+/// 150 000 states: faer's LU of an 81 000-state grid block takes about 1.5 s and well
+/// under 2 GB here; fill grows faster than the block.
+fn default_lu_fallback_max() -> usize {
+    150_000
 }
 
 impl Default for SolverOptions {
@@ -113,6 +132,7 @@ impl Default for SolverOptions {
             band_max: default_band_max(),
             tol: 1e-10,
             max_iters: 20_000,
+            lu_fallback_max: default_lu_fallback_max(),
         }
     }
 }
@@ -177,6 +197,41 @@ struct Block {
     /// reads I − αP_x without searching the rows.
     entries: Vec<u32>,
     diag_at: Vec<u32>,
+}
+
+/// Columns `cols` of `z` (column-major, `n` per column) on the block `range`, solved in
+/// place with a sparse LU of the block (or its transpose).
+fn lu_solve_columns(
+    lu: &Lu<usize, f64>,
+    z: &mut [f64],
+    n: usize,
+    range: &Range<usize>,
+    cols: Range<usize>,
+    transpose: bool,
+) -> Result<(), SolverError> {
+    let nb = range.len();
+    let k = cols.len();
+    let mut buf = vec![0.0; nb * k];
+    for (c, col) in cols.clone().enumerate() {
+        let at = col * n + range.start;
+        buf[c * nb..(c + 1) * nb].copy_from_slice(&z[at..at + nb]);
+    }
+    let rhs = MatMut::from_column_major_slice_mut(&mut buf, nb, k);
+    if transpose {
+        lu.solve_transpose_in_place_with_conj(Conj::No, rhs);
+    } else {
+        lu.solve_in_place_with_conj(Conj::No, rhs);
+    }
+    if buf.iter().any(|v| !v.is_finite()) {
+        return Err(SolverError::Singular {
+            what: format!("block of {nb} states (the LU solve gave non-finite values)"),
+        });
+    }
+    for (c, col) in cols.enumerate() {
+        let at = col * n + range.start;
+        z[at..at + nb].copy_from_slice(&buf[c * nb..(c + 1) * nb]);
+    }
+    Ok(())
 }
 
 /// A block-triangular sparse system (I − α P_x) over the active states of an MDP.
@@ -764,26 +819,7 @@ impl StateSystem {
                 let lu = d.lu.as_ref().ok_or_else(|| {
                     SolverError::Internal("solve before the weights were set".into())
                 })?;
-                let mut buf = vec![0.0; nb * k];
-                for c in 0..k {
-                    buf[c * nb..(c + 1) * nb]
-                        .copy_from_slice(&z[c * n + range.start..c * n + range.end]);
-                }
-                let rhs = MatMut::from_column_major_slice_mut(&mut buf, nb, k);
-                if transpose {
-                    lu.solve_transpose_in_place_with_conj(Conj::No, rhs);
-                } else {
-                    lu.solve_in_place_with_conj(Conj::No, rhs);
-                }
-                if buf.iter().any(|v| !v.is_finite()) {
-                    return Err(SolverError::Singular {
-                        what: format!("block of {nb} states (the LU solve gave non-finite values)"),
-                    });
-                }
-                for c in 0..k {
-                    z[c * n + range.start..c * n + range.end]
-                        .copy_from_slice(&buf[c * nb..(c + 1) * nb]);
-                }
+                lu_solve_columns(lu, z, n, &range, 0..k, transpose)?;
             }
             Kind::Iterative(_) => {
                 let (tol, max_iters) = (self.tol, self.max_iters);
@@ -802,13 +838,23 @@ impl StateSystem {
                 // right-hand side. Not inside an inexact Newton step (its own iteration
                 // limit): there the caller has other steps to take and a slow fallback
                 // would not pay.
+                // Where the block may fall back to an LU, that replaces Jacobi, and the
+                // Krylov attempts stop at about the LU's cost.
                 let gmres_first = !self.nonneg || (transpose && self.alpha == 1.0);
                 let chain: &[iterative::Solver] = if gmres_first {
                     &[iterative::gmres, iterative::jacobi]
                 } else {
                     &[iterative::bicgstab, iterative::gmres, iterative::jacobi]
                 };
-                let chain = if max_iters == self.opts.max_iters { chain } else { &chain[..1] };
+                let fallbacks = max_iters == self.opts.max_iters;
+                let lu_fallback = fallbacks && nb <= self.opts.lu_fallback_max;
+                let (chain, max_iters) = match (fallbacks, lu_fallback) {
+                    (false, _) => (&chain[..1], max_iters),
+                    (true, true) => {
+                        (&chain[..chain.len() - 1], max_iters.min(LU_FALLBACK_KRYLOV_ITERS))
+                    }
+                    (true, false) => (chain, max_iters),
+                };
                 // The backward error for the adjoint solves only: forward solutions (ȳ,
                 // dQ/dθ, dȳ/dθ) stay accurate relative to their right-hand side.
                 let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
@@ -837,15 +883,61 @@ impl StateSystem {
                             Err(e) => return Err(e),
                         }
                     }
-                    let st = outcome.unwrap_or_else(|| {
-                        Err(SolverError::Internal("no iterative method to try".into()))
-                    })?;
+                    let st = match outcome {
+                        Some(Ok(st)) => st,
+                        Some(Err(_)) if lu_fallback => {
+                            // This column and the ones after it, by a sparse LU.
+                            zc.copy_from_slice(&rhs);
+                            self.stats.n_fallbacks += 1;
+                            return self.solve_block_by_lu(bi, z, c, k, transpose);
+                        }
+                        Some(Err(e)) => return Err(e),
+                        None => {
+                            return Err(SolverError::Internal("no iterative method to try".into()));
+                        }
+                    };
                     self.stats.iterations += st.iterations;
                     self.stats.max_residual = self.stats.max_residual.max(st.residual);
                 }
             }
         }
         Ok(())
+    }
+
+    /// Columns `c0..k` of block `bi` (an iterative one) solved by faer's sparse LU of the
+    /// block's current values, made for this solve: the fallback where Krylov methods
+    /// failed. The right-hand sides are in `z` (column-major, n per column).
+    fn solve_block_by_lu(
+        &mut self,
+        bi: usize,
+        z: &mut [f64],
+        c0: usize,
+        k: usize,
+        transpose: bool,
+    ) -> Result<(), SolverError> {
+        let n = self.n();
+        let range = self.blocks[bi].range.clone();
+        let (b0, nb) = (range.start, range.len());
+        let mut d = self.direct_pattern(&range)?;
+        let mut slot = 0;
+        for i in range.clone() {
+            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let j = self.col[e] as usize;
+                if j >= b0 {
+                    let diag = if j == i { 1.0 } else { 0.0 };
+                    d.vals[d.csc_slot[slot]] = diag - self.alpha * self.p[e];
+                    slot += 1;
+                }
+            }
+        }
+        let mat = SparseColMatRef::new(d.pattern.as_ref(), &d.vals);
+        let symbolic = SymbolicLu::try_new(d.pattern.as_ref())
+            .map_err(|e| SolverError::Internal(format!("symbolic LU failed: {e:?}")))?;
+        let lu = Lu::try_new_with_symbolic(symbolic, mat).map_err(|e| SolverError::Singular {
+            what: format!("block of {nb} states (LU after the Krylov methods failed: {e:?})"),
+        })?;
+        self.stats.n_factorizations += 1;
+        lu_solve_columns(&lu, z, n, &range, c0..k, transpose)
     }
 
     /// ‖B − (I − αP_x)Z‖∞ / max(‖B‖∞, 1e-300) for one column: the residual of a solve.

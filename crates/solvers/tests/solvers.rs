@@ -319,6 +319,64 @@ fn oscillating_boltzmann_iteration_reports_non_convergence() {
     assert!(bellman_residual(&mdp, &r, 0.98, &sol.q) < 1e-9);
 }
 
+/// Where the Krylov methods fail (here: an iteration limit of 1), an iterative block is
+/// solved by a sparse LU instead, forward and transposed, and ȳ is still the dense
+/// solution; with the LU fallback off the same solve is a non-convergence error.
+#[test]
+fn iterative_blocks_fall_back_to_an_lu_where_krylov_fails() {
+    let mut fell_back = 0;
+    for seed in 0..20 {
+        let n_acc = 2;
+        let mdp = random_mdp(seed, 14, n_acc);
+        let acc = accepting(&mdp, n_acc);
+        let rch = reach(&mdp, &acc);
+        let f = random_features(seed, &mdp, 2);
+        let r = f.reward(&random_theta(seed, 2, 2.0));
+        let starved =
+            SolverOptions { method: LinearMethod::Iterative, max_iters: 1, ..Default::default() };
+        let o = EvalOptions { linear: starved.clone(), ..Default::default() };
+        let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), o).unwrap();
+        let sol = ev.solve_q(&r).unwrap();
+        let y = ev.y_bar(&sol.pi).unwrap();
+        let (tr, a, b) = dense_y_bar_system(&mdp, &sol.pi, &acc, &rch);
+        let x = dense_solve(a.clone(), b);
+        for (i, &s) in tr.iter().enumerate() {
+            assert!((y.y[s] - x[i]).abs() < 1e-10, "seed {seed} state {s}: {} vs {}", y.y[s], x[i]);
+        }
+        // Transposed: the adjoint gradient of Σ ȳ against the forward one.
+        let ones = vec![1.0; mdp.n_states()];
+        let zero = vec![0.0; mdp.n_rows()];
+        let adj =
+            ev.adjoint_gradient(&sol, &f, GradientMode::Paper, &zero, Some((&y, &ones))).unwrap();
+        let mut reference =
+            Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), EvalOptions::default()).unwrap();
+        let sol_r = reference.solve_q(&r).unwrap();
+        let y_r = reference.y_bar(&sol_r.pi).unwrap();
+        let want = reference
+            .adjoint_gradient(&sol_r, &f, GradientMode::Paper, &zero, Some((&y_r, &ones)))
+            .unwrap();
+        assert!(rel_err(&adj, &want) < 1e-8, "seed {seed}: {adj:?} vs {want:?}");
+        let (_, ys) = ev.stats();
+        fell_back += ys.map_or(0, |st| st.n_fallbacks);
+        // Off: the starved Krylov solve is an error, not a wrong ȳ.
+        if tr.len() > 1 {
+            let off = SolverOptions { lu_fallback_max: 0, ..starved };
+            let o = EvalOptions { linear: off, ..Default::default() };
+            let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), o).unwrap();
+            let sol = ev.solve_q(&r).unwrap();
+            match ev.y_bar(&sol.pi) {
+                Err(SolverError::NotConverged { .. }) => {}
+                Ok(y2) => assert!(
+                    tr.iter().enumerate().all(|(i, &s)| (y2.y[s] - x[i]).abs() < 1e-10),
+                    "seed {seed}: without the LU a returned ȳ must still be the solution"
+                ),
+                Err(e) => panic!("seed {seed}: {e}"),
+            }
+        }
+    }
+    assert!(fell_back > 0, "no draw needed the LU fallback");
+}
+
 /// A draw (proptest, seed 1900) on which a three-state block of Eq. (3) has one fixed
 /// point and, nearby, a "ghost": a region where Φ(V) − V is small but never 0. From V = 0
 /// the plain iteration, the Anderson-accelerated sweeps and Newton's steps all stall
