@@ -106,8 +106,9 @@ pub struct SolverOptions {
     /// solves fail (outside inexact Newton steps); larger ones go on to Jacobi. An LU is
     /// exact whatever the conditioning: at N = 300 with θ = (3, 0.5, 0.2, 2, 1) the
     /// adjoint of ȳ, whose chain lingers for very long, defeated GMRES(30) and Jacobi
-    /// (106 s, then an error). While this fallback is available the Krylov attempts stop
-    /// at [`LU_FALLBACK_KRYLOV_ITERS`] iterations, about the cost of the LU.
+    /// (20 000 iterations each, then an error). While this fallback is available the
+    /// Krylov attempts stop at [`LU_FALLBACK_KRYLOV_ITERS`] iterations, about the cost of
+    /// the LU.
     #[serde(default = "default_lu_fallback_max")]
     pub lu_fallback_max: usize,
 }
