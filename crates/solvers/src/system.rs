@@ -847,7 +847,10 @@ impl StateSystem {
                 } else {
                     &[iterative::bicgstab, iterative::gmres, iterative::jacobi]
                 };
-                let fallbacks = max_iters == self.opts.max_iters;
+                // Inside an inexact Newton step the stop rule is `Rhs` (set_tolerance(Some));
+                // testing the iteration limit instead would take a user's max_iters equal
+                // to the Newton steps' own limit for a Newton step.
+                let fallbacks = self.stop == iterative::Stop::Backward;
                 let lu_fallback = fallbacks && nb <= self.opts.lu_fallback_max;
                 let (chain, max_iters) = match (fallbacks, lu_fallback) {
                     (false, _) => (&chain[..1], max_iters),
