@@ -197,7 +197,11 @@ fn table(rows: &[Row]) -> String {
 fn targets(rows: &[Row]) -> String {
     let verdict = |ok: bool| if ok { "met" } else { "not met" };
     let mut s = String::from("\nIssue 4 targets:\n\n");
-    if let Some(r) = rows.iter().filter(|r| r.n > 0).max_by_key(|r| r.n) {
+    // The grid targets are the issue's at N = 300; a run without it checks none.
+    if !rows.iter().any(|r| r.n == 300) {
+        s += "* N = 300 (the size the grid targets are set for) was not run.\n";
+    }
+    if let Some(r) = rows.iter().find(|r| r.n == 300) {
         let peak = r.q_mem.max(r.y_mem).max(r.full_mem);
         s += &format!(
             "* N = {}: ȳ alone {} (< 3.4 s: {}); full evaluation {} from a cold start (< 4 s: {}), {} warm-started as in an optimiser (< 4 s: {}); peak {} (< 2 GB: {}).\n",
