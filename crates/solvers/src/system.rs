@@ -190,6 +190,37 @@ struct Direct {
     lu: Option<Lu<usize, f64>>,
 }
 
+impl Direct {
+    /// The numeric LU of (I − αP_x)_bb, whose entries −αp come in the order of the block's
+    /// pattern (`values`) with 1 added at the positions `diag_at`; the symbolic analysis
+    /// is made on the first call and reused.
+    fn factor(
+        &mut self,
+        values: impl Iterator<Item = f64>,
+        diag_at: &[u32],
+        nb: usize,
+    ) -> Result<(), SolverError> {
+        for (k, a) in values.enumerate() {
+            self.vals[self.csc_slot[k]] = a;
+        }
+        for &k in diag_at {
+            self.vals[self.csc_slot[k as usize]] += 1.0;
+        }
+        let mat = SparseColMatRef::new(self.pattern.as_ref(), &self.vals);
+        if self.symbolic.is_none() {
+            self.symbolic = Some(
+                SymbolicLu::try_new(self.pattern.as_ref())
+                    .map_err(|e| SolverError::Internal(format!("symbolic LU failed: {e:?}")))?,
+            );
+        }
+        let symbolic = self.symbolic.clone().expect("symbolic analysis was just made");
+        self.lu = Some(Lu::try_new_with_symbolic(symbolic, mat).map_err(|e| {
+            SolverError::Singular { what: format!("block of {nb} states (LU: {e:?})") }
+        })?);
+        Ok(())
+    }
+}
+
 struct Block {
     range: Range<usize>,
     kind: Kind,
@@ -198,6 +229,9 @@ struct Block {
     /// reads I − αP_x without searching the rows.
     entries: Vec<u32>,
     diag_at: Vec<u32>,
+    /// The sparse LU structure an iterative block falls back to where its Krylov solves
+    /// fail (made on the first failure; its pattern and symbolic analysis are reused).
+    lu_fallback: Option<Box<Direct>>,
 }
 
 /// Columns `cols` of `z` (column-major, `n` per column) on the block `range`, solved in
@@ -410,21 +444,12 @@ impl StateSystem {
                     &sys.col,
                 )))
             };
-            let (mut entries, mut diag_at) = (Vec::new(), Vec::new());
-            if matches!(kind, Kind::Band(_) | Kind::Direct(_)) {
-                for i in range.clone() {
-                    for e in sys.row_ptr[i]..sys.row_ptr[i + 1] {
-                        let j = sys.col[e] as usize;
-                        if j >= range.start {
-                            if j == i {
-                                diag_at.push(entries.len() as u32);
-                            }
-                            entries.push(e as u32);
-                        }
-                    }
-                }
-            }
-            sys.blocks.push(Block { range, kind, entries, diag_at });
+            let (entries, diag_at) = if matches!(kind, Kind::Band(_) | Kind::Direct(_)) {
+                sys.block_entries(&range)
+            } else {
+                Default::default()
+            };
+            sys.blocks.push(Block { range, kind, entries, diag_at, lu_fallback: None });
         }
         Ok(sys)
     }
@@ -457,6 +482,24 @@ impl StateSystem {
                 })
             })
         })
+    }
+
+    /// The CSR entries of the block `range`'s own pattern (columns in the block), in row
+    /// order, and the positions among them of the diagonal entries.
+    fn block_entries(&self, range: &Range<usize>) -> (Vec<u32>, Vec<u32>) {
+        let (mut entries, mut diag_at) = (Vec::new(), Vec::new());
+        for i in range.clone() {
+            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let j = self.col[e] as usize;
+                if j >= range.start {
+                    if j == i {
+                        diag_at.push(entries.len() as u32);
+                    }
+                    entries.push(e as u32);
+                }
+            }
+        }
+        (entries, diag_at)
     }
 
     /// The band structure of a block when its band LU costs at most `opts.band_max`.
@@ -699,24 +742,7 @@ impl StateSystem {
                 self.stats.n_factorizations += 1;
             }
             Kind::Direct(d) => {
-                for (k, a) in values.enumerate() {
-                    d.vals[d.csc_slot[k]] = a;
-                }
-                for &k in &block.diag_at {
-                    d.vals[d.csc_slot[k as usize]] += 1.0;
-                }
-                let mat = SparseColMatRef::new(d.pattern.as_ref(), &d.vals);
-                if d.symbolic.is_none() {
-                    d.symbolic = Some(SymbolicLu::try_new(d.pattern.as_ref()).map_err(|e| {
-                        SolverError::Internal(format!("symbolic LU failed: {e:?}"))
-                    })?);
-                }
-                let symbolic = d.symbolic.clone().expect("symbolic analysis was just made");
-                d.lu = Some(Lu::try_new_with_symbolic(symbolic, mat).map_err(|e| {
-                    SolverError::Singular {
-                        what: format!("block of {} states (LU: {e:?})", range.len()),
-                    }
-                })?);
+                d.factor(values, &block.diag_at, range.len())?;
                 self.stats.n_factorizations += 1;
             }
         }
@@ -909,8 +935,10 @@ impl StateSystem {
     }
 
     /// Columns `c0..k` of block `bi` (an iterative one) solved by faer's sparse LU of the
-    /// block's current values, made for this solve: the fallback where Krylov methods
-    /// failed. The right-hand sides are in `z` (column-major, n per column).
+    /// block's current values: the fallback where Krylov methods failed. The pattern, the
+    /// entry list and the symbolic analysis are made on the first failure and kept, the
+    /// numeric factors dropped after the solve. The right-hand sides are in `z`
+    /// (column-major, n per column).
     fn solve_block_by_lu(
         &mut self,
         bi: usize,
@@ -921,26 +949,27 @@ impl StateSystem {
     ) -> Result<(), SolverError> {
         let n = self.n();
         let range = self.blocks[bi].range.clone();
-        let (b0, nb) = (range.start, range.len());
-        let mut d = self.direct_pattern(&range)?;
-        let mut slot = 0;
-        for i in range.clone() {
-            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                let j = self.col[e] as usize;
-                if j >= b0 {
-                    let diag = if j == i { 1.0 } else { 0.0 };
-                    d.vals[d.csc_slot[slot]] = diag - self.alpha * self.p[e];
-                    slot += 1;
-                }
-            }
+        if self.blocks[bi].lu_fallback.is_none() {
+            let d = self.direct_pattern(&range)?;
+            let (entries, diag_at) = self.block_entries(&range);
+            let block = &mut self.blocks[bi];
+            (block.entries, block.diag_at) = (entries, diag_at);
+            block.lu_fallback = Some(Box::new(d));
         }
-        let mat = SparseColMatRef::new(d.pattern.as_ref(), &d.vals);
-        let symbolic = SymbolicLu::try_new(d.pattern.as_ref())
-            .map_err(|e| SolverError::Internal(format!("symbolic LU failed: {e:?}")))?;
-        let lu = Lu::try_new_with_symbolic(symbolic, mat).map_err(|e| SolverError::Singular {
-            what: format!("block of {nb} states (LU after the Krylov methods failed: {e:?})"),
+        let block = &mut self.blocks[bi];
+        let d = block.lu_fallback.as_mut().expect("the fallback LU was just made");
+        let (p, alpha) = (&self.p, self.alpha);
+        let values = block.entries.iter().map(|&e| -alpha * p[e as usize]);
+        d.factor(values, &block.diag_at, range.len()).map_err(|e| match e {
+            SolverError::Singular { what } => {
+                SolverError::Singular { what: format!("{what}, after the Krylov methods failed") }
+            }
+            e => e,
         })?;
         self.stats.n_factorizations += 1;
+        // The numeric factors are not kept: the next fallback has other values, and they
+        // are the bulk of the memory.
+        let lu = d.lu.take().expect("the fallback LU was just factorised");
         lu_solve_columns(&lu, z, n, &range, c0..k, transpose)
     }
 
