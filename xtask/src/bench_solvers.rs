@@ -120,8 +120,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(bad) = theta.iter().find(|t| !t.is_finite()) {
         bail!("--theta: {bad} is not a finite number");
     }
-    let theta_flag: Vec<String> = theta.iter().map(|t| t.to_string()).collect();
-    let theta_flag = theta_flag.join(",");
+    let theta_flag = theta_flag(theta);
     if let Some(n) = args.one {
         let row = one(n, args.gradient.mode(), theta)?;
         println!("{}", serde_json::to_string(&row)?);
@@ -150,7 +149,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     print!("{table}");
     if args.write {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
-        let doc = document(&table, &sizes.join(","), args.gradient, &theta_flag, theta);
+        let doc = document(&table, &sizes.join(","), args.gradient, theta);
         let path: PathBuf = crate::workspace_root().join("docs/results/bench-solvers.md");
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -247,15 +246,15 @@ fn mib(bytes: f64) -> String {
     format!("{:.0} MiB", bytes / (1024.0 * 1024.0))
 }
 
-fn document(
-    table: &str,
-    sizes: &str,
-    gradient: Gradient,
-    theta_flag: &str,
-    theta: [f64; 5],
-) -> String {
+/// θ as the `--theta` argument spells it.
+fn theta_flag(theta: [f64; 5]) -> String {
+    theta.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(",")
+}
+
+fn document(table: &str, sizes: &str, gradient: Gradient, theta: [f64; 5]) -> String {
     let flag = gradient.flag();
-    let theta_arg = if theta == THETA { String::new() } else { format!(" --theta {theta_flag}") };
+    let theta_arg =
+        if theta == THETA { String::new() } else { format!(" --theta {}", theta_flag(theta)) };
     format!(
         "# Solver benchmark\n\n\
          Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag}{theta_arg} --write` \

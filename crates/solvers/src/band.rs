@@ -236,29 +236,13 @@ mod tests {
         let n = m * m;
         // A scrambled numbering of an m×m grid, so the natural band is wide.
         let scramble: Vec<usize> = (0..n).map(|i| (i * 17 + 5) % n).collect();
-        let mut state = 12345u64;
-        let mut rnd = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
-        };
+        let mut uniform = crate::test_grid::uniform(12345);
+        let mut rnd = move || uniform() - 0.5;
         let mut dense = vec![0.0; n * n];
         let (mut row_ptr, mut col) = (vec![0usize], Vec::new());
         let mut rows: Vec<Vec<usize>> = vec![Vec::new(); n];
         for g in 0..n {
-            let (r, c) = (g / m, g % m);
-            let mut nb = vec![g];
-            if r > 0 {
-                nb.push(g - m);
-            }
-            if r + 1 < m {
-                nb.push(g + m);
-            }
-            if c > 0 {
-                nb.push(g - 1);
-            }
-            if c + 1 < m {
-                nb.push(g + 1);
-            }
+            let nb = crate::test_grid::neighbours(m, g);
             rows[scramble[g]] = nb.iter().map(|&h| scramble[h]).collect();
         }
         for (i, r) in rows.iter_mut().enumerate() {

@@ -518,27 +518,12 @@ mod tests {
     /// summing to 1; some entries negative when `signed`.
     fn grid_p(m: usize, signed: bool, seed: u64) -> (Vec<usize>, Vec<u32>, Vec<f64>, Vec<usize>) {
         let n = m * m;
-        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        let mut rnd = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 11) as f64) / ((1u64 << 53) as f64)
-        };
+        let mut rnd = crate::test_grid::uniform(
+            seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407),
+        );
         let (mut row_ptr, mut col, mut p, mut diag) = (vec![0], Vec::new(), Vec::new(), Vec::new());
         for i in 0..n {
-            let (r, c) = (i / m, i % m);
-            let mut cols = vec![i];
-            if r > 0 {
-                cols.push(i - m);
-            }
-            if r + 1 < m {
-                cols.push(i + m);
-            }
-            if c > 0 {
-                cols.push(i - 1);
-            }
-            if c + 1 < m {
-                cols.push(i + 1);
-            }
+            let mut cols = crate::test_grid::neighbours(m, i);
             cols.sort_unstable();
             // Positive weights π; with `signed`, w = π(1 + c) with Σπc = 0, like the
             // weights w = π(1 + Q − V) of the exact derivative: rows still sum to 1.

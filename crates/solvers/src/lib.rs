@@ -19,6 +19,8 @@ mod features;
 mod iterative;
 mod policy;
 mod system;
+#[cfg(test)]
+mod test_grid;
 
 pub use eval::{DQ, EvalOptions, Evaluator, GradientMode, QMethod, QSolution, YBar};
 pub use features::Features;
