@@ -17,11 +17,24 @@ use serde::{Deserialize, Serialize};
 /// took 4.1 s against 4.35 s from 10⁻³ (with the η below).
 const NEWTON_SWITCH: f64 = 3e-4;
 
-/// Largest relative tolerance η of a Newton step's linear solve; η = the relative residual
-/// below it. Quadratic convergence needs κ·η·‖G‖ ≲ C‖G‖² with ‖(I − γP_w)⁻¹‖ = κ of a few
-/// tens here; η = 10⁻² from 2·10⁻³ was seen to cycle, η = min(rel, 10⁻³) cut the Q solve
-/// at N = 300 from 5.0 s (η ≤ 10⁻⁵) to 4.1 s.
-const NEWTON_ETA_MAX: f64 = 1e-3;
+/// Forcing terms of the Newton steps' linear solves: η = min(K·rel, η_max) at the relative
+/// residual rel, which keeps the convergence quadratic (η = O(‖G‖), Dembo, Eisenstat and
+/// Steihaug 1982) without solving the first steps, where the quadratic term dominates,
+/// more tightly than they can use. On the generated grids the first Newton step from
+/// 2·10⁻⁴ took 28 GMRES iterations at η = rel and reached only 1.6·10⁻⁴; with K = 100
+/// the Q solve at N = 300 took 7–18% less time over three θ than with K = 1. η = 10⁻²
+/// from 2·10⁻³ was seen to cycle, hence the cap (rel ≤ [`NEWTON_SWITCH`] gives η ≤ 0.03).
+const NEWTON_ETA_FACTOR: f64 = 100.0;
+const NEWTON_ETA_MAX: f64 = 0.1;
+
+/// The relative tolerance of a Newton step's linear solve at relative residual `rel` =
+/// `res / scale`, for the target ‖G‖∞ ≤ `tol`·`scale`: [`NEWTON_ETA_FACTOR`]·rel up to
+/// [`NEWTON_ETA_MAX`], but never tighter than the step needs to reach the target with a
+/// tenfold margin (after a step, ‖G‖ ≈ η‖G‖ + O(‖G‖²)), and not below `lin_tol`.
+fn newton_eta(rel: f64, res: f64, tol: f64, scale: f64, lin_tol: f64) -> f64 {
+    let enough = (0.1 * tol * scale / res).min(NEWTON_ETA_MAX);
+    (NEWTON_ETA_FACTOR * rel).min(NEWTON_ETA_MAX).max(enough).max(lin_tol)
+}
 
 /// [`NEWTON_SWITCH`] where every block of the Q system is solved exactly (band or sparse
 /// LU): exact Newton steps from 3·10⁻² converged on the paper's task, and the full
@@ -197,7 +210,10 @@ pub struct EvalOptions {
     /// fixed point than V = 0 (not for [`QMethod::FixedPoint`]). In an optimiser θ moves a
     /// little between evaluations, and the quasi-Newton phase is then mostly skipped. The
     /// result is a fixed point to `q_tol` either way; where Eq. (3) has several (large θ,
-    /// paper notes), a warm start follows the one of the previous θ.
+    /// paper notes), a warm start follows the one of the previous θ. Likewise the
+    /// iterative solves of ȳ and of its adjoint start, block by block, from the
+    /// last solution where its residual is smaller than that of the default start; they
+    /// still stop at their tolerance.
     #[serde(default = "yes")]
     pub warm_start: bool,
     /// Iteration limit of the quasi-Newton and Newton steps together (of the fixed-point
@@ -282,6 +298,10 @@ struct YPart {
     sys: StateSystem,
     /// The π of the current factorisation.
     pi: Vec<f64>,
+    /// The last ȳ and adjoint ψ over the transient states, starts for the next
+    /// ([`EvalOptions::warm_start`]).
+    last_y: Option<Vec<f64>>,
+    last_psi: Option<Vec<f64>>,
 }
 
 impl<'a> Evaluator<'a> {
@@ -312,7 +332,13 @@ impl<'a> Evaluator<'a> {
                 let transient: Vec<bool> =
                     (0..n).map(|s| reach[s] && !accepting[s] && !mdp.is_terminal(s)).collect();
                 let sys = StateSystem::new(mdp, &transient, 1.0, &opts.linear)?;
-                Some(YPart { accepting: accepting.to_vec(), sys, pi: Vec::new() })
+                Some(YPart {
+                    accepting: accepting.to_vec(),
+                    sys,
+                    pi: Vec::new(),
+                    last_y: None,
+                    last_psi: None,
+                })
             }
         };
         Ok(Self { mdp, gamma, opts, q_sys, y, last_v: None })
@@ -564,7 +590,7 @@ impl<'a> Evaluator<'a> {
                     let lin_tol = self.opts.linear.tol;
                     let solved = if newton {
                         // Not tighter than needed to finish in this step.
-                        let eta = rel.max(0.1 * tol * scale / res).clamp(lin_tol, NEWTON_ETA_MAX);
+                        let eta = newton_eta(rel, res, tol, scale, lin_tol);
                         self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
                         self.q_sys.set_weights_preconditioned(mdp, &w, Some(&xq))
                     } else {
@@ -717,7 +743,7 @@ impl<'a> Evaluator<'a> {
                 z[range.start + i] = phi[i] - v[s];
             }
             let solved = if newton {
-                let eta = rel.max(0.1 * tol * scale / res).clamp(lin_tol, NEWTON_ETA_MAX);
+                let eta = newton_eta(rel, res, tol, scale, lin_tol);
                 self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
                 self.q_sys.set_block_weights(bi, mdp, w, Some(xq))
             } else {
@@ -977,6 +1003,7 @@ impl<'a> Evaluator<'a> {
     /// solved block by block over the strongly connected components.
     pub fn y_bar(&mut self, pi: &[f64]) -> Result<YBar, SolverError> {
         let mdp = self.mdp;
+        let warm = self.opts.warm_start;
         self.factor_y(pi)?;
         let y = self.y_part()?;
         let n = y.sys.n();
@@ -994,8 +1021,11 @@ impl<'a> Evaluator<'a> {
             }
         }
         let mut z = b.clone();
-        y.sys.solve(&mut z, 1)?;
+        y.sys.solve_from(&mut z, 1, y.last_y.as_deref())?;
         let residual = y.sys.residual(&z, &b);
+        if warm {
+            y.last_y = Some(z.clone());
+        }
         let mut out: Vec<f64> = y.accepting.iter().map(|&a| if a { 1.0 } else { 0.0 }).collect();
         for (p, zp) in z.iter().enumerate() {
             out[y.sys.state(p)] = *zp;
@@ -1057,6 +1087,7 @@ impl<'a> Evaluator<'a> {
     ) -> Result<Vec<f64>, SolverError> {
         let mdp = self.mdp;
         let nr = mdp.n_rows();
+        let warm = self.opts.warm_start;
         let mut alpha = dj_dq.to_vec();
         if let Some((y, lambda)) = dj_dy {
             let c = self.y_contrast(y);
@@ -1064,7 +1095,10 @@ impl<'a> Evaluator<'a> {
             let yp = self.y_part()?;
             let n = yp.sys.n();
             let mut psi: Vec<f64> = (0..n).map(|p| lambda[yp.sys.state(p)]).collect();
-            yp.sys.solve_transpose(&mut psi, 1)?;
+            yp.sys.solve_transpose_from(&mut psi, 1, yp.last_psi.as_deref())?;
+            if warm {
+                yp.last_psi = Some(psi.clone());
+            }
             for (p, &ps) in psi.iter().enumerate() {
                 for r in mdp.rows(yp.sys.state(p)) {
                     alpha[r] += ps * sol.pi[r] * c[r];

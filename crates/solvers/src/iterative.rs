@@ -30,12 +30,67 @@ pub(crate) struct IterStats {
     pub residual: f64,
 }
 
+/// Independent accumulators of the reductions below: a single running sum is a chain of
+/// dependent additions (about 4 cycles each) that the compiler may not reorder; eight
+/// partial sums let it use vector registers. The summation order, and so the last bits,
+/// differ from a left-to-right sum.
+const LANES: usize = 8;
+
+/// max |x_i|, NaN if any x_i is NaN.
 fn norm_inf(x: &[f64]) -> f64 {
-    x.iter().fold(0.0, |m, v| m.max(v.abs()))
+    // Not f64::max, whose NaN rule blocks vectorisation: `v > m` is false for a NaN, so
+    // NaNs are caught by the explicit test.
+    let pick = |m: f64, v: f64| if v > m || v.is_nan() { v } else { m };
+    let mut m = [0.0f64; LANES];
+    let chunks = x.chunks_exact(LANES);
+    let tail = chunks.remainder().iter().fold(0.0, |a, v| pick(a, v.abs()));
+    for c in chunks {
+        for l in 0..LANES {
+            m[l] = pick(m[l], c[l].abs());
+        }
+    }
+    m.iter().fold(tail, |a, &v| pick(a, v))
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut acc = [0.0f64; LANES];
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for l in 0..LANES {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// w ← w − h·v, returning w·u of the updated w (w·w where `u` is `None`): one pass for
+/// two steps of modified Gram–Schmidt (the update by one basis vector and the projection
+/// on the next, or the norm after the last).
+fn axpy_dot(w: &mut [f64], h: f64, v: &[f64], u: Option<&[f64]>) -> f64 {
+    match u {
+        Some(u) => axpy_dot_with(w, h, v, |_, i| u[i]),
+        None => axpy_dot_with(w, h, v, |wv, _| wv),
+    }
+}
+
+#[inline(always)]
+fn axpy_dot_with(w: &mut [f64], h: f64, v: &[f64], u: impl Fn(f64, usize) -> f64) -> f64 {
+    let mut acc = [0.0f64; LANES];
+    let head = w.len() - w.len() % LANES;
+    let (wh, wt) = w.split_at_mut(head);
+    for (c, (wc, vc)) in wh.chunks_exact_mut(LANES).zip(v.chunks_exact(LANES)).enumerate() {
+        for l in 0..LANES {
+            wc[l] -= h * vc[l];
+            acc[l] += wc[l] * u(wc[l], c * LANES + l);
+        }
+    }
+    let mut tail = 0.0;
+    for (i, wv) in wt.iter_mut().enumerate() {
+        *wv -= h * v[head + i];
+        tail += *wv * u(*wv, head + i);
+    }
+    acc.iter().sum::<f64>() + tail
 }
 
 /// What an iterative solve's relative residual is relative to.
@@ -67,6 +122,9 @@ pub(crate) struct BlockMatrix {
     a: Vec<f64>,
     /// ILU(0) factors: L̃ strictly below the diagonal (unit diagonal implied), Ũ on and above.
     lu: Vec<f64>,
+    /// 1 / Ũ_ii: the triangular solves multiply (a division on their dependency chain
+    /// costs several times a multiplication).
+    inv_diag: Vec<f64>,
     /// Whether `a` and `lu` match the current P.
     pub fresh: bool,
     /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`].
@@ -107,6 +165,7 @@ impl BlockMatrix {
             diag,
             a: vec![0.0; nnz],
             lu: vec![0.0; nnz],
+            inv_diag: vec![0.0; n],
             fresh: false,
             norm: [0.0; 2],
         }
@@ -179,6 +238,7 @@ impl BlockMatrix {
             if d.abs() < 1e-14 || !d.is_finite() {
                 *d = if *d < 0.0 { -1e-14 } else { 1e-14 };
             }
+            self.inv_diag[i] = 1.0 / *d;
             for e in r0..r1 {
                 pos[self.col[e] as usize] = usize::MAX;
             }
@@ -214,7 +274,7 @@ impl BlockMatrix {
             // Ũᵀ w = r: forward, column-oriented over the rows of Ũ.
             z.copy_from_slice(r);
             for i in 0..n {
-                let zi = z[i] / self.lu[self.diag[i]];
+                let zi = z[i] * self.inv_diag[i];
                 z[i] = zi;
                 for e in self.diag[i] + 1..self.row_ptr[i + 1] {
                     z[self.col[e] as usize] -= self.lu[e] * zi;
@@ -240,9 +300,15 @@ impl BlockMatrix {
                 for e in self.diag[i] + 1..self.row_ptr[i + 1] {
                     acc -= self.lu[e] * z[self.col[e] as usize];
                 }
-                z[i] = acc / self.lu[self.diag[i]];
+                z[i] = acc * self.inv_diag[i];
             }
         }
+    }
+
+    /// ‖b − Ax‖∞ (or with Aᵀ).
+    pub(crate) fn residual_inf(&self, b: &[f64], x: &[f64], transpose: bool) -> f64 {
+        let mut work = vec![0.0; self.n];
+        self.residual(b, x, transpose, &mut work, 1.0)
     }
 
     /// ‖b − Ax‖∞ (or with Aᵀ), relative to `scale`.
@@ -458,14 +524,17 @@ pub(crate) fn gmres(
             let vk = &done[k * n..];
             a.precondition(vk, &mut z, transpose);
             a.apply(&z, &mut w, transpose);
-            // Modified Gram–Schmidt.
+            // Modified Gram–Schmidt: h_ik = w·v_i, then w −= h_ik v_i, in that order
+            // for i = 0..=k; each update is fused with the next projection, the last
+            // with the norm.
+            let mut hij = dot(&w, &done[..n]);
             for i in 0..=k {
-                let vi = &done[i * n..(i + 1) * n];
-                let hij = dot(&w, vi);
                 h[i * RESTART + k] = hij;
-                w.iter_mut().zip(vi).for_each(|(wv, v)| *wv -= hij * v);
+                let vi = &done[i * n..(i + 1) * n];
+                let next = (i < k).then(|| &done[(i + 1) * n..(i + 2) * n]);
+                hij = axpy_dot(&mut w, hij, vi, next);
             }
-            let hn = dot(&w, &w).sqrt();
+            let hn = hij.sqrt();
             for i in 0..k {
                 let (h1, h2) = (h[i * RESTART + k], h[(i + 1) * RESTART + k]);
                 h[i * RESTART + k] = cs[i] * h1 + sn[i] * h2;
@@ -513,6 +582,39 @@ pub(crate) fn gmres(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The chunked reductions agree with left-to-right loops on lengths around the lane
+    /// count, and `norm_inf` keeps a NaN anywhere (the solvers' finiteness checks rely on
+    /// it).
+    #[test]
+    fn chunked_reductions_match_plain_loops_and_propagate_nan() {
+        for n in [0usize, 1, 7, 8, 9, 16, 23, 100] {
+            let a: Vec<f64> = (0..n).map(|i| ((i * 37 % 11) as f64 - 5.0) * 0.3).collect();
+            let b: Vec<f64> = (0..n).map(|i| ((i * 13 % 7) as f64 - 3.0) * 0.7).collect();
+            let u: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+            let plain_dot: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert!((dot(&a, &b) - plain_dot).abs() < 1e-12, "dot, n = {n}");
+            let plain_max = a.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+            assert_eq!(norm_inf(&a), plain_max, "norm, n = {n}");
+            let h = 0.37;
+            let updated: Vec<f64> = a.iter().zip(&b).map(|(w, v)| w - h * v).collect();
+            for with in [Some(&u[..]), None] {
+                let mut w = a.clone();
+                let got = axpy_dot(&mut w, h, &b, with);
+                assert_eq!(w, updated, "axpy, n = {n}");
+                let other = with.unwrap_or(&updated);
+                let want: f64 = updated.iter().zip(other).map(|(x, y)| x * y).sum();
+                assert!((got - want).abs() < 1e-12, "axpy_dot, n = {n}");
+            }
+            for at in [0, n / 2, n.saturating_sub(1)] {
+                if n > 0 {
+                    let mut c = a.clone();
+                    c[at] = f64::NAN;
+                    assert!(norm_inf(&c).is_nan(), "NaN at {at} of {n}");
+                }
+            }
+        }
+    }
 
     /// A random sparse CSR P on an m×m grid (5-point pattern, diagonal explicit), rows
     /// summing to 1; some entries negative when `signed`.

@@ -710,7 +710,7 @@ impl StateSystem {
         bi: usize,
         z: &mut [f64],
     ) -> Result<(), SolverError> {
-        self.solve_block(bi, z, 1, false)
+        self.solve_block(bi, z, 1, false, None)
     }
 
     /// Refreshes or factorises block `bi` from the current values.
@@ -752,6 +752,18 @@ impl StateSystem {
     /// Solves (I − αP_x) Z = B in place for `k` columns stored column-major in `z`
     /// (`z.len() == n·k`).
     pub(crate) fn solve(&mut self, z: &mut [f64], k: usize) -> Result<(), SolverError> {
+        self.solve_from(z, k, None)
+    }
+
+    /// [`StateSystem::solve`] where the iterative blocks of the first column may start
+    /// from `guess` (`n` values, the solution of a nearby system: the last θ's), block by
+    /// block where it leaves a smaller residual than the right-hand side does.
+    pub(crate) fn solve_from(
+        &mut self,
+        z: &mut [f64],
+        k: usize,
+        guess: Option<&[f64]>,
+    ) -> Result<(), SolverError> {
         let n = self.n();
         for bi in 0..self.blocks.len() {
             let range = self.blocks[bi].range.clone();
@@ -770,18 +782,29 @@ impl StateSystem {
                     zc[i] += self.alpha * acc;
                 }
             }
-            self.solve_block(bi, z, k, false)?;
+            self.solve_block(bi, z, k, false, guess)?;
         }
         Ok(())
     }
 
     /// Solves (I − αP_x)ᵀ Z = B in place (the adjoint system).
     pub(crate) fn solve_transpose(&mut self, z: &mut [f64], k: usize) -> Result<(), SolverError> {
+        self.solve_transpose_from(z, k, None)
+    }
+
+    /// [`StateSystem::solve_transpose`] with a starting guess, as in
+    /// [`StateSystem::solve_from`].
+    pub(crate) fn solve_transpose_from(
+        &mut self,
+        z: &mut [f64],
+        k: usize,
+        guess: Option<&[f64]>,
+    ) -> Result<(), SolverError> {
         let n = self.n();
         for bi in (0..self.blocks.len()).rev() {
             let range = self.blocks[bi].range.clone();
             let b0 = range.start;
-            self.solve_block(bi, z, k, true)?;
+            self.solve_block(bi, z, k, true, guess)?;
             // Push this block's solution into the right-hand sides of the lower blocks.
             for c in 0..k {
                 let zc = &mut z[c * n..(c + 1) * n];
@@ -805,6 +828,7 @@ impl StateSystem {
         z: &mut [f64],
         k: usize,
         transpose: bool,
+        guess: Option<&[f64]>,
     ) -> Result<(), SolverError> {
         let n = self.n();
         let range = self.blocks[bi].range.clone();
@@ -889,18 +913,27 @@ impl StateSystem {
                 // dQ/dθ, dȳ/dθ) stay accurate relative to their right-hand side.
                 let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
                 let mut rhs = vec![0.0; nb];
+                let mut start = vec![0.0; nb];
                 for c in 0..k {
                     let zc = &mut z[c * n + range.start..c * n + range.end];
                     rhs.copy_from_slice(zc);
+                    // The right-hand side is a fair start (A = I − αP is near I); the
+                    // caller's guess where it is better.
+                    start.copy_from_slice(&rhs);
+                    if let Some(g) = guess.filter(|g| c == 0 && g.len() == n) {
+                        let g = &g[range.clone()];
+                        if m.residual_inf(&rhs, g, transpose)
+                            < m.residual_inf(&rhs, &rhs, transpose)
+                        {
+                            start.copy_from_slice(g);
+                        }
+                    }
                     let mut outcome = None;
                     for (attempt, solver) in chain.iter().enumerate() {
                         if attempt == 1 {
                             self.stats.n_fallbacks += 1;
                         }
-                        if attempt > 0 {
-                            zc.copy_from_slice(&rhs);
-                        }
-                        // The right-hand side is a fair start: A = I − αP is near I.
+                        zc.copy_from_slice(&start);
                         match solver(m, &rhs, zc, transpose, tol, max_iters, stop) {
                             Ok(st) => {
                                 outcome = Some(Ok(st));
@@ -1063,6 +1096,51 @@ mod tests {
         b.set_terminal(StateId((m * m - 1) as u32));
         b.set_initial(StateId(0));
         b.build().unwrap()
+    }
+
+    #[test]
+    fn a_start_guess_changes_nothing_but_the_path() {
+        // The iterative solves from the solution of a nearby system, and from garbage
+        // (which the residual test rejects), agree with the LU.
+        let m = 15;
+        let mdp = grid(m);
+        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
+        let pi: Vec<f64> =
+            (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
+        let nearby: Vec<f64> =
+            pi.iter().enumerate().map(|(r, p)| p + [1e-4, -1e-4, 0.0, 0.0][r % 4]).collect();
+        for transpose in [false, true] {
+            let solve = |method: LinearMethod, x: &[f64], guess: Option<&[f64]>| {
+                let opts = SolverOptions { method, ..Default::default() };
+                let mut sys = StateSystem::new(&mdp, &active, 1.0, &opts).unwrap();
+                sys.set_weights(&mdp, x).unwrap();
+                let mut z: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
+                if transpose {
+                    sys.solve_transpose_from(&mut z, 1, guess).unwrap();
+                } else {
+                    sys.solve_from(&mut z, 1, guess).unwrap();
+                }
+                (z, sys.stats().iterations)
+            };
+            let (exact, _) = solve(LinearMethod::Direct, &pi, None);
+            let (near, _) = solve(LinearMethod::Direct, &nearby, None);
+            let (_, its_cold) = solve(LinearMethod::Iterative, &pi, None);
+            let garbage: Vec<f64> = (0..exact.len()).map(|i| 1e6 * (i as f64).cos()).collect();
+            for (guess, name) in [(&near, "nearby"), (&garbage, "garbage")] {
+                let (z, its) = solve(LinearMethod::Iterative, &pi, Some(guess));
+                // The solves stop at a residual (forward) or backward error (transposed)
+                // of 1e-10; ‖(I − P)⁻¹‖ here is a few hundred, hence 1e-7 on the values.
+                for (a, b) in exact.iter().zip(&z) {
+                    assert!(
+                        (a - b).abs() < 1e-7 * (1.0 + a.abs()),
+                        "T {transpose} {name}: {a} vs {b}"
+                    );
+                }
+                if name == "nearby" {
+                    assert!(its < its_cold, "T {transpose}: {its} iterations, {its_cold} cold");
+                }
+            }
+        }
     }
 
     #[test]
