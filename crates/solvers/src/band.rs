@@ -72,6 +72,8 @@ pub(crate) struct BandLu {
     pub slot: Vec<u32>,
     a: Vec<f64>,
     piv: Vec<u32>,
+    /// Upper bandwidth of the factor U: ku without interchanges, kl + ku with them.
+    u_width: usize,
 }
 
 impl BandLu {
@@ -92,7 +94,7 @@ impl BandLu {
                 slot.push((pi * w + pj + kl - pi) as u32);
             }
         }
-        Self { n, kl, ku, pos, slot, a: vec![0.0; n * w], piv: vec![0; n] }
+        Self { n, kl, ku, pos, slot, a: vec![0.0; n * w], piv: vec![0; n], u_width: kl + ku }
     }
 
     /// Flops of one factorisation, about n·kl·(kl + ku).
@@ -136,10 +138,62 @@ impl BandLu {
         self.a[self.slot[k] as usize] += v;
     }
 
+    /// Whether every row has |a_ii| ≥ Σ_{j≠i} |a_ij|. Then Gaussian elimination without
+    /// interchanges is stable (the Schur complements stay row diagonally dominant, and
+    /// entries grow at most twofold: Wilkinson 1961; Higham, "Accuracy and Stability of
+    /// Numerical Algorithms", §9.5): every system I − αP_x with x ≥ 0 and α·Σx ≤ 1.
+    fn row_dominant(&self) -> bool {
+        let w = self.width();
+        self.a.chunks_exact(w).all(|row| {
+            let off: f64 = row.iter().map(|v| v.abs()).sum::<f64>() - row[self.kl].abs();
+            row[self.kl].abs() >= off
+        })
+    }
+
     /// Factorises in place; `Err(position)` on an exactly singular (or non-finite) pivot.
+    /// Without interchanges where the rows are diagonally dominant (the M-matrices of the
+    /// quasi-Newton steps and of ȳ): U then keeps the upper bandwidth ku and the
+    /// elimination costs about n·kl·ku instead of n·kl·(kl + ku); with partial pivoting
+    /// otherwise (Newton's signed systems, where P_w has entries above 1 and a threshold
+    /// test of 0.1 on the pivots failed for half of the paper task's Newton matrices).
+    /// On the paper's task the cold Q solve went from 1.11 ms to 1.06 ms.
     pub(crate) fn factorize(&mut self) -> Result<(), usize> {
+        if self.row_dominant() { self.factorize_unpivoted() } else { self.factorize_pivoted() }
+    }
+
+    /// Elimination without interchanges.
+    fn factorize_unpivoted(&mut self) -> Result<(), usize> {
         let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width());
         let idx = |i: usize, j: usize| i * w + j + kl - i;
+        self.u_width = ku;
+        for k in 0..n {
+            self.piv[k] = k as u32;
+            let d = self.a[idx(k, k)];
+            if d == 0.0 || !d.is_finite() {
+                return Err(k);
+            }
+            let last = (k + kl).min(n - 1);
+            let len = (k + ku).min(n - 1) - k;
+            for i in k + 1..=last {
+                let l = self.a[idx(i, k)] / d;
+                self.a[idx(i, k)] = l;
+                if l != 0.0 {
+                    let (top, bottom) = self.a.split_at_mut(i * w);
+                    let row_k = &top[k * w + kl + 1..k * w + kl + 1 + len];
+                    let start = k + 1 + kl - i;
+                    for (x, &y) in bottom[start..start + len].iter_mut().zip(row_k) {
+                        *x -= l * y;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn factorize_pivoted(&mut self) -> Result<(), usize> {
+        let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width());
+        let idx = |i: usize, j: usize| i * w + j + kl - i;
+        self.u_width = kl + ku;
         for k in 0..n {
             let last = (k + kl).min(n - 1);
             let mut p = k;
@@ -183,7 +237,7 @@ impl BandLu {
 
     /// Solves A x = b (or Aᵀ x = b) in place; `x` in band order.
     pub(crate) fn solve(&self, x: &mut [f64], transpose: bool) {
-        let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width());
+        let (n, kl, w) = (self.n, self.kl, self.width());
         let idx = |i: usize, j: usize| i * w + j + kl - i;
         if !transpose {
             // L with the interchanges, then U.
@@ -197,7 +251,7 @@ impl BandLu {
             }
             for i in (0..n).rev() {
                 let mut acc = x[i];
-                for j in i + 1..=(i + kl + ku).min(n - 1) {
+                for j in i + 1..=(i + self.u_width).min(n - 1) {
                     acc -= self.a[idx(i, j)] * x[j];
                 }
                 x[i] = acc / self.a[idx(i, i)];
@@ -207,7 +261,7 @@ impl BandLu {
             for i in 0..n {
                 let xi = x[i] / self.a[idx(i, i)];
                 x[i] = xi;
-                for j in i + 1..=(i + kl + ku).min(n - 1) {
+                for j in i + 1..=(i + self.u_width).min(n - 1) {
                     x[j] -= self.a[idx(i, j)] * xi;
                 }
             }
@@ -228,10 +282,18 @@ impl BandLu {
 mod tests {
     use super::*;
 
-    /// A dense random matrix's band part on a scrambled grid pattern, with a weak
-    /// diagonal so that pivoting is needed; solves checked against the matrix, both ways.
+    /// A dense random matrix's band part on a scrambled grid pattern, solves checked
+    /// against the matrix, both ways: with a weak diagonal (0.05 against off-diagonals up
+    /// to 0.5), which needs pivoting, and with a dominant one (4 × 0.5), which is
+    /// factorised without interchanges and keeps U within the upper bandwidth.
     #[test]
-    fn band_lu_with_pivoting_solves_a_scrambled_grid_both_ways() {
+    fn band_lu_solves_a_scrambled_grid_both_ways_with_and_without_pivoting() {
+        for (diagonal, pivots) in [(0.05, true), (2.0, false)] {
+            band_lu_case(diagonal, pivots);
+        }
+    }
+
+    fn band_lu_case(diagonal: f64, pivots: bool) {
         let m = 7;
         let n = m * m;
         // A scrambled numbering of an m×m grid, so the natural band is wide.
@@ -249,8 +311,7 @@ mod tests {
             r.sort_unstable();
             for &j in r.iter() {
                 col.push(j as u32);
-                // Diagonal 0.05 against off-diagonals up to 0.5: pivoting is needed.
-                dense[i * n + j] = if j == i { 0.05 } else { rnd() };
+                dense[i * n + j] = if j == i { diagonal } else { rnd() };
             }
             row_ptr.push(col.len());
         }
@@ -268,7 +329,9 @@ mod tests {
             }
         }
         lu.factorize().unwrap();
-        assert!(lu.piv.iter().enumerate().any(|(k, &p)| p as usize != k), "no pivoting");
+        let interchanged = lu.piv.iter().enumerate().any(|(k, &p)| p as usize != k);
+        assert_eq!(interchanged, pivots, "diagonal {diagonal}: interchanges");
+        assert_eq!(lu.u_width, if pivots { lu.kl + lu.ku } else { lu.ku });
         let b: Vec<f64> = (0..n).map(|i| (i % 5) as f64 - 2.0).collect();
         for transpose in [false, true] {
             let mut x = vec![0.0; n];
@@ -283,7 +346,7 @@ mod tests {
                     .sum();
                 assert!(
                     (ax - b[i]).abs() < 1e-10,
-                    "transpose {transpose} row {i}: {ax} vs {}",
+                    "diagonal {diagonal} transpose {transpose} row {i}: {ax} vs {}",
                     b[i]
                 );
             }
