@@ -172,22 +172,32 @@ impl BandLu {
             if d == 0.0 || !d.is_finite() {
                 return Err(k);
             }
-            let last = (k + kl).min(n - 1);
-            let len = (k + ku).min(n - 1) - k;
-            for i in k + 1..=last {
-                let l = self.a[idx(i, k)] / d;
-                self.a[idx(i, k)] = l;
-                if l != 0.0 {
-                    let (top, bottom) = self.a.split_at_mut(i * w);
-                    let row_k = &top[k * w + kl + 1..k * w + kl + 1 + len];
-                    let start = k + 1 + kl - i;
-                    for (x, &y) in bottom[start..start + len].iter_mut().zip(row_k) {
-                        *x -= l * y;
-                    }
+            self.eliminate(k, (k + ku).min(n - 1));
+        }
+        Ok(())
+    }
+
+    /// Step k of the elimination (pivot in place): the multipliers of rows k+1..=k+kl,
+    /// and those rows minus multiplier times row k over columns k+1..=`right`.
+    fn eliminate(&mut self, k: usize, right: usize) {
+        let (n, kl, w) = (self.n, self.kl, self.width());
+        let d = self.a[k * w + kl];
+        let len = right - k;
+        for i in k + 1..=(k + kl).min(n - 1) {
+            let at = i * w + k + kl - i;
+            let l = self.a[at] / d;
+            self.a[at] = l;
+            if l != 0.0 {
+                // Row i, columns k+1..=right, minus l times the same columns of row k:
+                // two contiguous runs of the row-wise storage.
+                let (top, bottom) = self.a.split_at_mut(i * w);
+                let row_k = &top[k * w + kl + 1..k * w + kl + 1 + len];
+                let start = k + 1 + kl - i;
+                for (x, &y) in bottom[start..start + len].iter_mut().zip(row_k) {
+                    *x -= l * y;
                 }
             }
         }
-        Ok(())
     }
 
     fn factorize_pivoted(&mut self) -> Result<(), usize> {
@@ -214,23 +224,7 @@ impl BandLu {
                     self.a.swap(idx(k, j), idx(p, j));
                 }
             }
-            let d = self.a[idx(k, k)];
-            let len = right - k;
-            for i in k + 1..=last {
-                let l = self.a[idx(i, k)] / d;
-                self.a[idx(i, k)] = l;
-                if l != 0.0 {
-                    // Row i, columns k+1..=right, minus l times the same columns of row k:
-                    // two contiguous runs of the row-wise storage.
-                    let (top, bottom) = self.a.split_at_mut(i * w);
-                    let row_k = &top[k * w + kl + 1..k * w + kl + 1 + len];
-                    let start = k + 1 + kl - i;
-                    let row_i = &mut bottom[start..start + len];
-                    for (x, &y) in row_i.iter_mut().zip(row_k) {
-                        *x -= l * y;
-                    }
-                }
-            }
+            self.eliminate(k, right);
         }
         Ok(())
     }
