@@ -13,17 +13,21 @@ use serde::{Deserialize, Serialize};
 /// Relative residual ‖Φ(V) − V‖∞ / max(1, ‖V‖∞) below which [`Evaluator::solve_q`]
 /// tries Newton steps (from the quasi-Newton steps before). On the generated grids Newton
 /// converged from 10⁻³ in 3–4 steps and cycled or stalled from 10⁻²; a quasi-Newton step
-/// costs a few mat-vecs and a Newton step tens, and from 3·10⁻⁴ the Q solve at N = 300
-/// took 4.1 s against 4.35 s from 10⁻³ (with the η below).
-const NEWTON_SWITCH: f64 = 3e-4;
+/// costs a few mat-vecs and a Newton step tens. With η = min(rel, 10⁻³) the Q solve at
+/// N = 300 took 4.1 s from 3·10⁻⁴ against 4.35 s from 10⁻³; with the looser forcing terms
+/// of [`NEWTON_ETA_FACTOR`], 10⁻³ was faster than 3·10⁻⁴ at each of three θ, cold and warm
+/// (bench θ: 3.26 s against 3.50 s cold, 1.86 s against 2.03 s warm), and 2·10⁻³ and
+/// 4·10⁻³ were no better.
+const NEWTON_SWITCH: f64 = 1e-3;
 
 /// Forcing terms of the Newton steps' linear solves: η = min(K·rel, η_max) at the relative
 /// residual rel, which keeps the convergence quadratic (η = O(‖G‖), Dembo, Eisenstat and
 /// Steihaug 1982) without solving the first steps, where the quadratic term dominates,
 /// more tightly than they can use. On the generated grids the first Newton step from
 /// 2·10⁻⁴ took 28 GMRES iterations at η = rel and reached only 1.6·10⁻⁴; with K = 100
-/// the Q solve at N = 300 took 7–18% less time over three θ than with K = 1. η = 10⁻²
-/// from 2·10⁻³ was seen to cycle, hence the cap (rel ≤ [`NEWTON_SWITCH`] gives η ≤ 0.03).
+/// the Q solve at N = 300 took 7–18% less time over three θ than with K = 1 (Newton from
+/// 3·10⁻⁴ then). A fixed η = 10⁻² from 2·10⁻³ was seen to cycle, hence η ∝ rel and the
+/// cap.
 const NEWTON_ETA_FACTOR: f64 = 100.0;
 const NEWTON_ETA_MAX: f64 = 0.1;
 
@@ -425,7 +429,7 @@ impl<'a> Evaluator<'a> {
     /// [`QMethod::Newton`] solves G(V) = V − Φ(V) = 0 by linearised steps
     /// (I − γP_x) δ = Φ(V) − V with two choices of per-row weights x:
     ///
-    /// * far from the solution (‖G‖∞ > 3·10⁻⁴·max(1, ‖V‖∞), or 3·10⁻² when every block
+    /// * far from the solution (‖G‖∞ > 10⁻³·max(1, ‖V‖∞), or 3·10⁻² when every block
     ///   is solved exactly), quasi-Newton steps with
     ///   x = π·max(0, 1 + λ(Q − V)), λ = 1/2, taken in full. λ = 0 is soft policy
     ///   iteration, λ = 1 is Newton; the clipped weights are nonnegative, so I − γP_x is
@@ -434,9 +438,9 @@ impl<'a> Evaluator<'a> {
     ///   converged at 0.5–0.7 per step where λ ≥ 3/4 diverged;
     /// * near it, Newton steps with x = w = π(1 + Q − V) (paper notes, "Eq. (3) may have
     ///   no unique solution"), globalised by backtracking on ‖G‖∞, the systems solved to
-    ///   η = min(relative residual, 10⁻³) (η = 10⁻² was seen to cycle:
-    ///   ‖(I − γP_w)⁻¹‖ can be in the tens) by GMRES preconditioned with the ILU(0) of the
-    ///   quasi-Newton M-matrix.
+    ///   η = min(100·relative residual, 0.1) ([`newton_eta`]; a fixed η = 10⁻² was seen
+    ///   to cycle: ‖(I − γP_w)⁻¹‖ can be in the tens) by GMRES preconditioned with the
+    ///   ILU(0) of the quasi-Newton M-matrix.
     ///
     /// The steps are taken block by block over the strongly connected components of the
     /// Q system, sinks first (V below a block is final when the block is solved, so each
