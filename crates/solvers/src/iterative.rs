@@ -68,27 +68,38 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// two steps of modified Gram–Schmidt (the update by one basis vector and the projection
 /// on the next, or the norm after the last).
 fn axpy_dot(w: &mut [f64], h: f64, v: &[f64], u: Option<&[f64]>) -> f64 {
-    match u {
-        Some(u) => axpy_dot_with(w, h, v, |_, i| u[i]),
-        None => axpy_dot_with(w, h, v, |wv, _| wv),
-    }
-}
-
-#[inline(always)]
-fn axpy_dot_with(w: &mut [f64], h: f64, v: &[f64], u: impl Fn(f64, usize) -> f64) -> f64 {
     let mut acc = [0.0f64; LANES];
     let head = w.len() - w.len() % LANES;
     let (wh, wt) = w.split_at_mut(head);
-    for (c, (wc, vc)) in wh.chunks_exact_mut(LANES).zip(v.chunks_exact(LANES)).enumerate() {
-        for l in 0..LANES {
-            wc[l] -= h * vc[l];
-            acc[l] += wc[l] * u(wc[l], c * LANES + l);
-        }
-    }
+    let (vh, vt) = v.split_at(head);
     let mut tail = 0.0;
-    for (i, wv) in wt.iter_mut().enumerate() {
-        *wv -= h * v[head + i];
-        tail += *wv * u(*wv, head + i);
+    match u {
+        Some(u) => {
+            let (uh, ut) = u.split_at(head);
+            let chunks = wh.chunks_exact_mut(LANES).zip(vh.chunks_exact(LANES));
+            for ((wc, vc), uc) in chunks.zip(uh.chunks_exact(LANES)) {
+                for l in 0..LANES {
+                    wc[l] -= h * vc[l];
+                    acc[l] += wc[l] * uc[l];
+                }
+            }
+            for ((wv, &vv), &uv) in wt.iter_mut().zip(vt).zip(ut) {
+                *wv -= h * vv;
+                tail += *wv * uv;
+            }
+        }
+        None => {
+            for (wc, vc) in wh.chunks_exact_mut(LANES).zip(vh.chunks_exact(LANES)) {
+                for l in 0..LANES {
+                    wc[l] -= h * vc[l];
+                    acc[l] += wc[l] * wc[l];
+                }
+            }
+            for (wv, &vv) in wt.iter_mut().zip(vt) {
+                *wv -= h * vv;
+                tail += *wv * *wv;
+            }
+        }
     }
     acc.iter().sum::<f64>() + tail
 }
