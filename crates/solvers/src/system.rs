@@ -234,6 +234,16 @@ struct Block {
     lu_fallback: Option<Box<Direct>>,
 }
 
+/// The power of two nearest to `x` > 0 (1 for 0 or a non-finite `x`), within the normal
+/// range: dividing by it is exact.
+fn pow2_near(x: f64) -> f64 {
+    if x > 0.0 && x.is_finite() {
+        2f64.powi((x.log2().round() as i32).clamp(-1000, 1000))
+    } else {
+        1.0
+    }
+}
+
 /// Columns `cols` of `z` (column-major, `n` per column) on the block `range`, solved in
 /// place with a sparse LU of the block (or its transpose).
 fn lu_solve_columns(
@@ -913,6 +923,7 @@ impl StateSystem {
                 // dQ/dθ, dȳ/dθ) stay accurate relative to their right-hand side.
                 let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
                 let mut rhs = vec![0.0; nb];
+                let mut scaled = vec![0.0; nb];
                 let mut start = vec![0.0; nb];
                 for c in 0..k {
                     let zc = &mut z[c * n + range.start..c * n + range.end];
@@ -928,13 +939,21 @@ impl StateSystem {
                             start.copy_from_slice(g);
                         }
                     }
+                    // Solve for b/s and x/s, s a power of two near ‖b‖∞: exact, and the
+                    // Krylov inner products stay representable. At N = 300 a dQ/dθ column
+                    // had ‖b‖∞ = 1e-187 on a block, ‖b‖₂² underflowed to 0, and BiCGSTAB
+                    // and GMRES failed (NaN) where the problem was easy. The stop rules
+                    // are relative, so unchanged by s.
+                    let s = pow2_near(rhs.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+                    scaled.iter_mut().zip(&rhs).for_each(|(x, b)| *x = b / s);
+                    start.iter_mut().for_each(|x| *x /= s);
                     let mut outcome = None;
                     for (attempt, solver) in chain.iter().enumerate() {
                         if attempt == 1 {
                             self.stats.n_fallbacks += 1;
                         }
                         zc.copy_from_slice(&start);
-                        match solver(m, &rhs, zc, transpose, tol, max_iters, stop) {
+                        match solver(m, &scaled, zc, transpose, tol, max_iters, stop) {
                             Ok(st) => {
                                 outcome = Some(Ok(st));
                                 break;
@@ -959,6 +978,7 @@ impl StateSystem {
                             return Err(SolverError::Internal("no iterative method to try".into()));
                         }
                     };
+                    zc.iter_mut().for_each(|x| *x *= s);
                     self.stats.iterations += st.iterations;
                     self.stats.max_residual = self.stats.max_residual.max(st.residual);
                 }
@@ -1096,6 +1116,45 @@ mod tests {
         b.set_terminal(StateId((m * m - 1) as u32));
         b.set_initial(StateId(0));
         b.build().unwrap()
+    }
+
+    #[test]
+    fn iterative_solves_are_invariant_to_the_scale_of_the_right_hand_side() {
+        // ‖b‖₂² of the smallest right-hand side underflows; the solves must neither fail
+        // nor fall back, forward or transposed, discounted or not.
+        let m = 15;
+        let mdp = grid(m);
+        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
+        let pi: Vec<f64> =
+            (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
+        for alpha in [0.9, 1.0] {
+            for transpose in [false, true] {
+                let solve = |scale: f64| {
+                    let opts =
+                        SolverOptions { method: LinearMethod::Iterative, ..Default::default() };
+                    let mut sys = StateSystem::new(&mdp, &active, alpha, &opts).unwrap();
+                    sys.set_weights(&mdp, &pi).unwrap();
+                    let mut z: Vec<f64> =
+                        (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1 * scale).collect();
+                    if transpose {
+                        sys.solve_transpose(&mut z, 1).unwrap();
+                    } else {
+                        sys.solve(&mut z, 1).unwrap();
+                    }
+                    assert_eq!(sys.stats().n_fallbacks, 0, "α {alpha} T {transpose} ×{scale}");
+                    z
+                };
+                let unit = solve(1.0);
+                for scale in [1e-170, 1e150] {
+                    for (a, b) in unit.iter().zip(solve(scale)) {
+                        assert!(
+                            (a * scale - b).abs() <= 1e-12 * (a * scale).abs().max(1e-300),
+                            "α {alpha} T {transpose} ×{scale}: {a} vs {b}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]
