@@ -33,10 +33,12 @@ const NEWTON_ETA_MAX: f64 = 0.1;
 
 /// The relative tolerance of a Newton step's linear solve at relative residual `rel` =
 /// `res / scale`, for the target ‖G‖∞ ≤ `tol`·`scale`: [`NEWTON_ETA_FACTOR`]·rel up to
-/// [`NEWTON_ETA_MAX`], but never tighter than the step needs to reach the target with a
-/// tenfold margin (after a step, ‖G‖ ≈ η‖G‖ + O(‖G‖²)), and not below `lin_tol`.
+/// [`NEWTON_ETA_MAX`], but never tighter than the step needs to reach the target (after a
+/// step ‖G‖ ≤ η‖G‖ + O(‖G‖²), and the linear residual may take half of the target: the
+/// quadratic term of the last step was near 10⁻¹⁵ where the target was 5·10⁻¹³; a tenth
+/// instead of a half cost the Q solve at N = 300 2–6% more), and not below `lin_tol`.
 fn newton_eta(rel: f64, res: f64, tol: f64, scale: f64, lin_tol: f64) -> f64 {
-    let enough = (0.1 * tol * scale / res).min(NEWTON_ETA_MAX);
+    let enough = (0.5 * tol * scale / res).min(NEWTON_ETA_MAX);
     (NEWTON_ETA_FACTOR * rel).min(NEWTON_ETA_MAX).max(enough).max(lin_tol)
 }
 
