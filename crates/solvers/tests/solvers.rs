@@ -120,9 +120,7 @@ fn q_is_stable_for_rewards_in_the_thousands() {
 fn y_bar_matches_a_dense_solve_of_eq_5() {
     for seed in 0..40 {
         let n_acc = 2;
-        let mdp = random_mdp(seed, 14, n_acc);
-        let acc = accepting(&mdp, n_acc);
-        let rch = reach(&mdp, &acc);
+        let (mdp, acc, rch) = random_target_task(seed, 14, n_acc);
         let f = random_features(seed, &mdp, 2);
         for method in [LinearMethod::Direct, LinearMethod::Iterative] {
             let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), opts(method)).unwrap();
@@ -153,9 +151,7 @@ proptest! {
     #[test]
     fn exact_gradient_matches_central_differences(seed in 0u64..10_000, scale in 0.1f64..1.5) {
         let n_acc = 2;
-        let mdp = random_mdp(seed, 10, n_acc);
-        let acc = accepting(&mdp, n_acc);
-        let rch = reach(&mdp, &acc);
+        let (mdp, acc, rch) = random_target_task(seed, 10, n_acc);
         let k = 3;
         let f = random_features(seed, &mdp, k);
         let theta = random_theta(seed, k, scale);
@@ -257,9 +253,7 @@ proptest! {
 #[test]
 fn forward_and_adjoint_agree_in_paper_mode_too() {
     for seed in 0..20 {
-        let mdp = random_mdp(seed, 12, 2);
-        let acc = accepting(&mdp, 2);
-        let rch = reach(&mdp, &acc);
+        let (mdp, acc, rch) = random_target_task(seed, 12, 2);
         let f = random_features(seed, &mdp, 4);
         let obj = Objective::new(seed, mdp.n_rows(), mdp.n_states());
         let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), EvalOptions::default()).unwrap();
@@ -327,9 +321,7 @@ fn iterative_blocks_fall_back_to_an_lu_where_krylov_fails() {
     let mut fell_back = 0;
     for seed in 0..20 {
         let n_acc = 2;
-        let mdp = random_mdp(seed, 14, n_acc);
-        let acc = accepting(&mdp, n_acc);
-        let rch = reach(&mdp, &acc);
+        let (mdp, acc, rch) = random_target_task(seed, 14, n_acc);
         let f = random_features(seed, &mdp, 2);
         let r = f.reward(&random_theta(seed, 2, 2.0));
         let starved =

@@ -87,6 +87,15 @@ pub fn reach(mdp: &Mdp, target: &[bool]) -> Vec<bool> {
     }
 }
 
+/// A ȳ task: [`random_mdp`] with its last `n_acc` states accepting, the accepting
+/// states and Reach of them.
+pub fn random_target_task(seed: u64, n: usize, n_acc: usize) -> (Mdp, Vec<bool>, Vec<bool>) {
+    let mdp = random_mdp(seed, n, n_acc);
+    let acc = accepting(&mdp, n_acc);
+    let rch = reach(&mdp, &acc);
+    (mdp, acc, rch)
+}
+
 /// Eq. (5) written densely over the transient states (those that can reach acceptance,
 /// are not accepting and are not terminal): returns those states, the matrix I − P_π
 /// restricted to them and the one-step probability b of entering acceptance.
