@@ -119,27 +119,155 @@ pub(crate) enum Stop {
     Backward,
 }
 
-/// A diagonal block of A = I − αP as its own compressed-row matrix (local indices), with
-/// room for its ILU(0) factors. The pattern is made once; [`BlockMatrix::refresh`] copies
-/// the current values of P and refactorises.
+/// The rows of a sparse matrix (or of one triangle of it) at a fixed width w
+/// (ELLPACK): row i's first w entries in slots i·w..(i+1)·w, short rows padded with
+/// zeros, the entries beyond w (rare: w is chosen so that at most 1/32 of the rows
+/// overflow) in a compressed-row overflow. A loop over a constant w is one the branch
+/// predictor learns; the compressed-row loop over rows of 1 to 5 entries was not, and
+/// cost about half the time of the sweeps.
+#[derive(Default)]
+struct Rows {
+    w: usize,
+    col: Vec<u32>,
+    val: Vec<f64>,
+    /// Where each slot's value comes from in the value array given to [`Rows::load`]
+    /// (padding: a slot of that array that holds 0).
+    src: Vec<u32>,
+    ov_ptr: Vec<u32>,
+    ov_col: Vec<u32>,
+    ov_val: Vec<f64>,
+    ov_src: Vec<u32>,
+}
+
+impl Rows {
+    /// `entries[i]` are row i's (column, source slot) pairs in column order; padding
+    /// reads column `pad(i)`, which must hold a finite value when row i is computed, and
+    /// takes its value from slot `zero`.
+    fn new(entries: &[Vec<(u32, u32)>], pad: impl Fn(usize) -> u32, zero: u32) -> Self {
+        let n = entries.len();
+        let mut count = vec![0usize; entries.iter().map(Vec::len).max().unwrap_or(0) + 1];
+        entries.iter().for_each(|e| count[e.len()] += 1);
+        // The smallest w with at most n/32 rows longer.
+        let (mut w, mut longer) = (count.len() - 1, 0);
+        while w > 0 && longer + count[w] <= n / 32 {
+            longer += count[w];
+            w -= 1;
+        }
+        let mut rows = Rows {
+            w,
+            col: vec![0; n * w],
+            val: vec![0.0; n * w],
+            src: vec![zero; n * w],
+            ov_ptr: Vec::with_capacity(n + 1),
+            ..Default::default()
+        };
+        rows.ov_ptr.push(0);
+        for (i, e) in entries.iter().enumerate() {
+            for k in 0..w {
+                (rows.col[i * w + k], rows.src[i * w + k]) =
+                    e.get(k).copied().unwrap_or((pad(i), zero));
+            }
+            for &(c, src) in e.iter().skip(w) {
+                rows.ov_col.push(c);
+                rows.ov_src.push(src);
+            }
+            rows.ov_ptr.push(rows.ov_col.len() as u32);
+        }
+        rows.ov_val = vec![0.0; rows.ov_col.len()];
+        rows
+    }
+
+    /// Slot values from `vals` (by [`Rows::src`]).
+    fn load(&mut self, vals: &[f64]) {
+        self.val.iter_mut().zip(&self.src).for_each(|(v, &s)| *v = vals[s as usize]);
+        self.ov_val.iter_mut().zip(&self.ov_src).for_each(|(v, &s)| *v = vals[s as usize]);
+    }
+
+    /// acc − Σ_j row_i[j]·x_j, subtracting in column order.
+    #[inline(always)]
+    fn sub_row(&self, i: usize, mut acc: f64, x: &[f64]) -> f64 {
+        let w = self.w;
+        for (v, &c) in self.val[i * w..i * w + w].iter().zip(&self.col[i * w..i * w + w]) {
+            acc -= v * x[c as usize];
+        }
+        for e in self.ov_ptr[i] as usize..self.ov_ptr[i + 1] as usize {
+            acc -= self.ov_val[e] * x[self.ov_col[e] as usize];
+        }
+        acc
+    }
+
+    /// Σ_j |row_i[j]|.
+    fn row_abs_sum(&self, i: usize) -> f64 {
+        let w = self.w;
+        let ell: f64 = self.val[i * w..i * w + w].iter().map(|v| v.abs()).sum();
+        let ov = self.ov_ptr[i] as usize..self.ov_ptr[i + 1] as usize;
+        ell + self.ov_val[ov].iter().map(|v| v.abs()).sum::<f64>()
+    }
+
+    /// Σ_j row_i[j]·x_j, adding in column order.
+    #[inline(always)]
+    fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
+        let w = self.w;
+        let mut acc = 0.0;
+        for (v, &c) in self.val[i * w..i * w + w].iter().zip(&self.col[i * w..i * w + w]) {
+            acc += v * x[c as usize];
+        }
+        for e in self.ov_ptr[i] as usize..self.ov_ptr[i + 1] as usize {
+            acc += self.ov_val[e] * x[self.ov_col[e] as usize];
+        }
+        acc
+    }
+}
+
+/// A diagonal block of A = I − αP as its own compressed-row matrix, with its ILU(0)
+/// factors. The pattern is made once; [`BlockMatrix::refresh`] copies the current values
+/// of P and refactorises.
+///
+/// The unknowns are held in *level order*, not in the block's own order: level(i) is
+/// one more than the largest level of the neighbours j < i of i in the symmetrised
+/// pattern, and the rows are sorted by (level, index). Every pair of coupled unknowns
+/// keeps its relative order, so L̃ and Ũ are those of the block's own order (the same
+/// elimination, up to the order of independent additions), but the rows of one level
+/// do not depend on each other in the triangular sweeps: the processor overlaps them,
+/// where in grid order each row waited for the one before (on a grid the levels are
+/// anti-diagonals). With the fixed-width [`Rows`], the sweeps and products at N = 300
+/// took a third to a half of their time. Vectors given to [`BlockMatrix::apply`],
+/// [`BlockMatrix::precondition`] and the solvers are in level order:
+/// [`BlockMatrix::to_level_order`] and [`BlockMatrix::to_block_order`] convert.
 pub(crate) struct BlockMatrix {
     n: usize,
+    /// Level position → block-local index.
+    order: Vec<u32>,
     row_ptr: Vec<usize>,
     col: Vec<u32>,
-    /// For each local entry, its slot in the global CSR of P.
+    /// For each entry, its slot in the global CSR of P.
     src: Vec<usize>,
     diag: Vec<usize>,
-    /// Values of A.
+    /// Values of A, and a last slot that stays 0 (the padding of [`Rows`]).
     a: Vec<f64>,
-    /// ILU(0) factors: L̃ strictly below the diagonal (unit diagonal implied), Ũ on and above.
+    /// ILU(0) factors: L̃ strictly below the diagonal (unit diagonal implied), Ũ on and
+    /// above; the last slot stays 0.
     lu: Vec<f64>,
     /// 1 / Ũ_ii: the triangular solves multiply (a division on their dependency chain
     /// costs several times a multiplication).
     inv_diag: Vec<f64>,
+    /// A by rows and by columns (for Aᵀx as a gather), from `a`.
+    a_rows: Rows,
+    a_cols: Rows,
+    /// L̃ and Ũ (without its diagonal) by rows, and by columns for the transposed sweeps,
+    /// from `lu`.
+    l_rows: Rows,
+    u_rows: Rows,
+    l_cols: Rows,
+    u_cols: Rows,
     /// Whether `a` and `lu` match the current P.
     pub fresh: bool,
-    /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`].
-    norm: [f64; 2],
+    /// Whether the views for A (the `_rows`) and for Aᵀ (the `_cols`) match `a` and
+    /// `lu` ([`BlockMatrix::prepare`]).
+    loaded: [bool; 2],
+    /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`],
+    /// once computed.
+    norm: [Option<f64>; 2],
 }
 
 impl BlockMatrix {
@@ -147,46 +275,127 @@ impl BlockMatrix {
     /// entries explicit, columns sorted).
     pub(crate) fn new(range: Range<usize>, row_ptr: &[usize], col: &[u32]) -> Self {
         let b0 = range.start;
-        let b1 = range.end;
         let n = range.len();
+        let in_block = |e: &usize| range.contains(&(col[*e] as usize));
+        // Levels in the block's own order: a row's level is final once the rows before
+        // it are done (they push theirs to later neighbours through `pending`).
+        let mut level = vec![0u32; n];
+        for i in 0..n {
+            let entries = (row_ptr[b0 + i]..row_ptr[b0 + i + 1]).filter(in_block);
+            let lower = entries.clone().map(|e| col[e] as usize - b0).filter(|&j| j < i);
+            let l = lower.fold(level[i], |l, j| l.max(level[j] + 1));
+            level[i] = l;
+            for j in entries.map(|e| col[e] as usize - b0).filter(|&j| j > i) {
+                level[j] = level[j].max(l + 1);
+            }
+        }
+        // Rows sorted by (level, index): a counting sort.
+        let n_levels = level.iter().max().map_or(0, |&l| l as usize + 1);
+        let mut start = vec![0usize; n_levels + 1];
+        level.iter().for_each(|&l| start[l as usize + 1] += 1);
+        for l in 0..n_levels {
+            start[l + 1] += start[l];
+        }
+        let mut order = vec![0u32; n];
+        let mut inv = vec![0u32; n];
+        for (i, &l) in level.iter().enumerate() {
+            let p = &mut start[l as usize];
+            order[*p] = i as u32;
+            inv[i] = *p as u32;
+            *p += 1;
+        }
         let mut lrp = Vec::with_capacity(n + 1);
         lrp.push(0);
         let mut lcol = Vec::new();
         let mut src = Vec::new();
         let mut diag = Vec::with_capacity(n);
-        for i in range.clone() {
-            for e in row_ptr[i]..row_ptr[i + 1] {
-                let j = col[e] as usize;
-                if j >= b0 && j < b1 {
-                    if j == i {
-                        diag.push(lcol.len());
-                    }
-                    lcol.push((j - b0) as u32);
-                    src.push(e);
+        let mut row: Vec<(u32, usize)> = Vec::new();
+        for (p, &i) in order.iter().enumerate() {
+            let g = b0 + i as usize;
+            row.clear();
+            row.extend(
+                (row_ptr[g]..row_ptr[g + 1])
+                    .filter(in_block)
+                    .map(|e| (inv[col[e] as usize - b0], e)),
+            );
+            row.sort_unstable_by_key(|x| x.0);
+            for &(c, e) in &row {
+                if c as usize == p {
+                    diag.push(lcol.len());
                 }
+                lcol.push(c);
+                src.push(e);
             }
             lrp.push(lcol.len());
         }
         let nnz = lcol.len();
+        // The fixed-width views, their slots pointing into `a` or `lu`.
+        let mut by_rows = vec![Vec::new(); n];
+        let mut lower = vec![Vec::new(); n];
+        let mut upper = vec![Vec::new(); n];
+        let mut by_cols = vec![Vec::new(); n];
+        let mut lower_t = vec![Vec::new(); n];
+        let mut upper_t = vec![Vec::new(); n];
+        for p in 0..n {
+            for e in lrp[p]..lrp[p + 1] {
+                let (c, slot) = (lcol[e] as usize, e as u32);
+                by_rows[p].push((c as u32, slot));
+                by_cols[c].push((p as u32, slot));
+                if c < p {
+                    lower[p].push((c as u32, slot));
+                    lower_t[c].push((p as u32, slot));
+                } else if c > p {
+                    upper[p].push((c as u32, slot));
+                    upper_t[c].push((p as u32, slot));
+                }
+            }
+        }
+        // Padding reads a finite value computed before the row: the row itself in the
+        // products, the first (last) unknown in the forward (backward) sweeps, whose own
+        // row is computed apart.
+        let last = n.saturating_sub(1) as u32;
+        let zero = nnz as u32;
         Self {
             n,
+            order,
             row_ptr: lrp,
             col: lcol,
             src,
             diag,
-            a: vec![0.0; nnz],
-            lu: vec![0.0; nnz],
+            a: vec![0.0; nnz + 1],
+            lu: vec![0.0; nnz + 1],
             inv_diag: vec![0.0; n],
+            a_rows: Rows::new(&by_rows, |i| i as u32, zero),
+            a_cols: Rows::new(&by_cols, |i| i as u32, zero),
+            l_rows: Rows::new(&lower, |_| 0, zero),
+            u_rows: Rows::new(&upper, |_| last, zero),
+            l_cols: Rows::new(&lower_t, |_| last, zero),
+            u_cols: Rows::new(&upper_t, |_| 0, zero),
             fresh: false,
-            norm: [0.0; 2],
+            loaded: [false; 2],
+            norm: [None; 2],
         }
+    }
+
+    /// `internal` = `local` (block order) in level order.
+    pub(crate) fn to_level_order(&self, local: &[f64], internal: &mut [f64]) {
+        internal.iter_mut().zip(&self.order).for_each(|(x, &i)| *x = local[i as usize]);
+    }
+
+    /// `local` (block order) = `internal` (level order).
+    pub(crate) fn to_block_order(&self, internal: &[f64], local: &mut [f64]) {
+        internal.iter().zip(&self.order).for_each(|(x, &i)| local[i as usize] = *x);
     }
 
     /// The denominator of the relative residual of a solve with A (or Aᵀ) at x.
     fn scale(&self, b_norm: f64, x: &[f64], transpose: bool, stop: Stop) -> f64 {
         match stop {
             Stop::Rhs => b_norm,
-            Stop::Backward => b_norm + self.norm[usize::from(transpose)] * norm_inf(x),
+            Stop::Backward => {
+                let norm = self.norm[usize::from(transpose)];
+                debug_assert!(norm.is_some(), "prepare(transpose, Stop::Backward) first");
+                b_norm + norm.unwrap_or(0.0) * norm_inf(x)
+            }
         }
     }
 
@@ -198,27 +407,13 @@ impl BlockMatrix {
     /// the true residual.
     pub(crate) fn refresh(&mut self, p: &[f64], p_prec: Option<&[f64]>, alpha: f64) {
         let fill = |out: &mut [f64], vals: &[f64]| {
-            for i in 0..self.n {
-                for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                    let d = if self.col[e] as usize == i { 1.0 } else { 0.0 };
-                    out[e] = d - alpha * vals[self.src[e]];
-                }
-            }
+            let nnz = self.src.len();
+            out[..nnz].iter_mut().zip(&self.src).for_each(|(o, &s)| *o = -alpha * vals[s]);
+            self.diag.iter().for_each(|&d| out[d] += 1.0);
         };
         let mut a = std::mem::take(&mut self.a);
         fill(&mut a, p);
         self.a = a;
-        let mut cols = vec![0.0; self.n];
-        let mut rows: f64 = 0.0;
-        for i in 0..self.n {
-            let mut sum = 0.0;
-            for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                sum += self.a[e].abs();
-                cols[self.col[e] as usize] += self.a[e].abs();
-            }
-            rows = rows.max(sum);
-        }
-        self.norm = [rows, cols.iter().fold(0.0, |m: f64, &c| m.max(c))];
         match p_prec {
             Some(pp) => {
                 let mut lu = std::mem::take(&mut self.lu);
@@ -254,64 +449,67 @@ impl BlockMatrix {
                 pos[self.col[e] as usize] = usize::MAX;
             }
         }
+        self.loaded = [false; 2];
+        self.norm = [None; 2];
         self.fresh = true;
     }
 
-    /// y = A x, or Aᵀ x.
-    pub(crate) fn apply(&self, x: &[f64], y: &mut [f64], transpose: bool) {
-        if transpose {
-            y.iter_mut().for_each(|v| *v = 0.0);
-            for i in 0..self.n {
-                let xi = x[i];
-                for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                    y[self.col[e] as usize] += self.a[e] * xi;
-                }
-            }
-        } else {
-            for i in 0..self.n {
-                let mut acc = 0.0;
-                for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                    acc += self.a[e] * x[self.col[e] as usize];
-                }
-                y[i] = acc;
-            }
+    /// Makes the views that solves with A (or Aᵀ) read match the values of the last
+    /// [`BlockMatrix::refresh`], and with [`Stop::Backward`] the norm that it needs:
+    /// done on demand, since the Newton steps solve only forward and the adjoints only
+    /// transposed (at N = 300 the refresh had become a fifth of the Q solve).
+    pub(crate) fn prepare(&mut self, transpose: bool, stop: Stop) {
+        let t = usize::from(transpose);
+        if !self.loaded[t] {
+            let (a, l, u) = if transpose {
+                (&mut self.a_cols, &mut self.l_cols, &mut self.u_cols)
+            } else {
+                (&mut self.a_rows, &mut self.l_rows, &mut self.u_rows)
+            };
+            a.load(&self.a);
+            l.load(&self.lu);
+            u.load(&self.lu);
+            self.loaded[t] = true;
+        }
+        if stop == Stop::Backward && self.norm[t].is_none() {
+            let view = if transpose { &self.a_cols } else { &self.a_rows };
+            self.norm[t] = Some((0..self.n).map(|i| view.row_abs_sum(i)).fold(0.0, f64::max));
         }
     }
 
-    /// z = (L̃Ũ)⁻¹ r, or (L̃Ũ)⁻ᵀ r; `z` may not alias `r`.
+    /// y = A x, or Aᵀ x (level order).
+    pub(crate) fn apply(&self, x: &[f64], y: &mut [f64], transpose: bool) {
+        debug_assert!(self.loaded[usize::from(transpose)], "prepare({transpose}) first");
+        let rows = if transpose { &self.a_cols } else { &self.a_rows };
+        for (i, yi) in y.iter_mut().enumerate().take(self.n) {
+            *yi = rows.row_dot(i, x);
+        }
+    }
+
+    /// z = (L̃Ũ)⁻¹ r, or (L̃Ũ)⁻ᵀ r (level order); `z` may not alias `r`.
     pub(crate) fn precondition(&self, r: &[f64], z: &mut [f64], transpose: bool) {
+        debug_assert!(self.loaded[usize::from(transpose)], "prepare({transpose}) first");
         let n = self.n;
+        if n == 0 {
+            return;
+        }
         if transpose {
-            // Ũᵀ w = r: forward, column-oriented over the rows of Ũ.
-            z.copy_from_slice(r);
-            for i in 0..n {
-                let zi = z[i] * self.inv_diag[i];
-                z[i] = zi;
-                for e in self.diag[i] + 1..self.row_ptr[i + 1] {
-                    z[self.col[e] as usize] -= self.lu[e] * zi;
-                }
+            // Ũᵀ w = r, forward by the columns of Ũ; then L̃ᵀ z = w, backward by those of L̃.
+            z[0] = r[0] * self.inv_diag[0];
+            for i in 1..n {
+                z[i] = self.u_cols.sub_row(i, r[i], z) * self.inv_diag[i];
             }
-            // L̃ᵀ z = w: backward.
-            for i in (0..n).rev() {
-                let zi = z[i];
-                for e in self.row_ptr[i]..self.diag[i] {
-                    z[self.col[e] as usize] -= self.lu[e] * zi;
-                }
+            for i in (0..n - 1).rev() {
+                z[i] = self.l_cols.sub_row(i, z[i], z);
             }
         } else {
-            for i in 0..n {
-                let mut acc = r[i];
-                for e in self.row_ptr[i]..self.diag[i] {
-                    acc -= self.lu[e] * z[self.col[e] as usize];
-                }
-                z[i] = acc;
+            z[0] = r[0];
+            for i in 1..n {
+                z[i] = self.l_rows.sub_row(i, r[i], z);
             }
-            for i in (0..n).rev() {
-                let mut acc = z[i];
-                for e in self.diag[i] + 1..self.row_ptr[i + 1] {
-                    acc -= self.lu[e] * z[self.col[e] as usize];
-                }
-                z[i] = acc * self.inv_diag[i];
+            z[n - 1] *= self.inv_diag[n - 1];
+            for i in (0..n - 1).rev() {
+                z[i] = self.u_rows.sub_row(i, z[i], z) * self.inv_diag[i];
             }
         }
     }
@@ -669,6 +867,145 @@ mod tests {
         ax.iter().zip(b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
     }
 
+    /// ILU(0) in the block's own order, written out densely: the reference for the
+    /// level-ordered, fixed-width factors.
+    fn reference_ilu0(n: usize, pattern: &[Vec<usize>], a: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        let mut lu = a.to_vec();
+        for i in 0..n {
+            for k in 0..i {
+                if !pattern[i].contains(&k) {
+                    continue;
+                }
+                lu[i][k] /= lu[k][k];
+                for j in k + 1..n {
+                    if pattern[i].contains(&j) && pattern[k].contains(&j) {
+                        lu[i][j] -= lu[i][k] * lu[k][j];
+                    }
+                }
+            }
+        }
+        lu
+    }
+
+    /// The level order and the fixed-width rows change nothing but the speed: A x and
+    /// the ILU(0) solves, forward and transposed, agree with a dense ILU(0) in the
+    /// block's own order, on a signed matrix of the given pattern.
+    fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: bool) {
+        let n = pattern.len();
+        let mut rnd = crate::test_grid::uniform(5);
+        let (mut row_ptr, mut col, mut p) = (vec![0], Vec::new(), Vec::new());
+        let mut dense = vec![vec![0.0; n]; n];
+        for (i, cols) in pattern.iter_mut().enumerate() {
+            cols.sort_unstable();
+            let w: Vec<f64> = cols.iter().map(|_| rnd() - 0.25).collect();
+            let total: f64 = w.iter().map(|x| x.abs()).sum();
+            for (&j, x) in cols.iter().zip(&w) {
+                col.push(j as u32);
+                p.push(x / total);
+                dense[i][j] = f64::from(u8::from(i == j)) - 0.9 * x / total;
+            }
+            row_ptr.push(col.len());
+        }
+        let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
+        assert!(m.order.iter().enumerate().any(|(p, &i)| p != i as usize), "order unchanged");
+        assert_eq!(!m.l_rows.ov_col.is_empty() && !m.u_cols.ov_col.is_empty(), overflow);
+        m.refresh(&p, None, 0.9);
+        m.prepare(false, Stop::Rhs);
+        m.prepare(true, Stop::Backward);
+        let lu = reference_ilu0(n, &pattern, &dense);
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+        for transpose in [false, true] {
+            // The reference: A x, and (L̃Ũ)⁻¹ b or (L̃Ũ)⁻ᵀ b by dense substitution.
+            let at = |i: usize, j: usize| if transpose { dense[j][i] } else { dense[i][j] };
+            let want_ax: Vec<f64> = (0..n).map(|i| (0..n).map(|j| at(i, j) * b[j]).sum()).collect();
+            let (l, u) = (
+                |i: usize, j: usize| {
+                    if i == j {
+                        1.0
+                    } else if j < i {
+                        lu[i][j]
+                    } else {
+                        0.0
+                    }
+                },
+                |i: usize, j: usize| if j >= i { lu[i][j] } else { 0.0 },
+            );
+            let mut want = b.clone();
+            if transpose {
+                // Ũᵀ y = b, then L̃ᵀ x = y.
+                for i in 0..n {
+                    want[i] = (want[i] - (0..i).map(|k| u(k, i) * want[k]).sum::<f64>()) / u(i, i);
+                }
+                for i in (0..n).rev() {
+                    want[i] -= (i + 1..n).map(|k| l(k, i) * want[k]).sum::<f64>();
+                }
+            } else {
+                for i in 0..n {
+                    want[i] -= (0..i).map(|k| l(i, k) * want[k]).sum::<f64>();
+                }
+                for i in (0..n).rev() {
+                    want[i] =
+                        (want[i] - (i + 1..n).map(|k| u(i, k) * want[k]).sum::<f64>()) / u(i, i);
+                }
+            }
+            let mut b_int = vec![0.0; n];
+            m.to_level_order(&b, &mut b_int);
+            let (mut out, mut got) = (vec![0.0; n], vec![0.0; n]);
+            m.apply(&b_int, &mut out, transpose);
+            m.to_block_order(&out, &mut got);
+            let err = got.iter().zip(&want_ax).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-13, "A x, transpose {transpose}: {err}");
+            m.precondition(&b_int, &mut out, transpose);
+            m.to_block_order(&out, &mut got);
+            let scale = want.iter().fold(1.0, |s: f64, w| s.max(w.abs()));
+            let err = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-12 * scale, "ILU solve, transpose {transpose}: {err}");
+        }
+    }
+
+    /// A signed grid numbered column by column in two interleaved halves (so that the
+    /// levels are not the block's order), with a hub state that every tenth state leads
+    /// to and that leads to every seventh (its row and column overflow the fixed width);
+    /// and a random digraph, whose pattern is not symmetric (a state that another leads
+    /// to but not back must stay after it, though its own row may put it on an earlier
+    /// level).
+    #[test]
+    fn level_ordered_fixed_width_ilu_matches_the_ilu_of_the_block_order() {
+        let m_side = 9;
+        let cells = m_side * m_side;
+        // Cell g gets index perm[g]: odd columns first, then even ones.
+        let mut by_col: Vec<usize> = (0..cells).collect();
+        by_col.sort_by_key(|&g| ((g % m_side) % 2 == 0, g % m_side, g / m_side));
+        let mut perm = vec![0; cells];
+        for (idx, &g) in by_col.iter().enumerate() {
+            perm[g] = idx;
+        }
+        let hub = cells;
+        let mut pattern: Vec<Vec<usize>> = vec![vec![hub]; cells + 1];
+        for g in 0..cells {
+            pattern[perm[g]] =
+                crate::test_grid::neighbours(m_side, g).iter().map(|&h| perm[h]).collect();
+            if g % 10 == 0 {
+                pattern[perm[g]].push(hub);
+            }
+            if g % 7 == 0 {
+                pattern[hub].push(perm[g]);
+            }
+        }
+        check_level_order_against_reference(pattern, true);
+        let mut rnd = crate::test_grid::uniform(17);
+        let random: Vec<Vec<usize>> = (0..60)
+            .map(|i| {
+                let mut cols = vec![i];
+                cols.extend((0..3).map(|_| (rnd() * 60.0) as usize).filter(|&j| j != i));
+                cols.sort_unstable();
+                cols.dedup();
+                cols
+            })
+            .collect();
+        check_level_order_against_reference(random, false);
+    }
+
     #[test]
     fn ilu0_of_a_tridiagonal_matrix_is_its_exact_lu() {
         // No fill for a tridiagonal pattern, so ILU(0) = LU and one preconditioner
@@ -684,6 +1021,8 @@ mod tests {
         }
         let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
         m.refresh(&p, None, 0.9);
+        m.prepare(false, Stop::Rhs);
+        m.prepare(true, Stop::Backward);
         let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
         for transpose in [false, true] {
             let mut x = vec![0.0; n];
@@ -705,6 +1044,8 @@ mod tests {
         for prec in [None, Some(p_pi.as_slice())] {
             let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
             m.refresh(&p_signed, prec, 0.95);
+            m.prepare(false, Stop::Rhs);
+            m.prepare(true, Stop::Backward);
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 for start in [0.0, 3.0] {
@@ -719,6 +1060,8 @@ mod tests {
         // An iteration limit that cannot be met is an error with the residual reached.
         let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
         m.refresh(&p_signed, Some(&p_pi), 0.95);
+        m.prepare(false, Stop::Rhs);
+        m.prepare(true, Stop::Backward);
         let b = vec![1.0; n];
         let mut x = vec![0.0; n];
         match gmres(&m, &b, &mut x, false, 1e-14, 2, Stop::Rhs) {
@@ -738,6 +1081,8 @@ mod tests {
             let (row_ptr, col, p, _) = grid_p(m_side, signed, 7);
             let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
             m.refresh(&p, None, alpha);
+            m.prepare(false, Stop::Rhs);
+            m.prepare(true, Stop::Backward);
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
@@ -757,6 +1102,8 @@ mod tests {
             let (row_ptr, col, p, _) = grid_p(m_side, signed, 3);
             let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
             m.refresh(&p, None, alpha);
+            m.prepare(false, Stop::Rhs);
+            m.prepare(true, Stop::Backward);
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
@@ -769,6 +1116,8 @@ mod tests {
         let (row_ptr, col, p, _) = grid_p(m_side, false, 3);
         let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
         m.refresh(&p, None, 1.0);
+        m.prepare(false, Stop::Rhs);
+        m.prepare(true, Stop::Backward);
         let b = vec![1.0; n];
         let mut x = b.clone();
         assert!(matches!(

@@ -922,21 +922,24 @@ impl StateSystem {
                 // The backward error for the adjoint solves only: forward solutions (ȳ,
                 // dQ/dθ, dȳ/dθ) stay accurate relative to their right-hand side.
                 let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
+                m.prepare(transpose, stop);
+                // Vectors in the block matrix's level order (see `BlockMatrix`).
                 let mut rhs = vec![0.0; nb];
                 let mut scaled = vec![0.0; nb];
                 let mut start = vec![0.0; nb];
+                let mut x = vec![0.0; nb];
                 for c in 0..k {
                     let zc = &mut z[c * n + range.start..c * n + range.end];
-                    rhs.copy_from_slice(zc);
+                    m.to_level_order(zc, &mut rhs);
                     // The right-hand side is a fair start (A = I − αP is near I); the
                     // caller's guess where it is better.
                     start.copy_from_slice(&rhs);
                     if let Some(g) = guess.filter(|g| c == 0 && g.len() == n) {
-                        let g = &g[range.clone()];
-                        if m.residual_inf(&rhs, g, transpose)
+                        m.to_level_order(&g[range.clone()], &mut x);
+                        if m.residual_inf(&rhs, &x, transpose)
                             < m.residual_inf(&rhs, &rhs, transpose)
                         {
-                            start.copy_from_slice(g);
+                            start.copy_from_slice(&x);
                         }
                     }
                     // Solve for b/s and x/s, s a power of two near ‖b‖∞: exact, and the
@@ -945,15 +948,15 @@ impl StateSystem {
                     // and GMRES failed (NaN) where the problem was easy. The stop rules
                     // are relative, so unchanged by s.
                     let s = pow2_near(rhs.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
-                    scaled.iter_mut().zip(&rhs).for_each(|(x, b)| *x = b / s);
-                    start.iter_mut().for_each(|x| *x /= s);
+                    scaled.iter_mut().zip(&rhs).for_each(|(v, b)| *v = b / s);
+                    start.iter_mut().for_each(|v| *v /= s);
                     let mut outcome = None;
                     for (attempt, solver) in chain.iter().enumerate() {
                         if attempt == 1 {
                             self.stats.n_fallbacks += 1;
                         }
-                        zc.copy_from_slice(&start);
-                        match solver(m, &scaled, zc, transpose, tol, max_iters, stop) {
+                        x.copy_from_slice(&start);
+                        match solver(m, &scaled, &mut x, transpose, tol, max_iters, stop) {
                             Ok(st) => {
                                 outcome = Some(Ok(st));
                                 break;
@@ -968,8 +971,8 @@ impl StateSystem {
                     let st = match outcome {
                         Some(Ok(st)) => st,
                         Some(Err(_)) if lu_fallback => {
-                            // This column and the ones after it, by a sparse LU.
-                            zc.copy_from_slice(&rhs);
+                            // This column (still the right-hand side in `z`) and the
+                            // ones after it, by a sparse LU.
                             self.stats.n_fallbacks += 1;
                             return self.solve_block_by_lu(bi, z, c, k, transpose);
                         }
@@ -978,7 +981,8 @@ impl StateSystem {
                             return Err(SolverError::Internal("no iterative method to try".into()));
                         }
                     };
-                    zc.iter_mut().for_each(|x| *x *= s);
+                    x.iter_mut().for_each(|v| *v *= s);
+                    m.to_block_order(&x, zc);
                     self.stats.iterations += st.iterations;
                     self.stats.max_residual = self.stats.max_residual.max(st.residual);
                 }
