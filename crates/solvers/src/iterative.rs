@@ -527,10 +527,36 @@ impl BlockMatrix {
     }
 }
 
+/// Scratch vectors of the solvers, kept from one solve to the next (contents
+/// unspecified between solves): a GMRES basis is 31 vectors of the block size, 20 MB for
+/// an 81 000-state block, and allocating it for every solve cost page faults and zeroing.
+#[derive(Default)]
+pub(crate) struct Workspace {
+    buf: Vec<f64>,
+}
+
+impl Workspace {
+    /// `len` values, of whatever the last solve left there.
+    fn get(&mut self, len: usize) -> &mut [f64] {
+        if self.buf.len() < len {
+            self.buf.resize(len, 0.0);
+        }
+        &mut self.buf[..len]
+    }
+}
+
 /// The shared signature of [`jacobi`], [`bicgstab`] and [`gmres`]: A x = b (or Aᵀ x = b)
 /// from the start in `x`, to `tol` measured by `stop`, in at most `max_iters` iterations.
-pub(crate) type Solver =
-    fn(&BlockMatrix, &[f64], &mut [f64], bool, f64, usize, Stop) -> Result<IterStats, SolverError>;
+pub(crate) type Solver = fn(
+    &BlockMatrix,
+    &[f64],
+    &mut [f64],
+    bool,
+    f64,
+    usize,
+    Stop,
+    &mut Workspace,
+) -> Result<IterStats, SolverError>;
 
 /// Jacobi iteration x ← x + D⁻¹(b − Ax) for A x = b (or Aᵀ x = b), D = diag(A), starting
 /// from `x`. The last fallback when the Krylov methods fail: for A = I − γP_w at a
@@ -544,20 +570,19 @@ pub(crate) fn jacobi(
     tol: f64,
     max_iters: usize,
     stop: Stop,
+    work: &mut Workspace,
 ) -> Result<IterStats, SolverError> {
     let n = a.n;
     let b_norm = norm_inf(b).max(1e-300);
-    let inv_d: Vec<f64> = (0..n)
-        .map(|i| {
-            let d = a.a[a.diag[i]];
-            if d.abs() > 1e-300 { 1.0 / d } else { 1.0 }
-        })
-        .collect();
-    let mut ax = vec![0.0; n];
+    let (inv_d, ax) = work.get(2 * n).split_at_mut(n);
+    for (v, &d) in inv_d.iter_mut().zip(&a.diag) {
+        let d = a.a[d];
+        *v = if d.abs() > 1e-300 { 1.0 / d } else { 1.0 };
+    }
     let mut res = f64::INFINITY;
     for it in 0..=max_iters {
-        a.apply(x, &mut ax, transpose);
-        res = b.iter().zip(&ax).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max)
+        a.apply(x, ax, transpose);
+        res = b.iter().zip(ax.iter()).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max)
             / a.scale(b_norm, x, transpose, stop);
         if res <= tol {
             return Ok(IterStats { iterations: it, residual: res });
@@ -586,39 +611,39 @@ pub(crate) fn bicgstab(
     tol: f64,
     max_iters: usize,
     stop: Stop,
+    work: &mut Workspace,
 ) -> Result<IterStats, SolverError> {
     let n = a.n;
     let b_norm = norm_inf(b).max(1e-300);
-    let mut r = vec![0.0; n];
-    a.apply(x, &mut r, transpose);
+    let mut vectors = work.get(8 * n).chunks_exact_mut(n.max(1));
+    let mut next = || vectors.next().unwrap_or_default();
+    let (r, r_hat, v, p) = (next(), next(), next(), next());
+    let (y, s, zv, t) = (next(), next(), next(), next());
+    a.apply(x, r, transpose);
     r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-    let mut res = norm_inf(&r) / a.scale(b_norm, x, transpose, stop);
+    let mut res = norm_inf(r) / a.scale(b_norm, x, transpose, stop);
     if res <= tol {
         return Ok(IterStats { iterations: 0, residual: res });
     }
-    let mut r_hat = r.clone();
+    r_hat.copy_from_slice(r);
     let (mut rho, mut alpha, mut omega) = (1.0, 1.0, 1.0);
-    let mut v = vec![0.0; n];
-    let mut p = vec![0.0; n];
-    let mut y = vec![0.0; n];
-    let mut s = vec![0.0; n];
-    let mut zv = vec![0.0; n];
-    let mut t = vec![0.0; n];
+    v.fill(0.0);
+    p.fill(0.0);
     let mut restarts = 0;
     let mut it = 0;
     while it < max_iters {
         it += 1;
-        let rho_new = dot(&r_hat, &r);
-        let mut breakdown = rho_new.abs() < 1e-300 * norm_inf(&r_hat).max(1e-300);
+        let rho_new = dot(r_hat, r);
+        let mut breakdown = rho_new.abs() < 1e-300 * norm_inf(r_hat).max(1e-300);
         if !breakdown {
             let beta = (rho_new / rho) * (alpha / omega);
             rho = rho_new;
             for i in 0..n {
                 p[i] = r[i] + beta * (p[i] - omega * v[i]);
             }
-            a.precondition(&p, &mut y, transpose);
-            a.apply(&y, &mut v, transpose);
-            let rv = dot(&r_hat, &v);
+            a.precondition(p, y, transpose);
+            a.apply(y, v, transpose);
+            let rv = dot(r_hat, v);
             breakdown = rv.abs() < 1e-300 || !rv.is_finite();
             if !breakdown {
                 alpha = rho / rv;
@@ -627,28 +652,28 @@ pub(crate) fn bicgstab(
                     s[i] = r[i] - alpha * v[i];
                 }
                 let scale = a.scale(b_norm, x, transpose, stop);
-                if norm_inf(&s) / scale <= tol {
-                    res = a.residual(b, x, transpose, &mut t, scale);
+                if norm_inf(s) / scale <= tol {
+                    res = a.residual(b, x, transpose, t, scale);
                     if res <= tol {
                         return Ok(IterStats { iterations: it, residual: res });
                     }
                 }
-                a.precondition(&s, &mut zv, transpose);
-                a.apply(&zv, &mut t, transpose);
-                let tt = dot(&t, &t);
-                omega = if tt > 0.0 { dot(&t, &s) / tt } else { 0.0 };
+                a.precondition(s, zv, transpose);
+                a.apply(zv, t, transpose);
+                let tt = dot(t, t);
+                omega = if tt > 0.0 { dot(t, s) / tt } else { 0.0 };
                 for i in 0..n {
                     x[i] += omega * zv[i];
                     r[i] = s[i] - omega * t[i];
                 }
                 let scale = a.scale(b_norm, x, transpose, stop);
-                res = norm_inf(&r) / scale;
+                res = norm_inf(r) / scale;
                 if !res.is_finite() {
                     break;
                 }
                 if res <= tol {
                     // Confirm with the true residual (the recursive one drifts).
-                    res = a.residual(b, x, transpose, &mut t, scale);
+                    res = a.residual(b, x, transpose, t, scale);
                     if res <= tol {
                         return Ok(IterStats { iterations: it, residual: res });
                     }
@@ -663,9 +688,9 @@ pub(crate) fn bicgstab(
             if restarts > 50 {
                 break;
             }
-            a.apply(x, &mut r, transpose);
+            a.apply(x, r, transpose);
             r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-            r_hat.copy_from_slice(&r);
+            r_hat.copy_from_slice(r);
             rho = 1.0;
             alpha = 1.0;
             omega = 1.0;
@@ -694,35 +719,35 @@ pub(crate) fn gmres(
     tol: f64,
     max_iters: usize,
     stop: Stop,
+    work: &mut Workspace,
 ) -> Result<IterStats, SolverError> {
     const RESTART: usize = 30;
     let n = a.n;
     let b_norm = norm_inf(b).max(1e-300);
-    let mut r = vec![0.0; n];
-    let mut w = vec![0.0; n];
-    let mut z = vec![0.0; n];
-    // Krylov basis, RESTART + 1 vectors of n, allocated once.
-    let mut basis = vec![0.0; (RESTART + 1) * n];
+    // r, w, z and the Krylov basis of RESTART + 1 vectors.
+    let (r, rest) = work.get((RESTART + 4) * n).split_at_mut(n);
+    let (w, rest) = rest.split_at_mut(n);
+    let (z, basis) = rest.split_at_mut(n);
     let mut h = vec![0.0; (RESTART + 1) * RESTART];
     let (mut cs, mut sn, mut g) = (vec![0.0; RESTART], vec![0.0; RESTART], vec![0.0; RESTART + 1]);
     let mut it = 0;
     let mut res;
     loop {
-        a.apply(x, &mut r, transpose);
+        a.apply(x, r, transpose);
         r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
         let scale = a.scale(b_norm, x, transpose, stop);
-        res = norm_inf(&r) / scale;
+        res = norm_inf(r) / scale;
         if res <= tol {
             return Ok(IterStats { iterations: it, residual: res });
         }
         if it >= max_iters || !res.is_finite() {
             break;
         }
-        let beta = dot(&r, &r).sqrt();
+        let beta = dot(r, r).sqrt();
         // Stop the cycle when its 2-norm estimate, scaled by ‖r‖∞/‖r‖₂ of its start,
         // reaches the target; the true residual above decides.
-        let target = tol * scale * beta / norm_inf(&r).max(1e-300);
-        for (v, ri) in basis[..n].iter_mut().zip(&r) {
+        let target = tol * scale * beta / norm_inf(r).max(1e-300);
+        for (v, ri) in basis[..n].iter_mut().zip(r.iter()) {
             *v = ri / beta;
         }
         g.iter_mut().for_each(|e| *e = 0.0);
@@ -731,17 +756,17 @@ pub(crate) fn gmres(
         while k < RESTART && it < max_iters {
             let (done, rest) = basis.split_at_mut((k + 1) * n);
             let vk = &done[k * n..];
-            a.precondition(vk, &mut z, transpose);
-            a.apply(&z, &mut w, transpose);
+            a.precondition(vk, z, transpose);
+            a.apply(z, w, transpose);
             // Modified Gram–Schmidt: h_ik = w·v_i, then w −= h_ik v_i, in that order
             // for i = 0..=k; each update is fused with the next projection, the last
             // with the norm.
-            let mut hij = dot(&w, &done[..n]);
+            let mut hij = dot(w, &done[..n]);
             for i in 0..=k {
                 h[i * RESTART + k] = hij;
                 let vi = &done[i * n..(i + 1) * n];
                 let next = (i < k).then(|| &done[(i + 1) * n..(i + 2) * n]);
-                hij = axpy_dot(&mut w, hij, vi, next);
+                hij = axpy_dot(w, hij, vi, next);
             }
             let hn = hij.sqrt();
             for i in 0..k {
@@ -757,7 +782,7 @@ pub(crate) fn gmres(
             g[k] *= cs[k];
             let next = &mut rest[..n];
             let inv = if hn > 0.0 { 1.0 / hn } else { 0.0 };
-            next.iter_mut().zip(&w).for_each(|(v, wv)| *v = wv * inv);
+            next.iter_mut().zip(w.iter()).for_each(|(v, wv)| *v = wv * inv);
             it += 1;
             k += 1;
             if g[k].abs() <= target || hn == 0.0 || !g[k].is_finite() {
@@ -778,8 +803,8 @@ pub(crate) fn gmres(
         for (l, yl) in y.iter().enumerate() {
             w.iter_mut().zip(&basis[l * n..(l + 1) * n]).for_each(|(wv, v)| *wv += yl * v);
         }
-        a.precondition(&w, &mut z, transpose);
-        x.iter_mut().zip(&z).for_each(|(xv, zv)| *xv += zv);
+        a.precondition(w, z, transpose);
+        x.iter_mut().zip(z.iter()).for_each(|(xv, zv)| *xv += zv);
     }
     Err(SolverError::NotConverged {
         what: format!("ILU(0)-GMRES({RESTART}) on a block of {n} states"),
@@ -1050,7 +1075,17 @@ mod tests {
             for transpose in [false, true] {
                 for start in [0.0, 3.0] {
                     let mut x = vec![start; n];
-                    let st = gmres(&m, &b, &mut x, transpose, 1e-11, 2000, Stop::Rhs).unwrap();
+                    let st = gmres(
+                        &m,
+                        &b,
+                        &mut x,
+                        transpose,
+                        1e-11,
+                        2000,
+                        Stop::Rhs,
+                        &mut Workspace::default(),
+                    )
+                    .unwrap();
                     let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                     assert!(res <= 1e-11, "prec {} transpose {transpose}: {res}", prec.is_some());
                     assert!(st.residual <= 1e-11 && st.iterations < 300, "{st:?}");
@@ -1064,7 +1099,7 @@ mod tests {
         m.prepare(true, Stop::Backward);
         let b = vec![1.0; n];
         let mut x = vec![0.0; n];
-        match gmres(&m, &b, &mut x, false, 1e-14, 2, Stop::Rhs) {
+        match gmres(&m, &b, &mut x, false, 1e-14, 2, Stop::Rhs, &mut Workspace::default()) {
             Err(SolverError::NotConverged { iterations, residual, .. }) => {
                 assert_eq!(iterations, 2);
                 assert!(residual > 1e-14 && residual.is_finite(), "{residual}");
@@ -1086,7 +1121,17 @@ mod tests {
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
-                let st = bicgstab(&m, &b, &mut x, transpose, 1e-11, 2000, Stop::Rhs).unwrap();
+                let st = bicgstab(
+                    &m,
+                    &b,
+                    &mut x,
+                    transpose,
+                    1e-11,
+                    2000,
+                    Stop::Rhs,
+                    &mut Workspace::default(),
+                )
+                .unwrap();
                 let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                 assert!(res <= 1e-11, "α {alpha} signed {signed} transpose {transpose}: {res}");
                 assert!(st.iterations < 200, "ILU(0) should make this quick: {}", st.iterations);
@@ -1107,7 +1152,17 @@ mod tests {
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
-                jacobi(&m, &b, &mut x, transpose, 1e-11, 5000, Stop::Rhs).unwrap();
+                jacobi(
+                    &m,
+                    &b,
+                    &mut x,
+                    transpose,
+                    1e-11,
+                    5000,
+                    Stop::Rhs,
+                    &mut Workspace::default(),
+                )
+                .unwrap();
                 let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                 assert!(res <= 1e-11, "α {alpha} signed {signed} transpose {transpose}: {res}");
             }
@@ -1121,7 +1176,7 @@ mod tests {
         let b = vec![1.0; n];
         let mut x = b.clone();
         assert!(matches!(
-            jacobi(&m, &b, &mut x, false, 1e-11, 50, Stop::Rhs),
+            jacobi(&m, &b, &mut x, false, 1e-11, 50, Stop::Rhs, &mut Workspace::default()),
             Err(SolverError::NotConverged { .. })
         ));
     }

@@ -306,6 +306,8 @@ pub(crate) struct StateSystem {
     /// inside inexact Newton steps.
     stop: iterative::Stop,
     stats: SystemStats,
+    /// Scratch vectors of the iterative solves, kept between them.
+    work: iterative::Workspace,
 }
 
 impl StateSystem {
@@ -425,6 +427,7 @@ impl StateSystem {
             max_iters: opts.max_iters,
             stop: iterative::Stop::Backward,
             stats: SystemStats { n, nnz, n_blocks: ranges.len(), ..Default::default() },
+            work: Default::default(),
         };
         for range in ranges {
             let size = range.len();
@@ -956,7 +959,16 @@ impl StateSystem {
                             self.stats.n_fallbacks += 1;
                         }
                         x.copy_from_slice(&start);
-                        match solver(m, &scaled, &mut x, transpose, tol, max_iters, stop) {
+                        match solver(
+                            m,
+                            &scaled,
+                            &mut x,
+                            transpose,
+                            tol,
+                            max_iters,
+                            stop,
+                            &mut self.work,
+                        ) {
                             Ok(st) => {
                                 outcome = Some(Ok(st));
                                 break;
