@@ -886,6 +886,22 @@ mod tests {
         (row_ptr, col, p, diag)
     }
 
+    /// The block matrix of the whole pattern with values `p` (and preconditioner values
+    /// `prec`), refreshed and prepared both ways.
+    fn ready(
+        n: usize,
+        (row_ptr, col): (&[usize], &[u32]),
+        p: &[f64],
+        prec: Option<&[f64]>,
+        alpha: f64,
+    ) -> BlockMatrix {
+        let mut m = BlockMatrix::new(0..n, row_ptr, col);
+        m.refresh(p, prec, alpha);
+        m.prepare(false, Stop::Rhs);
+        m.prepare(true, Stop::Backward);
+        m
+    }
+
     fn dense_residual(m: &BlockMatrix, x: &[f64], b: &[f64], transpose: bool) -> f64 {
         let mut ax = vec![0.0; b.len()];
         m.apply(x, &mut ax, transpose);
@@ -1044,10 +1060,7 @@ mod tests {
             }
             row_ptr.push(col.len());
         }
-        let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-        m.refresh(&p, None, 0.9);
-        m.prepare(false, Stop::Rhs);
-        m.prepare(true, Stop::Backward);
+        let m = ready(n, (&row_ptr, &col), &p, None, 0.9);
         let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
         for transpose in [false, true] {
             let mut x = vec![0.0; n];
@@ -1061,31 +1074,20 @@ mod tests {
     /// and transposed, from a zero and from a nonzero start.
     #[test]
     fn ilu_gmres_solves_signed_grids_with_either_preconditioner_both_ways() {
+        let mut work = Workspace::default();
         let m_side = 30;
         let n = m_side * m_side;
         let (row_ptr, col, p_signed, _) = grid_p(m_side, true, 11);
         let (_, _, p_pi, _) = grid_p(m_side, false, 11);
         assert_ne!(p_signed, p_pi);
         for prec in [None, Some(p_pi.as_slice())] {
-            let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-            m.refresh(&p_signed, prec, 0.95);
-            m.prepare(false, Stop::Rhs);
-            m.prepare(true, Stop::Backward);
+            let m = ready(n, (&row_ptr, &col), &p_signed, prec, 0.95);
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 for start in [0.0, 3.0] {
                     let mut x = vec![start; n];
-                    let st = gmres(
-                        &m,
-                        &b,
-                        &mut x,
-                        transpose,
-                        1e-11,
-                        2000,
-                        Stop::Rhs,
-                        &mut Workspace::default(),
-                    )
-                    .unwrap();
+                    let st = gmres(&m, &b, &mut x, transpose, 1e-11, 2000, Stop::Rhs, &mut work)
+                        .unwrap();
                     let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                     assert!(res <= 1e-11, "prec {} transpose {transpose}: {res}", prec.is_some());
                     assert!(st.residual <= 1e-11 && st.iterations < 300, "{st:?}");
@@ -1093,13 +1095,10 @@ mod tests {
             }
         }
         // An iteration limit that cannot be met is an error with the residual reached.
-        let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-        m.refresh(&p_signed, Some(&p_pi), 0.95);
-        m.prepare(false, Stop::Rhs);
-        m.prepare(true, Stop::Backward);
+        let m = ready(n, (&row_ptr, &col), &p_signed, Some(&p_pi), 0.95);
         let b = vec![1.0; n];
         let mut x = vec![0.0; n];
-        match gmres(&m, &b, &mut x, false, 1e-14, 2, Stop::Rhs, &mut Workspace::default()) {
+        match gmres(&m, &b, &mut x, false, 1e-14, 2, Stop::Rhs, &mut work) {
             Err(SolverError::NotConverged { iterations, residual, .. }) => {
                 assert_eq!(iterations, 2);
                 assert!(residual > 1e-14 && residual.is_finite(), "{residual}");
@@ -1110,28 +1109,17 @@ mod tests {
 
     #[test]
     fn ilu_bicgstab_solves_discounted_undiscounted_and_signed_grids_both_ways() {
+        let mut work = Workspace::default();
         let m_side = 30;
         let n = m_side * m_side;
         for (alpha, signed) in [(0.9, false), (0.9, true), (0.999, false)] {
             let (row_ptr, col, p, _) = grid_p(m_side, signed, 7);
-            let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-            m.refresh(&p, None, alpha);
-            m.prepare(false, Stop::Rhs);
-            m.prepare(true, Stop::Backward);
+            let m = ready(n, (&row_ptr, &col), &p, None, alpha);
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
-                let st = bicgstab(
-                    &m,
-                    &b,
-                    &mut x,
-                    transpose,
-                    1e-11,
-                    2000,
-                    Stop::Rhs,
-                    &mut Workspace::default(),
-                )
-                .unwrap();
+                let st =
+                    bicgstab(&m, &b, &mut x, transpose, 1e-11, 2000, Stop::Rhs, &mut work).unwrap();
                 let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                 assert!(res <= 1e-11, "α {alpha} signed {signed} transpose {transpose}: {res}");
                 assert!(st.iterations < 200, "ILU(0) should make this quick: {}", st.iterations);
@@ -1141,42 +1129,27 @@ mod tests {
 
     #[test]
     fn jacobi_solves_discounted_and_signed_grids_both_ways() {
+        let mut work = Workspace::default();
         let m_side = 20;
         let n = m_side * m_side;
         for (alpha, signed) in [(0.9, false), (0.9, true)] {
             let (row_ptr, col, p, _) = grid_p(m_side, signed, 3);
-            let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-            m.refresh(&p, None, alpha);
-            m.prepare(false, Stop::Rhs);
-            m.prepare(true, Stop::Backward);
+            let m = ready(n, (&row_ptr, &col), &p, None, alpha);
             let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
             for transpose in [false, true] {
                 let mut x = b.clone();
-                jacobi(
-                    &m,
-                    &b,
-                    &mut x,
-                    transpose,
-                    1e-11,
-                    5000,
-                    Stop::Rhs,
-                    &mut Workspace::default(),
-                )
-                .unwrap();
+                jacobi(&m, &b, &mut x, transpose, 1e-11, 5000, Stop::Rhs, &mut work).unwrap();
                 let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                 assert!(res <= 1e-11, "α {alpha} signed {signed} transpose {transpose}: {res}");
             }
         }
         // Undiscounted with no escape is singular: Jacobi must say it did not converge.
         let (row_ptr, col, p, _) = grid_p(m_side, false, 3);
-        let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
-        m.refresh(&p, None, 1.0);
-        m.prepare(false, Stop::Rhs);
-        m.prepare(true, Stop::Backward);
+        let m = ready(n, (&row_ptr, &col), &p, None, 1.0);
         let b = vec![1.0; n];
         let mut x = b.clone();
         assert!(matches!(
-            jacobi(&m, &b, &mut x, false, 1e-11, 50, Stop::Rhs, &mut Workspace::default()),
+            jacobi(&m, &b, &mut x, false, 1e-11, 50, Stop::Rhs, &mut work),
             Err(SolverError::NotConverged { .. })
         ));
     }
