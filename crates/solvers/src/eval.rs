@@ -722,6 +722,7 @@ impl<'a> Evaluator<'a> {
         let (mut res, sc) = eval(self, v, q, pi, &mut phi);
         let mut scale = floor.max(sc);
         let mut v_old = vec![0.0; nb];
+        let mut last_undamped = false;
         let mut switch = if self.q_sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
         let (mut best, mut since_best, mut bad_newton, mut steps) = (res / scale, 0, 0, 0);
         let lin_tol = self.opts.linear.tol;
@@ -751,7 +752,12 @@ impl<'a> Evaluator<'a> {
             let solved = if newton {
                 let eta = newton_eta(rel, res, tol, scale, lin_tol);
                 self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
-                self.q_sys.set_block_weights(bi, mdp, w, Some(xq))
+                if last_undamped {
+                    // The iterate moved little: the last preconditioner serves again.
+                    self.q_sys.set_block_weights_keeping_preconditioner(bi, mdp, w)
+                } else {
+                    self.q_sys.set_block_weights(bi, mdp, w, Some(xq))
+                }
             } else {
                 self.q_sys.set_tolerance(Some((QUASI_TOL.max(lin_tol), NEWTON_MAX_ITERS)));
                 self.q_sys.set_block_weights(bi, mdp, xq, None)
@@ -767,6 +773,7 @@ impl<'a> Evaluator<'a> {
             }
             let delta = &z[range.clone()];
             if !newton {
+                last_undamped = false;
                 for (i, &s) in states.iter().enumerate() {
                     v[s] += delta[i];
                 }
@@ -796,6 +803,7 @@ impl<'a> Evaluator<'a> {
                 }
                 t *= 0.5;
             }
+            last_undamped = accepted && t == 1.0;
             if !accepted {
                 for (i, &s) in states.iter().enumerate() {
                     v[s] = v_old[i];

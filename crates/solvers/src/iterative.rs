@@ -262,9 +262,13 @@ pub(crate) struct BlockMatrix {
     u_cols: Rows,
     /// Whether `a` and `lu` match the current P.
     pub fresh: bool,
-    /// Whether the views for A (the `_rows`) and for Aᵀ (the `_cols`) match `a` and
-    /// `lu` ([`BlockMatrix::prepare`]).
+    /// Whether the next refresh keeps the factors ([`BlockMatrix::refresh_keeping_preconditioner`]).
+    pub keep_preconditioner: bool,
+    /// Whether the views of A for A (`a_rows`) and for Aᵀ (`a_cols`) match `a`, and
+    /// those of the factors for either (`l_rows`, `u_rows`; `l_cols`, `u_cols`) match `lu`
+    /// ([`BlockMatrix::prepare`]).
     loaded: [bool; 2],
+    lu_loaded: [bool; 2],
     /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`],
     /// once computed.
     norm: [Option<f64>; 2],
@@ -372,7 +376,9 @@ impl BlockMatrix {
             l_cols: Rows::new(&lower_t, |_| last, zero),
             u_cols: Rows::new(&upper_t, |_| 0, zero),
             fresh: false,
+            keep_preconditioner: false,
             loaded: [false; 2],
+            lu_loaded: [false; 2],
             norm: [None; 2],
         }
     }
@@ -450,6 +456,18 @@ impl BlockMatrix {
             }
         }
         self.loaded = [false; 2];
+        self.lu_loaded = [false; 2];
+        self.norm = [None; 2];
+        self.fresh = true;
+    }
+
+    /// As [`BlockMatrix::refresh`] for A alone: the ILU(0) factors stay those of the
+    /// last full refresh, a preconditioner for a nearby matrix.
+    pub(crate) fn refresh_keeping_preconditioner(&mut self, p: &[f64], alpha: f64) {
+        let nnz = self.src.len();
+        self.a[..nnz].iter_mut().zip(&self.src).for_each(|(o, &s)| *o = -alpha * p[s]);
+        self.diag.iter().for_each(|&d| self.a[d] += 1.0);
+        self.loaded = [false; 2];
         self.norm = [None; 2];
         self.fresh = true;
     }
@@ -460,16 +478,19 @@ impl BlockMatrix {
     /// transposed (at N = 300 the refresh had become a fifth of the Q solve).
     pub(crate) fn prepare(&mut self, transpose: bool, stop: Stop) {
         let t = usize::from(transpose);
+        let (a, l, u) = if transpose {
+            (&mut self.a_cols, &mut self.l_cols, &mut self.u_cols)
+        } else {
+            (&mut self.a_rows, &mut self.l_rows, &mut self.u_rows)
+        };
         if !self.loaded[t] {
-            let (a, l, u) = if transpose {
-                (&mut self.a_cols, &mut self.l_cols, &mut self.u_cols)
-            } else {
-                (&mut self.a_rows, &mut self.l_rows, &mut self.u_rows)
-            };
             a.load(&self.a);
+            self.loaded[t] = true;
+        }
+        if !self.lu_loaded[t] {
             l.load(&self.lu);
             u.load(&self.lu);
-            self.loaded[t] = true;
+            self.lu_loaded[t] = true;
         }
         if stop == Stop::Backward && self.norm[t].is_none() {
             let view = if transpose { &self.a_cols } else { &self.a_rows };
@@ -488,7 +509,7 @@ impl BlockMatrix {
 
     /// z = (L̃Ũ)⁻¹ r, or (L̃Ũ)⁻ᵀ r (level order); `z` may not alias `r`.
     pub(crate) fn precondition(&self, r: &[f64], z: &mut [f64], transpose: bool) {
-        debug_assert!(self.loaded[usize::from(transpose)], "prepare({transpose}) first");
+        debug_assert!(self.lu_loaded[usize::from(transpose)], "prepare({transpose}) first");
         let n = self.n;
         if n == 0 {
             return;
@@ -1104,6 +1125,37 @@ mod tests {
                 assert!(residual > 1e-14 && residual.is_finite(), "{residual}");
             }
             other => panic!("expected NotConverged, got {other:?}"),
+        }
+    }
+
+    /// After `refresh_keeping_preconditioner`, A is the new matrix and the ILU(0)
+    /// factors are the old one's, both ways; GMRES then solves the new system.
+    #[test]
+    fn a_kept_preconditioner_is_the_old_matrix_s_and_the_operator_the_new() {
+        let m_side = 20;
+        let n = m_side * m_side;
+        let (row_ptr, col, p_old, _) = grid_p(m_side, false, 1);
+        let (_, _, p_new, _) = grid_p(m_side, true, 2);
+        let old = ready(n, (&row_ptr, &col), &p_old, None, 0.9);
+        let new = ready(n, (&row_ptr, &col), &p_new, None, 0.9);
+        let mut kept = ready(n, (&row_ptr, &col), &p_old, None, 0.9);
+        kept.refresh_keeping_preconditioner(&p_new, 0.9);
+        kept.prepare(false, Stop::Rhs);
+        kept.prepare(true, Stop::Backward);
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+        let mut work = Workspace::default();
+        for transpose in [false, true] {
+            let (mut got, mut want) = (vec![0.0; n], vec![0.0; n]);
+            kept.apply(&b, &mut got, transpose);
+            new.apply(&b, &mut want, transpose);
+            assert_eq!(got, want, "A, transpose {transpose}");
+            kept.precondition(&b, &mut got, transpose);
+            old.precondition(&b, &mut want, transpose);
+            assert_eq!(got, want, "factors, transpose {transpose}");
+            let mut x = vec![0.0; n];
+            gmres(&kept, &b, &mut x, transpose, 1e-11, 2000, Stop::Rhs, &mut work).unwrap();
+            let res = dense_residual(&new, &x, &b, transpose) / 6.0;
+            assert!(res <= 1e-11, "transpose {transpose}: {res}");
         }
     }
 

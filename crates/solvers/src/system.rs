@@ -672,7 +672,7 @@ impl StateSystem {
         let prec_wanted = !self.all_exact();
         self.load_weights(mdp, x, x_prec.filter(|_| prec_wanted), 0..self.n());
         for bi in 0..self.blocks.len() {
-            self.factor_block(bi)?;
+            self.factor_block(bi, false)?;
         }
         Ok(())
     }
@@ -700,7 +700,26 @@ impl StateSystem {
     ) -> Result<(), SolverError> {
         let iterative = matches!(self.blocks[bi].kind, Kind::Iterative(_));
         self.load_weights(mdp, x, x_prec.filter(|_| iterative), self.blocks[bi].range.clone());
-        self.factor_block(bi)
+        self.factor_block(bi, false)
+    }
+
+    /// As [`StateSystem::set_block_weights`], but an iterative block keeps the ILU(0)
+    /// factors of its last refresh as its preconditioner (a direct block is factorised as
+    /// usual): for a Newton step after an undamped one, where the iterate, and with it
+    /// the M-matrix the factors come from, moved little. The ILU(0), the preconditioner's
+    /// weights and their copy take about 5 ms a step on an 81 000-state block; the Q
+    /// solve at N = 300 was 4–7% faster warm, at two θ, and no slower cold.
+    pub(crate) fn set_block_weights_keeping_preconditioner(
+        &mut self,
+        bi: usize,
+        mdp: &Mdp,
+        x: &[f64],
+    ) -> Result<(), SolverError> {
+        let range = self.blocks[bi].range.clone();
+        let mut p = std::mem::take(&mut self.p);
+        self.nonneg = self.assemble(mdp, x, &mut p, range);
+        self.p = p;
+        self.factor_block(bi, true)
     }
 
     /// P_x (and P_x' for the preconditioners, when `x_prec` is given) on the rows of the
@@ -727,7 +746,8 @@ impl StateSystem {
     }
 
     /// Refreshes or factorises block `bi` from the current values.
-    fn factor_block(&mut self, bi: usize) -> Result<(), SolverError> {
+    /// `keep`: an iterative block keeps its ILU(0) factors.
+    fn factor_block(&mut self, bi: usize, keep: bool) -> Result<(), SolverError> {
         let block = &mut self.blocks[bi];
         let range = block.range.clone();
         let (p, alpha) = (&self.p, self.alpha);
@@ -736,7 +756,10 @@ impl StateSystem {
         match &mut block.kind {
             Kind::Scalar => {}
             // Refreshed (with its preconditioner) on the next solve.
-            Kind::Iterative(m) => m.fresh = false,
+            Kind::Iterative(m) => {
+                m.fresh = false;
+                m.keep_preconditioner = keep;
+            }
             Kind::Band(lu) => {
                 lu.clear();
                 for (k, a) in values.enumerate() {
@@ -890,7 +913,9 @@ impl StateSystem {
                 let Kind::Iterative(m) = &mut self.blocks[bi].kind else {
                     return Err(SolverError::Internal("block kind changed".into()));
                 };
-                if !m.fresh {
+                if !m.fresh && m.keep_preconditioner {
+                    m.refresh_keeping_preconditioner(&self.p, self.alpha);
+                } else if !m.fresh {
                     m.refresh(&self.p, self.p_prec.as_deref(), self.alpha);
                     self.stats.n_factorizations += 1;
                 }
