@@ -243,6 +243,10 @@ pub(crate) struct BlockMatrix {
     /// For each entry, its slot in the global CSR of P.
     src: Vec<usize>,
     diag: Vec<usize>,
+    /// The updates of the ILU(0) elimination: those of entry e are
+    /// `upd[upd_ptr[e]..upd_ptr[e + 1]]`, as (slot updated, slot of row k used).
+    upd_ptr: Vec<u32>,
+    upd: Vec<(u32, u32)>,
     /// Values of A, and a last slot that stays 0 (the padding of [`Rows`]).
     a: Vec<f64>,
     /// ILU(0) factors: L̃ strictly below the diagonal (unit diagonal implied), Ũ on and
@@ -333,6 +337,35 @@ impl BlockMatrix {
             lrp.push(lcol.len());
         }
         let nnz = lcol.len();
+        // The updates of ILU(0) (Saad, Algorithm 10.4): for each entry (i, k) below the
+        // diagonal, the entries (i, j) of the pattern with j > k that row k's entry
+        // (k, j) updates, as (slot of (i, j), slot of (k, j)), made once with the pattern
+        // instead of by a column lookup at every refresh.
+        let mut upd_ptr = Vec::with_capacity(nnz + 1);
+        upd_ptr.push(0u32);
+        let mut upd = Vec::new();
+        let mut pos = vec![u32::MAX; n];
+        for i in 0..n {
+            let (r0, r1) = (lrp[i], lrp[i + 1]);
+            for e in r0..r1 {
+                pos[lcol[e] as usize] = e as u32;
+            }
+            for e in r0..r1 {
+                if e < diag[i] {
+                    let k = lcol[e] as usize;
+                    for f in diag[k] + 1..lrp[k + 1] {
+                        let slot = pos[lcol[f] as usize];
+                        if slot != u32::MAX {
+                            upd.push((slot, f as u32));
+                        }
+                    }
+                }
+                upd_ptr.push(upd.len() as u32);
+            }
+            for e in r0..r1 {
+                pos[lcol[e] as usize] = u32::MAX;
+            }
+        }
         // The fixed-width views, their slots pointing into `a` or `lu`.
         let mut by_rows = vec![Vec::new(); n];
         let mut lower = vec![Vec::new(); n];
@@ -366,6 +399,8 @@ impl BlockMatrix {
             col: lcol,
             src,
             diag,
+            upd_ptr,
+            upd,
             a: vec![0.0; nnz + 1],
             lu: vec![0.0; nnz + 1],
             inv_diag: vec![0.0; n],
@@ -428,22 +463,15 @@ impl BlockMatrix {
             }
             None => self.lu.copy_from_slice(&self.a),
         }
-        // Position of each column of the current row, for the row updates.
-        let mut pos = vec![usize::MAX; self.n];
+        // Row by row: the multipliers of the row, each followed by its updates of the
+        // row's later entries (the list made with the pattern).
         for i in 0..self.n {
-            let (r0, r1) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            for e in r0..r1 {
-                pos[self.col[e] as usize] = e;
-            }
-            for e in r0..self.diag[i] {
-                let k = self.col[e] as usize;
-                let l_ik = self.lu[e] / self.lu[self.diag[k]];
+            for e in self.row_ptr[i]..self.diag[i] {
+                let l_ik = self.lu[e] * self.inv_diag[self.col[e] as usize];
                 self.lu[e] = l_ik;
-                for f in self.diag[k] + 1..self.row_ptr[k + 1] {
-                    let slot = pos[self.col[f] as usize];
-                    if slot != usize::MAX {
-                        self.lu[slot] -= l_ik * self.lu[f];
-                    }
+                let updates = self.upd_ptr[e] as usize..self.upd_ptr[e + 1] as usize;
+                for &(target, f) in &self.upd[updates] {
+                    self.lu[target as usize] -= l_ik * self.lu[f as usize];
                 }
             }
             let d = &mut self.lu[self.diag[i]];
@@ -451,9 +479,6 @@ impl BlockMatrix {
                 *d = if *d < 0.0 { -1e-14 } else { 1e-14 };
             }
             self.inv_diag[i] = 1.0 / *d;
-            for e in r0..r1 {
-                pos[self.col[e] as usize] = usize::MAX;
-            }
         }
         self.loaded = [false; 2];
         self.lu_loaded = [false; 2];
