@@ -560,10 +560,15 @@ impl BlockMatrix {
         }
     }
 
-    /// ‖b − Ax‖∞ (or with Aᵀ).
-    pub(crate) fn residual_inf(&self, b: &[f64], x: &[f64], transpose: bool) -> f64 {
-        let mut work = vec![0.0; self.n];
-        self.residual(b, x, transpose, &mut work, 1.0)
+    /// ‖b − Ax‖∞ (or with Aᵀ), with `work` (of the block's size) for A x.
+    pub(crate) fn residual_inf(
+        &self,
+        b: &[f64],
+        x: &[f64],
+        transpose: bool,
+        work: &mut [f64],
+    ) -> f64 {
+        self.residual(b, x, transpose, work, 1.0)
     }
 
     /// ‖b − Ax‖∞ (or with Aᵀ), relative to `scale`.

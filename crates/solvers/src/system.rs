@@ -306,8 +306,10 @@ pub(crate) struct StateSystem {
     /// inside inexact Newton steps.
     stop: iterative::Stop,
     stats: SystemStats,
-    /// Scratch vectors of the iterative solves, kept between them.
+    /// Scratch vectors of the iterative solves, kept between them: the solvers', and
+    /// the block solves' own.
     work: iterative::Workspace,
+    block_vecs: Vec<f64>,
 }
 
 impl StateSystem {
@@ -428,6 +430,7 @@ impl StateSystem {
             stop: iterative::Stop::Backward,
             stats: SystemStats { n, nnz, n_blocks: ranges.len(), ..Default::default() },
             work: Default::default(),
+            block_vecs: Vec::new(),
         };
         for range in ranges {
             let size = range.len();
@@ -951,23 +954,28 @@ impl StateSystem {
                 // dQ/dθ, dȳ/dθ) stay accurate relative to their right-hand side.
                 let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
                 m.prepare(transpose, stop);
-                // Vectors in the block matrix's level order (see `BlockMatrix`).
-                let mut rhs = vec![0.0; nb];
-                let mut scaled = vec![0.0; nb];
-                let mut start = vec![0.0; nb];
-                let mut x = vec![0.0; nb];
+                // Vectors in the block matrix's level order (see `BlockMatrix`), kept
+                // between solves like the solvers' own (allocated per solve, glibc
+                // returned and re-faulted their pages: 2–3% of the N = 300 profile).
+                if self.block_vecs.len() < 4 * nb {
+                    self.block_vecs.resize(4 * nb, 0.0);
+                }
+                let (rhs, rest) = self.block_vecs.split_at_mut(nb);
+                let (scaled, rest) = rest.split_at_mut(nb);
+                let (start, rest) = rest.split_at_mut(nb);
+                let x = &mut rest[..nb];
                 for c in 0..k {
                     let zc = &mut z[c * n + range.start..c * n + range.end];
-                    m.to_level_order(zc, &mut rhs);
+                    m.to_level_order(zc, rhs);
                     // The right-hand side is a fair start (A = I − αP is near I); the
                     // caller's guess where it is better.
-                    start.copy_from_slice(&rhs);
+                    start.copy_from_slice(rhs);
                     if let Some(g) = guess.filter(|g| c == 0 && g.len() == n) {
-                        m.to_level_order(&g[range.clone()], &mut x);
-                        if m.residual_inf(&rhs, &x, transpose)
-                            < m.residual_inf(&rhs, &rhs, transpose)
+                        m.to_level_order(&g[range.clone()], x);
+                        if m.residual_inf(rhs, x, transpose, scaled)
+                            < m.residual_inf(rhs, rhs, transpose, scaled)
                         {
-                            start.copy_from_slice(&x);
+                            start.copy_from_slice(x);
                         }
                     }
                     // Solve for b/s and x/s, s a power of two near ‖b‖∞: exact, and the
@@ -976,24 +984,16 @@ impl StateSystem {
                     // and GMRES failed (NaN) where the problem was easy. The stop rules
                     // are relative, so unchanged by s.
                     let s = pow2_near(rhs.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
-                    scaled.iter_mut().zip(&rhs).for_each(|(v, b)| *v = b / s);
+                    scaled.iter_mut().zip(rhs.iter()).for_each(|(v, b)| *v = b / s);
                     start.iter_mut().for_each(|v| *v /= s);
                     let mut outcome = None;
                     for (attempt, solver) in chain.iter().enumerate() {
                         if attempt == 1 {
                             self.stats.n_fallbacks += 1;
                         }
-                        x.copy_from_slice(&start);
-                        match solver(
-                            m,
-                            &scaled,
-                            &mut x,
-                            transpose,
-                            tol,
-                            max_iters,
-                            stop,
-                            &mut self.work,
-                        ) {
+                        x.copy_from_slice(start);
+                        match solver(m, scaled, x, transpose, tol, max_iters, stop, &mut self.work)
+                        {
                             Ok(st) => {
                                 outcome = Some(Ok(st));
                                 break;
@@ -1019,7 +1019,7 @@ impl StateSystem {
                         }
                     };
                     x.iter_mut().for_each(|v| *v *= s);
-                    m.to_block_order(&x, zc);
+                    m.to_block_order(x, zc);
                     self.stats.iterations += st.iterations;
                     self.stats.max_residual = self.stats.max_residual.max(st.residual);
                 }
