@@ -51,6 +51,11 @@ const NEWTON_SWITCH_EXACT: f64 = 3e-2;
 /// Newton steps (below it, or when the step is rejected, quasi-Newton steps again).
 const DAMPED_OK: f64 = 0.25;
 
+/// A block solved exactly finishes by a chord step (the last factors, no new ones) where
+/// the last Newton step's contraction times the residual is below this fraction of the
+/// tolerance; where the chord step does not reach the tolerance, a Newton step follows.
+const CHORD_MARGIN: f64 = 0.1;
+
 /// λ of the quasi-Newton weights π·max(0, 1 + λ(Q − V)).
 const QUASI_LAMBDA: f64 = 0.5;
 
@@ -723,6 +728,9 @@ impl<'a> Evaluator<'a> {
         let mut scale = floor.max(sc);
         let mut v_old = vec![0.0; nb];
         let mut last_undamped = false;
+        // Contraction of the last Newton step, for a chord step to finish.
+        let mut last_ratio = f64::INFINITY;
+        let exact = self.q_sys.block_is_exact(bi);
         let mut switch = if self.q_sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
         let (mut best, mut since_best, mut bad_newton, mut steps) = (res / scale, 0, 0, 0);
         let lin_tol = self.opts.linear.tol;
@@ -748,6 +756,33 @@ impl<'a> Evaluator<'a> {
                     xq[row] = quasi_weight(pi[row], c);
                 }
                 z[range.start + i] = phi[i] - v[s];
+            }
+            let chord = newton && last_undamped && exact && res * last_ratio <= CHORD_MARGIN * tol * scale;
+            if chord && self.q_sys.solve_diagonal_block(bi, z).is_ok() {
+                // A chord step to finish: the factors of the last Newton step's Jacobian,
+                // a solve and no factorisation. After an undamped Newton step the
+                // Jacobian moved by O(‖δ‖), and the step contracts by about C‖δ‖, which
+                // is about the contraction ρ of that Newton step; taken where ρ times the
+                // residual is well below the tolerance (on the paper's task the last
+                // Newton steps went from 5·10⁻⁶ to 10⁻¹⁰, ρ = 2·10⁻⁵, and the chord
+                // step then ends near 10⁻¹⁵).
+                for (i, &s) in states.iter().enumerate() {
+                    v_old[i] = v[s];
+                    v[s] += z[range.start + i];
+                }
+                let (res2, sc2) = eval(self, v, q, pi, &mut phi);
+                if res2.is_finite() && res2 <= tol * scale.max(sc2) {
+                    (res, scale) = (res2, scale.max(sc2));
+                    best = best.min(res / scale);
+                    continue;
+                }
+                // Not enough: back, and a Newton step.
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] = v_old[i];
+                }
+                (res, _) = eval(self, v, q, pi, &mut phi);
+                last_undamped = false;
+                continue;
             }
             let solved = if newton {
                 let eta = newton_eta(rel, res, tol, scale, lin_tol);
@@ -791,6 +826,7 @@ impl<'a> Evaluator<'a> {
             }
             let mut t = 1.0;
             let mut accepted = false;
+            let res_before = res;
             for _ in 0..20 {
                 for (i, &s) in states.iter().enumerate() {
                     v[s] = v_old[i] + t * delta[i];
@@ -804,6 +840,7 @@ impl<'a> Evaluator<'a> {
                 t *= 0.5;
             }
             last_undamped = accepted && t == 1.0;
+            last_ratio = if last_undamped { res / res_before } else { f64::INFINITY };
             if !accepted {
                 for (i, &s) in states.iter().enumerate() {
                     v[s] = v_old[i];

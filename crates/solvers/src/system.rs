@@ -685,6 +685,11 @@ impl StateSystem {
         self.blocks.len()
     }
 
+    /// Whether block `bi` is solved exactly (by a factorisation), not iteratively.
+    pub(crate) fn block_is_exact(&self, bi: usize) -> bool {
+        !matches!(self.blocks[bi].kind, Kind::Iterative(_))
+    }
+
     /// Active indices of block `bi`.
     pub(crate) fn block_range(&self, bi: usize) -> Range<usize> {
         self.blocks[bi].range.clone()
