@@ -757,7 +757,8 @@ impl<'a> Evaluator<'a> {
                 }
                 z[range.start + i] = phi[i] - v[s];
             }
-            let chord = newton && last_undamped && exact && res * last_ratio <= CHORD_MARGIN * tol * scale;
+            let chord =
+                newton && last_undamped && exact && res * last_ratio <= CHORD_MARGIN * tol * scale;
             if chord && self.q_sys.solve_diagonal_block(bi, z).is_ok() {
                 // A chord step to finish: the factors of the last Newton step's Jacobian,
                 // a solve and no factorisation. After an undamped Newton step the
