@@ -445,7 +445,7 @@ impl<'a> Evaluator<'a> {
     ///   converged at 0.5–0.7 per step where λ ≥ 3/4 diverged;
     /// * near it, Newton steps with x = w = π(1 + Q − V) (paper notes, "Eq. (3) may have
     ///   no unique solution"), globalised by backtracking on ‖G‖∞, the systems solved to
-    ///   η = min(100·relative residual, 0.1) ([`newton_eta`]; a fixed η = 10⁻² was seen
+    ///   η = min(100·relative residual, 0.1) (`newton_eta`; a fixed η = 10⁻² was seen
     ///   to cycle: ‖(I − γP_w)⁻¹‖ can be in the tens) by GMRES preconditioned with the
     ///   ILU(0) of the quasi-Newton M-matrix.
     ///

@@ -123,8 +123,9 @@ pub(crate) enum Stop {
 /// (ELLPACK): row i's first w entries in slots i·w..(i+1)·w, short rows padded with
 /// zeros, the entries beyond w (rare: w is chosen so that at most 1/32 of the rows
 /// overflow) in a compressed-row overflow. A loop over a constant w is one the branch
-/// predictor learns; the compressed-row loop over rows of 1 to 5 entries was not, and
-/// cost about half the time of the sweeps.
+/// predictor learns; the compressed-row loop over rows of 1 to 5 entries was not: on a
+/// standalone 285×285 grid the level-ordered ILU(0) sweeps took 0.89 ms in compressed
+/// rows and 0.29–0.40 ms at fixed width.
 #[derive(Default)]
 struct Rows {
     w: usize,
@@ -183,7 +184,7 @@ impl Rows {
         self.ov_val.iter_mut().zip(&self.ov_src).for_each(|(v, &s)| *v = vals[s as usize]);
     }
 
-    /// acc − Σ_j row_i[j]·x_j, subtracting in column order.
+    /// acc − Σ_j a_ij·x_j over row i, subtracting in column order.
     #[inline(always)]
     fn sub_row(&self, i: usize, mut acc: f64, x: &[f64]) -> f64 {
         let w = self.w;
@@ -196,7 +197,7 @@ impl Rows {
         acc
     }
 
-    /// Σ_j |row_i[j]|.
+    /// Σ_j |a_ij| over row i.
     fn row_abs_sum(&self, i: usize) -> f64 {
         let w = self.w;
         let ell: f64 = self.val[i * w..i * w + w].iter().map(|v| v.abs()).sum();
@@ -204,7 +205,7 @@ impl Rows {
         ell + self.ov_val[ov].iter().map(|v| v.abs()).sum::<f64>()
     }
 
-    /// Σ_j row_i[j]·x_j, adding in column order.
+    /// Σ_j a_ij·x_j over row i, adding in column order.
     #[inline(always)]
     fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
         let w = self.w;
@@ -230,10 +231,11 @@ impl Rows {
 /// elimination, up to the order of independent additions), but the rows of one level
 /// do not depend on each other in the triangular sweeps: the processor overlaps them,
 /// where in grid order each row waited for the one before (on a grid the levels are
-/// anti-diagonals). With the fixed-width [`Rows`], the sweeps and products at N = 300
-/// took a third to a half of their time. Vectors given to [`BlockMatrix::apply`],
-/// [`BlockMatrix::precondition`] and the solvers are in level order:
-/// [`BlockMatrix::to_level_order`] and [`BlockMatrix::to_block_order`] convert.
+/// anti-diagonals). With the fixed-width [`Rows`], on an 81 000-state block at N = 300 a
+/// pair of triangular solves went from 1.0 to about 0.6 ms and a product from 0.6 to
+/// 0.54 ms (the product's numbering keeps less locality than a grid's). Vectors given to
+/// [`BlockMatrix::apply`], [`BlockMatrix::precondition`] and the solvers are in level
+/// order: [`BlockMatrix::to_level_order`] and [`BlockMatrix::to_block_order`] convert.
 pub(crate) struct BlockMatrix {
     n: usize,
     /// Level position → block-local index.
