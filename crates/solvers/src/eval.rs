@@ -727,9 +727,9 @@ impl<'a> Evaluator<'a> {
         let (mut res, sc) = eval(self, v, q, pi, &mut phi);
         let mut scale = floor.max(sc);
         let mut v_old = vec![0.0; nb];
-        let mut last_undamped = false;
-        // Contraction of the last Newton step, for a chord step to finish.
-        let mut last_ratio = f64::INFINITY;
+        // After an undamped Newton step, its contraction ‖G‖ after / before (for a chord
+        // step to finish, and to keep the preconditioner); None after any other step.
+        let mut undamped: Option<f64> = None;
         let exact = self.q_sys.block_is_exact(bi);
         let mut switch = if self.q_sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
         let (mut best, mut since_best, mut bad_newton, mut steps) = (res / scale, 0, 0, 0);
@@ -757,8 +757,9 @@ impl<'a> Evaluator<'a> {
                 }
                 z[range.start + i] = phi[i] - v[s];
             }
-            let chord =
-                newton && last_undamped && exact && res * last_ratio <= CHORD_MARGIN * tol * scale;
+            let chord = newton
+                && exact
+                && undamped.is_some_and(|ratio| res * ratio <= CHORD_MARGIN * tol * scale);
             if chord && self.q_sys.solve_diagonal_block(bi, z).is_ok() {
                 // A chord step to finish: the factors of the last Newton step's Jacobian,
                 // a solve and no factorisation. After an undamped Newton step the
@@ -782,13 +783,13 @@ impl<'a> Evaluator<'a> {
                     v[s] = v_old[i];
                 }
                 (res, _) = eval(self, v, q, pi, &mut phi);
-                last_undamped = false;
+                undamped = None;
                 continue;
             }
             let solved = if newton {
                 let eta = newton_eta(rel, res, tol, scale, lin_tol);
                 self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
-                if last_undamped {
+                if undamped.is_some() {
                     // The iterate moved little: the last preconditioner serves again.
                     self.q_sys.set_block_weights_keeping_preconditioner(bi, mdp, w)
                 } else {
@@ -809,7 +810,7 @@ impl<'a> Evaluator<'a> {
             }
             let delta = &z[range.clone()];
             if !newton {
-                last_undamped = false;
+                undamped = None;
                 for (i, &s) in states.iter().enumerate() {
                     v[s] += delta[i];
                 }
@@ -840,8 +841,7 @@ impl<'a> Evaluator<'a> {
                 }
                 t *= 0.5;
             }
-            last_undamped = accepted && t == 1.0;
-            last_ratio = if last_undamped { res / res_before } else { f64::INFINITY };
+            undamped = (accepted && t == 1.0).then(|| res / res_before);
             if !accepted {
                 for (i, &s) in states.iter().enumerate() {
                     v[s] = v_old[i];

@@ -449,18 +449,11 @@ impl BlockMatrix {
     /// by a tiny one: the preconditioner stays usable and the Krylov methods still check
     /// the true residual.
     pub(crate) fn refresh(&mut self, p: &[f64], p_prec: Option<&[f64]>, alpha: f64) {
-        let fill = |out: &mut [f64], vals: &[f64]| {
-            let nnz = self.src.len();
-            out[..nnz].iter_mut().zip(&self.src).for_each(|(o, &s)| *o = -alpha * vals[s]);
-            self.diag.iter().for_each(|&d| out[d] += 1.0);
-        };
-        let mut a = std::mem::take(&mut self.a);
-        fill(&mut a, p);
-        self.a = a;
+        self.refresh_keeping_preconditioner(p, alpha);
         match p_prec {
             Some(pp) => {
                 let mut lu = std::mem::take(&mut self.lu);
-                fill(&mut lu, pp);
+                self.fill(&mut lu, pp, alpha);
                 self.lu = lu;
             }
             None => self.lu.copy_from_slice(&self.a),
@@ -482,21 +475,25 @@ impl BlockMatrix {
             }
             self.inv_diag[i] = 1.0 / *d;
         }
-        self.loaded = [false; 2];
         self.lu_loaded = [false; 2];
-        self.norm = [None; 2];
-        self.fresh = true;
     }
 
     /// As [`BlockMatrix::refresh`] for A alone: the ILU(0) factors stay those of the
     /// last full refresh, a preconditioner for a nearby matrix.
     pub(crate) fn refresh_keeping_preconditioner(&mut self, p: &[f64], alpha: f64) {
-        let nnz = self.src.len();
-        self.a[..nnz].iter_mut().zip(&self.src).for_each(|(o, &s)| *o = -alpha * p[s]);
-        self.diag.iter().for_each(|&d| self.a[d] += 1.0);
+        let mut a = std::mem::take(&mut self.a);
+        self.fill(&mut a, p, alpha);
+        self.a = a;
         self.loaded = [false; 2];
         self.norm = [None; 2];
         self.fresh = true;
+    }
+
+    /// `out` = the entries of I − α·`vals` in the block's pattern (the last slot, the
+    /// padding's zero, untouched).
+    fn fill(&self, out: &mut [f64], vals: &[f64], alpha: f64) {
+        out.iter_mut().zip(&self.src).for_each(|(o, &s)| *o = -alpha * vals[s]);
+        self.diag.iter().for_each(|&d| out[d] += 1.0);
     }
 
     /// Makes the views that solves with A (or Aᵀ) read match the values of the last

@@ -723,24 +723,27 @@ impl StateSystem {
         mdp: &Mdp,
         x: &[f64],
     ) -> Result<(), SolverError> {
-        let range = self.blocks[bi].range.clone();
-        let mut p = std::mem::take(&mut self.p);
-        self.nonneg = self.assemble(mdp, x, &mut p, range);
-        self.p = p;
+        self.load_p(mdp, x, self.blocks[bi].range.clone());
         self.factor_block(bi, true)
     }
 
     /// P_x (and P_x' for the preconditioners, when `x_prec` is given) on the rows of the
     /// active indices `range`; records whether x ≥ 0 there.
     fn load_weights(&mut self, mdp: &Mdp, x: &[f64], x_prec: Option<&[f64]>, range: Range<usize>) {
-        let mut p = std::mem::take(&mut self.p);
-        self.nonneg = self.assemble(mdp, x, &mut p, range.clone());
-        self.p = p;
+        self.load_p(mdp, x, range.clone());
         self.p_prec = x_prec.map(|xp| {
             let mut pp = self.p_prec.take().unwrap_or_else(|| vec![0.0; self.p.len()]);
             self.assemble(mdp, xp, &mut pp, range);
             pp
         });
+    }
+
+    /// P_x on the rows of the active indices `range` (P_x' left as it is); records whether
+    /// x ≥ 0 there.
+    fn load_p(&mut self, mdp: &Mdp, x: &[f64], range: Range<usize>) {
+        let mut p = std::mem::take(&mut self.p);
+        self.nonneg = self.assemble(mdp, x, &mut p, range);
+        self.p = p;
     }
 
     /// Solves the diagonal block `bi` alone, (I − αP_x)_bb z_b = b_b, in place on the
