@@ -220,6 +220,15 @@ impl Rows {
     }
 }
 
+/// What of a [`BlockMatrix`] no longer matches the current P.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum Stale {
+    Nothing,
+    /// A, but not the ILU(0) factors, which serve as the preconditioner of a nearby matrix.
+    Matrix,
+    All,
+}
+
 /// A diagonal block of A = I − αP as its own compressed-row matrix, with its ILU(0)
 /// factors. The pattern is made once; [`BlockMatrix::refresh`] copies the current values
 /// of P and refactorises.
@@ -266,10 +275,9 @@ pub(crate) struct BlockMatrix {
     u_rows: Rows,
     l_cols: Rows,
     u_cols: Rows,
-    /// Whether `a` and `lu` match the current P.
-    pub fresh: bool,
-    /// Whether the next refresh keeps the factors ([`BlockMatrix::refresh_keeping_preconditioner`]).
-    pub keep_preconditioner: bool,
+    /// What no longer matches the current P ([`BlockMatrix::mark_stale`],
+    /// [`BlockMatrix::update`]).
+    stale: Stale,
     /// Whether the views of A for A (`a_rows`) and for Aᵀ (`a_cols`) match `a`, and
     /// those of the factors for either (`l_rows`, `u_rows`; `l_cols`, `u_cols`) match `lu`
     /// ([`BlockMatrix::prepare`]).
@@ -288,7 +296,7 @@ impl BlockMatrix {
         let n = range.len();
         let in_block = |e: &usize| range.contains(&(col[*e] as usize));
         // Levels in the block's own order: a row's level is final once the rows before
-        // it are done (they push theirs to later neighbours through `pending`).
+        // it are done (each raises the levels of its later neighbours as it goes).
         let mut level = vec![0u32; n];
         for i in 0..n {
             let entries = (row_ptr[b0 + i]..row_ptr[b0 + i + 1]).filter(in_block);
@@ -412,8 +420,7 @@ impl BlockMatrix {
             u_rows: Rows::new(&upper, |_| last, zero),
             l_cols: Rows::new(&lower_t, |_| last, zero),
             u_cols: Rows::new(&upper_t, |_| 0, zero),
-            fresh: false,
-            keep_preconditioner: false,
+            stale: Stale::All,
             loaded: [false; 2],
             lu_loaded: [false; 2],
             norm: [None; 2],
@@ -486,7 +493,35 @@ impl BlockMatrix {
         self.a = a;
         self.loaded = [false; 2];
         self.norm = [None; 2];
-        self.fresh = true;
+        self.stale = Stale::Nothing;
+    }
+
+    /// P has changed: the next [`BlockMatrix::update`] refreshes A, and the ILU(0) factors
+    /// too unless `keep_preconditioner` (which cannot keep factors that are already due
+    /// for a refresh, such as those of a matrix never factorised).
+    pub(crate) fn mark_stale(&mut self, keep_preconditioner: bool) {
+        self.stale = match self.stale {
+            Stale::All => Stale::All,
+            _ if keep_preconditioner => Stale::Matrix,
+            _ => Stale::All,
+        };
+    }
+
+    /// Brings A, and its factors where they are due, up to date with the global values
+    /// `p` (and `p_prec` for the factors, as in [`BlockMatrix::refresh`]); whether it
+    /// refactorised.
+    pub(crate) fn update(&mut self, p: &[f64], p_prec: Option<&[f64]>, alpha: f64) -> bool {
+        match self.stale {
+            Stale::Nothing => false,
+            Stale::Matrix => {
+                self.refresh_keeping_preconditioner(p, alpha);
+                false
+            }
+            Stale::All => {
+                self.refresh(p, p_prec, alpha);
+                true
+            }
+        }
     }
 
     /// `out` = the entries of I − α·`vals` in the block's pattern (the last slot, the

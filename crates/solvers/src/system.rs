@@ -766,11 +766,8 @@ impl StateSystem {
         let values = block.entries.iter().map(|&e| -alpha * p[e as usize]);
         match &mut block.kind {
             Kind::Scalar => {}
-            // Refreshed (with its preconditioner) on the next solve.
-            Kind::Iterative(m) => {
-                m.fresh = false;
-                m.keep_preconditioner = keep;
-            }
+            // Refreshed (with its preconditioner, unless `keep`) on the next solve.
+            Kind::Iterative(m) => m.mark_stale(keep),
             Kind::Band(lu) => {
                 lu.clear();
                 for (k, a) in values.enumerate() {
@@ -924,10 +921,7 @@ impl StateSystem {
                 let Kind::Iterative(m) = &mut self.blocks[bi].kind else {
                     return Err(SolverError::Internal("block kind changed".into()));
                 };
-                if !m.fresh && m.keep_preconditioner {
-                    m.refresh_keeping_preconditioner(&self.p, self.alpha);
-                } else if !m.fresh {
-                    m.refresh(&self.p, self.p_prec.as_deref(), self.alpha);
+                if m.update(&self.p, self.p_prec.as_deref(), self.alpha) {
                     self.stats.n_factorizations += 1;
                 }
                 // GMRES first for signed weights, where BiCGSTAB was seen to diverge, and
