@@ -249,6 +249,15 @@ fn yes() -> bool {
     true
 }
 
+/// Keeps a copy of `v` in `slot` for the next solve's start, in the slot's own buffer
+/// once it has one (a fresh vector per call, of megabytes at N = 300, costs page faults).
+fn remember(slot: &mut Option<Vec<f64>>, v: &[f64]) {
+    match slot {
+        Some(last) if last.len() == v.len() => last.copy_from_slice(v),
+        _ => *slot = Some(v.to_vec()),
+    }
+}
+
 /// The solution of Eq. (3) at one θ.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct QSolution {
@@ -685,10 +694,7 @@ impl<'a> Evaluator<'a> {
         }
         // Report the consistent triple: V = Σ π Q at the returned Q.
         if self.opts.warm_start {
-            match &mut self.last_v {
-                Some(last) => last.copy_from_slice(&phi),
-                None => self.last_v = Some(phi.clone()),
-            }
+            remember(&mut self.last_v, &phi);
         }
         Ok(QSolution { q, v: phi, pi, iterations: it, residual: res })
     }
@@ -1076,7 +1082,7 @@ impl<'a> Evaluator<'a> {
         y.sys.solve_from(&mut z, 1, y.last_y.as_deref())?;
         let residual = y.sys.residual(&z, &b);
         if warm {
-            y.last_y = Some(z.clone());
+            remember(&mut y.last_y, &z);
         }
         let mut out: Vec<f64> = y.accepting.iter().map(|&a| if a { 1.0 } else { 0.0 }).collect();
         for (p, zp) in z.iter().enumerate() {
@@ -1149,7 +1155,7 @@ impl<'a> Evaluator<'a> {
             let mut psi: Vec<f64> = (0..n).map(|p| lambda[yp.sys.state(p)]).collect();
             yp.sys.solve_transpose_from(&mut psi, 1, yp.last_psi.as_deref())?;
             if warm {
-                yp.last_psi = Some(psi.clone());
+                remember(&mut yp.last_psi, &psi);
             }
             for (p, &ps) in psi.iter().enumerate() {
                 for r in mdp.rows(yp.sys.state(p)) {
