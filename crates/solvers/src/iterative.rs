@@ -622,7 +622,7 @@ pub(crate) struct Workspace {
 
 impl Workspace {
     /// `len` values, of whatever the last solve left there.
-    fn get(&mut self, len: usize) -> &mut [f64] {
+    pub(crate) fn get(&mut self, len: usize) -> &mut [f64] {
         if self.buf.len() < len {
             self.buf.resize(len, 0.0);
         }

@@ -309,7 +309,7 @@ pub(crate) struct StateSystem {
     /// Scratch vectors of the iterative solves, kept between them: the solvers', and
     /// the block solves' own.
     work: iterative::Workspace,
-    block_vecs: Vec<f64>,
+    block_vecs: iterative::Workspace,
 }
 
 impl StateSystem {
@@ -430,7 +430,7 @@ impl StateSystem {
             stop: iterative::Stop::Backward,
             stats: SystemStats { n, nnz, n_blocks: ranges.len(), ..Default::default() },
             work: Default::default(),
-            block_vecs: Vec::new(),
+            block_vecs: Default::default(),
         };
         for range in ranges {
             let size = range.len();
@@ -959,10 +959,7 @@ impl StateSystem {
                 // Vectors in the block matrix's level order (see `BlockMatrix`), kept
                 // between solves like the solvers' own (allocated per solve, glibc
                 // returned and re-faulted their pages: 2–3% of the N = 300 profile).
-                if self.block_vecs.len() < 4 * nb {
-                    self.block_vecs.resize(4 * nb, 0.0);
-                }
-                let (rhs, rest) = self.block_vecs.split_at_mut(nb);
+                let (rhs, rest) = self.block_vecs.get(4 * nb).split_at_mut(nb);
                 let (scaled, rest) = rest.split_at_mut(nb);
                 let (start, rest) = rest.split_at_mut(nb);
                 let x = &mut rest[..nb];
