@@ -14,7 +14,8 @@
 //! * (a) Q of Eq. (3) and dQ/dθ (Eq. 7 by default; `--gradient exact` for the exact one);
 //! * (b) ȳ of Eq. (5) and dȳ/dθ of Eq. (9) (π and dQ/dθ given), and ȳ alone;
 //! * (c) one objective-and-gradient evaluation, every Q solve from V = 0 (cold): Q, ȳ and
-//!   the adjoint gradient (same mode) of
+//!   the adjoint gradient (same mode; ȳ and its adjoint ψ side by side on two threads,
+//!   `Evaluator::y_bar_and_adjoint`, and again on one thread in the next column) of
 //!   J = −Σ_{(s̄,a)∈D} log π(s̄,a) − μ Σ_{s̄∈S̄_I} ȳ(s̄) (a J_mle-like term over a fixed
 //!   pseudo-random set D of pairs, and the paper's g = sum, μ = 0.01);
 //! * (d) the same evaluation as an optimiser makes it: each Q solve warm-started from the
@@ -102,6 +103,8 @@ struct Row {
     y_s: f64,
     y_mem: f64,
     full_s: f64,
+    #[serde(default)]
+    full_seq_s: f64,
     full_mem: f64,
     #[serde(default)]
     warm_s: f64,
@@ -164,14 +167,14 @@ fn table(rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| N | product states | transitions | largest ȳ block | (a) Q + dQ/dθ | (b) ȳ + dȳ/dθ | ȳ alone | (c) full J + ∇J | (d) full, warm start | mat-vec P_π x | (a) peak | (b) peak | (c) peak |"
+        "| N | product states | transitions | largest ȳ block | (a) Q + dQ/dθ | (b) ȳ + dȳ/dθ | ȳ alone | (c) full J + ∇J | (c) on one thread | (d) full, warm start | mat-vec P_π x | (a) peak | (b) peak | (c) peak |"
     );
-    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             name,
             r.states,
             r.transitions,
@@ -180,6 +183,7 @@ fn table(rows: &[Row]) -> String {
             secs(r.y_s, r.matvec_s),
             secs(r.y_only_s, r.matvec_s),
             secs(r.full_s, r.matvec_s),
+            secs(r.full_seq_s, r.matvec_s),
             secs(r.warm_s, r.matvec_s),
             fmt_s(r.matvec_s),
             mib(r.q_mem),
@@ -203,12 +207,13 @@ fn targets(rows: &[Row]) -> String {
     if let Some(r) = rows.iter().find(|r| r.n == 300) {
         let peak = r.q_mem.max(r.y_mem).max(r.full_mem);
         s += &format!(
-            "* N = {}: ȳ alone {} (< 3.4 s: {}); full evaluation {} from a cold start (< 4 s: {}), {} warm-started as in an optimiser (< 4 s: {}); peak {} (< 2 GB: {}).\n",
+            "* N = {}: ȳ alone {} (< 3.4 s: {}); full evaluation {} from a cold start (< 4 s: {}; {} on one thread), {} warm-started as in an optimiser (< 4 s: {}); peak {} (< 2 GB: {}).\n",
             r.n,
             fmt_s(r.y_only_s),
             verdict(r.y_only_s < 3.4),
             fmt_s(r.full_s),
             verdict(r.full_s < 4.0),
+            fmt_s(r.full_seq_s),
             fmt_s(r.warm_s),
             verdict(r.warm_s < 4.0),
             mib(peak),
@@ -259,7 +264,8 @@ fn document(table: &str, sizes: &str, gradient: Gradient, theta: [f64; 5]) -> St
         "# Solver benchmark\n\n\
          Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag}{theta_arg} --write` \
          (derivatives in `{flag}` mode; release build, \
-         faer sequential, on the project's 2-core machine); see `xtask/src/bench_solvers.rs` \
+         faer sequential, ȳ and its adjoint side by side on two threads in (c) and (d), \
+         on the project's 2-core machine); see `xtask/src/bench_solvers.rs` \
          for what each column measures. Grids from `GridTaskGen {{ seed: {SEED}, \
          obstacle_fraction: {OBSTACLES} }}`, product with the paper's φ_cs, γ = {GAMMA}, \
          k = 5 features, θ = {theta:?}, μ = {MU}.\n\n\
@@ -415,10 +421,16 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
             rows.start + (splitmix(s as u64) as usize) % rows.len()
         })
         .collect();
-    // One J and ∇J at θ: Q, ȳ and the adjoint gradient.
+    // ∂J/∂ȳ = −μ on the initial states, whatever ȳ is (g = sum).
+    let mut dj_dy = vec![0.0; pm.n_states()];
+    for &s in &initial {
+        dj_dy[s] = -MU;
+    }
+    // One J and ∇J at θ: Q, then ȳ and its adjoint ψ (side by side), then the adjoint
+    // gradient.
     let full = |ev: &mut Evaluator<'_>, theta: &[f64]| -> anyhow::Result<(f64, Vec<f64>)> {
         let sol = ev.solve_q(&features.reward(theta))?;
-        let y = ev.y_bar(&sol.pi)?;
+        let (y, psi) = ev.y_bar_and_adjoint(&sol.pi, &dj_dy)?;
         let mut dj_dq = vec![0.0; pm.n_rows()];
         let mut j = 0.0;
         for &row in &demo_rows {
@@ -428,12 +440,10 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
                 dj_dq[a] += sol.pi[a];
             }
         }
-        let mut dj_dy = vec![0.0; pm.n_states()];
         for &s in &initial {
             j -= MU * y.y[s];
-            dj_dy[s] = -MU;
         }
-        let grad = ev.adjoint_gradient(&sol, &features, mode, &dj_dq, Some((&y, &dj_dy)))?;
+        let grad = ev.adjoint_gradient_with(&sol, &features, mode, &dj_dq, Some((&y, &psi)))?;
         Ok((j, grad))
     };
     // (c) θ moves a little every call, so no factorisation is reused; cold Q starts.
@@ -443,6 +453,20 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
         let mut th = theta;
         th[4] += step;
         full(&mut ev, &th)
+    })?;
+    // (c) on one thread: rayon's join inside a one-thread pool runs ȳ and ψ one after the
+    // other, the same arithmetic.
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .context("making a one-thread pool")?;
+    let (full_seq_s, _) = one_thread.install(|| {
+        measure(reps, || {
+            step += 1e-9;
+            let mut th = theta;
+            th[4] += step;
+            full(&mut ev, &th)
+        })
     })?;
     // (d) As in an optimiser: warm Q starts (the default), θ moving by ±0.01 in every
     // component between calls (a gradient step of 0.01 with gradient entries of order 1).
@@ -495,6 +519,7 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
         y_s,
         y_mem,
         full_s,
+        full_seq_s,
         full_mem,
         warm_s,
         matvec_s,

@@ -32,6 +32,16 @@ pub enum Aggregate {
 }
 
 impl Aggregate {
+    /// ∂g/∂ȳ over `n` initial states where it does not depend on ȳ (the sum and the
+    /// mean), so that the adjoint of ȳ can be solved beside ȳ itself.
+    pub fn constant_gradient(&self, n: usize) -> Option<Vec<f64>> {
+        match *self {
+            Aggregate::Sum => Some(vec![1.0; n]),
+            Aggregate::Mean => Some(vec![1.0 / n.max(1) as f64; n]),
+            Aggregate::SoftMin { .. } => None,
+        }
+    }
+
     /// g(ȳ) and ∂g/∂ȳ(s̄) for the initial states' values.
     pub fn eval(&self, y_init: &[f64]) -> (f64, Vec<f64>) {
         let n = y_init.len().max(1) as f64;
@@ -195,7 +205,32 @@ impl<'a> Problem<'a> {
         let q = self.evaluator.solve_q(&r)?;
         let j_mle = self.j_mle(&q);
         let side = self.mu > 0.0;
-        let y = if side || with_y { Some(self.evaluator.y_bar(&q.pi)?) } else { None };
+        let adjoint = match self.assembly {
+            GradientAssembly::Adjoint => true,
+            GradientAssembly::Forward => false,
+            GradientAssembly::Auto => k >= 2,
+        };
+        // ∂J/∂ȳ = −μ ∂g/∂ȳ on the initial states, per state.
+        let spread = |dg: &[f64], mu: f64, initial: &[usize], n_states: usize| {
+            let mut l = vec![0.0; n_states];
+            for (&s, d) in initial.iter().zip(dg) {
+                l[s] -= mu * d;
+            }
+            l
+        };
+        let n_states = self.evaluator.mdp().n_states();
+        // Where ∂g/∂ȳ is constant, the adjoint ψ is solved with ȳ (side by side).
+        let mut psi = None;
+        let y = match self.g.constant_gradient(self.initial.len()) {
+            Some(dg) if side && with_gradient && adjoint => {
+                let lambda = spread(&dg, self.mu, &self.initial, n_states);
+                let (y, a) = self.evaluator.y_bar_and_adjoint(&q.pi, &lambda)?;
+                psi = Some(a);
+                Some(y)
+            }
+            _ if side || with_y => Some(self.evaluator.y_bar(&q.pi)?),
+            _ => None,
+        };
         let (g, dg) = match &y {
             Some(y) => {
                 let yi: Vec<f64> = self.initial.iter().map(|&s| y.y[s]).collect();
@@ -208,28 +243,34 @@ impl<'a> Problem<'a> {
         let j = j_mle + reg - if side { self.mu * g } else { 0.0 };
         let gradient = if with_gradient {
             let dj_dq = self.dj_dq(&q);
-            // ∂J/∂ȳ = −μ ∂g/∂ȳ on the initial states.
             let lambda_y = match (&dg, side) {
-                (Some(dg), true) => {
-                    let mut l = vec![0.0; self.evaluator.mdp().n_states()];
-                    for (&s, d) in self.initial.iter().zip(dg) {
-                        l[s] -= self.mu * d;
-                    }
-                    Some(l)
-                }
+                (Some(dg), true) => Some(spread(dg, self.mu, &self.initial, n_states)),
                 _ => None,
             };
-            let adjoint = match self.assembly {
-                GradientAssembly::Adjoint => true,
-                GradientAssembly::Forward => false,
-                GradientAssembly::Auto => k >= 2,
-            };
             let mut grad = if adjoint {
-                let yl = match (&y, &lambda_y) {
-                    (Some(y), Some(l)) => Some((y, l.as_slice())),
-                    _ => None,
-                };
-                self.evaluator.adjoint_gradient(&q, &self.features, self.mode, &dj_dq, yl)?
+                match (&y, &lambda_y, &psi) {
+                    (Some(y), Some(_), Some(psi)) => self.evaluator.adjoint_gradient_with(
+                        &q,
+                        &self.features,
+                        self.mode,
+                        &dj_dq,
+                        Some((y, psi)),
+                    )?,
+                    (Some(y), Some(l), None) => self.evaluator.adjoint_gradient(
+                        &q,
+                        &self.features,
+                        self.mode,
+                        &dj_dq,
+                        Some((y, l.as_slice())),
+                    )?,
+                    _ => self.evaluator.adjoint_gradient(
+                        &q,
+                        &self.features,
+                        self.mode,
+                        &dj_dq,
+                        None,
+                    )?,
+                }
             } else {
                 let dq = self.evaluator.dq_dtheta(&q, &self.features, self.mode)?;
                 let nr = dj_dq.len();

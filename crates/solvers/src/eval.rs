@@ -177,6 +177,307 @@ impl Anderson {
     }
 }
 
+/// The (quasi-)Newton steps of [`Evaluator::solve_q`] on one diagonal block of a Q
+/// system: the Bellman map, the options, and the system (the evaluator's own, or a copy
+/// from [`StateSystem::detach`] on another thread).
+struct BlockSteps<'e, 'a> {
+    bell: Bellman<'a>,
+    opts: &'e EvalOptions,
+    sys: &'e mut StateSystem,
+}
+
+impl BlockSteps<'_, '_> {
+    /// [`BlockSteps::solve`] on block `bi`, then [`BlockSteps::homotopy`] where a block of
+    /// at most [`HOMOTOPY_MAX_STATES`] states did not converge; (steps, the scale of the
+    /// block's tolerance).
+    fn run(
+        &mut self,
+        bi: usize,
+        r: &[f64],
+        floor: f64,
+        (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
+        bufs: (&mut [f64], &mut [f64], &mut [f64]),
+    ) -> (usize, f64) {
+        let (mut steps, converged, scale) = self.solve(bi, r, floor, (v, q, pi), bufs);
+        if !converged && self.sys.block_range(bi).len() <= HOMOTOPY_MAX_STATES {
+            let tol_abs = 0.5 * self.opts.q_tol * scale;
+            steps += self.homotopy(bi, r, tol_abs, v, q, pi);
+        }
+        (steps, scale)
+    }
+
+    /// The (quasi-)Newton steps of [`Evaluator::solve_q`] on diagonal block `bi` of the Q
+    /// system alone, with V on the blocks below final (the system is block lower
+    /// triangular, so Φ on the block depends only on them and on the block itself). Stops
+    /// at ‖Φ(V) − V‖∞ ≤ q_tol/2 · max(`floor`, |V| on the block), `floor` being max(1, |V|)
+    /// over the blocks of the lower levels; returns the steps made, whether it converged,
+    /// and that max. A block that stalls is left to the whole-system steps, which check
+    /// every block afterwards. `(v, q, pi)` are the iterate, `(z, w, xq)` the step buffers
+    /// of [`Evaluator::solve_q`]; only the block's own entries of them are written.
+    fn solve(
+        &mut self,
+        bi: usize,
+        r: &[f64],
+        floor: f64,
+        (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
+        (z, w, xq): (&mut [f64], &mut [f64], &mut [f64]),
+    ) -> (usize, bool, f64) {
+        let mdp = self.bell.mdp;
+        let range = self.sys.block_range(bi);
+        let states: Vec<usize> = range.clone().map(|p| self.sys.state(p)).collect();
+        let nb = states.len();
+        let tol = 0.5 * self.opts.q_tol;
+        let mut phi = vec![0.0; nb];
+        // Φ on the block at the current v; (residual, scale).
+        let eval = |ev: &Self, v: &[f64], q: &mut [f64], pi: &mut [f64], phi: &mut [f64]| {
+            let (mut res, mut sc): (f64, f64) = (0.0, 1.0);
+            for (i, &s) in states.iter().enumerate() {
+                phi[i] = ev.bell.state_update(r, v, s, q, pi);
+                res = res.max((phi[i] - v[s]).abs());
+                sc = sc.max(phi[i].abs());
+            }
+            (res, sc)
+        };
+        let (mut res, sc) = eval(self, v, q, pi, &mut phi);
+        let mut scale = floor.max(sc);
+        let mut v_old = vec![0.0; nb];
+        // After an undamped Newton step, its contraction ‖G‖ after / before (for a chord
+        // step to finish, and to keep the preconditioner); None after any other step.
+        let mut undamped: Option<f64> = None;
+        let exact = self.sys.block_is_exact(bi);
+        let mut switch = if self.sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
+        let (mut best, mut since_best, mut bad_newton, mut steps) = (res / scale, 0, 0, 0);
+        let lin_tol = self.opts.linear.tol;
+        let mut converged = false;
+        loop {
+            if !res.is_finite() {
+                break;
+            }
+            if res <= tol * scale {
+                converged = true;
+                break;
+            }
+            if steps >= self.opts.max_iters {
+                break;
+            }
+            steps += 1;
+            let rel = res / scale;
+            let newton = rel <= switch;
+            for (i, &s) in states.iter().enumerate() {
+                for row in mdp.rows(s) {
+                    let c = q[row] - phi[i];
+                    w[row] = pi[row] * (1.0 + c);
+                    xq[row] = quasi_weight(pi[row], c);
+                }
+                z[range.start + i] = phi[i] - v[s];
+            }
+            let chord = newton
+                && exact
+                && undamped.is_some_and(|ratio| res * ratio <= CHORD_MARGIN * tol * scale);
+            if chord && self.sys.solve_diagonal_block(bi, z).is_ok() {
+                // A chord step to finish: the factors of the last Newton step's Jacobian,
+                // a solve and no factorisation. After an undamped Newton step the
+                // Jacobian moved by O(‖δ‖), and the step contracts by about C‖δ‖, which
+                // is about the contraction ρ of that Newton step; taken where ρ times the
+                // residual is well below the tolerance (on the paper's task the last
+                // Newton steps went from 5·10⁻⁶ to 10⁻¹⁰, ρ = 2·10⁻⁵, and the chord
+                // step then ends near 10⁻¹⁵).
+                for (i, &s) in states.iter().enumerate() {
+                    v_old[i] = v[s];
+                    v[s] += z[range.start + i];
+                }
+                let (res2, sc2) = eval(self, v, q, pi, &mut phi);
+                if res2.is_finite() && res2 <= tol * scale.max(sc2) {
+                    (res, scale) = (res2, scale.max(sc2));
+                    best = best.min(res / scale);
+                    continue;
+                }
+                // Not enough: back, and a Newton step.
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] = v_old[i];
+                }
+                (res, _) = eval(self, v, q, pi, &mut phi);
+                undamped = None;
+                continue;
+            }
+            let solved = if newton {
+                let eta = newton_eta(rel, res, tol, scale, lin_tol);
+                self.sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
+                if undamped.is_some() {
+                    // The iterate moved little: the last preconditioner serves again.
+                    self.sys.set_block_weights_keeping_preconditioner(bi, mdp, w)
+                } else {
+                    self.sys.set_block_weights(bi, mdp, w, Some(xq))
+                }
+            } else {
+                self.sys.set_tolerance(Some((QUASI_TOL.max(lin_tol), NEWTON_MAX_ITERS)));
+                self.sys.set_block_weights(bi, mdp, xq, None)
+            }
+            .and_then(|()| self.sys.solve_diagonal_block(bi, z))
+            .is_ok();
+            self.sys.set_tolerance(None);
+            if !solved {
+                break;
+            }
+            for (i, &s) in states.iter().enumerate() {
+                v_old[i] = v[s];
+            }
+            let delta = &z[range.clone()];
+            if !newton {
+                undamped = None;
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] += delta[i];
+                }
+                let (res2, sc2) = eval(self, v, q, pi, &mut phi);
+                (res, scale) = (res2, scale.max(sc2));
+                if res / scale < best {
+                    (best, since_best) = (res / scale, 0);
+                } else {
+                    since_best += 1;
+                    if since_best >= MAX_QUASI_STALL {
+                        break;
+                    }
+                }
+                continue;
+            }
+            let mut t = 1.0;
+            let mut accepted = false;
+            let res_before = res;
+            for _ in 0..20 {
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] = v_old[i] + t * delta[i];
+                }
+                let (res2, sc2) = eval(self, v, q, pi, &mut phi);
+                if res2.is_finite() && res2 < res * (1.0 - 1e-4 * t) {
+                    (res, scale) = (res2, scale.max(sc2));
+                    accepted = true;
+                    break;
+                }
+                t *= 0.5;
+            }
+            undamped = (accepted && t == 1.0).then(|| res / res_before);
+            if !accepted {
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] = v_old[i];
+                }
+                (res, _) = eval(self, v, q, pi, &mut phi);
+            }
+            best = best.min(res / scale);
+            if !accepted || t < DAMPED_OK {
+                bad_newton += 1;
+                switch = 0.1 * (res / scale).min(switch);
+                if bad_newton >= MAX_BAD_NEWTON_STEPS {
+                    break;
+                }
+            }
+        }
+        // Leave V = Φ(V) on the block, consistent with q and π.
+        for (i, &s) in states.iter().enumerate() {
+            v[s] = phi[i];
+        }
+        (steps, converged, scale)
+    }
+
+    /// The fallback of [`Evaluator::solve_q`] for diagonal block `bi` when its
+    /// (quasi-)Newton steps stalled: the probability-one homotopy of
+    /// [`crate::continuation`] on G(x) = x − Φ(x) over the block (V below it final),
+    /// started at V = 0 and, failing that, at the block's current V, with the dense
+    /// Jacobian I − γP_w of the block. On success the block's V is the zero found, to
+    /// ‖G‖∞ ≤ `tol_abs`; otherwise V is left as it was. Returns the steps made.
+    fn homotopy(
+        &self,
+        bi: usize,
+        r: &[f64],
+        tol_abs: f64,
+        v: &mut [f64],
+        q: &mut [f64],
+        pi: &mut [f64],
+    ) -> usize {
+        let mdp = self.bell.mdp;
+        let states: Vec<usize> = self.sys.block_range(bi).map(|p| self.sys.state(p)).collect();
+        let nb = states.len();
+        let mut local = vec![u32::MAX; mdp.n_states()];
+        for (i, &s) in states.iter().enumerate() {
+            local[s] = i as u32;
+        }
+        let stuck: Vec<f64> = states.iter().map(|&s| v[s]).collect();
+        let mut vw = v.to_vec();
+        let mut steps = 0;
+        // From V = 0 first: the stalled iterate itself tends to sit next to the ghost that
+        // stalled it, where the curve makes hairpin turns.
+        for a in [vec![0.0; nb], stuck] {
+            let out = continuation::track(&a, tol_abs, |x, gx, jac| {
+                for (i, &s) in states.iter().enumerate() {
+                    vw[s] = x[i];
+                }
+                jac.iter_mut().for_each(|e| *e = 0.0);
+                for (i, &s) in states.iter().enumerate() {
+                    let phi = self.bell.state_update(r, &vw, s, q, pi);
+                    gx[i] = x[i] - phi;
+                    jac[i * nb + i] = 1.0;
+                    for row in mdp.rows(s) {
+                        let wr = pi[row] * (1.0 + q[row] - phi);
+                        let (t, p) = mdp.transitions(row);
+                        for (&s2, &pr) in t.iter().zip(p) {
+                            let j = local[s2 as usize];
+                            if j != u32::MAX {
+                                jac[i * nb + j as usize] -= self.bell.gamma * wr * pr;
+                            }
+                        }
+                    }
+                }
+            });
+            steps += out.steps;
+            if out.converged {
+                for (i, &s) in states.iter().enumerate() {
+                    v[s] = out.x[i];
+                }
+                break;
+            }
+        }
+        steps
+    }
+}
+
+/// The softmax Bellman map of Eq. (3) on one MDP.
+#[derive(Copy, Clone)]
+struct Bellman<'a> {
+    mdp: &'a Mdp,
+    gamma: f64,
+}
+
+impl Bellman<'_> {
+    /// Q(s,·), π(s,·) from V, and returns Σ_a π(s,a) Q(s,a) (0 at a terminal state).
+    #[inline]
+    fn state_update(&self, r: &[f64], v: &[f64], s: usize, q: &mut [f64], pi: &mut [f64]) -> f64 {
+        let mdp = self.mdp;
+        let rows = mdp.rows(s);
+        if rows.is_empty() {
+            return 0.0;
+        }
+        let mut m = f64::NEG_INFINITY;
+        for row in rows.clone() {
+            let (t, p) = mdp.transitions(row);
+            let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum();
+            let qr = r[row] + self.gamma * ev;
+            q[row] = qr;
+            m = m.max(qr);
+        }
+        let mut z = 0.0;
+        for row in rows.clone() {
+            let e = (q[row] - m).exp();
+            pi[row] = e;
+            z += e;
+        }
+        let mut acc = 0.0;
+        for row in rows {
+            pi[row] /= z;
+            acc += pi[row] * q[row];
+        }
+        acc
+    }
+}
+
 /// Which derivative of Q to use.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -301,6 +602,14 @@ pub struct YBar {
     pub residual: f64,
 }
 
+/// The adjoint of ȳ for one π and one ∂J/∂ȳ: ψ = (I − P_π)⁻ᵀ ∂J/∂ȳ on the transient
+/// states, from [`Evaluator::y_bar_and_adjoint`], for [`Evaluator::adjoint_gradient_with`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct YAdjoint {
+    /// ψ over the transient states, in the ȳ system's order.
+    psi: Vec<f64>,
+}
+
 /// Q, π, ȳ and derivatives for one MDP, with every θ-independent structure made once.
 pub struct Evaluator<'a> {
     mdp: &'a Mdp,
@@ -322,6 +631,22 @@ struct YPart {
     /// ([`EvalOptions::warm_start`]).
     last_y: Option<Vec<f64>>,
     last_psi: Option<Vec<f64>>,
+}
+
+impl YPart {
+    /// ȳ over all states from its solution `z` on the transient states (right-hand side
+    /// `b`), remembered for the next start when `warm`.
+    fn finish_y(&mut self, z: Vec<f64>, b: &[f64], warm: bool) -> YBar {
+        let residual = self.sys.residual(&z, b);
+        if warm {
+            remember(&mut self.last_y, &z);
+        }
+        let mut out: Vec<f64> = self.accepting.iter().map(|&a| if a { 1.0 } else { 0.0 }).collect();
+        for (p, zp) in z.iter().enumerate() {
+            out[self.sys.state(p)] = *zp;
+        }
+        YBar { y: out, residual }
+    }
 }
 
 impl<'a> Evaluator<'a> {
@@ -386,31 +711,12 @@ impl<'a> Evaluator<'a> {
     /// Q(s,·), π(s,·) from V, and returns Σ_a π(s,a) Q(s,a) (0 at a terminal state).
     #[inline]
     fn state_update(&self, r: &[f64], v: &[f64], s: usize, q: &mut [f64], pi: &mut [f64]) -> f64 {
-        let mdp = self.mdp;
-        let rows = mdp.rows(s);
-        if rows.is_empty() {
-            return 0.0;
-        }
-        let mut m = f64::NEG_INFINITY;
-        for row in rows.clone() {
-            let (t, p) = mdp.transitions(row);
-            let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum();
-            let qr = r[row] + self.gamma * ev;
-            q[row] = qr;
-            m = m.max(qr);
-        }
-        let mut z = 0.0;
-        for row in rows.clone() {
-            let e = (q[row] - m).exp();
-            pi[row] = e;
-            z += e;
-        }
-        let mut acc = 0.0;
-        for row in rows {
-            pi[row] /= z;
-            acc += pi[row] * q[row];
-        }
-        acc
+        self.bellman().state_update(r, v, s, q, pi)
+    }
+
+    /// The Bellman map of this evaluator's MDP and discount.
+    fn bellman(&self) -> Bellman<'a> {
+        Bellman { mdp: self.mdp, gamma: self.gamma }
     }
 
     /// One nonlinear Gauss–Seidel sweep V(s) ← Σ_a π Q(s,a) in the solve order of the
@@ -538,23 +844,95 @@ impl<'a> Evaluator<'a> {
                 let mut w = vec![0.0; mdp.n_rows()];
                 let mut xq = vec![0.0; mdp.n_rows()];
                 if self.opts.q_method == QMethod::Newton {
-                    // Block by block first; whatever is left (a block that stalled) is
-                    // finished by the whole-system steps below.
+                    // Block by block first, level by level of the condensation (the blocks
+                    // of a level are independent: the large ones are shared out between
+                    // two threads); whatever is left (a block that stalled) is finished by
+                    // the whole-system steps below. Each block's tolerance is relative to
+                    // max(1, |V|) over the lower levels and itself, whichever thread
+                    // solves it, so the result does not depend on the threads.
+                    let bell = self.bellman();
                     let mut floor: f64 = 1.0;
-                    for bi in 0..self.q_sys.n_blocks() {
-                        let (steps, converged) = self.solve_q_block(
-                            bi,
-                            r,
-                            &mut floor,
-                            (&mut v, &mut q, &mut pi),
-                            (&mut delta, &mut w, &mut xq),
-                        );
-                        it += steps;
-                        if !converged && self.q_sys.block_range(bi).len() <= HOMOTOPY_MAX_STATES {
-                            let tol_abs = 0.5 * tol * floor;
-                            it += self
-                                .solve_q_block_homotopy(bi, r, tol_abs, &mut v, &mut q, &mut pi);
+                    let levels = self.q_sys.levels();
+                    for level in levels.iter() {
+                        let there = self.q_sys.split_level(level);
+                        let opts = &self.opts;
+                        let (mut level_scale, mut level_steps) = (floor, 0);
+                        if there.is_empty() {
+                            let mut blocks = BlockSteps { bell, opts, sys: &mut self.q_sys };
+                            for &bi in level {
+                                let (st, sc) = blocks.run(
+                                    bi,
+                                    r,
+                                    floor,
+                                    (&mut v, &mut q, &mut pi),
+                                    (&mut delta, &mut w, &mut xq),
+                                );
+                                level_steps += st;
+                                level_scale = level_scale.max(sc);
+                            }
+                        } else {
+                            // The other thread works on copies of the iterate and on a copy
+                            // of the system holding its blocks, merged back after.
+                            let here: Vec<usize> =
+                                level.iter().copied().filter(|b| !there.contains(b)).collect();
+                            let mut copy = self.q_sys.detach(&there);
+                            let (mut v2, mut q2, mut pi2) = (v.clone(), q.clone(), pi.clone());
+                            let mut d2 = vec![0.0; delta.len()];
+                            let (mut w2, mut xq2) = (vec![0.0; w.len()], vec![0.0; xq.len()]);
+                            let sys = &mut self.q_sys;
+                            let run_all = |blocks: &[usize],
+                                           sys: &mut StateSystem,
+                                           vqp: (&mut [f64], &mut [f64], &mut [f64]),
+                                           bufs: (&mut [f64], &mut [f64], &mut [f64])| {
+                                let mut steps = BlockSteps { bell, opts, sys };
+                                let (v, q, pi) = vqp;
+                                let (d, w, xq) = bufs;
+                                let (mut total, mut scale) = (0, floor);
+                                for &bi in blocks {
+                                    let (st, sc) = steps.run(
+                                        bi,
+                                        r,
+                                        floor,
+                                        (&mut *v, &mut *q, &mut *pi),
+                                        (&mut *d, &mut *w, &mut *xq),
+                                    );
+                                    total += st;
+                                    scale = scale.max(sc);
+                                }
+                                (total, scale)
+                            };
+                            let ((st_a, sc_a), (st_b, sc_b)) = rayon::join(
+                                || {
+                                    run_all(
+                                        &here,
+                                        sys,
+                                        (&mut v, &mut q, &mut pi),
+                                        (&mut delta, &mut w, &mut xq),
+                                    )
+                                },
+                                || {
+                                    run_all(
+                                        &there,
+                                        &mut copy,
+                                        (&mut v2, &mut q2, &mut pi2),
+                                        (&mut d2, &mut w2, &mut xq2),
+                                    )
+                                },
+                            );
+                            // V of the other thread's blocks (Q and π on every state are
+                            // recomputed from V after the last level).
+                            for &bi in &there {
+                                for p in copy.block_range(bi) {
+                                    let s = copy.state(p);
+                                    v[s] = v2[s];
+                                }
+                            }
+                            self.q_sys.attach(copy, &there);
+                            level_steps += st_a + st_b;
+                            level_scale = level_scale.max(sc_a).max(sc_b);
                         }
+                        it += level_steps;
+                        floor = level_scale;
                     }
                 }
                 self.bellman_into(r, &v, &mut q, &mut pi, &mut phi);
@@ -699,238 +1077,6 @@ impl<'a> Evaluator<'a> {
         Ok(QSolution { q, v: phi, pi, iterations: it, residual: res })
     }
 
-    /// The (quasi-)Newton steps of [`Evaluator::solve_q`] on diagonal block `bi` of the Q
-    /// system alone, with V on the blocks below final (the system is block lower
-    /// triangular, so Φ on the block depends only on them and on the block itself). Stops
-    /// at ‖Φ(V) − V‖∞ ≤ q_tol/2 · `floor` on the block, `floor` being max(1, |V|) over the
-    /// blocks solved so far (updated); returns the steps made. A block that stalls is left
-    /// to the whole-system steps, which check every block afterwards. `(v, q, pi)` are
-    /// the iterate, `(z, w, xq)` the step buffers of [`Evaluator::solve_q`].
-    fn solve_q_block(
-        &mut self,
-        bi: usize,
-        r: &[f64],
-        floor: &mut f64,
-        (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
-        (z, w, xq): (&mut [f64], &mut [f64], &mut [f64]),
-    ) -> (usize, bool) {
-        let mdp = self.mdp;
-        let range = self.q_sys.block_range(bi);
-        let states: Vec<usize> = range.clone().map(|p| self.q_sys.state(p)).collect();
-        let nb = states.len();
-        let tol = 0.5 * self.opts.q_tol;
-        let mut phi = vec![0.0; nb];
-        // Φ on the block at the current v; (residual, scale).
-        let eval = |ev: &Self, v: &[f64], q: &mut [f64], pi: &mut [f64], phi: &mut [f64]| {
-            let (mut res, mut sc): (f64, f64) = (0.0, 1.0);
-            for (i, &s) in states.iter().enumerate() {
-                phi[i] = ev.state_update(r, v, s, q, pi);
-                res = res.max((phi[i] - v[s]).abs());
-                sc = sc.max(phi[i].abs());
-            }
-            (res, sc)
-        };
-        let (mut res, sc) = eval(self, v, q, pi, &mut phi);
-        let mut scale = floor.max(sc);
-        let mut v_old = vec![0.0; nb];
-        // After an undamped Newton step, its contraction ‖G‖ after / before (for a chord
-        // step to finish, and to keep the preconditioner); None after any other step.
-        let mut undamped: Option<f64> = None;
-        let exact = self.q_sys.block_is_exact(bi);
-        let mut switch = if self.q_sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
-        let (mut best, mut since_best, mut bad_newton, mut steps) = (res / scale, 0, 0, 0);
-        let lin_tol = self.opts.linear.tol;
-        let mut converged = false;
-        loop {
-            if !res.is_finite() {
-                break;
-            }
-            if res <= tol * scale {
-                converged = true;
-                break;
-            }
-            if steps >= self.opts.max_iters {
-                break;
-            }
-            steps += 1;
-            let rel = res / scale;
-            let newton = rel <= switch;
-            for (i, &s) in states.iter().enumerate() {
-                for row in mdp.rows(s) {
-                    let c = q[row] - phi[i];
-                    w[row] = pi[row] * (1.0 + c);
-                    xq[row] = quasi_weight(pi[row], c);
-                }
-                z[range.start + i] = phi[i] - v[s];
-            }
-            let chord = newton
-                && exact
-                && undamped.is_some_and(|ratio| res * ratio <= CHORD_MARGIN * tol * scale);
-            if chord && self.q_sys.solve_diagonal_block(bi, z).is_ok() {
-                // A chord step to finish: the factors of the last Newton step's Jacobian,
-                // a solve and no factorisation. After an undamped Newton step the
-                // Jacobian moved by O(‖δ‖), and the step contracts by about C‖δ‖, which
-                // is about the contraction ρ of that Newton step; taken where ρ times the
-                // residual is well below the tolerance (on the paper's task the last
-                // Newton steps went from 5·10⁻⁶ to 10⁻¹⁰, ρ = 2·10⁻⁵, and the chord
-                // step then ends near 10⁻¹⁵).
-                for (i, &s) in states.iter().enumerate() {
-                    v_old[i] = v[s];
-                    v[s] += z[range.start + i];
-                }
-                let (res2, sc2) = eval(self, v, q, pi, &mut phi);
-                if res2.is_finite() && res2 <= tol * scale.max(sc2) {
-                    (res, scale) = (res2, scale.max(sc2));
-                    best = best.min(res / scale);
-                    continue;
-                }
-                // Not enough: back, and a Newton step.
-                for (i, &s) in states.iter().enumerate() {
-                    v[s] = v_old[i];
-                }
-                (res, _) = eval(self, v, q, pi, &mut phi);
-                undamped = None;
-                continue;
-            }
-            let solved = if newton {
-                let eta = newton_eta(rel, res, tol, scale, lin_tol);
-                self.q_sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
-                if undamped.is_some() {
-                    // The iterate moved little: the last preconditioner serves again.
-                    self.q_sys.set_block_weights_keeping_preconditioner(bi, mdp, w)
-                } else {
-                    self.q_sys.set_block_weights(bi, mdp, w, Some(xq))
-                }
-            } else {
-                self.q_sys.set_tolerance(Some((QUASI_TOL.max(lin_tol), NEWTON_MAX_ITERS)));
-                self.q_sys.set_block_weights(bi, mdp, xq, None)
-            }
-            .and_then(|()| self.q_sys.solve_diagonal_block(bi, z))
-            .is_ok();
-            self.q_sys.set_tolerance(None);
-            if !solved {
-                break;
-            }
-            for (i, &s) in states.iter().enumerate() {
-                v_old[i] = v[s];
-            }
-            let delta = &z[range.clone()];
-            if !newton {
-                undamped = None;
-                for (i, &s) in states.iter().enumerate() {
-                    v[s] += delta[i];
-                }
-                let (res2, sc2) = eval(self, v, q, pi, &mut phi);
-                (res, scale) = (res2, scale.max(sc2));
-                if res / scale < best {
-                    (best, since_best) = (res / scale, 0);
-                } else {
-                    since_best += 1;
-                    if since_best >= MAX_QUASI_STALL {
-                        break;
-                    }
-                }
-                continue;
-            }
-            let mut t = 1.0;
-            let mut accepted = false;
-            let res_before = res;
-            for _ in 0..20 {
-                for (i, &s) in states.iter().enumerate() {
-                    v[s] = v_old[i] + t * delta[i];
-                }
-                let (res2, sc2) = eval(self, v, q, pi, &mut phi);
-                if res2.is_finite() && res2 < res * (1.0 - 1e-4 * t) {
-                    (res, scale) = (res2, scale.max(sc2));
-                    accepted = true;
-                    break;
-                }
-                t *= 0.5;
-            }
-            undamped = (accepted && t == 1.0).then(|| res / res_before);
-            if !accepted {
-                for (i, &s) in states.iter().enumerate() {
-                    v[s] = v_old[i];
-                }
-                (res, _) = eval(self, v, q, pi, &mut phi);
-            }
-            best = best.min(res / scale);
-            if !accepted || t < DAMPED_OK {
-                bad_newton += 1;
-                switch = 0.1 * (res / scale).min(switch);
-                if bad_newton >= MAX_BAD_NEWTON_STEPS {
-                    break;
-                }
-            }
-        }
-        // Leave V = Φ(V) on the block, consistent with q and π.
-        for (i, &s) in states.iter().enumerate() {
-            v[s] = phi[i];
-        }
-        *floor = floor.max(scale);
-        (steps, converged)
-    }
-
-    /// The fallback of [`Evaluator::solve_q`] for diagonal block `bi` when its
-    /// (quasi-)Newton steps stalled: the probability-one homotopy of
-    /// [`crate::continuation`] on G(x) = x − Φ(x) over the block (V below it final),
-    /// started at V = 0 and, failing that, at the block's current V, with the dense
-    /// Jacobian I − γP_w of the block. On success the block's V is the zero found, to
-    /// ‖G‖∞ ≤ `tol_abs`; otherwise V is left as it was. Returns the steps made.
-    fn solve_q_block_homotopy(
-        &self,
-        bi: usize,
-        r: &[f64],
-        tol_abs: f64,
-        v: &mut [f64],
-        q: &mut [f64],
-        pi: &mut [f64],
-    ) -> usize {
-        let mdp = self.mdp;
-        let states: Vec<usize> = self.q_sys.block_range(bi).map(|p| self.q_sys.state(p)).collect();
-        let nb = states.len();
-        let mut local = vec![u32::MAX; mdp.n_states()];
-        for (i, &s) in states.iter().enumerate() {
-            local[s] = i as u32;
-        }
-        let stuck: Vec<f64> = states.iter().map(|&s| v[s]).collect();
-        let mut vw = v.to_vec();
-        let mut steps = 0;
-        // From V = 0 first: the stalled iterate itself tends to sit next to the ghost that
-        // stalled it, where the curve makes hairpin turns.
-        for a in [vec![0.0; nb], stuck] {
-            let out = continuation::track(&a, tol_abs, |x, gx, jac| {
-                for (i, &s) in states.iter().enumerate() {
-                    vw[s] = x[i];
-                }
-                jac.iter_mut().for_each(|e| *e = 0.0);
-                for (i, &s) in states.iter().enumerate() {
-                    let phi = self.state_update(r, &vw, s, q, pi);
-                    gx[i] = x[i] - phi;
-                    jac[i * nb + i] = 1.0;
-                    for row in mdp.rows(s) {
-                        let wr = pi[row] * (1.0 + q[row] - phi);
-                        let (t, p) = mdp.transitions(row);
-                        for (&s2, &pr) in t.iter().zip(p) {
-                            let j = local[s2 as usize];
-                            if j != u32::MAX {
-                                jac[i * nb + j as usize] -= self.gamma * wr * pr;
-                            }
-                        }
-                    }
-                }
-            });
-            steps += out.steps;
-            if out.converged {
-                for (i, &s) in states.iter().enumerate() {
-                    v[s] = out.x[i];
-                }
-                break;
-            }
-        }
-        steps
-    }
-
     /// w(s, a) = π(s,a)·(1 + Q(s,a) − V(s)): the weights of the exact derivative.
     fn exact_weights(mdp: &Mdp, q: &[f64], pi: &[f64], v: &[f64]) -> Vec<f64> {
         (0..mdp.n_rows()).map(|r| pi[r] * (1.0 + q[r] - v[mdp.row_state(r)])).collect()
@@ -1060,12 +1206,46 @@ impl<'a> Evaluator<'a> {
     /// transient states the solution of (I − P_π) ȳ = b, b(s) = Σ_a π Σ_{s'∈S̄_F} T(s,a,s'),
     /// solved block by block over the strongly connected components.
     pub fn y_bar(&mut self, pi: &[f64]) -> Result<YBar, SolverError> {
-        let mdp = self.mdp;
         let warm = self.opts.warm_start;
         self.factor_y(pi)?;
+        let b = self.y_rhs(pi)?;
         let y = self.y_part()?;
-        let n = y.sys.n();
-        let mut b = vec![0.0; n];
+        let mut z = b.clone();
+        y.sys.solve_from(&mut z, 1, y.last_y.as_deref())?;
+        Ok(y.finish_y(z, &b, warm))
+    }
+
+    /// [`Evaluator::y_bar`] and the adjoint ψ = (I − P_π)⁻ᵀ ∂J/∂ȳ of an objective whose
+    /// ∂J/∂ȳ (`dj_dy`, per state) does not depend on ȳ, as for J_side with a sum or mean
+    /// of ȳ over the initial states: both solves share the factorisation and run side by
+    /// side on two threads where the system is large (at N = 300 the adjoint takes about
+    /// 1.4 s and ȳ 0.5 s, which it then hides); the results are those of
+    /// [`Evaluator::y_bar`] and of the adjoint inside [`Evaluator::adjoint_gradient`],
+    /// bit for bit.
+    pub fn y_bar_and_adjoint(
+        &mut self,
+        pi: &[f64],
+        dj_dy: &[f64],
+    ) -> Result<(YBar, YAdjoint), SolverError> {
+        let warm = self.opts.warm_start;
+        self.factor_y(pi)?;
+        let b = self.y_rhs(pi)?;
+        let mut psi = self.psi_rhs(dj_dy)?;
+        let y = self.y_part()?;
+        let mut z = b.clone();
+        y.sys.solve_both(&mut z, y.last_y.as_deref(), &mut psi, y.last_psi.as_deref())?;
+        if warm {
+            remember(&mut y.last_psi, &psi);
+        }
+        Ok((y.finish_y(z, &b, warm), YAdjoint { psi }))
+    }
+
+    /// b(s) = Σ_a π(s,a) Σ_{s'∈S̄_F} T(s,a,s') over the transient states: the right-hand
+    /// side of Eq. (5).
+    fn y_rhs(&mut self, pi: &[f64]) -> Result<Vec<f64>, SolverError> {
+        let mdp = self.mdp;
+        let y = self.y_part()?;
+        let mut b = vec![0.0; y.sys.n()];
         for (p, bp) in b.iter_mut().enumerate() {
             for r in mdp.rows(y.sys.state(p)) {
                 let (t, pr) = mdp.transitions(r);
@@ -1078,17 +1258,20 @@ impl<'a> Evaluator<'a> {
                 *bp += pi[r] * hit;
             }
         }
-        let mut z = b.clone();
-        y.sys.solve_from(&mut z, 1, y.last_y.as_deref())?;
-        let residual = y.sys.residual(&z, &b);
-        if warm {
-            remember(&mut y.last_y, &z);
+        Ok(b)
+    }
+
+    /// ∂J/∂ȳ (per state) on the transient states: the right-hand side of ψ.
+    fn psi_rhs(&mut self, dj_dy: &[f64]) -> Result<Vec<f64>, SolverError> {
+        let ns = self.mdp.n_states();
+        if dj_dy.len() != ns {
+            return Err(SolverError::Dimension(format!(
+                "∂J/∂ȳ has {} entries for {ns} states",
+                dj_dy.len()
+            )));
         }
-        let mut out: Vec<f64> = y.accepting.iter().map(|&a| if a { 1.0 } else { 0.0 }).collect();
-        for (p, zp) in z.iter().enumerate() {
-            out[y.sys.state(p)] = *zp;
-        }
-        Ok(YBar { y: out, residual })
+        let y = self.y_part()?;
+        Ok((0..y.sys.n()).map(|p| dj_dy[y.sys.state(p)]).collect())
     }
 
     /// c(s,a) = Σ_{s'} T(s,a,s') ȳ(s') − ȳ(s): the factor that multiplies dQ in Eq. (9).
@@ -1143,21 +1326,53 @@ impl<'a> Evaluator<'a> {
         dj_dq: &[f64],
         dj_dy: Option<(&YBar, &[f64])>,
     ) -> Result<Vec<f64>, SolverError> {
+        let side = match dj_dy {
+            Some((y, lambda)) => {
+                let warm = self.opts.warm_start;
+                self.factor_y(&sol.pi)?;
+                let mut psi = self.psi_rhs(lambda)?;
+                let yp = self.y_part()?;
+                yp.sys.solve_transpose_from(&mut psi, 1, yp.last_psi.as_deref())?;
+                if warm {
+                    remember(&mut yp.last_psi, &psi);
+                }
+                Some((y, YAdjoint { psi }))
+            }
+            None => None,
+        };
+        self.adjoint_gradient_with(sol, features, mode, dj_dq, side.as_ref().map(|(y, a)| (*y, a)))
+    }
+
+    /// [`Evaluator::adjoint_gradient`] with ψ already solved (by
+    /// [`Evaluator::y_bar_and_adjoint`], for the same π as `sol`'s).
+    pub fn adjoint_gradient_with(
+        &mut self,
+        sol: &QSolution,
+        features: &Features,
+        mode: GradientMode,
+        dj_dq: &[f64],
+        y_side: Option<(&YBar, &YAdjoint)>,
+    ) -> Result<Vec<f64>, SolverError> {
         let mdp = self.mdp;
         let nr = mdp.n_rows();
-        let warm = self.opts.warm_start;
+        if dj_dq.len() != nr {
+            return Err(SolverError::Dimension(format!(
+                "∂J/∂Q has {} entries for {nr} rows",
+                dj_dq.len()
+            )));
+        }
         let mut alpha = dj_dq.to_vec();
-        if let Some((y, lambda)) = dj_dy {
+        if let Some((y, adj)) = y_side {
             let c = self.y_contrast(y);
-            self.factor_y(&sol.pi)?;
             let yp = self.y_part()?;
-            let n = yp.sys.n();
-            let mut psi: Vec<f64> = (0..n).map(|p| lambda[yp.sys.state(p)]).collect();
-            yp.sys.solve_transpose_from(&mut psi, 1, yp.last_psi.as_deref())?;
-            if warm {
-                remember(&mut yp.last_psi, &psi);
+            if adj.psi.len() != yp.sys.n() {
+                return Err(SolverError::Dimension(format!(
+                    "ψ has {} entries for {} transient states",
+                    adj.psi.len(),
+                    yp.sys.n()
+                )));
             }
-            for (p, &ps) in psi.iter().enumerate() {
+            for (p, &ps) in adj.psi.iter().enumerate() {
                 for r in mdp.rows(yp.sys.state(p)) {
                     alpha[r] += ps * sol.pi[r] * c[r];
                 }

@@ -22,7 +22,7 @@ mod system;
 #[cfg(test)]
 mod test_grid;
 
-pub use eval::{DQ, EvalOptions, Evaluator, GradientMode, QMethod, QSolution, YBar};
+pub use eval::{DQ, EvalOptions, Evaluator, GradientMode, QMethod, QSolution, YAdjoint, YBar};
 pub use features::Features;
 pub use policy::{bellman_residual, log_softmax_policy, softmax_policy};
 pub use system::{LU_FALLBACK_KRYLOV_ITERS, LinearMethod, SolverOptions, SystemStats};

@@ -32,6 +32,7 @@ use mdp::Mdp;
 use petgraph::graph::{DiGraph, NodeIndex};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
+use std::sync::Arc;
 
 const NONE: u32 = u32::MAX;
 
@@ -111,6 +112,22 @@ pub struct SolverOptions {
     /// the LU.
     #[serde(default = "default_lu_fallback_max")]
     pub lu_fallback_max: usize,
+    /// Size from which work is shared out between two threads (rayon's pool, where it has
+    /// two or more): the solves of ȳ and of its adjoint side by side
+    /// (`Evaluator::y_bar_and_adjoint`) in a system of at least this many states, and
+    /// the independent blocks of a level of the Q system (the DFA's branches: at N = 300
+    /// two 81 000-state blocks) where at least two have this many. The results do not
+    /// depend on it, bit for bit; `usize::MAX` keeps everything on one thread.
+    #[serde(default = "default_parallel_min_states")]
+    pub parallel_min_states: usize,
+}
+
+/// 20 000 states: handing work to a pool thread was seen to take 1–4 ms on this
+/// project's 2-core virtual machine (the idle core has to be woken), against about
+/// 100 µs for ȳ and its adjoint on the paper's task and 0.1–0.9 s for an 81 000-state
+/// block at N = 300.
+fn default_parallel_min_states() -> usize {
+    20_000
 }
 
 /// Iteration limit of a Krylov attempt on a block that has the LU fallback: on an
@@ -134,6 +151,7 @@ impl Default for SolverOptions {
             tol: 1e-10,
             max_iters: 20_000,
             lu_fallback_max: default_lu_fallback_max(),
+            parallel_min_states: default_parallel_min_states(),
         }
     }
 }
@@ -234,6 +252,20 @@ struct Block {
     lu_fallback: Option<Box<Direct>>,
 }
 
+impl Block {
+    /// A stand-in for a block moved out by [`StateSystem::detach`]: its range and nothing
+    /// to solve with.
+    fn placeholder(&self) -> Block {
+        Block {
+            range: self.range.clone(),
+            kind: Kind::Scalar,
+            entries: Vec::new(),
+            diag_at: Vec::new(),
+            lu_fallback: None,
+        }
+    }
+}
+
 /// The power of two nearest to `x` > 0 (1 for 0 or a non-finite `x`), within the normal
 /// range: dividing by it is exact.
 fn pow2_near(x: f64) -> f64 {
@@ -283,19 +315,29 @@ fn lu_solve_columns(
 pub(crate) struct StateSystem {
     alpha: f64,
     opts: SolverOptions,
-    /// MDP state of each active index.
-    state_of: Vec<u32>,
-    row_ptr: Vec<usize>,
-    col: Vec<u32>,
+    /// MDP state of each active index. This and the rest of the pattern (`row_ptr`,
+    /// `col`, `diag`, `trans_slot`, `level`) never change after [`StateSystem::new`], and
+    /// are shared with the copies of [`StateSystem::detach`].
+    state_of: Arc<Vec<u32>>,
+    row_ptr: Arc<Vec<usize>>,
+    col: Arc<Vec<u32>>,
     /// Values of P_x (not of I − αP_x).
     p: Vec<f64>,
     /// Values of P_x' for the ILU(0) preconditioner of the iterative blocks, when set
     /// apart from P_x by [`StateSystem::set_weights_preconditioned`].
     p_prec: Option<Vec<f64>>,
-    diag: Vec<usize>,
+    diag: Arc<Vec<usize>>,
     /// Slot in `p` of each MDP transition, `NONE` when its source or target is inactive.
-    trans_slot: Vec<u32>,
+    trans_slot: Arc<Vec<u32>>,
     blocks: Vec<Block>,
+    /// Level of each block in the condensation: 0 for a block with no entries outside
+    /// itself, otherwise one more than the highest level among the blocks its rows reach.
+    /// Blocks of one level are independent of each other.
+    level: Arc<Vec<u32>>,
+    /// The blocks level by level, each level's in solve order.
+    by_level: Arc<Vec<Vec<usize>>>,
+    /// Whether every block is solved exactly (no iterative block).
+    exact: bool,
     /// Whether the current weights are all nonnegative (BiCGSTAB then, GMRES otherwise).
     nonneg: bool,
     /// Relative tolerance of the iterative block solves, when not `opts.tol`.
@@ -306,10 +348,44 @@ pub(crate) struct StateSystem {
     /// inside inexact Newton steps.
     stop: iterative::Stop,
     stats: SystemStats,
-    /// Scratch vectors of the iterative solves, kept between them: the solvers', and
-    /// the block solves' own.
+    /// Scratch vectors of the iterative solves, kept between them; a second set for the
+    /// transposed solve of [`StateSystem::solve_both`], which runs beside a forward one.
+    scratch: Scratch,
+    scratch_t: Scratch,
+}
+
+/// The vectors one iterative solve works in, kept from one solve to the next: the Krylov
+/// solvers' own, and the block solve's right-hand side, scaled copy, start and iterate.
+#[derive(Default)]
+struct Scratch {
     work: iterative::Workspace,
-    block_vecs: iterative::Workspace,
+    vecs: iterative::Workspace,
+}
+
+/// What a solve adds to [`SystemStats`] beyond factorisations, counted apart where solves
+/// run side by side.
+#[derive(Default)]
+struct Counts {
+    iterations: usize,
+    max_residual: f64,
+    fallbacks: usize,
+}
+
+/// Why a block solve that takes the system by shared reference stopped.
+enum Fail {
+    /// The Krylov methods failed on column `col` (and the columns after it are not
+    /// solved yet) of an iterative block that falls back to a sparse LU: the caller, who
+    /// may change the system, makes it.
+    NeedsLu {
+        col: usize,
+    },
+    Error(SolverError),
+}
+
+impl From<SolverError> for Fail {
+    fn from(e: SolverError) -> Self {
+        Fail::Error(e)
+    }
 }
 
 impl StateSystem {
@@ -416,21 +492,24 @@ impl StateSystem {
         let mut sys = Self {
             alpha,
             opts: opts.clone(),
-            state_of,
-            row_ptr,
-            col,
+            state_of: Arc::new(state_of),
+            row_ptr: Arc::new(row_ptr),
+            col: Arc::new(col),
             p: vec![0.0; nnz],
             p_prec: None,
-            diag,
-            trans_slot,
+            diag: Arc::new(diag),
+            trans_slot: Arc::new(trans_slot),
             blocks: Vec::new(),
+            level: Default::default(),
+            by_level: Default::default(),
+            exact: false,
             nonneg: true,
             tol: opts.tol,
             max_iters: opts.max_iters,
             stop: iterative::Stop::Backward,
             stats: SystemStats { n, nnz, n_blocks: ranges.len(), ..Default::default() },
-            work: Default::default(),
-            block_vecs: Default::default(),
+            scratch: Default::default(),
+            scratch_t: Default::default(),
         };
         for range in ranges {
             let size = range.len();
@@ -467,7 +546,124 @@ impl StateSystem {
             };
             sys.blocks.push(Block { range, kind, entries, diag_at, lu_fallback: None });
         }
+        sys.exact = !sys.blocks.iter().any(|b| matches!(b.kind, Kind::Iterative(_)));
+        sys.level = Arc::new(sys.block_levels());
+        let n_levels = sys.level.iter().max().map_or(0, |&l| l as usize + 1);
+        let mut by_level = vec![Vec::new(); n_levels];
+        for (b, &l) in sys.level.iter().enumerate() {
+            by_level[l as usize].push(b);
+        }
+        sys.by_level = Arc::new(by_level);
         Ok(sys)
+    }
+
+    /// The levels of the condensation (see `level`): the blocks come in solve order, so
+    /// the blocks a row reaches outside its own are earlier ones, their levels known.
+    fn block_levels(&self) -> Vec<u32> {
+        let mut block_of = vec![0u32; self.n()];
+        for (b, block) in self.blocks.iter().enumerate() {
+            block_of[block.range.clone()].iter_mut().for_each(|x| *x = b as u32);
+        }
+        let mut level = vec![0u32; self.blocks.len()];
+        for (b, block) in self.blocks.iter().enumerate() {
+            let entries = self.row_ptr[block.range.start]..self.row_ptr[block.range.end];
+            level[b] = entries
+                .map(|e| block_of[self.col[e] as usize] as usize)
+                .filter(|&b2| b2 != b)
+                .map(|b2| level[b2] + 1)
+                .max()
+                .unwrap_or(0);
+        }
+        level
+    }
+
+    /// The blocks level by level (each level's in solve order): a solve may take the
+    /// blocks of one level in any order, or at once.
+    pub(crate) fn levels(&self) -> Arc<Vec<Vec<usize>>> {
+        Arc::clone(&self.by_level)
+    }
+
+    /// The blocks of `level` (from [`StateSystem::levels`]) to solve on a second thread
+    /// while this one solves the rest: none unless rayon has two threads and the level
+    /// has at least two blocks of [`SolverOptions::parallel_min_states`] states; then the
+    /// large blocks,
+    /// largest first, each to the thread with less work so far (the small ones stay
+    /// here), and the second thread's share.
+    pub(crate) fn split_level(&self, level: &[usize]) -> Vec<usize> {
+        let size = |b: usize| self.blocks[b].range.len();
+        let min = self.opts.parallel_min_states;
+        let mut large: Vec<usize> = level.iter().copied().filter(|&b| size(b) >= min).collect();
+        if large.len() < 2 || rayon::current_num_threads() < 2 {
+            return Vec::new();
+        }
+        large.sort_by_key(|&b| (std::cmp::Reverse(size(b)), b));
+        let mut here: usize = level.iter().filter(|&&b| size(b) < min).map(|&b| size(b)).sum();
+        let (mut there, mut there_load) = (Vec::new(), 0);
+        for b in large {
+            if there_load < here {
+                there.push(b);
+                there_load += size(b);
+            } else {
+                here += size(b);
+            }
+        }
+        there.sort_unstable();
+        there
+    }
+
+    /// A copy of the system for solving the diagonal blocks `blocks` (of one level) on
+    /// another thread while this one solves others: the pattern is shared, the values of
+    /// P_x and P_x' copied, the blocks' factors moved into the copy (this system keeps
+    /// placeholders for them until [`StateSystem::attach`]), the statistics zero, and the
+    /// copy works in the scratch vectors kept for it.
+    pub(crate) fn detach(&mut self, blocks: &[usize]) -> StateSystem {
+        let mut moved: Vec<Block> = self.blocks.iter().map(Block::placeholder).collect();
+        for &b in blocks {
+            std::mem::swap(&mut moved[b], &mut self.blocks[b]);
+        }
+        StateSystem {
+            alpha: self.alpha,
+            opts: self.opts.clone(),
+            state_of: Arc::clone(&self.state_of),
+            row_ptr: Arc::clone(&self.row_ptr),
+            col: Arc::clone(&self.col),
+            p: self.p.clone(),
+            p_prec: self.p_prec.clone(),
+            diag: Arc::clone(&self.diag),
+            trans_slot: Arc::clone(&self.trans_slot),
+            blocks: moved,
+            level: Arc::clone(&self.level),
+            by_level: Arc::clone(&self.by_level),
+            exact: self.exact,
+            nonneg: self.nonneg,
+            tol: self.tol,
+            max_iters: self.max_iters,
+            stop: self.stop,
+            stats: SystemStats::default(),
+            scratch: std::mem::take(&mut self.scratch_t),
+            scratch_t: Default::default(),
+        }
+    }
+
+    /// Takes back from a copy made by [`StateSystem::detach`] the blocks `blocks`: their
+    /// factors, the values of P_x and P_x' on their rows, and the statistics of their
+    /// solves.
+    pub(crate) fn attach(&mut self, mut copy: StateSystem, blocks: &[usize]) {
+        for &b in blocks {
+            std::mem::swap(&mut self.blocks[b], &mut copy.blocks[b]);
+            let range = self.blocks[b].range.clone();
+            let slots = self.row_ptr[range.start]..self.row_ptr[range.end];
+            self.p[slots.clone()].copy_from_slice(&copy.p[slots.clone()]);
+            if let (Some(mine), Some(theirs)) = (self.p_prec.as_mut(), copy.p_prec.as_ref()) {
+                mine[slots.clone()].copy_from_slice(&theirs[slots]);
+            }
+        }
+        let c = copy.stats;
+        self.stats.n_factorizations += c.n_factorizations;
+        self.stats.iterations += c.iterations;
+        self.stats.max_residual = self.stats.max_residual.max(c.max_residual);
+        self.stats.n_fallbacks += c.n_fallbacks;
+        self.scratch_t = copy.scratch;
     }
 
     fn block_order(sccs: &[Vec<NodeIndex<u32>>], n: usize) -> (Vec<usize>, Vec<Range<usize>>) {
@@ -623,7 +819,7 @@ impl StateSystem {
 
     /// Whether every block is solved exactly (scalar, band or sparse LU).
     pub(crate) fn all_exact(&self) -> bool {
-        !self.blocks.iter().any(|b| matches!(b.kind, Kind::Iterative(_)))
+        self.exact
     }
 
     /// Statistics so far.
@@ -678,11 +874,6 @@ impl StateSystem {
             self.factor_block(bi, false)?;
         }
         Ok(())
-    }
-
-    /// Number of diagonal blocks, in solve order.
-    pub(crate) fn n_blocks(&self) -> usize {
-        self.blocks.len()
     }
 
     /// Whether block `bi` is solved exactly (by a factorisation), not iteratively.
@@ -808,27 +999,11 @@ impl StateSystem {
         k: usize,
         guess: Option<&[f64]>,
     ) -> Result<(), SolverError> {
-        let n = self.n();
-        for bi in 0..self.blocks.len() {
-            let range = self.blocks[bi].range.clone();
-            let b0 = range.start;
-            // Move the already solved lower blocks to the right-hand side.
-            for c in 0..k {
-                let zc = &mut z[c * n..(c + 1) * n];
-                for i in range.clone() {
-                    let mut acc = 0.0;
-                    for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                        let j = self.col[e] as usize;
-                        if j < b0 {
-                            acc += self.p[e] * zc[j];
-                        }
-                    }
-                    zc[i] += self.alpha * acc;
-                }
-            }
-            self.solve_block(bi, z, k, false, guess)?;
-        }
-        Ok(())
+        self.ready(false);
+        let mut sc = std::mem::take(&mut self.scratch);
+        let out = self.finish(z, k, false, guess, 0, &mut sc);
+        self.scratch = sc;
+        out
     }
 
     /// Solves (I − αP_x)ᵀ Z = B in place (the adjoint system).
@@ -844,28 +1019,199 @@ impl StateSystem {
         k: usize,
         guess: Option<&[f64]>,
     ) -> Result<(), SolverError> {
-        let n = self.n();
-        for bi in (0..self.blocks.len()).rev() {
-            let range = self.blocks[bi].range.clone();
-            let b0 = range.start;
-            self.solve_block(bi, z, k, true, guess)?;
-            // Push this block's solution into the right-hand sides of the lower blocks.
-            for c in 0..k {
-                let zc = &mut z[c * n..(c + 1) * n];
-                for i in range.clone() {
-                    let zi = self.alpha * zc[i];
-                    for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                        let j = self.col[e] as usize;
-                        if j < b0 {
-                            zc[j] += self.p[e] * zi;
-                        }
-                    }
+        self.ready(true);
+        let mut sc = std::mem::take(&mut self.scratch);
+        let out = self.finish(z, k, true, guess, self.blocks.len(), &mut sc);
+        self.scratch = sc;
+        out
+    }
+
+    /// One forward solve (`z`, from `guess`) and one transposed solve (`zt`, from
+    /// `guess_t`) of the current system, one column each, side by side on two threads
+    /// (rayon's pool) when the system has at least
+    /// [`SolverOptions::parallel_min_states`] states: the
+    /// factors are shared, and each solve has its own scratch vectors. The results are
+    /// those of [`StateSystem::solve_from`] and [`StateSystem::solve_transpose_from`], bit
+    /// for bit, and so are the statistics; a block that needs its LU fallback is finished
+    /// after both, one solve at a time. Where both fail, the forward solve's error is
+    /// returned.
+    pub(crate) fn solve_both(
+        &mut self,
+        z: &mut [f64],
+        guess: Option<&[f64]>,
+        zt: &mut [f64],
+        guess_t: Option<&[f64]>,
+    ) -> Result<(), SolverError> {
+        if self.n() < self.opts.parallel_min_states || rayon::current_num_threads() < 2 {
+            let fwd = self.solve_from(z, 1, guess);
+            let tr = self.solve_transpose_from(zt, 1, guess_t);
+            return fwd.and(tr);
+        }
+        self.ready(false);
+        self.ready(true);
+        let (mut sc, mut sc_t) =
+            (std::mem::take(&mut self.scratch), std::mem::take(&mut self.scratch_t));
+        let (mut counts, mut counts_t) = (Counts::default(), Counts::default());
+        let n_blocks = self.blocks.len();
+        let this = &*self;
+        let (fwd, tr) = rayon::join(
+            || this.sweep(z, 1, false, guess, 0, &mut sc, &mut counts),
+            || this.sweep(zt, 1, true, guess_t, n_blocks, &mut sc_t, &mut counts_t),
+        );
+        self.add(counts);
+        self.add(counts_t);
+        // Where a solve stopped at a block that falls back to an LU, on from there.
+        let fwd = self.resume(z, 1, false, guess, fwd, &mut sc);
+        let tr = self.resume(zt, 1, true, guess_t, tr, &mut sc_t);
+        (self.scratch, self.scratch_t) = (sc, sc_t);
+        fwd.and(tr)
+    }
+
+    /// Brings every iterative block up to date for solves with A (or Aᵀ): the refresh
+    /// its weights are due for, and the views of [`iterative::BlockMatrix::prepare`].
+    fn ready(&mut self, transpose: bool) {
+        for bi in 0..self.blocks.len() {
+            self.ready_block(bi, transpose);
+        }
+    }
+
+    /// [`StateSystem::ready`] for block `bi` alone.
+    fn ready_block(&mut self, bi: usize, transpose: bool) {
+        // The backward error for the adjoint solves only: forward solutions (ȳ, dQ/dθ,
+        // dȳ/dθ) stay accurate relative to their right-hand side.
+        let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
+        if let Kind::Iterative(m) = &mut self.blocks[bi].kind {
+            if m.update(&self.p, self.p_prec.as_deref(), self.alpha) {
+                self.stats.n_factorizations += 1;
+            }
+            m.prepare(transpose, stop);
+        }
+    }
+
+    fn add(&mut self, c: Counts) {
+        self.stats.iterations += c.iterations;
+        self.stats.max_residual = self.stats.max_residual.max(c.max_residual);
+        self.stats.n_fallbacks += c.fallbacks;
+    }
+
+    /// The block sweep of a forward (from block `from` up) or transposed (from block
+    /// `from − 1` down) solve of a ready system, with the LU fallbacks it needs.
+    fn finish(
+        &mut self,
+        z: &mut [f64],
+        k: usize,
+        transpose: bool,
+        guess: Option<&[f64]>,
+        from: usize,
+        sc: &mut Scratch,
+    ) -> Result<(), SolverError> {
+        let mut counts = Counts::default();
+        let out = self.sweep(z, k, transpose, guess, from, sc, &mut counts);
+        self.add(counts);
+        self.resume(z, k, transpose, guess, out, sc)
+    }
+
+    /// After a block sweep that ended with `out`: where it stopped at a block that needs
+    /// its LU fallback, that block's remaining columns by LU, and the sweep on from there.
+    fn resume(
+        &mut self,
+        z: &mut [f64],
+        k: usize,
+        transpose: bool,
+        guess: Option<&[f64]>,
+        out: Result<(), (usize, Fail)>,
+        sc: &mut Scratch,
+    ) -> Result<(), SolverError> {
+        match out {
+            Ok(()) => Ok(()),
+            Err((_, Fail::Error(e))) => Err(e),
+            Err((bi, Fail::NeedsLu { col })) => {
+                self.stats.n_fallbacks += 1;
+                self.solve_block_by_lu(bi, z, col, k, transpose)?;
+                if transpose {
+                    self.push_lower(bi, z, k);
+                    self.finish(z, k, true, guess, bi, sc)
+                } else {
+                    self.finish(z, k, false, guess, bi + 1, sc)
                 }
+            }
+        }
+    }
+
+    /// The block sweep of a ready system: a forward solve from block `from` up, or a
+    /// transposed one from block `from − 1` down; stops at the first block that fails,
+    /// with its index.
+    #[allow(clippy::too_many_arguments)]
+    fn sweep(
+        &self,
+        z: &mut [f64],
+        k: usize,
+        transpose: bool,
+        guess: Option<&[f64]>,
+        from: usize,
+        sc: &mut Scratch,
+        counts: &mut Counts,
+    ) -> Result<(), (usize, Fail)> {
+        let block = |bi: usize, sc: &mut Scratch, counts: &mut Counts, z: &mut [f64]| {
+            self.solve_block_in(bi, z, k, transpose, guess, sc, counts).map_err(|f| (bi, f))
+        };
+        if transpose {
+            for bi in (0..from).rev() {
+                block(bi, sc, counts, z)?;
+                self.push_lower(bi, z, k);
+            }
+        } else {
+            for bi in from..self.blocks.len() {
+                self.pull_lower(bi, z, k);
+                block(bi, sc, counts, z)?;
             }
         }
         Ok(())
     }
 
+    /// Forward solve: moves the already solved lower blocks to block `bi`'s right-hand
+    /// side.
+    fn pull_lower(&self, bi: usize, z: &mut [f64], k: usize) {
+        let n = self.n();
+        let range = self.blocks[bi].range.clone();
+        let b0 = range.start;
+        for c in 0..k {
+            let zc = &mut z[c * n..(c + 1) * n];
+            for i in range.clone() {
+                let mut acc = 0.0;
+                for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                    let j = self.col[e] as usize;
+                    if j < b0 {
+                        acc += self.p[e] * zc[j];
+                    }
+                }
+                zc[i] += self.alpha * acc;
+            }
+        }
+    }
+
+    /// Transposed solve: pushes block `bi`'s solution into the right-hand sides of the
+    /// lower blocks.
+    fn push_lower(&self, bi: usize, z: &mut [f64], k: usize) {
+        let n = self.n();
+        let range = self.blocks[bi].range.clone();
+        let b0 = range.start;
+        for c in 0..k {
+            let zc = &mut z[c * n..(c + 1) * n];
+            for i in range.clone() {
+                let zi = self.alpha * zc[i];
+                for e in self.row_ptr[i]..self.row_ptr[i + 1] {
+                    let j = self.col[e] as usize;
+                    if j < b0 {
+                        zc[j] += self.p[e] * zi;
+                    }
+                }
+            }
+        }
+    }
+
+    /// One diagonal block (ready, see [`StateSystem::ready_block`]) in place, with the
+    /// LU fallback where it is needed.
     fn solve_block(
         &mut self,
         bi: usize,
@@ -874,6 +1220,36 @@ impl StateSystem {
         transpose: bool,
         guess: Option<&[f64]>,
     ) -> Result<(), SolverError> {
+        self.ready_block(bi, transpose);
+        let mut sc = std::mem::take(&mut self.scratch);
+        let mut counts = Counts::default();
+        let out = self.solve_block_in(bi, z, k, transpose, guess, &mut sc, &mut counts);
+        self.scratch = sc;
+        self.add(counts);
+        match out {
+            Ok(()) => Ok(()),
+            Err(Fail::Error(e)) => Err(e),
+            Err(Fail::NeedsLu { col }) => {
+                self.stats.n_fallbacks += 1;
+                self.solve_block_by_lu(bi, z, col, k, transpose)
+            }
+        }
+    }
+
+    /// One diagonal block of a ready system in place, by shared reference (so that a
+    /// forward and a transposed solve can run side by side), in `sc`, counting in
+    /// `counts`.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_block_in(
+        &self,
+        bi: usize,
+        z: &mut [f64],
+        k: usize,
+        transpose: bool,
+        guess: Option<&[f64]>,
+        sc: &mut Scratch,
+        counts: &mut Counts,
+    ) -> Result<(), Fail> {
         let n = self.n();
         let range = self.blocks[bi].range.clone();
         let nb = range.len();
@@ -884,7 +1260,8 @@ impl StateSystem {
                 if a.abs() < 1e-300 || !a.is_finite() {
                     return Err(SolverError::Singular {
                         what: format!("state {} (a closed class of one state)", self.state(i)),
-                    });
+                    }
+                    .into());
                 }
                 for c in 0..k {
                     z[c * n + i] /= a;
@@ -903,7 +1280,8 @@ impl StateSystem {
                             what: format!(
                                 "block of {nb} states (the band LU gave non-finite values)"
                             ),
-                        });
+                        }
+                        .into());
                     }
                     for (local, &pos) in lu.pos.iter().enumerate() {
                         zc[local] = buf[pos as usize];
@@ -916,14 +1294,8 @@ impl StateSystem {
                 })?;
                 lu_solve_columns(lu, z, n, &range, 0..k, transpose)?;
             }
-            Kind::Iterative(_) => {
+            Kind::Iterative(m) => {
                 let (tol, max_iters) = (self.tol, self.max_iters);
-                let Kind::Iterative(m) = &mut self.blocks[bi].kind else {
-                    return Err(SolverError::Internal("block kind changed".into()));
-                };
-                if m.update(&self.p, self.p_prec.as_deref(), self.alpha) {
-                    self.stats.n_factorizations += 1;
-                }
                 // GMRES first for signed weights, where BiCGSTAB was seen to diverge, and
                 // for the transposed ȳ blocks (α = 1), where BiCGSTAB took up to 867
                 // iterations to GMRES's 186 at N = 300. Where the first method fails
@@ -952,14 +1324,12 @@ impl StateSystem {
                     }
                     (true, false) => (chain, max_iters),
                 };
-                // The backward error for the adjoint solves only: forward solutions (ȳ,
-                // dQ/dθ, dȳ/dθ) stay accurate relative to their right-hand side.
+                // As prepared by `ready_block`.
                 let stop = if transpose { self.stop } else { iterative::Stop::Rhs };
-                m.prepare(transpose, stop);
                 // Vectors in the block matrix's level order (see `BlockMatrix`), kept
                 // between solves like the solvers' own (allocated per solve, glibc
                 // returned and re-faulted their pages: 2–3% of the N = 300 profile).
-                let (rhs, rest) = self.block_vecs.get(4 * nb).split_at_mut(nb);
+                let (rhs, rest) = sc.vecs.get(4 * nb).split_at_mut(nb);
                 let (scaled, rest) = rest.split_at_mut(nb);
                 let (start, rest) = rest.split_at_mut(nb);
                 let x = &mut rest[..nb];
@@ -988,39 +1358,37 @@ impl StateSystem {
                     let mut outcome = None;
                     for (attempt, solver) in chain.iter().enumerate() {
                         if attempt == 1 {
-                            self.stats.n_fallbacks += 1;
+                            counts.fallbacks += 1;
                         }
                         x.copy_from_slice(start);
-                        match solver(m, scaled, x, transpose, tol, max_iters, stop, &mut self.work)
-                        {
+                        match solver(m, scaled, x, transpose, tol, max_iters, stop, &mut sc.work) {
                             Ok(st) => {
                                 outcome = Some(Ok(st));
                                 break;
                             }
                             Err(e @ SolverError::NotConverged { iterations, .. }) => {
-                                self.stats.iterations += iterations;
+                                counts.iterations += iterations;
                                 outcome = Some(Err(e));
                             }
-                            Err(e) => return Err(e),
+                            Err(e) => return Err(Fail::Error(e)),
                         }
                     }
                     let st = match outcome {
                         Some(Ok(st)) => st,
-                        Some(Err(_)) if lu_fallback => {
-                            // This column (still the right-hand side in `z`) and the
-                            // ones after it, by a sparse LU.
-                            self.stats.n_fallbacks += 1;
-                            return self.solve_block_by_lu(bi, z, c, k, transpose);
-                        }
-                        Some(Err(e)) => return Err(e),
+                        // This column (still the right-hand side in `z`) and the ones
+                        // after it, by a sparse LU, which the caller makes.
+                        Some(Err(_)) if lu_fallback => return Err(Fail::NeedsLu { col: c }),
+                        Some(Err(e)) => return Err(Fail::Error(e)),
                         None => {
-                            return Err(SolverError::Internal("no iterative method to try".into()));
+                            return Err(Fail::Error(SolverError::Internal(
+                                "no iterative method to try".into(),
+                            )));
                         }
                     };
                     x.iter_mut().for_each(|v| *v *= s);
                     m.to_block_order(x, zc);
-                    self.stats.iterations += st.iterations;
-                    self.stats.max_residual = self.stats.max_residual.max(st.residual);
+                    counts.iterations += st.iterations;
+                    counts.max_residual = counts.max_residual.max(st.residual);
                 }
             }
         }
@@ -1156,6 +1524,114 @@ mod tests {
         b.set_terminal(StateId((m * m - 1) as u32));
         b.set_initial(StateId(0));
         b.build().unwrap()
+    }
+
+    /// Two m×m grid layers: in the first, each of four moves reaches its neighbour
+    /// (off the grid: stays) with 0.85 and the same cell of the second layer with 0.15;
+    /// the second is a [`grid`]-like layer whose last cell is terminal. Two strongly
+    /// connected blocks of m² and m² − 1 states, the first above the second.
+    fn two_layers(m: usize) -> Mdp {
+        let mut b = MdpBuilder::new(vec!["u".into(), "r".into(), "d".into(), "l".into()]);
+        let cells = m * m;
+        for i in 0..2 * cells {
+            b.add_state(&format!("s{i}"), &[]);
+        }
+        let moves = |i: usize| {
+            let (r, c) = (i / m, i % m);
+            [
+                if r > 0 { i - m } else { i },
+                if c + 1 < m { i + 1 } else { i },
+                if r + 1 < m { i + m } else { i },
+                if c > 0 { i - 1 } else { i },
+            ]
+        };
+        let st = |i: usize| StateId(i as u32);
+        for i in 0..cells {
+            for (a, &t) in moves(i).iter().enumerate() {
+                b.add_row(st(i), ActionId(a as u32), &[(st(t), 0.85), (st(cells + i), 0.15)]);
+            }
+        }
+        for i in 0..cells - 1 {
+            for (a, &t) in moves(i).iter().enumerate() {
+                let stop = st(2 * cells - 1);
+                b.add_row(
+                    st(cells + i),
+                    ActionId(a as u32),
+                    &[(st(cells + t), 0.95), (stop, 0.05)],
+                );
+            }
+        }
+        b.set_terminal(st(2 * cells - 1));
+        b.set_initial(st(0));
+        b.build().unwrap()
+    }
+
+    /// `solve_both` (on two threads, `parallel_min_states` 1) gives the results and
+    /// statistics of a forward and a transposed solve made one after the other, bit for
+    /// bit: undiscounted and discounted, from the right-hand side and from guesses, and
+    /// where every iterative block falls back to its LU (an iteration limit of 1).
+    #[test]
+    fn solve_both_equals_the_two_solves_one_after_the_other() {
+        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        two.install(solve_both_case);
+    }
+
+    fn solve_both_case() {
+        let m = 60;
+        let mdp = two_layers(m);
+        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
+        let mut u = crate::test_grid::uniform(7);
+        let pi: Vec<f64> = (0..mdp.n_rows() / 4)
+            .flat_map(|_| {
+                let w: Vec<f64> = (0..4).map(|_| 0.05 + u()).collect();
+                let z: f64 = w.iter().sum();
+                w.into_iter().map(move |x| x / z)
+            })
+            .collect();
+        let split = SolverOptions { parallel_min_states: 1, ..Default::default() };
+        let starved = SolverOptions { max_iters: 1, ..split.clone() };
+        for (alpha, opts) in [(1.0, split.clone()), (0.9, split), (1.0, starved)] {
+            let make = || {
+                let mut sys = StateSystem::new(&mdp, &active, alpha, &opts).unwrap();
+                sys.set_weights(&mdp, &pi).unwrap();
+                sys
+            };
+            let (mut one, mut both) = (make(), make());
+            let n = one.n();
+            assert!(n >= opts.parallel_min_states && one.stats().n_iterative == 2, "{n} states");
+            let b: Vec<f64> = (0..n).map(|_| u()).collect();
+            let bt: Vec<f64> = (0..n).map(|_| u() - 0.5).collect();
+            let guess: Vec<f64> = b.iter().map(|x| 3.0 * x).collect();
+            for g in [None, Some(guess.as_slice())] {
+                let (mut z1, mut zt1) = (b.clone(), bt.clone());
+                one.solve_from(&mut z1, 1, g).unwrap();
+                one.solve_transpose_from(&mut zt1, 1, g).unwrap();
+                let (mut z2, mut zt2) = (b.clone(), bt.clone());
+                both.solve_both(&mut z2, g, &mut zt2, g).unwrap();
+                let same =
+                    |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(same(&z1, &z2), "α = {alpha}, guess {}: forward", g.is_some());
+                assert!(same(&zt1, &zt2), "α = {alpha}, guess {}: transposed", g.is_some());
+                assert_eq!(one.stats(), both.stats(), "α = {alpha}");
+                // And right: ‖b − Az‖∞ and ‖bᵗ − Aᵀzᵗ‖∞ relative to the right-hand side.
+                assert!(one.residual(&z1, &b) < 1e-8, "α = {alpha}: {}", one.residual(&z1, &b));
+                let mut atz = zt2.clone();
+                for i in 0..n {
+                    for e in both.row_ptr[i]..both.row_ptr[i + 1] {
+                        atz[both.col[e] as usize] -= alpha * both.p[e] * zt2[i];
+                    }
+                }
+                let worst = atz.iter().zip(&bt).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                assert!(
+                    worst < 1e-8,
+                    "α = {alpha}, guess {}: transposed residual {worst}",
+                    g.is_some()
+                );
+            }
+            if opts.max_iters == 1 {
+                assert!(both.stats().n_fallbacks >= 4, "{:?}", both.stats());
+            }
+        }
     }
 
     #[test]

@@ -313,6 +313,79 @@ fn oscillating_boltzmann_iteration_reports_non_convergence() {
     assert!(bellman_residual(&mdp, &r, 0.98, &sol.q) < 1e-9);
 }
 
+/// ȳ and its adjoint solved together (`y_bar_and_adjoint`) give the ȳ of `y_bar` and the
+/// gradient of `adjoint_gradient`, bit for bit, in both modes and whatever the linear
+/// method.
+#[test]
+fn y_bar_with_its_adjoint_equals_the_separate_solves() {
+    for seed in 0..12 {
+        let (mdp, acc, rch) = random_target_task(seed, 16, 2);
+        let f = random_features(seed, &mdp, 3);
+        let r = f.reward(&random_theta(seed, 3, 2.0));
+        let obj = Objective::new(seed, mdp.n_rows(), mdp.n_states());
+        let method =
+            [LinearMethod::Auto, LinearMethod::Direct, LinearMethod::Iterative][seed as usize % 3];
+        let mode = if seed % 2 == 0 { GradientMode::Exact } else { GradientMode::Paper };
+        let new = || Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), opts(method)).unwrap();
+        let (mut apart, mut together) = (new(), new());
+        let sol = apart.solve_q(&r).unwrap();
+        let y = apart.y_bar(&sol.pi).unwrap();
+        let g = apart.adjoint_gradient(&sol, &f, mode, &obj.cq, Some((&y, &obj.cy))).unwrap();
+        let sol2 = together.solve_q(&r).unwrap();
+        let (y2, psi) = together.y_bar_and_adjoint(&sol2.pi, &obj.cy).unwrap();
+        let g2 =
+            together.adjoint_gradient_with(&sol2, &f, mode, &obj.cq, Some((&y2, &psi))).unwrap();
+        assert_eq!(y, y2, "seed {seed}");
+        assert_eq!(g, g2, "seed {seed}");
+        assert_eq!(apart.stats(), together.stats(), "seed {seed}");
+    }
+}
+
+/// Sharing work between two threads changes nothing, bit for bit: on the paper's task
+/// (whose DFA branches give levels of independent blocks) with every level split
+/// (`parallel_min_states: 1`, a two-thread pool) against one thread, for each linear
+/// method, cold and then warm: Q, V, π, ȳ, the gradient and the solvers' statistics.
+#[test]
+fn two_threads_give_the_results_of_one() {
+    let task =
+        mdp::Task::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper/task.ron"))
+            .expect("the fixture loads");
+    let product = task.product(&ltl::BuildOptions::default()).expect("the product builds");
+    let m = product.mdp();
+    let f = random_features(3, m, 5);
+    let target = Some((product.accepting(), product.reach()));
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let initial: Vec<usize> = m.initial().collect();
+    let mut dj_dy = vec![0.0; m.n_states()];
+    initial.iter().for_each(|&s| dj_dy[s] = -0.5);
+    let dj_dq = random_theta(11, m.n_rows(), 1.0);
+    for method in [LinearMethod::Auto, LinearMethod::Direct, LinearMethod::Iterative] {
+        let run = |parallel_min_states: usize| {
+            let linear = SolverOptions { method, parallel_min_states, ..Default::default() };
+            let o = EvalOptions { linear, ..Default::default() };
+            let mut ev = Evaluator::new(m, 0.9, target, o).unwrap();
+            let mut out = Vec::new();
+            for seed in 0..3 {
+                let theta = random_theta(seed, 5, 2.0);
+                let sol = ev.solve_q(&f.reward(&theta)).unwrap();
+                let (y, psi) = ev.y_bar_and_adjoint(&sol.pi, &dj_dy).unwrap();
+                let mode = GradientMode::Exact;
+                let g = ev.adjoint_gradient_with(&sol, &f, mode, &dj_dq, Some((&y, &psi))).unwrap();
+                out.push((sol, y, g, ev.stats()));
+            }
+            out
+        };
+        let one = run(usize::MAX);
+        let both = two.install(|| run(1));
+        for (seed, (a, b)) in one.iter().zip(&both).enumerate() {
+            assert_eq!(a.0, b.0, "{method:?}, θ {seed}: Q solution");
+            assert_eq!(a.1, b.1, "{method:?}, θ {seed}: ȳ");
+            assert_eq!(a.2, b.2, "{method:?}, θ {seed}: gradient");
+            assert_eq!(a.3, b.3, "{method:?}, θ {seed}: statistics");
+        }
+    }
+}
+
 /// Where the Krylov methods fail (here: an iteration limit of 1), an iterative block is
 /// solved by a sparse LU instead, forward and transposed, and ȳ is still the dense
 /// solution; with the LU fallback off the same solve is a non-convergence error.
