@@ -3,7 +3,7 @@
 //! differences, stationarity of each case's learned θ, and the errors of bad settings.
 
 use irl::features::{self, FeatureContext};
-use irl::{Case, FitOptions, GradientMode, IrlError, Learner};
+use irl::{Aggregate, Case, FitOptions, GradientAssembly, GradientMode, IrlError, Learner};
 use ltl::{Dfa, DfaState};
 use mdp::{LoadedTask, Product, Task};
 use rand::{Rng, SeedableRng};
@@ -155,6 +155,45 @@ fn exact_gradient_of_j_side_matches_central_differences_on_the_paper_task() {
         problem.mode = GradientMode::Exact;
         let dp: f64 = paper.iter().zip(&fd).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
         assert!(dp / den > 1e-4, "the paper gradient should differ measurably: {}", dp / den);
+    }
+}
+
+/// For each aggregate g (the sum and the mean, whose ∂g/∂ȳ is constant, so that ȳ's
+/// adjoint is solved beside ȳ, and the soft minimum, whose is not), the adjoint gradient
+/// of J_side equals the forward one and central differences of J.
+#[test]
+fn adjoint_gradient_matches_forward_and_differences_for_every_aggregate() {
+    let task = fixture("task.ron");
+    let learner = Learner::new(&task, Case::Three, None, None, None).unwrap();
+    let mut opts = FitOptions::from_settings(&task.settings).unwrap();
+    opts.mu = 0.5;
+    opts.eval.q_tol = 1e-15;
+    let mut problem = learner.problem(&opts).unwrap();
+    problem.mode = GradientMode::Exact;
+    let theta = [0.4, -0.3, 0.8, -0.6, 0.2];
+    for g in [Aggregate::Sum, Aggregate::Mean, Aggregate::SoftMin { tau: 0.05 }] {
+        problem.g = g;
+        problem.assembly = GradientAssembly::Adjoint;
+        let adjoint = problem.evaluate(&theta, true, true).unwrap().gradient.unwrap();
+        problem.assembly = GradientAssembly::Forward;
+        let forward = problem.evaluate(&theta, true, true).unwrap().gradient.unwrap();
+        let h = 1e-4;
+        let mut central = |j: usize, h: f64| {
+            let (mut tp, mut tm) = (theta.to_vec(), theta.to_vec());
+            tp[j] += h;
+            tm[j] -= h;
+            (problem.evaluate(&tp, false, false).unwrap().j
+                - problem.evaluate(&tm, false, false).unwrap().j)
+                / (2.0 * h)
+        };
+        let fd: Vec<f64> =
+            (0..5).map(|j| (4.0 * central(j, h / 2.0) - central(j, h)) / 3.0).collect();
+        let norm = |a: &[f64], b: &[f64]| {
+            let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+            num / b.iter().map(|y| y * y).sum::<f64>().sqrt()
+        };
+        assert!(norm(&adjoint, &forward) < 1e-9, "{g:?}: {adjoint:?} vs forward {forward:?}");
+        assert!(norm(&adjoint, &fd) < 1e-6, "{g:?}: {adjoint:?} vs differences {fd:?}");
     }
 }
 
