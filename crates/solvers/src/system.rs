@@ -218,25 +218,50 @@ impl Direct {
         diag_at: &[u32],
         nb: usize,
     ) -> Result<(), SolverError> {
-        for (k, a) in values.enumerate() {
-            self.vals[self.csc_slot[k]] = a;
-        }
-        for &k in diag_at {
-            self.vals[self.csc_slot[k as usize]] += 1.0;
-        }
-        let mat = SparseColMatRef::new(self.pattern.as_ref(), &self.vals);
         if self.symbolic.is_none() {
-            self.symbolic = Some(
-                SymbolicLu::try_new(self.pattern.as_ref())
-                    .map_err(|e| SolverError::Internal(format!("symbolic LU failed: {e:?}")))?,
-            );
+            self.symbolic = Some(symbolic_lu(&self.pattern)?);
         }
-        let symbolic = self.symbolic.clone().expect("symbolic analysis was just made");
-        self.lu = Some(Lu::try_new_with_symbolic(symbolic, mat).map_err(|e| {
-            SolverError::Singular { what: format!("block of {nb} states (LU: {e:?})") }
-        })?);
+        let symbolic = self.symbolic.as_ref().expect("symbolic analysis was just made");
+        let lu = numeric_lu(
+            &self.pattern,
+            &self.csc_slot,
+            symbolic,
+            &mut self.vals,
+            values,
+            diag_at,
+            nb,
+        )?;
+        self.lu = Some(lu);
         Ok(())
     }
+}
+
+fn symbolic_lu(pattern: &SymbolicSparseColMat<usize>) -> Result<SymbolicLu<usize>, SolverError> {
+    SymbolicLu::try_new(pattern.as_ref())
+        .map_err(|e| SolverError::Internal(format!("symbolic LU failed: {e:?}")))
+}
+
+/// The numeric LU of (I − αP_x)_bb, whose entries −αp come in the order of the block's
+/// pattern (`values`, put in `vals` at `csc_slot`) with 1 added at the positions
+/// `diag_at`.
+fn numeric_lu(
+    pattern: &SymbolicSparseColMat<usize>,
+    csc_slot: &[usize],
+    symbolic: &SymbolicLu<usize>,
+    vals: &mut [f64],
+    values: impl Iterator<Item = f64>,
+    diag_at: &[u32],
+    nb: usize,
+) -> Result<Lu<usize, f64>, SolverError> {
+    for (k, a) in values.enumerate() {
+        vals[csc_slot[k]] = a;
+    }
+    for &k in diag_at {
+        vals[csc_slot[k as usize]] += 1.0;
+    }
+    let mat = SparseColMatRef::new(pattern.as_ref(), vals);
+    Lu::try_new_with_symbolic(symbolic.clone(), mat)
+        .map_err(|e| SolverError::Singular { what: format!("block of {nb} states (LU: {e:?})") })
 }
 
 struct Block {
@@ -247,9 +272,8 @@ struct Block {
     /// reads I − αP_x without searching the rows.
     entries: Vec<u32>,
     diag_at: Vec<u32>,
-    /// The sparse LU structure an iterative block falls back to where its Krylov solves
-    /// fail (made on the first failure; its pattern and symbolic analysis are reused).
-    lu_fallback: Option<Box<Direct>>,
+    /// The sparse LU an iterative block falls back to (see [`Fallback`]).
+    lu_fallback: std::sync::OnceLock<Box<Fallback>>,
 }
 
 impl Block {
@@ -261,7 +285,7 @@ impl Block {
             kind: Kind::Scalar,
             entries: Vec::new(),
             diag_at: Vec::new(),
-            lu_fallback: None,
+            lu_fallback: Default::default(),
         }
     }
 }
@@ -276,37 +300,27 @@ fn pow2_near(x: f64) -> f64 {
     }
 }
 
-/// Columns `cols` of `z` (column-major, `n` per column) on the block `range`, solved in
-/// place with a sparse LU of the block (or its transpose).
+/// Columns `cols` of `zb` (a block's `nb` unknowns per column, column-major) solved in
+/// place with the LU factors `lu`.
 fn lu_solve_columns(
     lu: &Lu<usize, f64>,
-    z: &mut [f64],
-    n: usize,
-    range: &Range<usize>,
+    zb: &mut [f64],
+    nb: usize,
     cols: Range<usize>,
     transpose: bool,
 ) -> Result<(), SolverError> {
-    let nb = range.len();
+    let rhs = &mut zb[cols.start * nb..cols.end * nb];
     let k = cols.len();
-    let mut buf = vec![0.0; nb * k];
-    for (c, col) in cols.clone().enumerate() {
-        let at = col * n + range.start;
-        buf[c * nb..(c + 1) * nb].copy_from_slice(&z[at..at + nb]);
-    }
-    let rhs = MatMut::from_column_major_slice_mut(&mut buf, nb, k);
+    let mat = MatMut::from_column_major_slice_mut(rhs, nb, k);
     if transpose {
-        lu.solve_transpose_in_place_with_conj(Conj::No, rhs);
+        lu.solve_transpose_in_place_with_conj(Conj::No, mat);
     } else {
-        lu.solve_in_place_with_conj(Conj::No, rhs);
+        lu.solve_in_place_with_conj(Conj::No, mat);
     }
-    if buf.iter().any(|v| !v.is_finite()) {
+    if rhs.iter().any(|v| !v.is_finite()) {
         return Err(SolverError::Singular {
             what: format!("block of {nb} states (the LU solve gave non-finite values)"),
         });
-    }
-    for (c, col) in cols.enumerate() {
-        let at = col * n + range.start;
-        z[at..at + nb].copy_from_slice(&buf[c * nb..(c + 1) * nb]);
     }
     Ok(())
 }
@@ -352,6 +366,8 @@ pub(crate) struct StateSystem {
     /// transposed solve of [`StateSystem::solve_both`], which runs beside a forward one.
     scratch: Scratch,
     scratch_t: Scratch,
+    /// Scratch sets for the second thread of a split level ([`StateSystem::sweep`]).
+    spare: std::sync::Mutex<Vec<Scratch>>,
 }
 
 /// The vectors one iterative solve works in, kept from one solve to the next: the Krylov
@@ -362,30 +378,36 @@ struct Scratch {
     vecs: iterative::Workspace,
 }
 
-/// What a solve adds to [`SystemStats`] beyond factorisations, counted apart where solves
-/// run side by side.
+/// What a solve adds to [`SystemStats`], counted apart where solves run side by side.
 #[derive(Default)]
 struct Counts {
     iterations: usize,
     max_residual: f64,
     fallbacks: usize,
+    factorizations: usize,
 }
 
-/// Why a block solve that takes the system by shared reference stopped.
-enum Fail {
-    /// The Krylov methods failed on column `col` (and the columns after it are not
-    /// solved yet) of an iterative block that falls back to a sparse LU: the caller, who
-    /// may change the system, makes it.
-    NeedsLu {
-        col: usize,
-    },
-    Error(SolverError),
-}
-
-impl From<SolverError> for Fail {
-    fn from(e: SolverError) -> Self {
-        Fail::Error(e)
+impl Counts {
+    fn merge(&mut self, c: Counts) {
+        self.iterations += c.iterations;
+        self.max_residual = self.max_residual.max(c.max_residual);
+        self.fallbacks += c.fallbacks;
+        self.factorizations += c.factorizations;
     }
+}
+
+/// The sparse LU an iterative block falls back to where its Krylov solves fail: the
+/// block's pattern as a column matrix, its symbolic analysis, and where the block's
+/// entries of I − αP_x come from; made on the first failure and kept (behind a
+/// `OnceLock`, so that a solve by shared reference can make it), the numeric factors made
+/// per solve and dropped.
+struct Fallback {
+    pattern: SymbolicSparseColMat<usize>,
+    csc_slot: Vec<usize>,
+    symbolic: SymbolicLu<usize>,
+    /// The CSR entries of the block's own pattern in row order, and which are diagonal.
+    entries: Vec<u32>,
+    diag_at: Vec<u32>,
 }
 
 impl StateSystem {
@@ -510,6 +532,7 @@ impl StateSystem {
             stats: SystemStats { n, nnz, n_blocks: ranges.len(), ..Default::default() },
             scratch: Default::default(),
             scratch_t: Default::default(),
+            spare: Default::default(),
         };
         for range in ranges {
             let size = range.len();
@@ -544,7 +567,13 @@ impl StateSystem {
             } else {
                 Default::default()
             };
-            sys.blocks.push(Block { range, kind, entries, diag_at, lu_fallback: None });
+            sys.blocks.push(Block {
+                range,
+                kind,
+                entries,
+                diag_at,
+                lu_fallback: Default::default(),
+            });
         }
         sys.exact = !sys.blocks.iter().any(|b| matches!(b.kind, Kind::Iterative(_)));
         sys.level = Arc::new(sys.block_levels());
@@ -642,6 +671,7 @@ impl StateSystem {
             stats: SystemStats::default(),
             scratch: std::mem::take(&mut self.scratch_t),
             scratch_t: Default::default(),
+            spare: Default::default(),
         }
     }
 
@@ -1000,10 +1030,7 @@ impl StateSystem {
         guess: Option<&[f64]>,
     ) -> Result<(), SolverError> {
         self.ready(false);
-        let mut sc = std::mem::take(&mut self.scratch);
-        let out = self.finish(z, k, false, guess, 0, &mut sc);
-        self.scratch = sc;
-        out
+        self.sweep_counted(z, k, false, guess)
     }
 
     /// Solves (I − αP_x)ᵀ Z = B in place (the adjoint system).
@@ -1020,21 +1047,33 @@ impl StateSystem {
         guess: Option<&[f64]>,
     ) -> Result<(), SolverError> {
         self.ready(true);
+        self.sweep_counted(z, k, true, guess)
+    }
+
+    /// [`StateSystem::sweep`] in the system's own scratch vectors, its counts added to
+    /// the statistics.
+    fn sweep_counted(
+        &mut self,
+        z: &mut [f64],
+        k: usize,
+        transpose: bool,
+        guess: Option<&[f64]>,
+    ) -> Result<(), SolverError> {
         let mut sc = std::mem::take(&mut self.scratch);
-        let out = self.finish(z, k, true, guess, self.blocks.len(), &mut sc);
+        let mut counts = Counts::default();
+        let out = self.sweep(z, k, transpose, guess, &mut sc, &mut counts);
         self.scratch = sc;
+        self.add(counts);
         out
     }
 
     /// One forward solve (`z`, from `guess`) and one transposed solve (`zt`, from
     /// `guess_t`) of the current system, one column each, side by side on two threads
     /// (rayon's pool) when the system has at least
-    /// [`SolverOptions::parallel_min_states`] states: the
-    /// factors are shared, and each solve has its own scratch vectors. The results are
-    /// those of [`StateSystem::solve_from`] and [`StateSystem::solve_transpose_from`], bit
-    /// for bit, and so are the statistics; a block that needs its LU fallback is finished
-    /// after both, one solve at a time. Where both fail, the forward solve's error is
-    /// returned.
+    /// [`SolverOptions::parallel_min_states`] states: the factors are shared, and each
+    /// solve has its own scratch vectors. The results are those of
+    /// [`StateSystem::solve_from`] and [`StateSystem::solve_transpose_from`], bit for bit,
+    /// and so are the statistics. Where both fail, the forward solve's error is returned.
     pub(crate) fn solve_both(
         &mut self,
         z: &mut [f64],
@@ -1052,18 +1091,14 @@ impl StateSystem {
         let (mut sc, mut sc_t) =
             (std::mem::take(&mut self.scratch), std::mem::take(&mut self.scratch_t));
         let (mut counts, mut counts_t) = (Counts::default(), Counts::default());
-        let n_blocks = self.blocks.len();
         let this = &*self;
         let (fwd, tr) = rayon::join(
-            || this.sweep(z, 1, false, guess, 0, &mut sc, &mut counts),
-            || this.sweep(zt, 1, true, guess_t, n_blocks, &mut sc_t, &mut counts_t),
+            || this.sweep(z, 1, false, guess, &mut sc, &mut counts),
+            || this.sweep(zt, 1, true, guess_t, &mut sc_t, &mut counts_t),
         );
+        (self.scratch, self.scratch_t) = (sc, sc_t);
         self.add(counts);
         self.add(counts_t);
-        // Where a solve stopped at a block that falls back to an LU, on from there.
-        let fwd = self.resume(z, 1, false, guess, fwd, &mut sc);
-        let tr = self.resume(zt, 1, true, guess_t, tr, &mut sc_t);
-        (self.scratch, self.scratch_t) = (sc, sc_t);
         fwd.and(tr)
     }
 
@@ -1092,81 +1127,144 @@ impl StateSystem {
         self.stats.iterations += c.iterations;
         self.stats.max_residual = self.stats.max_residual.max(c.max_residual);
         self.stats.n_fallbacks += c.fallbacks;
+        self.stats.n_factorizations += c.factorizations;
     }
 
-    /// The block sweep of a forward (from block `from` up) or transposed (from block
-    /// `from − 1` down) solve of a ready system, with the LU fallbacks it needs.
-    fn finish(
-        &mut self,
-        z: &mut [f64],
-        k: usize,
-        transpose: bool,
-        guess: Option<&[f64]>,
-        from: usize,
-        sc: &mut Scratch,
-    ) -> Result<(), SolverError> {
-        let mut counts = Counts::default();
-        let out = self.sweep(z, k, transpose, guess, from, sc, &mut counts);
-        self.add(counts);
-        self.resume(z, k, transpose, guess, out, sc)
-    }
-
-    /// After a block sweep that ended with `out`: where it stopped at a block that needs
-    /// its LU fallback, that block's remaining columns by LU, and the sweep on from there.
-    fn resume(
-        &mut self,
-        z: &mut [f64],
-        k: usize,
-        transpose: bool,
-        guess: Option<&[f64]>,
-        out: Result<(), (usize, Fail)>,
-        sc: &mut Scratch,
-    ) -> Result<(), SolverError> {
-        match out {
-            Ok(()) => Ok(()),
-            Err((_, Fail::Error(e))) => Err(e),
-            Err((bi, Fail::NeedsLu { col })) => {
-                self.stats.n_fallbacks += 1;
-                self.solve_block_by_lu(bi, z, col, k, transpose)?;
-                if transpose {
-                    self.push_lower(bi, z, k);
-                    self.finish(z, k, true, guess, bi, sc)
-                } else {
-                    self.finish(z, k, false, guess, bi + 1, sc)
-                }
-            }
-        }
-    }
-
-    /// The block sweep of a ready system: a forward solve from block `from` up, or a
-    /// transposed one from block `from − 1` down; stops at the first block that fails,
-    /// with its index.
-    #[allow(clippy::too_many_arguments)]
+    /// The block sweep of a ready system, level by level of the condensation: upwards
+    /// for a forward solve (each block's right-hand side first takes the solved lower
+    /// blocks), downwards for a transposed one (each level's solutions then pushed into
+    /// the lower blocks' right-hand sides, in a fixed order). The blocks of a level are
+    /// independent; where [`StateSystem::split_level`] shares them out, two threads
+    /// solve them (the second in a scratch set from `spare`). Whatever the threads, the
+    /// same arithmetic; where blocks fail, the error of the first in solve order.
     fn sweep(
         &self,
         z: &mut [f64],
         k: usize,
         transpose: bool,
         guess: Option<&[f64]>,
-        from: usize,
         sc: &mut Scratch,
         counts: &mut Counts,
-    ) -> Result<(), (usize, Fail)> {
-        let block = |bi: usize, sc: &mut Scratch, counts: &mut Counts, z: &mut [f64]| {
-            self.solve_block_in(bi, z, k, transpose, guess, sc, counts).map_err(|f| (bi, f))
-        };
-        if transpose {
-            for bi in (0..from).rev() {
-                block(bi, sc, counts, z)?;
-                self.push_lower(bi, z, k);
+    ) -> Result<(), SolverError> {
+        let n_levels = self.by_level.len();
+        for step in 0..n_levels {
+            let level = &self.by_level[if transpose { n_levels - 1 - step } else { step }];
+            if !transpose {
+                for &bi in level {
+                    self.pull_lower(bi, z, k);
+                }
             }
-        } else {
-            for bi in from..self.blocks.len() {
-                self.pull_lower(bi, z, k);
-                block(bi, sc, counts, z)?;
+            let there = self.split_level(level);
+            if there.is_empty() {
+                for idx in 0..level.len() {
+                    let bi = level[if transpose { level.len() - 1 - idx } else { idx }];
+                    self.solve_block_at(bi, z, k, transpose, guess, sc, counts)?;
+                }
+            } else {
+                self.solve_split(level, &there, z, k, transpose, guess, sc, counts)?;
+            }
+            if transpose {
+                for &bi in level.iter().rev() {
+                    self.push_lower(bi, z, k);
+                }
             }
         }
         Ok(())
+    }
+
+    /// Block `bi` of a ready system in place in the `k` columns of `z` (its own entries
+    /// of a single column are contiguous; several are gathered and put back).
+    #[allow(clippy::too_many_arguments)]
+    fn solve_block_at(
+        &self,
+        bi: usize,
+        z: &mut [f64],
+        k: usize,
+        transpose: bool,
+        guess: Option<&[f64]>,
+        sc: &mut Scratch,
+        counts: &mut Counts,
+    ) -> Result<(), SolverError> {
+        let range = self.blocks[bi].range.clone();
+        if k == 1 {
+            return self.solve_block_in(bi, &mut z[range], 1, transpose, guess, sc, counts);
+        }
+        let mut zb = self.gather(&range, z, k);
+        self.solve_block_in(bi, &mut zb, k, transpose, guess, sc, counts)?;
+        self.scatter_block(&range, &zb, z, k);
+        Ok(())
+    }
+
+    /// The blocks of `level` on two threads: those in `there` on the second, the others
+    /// here, each thread's in solve order, on copies of their entries of `z`.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_split(
+        &self,
+        level: &[usize],
+        there: &[usize],
+        z: &mut [f64],
+        k: usize,
+        transpose: bool,
+        guess: Option<&[f64]>,
+        sc: &mut Scratch,
+        counts: &mut Counts,
+    ) -> Result<(), SolverError> {
+        let mut order: Vec<usize> = level.to_vec();
+        if transpose {
+            order.reverse();
+        }
+        let copies = |mine: bool| -> Vec<(usize, Vec<f64>)> {
+            let z = &*z;
+            order
+                .iter()
+                .filter(|b| there.contains(b) != mine)
+                .map(|&bi| (bi, self.gather(&self.blocks[bi].range, z, k)))
+                .collect()
+        };
+        let (mut here_z, mut there_z) = (copies(true), copies(false));
+        let mut sc_b = self.spare.lock().map(|mut v| v.pop()).ok().flatten().unwrap_or_default();
+        let mut counts_b = Counts::default();
+        let run = |blocks: &mut [(usize, Vec<f64>)], sc: &mut Scratch, counts: &mut Counts| {
+            for (bi, zb) in blocks.iter_mut() {
+                self.solve_block_in(*bi, zb, k, transpose, guess, sc, counts)
+                    .map_err(|e| (*bi, e))?;
+            }
+            Ok::<(), (usize, SolverError)>(())
+        };
+        let (a, b) = rayon::join(
+            || run(&mut here_z, sc, counts),
+            || run(&mut there_z, &mut sc_b, &mut counts_b),
+        );
+        if let Ok(mut spare) = self.spare.lock() {
+            spare.push(sc_b);
+        }
+        counts.merge(counts_b);
+        // The first failure in solve order, as one thread would have met it.
+        let pos = |bi: usize| order.iter().position(|&b| b == bi).unwrap_or(usize::MAX);
+        match (a, b) {
+            (Err((x, e)), Err((y, _))) if pos(x) < pos(y) => return Err(e),
+            (_, Err((_, e))) | (Err((_, e)), Ok(())) => return Err(e),
+            (Ok(()), Ok(())) => {}
+        }
+        for (bi, zb) in here_z.iter().chain(&there_z) {
+            self.scatter_block(&self.blocks[*bi].range, zb, z, k);
+        }
+        Ok(())
+    }
+
+    /// The `k` columns of `z` on the active indices `range`, block-local and
+    /// column-major.
+    fn gather(&self, range: &Range<usize>, z: &[f64], k: usize) -> Vec<f64> {
+        let n = self.n();
+        (0..k).flat_map(|c| z[c * n + range.start..c * n + range.end].iter().copied()).collect()
+    }
+
+    /// Puts back what [`StateSystem::gather`] took.
+    fn scatter_block(&self, range: &Range<usize>, zb: &[f64], z: &mut [f64], k: usize) {
+        let (n, nb) = (self.n(), range.len());
+        for c in 0..k {
+            z[c * n + range.start..c * n + range.end].copy_from_slice(&zb[c * nb..(c + 1) * nb]);
+        }
     }
 
     /// Forward solve: moves the already solved lower blocks to block `bi`'s right-hand
@@ -1210,8 +1308,7 @@ impl StateSystem {
         }
     }
 
-    /// One diagonal block (ready, see [`StateSystem::ready_block`]) in place, with the
-    /// LU fallback where it is needed.
+    /// One diagonal block in place (`z` of length n·k), made ready first.
     fn solve_block(
         &mut self,
         bi: usize,
@@ -1223,33 +1320,26 @@ impl StateSystem {
         self.ready_block(bi, transpose);
         let mut sc = std::mem::take(&mut self.scratch);
         let mut counts = Counts::default();
-        let out = self.solve_block_in(bi, z, k, transpose, guess, &mut sc, &mut counts);
+        let out = self.solve_block_at(bi, z, k, transpose, guess, &mut sc, &mut counts);
         self.scratch = sc;
         self.add(counts);
-        match out {
-            Ok(()) => Ok(()),
-            Err(Fail::Error(e)) => Err(e),
-            Err(Fail::NeedsLu { col }) => {
-                self.stats.n_fallbacks += 1;
-                self.solve_block_by_lu(bi, z, col, k, transpose)
-            }
-        }
+        out
     }
 
-    /// One diagonal block of a ready system in place, by shared reference (so that a
-    /// forward and a transposed solve can run side by side), in `sc`, counting in
-    /// `counts`.
+    /// One diagonal block of a ready system in place in `zb`, its `k` columns
+    /// (block-local, column-major), by shared reference (so that solves can run side by
+    /// side), in `sc`, counting in `counts`.
     #[allow(clippy::too_many_arguments)]
     fn solve_block_in(
         &self,
         bi: usize,
-        z: &mut [f64],
+        zb: &mut [f64],
         k: usize,
         transpose: bool,
         guess: Option<&[f64]>,
         sc: &mut Scratch,
         counts: &mut Counts,
-    ) -> Result<(), Fail> {
+    ) -> Result<(), SolverError> {
         let n = self.n();
         let range = self.blocks[bi].range.clone();
         let nb = range.len();
@@ -1260,17 +1350,14 @@ impl StateSystem {
                 if a.abs() < 1e-300 || !a.is_finite() {
                     return Err(SolverError::Singular {
                         what: format!("state {} (a closed class of one state)", self.state(i)),
-                    }
-                    .into());
+                    });
                 }
-                for c in 0..k {
-                    z[c * n + i] /= a;
-                }
+                zb.iter_mut().for_each(|v| *v /= a);
             }
             Kind::Band(lu) => {
                 let mut buf = vec![0.0; nb];
                 for c in 0..k {
-                    let zc = &mut z[c * n + range.start..c * n + range.end];
+                    let zc = &mut zb[c * nb..(c + 1) * nb];
                     for (local, &pos) in lu.pos.iter().enumerate() {
                         buf[pos as usize] = zc[local];
                     }
@@ -1280,8 +1367,7 @@ impl StateSystem {
                             what: format!(
                                 "block of {nb} states (the band LU gave non-finite values)"
                             ),
-                        }
-                        .into());
+                        });
                     }
                     for (local, &pos) in lu.pos.iter().enumerate() {
                         zc[local] = buf[pos as usize];
@@ -1292,7 +1378,7 @@ impl StateSystem {
                 let lu = d.lu.as_ref().ok_or_else(|| {
                     SolverError::Internal("solve before the weights were set".into())
                 })?;
-                lu_solve_columns(lu, z, n, &range, 0..k, transpose)?;
+                lu_solve_columns(lu, zb, nb, 0..k, transpose)?;
             }
             Kind::Iterative(m) => {
                 let (tol, max_iters) = (self.tol, self.max_iters);
@@ -1334,7 +1420,7 @@ impl StateSystem {
                 let (start, rest) = rest.split_at_mut(nb);
                 let x = &mut rest[..nb];
                 for c in 0..k {
-                    let zc = &mut z[c * n + range.start..c * n + range.end];
+                    let zc = &mut zb[c * nb..(c + 1) * nb];
                     m.to_level_order(zc, rhs);
                     // The right-hand side is a fair start (A = I − αP is near I); the
                     // caller's guess where it is better.
@@ -1370,19 +1456,20 @@ impl StateSystem {
                                 counts.iterations += iterations;
                                 outcome = Some(Err(e));
                             }
-                            Err(e) => return Err(Fail::Error(e)),
+                            Err(e) => return Err(e),
                         }
                     }
                     let st = match outcome {
                         Some(Ok(st)) => st,
-                        // This column (still the right-hand side in `z`) and the ones
-                        // after it, by a sparse LU, which the caller makes.
-                        Some(Err(_)) if lu_fallback => return Err(Fail::NeedsLu { col: c }),
-                        Some(Err(e)) => return Err(Fail::Error(e)),
+                        // This column (still the right-hand side in `zb`) and the ones
+                        // after it, by a sparse LU.
+                        Some(Err(_)) if lu_fallback => {
+                            counts.fallbacks += 1;
+                            return self.solve_block_by_lu(bi, zb, c, k, transpose, counts);
+                        }
+                        Some(Err(e)) => return Err(e),
                         None => {
-                            return Err(Fail::Error(SolverError::Internal(
-                                "no iterative method to try".into(),
-                            )));
+                            return Err(SolverError::Internal("no iterative method to try".into()));
                         }
                     };
                     x.iter_mut().for_each(|v| *v *= s);
@@ -1397,41 +1484,53 @@ impl StateSystem {
 
     /// Columns `c0..k` of block `bi` (an iterative one) solved by faer's sparse LU of the
     /// block's current values: the fallback where Krylov methods failed. The pattern, the
-    /// entry list and the symbolic analysis are made on the first failure and kept, the
-    /// numeric factors dropped after the solve. The right-hand sides are in `z`
-    /// (column-major, n per column).
+    /// entry list and the symbolic analysis ([`Fallback`]) are made on the first failure
+    /// and kept, the numeric factors dropped after the solve (the next fallback has other
+    /// values, and they are the bulk of the memory). The right-hand sides are in `zb`
+    /// (block-local, column-major).
     fn solve_block_by_lu(
-        &mut self,
+        &self,
         bi: usize,
-        z: &mut [f64],
+        zb: &mut [f64],
         c0: usize,
         k: usize,
         transpose: bool,
+        counts: &mut Counts,
     ) -> Result<(), SolverError> {
-        let n = self.n();
-        let range = self.blocks[bi].range.clone();
-        if self.blocks[bi].lu_fallback.is_none() {
-            let d = self.direct_pattern(&range)?;
-            let (entries, diag_at) = self.block_entries(&range);
-            let block = &mut self.blocks[bi];
-            (block.entries, block.diag_at) = (entries, diag_at);
-            block.lu_fallback = Some(Box::new(d));
-        }
-        let block = &mut self.blocks[bi];
-        let d = block.lu_fallback.as_mut().expect("the fallback LU was just made");
-        let (p, alpha) = (&self.p, self.alpha);
-        let values = block.entries.iter().map(|&e| -alpha * p[e as usize]);
-        d.factor(values, &block.diag_at, range.len()).map_err(|e| match e {
-            SolverError::Singular { what } => {
-                SolverError::Singular { what: format!("{what}, after the Krylov methods failed") }
+        let block = &self.blocks[bi];
+        let range = block.range.clone();
+        let nb = range.len();
+        let fb = match block.lu_fallback.get() {
+            Some(fb) => fb,
+            None => {
+                let d = self.direct_pattern(&range)?;
+                let symbolic = symbolic_lu(&d.pattern)?;
+                let (entries, diag_at) = self.block_entries(&range);
+                let fb = Fallback {
+                    pattern: d.pattern,
+                    csc_slot: d.csc_slot,
+                    symbolic,
+                    entries,
+                    diag_at,
+                };
+                // Another thread may have made it meanwhile: the same, either is kept.
+                let _ = block.lu_fallback.set(Box::new(fb));
+                block.lu_fallback.get().expect("the fallback LU structure was just set")
             }
-            e => e,
-        })?;
-        self.stats.n_factorizations += 1;
-        // The numeric factors are not kept: the next fallback has other values, and they
-        // are the bulk of the memory.
-        let lu = d.lu.take().expect("the fallback LU was just factorised");
-        lu_solve_columns(&lu, z, n, &range, c0..k, transpose)
+        };
+        let (p, alpha) = (&self.p, self.alpha);
+        let values = fb.entries.iter().map(|&e| -alpha * p[e as usize]);
+        let mut vals = vec![0.0; fb.csc_slot.len()];
+        let lu =
+            numeric_lu(&fb.pattern, &fb.csc_slot, &fb.symbolic, &mut vals, values, &fb.diag_at, nb)
+                .map_err(|e| match e {
+                    SolverError::Singular { what } => SolverError::Singular {
+                        what: format!("{what}, after the Krylov methods failed"),
+                    },
+                    e => e,
+                })?;
+        counts.factorizations += 1;
+        lu_solve_columns(&lu, zb, nb, c0..k, transpose)
     }
 
     /// ‖B − (I − αP_x)Z‖∞ / max(‖B‖∞, 1e-300) for one column: the residual of a solve.
@@ -1526,14 +1625,16 @@ mod tests {
         b.build().unwrap()
     }
 
-    /// Two m×m grid layers: in the first, each of four moves reaches its neighbour
-    /// (off the grid: stays) with 0.85 and the same cell of the second layer with 0.15;
-    /// the second is a [`grid`]-like layer whose last cell is terminal. Two strongly
-    /// connected blocks of m² and m² − 1 states, the first above the second.
-    fn two_layers(m: usize) -> Mdp {
+    /// m×m grid layers: in the first, each of four moves reaches its neighbour (off the
+    /// grid: stays) with 0.85 and the same cell of each of `lower` other layers with
+    /// 0.15/`lower`; in those, the moves reach the neighbour with 0.95 and a terminal
+    /// state with 0.05. Strongly connected blocks of m² states: the `lower` layers
+    /// (independent, one level of the condensation) and the first above them.
+    fn layers(m: usize, lower: usize) -> Mdp {
         let mut b = MdpBuilder::new(vec!["u".into(), "r".into(), "d".into(), "l".into()]);
         let cells = m * m;
-        for i in 0..2 * cells {
+        let stop = (1 + lower) * cells;
+        for i in 0..=stop {
             b.add_state(&format!("s{i}"), &[]);
         }
         let moves = |i: usize| {
@@ -1548,37 +1649,44 @@ mod tests {
         let st = |i: usize| StateId(i as u32);
         for i in 0..cells {
             for (a, &t) in moves(i).iter().enumerate() {
-                b.add_row(st(i), ActionId(a as u32), &[(st(t), 0.85), (st(cells + i), 0.15)]);
+                let mut row = vec![(st(t), 0.85)];
+                row.extend((1..=lower).map(|l| (st(l * cells + i), 0.15 / lower as f64)));
+                b.add_row(st(i), ActionId(a as u32), &row);
             }
         }
-        for i in 0..cells - 1 {
-            for (a, &t) in moves(i).iter().enumerate() {
-                let stop = st(2 * cells - 1);
-                b.add_row(
-                    st(cells + i),
-                    ActionId(a as u32),
-                    &[(st(cells + t), 0.95), (stop, 0.05)],
-                );
+        for l in 1..=lower {
+            for i in 0..cells {
+                for (a, &t) in moves(i).iter().enumerate() {
+                    let row = [(st(l * cells + t), 0.95), (st(stop), 0.05)];
+                    b.add_row(st(l * cells + i), ActionId(a as u32), &row);
+                }
             }
         }
-        b.set_terminal(st(2 * cells - 1));
+        b.set_terminal(st(stop));
         b.set_initial(st(0));
         b.build().unwrap()
     }
 
-    /// `solve_both` (on two threads, `parallel_min_states` 1) gives the results and
-    /// statistics of a forward and a transposed solve made one after the other, bit for
-    /// bit: undiscounted and discounted, from the right-hand side and from guesses, and
-    /// where every iterative block falls back to its LU (an iteration limit of 1).
+    /// Shared out between two threads (`parallel_min_states` 1, a two-thread pool), the
+    /// solves give the results and statistics of one thread, bit for bit: `solve_both`
+    /// against a forward and a transposed solve one after the other, and sweeps whose
+    /// level of two independent blocks is split, with one and three columns; undiscounted
+    /// and discounted, from the right-hand side and from guesses, and where every
+    /// iterative block falls back to its LU (an iteration limit of 1). The residuals of
+    /// both directions are checked too.
     #[test]
-    fn solve_both_equals_the_two_solves_one_after_the_other() {
+    fn two_threads_solve_as_one() {
         let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        two.install(solve_both_case);
+        two.install(|| {
+            for lower in [1, 2] {
+                two_threads_case(lower);
+            }
+        });
     }
 
-    fn solve_both_case() {
-        let m = 60;
-        let mdp = two_layers(m);
+    fn two_threads_case(lower: usize) {
+        let m = 40;
+        let mdp = layers(m, lower);
         let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
         let mut u = crate::test_grid::uniform(7);
         let pi: Vec<f64> = (0..mdp.n_rows() / 4)
@@ -1588,33 +1696,38 @@ mod tests {
                 w.into_iter().map(move |x| x / z)
             })
             .collect();
-        let split = SolverOptions { parallel_min_states: 1, ..Default::default() };
-        let starved = SolverOptions { max_iters: 1, ..split.clone() };
-        for (alpha, opts) in [(1.0, split.clone()), (0.9, split), (1.0, starved)] {
-            let make = || {
-                let mut sys = StateSystem::new(&mdp, &active, alpha, &opts).unwrap();
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        let seq = SolverOptions {
+            method: LinearMethod::Iterative,
+            parallel_min_states: usize::MAX,
+            ..Default::default()
+        };
+        let starved = SolverOptions { max_iters: 1, ..seq.clone() };
+        for (alpha, opts) in [(1.0, seq.clone()), (0.9, seq), (1.0, starved)] {
+            let make = |opts: &SolverOptions| {
+                let mut sys = StateSystem::new(&mdp, &active, alpha, opts).unwrap();
                 sys.set_weights(&mdp, &pi).unwrap();
                 sys
             };
-            let (mut one, mut both) = (make(), make());
+            let mut one = make(&opts);
+            let mut both = make(&SolverOptions { parallel_min_states: 1, ..opts.clone() });
             let n = one.n();
-            assert!(n >= opts.parallel_min_states && one.stats().n_iterative == 2, "{n} states");
-            let b: Vec<f64> = (0..n).map(|_| u()).collect();
+            assert_eq!(one.stats().n_iterative, 1 + lower, "{:?}", one.stats());
+            let what = format!("{lower} lower layers, α = {alpha}, max_iters {}", opts.max_iters);
+            let b: Vec<f64> = (0..3 * n).map(|_| u()).collect();
             let bt: Vec<f64> = (0..n).map(|_| u() - 0.5).collect();
-            let guess: Vec<f64> = b.iter().map(|x| 3.0 * x).collect();
+            let guess: Vec<f64> = b[..n].iter().map(|x| 3.0 * x).collect();
             for g in [None, Some(guess.as_slice())] {
-                let (mut z1, mut zt1) = (b.clone(), bt.clone());
+                let (mut z1, mut zt1) = (b[..n].to_vec(), bt.clone());
                 one.solve_from(&mut z1, 1, g).unwrap();
                 one.solve_transpose_from(&mut zt1, 1, g).unwrap();
-                let (mut z2, mut zt2) = (b.clone(), bt.clone());
+                let (mut z2, mut zt2) = (b[..n].to_vec(), bt.clone());
                 both.solve_both(&mut z2, g, &mut zt2, g).unwrap();
-                let same =
-                    |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
-                assert!(same(&z1, &z2), "α = {alpha}, guess {}: forward", g.is_some());
-                assert!(same(&zt1, &zt2), "α = {alpha}, guess {}: transposed", g.is_some());
-                assert_eq!(one.stats(), both.stats(), "α = {alpha}");
+                assert!(same(&z1, &z2), "{what}, guess {}: forward", g.is_some());
+                assert!(same(&zt1, &zt2), "{what}, guess {}: transposed", g.is_some());
+                assert_eq!(one.stats(), both.stats(), "{what}");
                 // And right: ‖b − Az‖∞ and ‖bᵗ − Aᵀzᵗ‖∞ relative to the right-hand side.
-                assert!(one.residual(&z1, &b) < 1e-8, "α = {alpha}: {}", one.residual(&z1, &b));
+                assert!(one.residual(&z1, &b[..n]) < 1e-8, "{what}");
                 let mut atz = zt2.clone();
                 for i in 0..n {
                     for e in both.row_ptr[i]..both.row_ptr[i + 1] {
@@ -1622,14 +1735,27 @@ mod tests {
                     }
                 }
                 let worst = atz.iter().zip(&bt).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-                assert!(
-                    worst < 1e-8,
-                    "α = {alpha}, guess {}: transposed residual {worst}",
-                    g.is_some()
-                );
+                assert!(worst < 1e-8, "{what}, guess {}: transposed residual {worst}", g.is_some());
+            }
+            // Three columns each way.
+            let (mut fwd, mut z2) = (b.clone(), b.clone());
+            one.solve(&mut fwd, 3).unwrap();
+            both.solve(&mut z2, 3).unwrap();
+            assert!(same(&fwd, &z2), "{what}: three columns");
+            let (mut z1, mut z2) = (b.clone(), b.clone());
+            one.solve_transpose(&mut z1, 3).unwrap();
+            both.solve_transpose(&mut z2, 3).unwrap();
+            assert!(same(&z1, &z2), "{what}: three columns transposed");
+            assert_eq!(one.stats(), both.stats(), "{what}");
+            // A column of a three-column solve (gathered per block) is that column solved
+            // alone (in place), where no LU solves several at once.
+            for c in 0..3 {
+                let mut zc = b[c * n..(c + 1) * n].to_vec();
+                one.solve(&mut zc, 1).unwrap();
+                assert!(same(&zc, &fwd[c * n..(c + 1) * n]) || opts.max_iters == 1, "{what}");
             }
             if opts.max_iters == 1 {
-                assert!(both.stats().n_fallbacks >= 4, "{:?}", both.stats());
+                assert!(both.stats().n_fallbacks >= 2 * (1 + lower), "{:?}", both.stats());
             }
         }
     }
