@@ -10,6 +10,10 @@
 //! to /proc/self/clear_refs), so each phase's column is the peak of the process while
 //! that phase ran: the task and product it needs included.
 //!
+//! The solvers use two threads (rayon's global pool) where the work is large
+//! (`SolverOptions::parallel_min_states`): for the independent blocks of a level of the
+//! condensation in every phase, and for ȳ beside its adjoint in (c) and (d).
+//!
 //! Phases, each timed as the fastest of a few repetitions after a first (setup) call:
 //! * (a) Q of Eq. (3) and dQ/dθ (Eq. 7 by default; `--gradient exact` for the exact one);
 //! * (b) ȳ of Eq. (5) and dȳ/dθ of Eq. (9) (π and dQ/dθ given), and ȳ alone;
@@ -264,8 +268,10 @@ fn document(table: &str, sizes: &str, gradient: Gradient, theta: [f64; 5]) -> St
         "# Solver benchmark\n\n\
          Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag}{theta_arg} --write` \
          (derivatives in `{flag}` mode; release build, \
-         faer sequential, ȳ and its adjoint side by side on two threads in (c) and (d), \
-         on the project's 2-core machine); see `xtask/src/bench_solvers.rs` \
+         faer sequential; the solvers share the independent large blocks of a level, and \
+         in (c) and (d) ȳ and its adjoint, between two threads, and the one-thread column \
+         repeats (c) in a one-thread pool, the same arithmetic; on the project's 2-core \
+         machine); see `xtask/src/bench_solvers.rs` \
          for what each column measures. Grids from `GridTaskGen {{ seed: {SEED}, \
          obstacle_fraction: {OBSTACLES} }}`, product with the paper's φ_cs, γ = {GAMMA}, \
          k = 5 features, θ = {theta:?}, μ = {MU}.\n\n\
