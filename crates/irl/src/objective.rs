@@ -3,7 +3,7 @@
 //! J_mle(θ) = −Σ_{(s̄,a) ∈ h(D)} log π_θ(s̄, a), every demonstrated pair counted (paper
 //! notes, "Eq. (4) indexes t from 1"); J_side(θ) = J_mle(θ) − μ·g(ȳ) + λ‖θ‖², with g the
 //! sum (the paper's experiment), the mean, or a smooth minimum of ȳ over the initial
-//! states (paper notes, "g maps to [0,1] in the text, but the experiment uses a sum").
+//! states (paper notes, "g maps to \[0,1\] in the text, but the experiment uses a sum").
 //!
 //! Gradients: ∂J_mle/∂Q(s̄,a) = −n(s̄,a) + n(s̄)·π(s̄,a) with n the demonstration counts,
 //! then either k forward columns of dQ/dθ and dȳ/dθ (Eqs. 7–9) or the adjoint method

@@ -68,7 +68,7 @@ pub enum ModelSpec {
     },
 }
 
-/// The aggregate g(ȳ) of the side objective (paper notes, "g maps to [0,1] in the text").
+/// The aggregate g(ȳ) of the side objective (paper notes, "g maps to \[0,1\] in the text").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum Aggregate {
