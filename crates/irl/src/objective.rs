@@ -248,29 +248,14 @@ impl<'a> Problem<'a> {
                 _ => None,
             };
             let mut grad = if adjoint {
-                match (&y, &lambda_y, &psi) {
-                    (Some(y), Some(_), Some(psi)) => self.evaluator.adjoint_gradient_with(
-                        &q,
-                        &self.features,
-                        self.mode,
-                        &dj_dq,
-                        Some((y, psi)),
-                    )?,
-                    (Some(y), Some(l), None) => self.evaluator.adjoint_gradient(
-                        &q,
-                        &self.features,
-                        self.mode,
-                        &dj_dq,
-                        Some((y, l.as_slice())),
-                    )?,
-                    _ => self.evaluator.adjoint_gradient(
-                        &q,
-                        &self.features,
-                        self.mode,
-                        &dj_dq,
-                        None,
-                    )?,
-                }
+                // ψ where it was not solved beside ȳ.
+                let side = match (&y, &lambda_y, psi) {
+                    (Some(y), Some(_), Some(psi)) => Some((y, psi)),
+                    (Some(y), Some(l), None) => Some((y, self.evaluator.y_adjoint(&q.pi, l)?)),
+                    _ => None,
+                };
+                let side = side.as_ref().map(|(y, psi)| (*y, psi));
+                self.evaluator.adjoint_gradient_with(&q, &self.features, self.mode, &dj_dq, side)?
             } else {
                 let dq = self.evaluator.dq_dtheta(&q, &self.features, self.mode)?;
                 let nr = dj_dq.len();

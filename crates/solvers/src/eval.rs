@@ -856,20 +856,34 @@ impl<'a> Evaluator<'a> {
                     for level in levels.iter() {
                         let there = self.q_sys.split_level(level);
                         let opts = &self.opts;
-                        let (mut level_scale, mut level_steps) = (floor, 0);
-                        if there.is_empty() {
-                            let mut blocks = BlockSteps { bell, opts, sys: &mut self.q_sys };
-                            for &bi in level {
-                                let (st, sc) = blocks.run(
+                        // `blocks` of the level on `sys`, in the iterate `vqp` with the
+                        // step buffers `bufs`; (steps, max of the blocks' scales).
+                        let run_all = |blocks: &[usize],
+                                       sys: &mut StateSystem,
+                                       (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
+                                       (d, w, xq): (&mut [f64], &mut [f64], &mut [f64])| {
+                            let mut steps = BlockSteps { bell, opts, sys };
+                            let (mut total, mut scale) = (0, floor);
+                            for &bi in blocks {
+                                let (st, sc) = steps.run(
                                     bi,
                                     r,
                                     floor,
-                                    (&mut v, &mut q, &mut pi),
-                                    (&mut delta, &mut w, &mut xq),
+                                    (&mut *v, &mut *q, &mut *pi),
+                                    (&mut *d, &mut *w, &mut *xq),
                                 );
-                                level_steps += st;
-                                level_scale = level_scale.max(sc);
+                                total += st;
+                                scale = scale.max(sc);
                             }
+                            (total, scale)
+                        };
+                        let (level_steps, level_scale) = if there.is_empty() {
+                            run_all(
+                                level,
+                                &mut self.q_sys,
+                                (&mut v, &mut q, &mut pi),
+                                (&mut delta, &mut w, &mut xq),
+                            )
                         } else {
                             // The other thread works on copies of the iterate and on a copy
                             // of the system holding its blocks, merged back after.
@@ -880,27 +894,6 @@ impl<'a> Evaluator<'a> {
                             let mut d2 = vec![0.0; delta.len()];
                             let (mut w2, mut xq2) = (vec![0.0; w.len()], vec![0.0; xq.len()]);
                             let sys = &mut self.q_sys;
-                            let run_all = |blocks: &[usize],
-                                           sys: &mut StateSystem,
-                                           vqp: (&mut [f64], &mut [f64], &mut [f64]),
-                                           bufs: (&mut [f64], &mut [f64], &mut [f64])| {
-                                let mut steps = BlockSteps { bell, opts, sys };
-                                let (v, q, pi) = vqp;
-                                let (d, w, xq) = bufs;
-                                let (mut total, mut scale) = (0, floor);
-                                for &bi in blocks {
-                                    let (st, sc) = steps.run(
-                                        bi,
-                                        r,
-                                        floor,
-                                        (&mut *v, &mut *q, &mut *pi),
-                                        (&mut *d, &mut *w, &mut *xq),
-                                    );
-                                    total += st;
-                                    scale = scale.max(sc);
-                                }
-                                (total, scale)
-                            };
                             let ((st_a, sc_a), (st_b, sc_b)) = rayon::join(
                                 || {
                                     run_all(
@@ -928,9 +921,8 @@ impl<'a> Evaluator<'a> {
                                 }
                             }
                             self.q_sys.attach(copy, &there);
-                            level_steps += st_a + st_b;
-                            level_scale = level_scale.max(sc_a).max(sc_b);
-                        }
+                            (st_a + st_b, sc_a.max(sc_b))
+                        };
                         it += level_steps;
                         floor = level_scale;
                     }
@@ -1327,20 +1319,25 @@ impl<'a> Evaluator<'a> {
         dj_dy: Option<(&YBar, &[f64])>,
     ) -> Result<Vec<f64>, SolverError> {
         let side = match dj_dy {
-            Some((y, lambda)) => {
-                let warm = self.opts.warm_start;
-                self.factor_y(&sol.pi)?;
-                let mut psi = self.psi_rhs(lambda)?;
-                let yp = self.y_part()?;
-                yp.sys.solve_transpose_from(&mut psi, 1, yp.last_psi.as_deref())?;
-                if warm {
-                    remember(&mut yp.last_psi, &psi);
-                }
-                Some((y, YAdjoint { psi }))
-            }
+            Some((y, lambda)) => Some((y, self.y_adjoint(&sol.pi, lambda)?)),
             None => None,
         };
         self.adjoint_gradient_with(sol, features, mode, dj_dq, side.as_ref().map(|(y, a)| (*y, a)))
+    }
+
+    /// The adjoint of ȳ alone, ψ = (I − P_π)⁻ᵀ ∂J/∂ȳ (`dj_dy` per state), for
+    /// [`Evaluator::adjoint_gradient_with`]; [`Evaluator::y_bar_and_adjoint`] solves it
+    /// beside ȳ where ∂J/∂ȳ is known before ȳ.
+    pub fn y_adjoint(&mut self, pi: &[f64], dj_dy: &[f64]) -> Result<YAdjoint, SolverError> {
+        let warm = self.opts.warm_start;
+        self.factor_y(pi)?;
+        let mut psi = self.psi_rhs(dj_dy)?;
+        let yp = self.y_part()?;
+        yp.sys.solve_transpose_from(&mut psi, 1, yp.last_psi.as_deref())?;
+        if warm {
+            remember(&mut yp.last_psi, &psi);
+        }
+        Ok(YAdjoint { psi })
     }
 
     /// [`Evaluator::adjoint_gradient`] with ψ already solved (by

@@ -330,7 +330,7 @@ pub(crate) struct StateSystem {
     alpha: f64,
     opts: SolverOptions,
     /// MDP state of each active index. This and the rest of the pattern (`row_ptr`,
-    /// `col`, `diag`, `trans_slot`, `level`) never change after [`StateSystem::new`], and
+    /// `col`, `diag`, `trans_slot`, `by_level`) never change after [`StateSystem::new`], and
     /// are shared with the copies of [`StateSystem::detach`].
     state_of: Arc<Vec<u32>>,
     row_ptr: Arc<Vec<usize>>,
@@ -344,11 +344,10 @@ pub(crate) struct StateSystem {
     /// Slot in `p` of each MDP transition, `NONE` when its source or target is inactive.
     trans_slot: Arc<Vec<u32>>,
     blocks: Vec<Block>,
-    /// Level of each block in the condensation: 0 for a block with no entries outside
-    /// itself, otherwise one more than the highest level among the blocks its rows reach.
+    /// The blocks level by level of the condensation, each level's in solve order: a
+    /// block's level is 0 when it has no entries outside itself, otherwise one more than
+    /// the highest level among the blocks its rows reach ([`StateSystem::block_levels`]).
     /// Blocks of one level are independent of each other.
-    level: Arc<Vec<u32>>,
-    /// The blocks level by level, each level's in solve order.
     by_level: Arc<Vec<Vec<usize>>>,
     /// Whether every block is solved exactly (no iterative block).
     exact: bool,
@@ -522,7 +521,6 @@ impl StateSystem {
             diag: Arc::new(diag),
             trans_slot: Arc::new(trans_slot),
             blocks: Vec::new(),
-            level: Default::default(),
             by_level: Default::default(),
             exact: false,
             nonneg: true,
@@ -576,17 +574,17 @@ impl StateSystem {
             });
         }
         sys.exact = !sys.blocks.iter().any(|b| matches!(b.kind, Kind::Iterative(_)));
-        sys.level = Arc::new(sys.block_levels());
-        let n_levels = sys.level.iter().max().map_or(0, |&l| l as usize + 1);
+        let level = sys.block_levels();
+        let n_levels = level.iter().max().map_or(0, |&l| l as usize + 1);
         let mut by_level = vec![Vec::new(); n_levels];
-        for (b, &l) in sys.level.iter().enumerate() {
+        for (b, &l) in level.iter().enumerate() {
             by_level[l as usize].push(b);
         }
         sys.by_level = Arc::new(by_level);
         Ok(sys)
     }
 
-    /// The levels of the condensation (see `level`): the blocks come in solve order, so
+    /// The level of each block (see `by_level`): the blocks come in solve order, so
     /// the blocks a row reaches outside its own are earlier ones, their levels known.
     fn block_levels(&self) -> Vec<u32> {
         let mut block_of = vec![0u32; self.n()];
@@ -661,7 +659,6 @@ impl StateSystem {
             diag: Arc::clone(&self.diag),
             trans_slot: Arc::clone(&self.trans_slot),
             blocks: moved,
-            level: Arc::clone(&self.level),
             by_level: Arc::clone(&self.by_level),
             exact: self.exact,
             nonneg: self.nonneg,
@@ -689,10 +686,12 @@ impl StateSystem {
             }
         }
         let c = copy.stats;
-        self.stats.n_factorizations += c.n_factorizations;
-        self.stats.iterations += c.iterations;
-        self.stats.max_residual = self.stats.max_residual.max(c.max_residual);
-        self.stats.n_fallbacks += c.n_fallbacks;
+        self.add(Counts {
+            iterations: c.iterations,
+            max_residual: c.max_residual,
+            fallbacks: c.n_fallbacks,
+            factorizations: c.n_factorizations,
+        });
         self.scratch_t = copy.scratch;
     }
 
