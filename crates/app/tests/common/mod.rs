@@ -46,14 +46,40 @@ pub fn strings(v: &serde_json::Value) -> Vec<String> {
     v.as_array().expect("an array").iter().map(|x| x.as_str().expect("a string").into()).collect()
 }
 
-/// An empty scratch directory unique to this call (tests run in parallel threads).
-pub fn scratch(name: &str) -> PathBuf {
+/// An empty scratch directory unique to this call (tests run in parallel threads),
+/// removed when the guard drops unless the test is panicking (then it is kept for
+/// inspection).
+pub fn scratch(name: &str) -> Scratch {
     static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = std::env::temp_dir().join(format!("ltl-irl-test-{}-{k}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("create a scratch directory");
-    dir
+    Scratch(dir)
+}
+
+/// A scratch directory that removes itself; derefs to its path.
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// The names of the files in `dir`.
