@@ -4,9 +4,9 @@
 //! state–action pairs, r = Fθ, Q over rows, V(s) = Σ_a π(s,a) Q(s,a) over states (0 at
 //! terminal states), P_x(s,s') = Σ_a x(s,a) T(s,a,s').
 
-use crate::continuation;
 use crate::system::{SolverOptions, StateSystem, SystemStats};
 use crate::{Features, SolverError};
+use crate::{band, continuation};
 use mdp::Mdp;
 use serde::{Deserialize, Serialize};
 
@@ -84,6 +84,31 @@ const NEWTON_MAX_ITERS: usize = 300;
 
 /// Damped or rejected Newton steps after which a solve continues by accelerated sweeps.
 const MAX_BAD_NEWTON_STEPS: usize = 5;
+
+/// Nonlinear elimination ([`BlockSteps::eliminate`]): the states of a rejected Newton
+/// step whose |δ| exceeds this fraction of its largest entry, and their neighbours, are
+/// solved for locally.
+const ELIM_FRACTION: f64 = 0.1;
+
+/// The eliminated set is at most this many states and a quarter of the block (a rejected
+/// step spread over the block is not local, and quasi-Newton steps deal with it).
+const ELIM_MAX_STATES: usize = 4000;
+
+/// Local Newton steps of one elimination, and the flops allowed for its band
+/// factorisation (a few milliseconds).
+const ELIM_MAX_ITERS: usize = 20;
+const ELIM_MAX_FLOPS: usize = 20_000_000;
+
+/// The local solve stops at this fraction of the block's residual before the rejected
+/// step (or at the block's tolerance).
+const ELIM_TARGET: f64 = 1e-3;
+
+/// A local solve counts (and its result is kept) where it ends below its target or below
+/// this fraction of its starting residual.
+const ELIM_ACCEPT: f64 = 1e-2;
+
+/// Eliminations per block solve.
+const MAX_ELIMINATIONS: usize = 3;
 
 /// Gauss–Seidel sweeps before the accelerated sweeps of [`QMethod::Anderson`] at least.
 const ANDERSON_WARMUP: usize = 50;
@@ -184,6 +209,8 @@ struct BlockSteps<'e, 'a> {
     bell: Bellman<'a>,
     opts: &'e EvalOptions,
     sys: &'e mut StateSystem,
+    /// Nonlinear eliminations made, summed over the blocks solved.
+    eliminations: usize,
 }
 
 impl BlockSteps<'_, '_> {
@@ -249,6 +276,7 @@ impl BlockSteps<'_, '_> {
         let (mut best, mut since_best, mut bad_newton, mut steps) = (res / scale, 0, 0, 0);
         let lin_tol = self.opts.linear.tol;
         let mut converged = false;
+        let mut eliminations = 0;
         loop {
             if !res.is_finite() {
                 break;
@@ -316,6 +344,16 @@ impl BlockSteps<'_, '_> {
             .and_then(|()| self.sys.solve_diagonal_block(bi, z))
             .is_ok();
             self.sys.set_tolerance(None);
+            if !solved && newton {
+                // Newton's system could not be solved here: quasi-Newton steps first.
+                undamped = None;
+                bad_newton += 1;
+                switch = 0.1 * rel.min(switch);
+                if bad_newton >= MAX_BAD_NEWTON_STEPS {
+                    break;
+                }
+                continue;
+            }
             if !solved {
                 break;
             }
@@ -342,8 +380,9 @@ impl BlockSteps<'_, '_> {
             }
             let mut t = 1.0;
             let mut accepted = false;
+            let mut eliminated = false;
             let res_before = res;
-            for _ in 0..20 {
+            for attempt in 0..20 {
                 for (i, &s) in states.iter().enumerate() {
                     v[s] = v_old[i] + t * delta[i];
                 }
@@ -353,7 +392,30 @@ impl BlockSteps<'_, '_> {
                     accepted = true;
                     break;
                 }
+                if attempt == 0 && self.opts.eliminate && eliminations < MAX_ELIMINATIONS {
+                    // The full step failed: solve for the states it moves most first.
+                    for (i, &s) in states.iter().enumerate() {
+                        v[s] = v_old[i];
+                    }
+                    let target = (ELIM_TARGET * res).max(tol * scale);
+                    if self.eliminate(bi, r, delta, target, (&mut *v, &mut *q, &mut *pi)) {
+                        eliminations += 1;
+                        let (res3, sc3) = eval(self, v, q, pi, &mut phi);
+                        if res3.is_finite() {
+                            (res, scale) = (res3, scale.max(sc3));
+                            eliminated = true;
+                            break;
+                        }
+                    }
+                }
                 t *= 0.5;
+            }
+            if eliminated {
+                // Accepted even where the block's residual rose (it does, on the
+                // neighbours of the eliminated states): the next steps start from there.
+                undamped = None;
+                best = best.min(res / scale);
+                continue;
             }
             undamped = (accepted && t == 1.0).then(|| res / res_before);
             if !accepted {
@@ -375,7 +437,189 @@ impl BlockSteps<'_, '_> {
         for (i, &s) in states.iter().enumerate() {
             v[s] = phi[i];
         }
+        self.eliminations += eliminations;
         (steps, converged, scale)
+    }
+
+    /// Nonlinear elimination (Lanzkron, Rose and Wilkes 1996; Cai and Keyes 2002) after a
+    /// rejected full Newton step δ (block-local) on block `bi`: the set B of the block's
+    /// states where |δ| > [`ELIM_FRACTION`]·‖δ‖∞, with one ring of neighbours (the
+    /// states of the block that B's rows reach, and those whose rows reach B), is solved
+    /// for alone, G_B(V_B; V elsewhere held) = 0, by Newton steps with the exact Jacobian
+    /// (I − γP_w) restricted to B (a band LU after reverse Cuthill–McKee) and
+    /// backtracking on max_B |G|, until max_B |G| ≤ `target`. V, Q and π change on B
+    /// only. Returns whether B was solved: to `target`, or to [`ELIM_ACCEPT`] times its
+    /// starting residual.
+    ///
+    /// Why: on the generated grids a rejected Newton step is local. At N = 300 the step
+    /// that failed at ‖G‖∞ ≈ 6.7·10⁻⁴·‖V‖∞ moved about a hundred neighbouring states by
+    /// up to 0.65 against a mean of 5·10⁻⁴: a near-singular mode of the Jacobian, where
+    /// a small residual hides a large error. Quasi-Newton steps then contract at only
+    /// about 0.85 per step (15 to 25 of them a block). Solved for alone, B moves to about
+    /// where Newton pointed; the block's residual rises on B's neighbours, and a quasi-
+    /// Newton step or two and undamped Newton steps finish it (30 → 15 steps on the
+    /// first such block). The ring matters: without it the local solves of two of the
+    /// three blocks stalled.
+    fn eliminate(
+        &self,
+        bi: usize,
+        r: &[f64],
+        delta: &[f64],
+        target: f64,
+        (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
+    ) -> bool {
+        const OUT: u32 = u32::MAX;
+        let (mdp, sys) = (self.bell.mdp, &*self.sys);
+        let range = sys.block_range(bi);
+        let (start, n_block) = (range.start, range.len());
+        let dmax = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        if !dmax.is_finite() || dmax == 0.0 {
+            return false;
+        }
+        // 1 for the core of B, 2 for its ring, 0 elsewhere (block-local).
+        let mut mark = vec![0u8; n_block];
+        for (m, d) in mark.iter_mut().zip(delta) {
+            if d.abs() > ELIM_FRACTION * dmax {
+                *m = 1;
+            }
+        }
+        let in_block = |c: u32| (c as usize).checked_sub(start).filter(|&i| i < n_block);
+        for i in 0..n_block {
+            if mark[i] == 0
+                && sys
+                    .row_cols(start + i)
+                    .iter()
+                    .any(|&c| in_block(c).is_some_and(|j| mark[j] == 1))
+            {
+                mark[i] = 2;
+            }
+        }
+        for i in 0..n_block {
+            if mark[i] == 1 {
+                for &c in sys.row_cols(start + i) {
+                    if let Some(j) = in_block(c).filter(|&j| mark[j] == 0) {
+                        mark[j] = 2;
+                    }
+                }
+            }
+        }
+        let members: Vec<usize> = (0..n_block).filter(|&i| mark[i] != 0).collect();
+        let nb = members.len();
+        if nb > ELIM_MAX_STATES || 4 * nb > n_block {
+            return false;
+        }
+        let mut local = vec![OUT; n_block];
+        for (k, &i) in members.iter().enumerate() {
+            local[i] = k as u32;
+        }
+        let trans_ptr = mdp.row_ptr();
+        let probs = mdp.probs();
+        // The local index of the target of MDP transition t, where it is in B.
+        let target_in_b = |t: usize| {
+            sys.transition_target(t)
+                .and_then(|c| in_block(c as u32))
+                .map(|j| local[j])
+                .filter(|&l| l != OUT)
+        };
+        // The pattern of (I − γP)_BB, each row sorted, with its diagonal.
+        let (mut row_ptr, mut col) = (vec![0usize], Vec::<u32>::new());
+        for (k, &i) in members.iter().enumerate() {
+            let from = col.len();
+            col.push(k as u32);
+            for row in mdp.rows(sys.state(start + i)) {
+                col.extend((trans_ptr[row]..trans_ptr[row + 1]).filter_map(target_in_b));
+            }
+            col[from..].sort_unstable();
+            let mut kept = from + 1;
+            for e in from + 1..col.len() {
+                if col[e] != col[kept - 1] {
+                    col[kept] = col[e];
+                    kept += 1;
+                }
+            }
+            col.truncate(kept);
+            row_ptr.push(col.len());
+        }
+        let order = band::rcm_order(nb, &row_ptr, &col);
+        if band::BandLu::cost(nb, &row_ptr, &col, &order) > ELIM_MAX_FLOPS {
+            return false;
+        }
+        let mut lu = band::BandLu::new(nb, &row_ptr, &col, &order);
+        let gamma = self.bell.gamma;
+        // G = Φ − V on B at the current V (Q and π of B's rows updated); max |G|.
+        let local_residual = |v: &[f64], q: &mut [f64], pi: &mut [f64], g: &mut [f64]| {
+            let mut m: f64 = 0.0;
+            for (k, &i) in members.iter().enumerate() {
+                let s = sys.state(start + i);
+                g[k] = self.bell.state_update(r, v, s, q, pi) - v[s];
+                m = m.max(g[k].abs());
+            }
+            m
+        };
+        let mut g = vec![0.0; nb];
+        let first = local_residual(v, q, pi, &mut g);
+        let mut res = first;
+        let (mut x, mut vb, mut vals) = (vec![0.0; nb], vec![0.0; nb], vec![0.0; col.len()]);
+        for _ in 0..ELIM_MAX_ITERS {
+            if res <= target || !res.is_finite() {
+                break;
+            }
+            // (I − γP_w)_BB with w = π(1 + Q − Φ), Φ = G + V.
+            vals.iter_mut().for_each(|e| *e = 0.0);
+            for (k, &i) in members.iter().enumerate() {
+                let s = sys.state(start + i);
+                let cols = &col[row_ptr[k]..row_ptr[k + 1]];
+                let at = |l: u32| row_ptr[k] + cols.binary_search(&l).unwrap_or(0);
+                vals[at(k as u32)] += 1.0;
+                let phi = g[k] + v[s];
+                for row in mdp.rows(s) {
+                    let wr = pi[row] * (1.0 + q[row] - phi);
+                    for t in trans_ptr[row]..trans_ptr[row + 1] {
+                        if let Some(l) = target_in_b(t) {
+                            vals[at(l)] -= gamma * wr * probs[t];
+                        }
+                    }
+                }
+            }
+            lu.clear();
+            for (e, &a) in vals.iter().enumerate() {
+                lu.add(e, a);
+            }
+            if lu.factorize().is_err() {
+                break;
+            }
+            for (k, &gk) in g.iter().enumerate() {
+                x[lu.pos[k] as usize] = gk;
+            }
+            lu.solve(&mut x, false);
+            for (k, &i) in members.iter().enumerate() {
+                vb[k] = v[sys.state(start + i)];
+            }
+            let mut t = 1.0;
+            let mut moved = false;
+            for _ in 0..20 {
+                for (k, &i) in members.iter().enumerate() {
+                    v[sys.state(start + i)] = vb[k] + t * x[lu.pos[k] as usize];
+                }
+                let res2 = local_residual(v, q, pi, &mut g);
+                if res2.is_finite() && res2 < res * (1.0 - 1e-4 * t) {
+                    res = res2;
+                    moved = true;
+                    break;
+                }
+                t *= 0.5;
+            }
+            if !moved {
+                for (k, &i) in members.iter().enumerate() {
+                    v[sys.state(start + i)] = vb[k];
+                }
+                local_residual(v, q, pi, &mut g);
+                break;
+            }
+        }
+        // Only a solved B helps: a local solve that stalled leaves B's neighbours with
+        // the residual and nothing gained (seen at larger θ, where it made things worse).
+        res <= target.max(ELIM_ACCEPT * first)
     }
 
     /// The fallback of [`Evaluator::solve_q`] for diagonal block `bi` when its
@@ -531,6 +775,11 @@ pub struct EvalOptions {
     /// Iteration limit of the quasi-Newton and Newton steps together (of the fixed-point
     /// iteration and of the accelerated sweeps: 100 times this).
     pub max_iters: usize,
+    /// Where a full Newton step on a block of the Q system is rejected, solve first for
+    /// the few states that step moves most, with the rest of the block held (nonlinear
+    /// elimination; see [`Evaluator::solve_q`]). Off, the step is damped as before.
+    #[serde(default = "yes")]
+    pub eliminate: bool,
 }
 
 impl Default for EvalOptions {
@@ -542,6 +791,7 @@ impl Default for EvalOptions {
             warmup_sweeps: 0,
             warm_start: true,
             max_iters: 100,
+            eliminate: true,
         }
     }
 }
@@ -572,6 +822,10 @@ pub struct QSolution {
     pub iterations: usize,
     /// Final ‖Φ(V) − V‖∞ (the Bellman residual of Q is at most γ times this).
     pub residual: f64,
+    /// Nonlinear eliminations made after rejected Newton steps (see
+    /// [`EvalOptions::eliminate`]).
+    #[serde(default)]
+    pub eliminations: usize,
 }
 
 /// dQ/dθ and dV/dθ, column-major with one column per feature.
@@ -772,8 +1026,14 @@ impl<'a> Evaluator<'a> {
     ///
     /// Full Newton from farther away stalls on these problems (I − γP_w is nearly
     /// singular between the start and the solution); the quasi-Newton steps are what gets
-    /// it into its region. A damped or rejected Newton step sends the solve back to
-    /// quasi-Newton steps with a 10× tighter switch; a solve that stops improving (no
+    /// it into its region. Where a full Newton step on a block is rejected, the states it
+    /// moves most (and their neighbours) are first solved for alone, the rest of the block
+    /// held ([`EvalOptions::eliminate`], nonlinear elimination): a rejected step on the
+    /// generated grids is a local near-singular mode, and solving it out lets the next
+    /// Newton steps through (at N = 300, 121 → 98 steps and a cold Q solve about 0.8×).
+    /// Otherwise, or where that local solve does not converge, a damped or rejected
+    /// Newton step, or one whose linear system could not be solved, sends the block back
+    /// to quasi-Newton steps with a 10× tighter switch; a solve that stops improving (no
     /// new best ‖G‖∞ in 30 quasi-Newton steps), or where 5 Newton steps went wrong,
     /// continues by Anderson-accelerated sweeps. [`EvalOptions::warmup_sweeps`]
     /// Gauss–Seidel sweeps come first.
@@ -804,6 +1064,7 @@ impl<'a> Evaluator<'a> {
             }
         }
         let mut it = 0;
+        let mut eliminations = 0;
         let fp_budget = self.opts.max_iters * 100;
         let mut fp_sweeps = 0;
         let (mut res, mut scale);
@@ -857,12 +1118,13 @@ impl<'a> Evaluator<'a> {
                         let there = self.q_sys.split_level(level);
                         let opts = &self.opts;
                         // `blocks` of the level on `sys`, in the iterate `vqp` with the
-                        // step buffers `bufs`; (steps, max of the blocks' scales).
+                        // step buffers `bufs`; (steps, max of the blocks' scales,
+                        // eliminations).
                         let run_all = |blocks: &[usize],
                                        sys: &mut StateSystem,
                                        (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
                                        (d, w, xq): (&mut [f64], &mut [f64], &mut [f64])| {
-                            let mut steps = BlockSteps { bell, opts, sys };
+                            let mut steps = BlockSteps { bell, opts, sys, eliminations: 0 };
                             let (mut total, mut scale) = (0, floor);
                             for &bi in blocks {
                                 let (st, sc) = steps.run(
@@ -875,9 +1137,9 @@ impl<'a> Evaluator<'a> {
                                 total += st;
                                 scale = scale.max(sc);
                             }
-                            (total, scale)
+                            (total, scale, steps.eliminations)
                         };
-                        let (level_steps, level_scale) = if there.is_empty() {
+                        let (level_steps, level_scale, level_elims) = if there.is_empty() {
                             run_all(
                                 level,
                                 &mut self.q_sys,
@@ -894,7 +1156,7 @@ impl<'a> Evaluator<'a> {
                             let mut d2 = vec![0.0; delta.len()];
                             let (mut w2, mut xq2) = (vec![0.0; w.len()], vec![0.0; xq.len()]);
                             let sys = &mut self.q_sys;
-                            let ((st_a, sc_a), (st_b, sc_b)) = rayon::join(
+                            let ((st_a, sc_a, el_a), (st_b, sc_b, el_b)) = rayon::join(
                                 || {
                                     run_all(
                                         &here,
@@ -921,9 +1183,10 @@ impl<'a> Evaluator<'a> {
                                 }
                             }
                             self.q_sys.attach(copy, &there);
-                            (st_a + st_b, sc_a.max(sc_b))
+                            (st_a + st_b, sc_a.max(sc_b), el_a + el_b)
                         };
                         it += level_steps;
+                        eliminations += level_elims;
                         floor = level_scale;
                     }
                 }
@@ -1066,7 +1329,7 @@ impl<'a> Evaluator<'a> {
         if self.opts.warm_start {
             remember(&mut self.last_v, &phi);
         }
-        Ok(QSolution { q, v: phi, pi, iterations: it, residual: res })
+        Ok(QSolution { q, v: phi, pi, iterations: it, residual: res, eliminations })
     }
 
     /// w(s, a) = π(s,a)·(1 + Q(s,a) − V(s)): the weights of the exact derivative.

@@ -915,6 +915,18 @@ impl StateSystem {
         self.blocks[bi].range.clone()
     }
 
+    /// The columns (active indices) of row `p` of P.
+    pub(crate) fn row_cols(&self, p: usize) -> &[u32] {
+        &self.col[self.row_ptr[p]..self.row_ptr[p + 1]]
+    }
+
+    /// The active index of the target of MDP transition `t` (an index into
+    /// [`Mdp::probs`]), where its source and target are both active.
+    pub(crate) fn transition_target(&self, t: usize) -> Option<usize> {
+        let slot = self.trans_slot[t];
+        (slot != NONE).then(|| self.col[slot as usize] as usize)
+    }
+
     /// As [`StateSystem::set_weights_preconditioned`] for the rows of block `bi` only, which
     /// is factorised; for a nonlinear solve block by block (Q, where the blocks below are
     /// already final). The other blocks keep their values, so a whole-system solve needs
