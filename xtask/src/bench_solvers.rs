@@ -53,6 +53,10 @@ pub struct Args {
     /// rand2). The Q solve's cost depends much on it: see docs/results/bench-solvers.md.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_values_t = THETA.to_vec())]
     pub theta: Vec<f64>,
+    /// Switch off the Q solve's nonlinear elimination (`EvalOptions::eliminate`), to
+    /// compare against it in one build.
+    #[arg(long)]
+    pub no_eliminate: bool,
 }
 
 /// The derivative the benchmark differentiates with.
@@ -114,6 +118,9 @@ struct Row {
     warm_s: f64,
     matvec_s: f64,
     q_iterations: usize,
+    /// Nonlinear eliminations of that Q solve.
+    #[serde(default)]
+    q_eliminations: usize,
 }
 
 /// Run `bench-solvers`.
@@ -129,7 +136,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let theta_flag = theta_flag(theta);
     if let Some(n) = args.one {
-        let row = one(n, args.gradient.mode(), theta)?;
+        let row = one(n, args.gradient.mode(), theta, !args.no_eliminate)?;
         println!("{}", serde_json::to_string(&row)?);
         return Ok(());
     }
@@ -141,6 +148,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let out = std::process::Command::new(&exe)
             .args(["bench-solvers", "--one", &n.to_string(), "--gradient", args.gradient.flag()])
             .args(["--theta", &theta_flag])
+            .args(args.no_eliminate.then_some("--no-eliminate"))
             .output()
             .with_context(|| format!("running {} for N = {n}", exe.display()))?;
         if !out.status.success() {
@@ -150,13 +158,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let line = text.lines().last().unwrap_or_default();
         let row: Row = serde_json::from_str(line)
             .with_context(|| format!("reading the row of N = {n}: {line:?}"))?;
+        eprintln!(
+            "bench-solvers: N = {n}: a cold Q solve takes {} steps ({} nonlinear eliminations)",
+            row.q_iterations, row.q_eliminations
+        );
         rows.push(row);
     }
     let table = table(&rows) + &targets(&rows);
     print!("{table}");
     if args.write {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
-        let doc = document(&table, &sizes.join(","), args.gradient, theta);
+        let doc = document(&table, &sizes.join(","), args.gradient, theta, !args.no_eliminate);
         let path: PathBuf = crate::workspace_root().join("docs/results/bench-solvers.md");
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -260,10 +272,17 @@ fn theta_flag(theta: [f64; 5]) -> String {
     theta.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(",")
 }
 
-fn document(table: &str, sizes: &str, gradient: Gradient, theta: [f64; 5]) -> String {
+fn document(
+    table: &str,
+    sizes: &str,
+    gradient: Gradient,
+    theta: [f64; 5],
+    eliminate: bool,
+) -> String {
     let flag = gradient.flag();
     let theta_arg =
         if theta == THETA { String::new() } else { format!(" --theta {}", theta_flag(theta)) };
+    let theta_arg = if eliminate { theta_arg } else { theta_arg + " --no-eliminate" };
     format!(
         "# Solver benchmark\n\n\
          Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag}{theta_arg} --write` \
@@ -280,7 +299,8 @@ fn document(table: &str, sizes: &str, gradient: Gradient, theta: [f64; 5]) -> St
          P_π x over the transient states of the same chain. Peaks are the process's \
          resident high-water mark while the phase ran (task and product included), one \
          process per size. The Q solve's cost depends much on θ (how often its \
-         quasi-Newton steps stall on a block); `--theta` measures at another.\n\n{table}"
+         quasi-Newton steps stall on a block); `--theta` measures at another, and `--no-eliminate` \
+         without the Q solve's nonlinear elimination.\n\n{table}"
     )
 }
 
@@ -346,7 +366,7 @@ fn splitmix(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
+fn one(n: usize, mode: GradientMode, theta: [f64; 5], eliminate: bool) -> anyhow::Result<Row> {
     faer::set_global_parallelism(faer::Par::Seq);
     let t0 = Instant::now();
     let product = if n == 0 {
@@ -377,7 +397,7 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
         GAMMA,
         Some((product.accepting(), product.reach())),
         // Cold starts: every Q solve from V = 0, whatever was solved before.
-        EvalOptions { warm_start: false, ..EvalOptions::default() },
+        EvalOptions { warm_start: false, eliminate, ..EvalOptions::default() },
     )?;
     let setup_s = t1.elapsed().as_secs_f64();
     let r = features.reward(&theta);
@@ -388,10 +408,10 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
     };
 
     // (a) Q and dQ/dθ.
-    let mut q_iterations = 0;
+    let (mut q_iterations, mut q_eliminations) = (0, 0);
     let (q_s, q_mem) = measure(reps, || {
         let sol = ev.solve_q(&r)?;
-        q_iterations = sol.iterations;
+        (q_iterations, q_eliminations) = (sol.iterations, sol.eliminations);
         let dq = ev.dq_dtheta(&sol, &features, mode)?;
         Ok((sol, dq))
     })?;
@@ -480,7 +500,7 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
         pm,
         GAMMA,
         Some((product.accepting(), product.reach())),
-        EvalOptions::default(),
+        EvalOptions { eliminate, ..EvalOptions::default() },
     )?;
     let mut sign = 1.0;
     let (warm_s, _) = measure(reps, || {
@@ -530,5 +550,6 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5]) -> anyhow::Result<Row> {
         warm_s,
         matvec_s,
         q_iterations,
+        q_eliminations,
     })
 }

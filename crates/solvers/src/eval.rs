@@ -1030,7 +1030,8 @@ impl<'a> Evaluator<'a> {
     /// moves most (and their neighbours) are first solved for alone, the rest of the block
     /// held ([`EvalOptions::eliminate`], nonlinear elimination): a rejected step on the
     /// generated grids is a local near-singular mode, and solving it out lets the next
-    /// Newton steps through (at N = 300, 121 → 98 steps and a cold Q solve about 0.8×).
+    /// Newton steps through (at N = 300, 121 → 98 steps and a cold Q solve about 0.8×:
+    /// `cargo xtask bench-solvers --sizes 300`, with and without `--no-eliminate`).
     /// Otherwise, or where that local solve does not converge, a damped or rejected
     /// Newton step, or one whose linear system could not be solved, sends the block back
     /// to quasi-Newton steps with a 10× tighter switch; a solve that stops improving (no
