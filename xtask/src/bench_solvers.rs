@@ -119,7 +119,6 @@ struct Row {
     matvec_s: f64,
     q_iterations: usize,
     /// Nonlinear eliminations of that Q solve.
-    #[serde(default)]
     q_eliminations: usize,
 }
 
@@ -280,12 +279,14 @@ fn document(
     eliminate: bool,
 ) -> String {
     let flag = gradient.flag();
-    let theta_arg =
+    let mut flags =
         if theta == THETA { String::new() } else { format!(" --theta {}", theta_flag(theta)) };
-    let theta_arg = if eliminate { theta_arg } else { theta_arg + " --no-eliminate" };
+    if !eliminate {
+        flags += " --no-eliminate";
+    }
     format!(
         "# Solver benchmark\n\n\
-         Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag}{theta_arg} --write` \
+         Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag}{flags} --write` \
          (derivatives in `{flag}` mode; release build, \
          faer sequential; the solvers share the independent large blocks of a level, and \
          in (c) and (d) ȳ and its adjoint, between two threads, and the one-thread column \

@@ -85,6 +85,16 @@ const NEWTON_MAX_ITERS: usize = 300;
 /// Damped or rejected Newton steps after which a solve continues by accelerated sweeps.
 const MAX_BAD_NEWTON_STEPS: usize = 5;
 
+/// Book-keeping after a Newton step that went wrong (rejected, strongly damped, or its
+/// system not solved) at the relative residual `rel`: quasi-Newton steps until the
+/// residual is 10× below it and the last switch. Returns whether
+/// [`MAX_BAD_NEWTON_STEPS`] have now gone wrong.
+fn newton_went_wrong(bad_newton: &mut usize, switch: &mut f64, rel: f64) -> bool {
+    *bad_newton += 1;
+    *switch = 0.1 * rel.min(*switch);
+    *bad_newton >= MAX_BAD_NEWTON_STEPS
+}
+
 /// Nonlinear elimination ([`BlockSteps::eliminate`]): the states of a rejected Newton
 /// step whose |δ| exceeds this fraction of its largest entry, and their neighbours, are
 /// solved for locally.
@@ -347,9 +357,7 @@ impl BlockSteps<'_, '_> {
             if !solved && newton {
                 // Newton's system could not be solved here: quasi-Newton steps first.
                 undamped = None;
-                bad_newton += 1;
-                switch = 0.1 * rel.min(switch);
-                if bad_newton >= MAX_BAD_NEWTON_STEPS {
+                if newton_went_wrong(&mut bad_newton, &mut switch, rel) {
                     break;
                 }
                 continue;
@@ -425,12 +433,10 @@ impl BlockSteps<'_, '_> {
                 (res, _) = eval(self, v, q, pi, &mut phi);
             }
             best = best.min(res / scale);
-            if !accepted || t < DAMPED_OK {
-                bad_newton += 1;
-                switch = 0.1 * (res / scale).min(switch);
-                if bad_newton >= MAX_BAD_NEWTON_STEPS {
-                    break;
-                }
+            if (!accepted || t < DAMPED_OK)
+                && newton_went_wrong(&mut bad_newton, &mut switch, res / scale)
+            {
+                break;
             }
         }
         // Leave V = Φ(V) on the block, consistent with q and π.
@@ -483,13 +489,13 @@ impl BlockSteps<'_, '_> {
                 *m = 1;
             }
         }
-        let in_block = |c: u32| (c as usize).checked_sub(start).filter(|&i| i < n_block);
+        let in_block = |c: usize| c.checked_sub(start).filter(|&i| i < n_block);
         for i in 0..n_block {
             if mark[i] == 0
                 && sys
                     .row_cols(start + i)
                     .iter()
-                    .any(|&c| in_block(c).is_some_and(|j| mark[j] == 1))
+                    .any(|&c| in_block(c as usize).is_some_and(|j| mark[j] == 1))
             {
                 mark[i] = 2;
             }
@@ -497,7 +503,7 @@ impl BlockSteps<'_, '_> {
         for i in 0..n_block {
             if mark[i] == 1 {
                 for &c in sys.row_cols(start + i) {
-                    if let Some(j) = in_block(c).filter(|&j| mark[j] == 0) {
+                    if let Some(j) = in_block(c as usize).filter(|&j| mark[j] == 0) {
                         mark[j] = 2;
                     }
                 }
@@ -516,28 +522,19 @@ impl BlockSteps<'_, '_> {
         let probs = mdp.probs();
         // The local index of the target of MDP transition t, where it is in B.
         let target_in_b = |t: usize| {
-            sys.transition_target(t)
-                .and_then(|c| in_block(c as u32))
-                .map(|j| local[j])
-                .filter(|&l| l != OUT)
+            sys.transition_target(t).and_then(in_block).map(|j| local[j]).filter(|&l| l != OUT)
         };
         // The pattern of (I − γP)_BB, each row sorted, with its diagonal.
-        let (mut row_ptr, mut col) = (vec![0usize], Vec::<u32>::new());
+        let (mut row_ptr, mut col, mut cols) = (vec![0usize], Vec::<u32>::new(), Vec::new());
         for (k, &i) in members.iter().enumerate() {
-            let from = col.len();
-            col.push(k as u32);
+            cols.clear();
+            cols.push(k as u32);
             for row in mdp.rows(sys.state(start + i)) {
-                col.extend((trans_ptr[row]..trans_ptr[row + 1]).filter_map(target_in_b));
+                cols.extend((trans_ptr[row]..trans_ptr[row + 1]).filter_map(target_in_b));
             }
-            col[from..].sort_unstable();
-            let mut kept = from + 1;
-            for e in from + 1..col.len() {
-                if col[e] != col[kept - 1] {
-                    col[kept] = col[e];
-                    kept += 1;
-                }
-            }
-            col.truncate(kept);
+            cols.sort_unstable();
+            cols.dedup();
+            col.extend_from_slice(&cols);
             row_ptr.push(col.len());
         }
         let order = band::rcm_order(nb, &row_ptr, &col);
@@ -1306,9 +1303,7 @@ impl<'a> Evaluator<'a> {
                     best = best.min(res / scale);
                     if !accepted || t < 1.0 {
                         // Not in Newton's region yet: more quasi-Newton steps first.
-                        bad_newton += 1;
-                        switch = 0.1 * (res / scale).min(switch);
-                        if bad_newton >= MAX_BAD_NEWTON_STEPS {
+                        if newton_went_wrong(&mut bad_newton, &mut switch, res / scale) {
                             sweeps_only = true;
                         }
                         if !accepted && res <= 1e3 * tol * scale && !solved {
