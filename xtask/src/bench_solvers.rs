@@ -18,8 +18,9 @@
 //! * (a) Q of Eq. (3) and dQ/dθ (Eq. 7 by default; `--gradient exact` for the exact one);
 //! * (b) ȳ of Eq. (5) and dȳ/dθ of Eq. (9) (π and dQ/dθ given), and ȳ alone;
 //! * (c) one objective-and-gradient evaluation, every Q solve from V = 0 (cold): Q, ȳ and
-//!   the adjoint gradient (same mode; ȳ and its adjoint ψ side by side on two threads,
-//!   `Evaluator::y_bar_and_adjoint`, and again on one thread in the next column) of
+//!   the adjoint gradient (same mode; `Evaluator::y_bar_adjoint_and_gradient`: ȳ on one
+//!   thread beside its adjoint ψ and the adjoint φ of Q trailing ψ level by level on the
+//!   other, and again on one thread in the next column) of
 //!   J = −Σ_{(s̄,a)∈D} log π(s̄,a) − μ Σ_{s̄∈S̄_I} ȳ(s̄) (a J_mle-like term over a fixed
 //!   pseudo-random set D of pairs, and the paper's g = sum, μ = 0.01);
 //! * (d) the same evaluation as an optimiser makes it: each Q solve warm-started from the
@@ -289,7 +290,7 @@ fn document(
          Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag}{flags} --write` \
          (derivatives in `{flag}` mode; release build, \
          faer sequential; the solvers share the independent large blocks of a level, and \
-         in (c) and (d) ȳ and its adjoint, between two threads, and the one-thread column \
+         in (c) and (d) ȳ and the adjoints ψ and φ (φ trailing ψ), between two threads, and the one-thread column \
          repeats (c) in a one-thread pool, the same arithmetic; on the project's 2-core \
          machine); see `xtask/src/bench_solvers.rs` \
          for what each column measures. Grids from `GridTaskGen {{ seed: {SEED}, \
@@ -453,11 +454,10 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], eliminate: bool) -> anyhow
     for &s in &initial {
         dj_dy[s] = -MU;
     }
-    // One J and ∇J at θ: Q, then ȳ and its adjoint ψ (side by side), then the adjoint
-    // gradient.
+    // One J and ∇J at θ: Q, then ȳ beside its adjoint ψ, and the adjoint φ of Q trailing
+    // ψ (as `irl` evaluates J_mle + μ·sum ȳ).
     let full = |ev: &mut Evaluator<'_>, theta: &[f64]| -> anyhow::Result<(f64, Vec<f64>)> {
         let sol = ev.solve_q(&features.reward(theta))?;
-        let (y, psi) = ev.y_bar_and_adjoint(&sol.pi, &dj_dy)?;
         let mut dj_dq = vec![0.0; pm.n_rows()];
         let mut j = 0.0;
         for &row in &demo_rows {
@@ -467,10 +467,10 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], eliminate: bool) -> anyhow
                 dj_dq[a] += sol.pi[a];
             }
         }
+        let (y, _, grad) = ev.y_bar_adjoint_and_gradient(&sol, &features, mode, &dj_dq, &dj_dy)?;
         for &s in &initial {
             j -= MU * y.y[s];
         }
-        let grad = ev.adjoint_gradient_with(&sol, &features, mode, &dj_dq, Some((&y, &psi)))?;
         Ok((j, grad))
     };
     // (c) θ moves a little every call, so no factorisation is reused; cold Q starts.

@@ -219,13 +219,21 @@ impl<'a> Problem<'a> {
             l
         };
         let n_states = self.evaluator.mdp().n_states();
-        // Where ∂g/∂ȳ is constant, the adjoint ψ is solved with ȳ (side by side).
-        let mut psi = None;
+        // Where ∂g/∂ȳ is constant, the adjoint ψ is solved with ȳ (side by side) and the
+        // adjoint φ of Q trailing ψ: the whole adjoint gradient in one call.
+        let mut together = None;
         let y = match self.g.constant_gradient(self.initial.len()) {
             Some(dg) if side && with_gradient && adjoint => {
                 let lambda = spread(&dg, self.mu, &self.initial, n_states);
-                let (y, a) = self.evaluator.y_bar_and_adjoint(&q.pi, &lambda)?;
-                psi = Some(a);
+                let dj_dq = self.dj_dq(&q);
+                let (y, _, grad) = self.evaluator.y_bar_adjoint_and_gradient(
+                    &q,
+                    &self.features,
+                    self.mode,
+                    &dj_dq,
+                    &lambda,
+                )?;
+                together = Some(grad);
                 Some(y)
             }
             _ if side || with_y => Some(self.evaluator.y_bar(&q.pi)?),
@@ -241,17 +249,17 @@ impl<'a> Problem<'a> {
         };
         let reg: f64 = self.lambda * theta.iter().map(|t| t * t).sum::<f64>();
         let j = j_mle + reg - if side { self.mu * g } else { 0.0 };
-        let gradient = if with_gradient {
+        let mut gradient = if together.is_some() {
+            together
+        } else if with_gradient {
             let dj_dq = self.dj_dq(&q);
             let lambda_y = match (&dg, side) {
                 (Some(dg), true) => Some(spread(dg, self.mu, &self.initial, n_states)),
                 _ => None,
             };
-            let mut grad = if adjoint {
-                // ψ where it was not solved beside ȳ.
-                let side = match (&y, &lambda_y, psi) {
-                    (Some(y), Some(_), Some(psi)) => Some((y, psi)),
-                    (Some(y), Some(l), None) => Some((y, self.evaluator.y_adjoint(&q.pi, l)?)),
+            let grad = if adjoint {
+                let side = match (&y, &lambda_y) {
+                    (Some(y), Some(l)) => Some((y, self.evaluator.y_adjoint(&q.pi, l)?)),
                     _ => None,
                 };
                 let side = side.as_ref().map(|(y, psi)| (*y, psi));
@@ -274,13 +282,13 @@ impl<'a> Problem<'a> {
                 }
                 grad
             };
-            for (gj, t) in grad.iter_mut().zip(theta) {
-                *gj += 2.0 * self.lambda * t;
-            }
             Some(grad)
         } else {
             None
         };
+        for (gj, t) in gradient.iter_mut().flatten().zip(theta) {
+            *gj += 2.0 * self.lambda * t;
+        }
         Ok(Evaluation {
             theta: theta.to_vec(),
             j_mle,

@@ -377,6 +377,38 @@ struct Scratch {
     vecs: iterative::Workspace,
 }
 
+/// Calls a block sweep makes around each level of the condensation
+/// ([`StateSystem::solve_transpose_staged`], [`StateSystem::solve_both_then`]); `level`
+/// lists the level's blocks, `z` is the sweep's vector (one column).
+pub(crate) trait LevelHooks {
+    /// Before the level's blocks are solved: may add to their right-hand sides.
+    fn before(
+        &mut self,
+        _sys: &StateSystem,
+        _level: &[usize],
+        _z: &mut [f64],
+    ) -> Result<(), SolverError> {
+        Ok(())
+    }
+
+    /// After the level is solved (and, transposed, pushed into the lower blocks): its
+    /// entries of `z` are final.
+    fn after(&mut self, _sys: &StateSystem, _level: &[usize], _z: &[f64]) {}
+}
+
+struct NoHooks;
+
+impl LevelHooks for NoHooks {}
+
+/// A closure as the `after` hook.
+struct Reporting<F>(F);
+
+impl<F: FnMut(&StateSystem, &[usize], &[f64])> LevelHooks for Reporting<F> {
+    fn after(&mut self, sys: &StateSystem, level: &[usize], z: &[f64]) {
+        (self.0)(sys, level, z)
+    }
+}
+
 /// What a solve adds to [`SystemStats`], counted apart where solves run side by side.
 #[derive(Default)]
 struct Counts {
@@ -1072,7 +1104,7 @@ impl StateSystem {
     ) -> Result<(), SolverError> {
         let mut sc = std::mem::take(&mut self.scratch);
         let mut counts = Counts::default();
-        let out = self.sweep(z, k, transpose, guess, &mut sc, &mut counts);
+        let out = self.sweep(z, k, transpose, guess, &mut sc, &mut counts, &mut NoHooks);
         self.scratch = sc;
         self.add(counts);
         out
@@ -1097,20 +1129,105 @@ impl StateSystem {
             let tr = self.solve_transpose_from(zt, 1, guess_t);
             return fwd.and(tr);
         }
+        let (fwd, tr) = self.two_sweeps(|this, sc, sc_t, counts, counts_t| {
+            rayon::join(
+                || this.sweep(z, 1, false, guess, sc, counts, &mut NoHooks),
+                || this.sweep(zt, 1, true, guess_t, sc_t, counts_t, &mut NoHooks),
+            )
+        });
+        fwd.and(tr)
+    }
+
+    /// Runs `f` on the ready system (both ways) with the forward and the transposed
+    /// scratch sets and counts of their own, then puts the scratch back and adds the
+    /// counts.
+    fn two_sweeps<R>(
+        &mut self,
+        f: impl FnOnce(&Self, &mut Scratch, &mut Scratch, &mut Counts, &mut Counts) -> R,
+    ) -> R {
         self.ready(false);
         self.ready(true);
         let (mut sc, mut sc_t) =
             (std::mem::take(&mut self.scratch), std::mem::take(&mut self.scratch_t));
         let (mut counts, mut counts_t) = (Counts::default(), Counts::default());
-        let this = &*self;
-        let (fwd, tr) = rayon::join(
-            || this.sweep(z, 1, false, guess, &mut sc, &mut counts),
-            || this.sweep(zt, 1, true, guess_t, &mut sc_t, &mut counts_t),
-        );
+        let out = f(self, &mut sc, &mut sc_t, &mut counts, &mut counts_t);
         (self.scratch, self.scratch_t) = (sc, sc_t);
         self.add(counts);
         self.add(counts_t);
-        fwd.and(tr)
+        out
+    }
+
+    /// [`StateSystem::solve_both`], one column each, where the transposed solve reports
+    /// each level as it is done (`after_t`, on its thread: the level's entries of `zt`
+    /// are then final) and the forward solve's thread goes on with `then(self, z)` once
+    /// `z` is solved; `after_t` is dropped as soon as the transposed solve ends, whether
+    /// or not it succeeded, so a `then` that waits on what it sends is not left waiting.
+    /// On two threads where [`StateSystem::solve_both`] would use them (the forward
+    /// solve and `then` on a second, scoped, thread outside rayon's pool, so that `then`
+    /// may block); otherwise the transposed solve first, then the forward one and `then`.
+    /// The results are those of [`StateSystem::solve_both`], bit for bit, and so are the
+    /// statistics; `then` runs only where the forward solve succeeded.
+    pub(crate) fn solve_both_then<T: Send>(
+        &mut self,
+        (z, guess): (&mut [f64], Option<&[f64]>),
+        (zt, guess_t): (&mut [f64], Option<&[f64]>),
+        after_t: impl FnMut(&StateSystem, &[usize], &[f64]) + Send,
+        then: impl FnOnce(&StateSystem, &[f64]) -> T + Send,
+    ) -> (Result<(), SolverError>, Result<(), SolverError>, Option<T>) {
+        let parallel =
+            self.n() >= self.opts.parallel_min_states && rayon::current_num_threads() >= 2;
+        let (tr, (fwd, next)) = self.two_sweeps(|this, sc, sc_t, counts, counts_t| {
+            let mut reporting = Reporting(after_t);
+            let transposed = move || {
+                let out = this.sweep(zt, 1, true, guess_t, sc_t, counts_t, &mut reporting);
+                drop(reporting);
+                out
+            };
+            let forward = move || {
+                let out = this.sweep(z, 1, false, guess, sc, counts, &mut NoHooks);
+                let next = out.is_ok().then(|| then(this, z));
+                (out, next)
+            };
+            if parallel {
+                std::thread::scope(|scope| {
+                    let other = scope.spawn(forward);
+                    let tr = transposed();
+                    (tr, other.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                })
+            } else {
+                let tr = transposed();
+                (tr, forward())
+            }
+        });
+        (fwd, tr, next)
+    }
+
+    /// Solves (I − αP_x)ᵀ z = b in place, one column, where `hooks` may add to the
+    /// right-hand side of each level's blocks just before they are solved (the
+    /// contributions of the levels above are in `z` by then) and see each level's
+    /// solution as it is done.
+    pub(crate) fn solve_transpose_staged(
+        &mut self,
+        z: &mut [f64],
+        hooks: &mut impl LevelHooks,
+    ) -> Result<(), SolverError> {
+        self.ready(true);
+        let mut sc = std::mem::take(&mut self.scratch);
+        let mut counts = Counts::default();
+        let out = self.sweep(z, 1, true, None, &mut sc, &mut counts, hooks);
+        self.scratch = sc;
+        self.add(counts);
+        out
+    }
+
+    /// The active indices of block `bi`.
+    pub(crate) fn range_of(&self, bi: usize) -> Range<usize> {
+        self.blocks[bi].range.clone()
+    }
+
+    /// The number of diagonal blocks.
+    pub(crate) fn n_blocks(&self) -> usize {
+        self.blocks.len()
     }
 
     /// Brings every iterative block up to date for solves with A (or Aᵀ): the refresh
@@ -1148,6 +1265,8 @@ impl StateSystem {
     /// independent; where [`StateSystem::split_level`] shares them out, two threads
     /// solve them (the second in a scratch set from `spare`). Whatever the threads, the
     /// same arithmetic; where blocks fail, the error of the first in solve order.
+    /// `hooks` are called around each level ([`LevelHooks`]; [`NoHooks`] for none).
+    #[allow(clippy::too_many_arguments)]
     fn sweep(
         &self,
         z: &mut [f64],
@@ -1156,10 +1275,12 @@ impl StateSystem {
         guess: Option<&[f64]>,
         sc: &mut Scratch,
         counts: &mut Counts,
+        hooks: &mut impl LevelHooks,
     ) -> Result<(), SolverError> {
         let n_levels = self.by_level.len();
         for step in 0..n_levels {
             let level = &self.by_level[if transpose { n_levels - 1 - step } else { step }];
+            hooks.before(self, level, z)?;
             if !transpose {
                 for &bi in level {
                     self.pull_lower(bi, z, k);
@@ -1179,6 +1300,7 @@ impl StateSystem {
                     self.push_lower(bi, z, k);
                 }
             }
+            hooks.after(self, level, z);
         }
         Ok(())
     }

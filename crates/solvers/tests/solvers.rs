@@ -338,6 +338,16 @@ fn y_bar_with_its_adjoint_equals_the_separate_solves() {
         assert_eq!(y, y2, "seed {seed}");
         assert_eq!(g, g2, "seed {seed}");
         assert_eq!(apart.stats(), together.stats(), "seed {seed}");
+        // φ trailing ψ: ȳ and ψ bit for bit, the gradient to rounding (β summed in
+        // another order).
+        let mut trailing = new();
+        let sol3 = trailing.solve_q(&r).unwrap();
+        let (y3, psi3, g3) =
+            trailing.y_bar_adjoint_and_gradient(&sol3, &f, mode, &obj.cq, &obj.cy).unwrap();
+        assert_eq!(y2, y3, "seed {seed}: ȳ");
+        assert_eq!(psi, psi3, "seed {seed}: ψ");
+        assert!(rel_err(&g3, &g2) < 1e-12, "seed {seed}: {g3:?} vs {g2:?}");
+        assert_eq!(trailing.stats().1, together.stats().1, "seed {seed}: ȳ statistics");
     }
 }
 
@@ -371,7 +381,10 @@ fn two_threads_give_the_results_of_one() {
                 let (y, psi) = ev.y_bar_and_adjoint(&sol.pi, &dj_dy).unwrap();
                 let mode = GradientMode::Exact;
                 let g = ev.adjoint_gradient_with(&sol, &f, mode, &dj_dq, Some((&y, &psi))).unwrap();
-                out.push((sol, y, g, ev.stats()));
+                // And with φ trailing ψ (on a second thread where two are used).
+                let (y_t, psi_t, g_t) =
+                    ev.y_bar_adjoint_and_gradient(&sol, &f, mode, &dj_dq, &dj_dy).unwrap();
+                out.push((sol, y, g, ev.stats(), (y_t, psi_t, g_t)));
             }
             out
         };
@@ -382,6 +395,8 @@ fn two_threads_give_the_results_of_one() {
             assert_eq!(a.1, b.1, "{method:?}, θ {seed}: ȳ");
             assert_eq!(a.2, b.2, "{method:?}, θ {seed}: gradient");
             assert_eq!(a.3, b.3, "{method:?}, θ {seed}: statistics");
+            assert_eq!(a.4, b.4, "{method:?}, θ {seed}: ȳ, ψ and gradient, φ trailing ψ");
+            assert!(rel_err(&a.4.2, &a.2) < 1e-12, "{method:?}, θ {seed}: trailing gradient");
         }
     }
 }
