@@ -720,7 +720,7 @@ impl Bellman<'_> {
     }
 }
 
-/// ∂J/∂Q has one entry per row.
+/// ∂J/∂Q has one finite entry per row.
 fn check_dj_dq(dj_dq: &[f64], nr: usize) -> Result<(), SolverError> {
     if dj_dq.len() != nr {
         return Err(SolverError::Dimension(format!(
@@ -728,7 +728,16 @@ fn check_dj_dq(dj_dq: &[f64], nr: usize) -> Result<(), SolverError> {
             dj_dq.len()
         )));
     }
-    Ok(())
+    check_finite(dj_dq, "∂J/∂Q", "row")
+}
+
+/// Every entry of `x` (`what`, indexed by `unit`) is finite; the error names the first
+/// that is not.
+fn check_finite(x: &[f64], what: &str, unit: &str) -> Result<(), SolverError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(SolverError::NonFinite(format!("{what} is {} at {unit} {i}", x[i]))),
+    }
 }
 
 /// c(s,a) = Σ_{s'} T(s,a,s') ȳ(s') − ȳ(s) for every row, from ȳ per state.
@@ -1183,6 +1192,7 @@ impl<'a> Evaluator<'a> {
                 mdp.n_rows()
             )));
         }
+        check_finite(r, "the reward r = Fθ", "row")?;
         let tol = self.opts.q_tol;
         let mut v = vec![0.0; mdp.n_states()];
         let mut q = vec![0.0; mdp.n_rows()];
@@ -1660,6 +1670,7 @@ impl<'a> Evaluator<'a> {
                 dj_dy.len()
             )));
         }
+        check_finite(dj_dy, "∂J/∂ȳ", "state")?;
         let y = self.y_part()?;
         Ok((0..y.sys.n()).map(|p| dj_dy[y.sys.state(p)]).collect())
     }

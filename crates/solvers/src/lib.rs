@@ -53,6 +53,9 @@ pub enum SolverError {
     /// Inputs of mismatched sizes.
     #[error("dimension mismatch: {0}")]
     Dimension(String),
+    /// An input entry that is NaN or infinite.
+    #[error("not a finite number: {0}")]
+    NonFinite(String),
     /// A broken internal invariant (a bug: please report it).
     #[error("internal error: {0}")]
     Internal(String),

@@ -35,6 +35,14 @@ impl Objective {
     }
 }
 
+/// The product of the paper's task (fixtures/paper/task.ron).
+fn paper_product() -> mdp::Product {
+    let task =
+        mdp::Task::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper/task.ron"))
+            .expect("the fixture loads");
+    task.product(&ltl::BuildOptions::default()).expect("the product builds")
+}
+
 fn rel_err(a: &[f64], b: &[f64]) -> f64 {
     let num = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
     let den = b.iter().map(|y| y * y).sum::<f64>().sqrt().max(1e-8);
@@ -357,10 +365,7 @@ fn y_bar_with_its_adjoint_equals_the_separate_solves() {
 /// method, cold and then warm: Q, V, π, ȳ, the gradient and the solvers' statistics.
 #[test]
 fn two_threads_give_the_results_of_one() {
-    let task =
-        mdp::Task::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper/task.ron"))
-            .expect("the fixture loads");
-    let product = task.product(&ltl::BuildOptions::default()).expect("the product builds");
+    let product = paper_product();
     let m = product.mdp();
     let f = random_features(3, m, 5);
     let target = Some((product.accepting(), product.reach()));
@@ -399,6 +404,79 @@ fn two_threads_give_the_results_of_one() {
             assert!(rel_err(&a.4.2, &a.2) < 1e-12, "{method:?}, θ {seed}: trailing gradient");
         }
     }
+}
+
+/// Where a solve of `y_bar_adjoint_and_gradient` fails (Krylov starved: an iteration
+/// limit of 1, no LU fallback), the error is the solve's non-convergence, on one thread
+/// and on two (where φ waits on ψ: it must not be left waiting), never a hang or an
+/// internal error.
+#[test]
+fn phi_trailing_psi_reports_a_failed_solve() {
+    let product = paper_product();
+    let m = product.mdp();
+    let f = random_features(5, m, 5);
+    let target = Some((product.accepting(), product.reach()));
+    let sol = Evaluator::new(m, 0.9, target, EvalOptions::default())
+        .unwrap()
+        .solve_q(&f.reward(&random_theta(2, 5, 2.0)))
+        .unwrap();
+    let mut dj_dy = vec![0.0; m.n_states()];
+    m.initial().for_each(|s| dj_dy[s] = -0.5);
+    let dj_dq = random_theta(7, m.n_rows(), 1.0);
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    for parallel_min_states in [usize::MAX, 1] {
+        let starved = SolverOptions {
+            method: LinearMethod::Iterative,
+            max_iters: 1,
+            lu_fallback_max: 0,
+            parallel_min_states,
+            ..Default::default()
+        };
+        let o = EvalOptions { linear: starved, ..Default::default() };
+        let mut ev = Evaluator::new(m, 0.9, target, o).unwrap();
+        let out = two.install(|| {
+            ev.y_bar_adjoint_and_gradient(&sol, &f, GradientMode::Exact, &dj_dq, &dj_dy)
+        });
+        assert!(
+            matches!(out, Err(SolverError::NotConverged { .. })),
+            "parallel_min_states {parallel_min_states}: {:?}",
+            out.map(|_| ())
+        );
+    }
+}
+
+/// A NaN or infinite input is an error naming the entry, before any solve.
+#[test]
+fn non_finite_inputs_are_errors_naming_the_entry() {
+    let (mdp, acc, rch) = random_target_task(4, 12, 2);
+    let f = random_features(4, &mdp, 2);
+    let mut ev = Evaluator::new(&mdp, 0.9, Some((&acc, &rch)), EvalOptions::default()).unwrap();
+    let mut r = f.reward(&[0.5, -0.3]);
+    let sol = ev.solve_q(&r).unwrap();
+    let message = |e: SolverError| e.to_string();
+    r[3] = f64::NAN;
+    assert_eq!(
+        ev.solve_q(&r).map(|_| ()).map_err(message),
+        Err("not a finite number: the reward r = Fθ is NaN at row 3".into())
+    );
+    let (mut dj_dq, mut dj_dy) = (vec![0.0; mdp.n_rows()], vec![0.0; mdp.n_states()]);
+    dj_dy[5] = f64::INFINITY;
+    let mode = GradientMode::Exact;
+    assert_eq!(
+        ev.y_bar_adjoint_and_gradient(&sol, &f, mode, &dj_dq, &dj_dy).map(|_| ()).map_err(message),
+        Err("not a finite number: ∂J/∂ȳ is inf at state 5".into())
+    );
+    assert!(matches!(ev.y_adjoint(&sol.pi, &dj_dy), Err(SolverError::NonFinite(_))));
+    dj_dy[5] = 0.0;
+    dj_dq[1] = f64::NAN;
+    assert_eq!(
+        ev.y_bar_adjoint_and_gradient(&sol, &f, mode, &dj_dq, &dj_dy).map(|_| ()).map_err(message),
+        Err("not a finite number: ∂J/∂Q is NaN at row 1".into())
+    );
+    assert!(matches!(
+        ev.adjoint_gradient_with(&sol, &f, mode, &dj_dq, None),
+        Err(SolverError::NonFinite(_))
+    ));
 }
 
 /// Where the Krylov methods fail (here: an iteration limit of 1), an iterative block is
@@ -484,10 +562,7 @@ fn newton_finishes_a_block_stalled_at_a_ghost_by_homotopy() {
 /// and ȳ from the direct and the iterative paths, at a few random θ.
 #[test]
 fn paper_task_q_and_y_bar_agree_across_methods_with_small_residuals() {
-    let task =
-        mdp::Task::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper/task.ron"))
-            .expect("the fixture loads");
-    let product = task.product(&ltl::BuildOptions::default()).expect("the product builds");
+    let product = paper_product();
     let m = product.mdp();
     let f = random_features(42, m, 5);
     let target = Some((product.accepting(), product.reach()));
