@@ -20,7 +20,7 @@
 //! * (c) one objective-and-gradient evaluation, every Q solve from V = 0 (cold): Q, ȳ and
 //!   the adjoint gradient (same mode; `Evaluator::y_bar_adjoint_and_gradient`: ȳ on one
 //!   thread beside its adjoint ψ and the adjoint φ of Q trailing ψ level by level on the
-//!   other, and again on one thread in the next column) of
+//!   other, and again on one thread in the next column; `--no-trail`: φ after both) of
 //!   J = −Σ_{(s̄,a)∈D} log π(s̄,a) − μ Σ_{s̄∈S̄_I} ȳ(s̄) (a J_mle-like term over a fixed
 //!   pseudo-random set D of pairs, and the paper's g = sum, μ = 0.01);
 //! * (d) the same evaluation as an optimiser makes it: each Q solve warm-started from the
@@ -58,6 +58,36 @@ pub struct Args {
     /// compare against it in one build.
     #[arg(long)]
     pub no_eliminate: bool,
+    /// In (c) and (d), solve the adjoint φ of Q after ȳ and ψ
+    /// (`Evaluator::y_bar_and_adjoint`, then `adjoint_gradient_with`) instead of trailing
+    /// ψ level by level (`Evaluator::y_bar_adjoint_and_gradient`), to compare in one build.
+    #[arg(long)]
+    pub no_trail: bool,
+}
+
+/// What the measured evaluation switches off, from the flags.
+#[derive(Clone, Copy)]
+struct Variant {
+    eliminate: bool,
+    trail: bool,
+}
+
+impl Variant {
+    fn of(args: &Args) -> Self {
+        Self { eliminate: !args.no_eliminate, trail: !args.no_trail }
+    }
+
+    /// The flags that give this variant.
+    fn flags(self) -> Vec<&'static str> {
+        let mut f = Vec::new();
+        if !self.eliminate {
+            f.push("--no-eliminate");
+        }
+        if !self.trail {
+            f.push("--no-trail");
+        }
+        f
+    }
 }
 
 /// The derivative the benchmark differentiates with.
@@ -136,7 +166,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let theta_flag = theta_flag(theta);
     if let Some(n) = args.one {
-        let row = one(n, args.gradient.mode(), theta, !args.no_eliminate)?;
+        let row = one(n, args.gradient.mode(), theta, Variant::of(&args))?;
         println!("{}", serde_json::to_string(&row)?);
         return Ok(());
     }
@@ -148,7 +178,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let out = std::process::Command::new(&exe)
             .args(["bench-solvers", "--one", &n.to_string(), "--gradient", args.gradient.flag()])
             .args(["--theta", &theta_flag])
-            .args(args.no_eliminate.then_some("--no-eliminate"))
+            .args(Variant::of(&args).flags())
             .output()
             .with_context(|| format!("running {} for N = {n}", exe.display()))?;
         if !out.status.success() {
@@ -168,7 +198,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     print!("{table}");
     if args.write {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
-        let doc = document(&table, &sizes.join(","), args.gradient, theta, !args.no_eliminate);
+        let doc = document(&table, &sizes.join(","), args.gradient, theta, Variant::of(&args));
         let path: PathBuf = crate::workspace_root().join("docs/results/bench-solvers.md");
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -277,13 +307,14 @@ fn document(
     sizes: &str,
     gradient: Gradient,
     theta: [f64; 5],
-    eliminate: bool,
+    variant: Variant,
 ) -> String {
     let flag = gradient.flag();
     let mut flags =
         if theta == THETA { String::new() } else { format!(" --theta {}", theta_flag(theta)) };
-    if !eliminate {
-        flags += " --no-eliminate";
+    for f in variant.flags() {
+        flags += " ";
+        flags += f;
     }
     format!(
         "# Solver benchmark\n\n\
@@ -301,8 +332,9 @@ fn document(
          P_π x over the transient states of the same chain. Peaks are the process's \
          resident high-water mark while the phase ran (task and product included), one \
          process per size. The Q solve's cost depends much on θ (how often its \
-         quasi-Newton steps stall on a block); `--theta` measures at another, and `--no-eliminate` \
-         without the Q solve's nonlinear elimination.\n\n{table}"
+         quasi-Newton steps stall on a block); `--theta` measures at another, `--no-eliminate` \
+         without the Q solve's nonlinear elimination, and `--no-trail` with φ solved after \
+         ψ instead of trailing it.\n\n{table}"
     )
 }
 
@@ -368,7 +400,8 @@ fn splitmix(x: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-fn one(n: usize, mode: GradientMode, theta: [f64; 5], eliminate: bool) -> anyhow::Result<Row> {
+fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyhow::Result<Row> {
+    let eliminate = variant.eliminate;
     faer::set_global_parallelism(faer::Par::Seq);
     let t0 = Instant::now();
     let product = if n == 0 {
@@ -467,7 +500,15 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], eliminate: bool) -> anyhow
                 dj_dq[a] += sol.pi[a];
             }
         }
-        let (y, _, grad) = ev.y_bar_adjoint_and_gradient(&sol, &features, mode, &dj_dq, &dj_dy)?;
+        let (y, grad) = if variant.trail {
+            let (y, _, grad) =
+                ev.y_bar_adjoint_and_gradient(&sol, &features, mode, &dj_dq, &dj_dy)?;
+            (y, grad)
+        } else {
+            let (y, psi) = ev.y_bar_and_adjoint(&sol.pi, &dj_dy)?;
+            let grad = ev.adjoint_gradient_with(&sol, &features, mode, &dj_dq, Some((&y, &psi)))?;
+            (y, grad)
+        };
         for &s in &initial {
             j -= MU * y.y[s];
         }
