@@ -439,7 +439,8 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyho
     let reps = match n {
         0..=10 => 50,
         11..=100 => 5,
-        _ => 2,
+        // Four: the fastest of two was often a slow phase of the shared machine.
+        _ => 4,
     };
 
     // (a) Q and dQ/dθ.
