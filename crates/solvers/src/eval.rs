@@ -9,6 +9,7 @@ use crate::{Features, SolverError};
 use crate::{band, continuation};
 use mdp::Mdp;
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
 use std::sync::Arc;
 
 /// Relative residual ‖Φ(V) − V‖∞ / max(1, ‖V‖∞) below which [`Evaluator::solve_q`]
@@ -740,6 +741,44 @@ fn check_finite(x: &[f64], what: &str, unit: &str) -> Result<(), SolverError> {
     }
 }
 
+/// ȳ per MDP state from its values `z` on the transient states of `y_sys`: 1 on the
+/// accepting states, 0 on those that cannot reach them.
+fn y_on_states(accepting: &[bool], y_sys: &StateSystem, z: &[f64]) -> Vec<f64> {
+    let mut out: Vec<f64> = accepting.iter().map(|&a| if a { 1.0 } else { 0.0 }).collect();
+    for (p, zp) in z.iter().enumerate() {
+        out[y_sys.state(p)] = *zp;
+    }
+    out
+}
+
+/// β += γ Tᵀα over the rows `rows`: the right-hand side of φ's system
+/// (I − γP_x)ᵀ φ = γTᵀα, per state.
+fn add_gamma_t_alpha(mdp: &Mdp, gamma: f64, rows: Range<usize>, alpha: &[f64], beta: &mut [f64]) {
+    for r in rows {
+        let a = alpha[r];
+        let (t, pr) = mdp.transitions(r);
+        for (&s2, &p) in t.iter().zip(pr) {
+            beta[s2 as usize] += gamma * a * p;
+        }
+    }
+}
+
+/// The adjoint gradient dJ/dθ = Fᵀ(α + x ⊙ φ(s)) from α, the weights x and φ on the
+/// active indices of `q_sys`.
+fn adjoint_total(
+    mdp: &Mdp,
+    q_sys: &StateSystem,
+    features: &Features,
+    alpha: &[f64],
+    x: &[f64],
+    phi: &[f64],
+) -> Vec<f64> {
+    let phi_state = q_sys.scatter(phi, 1, mdp.n_states());
+    let total: Vec<f64> =
+        (0..mdp.n_rows()).map(|r| alpha[r] + x[r] * phi_state[mdp.row_state(r)]).collect();
+    features.transpose_times(&total)
+}
+
 /// c(s,a) = Σ_{s'} T(s,a,s') ȳ(s') − ȳ(s) for every row, from ȳ per state.
 fn contrast(mdp: &Mdp, y: &[f64]) -> Vec<f64> {
     (0..mdp.n_rows())
@@ -771,7 +810,7 @@ impl TrailPlan {
         let levels = y_sys.levels();
         for (step, level) in levels.iter().rev().enumerate() {
             for &bi in level {
-                for p in y_sys.range_of(bi) {
+                for p in y_sys.block_range(bi) {
                     group[y_sys.state(p)] = step as u32 + 1;
                 }
             }
@@ -779,7 +818,7 @@ impl TrailPlan {
         const NO_BLOCK: u32 = u32::MAX;
         let mut block_of = vec![NO_BLOCK; ns];
         for bi in 0..q_sys.n_blocks() {
-            for p in q_sys.range_of(bi) {
+            for p in q_sys.block_range(bi) {
                 block_of[q_sys.state(p)] = bi as u32;
             }
         }
@@ -819,13 +858,7 @@ struct PhiAfterPsi<'e> {
 impl PhiAfterPsi<'_> {
     /// β += γ Tᵀα over the rows of state `s`.
     fn feed(&mut self, s: usize) {
-        for r in self.mdp.rows(s) {
-            let a = self.alpha[r];
-            let (t, pr) = self.mdp.transitions(r);
-            for (&s2, &p) in t.iter().zip(pr) {
-                self.beta[s2 as usize] += self.gamma * a * p;
-            }
-        }
+        add_gamma_t_alpha(self.mdp, self.gamma, self.mdp.rows(s), &self.alpha, &mut self.beta);
     }
 }
 
@@ -845,7 +878,7 @@ impl LevelHooks for PhiAfterPsi<'_> {
             let level_psi = &levels[levels.len() - 1 - self.done as usize];
             let mut at = 0;
             for &bi in level_psi {
-                for p in self.y_sys.range_of(bi) {
+                for p in self.y_sys.block_range(bi) {
                     let (s, ps) = (self.y_sys.state(p), vals[at]);
                     at += 1;
                     for r in self.mdp.rows(s) {
@@ -857,7 +890,7 @@ impl LevelHooks for PhiAfterPsi<'_> {
             self.done += 1;
         }
         for &bi in level {
-            for p in sys.range_of(bi) {
+            for p in sys.block_range(bi) {
                 z[p] += self.beta[sys.state(p)];
             }
         }
@@ -1040,11 +1073,7 @@ impl YPart {
         if warm {
             remember(&mut self.last_y, &z);
         }
-        let mut out: Vec<f64> = self.accepting.iter().map(|&a| if a { 1.0 } else { 0.0 }).collect();
-        for (p, zp) in z.iter().enumerate() {
-            out[self.sys.state(p)] = *zp;
-        }
-        YBar { y: out, residual }
+        YBar { y: y_on_states(&self.accepting, &self.sys, &z), residual }
     }
 }
 
@@ -1777,18 +1806,10 @@ impl<'a> Evaluator<'a> {
         self.q_sys.set_weights_preconditioned(mdp, &x, prec.as_deref())?;
         let n = self.q_sys.n();
         let mut beta = vec![0.0; mdp.n_states()];
-        for (row, &a) in alpha.iter().enumerate() {
-            let (t, pr) = mdp.transitions(row);
-            for (&s2, &p) in t.iter().zip(pr) {
-                beta[s2 as usize] += self.gamma * a * p;
-            }
-        }
+        add_gamma_t_alpha(mdp, self.gamma, 0..nr, &alpha, &mut beta);
         let mut phi: Vec<f64> = (0..n).map(|p| beta[self.q_sys.state(p)]).collect();
         self.q_sys.solve_transpose(&mut phi, 1)?;
-        let phi_state = self.q_sys.scatter(&phi, 1, mdp.n_states());
-        let total: Vec<f64> =
-            (0..nr).map(|r| alpha[r] + x[r] * phi_state[mdp.row_state(r)]).collect();
-        Ok(features.transpose_times(&total))
+        Ok(adjoint_total(mdp, &self.q_sys, features, &alpha, &x, &phi))
     }
 }
 
@@ -1843,17 +1864,13 @@ impl Evaluator<'_> {
         // ψ's thread: each level's values as it is done.
         let report = move |sys: &StateSystem, level: &[usize], zt: &[f64]| {
             let vals: Vec<f64> =
-                level.iter().flat_map(|&bi| zt[sys.range_of(bi)].iter().copied()).collect();
+                level.iter().flat_map(|&bi| zt[sys.block_range(bi)].iter().copied()).collect();
             // A φ that has stopped (on an error) no longer listens.
             let _ = tx.send(vals);
         };
         // ȳ's thread, once ȳ is solved: φ after ψ, and the gradient.
         let phi_and_gradient = |ys: &StateSystem, z: &[f64]| -> Result<Vec<f64>, SolverError> {
-            let mut y_all: Vec<f64> = accepting.iter().map(|&a| f64::from(u8::from(a))).collect();
-            for (p, zp) in z.iter().enumerate() {
-                y_all[ys.state(p)] = *zp;
-            }
-            let c = contrast(mdp, &y_all);
+            let c = contrast(mdp, &y_on_states(accepting, ys, z));
             q_sys.set_weights_preconditioned(mdp, &x, prec.as_deref())?;
             let mut hooks = PhiAfterPsi {
                 mdp,
@@ -1876,11 +1893,7 @@ impl Evaluator<'_> {
             }
             let mut phi = vec![0.0; q_sys.n()];
             q_sys.solve_transpose_staged(&mut phi, &mut hooks)?;
-            let phi_state = q_sys.scatter(&phi, 1, mdp.n_states());
-            let alpha = hooks.alpha;
-            let total: Vec<f64> =
-                (0..nr).map(|r| alpha[r] + x[r] * phi_state[mdp.row_state(r)]).collect();
-            Ok(features.transpose_times(&total))
+            Ok(adjoint_total(mdp, q_sys, features, &hooks.alpha, &x, &phi))
         };
         let mut z = b.clone();
         let (fwd, tr, grad) = y_sys.solve_both_then(

@@ -1073,7 +1073,7 @@ impl StateSystem {
         guess: Option<&[f64]>,
     ) -> Result<(), SolverError> {
         self.ready(false);
-        self.sweep_counted(z, k, false, guess)
+        self.sweep_counted(z, k, false, guess, &mut NoHooks)
     }
 
     /// Solves (I − αP_x)ᵀ Z = B in place (the adjoint system).
@@ -1090,7 +1090,7 @@ impl StateSystem {
         guess: Option<&[f64]>,
     ) -> Result<(), SolverError> {
         self.ready(true);
-        self.sweep_counted(z, k, true, guess)
+        self.sweep_counted(z, k, true, guess, &mut NoHooks)
     }
 
     /// [`StateSystem::sweep`] in the system's own scratch vectors, its counts added to
@@ -1101,10 +1101,11 @@ impl StateSystem {
         k: usize,
         transpose: bool,
         guess: Option<&[f64]>,
+        hooks: &mut impl LevelHooks,
     ) -> Result<(), SolverError> {
         let mut sc = std::mem::take(&mut self.scratch);
         let mut counts = Counts::default();
-        let out = self.sweep(z, k, transpose, guess, &mut sc, &mut counts, &mut NoHooks);
+        let out = self.sweep(z, k, transpose, guess, &mut sc, &mut counts, hooks);
         self.scratch = sc;
         self.add(counts);
         out
@@ -1212,17 +1213,7 @@ impl StateSystem {
         hooks: &mut impl LevelHooks,
     ) -> Result<(), SolverError> {
         self.ready(true);
-        let mut sc = std::mem::take(&mut self.scratch);
-        let mut counts = Counts::default();
-        let out = self.sweep(z, 1, true, None, &mut sc, &mut counts, hooks);
-        self.scratch = sc;
-        self.add(counts);
-        out
-    }
-
-    /// The active indices of block `bi`.
-    pub(crate) fn range_of(&self, bi: usize) -> Range<usize> {
-        self.blocks[bi].range.clone()
+        self.sweep_counted(z, 1, true, None, hooks)
     }
 
     /// The number of diagonal blocks.
