@@ -5,7 +5,12 @@
 //! so a factorisation costs n·kl·(kl+ku) ≈ 20 000 flops: far less than an ILU(0) refresh
 //! followed by a Krylov solve, or than a general sparse LU with its set-up per call, and
 //! the solve is exact. Partial pivoting keeps it stable for the signed Newton matrices
-//! too; the upper band grows from ku to kl + ku, as in LAPACK's `dgbtrf`.
+//! too; the upper band grows from ku to kl + ku, as in LAPACK's `dgbtrf`. Within the
+//! band, each row's elimination and back substitution stop at the row's profile (its last
+//! column that can be nonzero, tracked through the interchanges and the updates), so the
+//! exact zeros of the band beyond it cost nothing: the same values as the full band, and
+//! on the paper's task the cold Q solve 5% faster (806 → 767 µs, the Newton matrices
+//! rarely interchange rows).
 //!
 //! Storage is by rows: row i keeps columns i − kl ..= i + kl + ku at
 //! `a[i·w + (j − i + kl)]`, w = 2kl + ku + 1. Row interchanges are applied to the columns
@@ -72,8 +77,16 @@ pub(crate) struct BandLu {
     pub slot: Vec<u32>,
     a: Vec<f64>,
     piv: Vec<u32>,
-    /// Upper bandwidth of the factor U: ku without interchanges, kl + ku with them.
-    u_width: usize,
+    /// The last column of each band row's pattern (at least the row itself): the rows'
+    /// upper profile before elimination.
+    ext0: Vec<u32>,
+    /// The last column of each row that can be nonzero, during and after the
+    /// factorisation (U's row profile): the elimination and the solves skip the band
+    /// entries right of it, which are exact zeros.
+    ext: Vec<u32>,
+    /// The last row of each column of L with a nonzero multiplier (the column itself
+    /// where none): the solves' column loops stop there.
+    low: Vec<u32>,
 }
 
 impl BandLu {
@@ -87,14 +100,18 @@ impl BandLu {
         let (kl, ku) = Self::bandwidths(n, row_ptr, col, order);
         let w = 2 * kl + ku + 1;
         let mut slot = Vec::with_capacity(row_ptr[n]);
+        let mut ext0: Vec<u32> = (0..n as u32).collect();
         for i in 0..n {
             let pi = pos[i] as usize;
             for &j in &col[row_ptr[i]..row_ptr[i + 1]] {
                 let pj = pos[j as usize] as usize;
                 slot.push((pi * w + pj + kl - pi) as u32);
+                ext0[pi] = ext0[pi].max(pj as u32);
             }
         }
-        Self { n, kl, ku, pos, slot, a: vec![0.0; n * w], piv: vec![0; n], u_width: kl + ku }
+        let ext = ext0.clone();
+        let (a, piv, low) = (vec![0.0; n * w], vec![0; n], vec![0; n]);
+        Self { n, kl, ku, pos, slot, a, piv, ext0, ext, low }
     }
 
     /// Flops of one factorisation, about n·kl·(kl + ku).
@@ -143,10 +160,12 @@ impl BandLu {
     /// entries grow at most twofold: Wilkinson 1961; Higham, "Accuracy and Stability of
     /// Numerical Algorithms", §9.5): every system I − αP_x with x ≥ 0 and α·Σx ≤ 1.
     fn row_dominant(&self) -> bool {
-        let w = self.width();
-        self.a.chunks_exact(w).all(|row| {
-            let off: f64 = row.iter().map(|v| v.abs()).sum::<f64>() - row[self.kl].abs();
-            row[self.kl].abs() >= off
+        let (w, kl) = (self.width(), self.kl);
+        // Row i's entries lie in columns i − kl ..= ext0(i) (band slots 0 ..= ext0(i) − i + kl).
+        self.a.chunks_exact(w).zip(&self.ext0).enumerate().all(|(i, (row, &e))| {
+            let row = &row[..=e as usize + kl - i];
+            let off: f64 = row.iter().map(|v| v.abs()).sum::<f64>() - row[kl].abs();
+            row[kl].abs() >= off
         })
     }
 
@@ -158,6 +177,7 @@ impl BandLu {
     /// test of 0.1 on the pivots failed for half of the paper task's Newton matrices).
     /// On the paper's task the cold Q solve went from 1.11 ms to 1.06 ms.
     pub(crate) fn factorize(&mut self) -> Result<(), usize> {
+        self.ext.copy_from_slice(&self.ext0);
         if self.row_dominant() { self.factorize_unpivoted() } else { self.factorize_pivoted() }
     }
 
@@ -165,29 +185,38 @@ impl BandLu {
     fn factorize_unpivoted(&mut self) -> Result<(), usize> {
         let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width());
         let idx = |i: usize, j: usize| i * w + j + kl - i;
-        self.u_width = ku;
         for k in 0..n {
             self.piv[k] = k as u32;
             let d = self.a[idx(k, k)];
             if d == 0.0 || !d.is_finite() {
                 return Err(k);
             }
-            self.eliminate(k, (k + ku).min(n - 1));
+            self.eliminate(k);
         }
+        debug_assert!(self.ext.iter().enumerate().all(|(i, &e)| e as usize <= (i + ku).min(n - 1)));
         Ok(())
     }
 
     /// Step k of the elimination (pivot in place): the multipliers of rows k+1..=k+kl,
-    /// and those rows minus multiplier times row k over columns k+1..=`right`.
-    fn eliminate(&mut self, k: usize, right: usize) {
+    /// and those rows minus multiplier times row k over columns k+1..=ext(k), the last
+    /// column of row k that can be nonzero (further right the band holds exact zeros, so
+    /// skipping them changes no value); a row so updated can be nonzero up to ext(k).
+    fn eliminate(&mut self, k: usize) {
         let (n, kl, w) = (self.n, self.kl, self.width());
         let d = self.a[k * w + kl];
+        let right = self.ext[k] as usize;
         let len = right - k;
+        self.low[k] = k as u32;
         for i in k + 1..=(k + kl).min(n - 1) {
             let at = i * w + k + kl - i;
+            if self.a[at] == 0.0 {
+                continue;
+            }
             let l = self.a[at] / d;
             self.a[at] = l;
             if l != 0.0 {
+                self.low[k] = i as u32;
+                self.ext[i] = self.ext[i].max(right as u32);
                 // Row i, columns k+1..=right, minus l times the same columns of row k:
                 // two contiguous runs of the row-wise storage.
                 let (top, bottom) = self.a.split_at_mut(i * w);
@@ -203,7 +232,6 @@ impl BandLu {
     fn factorize_pivoted(&mut self) -> Result<(), usize> {
         let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width());
         let idx = |i: usize, j: usize| i * w + j + kl - i;
-        self.u_width = kl + ku;
         for k in 0..n {
             let last = (k + kl).min(n - 1);
             let mut p = k;
@@ -218,51 +246,64 @@ impl BandLu {
                 return Err(k);
             }
             self.piv[k] = p as u32;
-            let right = (k + kl + ku).min(n - 1);
             if p != k {
+                // Rows k and p hold nonzeros up to their profiles only.
+                let right = self.ext[k].max(self.ext[p]) as usize;
                 for j in k..=right {
                     self.a.swap(idx(k, j), idx(p, j));
                 }
+                self.ext.swap(k, p);
             }
-            self.eliminate(k, right);
+            self.eliminate(k);
         }
+        debug_assert!(
+            self.ext.iter().enumerate().all(|(i, &e)| e as usize <= (i + kl + ku).min(n - 1))
+        );
         Ok(())
     }
 
-    /// Solves A x = b (or Aᵀ x = b) in place; `x` in band order.
+    /// Solves A x = b (or Aᵀ x = b) in place; `x` in band order. The loops run over the
+    /// factors' profiles (`ext`, `low`): the band entries outside them are exact zeros,
+    /// so the result is that of the full band, in the same order of operations.
     pub(crate) fn solve(&self, x: &mut [f64], transpose: bool) {
         let (n, kl, w) = (self.n, self.kl, self.width());
-        let idx = |i: usize, j: usize| i * w + j + kl - i;
+        // Row i of U right of the diagonal, up to its profile; column k of L below the
+        // diagonal, down to its last nonzero (stride w − 1 in the row-wise storage).
+        let u_row = |i: usize| &self.a[i * w + kl + 1..=i * w + kl + self.ext[i] as usize - i];
+        let l_at = |k: usize, t: usize| (k + 1 + t) * (w - 1) + k + kl;
+        let diag = |i: usize| self.a[i * w + kl];
         if !transpose {
             // L with the interchanges, then U.
             for k in 0..n {
                 let p = self.piv[k] as usize;
                 x.swap(k, p);
                 let xk = x[k];
-                for i in k + 1..=(k + kl).min(n - 1) {
-                    x[i] -= self.a[idx(i, k)] * xk;
+                let m = self.low[k] as usize - k;
+                for (t, xi) in x[k + 1..=k + m].iter_mut().enumerate() {
+                    *xi -= self.a[l_at(k, t)] * xk;
                 }
             }
             for i in (0..n).rev() {
                 let mut acc = x[i];
-                for j in i + 1..=(i + self.u_width).min(n - 1) {
-                    acc -= self.a[idx(i, j)] * x[j];
+                for (&u, &xj) in u_row(i).iter().zip(&x[i + 1..]) {
+                    acc -= u * xj;
                 }
-                x[i] = acc / self.a[idx(i, i)];
+                x[i] = acc / diag(i);
             }
         } else {
             // Uᵀ, then Lᵀ with the interchanges in reverse.
             for i in 0..n {
-                let xi = x[i] / self.a[idx(i, i)];
+                let xi = x[i] / diag(i);
                 x[i] = xi;
-                for j in i + 1..=(i + self.u_width).min(n - 1) {
-                    x[j] -= self.a[idx(i, j)] * xi;
+                for (xj, &u) in x[i + 1..].iter_mut().zip(u_row(i)) {
+                    *xj -= u * xi;
                 }
             }
             for k in (0..n).rev() {
                 let mut acc = x[k];
-                for i in k + 1..=(k + kl).min(n - 1) {
-                    acc -= self.a[idx(i, k)] * x[i];
+                let m = self.low[k] as usize - k;
+                for (t, &xi) in x[k + 1..=k + m].iter().enumerate() {
+                    acc -= self.a[l_at(k, t)] * xi;
                 }
                 x[k] = acc;
                 let p = self.piv[k] as usize;
@@ -325,7 +366,11 @@ mod tests {
         lu.factorize().unwrap();
         let interchanged = lu.piv.iter().enumerate().any(|(k, &p)| p as usize != k);
         assert_eq!(interchanged, pivots, "diagonal {diagonal}: interchanges");
-        assert_eq!(lu.u_width, if pivots { lu.kl + lu.ku } else { lu.ku });
+        // U's profile: within ku of the diagonal without interchanges (kl + ku with them),
+        // and narrower than the band on some rows (what the profile saves).
+        let width = if pivots { lu.kl + lu.ku } else { lu.ku };
+        assert!(lu.ext.iter().enumerate().all(|(i, &e)| e as usize <= (i + width).min(n - 1)));
+        assert!(lu.ext.iter().enumerate().any(|(i, &e)| (e as usize) < (i + width).min(n - 1)));
         let b: Vec<f64> = (0..n).map(|i| (i % 5) as f64 - 2.0).collect();
         for transpose in [false, true] {
             let mut x = vec![0.0; n];

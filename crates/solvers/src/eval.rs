@@ -708,7 +708,10 @@ impl Bellman<'_> {
         }
         let mut z = 0.0;
         for row in rows.clone() {
-            let e = (q[row] - m).exp();
+            // exp(0) = 1 exactly: no call for the largest Q (a quarter of the calls on
+            // the grids, where exp was a fifth of the Q solve).
+            let d = q[row] - m;
+            let e = if d == 0.0 { 1.0 } else { d.exp() };
             pi[row] = e;
             z += e;
         }
