@@ -76,6 +76,19 @@ const HOMOTOPY_MAX_STATES: usize = 120;
 /// Relative tolerance of the quasi-Newton steps' linear solves.
 const QUASI_TOL: f64 = 0.3;
 
+/// On a block solved exactly (band or sparse LU), a quasi-Newton step's system
+/// (I − γP_x)δ = Φ(V) − V with x the quasi-Newton weights is solved approximately by
+/// Gauss–Seidel sweeps ([`StateSystem::sweep_diagonal_block`]) until a sweep changes
+/// no entry by more than this fraction of ‖δ‖∞, at most [`QUASI_MAX_SWEEPS`] sweeps, and
+/// by the LU where they do not settle by then. A quasi-Newton step needs a direction,
+/// not an exact solve (the iterative blocks stop at [`QUASI_TOL`]). On the paper's task
+/// the sweeps took 4–11 (a sweep about 0.6 µs against about 10 µs for assembling,
+/// factorising and solving the band), the cold Q solve kept its 41 steps, and the full
+/// evaluation went from 888 to 725 µs (`cargo xtask bench-solvers`, `paper` row; 0.1
+/// gave the same steps and 0.01 no fewer, both slower; 0.3 took 48 steps).
+const QUASI_SWEEP_TOL: f64 = 0.03;
+const QUASI_MAX_SWEEPS: usize = 30;
+
 /// Quasi-Newton steps without a new best residual after which the solve continues by
 /// accelerated sweeps.
 const MAX_QUASI_STALL: usize = 30;
@@ -349,11 +362,19 @@ impl BlockSteps<'_, '_> {
                 } else {
                     self.sys.set_block_weights(bi, mdp, w, Some(xq))
                 }
+                .and_then(|()| self.sys.solve_diagonal_block(bi, z))
+            } else if exact
+                && self.sys.sweep_diagonal_block(bi, mdp, xq, z, QUASI_SWEEP_TOL, QUASI_MAX_SWEEPS)
+            {
+                // A quasi-Newton step on a block solved exactly: Gauss–Seidel sweeps
+                // instead of a factorisation where they settle quickly.
+                Ok(())
             } else {
                 self.sys.set_tolerance(Some((QUASI_TOL.max(lin_tol), NEWTON_MAX_ITERS)));
-                self.sys.set_block_weights(bi, mdp, xq, None)
+                self.sys
+                    .set_block_weights(bi, mdp, xq, None)
+                    .and_then(|()| self.sys.solve_diagonal_block(bi, z))
             }
-            .and_then(|()| self.sys.solve_diagonal_block(bi, z))
             .is_ok();
             self.sys.set_tolerance(None);
             if !solved && newton {

@@ -1010,6 +1010,57 @@ impl StateSystem {
         self.p = p;
     }
 
+    /// Sets P_x on the rows of block `bi` from the weights `x` (no factorisation) and
+    /// approximates the solution of the diagonal block alone, (I − αP_x)_bb z_b = b_b, by
+    /// Gauss–Seidel sweeps in the block's order, in place on the block's entries of `z`,
+    /// from z_b = b_b; stops once a sweep changes no entry by more than `tol`·‖z_b‖∞.
+    /// Returns whether that happened within `max_sweeps` sweeps; where not, `z` holds
+    /// the right-hand side again. The block's factors (if any) are left as they were,
+    /// and no longer match P_x.
+    pub(crate) fn sweep_diagonal_block(
+        &mut self,
+        bi: usize,
+        mdp: &Mdp,
+        x: &[f64],
+        z: &mut [f64],
+        tol: f64,
+        max_sweeps: usize,
+    ) -> bool {
+        let range = self.blocks[bi].range.clone();
+        self.load_p(mdp, x, range.clone());
+        let b0 = range.start;
+        let alpha = self.alpha;
+        let (row_ptr, col, p) = (&self.row_ptr, &self.col, &self.p);
+        let b = z[range.clone()].to_vec();
+        let inv_diag: Vec<f64> =
+            range.clone().map(|i| 1.0 / (1.0 - alpha * p[self.diag[i]])).collect();
+        let zb = &mut z[range.clone()];
+        for _ in 0..max_sweeps {
+            let (mut change, mut size): (f64, f64) = (0.0, 0.0);
+            for i in range.clone() {
+                let mut acc = b[i - b0];
+                for e in row_ptr[i]..row_ptr[i + 1] {
+                    let j = col[e] as usize;
+                    if j >= b0 && j != i {
+                        acc += alpha * p[e] * zb[j - b0];
+                    }
+                }
+                let new = acc * inv_diag[i - b0];
+                change = change.max((new - zb[i - b0]).abs());
+                size = size.max(new.abs());
+                zb[i - b0] = new;
+            }
+            if !(change.is_finite() && size.is_finite()) {
+                break;
+            }
+            if change <= tol * size {
+                return true;
+            }
+        }
+        zb.copy_from_slice(&b);
+        false
+    }
+
     /// Solves the diagonal block `bi` alone, (I − αP_x)_bb z_b = b_b, in place on the
     /// block's entries of `z` (length n).
     pub(crate) fn solve_diagonal_block(
@@ -2013,6 +2064,39 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The Gauss–Seidel sweeps of the quasi-Newton steps on a band block: with a tight
+    /// tolerance they reach the band LU's solution; with too few sweeps they report it
+    /// and leave the right-hand side in place; a divergent system (γ·P_x with row sums
+    /// 1.8) is not reported as settled.
+    #[test]
+    fn block_sweeps_reach_the_lu_solution_or_say_they_did_not() {
+        let m = 12;
+        let mdp = grid(m);
+        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
+        let pi: Vec<f64> =
+            (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
+        let mut sys = StateSystem::new(&mdp, &active, 0.9, &SolverOptions::default()).unwrap();
+        let bi = (0..sys.blocks.len()).max_by_key(|&b| sys.blocks[b].range.len()).unwrap();
+        assert!(sys.block_is_exact(bi), "a band block");
+        let range = sys.block_range(bi);
+        let b: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1 - 0.2).collect();
+        let mut exact = b.clone();
+        sys.set_block_weights(bi, &mdp, &pi, None).unwrap();
+        sys.solve_diagonal_block(bi, &mut exact).unwrap();
+        let mut z = b.clone();
+        assert!(sys.sweep_diagonal_block(bi, &mdp, &pi, &mut z, 1e-13, 2000));
+        for i in range.clone() {
+            assert!((z[i] - exact[i]).abs() < 1e-10, "entry {i}: {} vs {}", z[i], exact[i]);
+        }
+        let mut z = b.clone();
+        assert!(!sys.sweep_diagonal_block(bi, &mdp, &pi, &mut z, 1e-13, 3));
+        assert_eq!(z, b, "the right-hand side is left in place");
+        let doubled: Vec<f64> = pi.iter().map(|p| 2.0 * p).collect();
+        let mut z = b.clone();
+        assert!(!sys.sweep_diagonal_block(bi, &mdp, &doubled, &mut z, 0.03, 30));
+        assert_eq!(z, b);
     }
 
     #[test]

@@ -589,7 +589,9 @@ fn paper_task_q_and_y_bar_agree_across_methods_with_small_residuals() {
 /// features): on these draws a full Newton step on a block is rejected now and then, and
 /// the states it moves most are solved for alone before the solve goes on. With and
 /// without it the solve reaches the same fixed point; with it, no draw takes more steps,
-/// and some take fewer (on 48 draws at two reward scales, 2567 steps against 2628).
+/// and some take fewer (on these 48 draws, 2983 steps against 3018). Forty-eight: since
+/// the quasi-Newton steps of band blocks are Gauss–Seidel sweeps, eliminations are rarer
+/// (16 of these 48 draws; 3 of the first 12, where the LU steps had made 6).
 #[test]
 fn nonlinear_elimination_reaches_the_same_fixed_point_in_no_more_steps() {
     let generated = mdp::GridTaskGen { n: 15, seed: 1, obstacle_fraction: 0.1 }.generate().unwrap();
@@ -601,7 +603,7 @@ fn nonlinear_elimination_reaches_the_same_fixed_point_in_no_more_steps() {
     let on = EvalOptions { warm_start: false, ..Default::default() };
     let off = EvalOptions { eliminate: false, ..on.clone() };
     let (mut draws_with, mut fewer) = (0, 0);
-    for seed in 0..12u64 {
+    for seed in 0..48u64 {
         let f = random_features(seed, m, 5);
         let r = f.reward(&random_theta(seed, 5, 2.0));
         let a = Evaluator::new(m, 0.9, None, on.clone()).unwrap().solve_q(&r).unwrap();
@@ -628,6 +630,6 @@ fn nonlinear_elimination_reaches_the_same_fixed_point_in_no_more_steps() {
             );
         }
     }
-    assert!(draws_with >= 6, "only {draws_with} of 12 draws made an elimination");
-    assert!(fewer >= 6, "only {fewer} draws took fewer steps");
+    assert!(draws_with >= 12, "only {draws_with} of 48 draws made an elimination");
+    assert!(fewer >= 10, "only {fewer} draws took fewer steps");
 }
