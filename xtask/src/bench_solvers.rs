@@ -63,6 +63,10 @@ pub struct Args {
     /// ψ level by level (`Evaluator::y_bar_adjoint_and_gradient`), to compare in one build.
     #[arg(long)]
     pub no_trail: bool,
+    /// Precondition the undiscounted systems (ȳ, dȳ/dθ, ψ) by ILU(0) instead of ILU(1)
+    /// (`SolverOptions::ilu_fill_undiscounted` = 0), to compare in one build.
+    #[arg(long)]
+    pub no_ilu_fill: bool,
 }
 
 /// What the measured evaluation switches off, from the flags.
@@ -70,11 +74,12 @@ pub struct Args {
 struct Variant {
     eliminate: bool,
     trail: bool,
+    ilu_fill: bool,
 }
 
 impl Variant {
     fn of(args: &Args) -> Self {
-        Self { eliminate: !args.no_eliminate, trail: !args.no_trail }
+        Self { eliminate: !args.no_eliminate, trail: !args.no_trail, ilu_fill: !args.no_ilu_fill }
     }
 
     /// The flags that give this variant.
@@ -86,7 +91,19 @@ impl Variant {
         if !self.trail {
             f.push("--no-trail");
         }
+        if !self.ilu_fill {
+            f.push("--no-ilu-fill");
+        }
         f
+    }
+
+    /// The evaluator's options for this variant (`warm_start` as given).
+    fn options(self, warm_start: bool) -> EvalOptions {
+        let mut opts = EvalOptions { warm_start, eliminate: self.eliminate, ..Default::default() };
+        if !self.ilu_fill {
+            opts.linear.ilu_fill_undiscounted = 0;
+        }
+        opts
     }
 }
 
@@ -333,8 +350,9 @@ fn document(
          resident high-water mark while the phase ran (task and product included), one \
          process per size. The Q solve's cost depends much on θ (how often its \
          quasi-Newton steps stall on a block); `--theta` measures at another, `--no-eliminate` \
-         without the Q solve's nonlinear elimination, and `--no-trail` with φ solved after \
-         ψ instead of trailing it.\n\n{table}"
+         without the Q solve's nonlinear elimination, `--no-trail` with φ solved after \
+         ψ instead of trailing it, and `--no-ilu-fill` with ILU(0) for the undiscounted \
+         systems.\n\n{table}"
     )
 }
 
@@ -357,7 +375,14 @@ fn reset_peak() {
 /// made before (it may build caches) and not counted.
 fn measure<T>(reps: usize, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::Result<(f64, f64)> {
     reset_peak();
+    // Untimed calls for at least 0.3 s first: the first phase measured in a process (the
+    // paper's Q with dQ/dθ) came out 1.2–1.3 ms in three table runs against 0.75–0.85 ms
+    // alone, as if the machine took that long to come up to speed.
+    let warm_up = Instant::now();
     f()?;
+    while warm_up.elapsed().as_secs_f64() < 0.3 {
+        f()?;
+    }
     let mut best = f64::INFINITY;
     for _ in 0..reps {
         let t = Instant::now();
@@ -401,7 +426,6 @@ fn splitmix(x: u64) -> u64 {
 }
 
 fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyhow::Result<Row> {
-    let eliminate = variant.eliminate;
     faer::set_global_parallelism(faer::Par::Seq);
     let t0 = Instant::now();
     let product = if n == 0 {
@@ -432,12 +456,14 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyho
         GAMMA,
         Some((product.accepting(), product.reach())),
         // Cold starts: every Q solve from V = 0, whatever was solved before.
-        EvalOptions { warm_start: false, eliminate, ..EvalOptions::default() },
+        variant.options(false),
     )?;
     let setup_s = t1.elapsed().as_secs_f64();
     let r = features.reward(&theta);
     let reps = match n {
-        0..=10 => 50,
+        // 400: a slow phase of the shared machine can last longer than 50 evaluations
+        // of under a millisecond, and then spoiled a whole column of the paper's row.
+        0..=10 => 400,
         11..=100 => 5,
         // Four: the fastest of two was often a slow phase of the shared machine.
         _ => 4,
@@ -543,7 +569,7 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyho
         pm,
         GAMMA,
         Some((product.accepting(), product.reach())),
-        EvalOptions { eliminate, ..EvalOptions::default() },
+        variant.options(true),
     )?;
     let mut sign = 1.0;
     let (warm_s, _) = measure(reps, || {

@@ -23,6 +23,10 @@
 use crate::SolverError;
 use std::ops::Range;
 
+/// The source slot (in the global P) of an entry that ILU(k) fill added to a block's
+/// pattern: its value in A is 0.
+const FILL: usize = usize::MAX;
+
 /// Iterations and final relative residual of an iterative solve.
 #[derive(Copy, Clone, Debug)]
 pub(crate) struct IterStats {
@@ -290,8 +294,12 @@ pub(crate) struct BlockMatrix {
 
 impl BlockMatrix {
     /// The pattern of the block `range` of the global CSR (`row_ptr`, `col`; diagonal
-    /// entries explicit, columns sorted).
-    pub(crate) fn new(range: Range<usize>, row_ptr: &[usize], col: &[u32]) -> Self {
+    /// entries explicit, columns sorted), with the fill of ILU(`fill`): 0 keeps the
+    /// pattern of A; k > 0 adds the entries of level of fill at most k (Saad §10.3.3: an
+    /// entry of A has level 0, and eliminating with row k gives entry (i, j) the level
+    /// lev(i, k) + lev(k, j) + 1), computed in the level order below. A holds explicit
+    /// zeros there (its products and norms are unchanged, at the cost of the zeros).
+    pub(crate) fn new(range: Range<usize>, row_ptr: &[usize], col: &[u32], fill: usize) -> Self {
         let b0 = range.start;
         let n = range.len();
         let in_block = |e: &usize| range.contains(&(col[*e] as usize));
@@ -328,6 +336,9 @@ impl BlockMatrix {
         let mut src = Vec::new();
         let mut diag = Vec::with_capacity(n);
         let mut row: Vec<(u32, usize)> = Vec::new();
+        // For ILU(k): each placed row's entries right of the diagonal with their levels.
+        let (mut u_lev, mut u_lev_ptr): (Vec<(u32, usize)>, Vec<usize>) = (Vec::new(), vec![0]);
+        let mut with_fill = std::collections::BTreeMap::new();
         for (p, &i) in order.iter().enumerate() {
             let g = b0 + i as usize;
             row.clear();
@@ -337,6 +348,29 @@ impl BlockMatrix {
                     .map(|e| (inv[col[e] as usize - b0], e)),
             );
             row.sort_unstable_by_key(|x| x.0);
+            if fill > 0 {
+                // Row p's pattern and levels: column → (source entry, level).
+                with_fill.clear();
+                with_fill.extend(row.iter().map(|&(c, e)| (c, (e, 0usize))));
+                let mut from = 0u32;
+                while let Some((&k, &(_, lev_ik))) = with_fill.range(from..).next() {
+                    if k as usize >= p {
+                        break;
+                    }
+                    from = k + 1;
+                    for &(j, lev_kj) in &u_lev[u_lev_ptr[k as usize]..u_lev_ptr[k as usize + 1]] {
+                        let lev = lev_ik + lev_kj + 1;
+                        if lev <= fill {
+                            let entry = with_fill.entry(j).or_insert((FILL, lev));
+                            entry.1 = entry.1.min(lev);
+                        }
+                    }
+                }
+                row.clear();
+                row.extend(with_fill.iter().map(|(&c, &(e, _))| (c, e)));
+                u_lev.extend(with_fill.range(p as u32 + 1..).map(|(&c, &(_, lev))| (c, lev)));
+                u_lev_ptr.push(u_lev.len());
+            }
             for &(c, e) in &row {
                 if c as usize == p {
                     diag.push(lcol.len());
@@ -527,7 +561,9 @@ impl BlockMatrix {
     /// `out` = the entries of I − α·`vals` in the block's pattern (the last slot, the
     /// padding's zero, untouched).
     fn fill(&self, out: &mut [f64], vals: &[f64], alpha: f64) {
-        out.iter_mut().zip(&self.src).for_each(|(o, &s)| *o = -alpha * vals[s]);
+        out.iter_mut()
+            .zip(&self.src)
+            .for_each(|(o, &s)| *o = if s == FILL { 0.0 } else { -alpha * vals[s] });
         self.diag.iter().for_each(|&d| out[d] += 1.0);
     }
 
@@ -980,7 +1016,7 @@ mod tests {
         prec: Option<&[f64]>,
         alpha: f64,
     ) -> BlockMatrix {
-        let mut m = BlockMatrix::new(0..n, row_ptr, col);
+        let mut m = BlockMatrix::new(0..n, row_ptr, col, 0);
         m.refresh(p, prec, alpha);
         m.prepare(false, Stop::Rhs);
         m.prepare(true, Stop::Backward);
@@ -1032,7 +1068,7 @@ mod tests {
             }
             row_ptr.push(col.len());
         }
-        let mut m = BlockMatrix::new(0..n, &row_ptr, &col);
+        let mut m = BlockMatrix::new(0..n, &row_ptr, &col, 0);
         assert!(m.order.iter().enumerate().any(|(p, &i)| p != i as usize), "order unchanged");
         assert_eq!(!m.l_rows.ov_col.is_empty() && !m.u_cols.ov_col.is_empty(), overflow);
         m.refresh(&p, None, 0.9);
@@ -1239,6 +1275,54 @@ mod tests {
                 let res = dense_residual(&m, &x, &b, transpose) / 6.0;
                 assert!(res <= 1e-11, "α {alpha} signed {signed} transpose {transpose}: {res}");
                 assert!(st.iterations < 200, "ILU(0) should make this quick: {}", st.iterations);
+            }
+        }
+    }
+
+    /// ILU(k): with k ≥ n the fill is complete and the factors are A's exact LU (these
+    /// rows are diagonally dominant, so no pivoting is needed): the preconditioner inverts
+    /// A, both ways. With k = 1 the pattern grows, A x is the same bit for bit (the fill
+    /// holds explicit zeros of A), and on a grid whose chain escapes slowly (α = 0.999)
+    /// BiCGSTAB and GMRES need fewer iterations than with ILU(0).
+    #[test]
+    fn ilu_k_tends_to_the_exact_lu_and_ilu1_needs_fewer_iterations_than_ilu0() {
+        let m_side = 16;
+        let n = m_side * m_side;
+        let (row_ptr, col, p, _) = grid_p(m_side, false, 5);
+        let make = |fill: usize, alpha: f64| {
+            let mut m = BlockMatrix::new(0..n, &row_ptr, &col, fill);
+            m.refresh(&p, None, alpha);
+            m.prepare(false, Stop::Rhs);
+            m.prepare(true, Stop::Backward);
+            m
+        };
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+        let full = make(n, 0.95);
+        for transpose in [false, true] {
+            let (mut ab, mut back) = (vec![0.0; n], vec![0.0; n]);
+            full.apply(&b, &mut ab, transpose);
+            full.precondition(&ab, &mut back, transpose);
+            for (x, y) in back.iter().zip(&b) {
+                assert!((x - y).abs() < 1e-10, "complete fill, transpose {transpose}: {x} vs {y}");
+            }
+        }
+        let (zero, one) = (make(0, 0.999), make(1, 0.999));
+        assert!(one.col.len() > zero.col.len() && full.col.len() > one.col.len());
+        let mut work = Workspace::default();
+        for transpose in [false, true] {
+            let (mut a0, mut a1) = (vec![0.0; n], vec![0.0; n]);
+            zero.apply(&b, &mut a0, transpose);
+            one.apply(&b, &mut a1, transpose);
+            assert_eq!(a0, a1, "A x, transpose {transpose}");
+            let mut iterations = |m: &BlockMatrix, krylov: Solver| {
+                let mut x = b.clone();
+                let st = krylov(m, &b, &mut x, transpose, 1e-10, 5000, Stop::Rhs, &mut work);
+                assert!(dense_residual(m, &x, &b, transpose) / 6.0 <= 1e-10);
+                st.unwrap().iterations
+            };
+            for (krylov, name) in [(bicgstab as Solver, "BiCGSTAB"), (gmres as Solver, "GMRES")] {
+                let (i0, i1) = (iterations(&zero, krylov), iterations(&one, krylov));
+                assert!(i1 < i0, "{name}, transpose {transpose}: ILU(1) {i1} against ILU(0) {i0}");
             }
         }
     }

@@ -120,6 +120,25 @@ pub struct SolverOptions {
     /// depend on it, bit for bit; `usize::MAX` keeps everything on one thread.
     #[serde(default = "default_parallel_min_states")]
     pub parallel_min_states: usize,
+    /// Level of fill k of the ILU(k) preconditioner of the iterative blocks of a
+    /// discounted system (Q, dQ/dθ, φ). 0: ILU(0), the pattern of the block; ILU(1) made
+    /// no difference to the Q solve at N = 300 (1.65–1.80 s either way, 95 against 98
+    /// steps) and costs memory.
+    #[serde(default)]
+    pub ilu_fill: usize,
+    /// The same for an undiscounted system (ȳ, dȳ/dθ, ψ): 1. Their blocks' chains escape
+    /// slowly, and the Krylov solves of ψ were the longest of a full evaluation. At
+    /// N = 300, alternating with ILU(0) in one build (`cargo xtask bench-solvers --one 300`
+    /// and `--no-ilu-fill`, two runs each): the cold full evaluation 2.46 and 2.28 s
+    /// against 3.04 and 2.92 s, the warm one 2.00 and 1.73 s against 2.38 and 2.12 s, ȳ
+    /// alone 0.25 s against 0.32–0.37 s, ȳ with dȳ/dθ 1.43 s against 1.89–2.47 s; the
+    /// peak 1287 MB against 1205–1218 MB.
+    #[serde(default = "default_ilu_fill_undiscounted")]
+    pub ilu_fill_undiscounted: usize,
+}
+
+fn default_ilu_fill_undiscounted() -> usize {
+    1
 }
 
 /// 20 000 states: handing work to a pool thread was seen to take 1–4 ms on this
@@ -152,6 +171,8 @@ impl Default for SolverOptions {
             max_iters: 20_000,
             lu_fallback_max: default_lu_fallback_max(),
             parallel_min_states: default_parallel_min_states(),
+            ilu_fill: 0,
+            ilu_fill_undiscounted: default_ilu_fill_undiscounted(),
         }
     }
 }
@@ -586,10 +607,12 @@ impl StateSystem {
                 Kind::Direct(Box::new(sys.direct_pattern(&range)?))
             } else {
                 sys.stats.n_iterative += 1;
+                let fill = if alpha == 1.0 { opts.ilu_fill_undiscounted } else { opts.ilu_fill };
                 Kind::Iterative(Box::new(iterative::BlockMatrix::new(
                     range.clone(),
                     &sys.row_ptr,
                     &sys.col,
+                    fill,
                 )))
             };
             let (entries, diag_at) = if matches!(kind, Kind::Band(_) | Kind::Direct(_)) {
@@ -1977,7 +2000,16 @@ mod tests {
     #[test]
     fn a_start_guess_changes_nothing_but_the_path() {
         // The iterative solves from the solution of a nearby system, and from garbage
-        // (which the residual test rejects), agree with the LU.
+        // (which the residual test rejects), agree with the LU, with ILU(0) and ILU(1).
+        // With ILU(0) the nearby start saves iterations; ILU(1) solves this small grid so
+        // quickly (forward: 13 iterations with the start and without, when this case was
+        // added) that it need not, and must only not cost more.
+        for fill in [0, 1] {
+            start_guess_case(fill);
+        }
+    }
+
+    fn start_guess_case(fill: usize) {
         let m = 15;
         let mdp = grid(m);
         let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
@@ -1987,7 +2019,8 @@ mod tests {
             pi.iter().enumerate().map(|(r, p)| p + [1e-4, -1e-4, 0.0, 0.0][r % 4]).collect();
         for transpose in [false, true] {
             let solve = |method: LinearMethod, x: &[f64], guess: Option<&[f64]>| {
-                let opts = SolverOptions { method, ..Default::default() };
+                let opts =
+                    SolverOptions { method, ilu_fill_undiscounted: fill, ..Default::default() };
                 let mut sys = StateSystem::new(&mdp, &active, 1.0, &opts).unwrap();
                 sys.set_weights(&mdp, x).unwrap();
                 let mut z: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
@@ -2009,11 +2042,14 @@ mod tests {
                 for (a, b) in exact.iter().zip(&z) {
                     assert!(
                         (a - b).abs() < 1e-7 * (1.0 + a.abs()),
-                        "T {transpose} {name}: {a} vs {b}"
+                        "ILU({fill}) T {transpose} {name}: {a} vs {b}"
                     );
                 }
-                if name == "nearby" {
+                if name == "nearby" && fill == 0 {
                     assert!(its < its_cold, "T {transpose}: {its} iterations, {its_cold} cold");
+                }
+                if name == "nearby" && fill == 1 {
+                    assert!(its <= its_cold, "T {transpose}: {its} iterations, {its_cold} cold");
                 }
             }
         }
