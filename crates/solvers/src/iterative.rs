@@ -1016,7 +1016,19 @@ mod tests {
         prec: Option<&[f64]>,
         alpha: f64,
     ) -> BlockMatrix {
-        let mut m = BlockMatrix::new(0..n, row_ptr, col, 0);
+        ready_filled(n, (row_ptr, col), p, prec, alpha, 0)
+    }
+
+    /// [`ready`] with the preconditioner ILU(`fill`).
+    fn ready_filled(
+        n: usize,
+        (row_ptr, col): (&[usize], &[u32]),
+        p: &[f64],
+        prec: Option<&[f64]>,
+        alpha: f64,
+        fill: usize,
+    ) -> BlockMatrix {
+        let mut m = BlockMatrix::new(0..n, row_ptr, col, fill);
         m.refresh(p, prec, alpha);
         m.prepare(false, Stop::Rhs);
         m.prepare(true, Stop::Backward);
@@ -1289,13 +1301,8 @@ mod tests {
         let m_side = 16;
         let n = m_side * m_side;
         let (row_ptr, col, p, _) = grid_p(m_side, false, 5);
-        let make = |fill: usize, alpha: f64| {
-            let mut m = BlockMatrix::new(0..n, &row_ptr, &col, fill);
-            m.refresh(&p, None, alpha);
-            m.prepare(false, Stop::Rhs);
-            m.prepare(true, Stop::Backward);
-            m
-        };
+        let make =
+            |fill: usize, alpha: f64| ready_filled(n, (&row_ptr, &col), &p, None, alpha, fill);
         let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
         let full = make(n, 0.95);
         for transpose in [false, true] {

@@ -1769,6 +1769,17 @@ mod tests {
         b.build().unwrap()
     }
 
+    /// Which states of `mdp` are not terminal: the active set of the grid tests.
+    fn non_terminal(mdp: &Mdp) -> Vec<bool> {
+        (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect()
+    }
+
+    /// Policy-like weights on `mdp`'s rows (0.4, 0.3, 0.2, 0.1 in a scrambled order;
+    /// on the grids the rows of a state sum to 1).
+    fn policy_like(mdp: &Mdp) -> Vec<f64> {
+        (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect()
+    }
+
     #[test]
     fn block_solves_have_small_residuals_for_signed_weights() {
         let mdp = small();
@@ -1885,7 +1896,7 @@ mod tests {
     fn two_threads_case(lower: usize) {
         let m = 40;
         let mdp = layers(m, lower);
-        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
+        let active = non_terminal(&mdp);
         let mut u = crate::test_grid::uniform(7);
         let pi: Vec<f64> = (0..mdp.n_rows() / 4)
             .flat_map(|_| {
@@ -1964,9 +1975,8 @@ mod tests {
         // nor fall back, forward or transposed, discounted or not.
         let m = 15;
         let mdp = grid(m);
-        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
-        let pi: Vec<f64> =
-            (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
+        let active = non_terminal(&mdp);
+        let pi = policy_like(&mdp);
         for alpha in [0.9, 1.0] {
             for transpose in [false, true] {
                 let solve = |scale: f64| {
@@ -2012,9 +2022,8 @@ mod tests {
     fn start_guess_case(fill: usize) {
         let m = 15;
         let mdp = grid(m);
-        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
-        let pi: Vec<f64> =
-            (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
+        let active = non_terminal(&mdp);
+        let pi = policy_like(&mdp);
         let nearby: Vec<f64> =
             pi.iter().enumerate().map(|(r, p)| p + [1e-4, -1e-4, 0.0, 0.0][r % 4]).collect();
         for transpose in [false, true] {
@@ -2045,11 +2054,9 @@ mod tests {
                         "ILU({fill}) T {transpose} {name}: {a} vs {b}"
                     );
                 }
-                if name == "nearby" && fill == 0 {
-                    assert!(its < its_cold, "T {transpose}: {its} iterations, {its_cold} cold");
-                }
-                if name == "nearby" && fill == 1 {
-                    assert!(its <= its_cold, "T {transpose}: {its} iterations, {its_cold} cold");
+                if name == "nearby" {
+                    let fewer = if fill == 0 { its < its_cold } else { its <= its_cold };
+                    assert!(fewer, "ILU({fill}) T {transpose}: {its} iterations, {its_cold} cold");
                 }
             }
         }
@@ -2059,11 +2066,9 @@ mod tests {
     fn ilu_krylov_and_band_blocks_agree_with_lu_forward_and_transposed_on_a_grid() {
         let m = 15;
         let mdp = grid(m);
-        let n_states = mdp.n_states();
-        let active: Vec<bool> = (0..n_states).map(|s| !mdp.is_terminal(s)).collect();
+        let active = non_terminal(&mdp);
         // Policy-like weights (rows of a state sum to 1), and signed w-like ones.
-        let pi: Vec<f64> =
-            (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
+        let pi = policy_like(&mdp);
         let w: Vec<f64> =
             pi.iter().enumerate().map(|(r, p)| p * (1.0 + [0.6, -0.2, 0.1, -1.0][r % 4])).collect();
         for (alpha, x) in [(1.0, &pi), (0.9, &pi), (0.9, &w)] {
@@ -2110,9 +2115,8 @@ mod tests {
     fn block_sweeps_reach_the_lu_solution_or_say_they_did_not() {
         let m = 12;
         let mdp = grid(m);
-        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
-        let pi: Vec<f64> =
-            (0..mdp.n_rows()).map(|r| [0.4, 0.3, 0.2, 0.1][(r * 7 + r / 4) % 4]).collect();
+        let active = non_terminal(&mdp);
+        let pi = policy_like(&mdp);
         let mut sys = StateSystem::new(&mdp, &active, 0.9, &SolverOptions::default()).unwrap();
         let bi = (0..sys.blocks.len()).max_by_key(|&b| sys.blocks[b].range.len()).unwrap();
         assert!(sys.block_is_exact(bi), "a band block");
@@ -2138,7 +2142,7 @@ mod tests {
     #[test]
     fn auto_rule_picks_band_direct_or_iterative_by_cost_size_and_discount() {
         let mdp = grid(10);
-        let active: Vec<bool> = (0..mdp.n_states()).map(|s| !mdp.is_terminal(s)).collect();
+        let active = non_terminal(&mdp);
         let opts = SolverOptions {
             direct_max: 100,
             direct_max_undiscounted: 50,
