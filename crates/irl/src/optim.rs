@@ -127,7 +127,9 @@ struct Run<'o, O: Objective> {
 
 impl<O: Objective> Run<'_, O> {
     /// Evaluates; a failed solve (e.g. a θ so large that Eq. 3 has no unique fixed point)
-    /// is an infinitely bad point for the line search, not an abort.
+    /// is an infinitely bad point for the line search, not an abort. A solve that ran out
+    /// of time is an abort: the budget is the user's, and a line search that went on
+    /// trying points would spend it again at each.
     fn try_eval(&mut self, theta: &[f64]) -> Result<Option<Evaluation>, IrlError> {
         self.evals += 1;
         match self.obj.eval(theta) {
@@ -138,6 +140,7 @@ impl<O: Objective> Run<'_, O> {
                 Ok(Some(e))
             }
             Ok(_) => Ok(None),
+            Err(e @ IrlError::Solver(solvers::SolverError::OverTime { .. })) => Err(e),
             Err(IrlError::Solver(_)) => Ok(None),
             Err(e) => Err(e),
         }
@@ -327,8 +330,10 @@ pub fn minimize(
                     None => {
                         memory.clear();
                         note = Some(
-                            "the Wolfe line search failed (with the paper gradient the search \
-                             direction need not be a descent direction of J): took a \
+                            "the Wolfe line search failed (no step along the L-BFGS \
+                             direction met the Wolfe conditions: with the paper gradient it \
+                             need not be a descent direction of J, and near a minimum or where \
+                             J is ill-conditioned rounding can hide the decrease): took a \
                              backtracking gradient step and reset the L-BFGS memory"
                                 .to_string(),
                         );

@@ -14,6 +14,7 @@
 
 mod adjoint;
 mod bellman;
+mod budget;
 mod derivative;
 mod evaluator;
 mod features;
@@ -28,6 +29,7 @@ mod test_grid;
 mod y_bar;
 
 pub use adjoint::{Assembly, DjDy, GradientRequest, YAdjoint};
+pub use budget::{DEFAULT_TIME_LIMIT, TIME_LIMIT_OPTION, check_time_limit};
 pub use derivative::DQ;
 pub use evaluator::Evaluator;
 pub use features::Features;
@@ -45,12 +47,29 @@ pub use y_bar::{Target, YBar};
 pub enum SolverError {
     /// An iteration stopped at its limit or diverged.
     #[error(
-        "{what} did not converge: residual {residual:.3e} after {iterations} iterations \
-         (raise the iteration limit, or lower |θ|: the softmax fixed point may not be unique)"
+        "{what} did not converge: residual {residual:.3e} after {iterations} iterations; {advice}"
     )]
     NotConverged {
         /// Which iteration.
         what: String,
+        /// Iterations made.
+        iterations: usize,
+        /// Residual reached.
+        residual: f64,
+        /// What to change: the option that raises the limit (its CLI flag and field).
+        advice: &'static str,
+    },
+    /// An iteration ran past its time budget ([`SolverOptions::time_limit`]).
+    #[error(
+        "{what} stopped at its time limit of {limit} s: residual {residual:.3e} after \
+         {iterations} iterations; raise it with {option}",
+        option = budget::TIME_LIMIT_OPTION
+    )]
+    OverTime {
+        /// Which iteration.
+        what: String,
+        /// The limit, in seconds.
+        limit: f64,
         /// Iterations made.
         iterations: usize,
         /// Residual reached.

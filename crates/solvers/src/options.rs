@@ -67,8 +67,14 @@ pub struct SolverOptions {
     /// solutions (expected numbers of visits for ȳ) can be far larger than their
     /// right-hand side. Inexact Newton steps use their own tolerance on ‖b‖∞.
     pub tol: f64,
-    /// Iteration limit of one iterative block solve.
+    /// Iteration limit of one iterative block solve (`--linear-max-iters`).
     pub max_iters: usize,
+    /// Time limit of one solve, in seconds (`--solve-time-limit`; `f64::INFINITY` for
+    /// none): each linear solve and each Q fixed-point solve stops with
+    /// [`crate::SolverError::OverTime`] once it has run this long. Default
+    /// [`crate::DEFAULT_TIME_LIMIT`].
+    #[serde(default = "default_time_limit")]
+    pub time_limit: f64,
     /// Largest iterative block that is factorised by faer's sparse LU when its Krylov
     /// solves fail (outside inexact Newton steps); larger ones go on to Jacobi. An LU is
     /// exact whatever the conditioning: at N = 300 with θ = (3, 0.5, 0.2, 2, 1) the
@@ -100,6 +106,10 @@ pub struct SolverOptions {
     /// `--no-ilu-fill`; measurements: docs/results/solver-notes.md).
     #[serde(default = "default_ilu_fill_undiscounted")]
     pub ilu_fill_undiscounted: usize,
+}
+
+fn default_time_limit() -> f64 {
+    crate::DEFAULT_TIME_LIMIT
 }
 
 fn default_ilu_fill_undiscounted() -> usize {
@@ -135,6 +145,7 @@ impl Default for SolverOptions {
             band_max: default_band_max(),
             tol: 1e-10,
             max_iters: 20_000,
+            time_limit: default_time_limit(),
             lu_fallback_max: default_lu_fallback_max(),
             parallel_min_states: default_parallel_min_states(),
             ilu_fill: 0,
@@ -203,7 +214,7 @@ pub struct EvalOptions {
     #[serde(default = "yes")]
     pub warm_start: bool,
     /// Iteration limit of the quasi-Newton and Newton steps together (of the fixed-point
-    /// iteration and of the accelerated sweeps: 100 times this).
+    /// iteration and of the accelerated sweeps: 100 times this; `--newton-max-iters`).
     pub max_iters: usize,
     /// Where a full Newton step on a block of the Q system is rejected, solve first for
     /// the few states that step moves most, with the rest of the block held (nonlinear

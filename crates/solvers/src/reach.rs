@@ -43,6 +43,7 @@
 //! A. Hartmanns, B. L. Kaminski, "Optimistic value iteration", CAV 2020;
 //! C. Baier, J.-P. Katoen, *Principles of Model Checking*, Sec. 10.6 (MECs, Alg. 47).
 
+use crate::budget::Deadline;
 use mdp::Mdp;
 use petgraph::graph::{DiGraph, NodeIndex};
 
@@ -73,11 +74,14 @@ pub struct ReachOptions {
     pub precision: f64,
     /// Sweeps allowed before giving up.
     pub max_iters: usize,
+    /// Seconds allowed before giving up (`--solve-time-limit`; `f64::INFINITY` for
+    /// none). Default [`crate::DEFAULT_TIME_LIMIT`].
+    pub time_limit: f64,
 }
 
 impl Default for ReachOptions {
     fn default() -> Self {
-        ReachOptions { precision: 1e-9, max_iters: 100_000 }
+        ReachOptions { precision: 1e-9, max_iters: 100_000, time_limit: crate::DEFAULT_TIME_LIMIT }
     }
 }
 
@@ -95,6 +99,25 @@ pub enum ReachError {
     NotConverged {
         /// `P_max` or `P_min`.
         what: &'static str,
+        /// Sweeps made.
+        iterations: usize,
+        /// Largest upper − lower left.
+        gap: f64,
+        /// 2ε.
+        want: f64,
+    },
+    /// The bounds did not meet within the time limit.
+    #[error(
+        "interval iteration for {what} stopped at its time limit of {limit} s: the bounds \
+         are {gap:.3e} apart after {iterations} sweeps (the stopping rule wants {want:.1e}); \
+         raise it with {option} or loosen the precision (`--reach-precision`)",
+        option = crate::TIME_LIMIT_OPTION
+    )]
+    OverTime {
+        /// `P_max` or `P_min`.
+        what: &'static str,
+        /// The limit, in seconds.
+        limit: f64,
         /// Sweeps made.
         iterations: usize,
         /// Largest upper − lower left.
@@ -560,10 +583,20 @@ impl Quotient {
         // this; halved after each failed attempt.
         let mut verify_below = 0.1 * opts.precision;
         let mut candidate = vec![0.0; self.n_nodes];
+        let deadline = Deadline::after(opts.time_limit);
         while gap > want {
             if iterations >= opts.max_iters {
                 return Err(ReachError::NotConverged {
                     what: extremum.symbol(),
+                    iterations,
+                    gap,
+                    want,
+                });
+            }
+            if deadline.passed() {
+                return Err(ReachError::OverTime {
+                    what: extremum.symbol(),
+                    limit: opts.time_limit,
                     iterations,
                     gap,
                     want,

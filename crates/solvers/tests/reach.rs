@@ -181,11 +181,24 @@ fn a_hand_built_mdp_with_an_end_component_has_the_known_values() {
 #[test]
 fn a_too_small_budget_is_an_error_naming_the_option() {
     let product = task_product("fixtures/import/slipgrid-task.ron");
-    let opts = ReachOptions { precision: 1e-12, max_iters: 2 };
+    let opts = ReachOptions { precision: 1e-12, max_iters: 2, ..Default::default() };
     let e =
         reach_probability(product.mdp(), product.accepting(), Extremum::Max, &opts).unwrap_err();
     assert!(matches!(e, ReachError::NotConverged { iterations: 2, .. }), "{e:?}");
     assert!(e.to_string().contains("--reach-max-iters"), "{e}");
+}
+
+#[test]
+fn a_passed_time_limit_stops_the_interval_iteration_with_an_error_naming_the_option() {
+    let product = task_product("fixtures/import/slipgrid-task.ron");
+    let opts = ReachOptions { precision: 1e-12, time_limit: 1e-9, ..Default::default() };
+    let e =
+        reach_probability(product.mdp(), product.accepting(), Extremum::Max, &opts).unwrap_err();
+    assert!(matches!(e, ReachError::OverTime { iterations: 0, .. }), "{e:?}");
+    assert!(e.to_string().contains("--solve-time-limit"), "{e}");
+    // Without a limit the same iteration converges.
+    let opts = ReachOptions { precision: 1e-12, time_limit: f64::INFINITY, ..Default::default() };
+    reach_probability(product.mdp(), product.accepting(), Extremum::Max, &opts).unwrap();
 }
 
 #[test]

@@ -346,9 +346,11 @@ fn oscillating_boltzmann_iteration_reports_non_convergence() {
         EvalOptions { q_method: QMethod::FixedPoint, max_iters: 50, ..Default::default() };
     let mut ev = Evaluator::new(&mdp, 0.98, None, fixed_point).unwrap();
     match ev.solve_q(&r) {
-        Err(SolverError::NotConverged { iterations, residual, .. }) => {
+        Err(e @ SolverError::NotConverged { iterations, residual, .. }) => {
             assert_eq!(iterations, 5000);
             assert!(residual > 1.0, "the orbit keeps a residual of about 7, got {residual}");
+            // The message names the flag that raises the limit.
+            assert!(e.to_string().contains("raise the limit with `--newton-max-iters N`"), "{e}");
         }
         other => panic!("expected non-convergence, got {other:?}"),
     }
@@ -479,6 +481,8 @@ fn phi_trailing_psi_reports_a_failed_solve() {
             "parallel_min_states {parallel_min_states}: {:?}",
             out.map(|_| ())
         );
+        let message = out.err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(message.contains("raise the limit with `--linear-max-iters N`"), "{message}");
     }
 }
 
@@ -671,4 +675,33 @@ fn nonlinear_elimination_reaches_the_same_fixed_point_in_no_more_steps() {
     }
     assert!(draws_with >= 12, "only {draws_with} of 48 draws made an elimination");
     assert!(fewer >= 10, "only {fewer} draws took fewer steps");
+}
+
+/// A time limit that has passed stops the Q solve, the ȳ solve and a Krylov solve of
+/// dQ/dθ with `OverTime`, whose message names the option that raises it; the same
+/// solves converge without a limit.
+#[test]
+fn a_passed_time_limit_stops_each_solve_with_an_error_naming_the_option() {
+    let product = paper_product();
+    let m = product.mdp();
+    let f = random_features(5, m, 5);
+    let target = Some(Target::new(product.accepting(), product.reach()));
+    let r = f.reward(&random_theta(2, 5, 2.0));
+    let opts = |time_limit| EvalOptions {
+        linear: SolverOptions { method: LinearMethod::Iterative, time_limit, ..Default::default() },
+        warm_start: false,
+        ..Default::default()
+    };
+    let over = |e: SolverError| {
+        assert!(matches!(e, SolverError::OverTime { .. }), "{e:?}");
+        assert!(e.to_string().contains("--solve-time-limit"), "{e}");
+    };
+    let mut free = Evaluator::new(m, 0.9, target, opts(f64::INFINITY)).unwrap();
+    let sol = free.solve_q(&r).unwrap();
+    free.y_bar(&sol.pi).unwrap();
+    free.dq_dtheta(&sol, &f, GradientMode::Exact).unwrap();
+    let mut ev = Evaluator::new(m, 0.9, target, opts(1e-9)).unwrap();
+    over(ev.solve_q(&r).unwrap_err());
+    over(ev.y_bar(&sol.pi).unwrap_err());
+    over(ev.dq_dtheta(&sol, &f, GradientMode::Exact).unwrap_err());
 }

@@ -30,8 +30,13 @@ pub fn reachability(
     product: &mdp::Product,
     extremum: Extremum,
     args: &ReachArgs,
+    budget: &super::budget::BudgetArgs,
 ) -> anyhow::Result<Reachability> {
-    let opts = ReachOptions { precision: args.reach_precision, max_iters: args.reach_max_iters };
+    let opts = ReachOptions {
+        precision: args.reach_precision,
+        max_iters: args.reach_max_iters,
+        time_limit: budget.solve_time_limit,
+    };
     reach_probability(product.mdp(), product.accepting(), extremum, &opts).map_err(|e| match e {
         ReachError::Input(_) => bad_input(format!("--reach-precision {}", args.reach_precision), e),
         other => anyhow::Error::new(other).context(format!("computing {}", extremum.symbol())),

@@ -73,10 +73,11 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let product = policy.product();
     let product_s = t.elapsed().as_secs_f64();
     let method = LinearMethod::from(args.method);
-    let opts = EvalOptions {
+    let mut opts = EvalOptions {
         linear: SolverOptions { method, ..Default::default() },
         ..Default::default()
     };
+    args.policy.budget.apply(&mut opts);
     let eval = irl::evaluate_policy(product, task.settings.gamma, &policy.pi, &opts)
         .map_err(|e| irl_error("solving for ȳ (Eq. 5)".into(), e))?;
     let over = &eval.over_initial;
@@ -170,7 +171,7 @@ fn run_extremum(
     })?;
     let product_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let best = super::best::reachability(&product, extremum, &args.reach)?;
+    let best = super::best::reachability(&product, extremum, &args.reach, &args.policy.budget)?;
     let solve_s = t.elapsed().as_secs_f64();
     if verbosity.is_quiet() {
         return Ok(());

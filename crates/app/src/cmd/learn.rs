@@ -64,6 +64,8 @@ pub struct Args {
     pub output: Option<PathBuf>,
     #[command(flatten)]
     pub reach: super::best::ReachArgs,
+    #[command(flatten)]
+    pub budget: super::budget::BudgetArgs,
 }
 
 /// The optimiser from the flags over the task's (its step is checked with the other
@@ -188,6 +190,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let task = super::load_task(&args.task)?;
     let learner = args.learner.learner(&task)?;
     let mut opts = fit_options(&task, &args.settings)?;
+    args.budget.apply(&mut opts.eval);
     let s = &mut opts.settings;
     s.optimizer = optimizer(&args, s.optimizer)?;
     if let Some(seed) = args.seed {
@@ -234,6 +237,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         learner.eval_product(),
         solvers::reach::Extremum::Max,
         &args.reach,
+        &args.budget,
     )?;
     let best =
         super::best::against_best(learner.eval_product(), &result.satisfaction.per_initial, &reach);

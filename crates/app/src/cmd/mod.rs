@@ -11,6 +11,7 @@ macro_rules! example {
 }
 
 pub mod best;
+pub mod budget;
 pub mod dfa;
 pub mod evaluate;
 pub mod export_drn;

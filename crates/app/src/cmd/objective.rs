@@ -34,6 +34,8 @@ pub struct Args {
     pub theta: String,
     #[command(flatten)]
     pub settings: SettingsArgs,
+    #[command(flatten)]
+    pub budget: super::budget::BudgetArgs,
 }
 
 /// Run `ltl-irl objective`.
@@ -41,7 +43,8 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
     let task = super::load_task(&args.task)?;
     let learner = args.learner.learner(&task)?;
     let theta = parse_theta(&args.theta, &learner)?;
-    let opts = fit_options(&task, &args.settings)?;
+    let mut opts = fit_options(&task, &args.settings)?;
+    args.budget.apply(&mut opts.eval);
     let case = learner.case();
     let mut problem =
         learner.problem(&opts).map_err(|e| irl_error("setting up the objective".into(), e))?;

@@ -26,12 +26,17 @@ impl PolicyChoice {
         }
     }
 
-    /// π per row of `product`.
-    pub fn on(self, product: &mdp::Product) -> anyhow::Result<Vec<f64>> {
+    /// π per row of `product`, within the solves' `budget`.
+    pub fn on(
+        self,
+        product: &mdp::Product,
+        budget: &super::budget::BudgetArgs,
+    ) -> anyhow::Result<Vec<f64>> {
         match self.extremum() {
             None => Ok(mdp::drn::uniform_policy(product)),
             Some(extremum) => {
-                Ok(super::best::reachability(product, extremum, &Default::default())?.policy)
+                let reach = Default::default();
+                Ok(super::best::reachability(product, extremum, &reach, budget)?.policy)
             }
         }
     }
@@ -56,6 +61,8 @@ pub struct PolicyArgs {
     /// The formula the policy was learned with (Cases 2/3; default: the task's).
     #[arg(long, value_name = "F", requires = "case")]
     pub formula: Option<String>,
+    #[command(flatten)]
+    pub budget: super::budget::BudgetArgs,
 }
 
 /// A policy vector π over the rows of the product it is judged on: a learned policy on
@@ -101,7 +108,8 @@ impl PolicyArgs {
                 };
                 let learner = la.learner(task)?;
                 let theta_v = parse_theta(theta, &learner)?;
-                let opts = fit_options(task, &SettingsArgs::default())?;
+                let mut opts = fit_options(task, &SettingsArgs::default())?;
+                self.budget.apply(&mut opts.eval);
                 let pi = learned_policy(&learner, &theta_v, &opts)?;
                 Ok(PolicyOnProduct {
                     on: Judged::Learned(Box::new(learner)),
@@ -113,7 +121,7 @@ impl PolicyArgs {
                 let product = task.product(&ltl::BuildOptions::default()).map_err(|e| {
                     bad_input(format!("building the product of {}", task.path.display()), e)
                 })?;
-                let pi = self.policy.on(&product)?;
+                let pi = self.policy.on(&product, &self.budget)?;
                 Ok(PolicyOnProduct {
                     on: Judged::Fixed(Box::new(product)),
                     pi,

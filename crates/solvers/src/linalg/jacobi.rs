@@ -4,6 +4,7 @@
 use super::block_matrix::BlockMatrix;
 use super::kernels::{Goal, IterStats, Workspace, norm_inf};
 use crate::SolverError;
+use crate::budget::LINEAR_ADVICE;
 
 /// Jacobi iteration x ← x + D⁻¹(b − Ax) for A x = b (or Aᵀ x = b), D = diag(A), starting
 /// from `x`. The last fallback when the Krylov methods fail: for A = I − γP_w at a
@@ -16,8 +17,9 @@ pub(crate) fn jacobi(
     goal: Goal,
     work: &mut Workspace,
 ) -> Result<IterStats, SolverError> {
-    let Goal { transpose, tol, max_iters, stop } = goal;
+    let Goal { transpose, tol, max_iters, stop, deadline } = goal;
     let n = a.n;
+    let what = || format!("Jacobi (after the Krylov methods) on a block of {n} states");
     let b_norm = norm_inf(b).max(1e-300);
     let (inv_d, ax) = work.get(2 * n).split_at_mut(n);
     for (v, &d) in inv_d.iter_mut().zip(&a.diag) {
@@ -35,13 +37,15 @@ pub(crate) fn jacobi(
         if !res.is_finite() {
             break;
         }
+        deadline.check(what, it, res)?;
         for i in 0..n {
             x[i] += inv_d[i] * (b[i] - ax[i]);
         }
     }
     Err(SolverError::NotConverged {
-        what: format!("Jacobi (after the Krylov methods) on a block of {n} states"),
+        what: what(),
         iterations: max_iters,
         residual: res,
+        advice: LINEAR_ADVICE,
     })
 }

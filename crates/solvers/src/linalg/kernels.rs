@@ -2,6 +2,8 @@
 //! reductions (∞-norm, dot product, the fused update of modified Gram–Schmidt), the stop
 //! rule of a solve, its statistics, and the scratch vectors kept between solves.
 
+use crate::budget::Deadline;
+
 /// Iterations and final relative residual of an iterative solve.
 #[derive(Copy, Clone, Debug)]
 pub(crate) struct IterStats {
@@ -92,6 +94,8 @@ pub(crate) struct Goal {
     pub tol: f64,
     pub max_iters: usize,
     pub stop: Stop,
+    /// When to stop whatever the residual ([`crate::SolverError::OverTime`]).
+    pub deadline: Deadline,
 }
 
 /// What an iterative solve's relative residual is relative to.

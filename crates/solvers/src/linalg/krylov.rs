@@ -13,6 +13,7 @@
 use super::block_matrix::BlockMatrix;
 use super::kernels::{Goal, IterStats, Workspace, axpy_dot, dot, norm_inf};
 use crate::SolverError;
+use crate::budget::LINEAR_ADVICE;
 
 /// The shared signature of [`jacobi`], [`bicgstab`] and [`gmres`]: A x = b (or Aᵀ x = b)
 /// from the start in `x`, to `tol` measured by `stop`, in at most `max_iters` iterations.
@@ -28,9 +29,10 @@ pub(crate) fn bicgstab(
     goal: Goal,
     work: &mut Workspace,
 ) -> Result<IterStats, SolverError> {
-    let Goal { transpose, tol, max_iters, stop } = goal;
+    let Goal { transpose, tol, max_iters, stop, deadline } = goal;
     let n = a.n;
     let b_norm = norm_inf(b).max(1e-300);
+    let what = || format!("ILU(0)-BiCGSTAB on a block of {n} states");
     let mut vectors = work.get(8 * n).chunks_exact_mut(n.max(1));
     let mut next = || vectors.next().unwrap_or_default();
     let (r, r_hat, v, p) = (next(), next(), next(), next());
@@ -48,6 +50,7 @@ pub(crate) fn bicgstab(
     let mut restarts = 0;
     let mut it = 0;
     while it < max_iters {
+        deadline.check(what, it, res)?;
         it += 1;
         let rho_new = dot(r_hat, r);
         let mut breakdown = rho_new.abs() < 1e-300 * norm_inf(r_hat).max(1e-300);
@@ -115,9 +118,10 @@ pub(crate) fn bicgstab(
         }
     }
     Err(SolverError::NotConverged {
-        what: format!("ILU(0)-BiCGSTAB on a block of {n} states"),
+        what: what(),
         iterations: it,
         residual: res,
+        advice: LINEAR_ADVICE,
     })
 }
 
@@ -134,9 +138,10 @@ pub(crate) fn gmres(
     goal: Goal,
     work: &mut Workspace,
 ) -> Result<IterStats, SolverError> {
-    let Goal { transpose, tol, max_iters, stop } = goal;
+    let Goal { transpose, tol, max_iters, stop, deadline } = goal;
     const RESTART: usize = 30;
     let n = a.n;
+    let what = || format!("ILU(0)-GMRES({RESTART}) on a block of {n} states");
     let b_norm = norm_inf(b).max(1e-300);
     // r, w, z and the Krylov basis of RESTART + 1 vectors.
     let (r, rest) = work.get((RESTART + 4) * n).split_at_mut(n);
@@ -157,6 +162,7 @@ pub(crate) fn gmres(
         if it >= max_iters || !res.is_finite() {
             break;
         }
+        deadline.check(what, it, res)?;
         let beta = dot(r, r).sqrt();
         // Stop the cycle when its 2-norm estimate, scaled by ‖r‖∞/‖r‖₂ of its start,
         // reaches the target; the true residual above decides.
@@ -221,8 +227,9 @@ pub(crate) fn gmres(
         x.iter_mut().zip(z.iter()).for_each(|(xv, zv)| *xv += zv);
     }
     Err(SolverError::NotConverged {
-        what: format!("ILU(0)-GMRES({RESTART}) on a block of {n} states"),
+        what: what(),
         iterations: it,
         residual: res,
+        advice: LINEAR_ADVICE,
     })
 }

@@ -19,6 +19,7 @@ pub(crate) mod newton;
 pub(crate) mod tuning;
 
 use crate::bellman::gap;
+use crate::budget::{Deadline, Q_ADVICE};
 use crate::evaluator::{check_finite, remember};
 use crate::system::StateSystem;
 use crate::{Evaluator, QMethod, SolverError};
@@ -65,12 +66,13 @@ struct Buffers {
 }
 
 /// What a Q solve has done so far: iterations (sweeps plus steps), plain or accelerated
-/// sweeps, eliminations.
+/// sweeps, eliminations; and when it must stop ([`crate::SolverOptions::time_limit`]).
 #[derive(Default)]
 struct Work {
     iterations: usize,
     sweeps: usize,
     eliminations: usize,
+    deadline: Deadline,
 }
 
 impl Evaluator<'_> {
@@ -128,7 +130,8 @@ impl Evaluator<'_> {
         check_finite(r, "the reward r = Fθ", "row")?;
         let tol = self.opts.q_tol;
         let mut it = self.start(r);
-        let mut work = Work::default();
+        let mut work =
+            Work { deadline: Deadline::after(self.opts.linear.time_limit), ..Default::default() };
         let sweep_budget = self.opts.max_iters * 100;
         if self.opts.q_method == QMethod::FixedPoint {
             self.bellman().apply(r, &it.v, &mut it.q, &mut it.pi, &mut it.phi);
@@ -152,17 +155,26 @@ impl Evaluator<'_> {
         }
         let (mut res, mut scale) = gap(&it.v, &it.phi);
         if self.opts.q_method == QMethod::FixedPoint {
-            while res > tol * scale && res.is_finite() && work.sweeps < sweep_budget {
+            while res > tol * scale
+                && res.is_finite()
+                && work.sweeps < sweep_budget
+                && !work.deadline.passed()
+            {
                 (res, scale) = self.plain_sweep(r, &mut it, &mut work);
             }
         } else if res > tol * scale && res.is_finite() {
             (res, scale) = self.accelerated_sweeps(r, &mut it, &mut work, sweep_budget);
         }
         if res.is_nan() || res > tol * scale || !scale.is_finite() {
+            let what = format!("the softmax fixed point of Eq. (3) ({:?})", self.opts.q_method);
+            if work.deadline.passed() {
+                return Err(work.deadline.error(what, work.iterations, res));
+            }
             return Err(SolverError::NotConverged {
-                what: format!("the softmax fixed point of Eq. (3) ({:?})", self.opts.q_method),
+                what,
                 iterations: work.iterations,
                 residual: res,
+                advice: Q_ADVICE,
             });
         }
         // Report the consistent triple: V = Σ π Q at the returned Q.
@@ -215,6 +227,9 @@ impl Evaluator<'_> {
             self.opts.warmup_sweeps
         };
         for _ in 0..sweeps {
+            if work.deadline.passed() {
+                break;
+            }
             let (change, sc) = self.gauss_seidel_sweep(r, &mut it.v, &mut it.q, &mut it.pi);
             work.iterations += 1;
             if change.is_nan() || change <= 1e-3 * sc {
@@ -262,11 +277,12 @@ impl Evaluator<'_> {
         for level in levels.iter() {
             let there = self.q_sys.split_level(level);
             let opts = &self.opts;
+            let deadline = work.deadline;
             // `blocks` of the level on `sys`, in the iterate `it` with the buffers `bufs`;
             // (steps, max of the blocks' scales, eliminations).
             let run_all =
                 |blocks: &[usize], sys: &mut StateSystem, it: &mut Iterate, b: &mut Buffers| {
-                    let mut newton = Newton { bell, opts, sys, eliminations: 0 };
+                    let mut newton = Newton { bell, opts, sys, eliminations: 0, deadline };
                     let (mut total, mut scale) = (0, floor);
                     for &bi in blocks {
                         let (st, sc) = newton.run_block(
@@ -326,7 +342,13 @@ impl Evaluator<'_> {
     /// the iterate.
     fn newton_whole(&mut self, r: &[f64], it: &mut Iterate, bufs: &mut Buffers, work: &mut Work) {
         let bell = self.bellman();
-        let mut newton = Newton { bell, opts: &self.opts, sys: &mut self.q_sys, eliminations: 0 };
+        let mut newton = Newton {
+            bell,
+            opts: &self.opts,
+            sys: &mut self.q_sys,
+            eliminations: 0,
+            deadline: work.deadline,
+        };
         let (steps, _, _) = newton.solve(
             Scope::Whole,
             r,
@@ -365,7 +387,11 @@ impl Evaluator<'_> {
             pi: vec![0.0; it.pi.len()],
             phi: vec![0.0; it.phi.len()],
         };
-        while res > tol * scale && res.is_finite() && work.sweeps < budget {
+        while res > tol * scale
+            && res.is_finite()
+            && work.sweeps < budget
+            && !work.deadline.passed()
+        {
             next.v = anderson.step(&it.v, &it.phi);
             self.bellman().apply(r, &next.v, &mut next.q, &mut next.pi, &mut next.phi);
             let (res2, scale2) = gap(&next.v, &next.phi);

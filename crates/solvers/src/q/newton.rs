@@ -10,6 +10,7 @@
 use super::line_search::{halvings, sufficient_decrease};
 use super::tuning::*;
 use crate::bellman::Bellman;
+use crate::budget::Deadline;
 use crate::system::StateSystem;
 use crate::{EvalOptions, SolverError};
 use mdp::Mdp;
@@ -99,6 +100,8 @@ pub(crate) struct Newton<'e, 'a> {
     pub sys: &'e mut StateSystem,
     /// Nonlinear eliminations made, summed over the scopes solved.
     pub eliminations: usize,
+    /// When the Q solve must stop.
+    pub deadline: Deadline,
 }
 
 impl Newton<'_, '_> {
@@ -115,7 +118,10 @@ impl Newton<'_, '_> {
     ) -> (usize, f64) {
         let (mut steps, converged, scale) =
             self.solve(Scope::Block(bi), r, floor, (v, q, pi), bufs);
-        if !converged && self.sys.block_range(bi).len() <= HOMOTOPY_MAX_STATES {
+        if !converged
+            && !self.deadline.passed()
+            && self.sys.block_range(bi).len() <= HOMOTOPY_MAX_STATES
+        {
             let tol_abs = 0.5 * self.opts.q_tol * scale;
             steps += self.homotopy(bi, r, tol_abs, v, q, pi);
         }
@@ -179,7 +185,7 @@ impl Newton<'_, '_> {
                 converged = true;
                 break;
             }
-            if p.steps >= self.opts.max_iters {
+            if p.steps >= self.opts.max_iters || self.deadline.passed() {
                 break;
             }
             p.steps += 1;

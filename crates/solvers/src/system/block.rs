@@ -7,6 +7,7 @@
 use super::StateSystem;
 use super::iterative_block::IterativeBlock;
 use super::solve::{Counts, Scratch};
+use crate::budget::Deadline;
 use crate::linalg::band::{BandLu, rcm_order};
 use crate::linalg::kernels::Stop;
 use crate::linalg::sparse_lu::SparseLu;
@@ -35,6 +36,8 @@ pub(crate) struct BlockContext<'s> {
     pub tol: f64,
     pub max_iters: usize,
     pub stop: Stop,
+    /// When the solve must stop.
+    pub deadline: Deadline,
     /// Largest iterative block that falls back to a sparse LU.
     pub lu_fallback_max: usize,
 }
@@ -309,6 +312,7 @@ impl StateSystem {
             tol: self.tol,
             max_iters: self.max_iters,
             stop: self.stop,
+            deadline: self.deadline,
             lu_fallback_max: self.opts.lu_fallback_max,
         }
     }

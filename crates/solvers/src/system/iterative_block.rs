@@ -126,7 +126,13 @@ impl IterativeBlock {
                 counts.fallbacks += 1;
             }
             x.copy_from_slice(start);
-            let goal = Goal { transpose, tol: ctx.tol, max_iters: chain.max_iters, stop };
+            let goal = Goal {
+                transpose,
+                tol: ctx.tol,
+                max_iters: chain.max_iters,
+                stop,
+                deadline: ctx.deadline,
+            };
             match method(m, scaled, x, goal, &mut sc.work) {
                 Ok(st) => {
                     x.iter_mut().for_each(|v| *v *= s);

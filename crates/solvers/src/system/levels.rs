@@ -95,6 +95,7 @@ impl StateSystem {
             tol: self.tol,
             max_iters: self.max_iters,
             stop: self.stop,
+            deadline: self.deadline,
             stats: SystemStats::default(),
             scratch: std::mem::take(&mut self.scratch_t),
             scratch_t: Default::default(),

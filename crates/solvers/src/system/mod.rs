@@ -43,6 +43,7 @@ mod weights;
 pub(crate) use solve::LevelHooks;
 
 use crate::SolverOptions;
+use crate::budget::Deadline;
 use crate::linalg::kernels::Stop;
 use block::Block;
 use serde::{Deserialize, Serialize};
@@ -117,6 +118,9 @@ pub(crate) struct StateSystem {
     /// What the tolerance is relative to: the backward error, or the right-hand side
     /// inside inexact Newton steps.
     stop: Stop,
+    /// When the current solve must stop ([`SolverOptions::time_limit`]), set as each
+    /// solve starts.
+    deadline: Deadline,
     stats: SystemStats,
     /// Scratch vectors of the iterative solves, kept between them; a second set for the
     /// transposed solve of [`StateSystem::solve_both`], which runs beside a forward one.

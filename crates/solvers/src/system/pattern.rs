@@ -68,6 +68,7 @@ impl StateSystem {
             tol: opts.tol,
             max_iters: opts.max_iters,
             stop: crate::linalg::kernels::Stop::Backward,
+            deadline: crate::budget::Deadline::NONE,
             stats: SystemStats { n, nnz, n_blocks: ranges.len(), ..Default::default() },
             scratch: Default::default(),
             scratch_t: Default::default(),

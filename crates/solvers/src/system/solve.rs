@@ -7,6 +7,7 @@
 use super::StateSystem;
 use super::block::BlockJob;
 use crate::SolverError;
+use crate::budget::Deadline;
 use crate::linalg::kernels::Workspace;
 use std::ops::Range;
 
@@ -374,6 +375,7 @@ impl StateSystem {
         transpose: bool,
         guess: Option<&[f64]>,
     ) -> Result<(), SolverError> {
+        self.deadline = Deadline::after(self.opts.time_limit);
         self.ready_block(bi, transpose);
         let mut sc = std::mem::take(&mut self.scratch);
         let mut counts = Counts::default();
@@ -386,6 +388,7 @@ impl StateSystem {
     /// Brings every block up to date for solves with A (or Aᵀ): the refresh an
     /// iterative block's weights are due for, and the views it solves with.
     fn ready(&mut self, transpose: bool) {
+        self.deadline = Deadline::after(self.opts.time_limit);
         for bi in 0..self.blocks.len() {
             self.ready_block(bi, transpose);
         }

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::SolverError;
+use crate::budget::Deadline;
 use crate::linalg::jacobi::jacobi;
 use crate::linalg::kernels::{Goal, Stop, Workspace, axpy_dot, dot, norm_inf};
 use crate::linalg::krylov::{Solver, bicgstab, gmres};
@@ -289,7 +290,13 @@ fn ilu_gmres_solves_signed_grids_with_either_preconditioner_both_ways() {
                     &m,
                     &b,
                     &mut x,
-                    Goal { transpose, tol: 1e-11, max_iters: 2000, stop: Stop::Rhs },
+                    Goal {
+                        transpose,
+                        tol: 1e-11,
+                        max_iters: 2000,
+                        stop: Stop::Rhs,
+                        deadline: Deadline::NONE,
+                    },
                     &mut work,
                 )
                 .unwrap();
@@ -307,7 +314,13 @@ fn ilu_gmres_solves_signed_grids_with_either_preconditioner_both_ways() {
         &m,
         &b,
         &mut x,
-        Goal { transpose: false, tol: 1e-14, max_iters: 2, stop: Stop::Rhs },
+        Goal {
+            transpose: false,
+            tol: 1e-14,
+            max_iters: 2,
+            stop: Stop::Rhs,
+            deadline: Deadline::NONE,
+        },
         &mut work,
     ) {
         Err(SolverError::NotConverged { iterations, residual, .. }) => {
@@ -315,6 +328,38 @@ fn ilu_gmres_solves_signed_grids_with_either_preconditioner_both_ways() {
             assert!(residual > 1e-14 && residual.is_finite(), "{residual}");
         }
         other => panic!("expected NotConverged, got {other:?}"),
+    }
+}
+
+/// A deadline that has passed stops each iterative method at its first check with
+/// `OverTime` (iterations made and a finite residual), before its iteration limit.
+#[test]
+fn a_passed_deadline_stops_every_iterative_method() {
+    let m_side = 20;
+    let n = m_side * m_side;
+    let (row_ptr, col, p, _) = grid_p(m_side, false, 3);
+    let m = ready(n, (&row_ptr, &col), &p, None, 0.999);
+    let mut work = Workspace::default();
+    let methods: [(&str, Solver); 3] =
+        [("bicgstab", bicgstab), ("gmres", gmres), ("jacobi", jacobi)];
+    for (name, method) in methods {
+        let b = vec![1.0; n];
+        let mut x = vec![0.0; n];
+        let goal = Goal {
+            transpose: false,
+            tol: 1e-14,
+            max_iters: 1_000_000,
+            stop: Stop::Rhs,
+            deadline: Deadline::after(0.0),
+        };
+        match method(&m, &b, &mut x, goal, &mut work) {
+            Err(SolverError::OverTime { iterations, residual, what, .. }) => {
+                assert!(iterations < 1_000_000, "{name}: {iterations}");
+                assert!(residual.is_finite() && residual > 1e-14, "{name}: {residual}");
+                assert!(what.contains(&format!("block of {n} states")), "{name}: {what}");
+            }
+            other => panic!("{name}: expected OverTime, got {other:?}"),
+        }
     }
 }
 
@@ -347,7 +392,13 @@ fn a_kept_preconditioner_is_the_old_matrix_s_and_the_operator_the_new() {
             &kept,
             &b,
             &mut x,
-            Goal { transpose, tol: 1e-11, max_iters: 2000, stop: Stop::Rhs },
+            Goal {
+                transpose,
+                tol: 1e-11,
+                max_iters: 2000,
+                stop: Stop::Rhs,
+                deadline: Deadline::NONE,
+            },
             &mut work,
         )
         .unwrap();
@@ -371,7 +422,13 @@ fn ilu_bicgstab_solves_discounted_undiscounted_and_signed_grids_both_ways() {
                 &m,
                 &b,
                 &mut x,
-                Goal { transpose, tol: 1e-11, max_iters: 2000, stop: Stop::Rhs },
+                Goal {
+                    transpose,
+                    tol: 1e-11,
+                    max_iters: 2000,
+                    stop: Stop::Rhs,
+                    deadline: Deadline::NONE,
+                },
                 &mut work,
             )
             .unwrap();
@@ -417,7 +474,13 @@ fn ilu_k_tends_to_the_exact_lu_and_ilu1_needs_fewer_iterations_than_ilu0() {
                 m,
                 &b,
                 &mut x,
-                Goal { transpose, tol: 1e-10, max_iters: 5000, stop: Stop::Rhs },
+                Goal {
+                    transpose,
+                    tol: 1e-10,
+                    max_iters: 5000,
+                    stop: Stop::Rhs,
+                    deadline: Deadline::NONE,
+                },
                 &mut work,
             );
             assert!(dense_residual(m, &x, &b, transpose) / 6.0 <= 1e-10);
@@ -445,7 +508,13 @@ fn jacobi_solves_discounted_and_signed_grids_both_ways() {
                 &m,
                 &b,
                 &mut x,
-                Goal { transpose, tol: 1e-11, max_iters: 5000, stop: Stop::Rhs },
+                Goal {
+                    transpose,
+                    tol: 1e-11,
+                    max_iters: 5000,
+                    stop: Stop::Rhs,
+                    deadline: Deadline::NONE,
+                },
                 &mut work,
             )
             .unwrap();
@@ -463,7 +532,13 @@ fn jacobi_solves_discounted_and_signed_grids_both_ways() {
             &m,
             &b,
             &mut x,
-            Goal { transpose: false, tol: 1e-11, max_iters: 50, stop: Stop::Rhs },
+            Goal {
+                transpose: false,
+                tol: 1e-11,
+                max_iters: 50,
+                stop: Stop::Rhs,
+                deadline: Deadline::NONE
+            },
             &mut work
         ),
         Err(SolverError::NotConverged { .. })
