@@ -4,9 +4,11 @@
 use std::collections::BTreeSet;
 use std::fmt;
 
-/// An LTL formula as written: one node per operator, binary operators kept binary (a chain
-/// `a & b & c` is `(a & b) & c`, left-associative as in Spot; `->`, `<->` and the binary
-/// temporal operators associate to the right).
+/// An LTL formula as written: one node per operator, binary operators kept binary. A run
+/// `a & b & c & …` of one associative operator (`&`, `|`, `xor`) is a balanced tree, the
+/// left half one longer where the length is odd (`(a & b) & c` for three, as Spot's left
+/// association), so that its height grows with the logarithm of its length; `->`, `<->`
+/// and the binary temporal operators associate to the right.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub enum Formula {
     /// `true` / `1`.
@@ -182,6 +184,39 @@ pub(crate) fn write_ap(f: &mut impl fmt::Write, name: &str) -> fmt::Result {
     if is_plain_ap(name) { f.write_str(name) } else { write!(f, "\"{}\"", name.replace('"', "")) }
 }
 
+impl Formula {
+    /// The two operands of an `&`, `|` or `xor` node.
+    fn run_operands(&self) -> Option<(&Formula, &Formula)> {
+        match self {
+            Formula::And(a, b) | Formula::Or(a, b) | Formula::Xor(a, b) => Some((a, b)),
+            _ => None,
+        }
+    }
+
+    /// Whether `x` is a node of the same associative operator as `self`.
+    fn same_run(&self, x: &Formula) -> bool {
+        self.run_operands().is_some() && std::mem::discriminant(self) == std::mem::discriminant(x)
+    }
+
+    /// The number of operands of the run of `self`'s operator at `self` where it is the
+    /// balanced tree the parser makes of a flat run of that length (1 for a node of
+    /// another operator), `None` where it is shaped otherwise.
+    fn balanced_run_len(&self) -> Option<usize> {
+        let count = |x: &Formula| if self.same_run(x) { x.balanced_run_len() } else { Some(1) };
+        let (a, b) = self.run_operands()?;
+        let (l, r) = (count(a)?, count(b)?);
+        (l == (l + r).div_ceil(2)).then_some(l + r)
+    }
+
+    /// The operands of the run of `self`'s operator at `self`, left to right.
+    fn run_leaves<'a>(&'a self, out: &mut Vec<&'a Formula>) {
+        let (a, b) = self.run_operands().expect("a run node");
+        for x in [a, b] {
+            if self.same_run(x) { x.run_leaves(out) } else { out.push(x) }
+        }
+    }
+}
+
 impl fmt::Display for Formula {
     /// Spot syntax with the fewest parentheses that keep the tree: parsing the output gives
     /// back the same [`Formula`].
@@ -204,6 +239,30 @@ impl fmt::Display for Formula {
                 write!(f, " {op} ")?;
                 if paren_b { write!(f, "({b})") } else { write!(f, "{b}") }
             };
+        // A run of an associative operator: flat where it is the balanced tree the parser
+        // makes of a flat run; otherwise each operand of the same operator in parentheses,
+        // so that it is parsed back as a unit.
+        let run = |f: &mut fmt::Formatter<'_>, op: &str, a: &Formula, b: &Formula| {
+            let p = self.prec();
+            if self.balanced_run_len().is_some() {
+                let mut leaves = Vec::new();
+                self.run_leaves(&mut leaves);
+                for (i, x) in leaves.iter().enumerate() {
+                    if i > 0 {
+                        write!(f, " {op} ")?;
+                    }
+                    if x.prec() < p { write!(f, "({x})")? } else { write!(f, "{x}")? }
+                }
+                return Ok(());
+            }
+            if a.prec() <= p {
+                write!(f, "({a})")?
+            } else {
+                write!(f, "{a}")?
+            }
+            write!(f, " {op} ")?;
+            if b.prec() <= p { write!(f, "({b})") } else { write!(f, "{b}") }
+        };
         match self {
             Formula::True => f.write_str("true"),
             Formula::False => f.write_str("false"),
@@ -212,9 +271,9 @@ impl fmt::Display for Formula {
             Formula::Next(x) => unary(f, "X ", x),
             Formula::Finally(x) => unary(f, "F ", x),
             Formula::Globally(x) => unary(f, "G ", x),
-            Formula::And(a, b) => binary(f, "&", a, b, false),
-            Formula::Or(a, b) => binary(f, "|", a, b, false),
-            Formula::Xor(a, b) => binary(f, "xor", a, b, false),
+            Formula::And(a, b) => run(f, "&", a, b),
+            Formula::Or(a, b) => run(f, "|", a, b),
+            Formula::Xor(a, b) => run(f, "xor", a, b),
             Formula::Implies(a, b) => binary(f, "->", a, b, true),
             Formula::Equiv(a, b) => binary(f, "<->", a, b, true),
             Formula::Until(a, b) => binary(f, "U", a, b, true),

@@ -222,6 +222,21 @@ fn binary_prec(k: &Kind) -> (u8, bool) {
     }
 }
 
+/// The balanced tree of `kind` over `run` (at least one operand), the left half one
+/// longer where the length is odd: ((a ∘ b) ∘ c) for three.
+fn balanced(kind: &Kind, mut run: Vec<Spanned>) -> Spanned {
+    if run.len() == 1 {
+        return run.pop().expect("a run has an operand");
+    }
+    let right = run.split_off(run.len().div_ceil(2));
+    let (l, r) = (balanced(kind, run), balanced(kind, right));
+    let span = match (&l.span, &r.span) {
+        (Some(a), Some(b)) => Some(a.start..b.end),
+        _ => None,
+    };
+    Spanned::new(kind.clone(), vec![l, r], span)
+}
+
 struct Parser<'a> {
     input: &'a str,
     toks: Vec<Token>,
@@ -284,6 +299,21 @@ impl Parser<'_> {
             }
             self.pos += 1;
             let rhs = self.operand(&t, depth, Some(if right { p } else { p + 1 }))?;
+            if matches!(kind, Kind::And | Kind::Or | Kind::Xor) {
+                // A run a ∘ b ∘ c ∘ … of one associative operator, as a balanced tree: its
+                // height grows with the logarithm of its length, so that a long flat
+                // conjunction is not "nested too deep" (the depth limit is about nesting).
+                // Runs of up to three operands are the left-associated tree as before.
+                let mut run = vec![lhs, rhs];
+                while matches!(&self.peek().tok, Tok::Binary(k) if k == kind) {
+                    let op = self.peek().clone();
+                    self.pos += 1;
+                    run.push(self.operand(&op, depth, Some(p + 1))?);
+                }
+                lhs = balanced(kind, run);
+                self.check_height(&lhs, &t.span)?;
+                continue;
+            }
             let span = match (&lhs.span, &rhs.span) {
                 (Some(a), Some(b)) => Some(a.start..b.end),
                 _ => None,

@@ -1,6 +1,9 @@
 //! The parser and the builder never panic: arbitrary strings, mutations of valid formulas
 //! and deep nesting give `Ok` or `Err`.
 
+mod common;
+
+use common::isomorphic;
 use ltl::{BuildOptions, Dfa, LtlError, parse};
 use proptest::prelude::*;
 
@@ -59,10 +62,40 @@ fn ten_thousand_nested_parentheses_are_an_error() {
     assert!(matches!(Dfa::build(&s, &small()), Err(LtlError::TooDeep { .. })));
     let s = format!("{}a", "!".repeat(10_000));
     assert!(matches!(parse(&s), Err(LtlError::TooDeep { .. })));
-    let s = vec!["a"; 10_000].join(" & ");
+    // Nesting through an associative operator's explicit parentheses is still nesting.
+    let s = format!("{}a{}", "a & (".repeat(2_000), ")".repeat(2_000));
     assert!(matches!(parse(&s), Err(LtlError::TooDeep { .. })));
     let s = vec!["a"; 10_000].join(" U ");
     assert!(matches!(parse(&s), Err(LtlError::TooDeep { .. })));
+}
+
+/// Depth counts nesting, not length: a long run of one associative operator (`&`, `|`,
+/// `^`) is a balanced tree, and its DFA is that of the formula it means.
+#[test]
+fn long_flat_runs_of_an_associative_operator_are_not_too_deep() {
+    for (op, n) in [(" & ", 10_000), (" | ", 1_000), (" ^ ", 1_001)] {
+        let s = vec!["a"; n].join(op);
+        let f = parse(&s).unwrap_or_else(|e| panic!("{op:?} × {n}: {e}"));
+        assert!(f.to_string().len() >= s.len(), "{op:?}");
+    }
+    let opts = BuildOptions::default();
+    let run = |op: &str, n: usize| Dfa::build(&vec!["a"; n].join(op), &opts).unwrap();
+    let a = Dfa::build("a", &opts).unwrap();
+    assert!(isomorphic(&run(" & ", 1_000), &a));
+    assert!(isomorphic(&run(" | ", 1_000), &a));
+    // a ^ a ^ … is a for an odd count and false for an even one.
+    assert!(isomorphic(&run(" ^ ", 1_001), &a));
+    let never = Dfa::build("a & !a", &opts).unwrap();
+    assert!(isomorphic(&run(" ^ ", 1_000), &never));
+    // Distinct propositions inside a formula: the run means the same as its nested form.
+    let props: Vec<String> = (0..12).map(|i| format!("p{i}")).collect();
+    let flat = format!("F ({}) | X q", props.join(" & "));
+    let nested = props.iter().rev().fold(String::new(), |acc, p| {
+        if acc.is_empty() { p.clone() } else { format!("{p} & ({acc})") }
+    });
+    let nested = format!("F ({nested}) | X q");
+    let (f, g) = (Dfa::build(&flat, &opts).unwrap(), Dfa::build(&nested, &opts).unwrap());
+    assert!(isomorphic(&f, &g), "{flat} vs {nested}");
 }
 
 #[test]
