@@ -26,7 +26,7 @@ fn a_solve_past_its_time_limit_is_a_failed_run_naming_the_flag() {
     let out = dir.join("r.json");
     let out = out.to_str().unwrap();
     let limit = ["--solve-time-limit", "1e-9"];
-    let q = ["the softmax fixed point of Eq. (3)", "time limit of 0.000000001 s", "residual"];
+    let q = ["the softmax fixed point of Eq. (3)", "time limit of 1e-9 s", "residual"];
     let flag = "--solve-time-limit SECONDS";
     let learn = [&["learn", &task, "--case", "3", "--output", out][..], &limit].concat();
     fails_in(&dir, &learn, 1, &[&q[..], &[flag]].concat());

@@ -11,6 +11,7 @@
 
 use crate::IrlError;
 use crate::objective::Evaluation;
+use mdp::Short;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -259,6 +260,49 @@ impl<O: Objective> Run<'_, O> {
     }
 }
 
+/// The evaluation at θ₀, or why the run cannot start there: the solve that failed (a
+/// failed run, as the solver said), or the quantity that is not finite and what to change
+/// (bad settings or θ₀).
+fn start_point(
+    first: Result<Evaluation, IrlError>,
+    theta0: &[f64],
+) -> Result<Evaluation, IrlError> {
+    let at = || {
+        let shown: Vec<String> = theta0.iter().map(|&x| Short(x).to_string()).collect();
+        format!("the objective cannot be evaluated at the starting θ [{}]", shown.join(", "))
+    };
+    let e = match first {
+        Ok(e) => e,
+        Err(other) => return Err(other),
+    };
+    let why = if !e.j_mle.is_finite() {
+        format!(
+            "J_mle (Eq. 4) is {}: a demonstrated action has probability 0 under π_θ₀; start \
+             from a smaller θ (`init: Zeros`)",
+            Short(e.j_mle)
+        )
+    } else if !e.j.is_finite() {
+        format!(
+            "J = J_mle − μ·g(ȳ) + λ‖θ‖² overflows to {} (J_mle = {}, g(ȳ) = {}): μ or λ is too \
+             large; use a μ and a λ of at most about 1e300 / |g| (the paper's μ is 0.01 to 1)",
+            Short(e.j),
+            Short(e.j_mle),
+            Short(e.g)
+        )
+    } else {
+        match e.gradient.as_ref().and_then(|g| g.iter().position(|x| !x.is_finite())) {
+            Some(i) => format!(
+                "entry {i} of ∇J is {} (J = {}): μ·∂g/∂θ or λθ overflows; use a smaller μ or λ",
+                Short(e.gradient.as_ref().map_or(f64::NAN, |g| g[i])),
+                Short(e.j)
+            ),
+            None if e.gradient.is_none() => "no gradient was computed".to_string(),
+            None => return Ok(e),
+        }
+    };
+    Err(IrlError::Theta(format!("{}: {why}", at())))
+}
+
 /// Minimises the objective from θ₀. `on_iter` sees every trace entry as it is made.
 pub fn minimize(
     obj: &mut impl Objective,
@@ -268,9 +312,8 @@ pub fn minimize(
     on_iter: &mut dyn FnMut(&TraceEntry),
 ) -> Result<OptimResult, IrlError> {
     let mut run = Run { obj, evals: 0, start: Instant::now(), on_iter, trace: Vec::new() };
-    let mut cur = run.try_eval(theta0)?.ok_or_else(|| {
-        IrlError::Theta(format!("the objective cannot be evaluated at the starting θ {theta0:?}"))
-    })?;
+    run.evals += 1;
+    let mut cur = start_point(run.obj.eval(theta0), theta0)?;
     run.record(0, &cur, 0.0, None);
     let mut memory: VecDeque<(Vec<f64>, Vec<f64>)> = VecDeque::new();
     let mut gd_step = match optimizer {
@@ -409,6 +452,31 @@ mod tests {
 
     fn stop(max_iters: usize) -> StopRule {
         StopRule { grad_tol: 1e-8, rel_tol: 0.0, max_iters }
+    }
+
+    /// A start where J or ∇J is not finite is an error naming the quantity, its value and
+    /// what to change, with θ₀ in short form; a failed solve stays the solver's error.
+    #[test]
+    fn a_start_that_cannot_be_evaluated_says_which_quantity_and_what_to_change() {
+        let at = [1e-300, 0.5];
+        let message = |j_mle: f64, j: f64, g: Vec<f64>| {
+            let mut obj = |t: &[f64]| Ok(Evaluation { j_mle, g: 3.0, ..point(t, j, g.clone()) });
+            let e = minimize(&mut obj, &at, Optimizer::Lbfgs, &stop(5), &mut |_| {});
+            e.err().map(|e| e.to_string()).unwrap_or_default()
+        };
+        let start = "the objective cannot be evaluated at the starting θ [1e-300, 0.5]";
+        let m = message(1.0, f64::INFINITY, vec![0.0, 0.0]);
+        assert!(m.contains(start) && m.contains("overflows to inf") && m.contains("μ"), "{m}");
+        assert!(m.contains("g(ȳ) = 3"), "{m}");
+        let m = message(f64::INFINITY, f64::INFINITY, vec![0.0, 0.0]);
+        assert!(m.contains("J_mle (Eq. 4) is inf"), "{m}");
+        let m = message(1.0, 1.0, vec![0.0, f64::NEG_INFINITY]);
+        assert!(m.contains("entry 1 of ∇J is -inf"), "{m}");
+        let mut failing = |_: &[f64]| -> Result<Evaluation, IrlError> {
+            Err(IrlError::Solver(solvers::SolverError::Singular { what: "a block".into() }))
+        };
+        let e = minimize(&mut failing, &at, Optimizer::Lbfgs, &stop(5), &mut |_| {});
+        assert!(matches!(e, Err(IrlError::Solver(_))), "{:?}", e.err());
     }
 
     #[test]

@@ -13,7 +13,7 @@
 
 use crate::objective::Aggregate;
 use crate::optim::{Optimizer, StopRule};
-use mdp::{FieldError, LearningSection};
+use mdp::{FieldError, LearningSection, Short};
 use serde::{Deserialize, Serialize};
 use solvers::GradientMode;
 
@@ -92,35 +92,52 @@ impl LearningSettings {
     }
 }
 
+/// Largest μ and λ: 1e150, so that μ·g(ȳ), λ‖θ‖² and the adjoint of ȳ (μ times expected
+/// numbers of visits) stay far from overflow (μ = 1e308 made the adjoint's band LU give
+/// non-finite values). Far above any useful weight: the side term dominates J_mle on the
+/// paper's task from μ of order one.
+pub const MAX_WEIGHT: f64 = 1e150;
+
 impl LearningSection for LearningSettings {
     /// The one check of the settings' ranges, when a task is read and again when a fit
     /// starts (the command line may have changed μ, the optimiser or the tolerances).
     fn check(&self) -> Result<(), FieldError> {
         let bad = |field: &str, message: String| Err(FieldError { field: field.into(), message });
         if !(self.gamma > 0.0 && self.gamma < 1.0) {
-            return bad("gamma", format!("γ = {} is not in (0, 1)", self.gamma));
+            return bad("gamma", format!("γ = {} is not in (0, 1)", Short(self.gamma)));
         }
-        if !(self.mu >= 0.0 && self.mu.is_finite()) {
-            return bad("mu", format!("μ = {} is not ≥ 0", self.mu));
-        }
-        if !(self.lambda >= 0.0 && self.lambda.is_finite()) {
-            return bad("lambda", format!("λ = {} is not ≥ 0", self.lambda));
+        for (field, symbol, x) in [("mu", "μ", self.mu), ("lambda", "λ", self.lambda)] {
+            if !(x >= 0.0) || x.is_infinite() {
+                return bad(field, format!("{symbol} = {} is not ≥ 0 (and finite)", Short(x)));
+            }
+            if x > MAX_WEIGHT {
+                return bad(
+                    field,
+                    format!(
+                        "{symbol} = {} is above {}: μ·g(ȳ), λ‖θ‖² and their gradients (μ times \
+                         expected numbers of visits, in the adjoint of ȳ) would overflow; \
+                         use a smaller {symbol} (the paper's μ is 0.01 to 1)",
+                        Short(x),
+                        Short(MAX_WEIGHT)
+                    ),
+                );
+            }
         }
         if let Aggregate::SoftMin { tau } = self.g {
             if !(tau > 0.0 && tau.is_finite()) {
-                return bad("g.tau", format!("τ = {tau} is not > 0"));
+                return bad("g.tau", format!("τ = {} is not > 0", Short(tau)));
             }
         }
         if let Optimizer::Gd { step } = self.optimizer {
             if !(step > 0.0 && step.is_finite()) {
-                return bad("optimizer.step", format!("step = {step} is not > 0"));
+                return bad("optimizer.step", format!("step = {} is not > 0", Short(step)));
             }
         }
         if self.grad_tol.is_nan() || self.grad_tol < 0.0 {
-            return bad("grad_tol", format!("{} is not ≥ 0", self.grad_tol));
+            return bad("grad_tol", format!("{} is not ≥ 0", Short(self.grad_tol)));
         }
         if self.rel_tol.is_nan() || self.rel_tol < 0.0 {
-            return bad("rel_tol", format!("{} is not ≥ 0", self.rel_tol));
+            return bad("rel_tol", format!("{} is not ≥ 0", Short(self.rel_tol)));
         }
         Ok(())
     }

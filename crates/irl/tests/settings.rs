@@ -93,6 +93,12 @@ fn setting_errors_name_file_line_and_field() {
         ("optimizer: Gd(step: 0.0)", "field `learning.optimizer.step`: step = 0 is not > 0"),
         ("grad_tol: -1.0", "field `learning.grad_tol`: -1 is not ≥ 0"),
         ("rel_tol: -1.0", "field `learning.rel_tol`: -1 is not ≥ 0"),
+        // Numbers in short form.
+        ("gamma: 0.9, mu: -1e-300", "field `learning.mu`: μ = -1e-300 is not ≥ 0"),
+        ("gamma: 1e20", "field `learning.gamma`: γ = 1e20 is not in (0, 1)"),
+        // Weights so large that the objective would overflow.
+        ("gamma: 0.9, mu: 1e308", "field `learning.mu`: μ = 1e308 is above 1e150"),
+        ("gamma: 0.9, lambda: 1e200", "field `learning.lambda`: λ = 1e200 is above 1e150"),
     ] {
         let e = error_of("gamma: 0.9", to);
         assert!(e.contains(needle), "{to}: {e}");

@@ -88,7 +88,10 @@ pub fn to_drn(product: &Product, policy: &[f64]) -> Result<String, MdpError> {
             acc.extend(cols.iter().zip(probs).map(|(&c, &p)| (c, pi * p)));
         }
         if (total - 1.0).abs() > 1e-6 {
-            return Err(MdpError::Policy(format!("π sums to {total} at product state {s}, not 1")));
+            return Err(MdpError::Policy(format!(
+                "π sums to {} at product state {s}, not 1",
+                crate::Short(total)
+            )));
         }
         acc.sort_by_key(|&(c, _)| c);
         let mut k = 0;

@@ -10,7 +10,8 @@ use std::path::PathBuf;
 pub enum MdpError {
     /// A probability in a row is negative or NaN.
     #[error(
-        "state {state}, action {action}: probability {prob} of target {target} is negative or not a number; use a probability in [0, 1]"
+        "state {state}, action {action}: probability {} of target {target} is negative or not a number; use a probability in [0, 1]",
+        crate::Short(*.prob)
     )]
     BadProbability {
         /// Name of the state.
@@ -24,7 +25,8 @@ pub enum MdpError {
     },
     /// A row does not sum to 1 (tolerance 1e-9).
     #[error(
-        "state {state}, action {action}: probabilities sum to {sum}, not 1; make the row a distribution"
+        "state {state}, action {action}: probabilities sum to {}, not 1; make the row a distribution",
+        crate::Short(*.sum)
     )]
     RowSum {
         /// Name of the state.

@@ -86,7 +86,7 @@ impl Grid {
             return Err(MdpError::GridMap {
                 line: 1,
                 col: 1,
-                message: format!("slip probability {slip} is not in [0, 1)"),
+                message: format!("slip probability {} is not in [0, 1)", crate::Short(slip)),
             });
         }
         Ok(Grid { n_rows, n_cols, cells, legend, terminal, slip })

@@ -19,6 +19,7 @@ pub mod grid;
 pub mod import;
 mod model;
 pub mod product;
+mod short;
 pub mod task;
 
 pub use builder::{MdpBuilder, ROW_SUM_TOL};
@@ -28,6 +29,7 @@ pub use generator::{GeneratedTask, GridTaskGen};
 pub use grid::{GRID_ACTIONS, Grid};
 pub use model::{ActionId, Mdp, StateId};
 pub use product::{Product, ProductTrajectory};
+pub use short::Short;
 pub use task::{
     Demonstrations, FieldError, LearningSection, LoadedTask, ModelSpec, Task, TaskFile, Unread,
 };

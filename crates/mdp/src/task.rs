@@ -479,7 +479,10 @@ fn load_grid(
     if !(0.0..1.0).contains(&slip) {
         return Err(invalid(
             "model.slip",
-            format!("slip probability {slip} is not in [0, 1); use e.g. 0.0 or 0.1"),
+            format!(
+                "slip probability {} is not in [0, 1); use e.g. 0.0 or 0.1",
+                crate::Short(slip)
+            ),
         ));
     }
     let grid = match (map, rows) {

@@ -40,7 +40,10 @@ impl<'a> Evaluator<'a> {
         opts: EvalOptions,
     ) -> Result<Self, SolverError> {
         if !(gamma > 0.0 && gamma < 1.0) {
-            return Err(SolverError::Dimension(format!("γ = {gamma} must lie in (0, 1)")));
+            return Err(SolverError::Dimension(format!(
+                "γ = {} must lie in (0, 1)",
+                mdp::Short(gamma)
+            )));
         }
         let n = mdp.n_states();
         let non_terminal: Vec<bool> = (0..n).map(|s| !mdp.is_terminal(s)).collect();

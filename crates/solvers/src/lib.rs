@@ -61,8 +61,9 @@ pub enum SolverError {
     },
     /// An iteration ran past its time budget ([`SolverOptions::time_limit`]).
     #[error(
-        "{what} stopped at its time limit of {limit} s: residual {residual:.3e} after \
+        "{what} stopped at its time limit of {} s: residual {residual:.3e} after \
          {iterations} iterations; raise it with {option}",
+        mdp::Short(*.limit),
         option = budget::TIME_LIMIT_OPTION
     )]
     OverTime {

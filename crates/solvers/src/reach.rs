@@ -108,9 +108,10 @@ pub enum ReachError {
     },
     /// The bounds did not meet within the time limit.
     #[error(
-        "interval iteration for {what} stopped at its time limit of {limit} s: the bounds \
+        "interval iteration for {what} stopped at its time limit of {} s: the bounds \
          are {gap:.3e} apart after {iterations} sweeps (the stopping rule wants {want:.1e}); \
          raise it with {option} or loosen the precision (`--reach-precision`)",
+        mdp::Short(*.limit),
         option = crate::TIME_LIMIT_OPTION
     )]
     OverTime {

@@ -200,7 +200,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         s.max_iters = n;
     }
     let mut given = args.settings.given();
-    given.extend(args.step.map(|step| format!("--step {step}")));
+    given.extend(args.step.map(|step| format!("--step {}", mdp::Short(step))));
     check_settings(s, &given)?;
     let pb = progress(verbosity, opts.settings.max_iters);
     let mut n_notes = 0usize;

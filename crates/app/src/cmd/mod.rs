@@ -234,7 +234,7 @@ impl SettingsArgs {
     /// The flags that were given, as typed (for messages).
     pub fn given(&self) -> Vec<String> {
         let gradient = self.gradient.map(|g| format!("--gradient {g:?}").to_lowercase());
-        gradient.into_iter().chain(self.mu.map(|mu| format!("--mu {mu}"))).collect()
+        gradient.into_iter().chain(self.mu.map(|mu| format!("--mu {}", mdp::Short(mu)))).collect()
     }
 }
 

@@ -192,9 +192,10 @@ impl ImportedModel {
                 path,
                 line,
                 format!(
-                    "state {}, action `{name}`: the probabilities sum to {sum}, not 1 \
+                    "state {}, action `{name}`: the probabilities sum to {}, not 1 \
                      (tolerance {ROW_SUM_TOL:e}); make the choice a distribution",
-                    state.name
+                    state.name,
+                    crate::Short(sum)
                 ),
             ));
         }
