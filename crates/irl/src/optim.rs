@@ -271,10 +271,7 @@ fn start_point(
         let shown: Vec<String> = theta0.iter().map(|&x| Short(x).to_string()).collect();
         format!("the objective cannot be evaluated at the starting θ [{}]", shown.join(", "))
     };
-    let e = match first {
-        Ok(e) => e,
-        Err(other) => return Err(other),
-    };
+    let e = first?;
     let why = if !e.j_mle.is_finite() {
         format!(
             "J_mle (Eq. 4) is {}: a demonstrated action has probability 0 under π_θ₀; start \

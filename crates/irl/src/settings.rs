@@ -107,7 +107,7 @@ impl LearningSection for LearningSettings {
             return bad("gamma", format!("γ = {} is not in (0, 1)", Short(self.gamma)));
         }
         for (field, symbol, x) in [("mu", "μ", self.mu), ("lambda", "λ", self.lambda)] {
-            if !(x >= 0.0) || x.is_infinite() {
+            if x.is_nan() || x < 0.0 || x.is_infinite() {
                 return bad(field, format!("{symbol} = {} is not ≥ 0 (and finite)", Short(x)));
             }
             if x > MAX_WEIGHT {
