@@ -19,6 +19,7 @@ pub mod grid;
 pub mod import;
 mod model;
 pub mod product;
+mod ron_hint;
 mod short;
 pub mod task;
 

@@ -39,7 +39,7 @@ pub(crate) fn ron_from_str<T: DeserializeOwned>(text: &str, path: &Path) -> Resu
             path: path.to_path_buf(),
             line: e.span.start.line,
             col: e.span.start.col,
-            message: e.code.to_string(),
+            message: crate::ron_hint::explain(text, e.span.start.line, e.span.start.col, &e.code),
         })
 }
 
@@ -55,7 +55,8 @@ pub enum ModelSpec {
         /// The map inline, one string per row.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         rows: Option<Vec<String>>,
-        /// Character → labels.
+        /// Character → labels; a character given twice is an error.
+        #[serde(deserialize_with = "unique_keys")]
         legend: BTreeMap<char, Vec<String>>,
         /// Labels that make a cell terminal.
         #[serde(default)]
@@ -313,15 +314,8 @@ impl<L: LearningSection> TaskFile<L> {
         };
         let parsed =
             ltl::parse(&self.formula).map_err(|e| formula_error(e.render(&self.formula)))?;
-        let unknown: Vec<String> =
-            parsed.aps().into_iter().filter(|ap| !mdp.aps().contains(ap)).collect();
-        if !unknown.is_empty() {
-            return Err(formula_error(format!(
-                "the formula speaks of {}, which no state of the model carries (the labels are: \
-                 {}); check the spelling or the legend",
-                unknown.iter().map(|a| format!("'{a}'")).collect::<Vec<_>>().join(", "),
-                mdp.aps().join(", ")
-            )));
+        if let Some(message) = unknown_labels(&mdp, &parsed, "formula") {
+            return Err(formula_error(message));
         }
         crate::product::build_dfa(&mdp, &self.formula, &ltl::BuildOptions::default()).map_err(
             |e| match e {
@@ -329,9 +323,20 @@ impl<L: LearningSection> TaskFile<L> {
                 other => formula_error(other.to_string()),
             },
         )?;
+        // A proposition of the initial formula that no state carries is a typo, not
+        // "false": it would silently change S_I.
+        if let Some(f) = self.initial.as_deref().and_then(|f| ltl::parse(f).ok()) {
+            if let Some(message) = unknown_labels(&mdp, &f, "initial formula") {
+                return Err(invalid("initial", message));
+            }
+        }
         let initial = initial_states(&mdp, self.initial.as_deref(), path, &invalid)?;
         if initial.is_empty() {
-            return Err(invalid("initial", "no state satisfies the initial formula".into()));
+            return Err(invalid(
+                "initial",
+                "no state satisfies the initial formula; check it against the model's labels"
+                    .into(),
+            ));
         }
         let mdp = mdp.with_initial(&initial)?;
         let demonstrations = match (&self.demonstrations, demos) {
@@ -457,6 +462,69 @@ fn initial_states(
                 .collect()
         }
     })
+}
+
+/// Why `formula` (the task's `what`) speaks of propositions that no state of `mdp` carries:
+/// their names, the model's labels, and a note for a name like `Fa` that reads as an
+/// operator stuck to a label the model has (`F a`); `None` where every proposition is a
+/// label of the model.
+fn unknown_labels(mdp: &Mdp, formula: &ltl::Formula, what: &str) -> Option<String> {
+    let known = |ap: &str| mdp.aps().iter().any(|a| a == ap);
+    let unknown: Vec<String> = formula.aps().into_iter().filter(|ap| !known(ap)).collect();
+    if unknown.is_empty() {
+        return None;
+    }
+    let mut message = format!(
+        "the {what} speaks of {}, which no state of the model carries (the labels are: {}); \
+         check the spelling or the legend",
+        unknown.iter().map(|a| format!("'{a}'")).collect::<Vec<_>>().join(", "),
+        mdp.aps().join(", ")
+    );
+    for (name, meant) in ltl::operator_lookalikes(&unknown, &known) {
+        message.push_str(&format!(
+            "; note: `{name}` is one proposition, for the operator{} write `{meant}`",
+            if meant.matches(' ').count() > 1 { "s" } else { "" }
+        ));
+    }
+    Some(message)
+}
+
+/// A map whose keys are each given once: a RON map with a repeated key is an error (serde's
+/// `BTreeMap` keeps the last value silently, and a legend `{'G': ["g1"], 'G': ["g2"]}` would
+/// lose a goal).
+fn unique_keys<'de, D, K, V>(de: D) -> Result<BTreeMap<K, V>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    K: Deserialize<'de> + Ord + std::fmt::Debug,
+    V: Deserialize<'de>,
+{
+    struct Unique<K, V>(std::marker::PhantomData<(K, V)>);
+    impl<'de, K, V> serde::de::Visitor<'de> for Unique<K, V>
+    where
+        K: Deserialize<'de> + Ord + std::fmt::Debug,
+        V: Deserialize<'de>,
+    {
+        type Value = BTreeMap<K, V>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a map such as {'.': [\"w\"], 'R': [\"r\"]}")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut map: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut out = BTreeMap::new();
+            while let Some((k, v)) = map.next_entry::<K, V>()? {
+                if out.contains_key(&k) {
+                    return Err(serde::de::Error::custom(format!(
+                        "the key {k:?} is given twice; give each key once, with all its labels"
+                    )));
+                }
+                out.insert(k, v);
+            }
+            Ok(out)
+        }
+    }
+    de.deserialize_map(Unique(std::marker::PhantomData))
 }
 
 /// The fields of a `Grid` model.
