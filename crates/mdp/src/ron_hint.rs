@@ -44,7 +44,8 @@ fn hint(code: &Error) -> Option<&'static str> {
              misspelt or misplaced"
         }
         Error::ExpectedStructLike | Error::ExpectedNamedStructLike(_) => {
-            "write the value in parentheses, such as (gamma: 0.9, mu: 0.01)"
+            "write the fields in parentheses, such as Gd(step: 0.05), Random(seed: 7) or \
+             (gamma: 0.9)"
         }
         Error::ExpectedIdentifier => "write a field name or an enum variant here",
         Error::Eof => "the file ends too early: a closing bracket or a value is missing",
