@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 mod bench_ltl;
 mod bench_pmax;
 mod bench_solvers;
+mod fuzz;
 mod gen_demos;
 mod reproduce;
 
@@ -36,6 +37,10 @@ enum Command {
     /// Reproduce the paper's Figures 3, 4 and 5 on fixtures/paper/ into docs/results/
     /// (Markdown tables, JSON, SVG); `--check` fails when the committed files are stale.
     ReproducePaper(reproduce::Args),
+    /// Fuzz the library on seeded generated inputs (formulas, task files, demonstrations,
+    /// model files), each under a time budget; panics and inputs over the budget are
+    /// written to fuzz/findings/ and fail the run.
+    Fuzz(fuzz::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -46,6 +51,7 @@ fn main() -> anyhow::Result<()> {
         Command::BenchLtl(args) => bench_ltl::run(args),
         Command::BenchPmax(args) => bench_pmax::run(args),
         Command::ReproducePaper(args) => reproduce::run(args),
+        Command::Fuzz(args) => fuzz::run(args),
     }
 }
 

@@ -20,7 +20,7 @@ use crate::diagram::Marks;
 use crate::error::LtlError;
 use crate::minimise::{DenseRows, DiagramRows, Quotient, Rows, minimise};
 use crate::parse::{Kind, Spanned};
-use crate::progress::{Dnf, Progression};
+use crate::progress::{Dnf, NODE_BYTES, Progression};
 use rustc_hash::FxHashMap as FxMap;
 use std::collections::BTreeSet;
 
@@ -119,6 +119,10 @@ fn build_symbolic(
     opts: &BuildOptions,
 ) -> Result<Dfa, LtlError> {
     let n_aps = aps.len() as u32;
+    // The store of diagram nodes and successor formulas gets the table's budget in bytes
+    // (entries of 4 bytes): one state's diagram can have 2^|AP| leaves (`F p1 & … &
+    // F p20` from its initial state), and the leaves are states only once it is built.
+    pg.store_limit = opts.max_table_entries.saturating_mul(4);
     // Raw states are the DNFs (leaf values) reached; `state_of_leaf` is their inverse.
     let mut leaf_of_state: Vec<u32> = vec![pg.intern(init)];
     let mut state_of_leaf: Vec<u32> = Vec::new();
@@ -129,10 +133,14 @@ fn build_symbolic(
     while q < leaf_of_state.len() {
         let d = pg.dnfs[leaf_of_state[q] as usize].clone();
         let root = pg.state_diagram(&d);
-        if pg.diagrams.len() > opts.max_table_entries {
+        let store = pg.store_bytes + NODE_BYTES * pg.diagrams.len();
+        if pg.over_budget || pg.diagrams.len() > opts.max_table_entries {
             return Err(over_budget(
-                "the symbolic construction's store of decision-diagram nodes".to_string(),
-                pg.diagrams.len() as u128,
+                format!(
+                    "the symbolic construction (decision-diagram nodes and successor formulas, \
+                     at state {q})"
+                ),
+                (store as u128).div_ceil(4).max(pg.diagrams.len() as u128),
                 opts,
             ));
         }

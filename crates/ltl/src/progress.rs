@@ -120,7 +120,18 @@ pub(crate) struct Progression {
     apply_cache: FxMap<(bool, Ref, Ref), Ref>,
     /// Cache of disjunctions of sets of diagrams (subtrees of [`Progression::or_of`]).
     or_memo: FxMap<Vec<Ref>, Ref>,
+    /// Bytes of the interned DNFs (with their index) and of the diagram nodes, about.
+    pub store_bytes: usize,
+    /// Most `store_bytes` before the construction gives up (`usize::MAX`: no limit).
+    pub store_limit: usize,
+    /// Set once `store_bytes` passed `store_limit`: every apply then returns at once,
+    /// and the caller reports the budget error (the diagram built meanwhile is garbage).
+    pub over_budget: bool,
 }
+
+/// Bytes of one diagram node in [`Progression::store_bytes`]: the node and its slot in
+/// the unique table.
+pub(crate) const NODE_BYTES: usize = 24;
 
 impl Progression {
     pub fn new(arena: Arena) -> Progression {
@@ -156,6 +167,9 @@ impl Progression {
             prog_diagrams: vec![u32::MAX; n_nodes],
             apply_cache: FxMap::default(),
             or_memo: FxMap::default(),
+            store_bytes: 0,
+            store_limit: usize::MAX,
+            over_budget: false,
         };
         let f = pg.intern(Vec::new());
         let t = pg.intern(dnf_true());
@@ -169,6 +183,14 @@ impl Progression {
             return i;
         }
         let i = self.dnfs.len() as u32;
+        // Two copies (the list and the index) of the vector of cubes and of each cube,
+        // each allocation with the allocator's overhead (about 16 bytes), and the index's
+        // slot.
+        let bytes = 2 * (40 + d.iter().map(|c| 40 + 4 * c.len()).sum::<usize>()) + 32;
+        self.store_bytes = self.store_bytes.saturating_add(bytes);
+        if self.store_bytes.saturating_add(NODE_BYTES * self.diagrams.len()) > self.store_limit {
+            self.over_budget = true;
+        }
         self.dnfs.push(d.clone());
         self.dnf_index.insert(d, i);
         i
@@ -188,6 +210,9 @@ impl Progression {
     /// The conjunction (`is_and`) or disjunction of two diagrams: Shannon expansion on
     /// the highest AP either tests, DNF conjunction or disjunction at the leaves.
     fn apply(&mut self, is_and: bool, a: Ref, b: Ref) -> Ref {
+        if self.over_budget {
+            return FALSE_LEAF;
+        }
         let (zero, unit) = if is_and { (FALSE_LEAF, TRUE_LEAF) } else { (TRUE_LEAF, FALSE_LEAF) };
         if a == zero || b == zero {
             return zero;

@@ -124,6 +124,21 @@ fn the_state_limit_is_an_error() {
     assert!(matches!(Dfa::build(&many, &small()), Err(LtlError::TooManyAps { .. })));
 }
 
+/// One state's successors can be 2^|AP| (`F p0 & … & F p19` from its initial state):
+/// the symbolic construction's store counts against the entry budget while that state's
+/// diagram is built, not only once its successors are states (the fuzzer found this:
+/// 2^24 successor formulas, 12 GB, before any state budget was checked).
+#[test]
+fn a_state_with_too_many_successors_stops_at_the_entry_budget() {
+    let f = (0..20).map(|i| format!("F p{i}")).collect::<Vec<_>>().join(" & ");
+    let opts = BuildOptions { max_states: 1_000_000, ..small() };
+    let e = Dfa::build(&f, &opts).unwrap_err();
+    assert!(
+        matches!(&e, LtlError::TooManyEntries { what, limit: 1_048_576, .. } if what.contains("symbolic construction")),
+        "{e}"
+    );
+}
+
 #[test]
 fn formulas_just_below_the_depth_limit_build_on_a_test_thread() {
     let n = ltl::MAX_DEPTH - 10;
