@@ -1,32 +1,200 @@
-//! Writing output files, for the `ltl-irl` binary and `xtask` alike: a file is written
-//! whole or not at all.
+//! Writing output files, for the `ltl-irl` binary and `xtask` alike: a regular file is
+//! written whole or not at all, and no temporary file outlives the run.
+//!
+//! - A regular file (or a path that does not exist yet) is written to a temporary file
+//!   `.NAME.PID.tmp` next to it and renamed over it. The temporary file is removed on every
+//!   error path (a failed write, a failed rename, a panic) and, once
+//!   [`remove_temporaries_on_signals`] ran, on SIGINT, SIGTERM and SIGHUP.
+//! - A symlink is written through: the file it points to is replaced, the link stays.
+//! - A path that exists and is not a regular file (a FIFO, `/dev/null`, a terminal, any
+//!   character device) is opened and written directly, never replaced.
 
 use anyhow::Context;
-use std::path::Path;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
 
-/// Writes `contents` to a temporary file next to `path` and renames it over `path`, so a
-/// failed run never leaves a partial file (the temporary file is removed when the rename
-/// fails).
-pub fn write_atomic(path: &Path, contents: &str) -> anyhow::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    std::fs::write(&tmp, contents).with_context(|| format!("writing {}", tmp.display()))?;
-    if let Err(e) = std::fs::rename(&tmp, path) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()));
+/// The temporary files of this process that exist now, removed by the signal handler.
+static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The list of temporary files, even if a thread panicked while holding it.
+fn temporaries() -> MutexGuard<'static, Vec<PathBuf>> {
+    TEMPORARIES.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Environment variable read by the tests of the signal handler only: milliseconds to wait
+/// between writing the temporary file and renaming it, so that a test can send a signal
+/// while the temporary file exists. Unset (always, outside those tests) it costs nothing.
+pub const TEST_RENAME_DELAY_ENV: &str = "LTL_IRL_TEST_RENAME_DELAY_MS";
+
+/// A temporary file that removes itself when dropped (unless it was renamed).
+struct Temporary {
+    path: PathBuf,
+}
+
+impl Temporary {
+    /// Creates `path` (which must not exist) and registers it for removal on a signal.
+    fn create(path: PathBuf) -> std::io::Result<(Temporary, std::fs::File)> {
+        let mut list = temporaries();
+        let file = std::fs::OpenOptions::new().write(true).create_new(true).open(&path)?;
+        list.push(path.clone());
+        Ok((Temporary { path }, file))
     }
+
+    /// Renames the temporary file to `target`; the registry stays locked meanwhile, so a
+    /// signal handler sees either the temporary file or the finished output.
+    fn rename_to(self, target: &Path) -> std::io::Result<()> {
+        let mut list = temporaries();
+        std::fs::rename(&self.path, target)?;
+        list.retain(|p| p != &self.path);
+        drop(list);
+        std::mem::forget(self);
+        Ok(())
+    }
+}
+
+impl Drop for Temporary {
+    fn drop(&mut self) {
+        let mut list = temporaries();
+        let _ = std::fs::remove_file(&self.path);
+        list.retain(|p| p != &self.path);
+    }
+}
+
+/// Starts a thread that, on SIGINT, SIGTERM or SIGHUP, removes every temporary file of
+/// this process and then ends the process as the signal would have (exit status 128 +
+/// the signal's number in a shell). Call it once, at the start of `main`.
+pub fn remove_temporaries_on_signals() -> anyhow::Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])
+        .context("installing the signal handler")?;
+    std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                // Held until the process ends: no new temporary file is made after this.
+                let list = temporaries();
+                for path in list.iter() {
+                    let _ = std::fs::remove_file(path);
+                }
+                let _ = signal_hook::low_level::emulate_default_handler(signal);
+                std::process::exit(128 + signal);
+            }
+        })
+        .context("starting the signal thread")?;
     Ok(())
+}
+
+/// The path that writing to `path` changes: `path` itself, or the end of its chain of
+/// symlinks (which need not exist yet: writing through a dangling link creates its
+/// target).
+pub fn write_target(path: &Path) -> anyhow::Result<PathBuf> {
+    if path.exists() {
+        // The kernel resolves the links (also the ones `read_link` cannot, under /proc).
+        return std::fs::canonicalize(path)
+            .with_context(|| format!("resolving {}", path.display()));
+    }
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&p)
+                    .with_context(|| format!("reading the link {}", p.display()))?;
+                p = match p.parent() {
+                    Some(dir) if link.is_relative() => dir.join(link),
+                    _ => link,
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    anyhow::bail!("{}: too many levels of symbolic links", path.display())
+}
+
+/// The directory a temporary file for `target` goes in, and the temporary file's name.
+fn temporary_for(target: &Path) -> (PathBuf, PathBuf) {
+    let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    (dir.to_path_buf(), dir.join(format!(".{name}.{}.tmp", std::process::id())))
+}
+
+/// Whether `path` exists and is neither a regular file nor a directory (a FIFO, a
+/// character or block device, a socket), following symlinks.
+pub fn is_special(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
+}
+
+/// Checks that a file can be created in `dir` by creating and removing a temporary file
+/// there (the only test that agrees with the file system, whoever runs it).
+pub fn check_creatable(target: &Path) -> std::io::Result<()> {
+    let (_, tmp) = temporary_for(target);
+    Temporary::create(tmp).map(drop)
+}
+
+/// Writes `contents` to `path`: a regular file whole or not at all, through symlinks, and
+/// a FIFO or device directly (see the module documentation).
+pub fn write_atomic(path: &Path, contents: &str) -> anyhow::Result<()> {
+    write_with(path, &mut |file| file.write_all(contents.as_bytes()))
+}
+
+/// [`write_atomic`] with the bytes written by `write` (a failure of `write` leaves no
+/// file behind).
+pub fn write_with(
+    path: &Path,
+    write: &mut dyn FnMut(&mut std::fs::File) -> std::io::Result<()>,
+) -> anyhow::Result<()> {
+    if is_special(path) {
+        let mut file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .with_context(|| format!("opening {}", path.display()))?;
+        return write(&mut file)
+            .and_then(|()| file.flush())
+            .with_context(|| format!("writing {}", path.display()));
+    }
+    let target = write_target(path)?;
+    let (_, tmp) = temporary_for(&target);
+    let (temporary, mut file) =
+        Temporary::create(tmp.clone()).with_context(|| format!("creating {}", tmp.display()))?;
+    write(&mut file)
+        .and_then(|()| file.flush())
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    if let Ok(m) = std::fs::metadata(&target) {
+        // Replacing a file keeps its permissions.
+        let _ = file.set_permissions(m.permissions());
+    }
+    drop(file);
+    if let Some(ms) = std::env::var(TEST_RENAME_DELAY_ENV).ok().and_then(|v| v.parse().ok()) {
+        std::thread::sleep(std::time::Duration::from_millis(ms));
+    }
+    temporary
+        .rename_to(&target)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), target.display()))
 }
 
 #[cfg(test)]
 mod tests {
-    use super::write_atomic;
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("app-files-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
 
     #[test]
     fn writes_the_whole_file_and_leaves_no_temporary_file_even_when_the_rename_fails() {
-        let dir = std::env::temp_dir().join(format!("app-files-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch("rename");
         let path = dir.join("out.txt");
         write_atomic(&path, "first").unwrap();
         write_atomic(&path, "second").unwrap();
@@ -36,11 +204,55 @@ mod tests {
         std::fs::create_dir_all(blocked.join("inside")).unwrap();
         let e = write_atomic(&blocked, "x").expect_err("a non-empty directory is in the way");
         assert!(format!("{e:#}").contains("renaming"), "{e:#}");
-        let names: Vec<String> = std::fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+        assert_eq!(names(&dir), ["blocked", "out.txt"]);
+        assert!(temporaries().is_empty());
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_failed_write_removes_the_temporary_file_and_keeps_the_old_output() {
+        let dir = scratch("failed-write");
+        let path = dir.join("out.txt");
+        write_atomic(&path, "old").unwrap();
+        let e = write_with(&path, &mut |f| {
+            f.write_all(b"partial")?;
+            Err(std::io::Error::new(std::io::ErrorKind::StorageFull, "disk full"))
+        })
+        .expect_err("the write fails");
+        assert!(format!("{e:#}").contains("disk full"), "{e:#}");
+        assert_eq!(names(&dir), ["out.txt"]);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_symlink_is_written_through_and_stays_a_link() {
+        let dir = scratch("symlink");
+        let target = dir.join("real.txt");
+        std::fs::write(&target, "old").unwrap();
+        let link = dir.join("link.txt");
+        std::os::unix::fs::symlink("real.txt", &link).unwrap();
+        write_atomic(&link, "new").unwrap();
+        assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
+        // A dangling link creates its target.
+        let dangling = dir.join("dangling.txt");
+        std::os::unix::fs::symlink("made.txt", &dangling).unwrap();
+        write_atomic(&dangling, "made").unwrap();
+        assert!(std::fs::symlink_metadata(&dangling).unwrap().file_type().is_symlink());
+        assert_eq!(std::fs::read_to_string(dir.join("made.txt")).unwrap(), "made");
+        assert_eq!(names(&dir), ["dangling.txt", "link.txt", "made.txt", "real.txt"]);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_character_device_is_written_directly_not_replaced() {
+        write_atomic(Path::new("/dev/null"), "x").unwrap();
+        let m = std::fs::metadata("/dev/null").unwrap();
+        assert!(!m.is_file(), "/dev/null is still a device");
+        let e = write_atomic(Path::new("/dev/full"), "x").expect_err("/dev/full is full");
+        assert!(format!("{e:#}").contains("writing /dev/full"), "{e:#}");
     }
 }

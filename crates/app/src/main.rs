@@ -43,6 +43,8 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Without the handler a signal still ends the run; only a temporary file could stay.
+    let _ = app::files::remove_temporaries_on_signals();
     let verbosity = cmd::Verbosity::from_quiet_flag(cli.quiet);
     let result = match cli.command {
         Command::Dfa(args) => cmd::dfa::run(args, verbosity),

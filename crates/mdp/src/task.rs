@@ -419,6 +419,22 @@ impl<L> LoadedTask<L> {
     pub fn product(&self, opts: &ltl::BuildOptions) -> Result<crate::Product, MdpError> {
         crate::Product::build(&self.mdp, &self.formula, opts)
     }
+
+    /// Every file the task reads: the task file, then the map or model files and the
+    /// demonstrations file it names (resolved against [`LoadedTask::dir`]), so that a
+    /// caller can refuse to write over one of them.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let mut files = vec![self.path.clone()];
+        match &self.task.model {
+            ModelSpec::Grid { map, .. } => files.extend(map.iter().map(|m| self.dir.join(m))),
+            ModelSpec::Mdp { file } | ModelSpec::Drn { file } => files.push(self.dir.join(file)),
+            ModelSpec::PrismExplicit { tra, lab, sta } => {
+                files.extend([tra, lab].into_iter().chain(sta).map(|f| self.dir.join(f)))
+            }
+        }
+        files.extend(self.task.demonstrations.iter().map(|d| self.dir.join(d)));
+        files
+    }
 }
 
 /// S_I: the model's own initial states, or the states where the propositional formula

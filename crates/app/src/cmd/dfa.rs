@@ -77,7 +77,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
                 + "\n"
         }
     };
-    print!("{text}");
+    super::print_stdout(&text)?;
     if !verbosity.is_quiet() {
         let aps = dfa.aps();
         for (name, meant) in ltl::operator_lookalikes(aps, &|s| aps.iter().any(|a| a == s)) {

@@ -12,7 +12,8 @@
 //! (`solvers::reach`).
 
 use super::irl_error;
-use super::product::{Format, print_stdout};
+use super::print_stdout;
+use super::product::Format;
 use anyhow::Context;
 use solvers::{EvalOptions, LinearMethod, SolverOptions};
 use std::path::PathBuf;
@@ -63,11 +64,11 @@ pub struct Args {
 }
 
 /// Run `ltl-irl evaluate`.
-pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
+pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
     let t = Instant::now();
     let task = super::load_task(&args.task)?;
     if let (None, Some(extremum)) = (args.policy.case, args.policy.policy.extremum()) {
-        return run_extremum(&args, &task, extremum, verbosity);
+        return run_extremum(&args, &task, extremum);
     }
     let policy = args.policy.on_product(&task)?;
     let product = policy.product();
@@ -80,9 +81,6 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let eval = irl::evaluate_policy(product, task.settings.gamma, &policy.pi, &opts)
         .map_err(|e| irl_error("solving for ȳ (Eq. 5)".into(), e))?;
     let over = &eval.over_initial;
-    if verbosity.is_quiet() {
-        return Ok(());
-    }
     let s = &eval.system;
     let mut out = match args.format {
         Format::Json => {
@@ -162,7 +160,6 @@ fn run_extremum(
     args: &Args,
     task: &irl::LoadedTask,
     extremum: solvers::reach::Extremum,
-    verbosity: super::Verbosity,
 ) -> anyhow::Result<()> {
     let t = Instant::now();
     let product = task.product(&ltl::BuildOptions::default()).map_err(|e| {
@@ -172,9 +169,6 @@ fn run_extremum(
     let t = Instant::now();
     let best = super::best::reachability(&product, extremum, &args.reach)?;
     let solve_s = t.elapsed().as_secs_f64();
-    if verbosity.is_quiet() {
-        return Ok(());
-    }
     let pm = product.mdp();
     let initial: Vec<usize> = pm.initial().collect();
     let irl::OverInitial { min, mean, .. } = irl::OverInitial::of(&best.value, &initial);

@@ -24,7 +24,7 @@ pub struct Args {
     /// instead of a policy's chain.
     #[arg(long, conflicts_with_all = ["policy", "case"])]
     pub product_mdp: bool,
-    /// Where to write the DRN file.
+    /// Where to write the DRN file (`-`: stdout).
     #[arg(long)]
     pub output: PathBuf,
 }
@@ -33,10 +33,11 @@ pub struct Args {
 pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     super::check_output(&args.output, "--output")?;
     let task = super::load_task(&args.task)?;
+    super::check_not_input(&args.output, "--output", &task.input_files())?;
     if args.product_mdp {
         let (_, product) = super::product::load_product(&args.task)?;
         super::write_output(&args.output, &mdp::drn::product_to_drn(&product))?;
-        if !verbosity.is_quiet() {
+        if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
             eprintln!(
                 "wrote {} (the product as an MDP: {} states, {} choices, {} initial)",
                 args.output.display(),
@@ -51,7 +52,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let product = policy.product();
     let text = mdp::drn::to_drn(product, &policy.pi).context("exporting the induced chain")?;
     super::write_output(&args.output, &text)?;
-    if !verbosity.is_quiet() {
+    if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
         eprintln!(
             "wrote {} ({} states, {} initial)",
             args.output.display(),

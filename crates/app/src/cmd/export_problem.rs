@@ -41,6 +41,7 @@ pub struct Args {
 pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     check_output(&args.output, "--output")?;
     let task = super::load_task(&args.task)?;
+    super::check_not_input(&args.output, "--output", &task.input_files())?;
     let learner = args.learner.learner(&task)?;
     let opts = fit_options(&task, &SettingsArgs { gradient: None, mu: args.mu })?;
     let case = learner.case();

@@ -29,24 +29,25 @@ pub struct Args {
     /// moves (the map's `slip`; the default 0 keeps moves deterministic).
     #[arg(long, default_value_t = 0.0)]
     pub slip: f64,
-    /// Where to write the task file.
+    /// Where to write the task file (`-`: stdout).
     #[arg(long)]
     pub output: PathBuf,
 }
 
 /// Run `ltl-irl gen-grid`.
 pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
-    let generator =
-        mdp::GridTaskGen { n: args.size, seed: args.seed, obstacle_fraction: args.obstacles };
-    let mut generated = generator
-        .generate()
-        .map_err(|e| super::product::bad_input("generating the grid task".into(), e))?;
+    super::check_output(&args.output, "--output")?;
     if !(0.0..1.0).contains(&args.slip) {
         return Err(super::product::bad_input(
             format!("--slip {}", args.slip),
             "the slip probability must be in [0, 1)",
         ));
     }
+    let generator =
+        mdp::GridTaskGen { n: args.size, seed: args.seed, obstacle_fraction: args.obstacles };
+    let mut generated = generator
+        .generate()
+        .map_err(|e| super::product::bad_input("generating the grid task".into(), e))?;
     if let mdp::ModelSpec::Grid { slip, .. } = &mut generated.task.model {
         *slip = args.slip;
     }
@@ -59,8 +60,8 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         generated.attempt,
         generated.task.with_learning(irl::LearningSettings::default()).to_ron()
     );
-    super::write_atomic(&args.output, &text)?;
-    if !verbosity.is_quiet() {
+    super::write_output(&args.output, &text)?;
+    if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
         eprintln!("wrote {}", args.output.display());
     }
     Ok(())

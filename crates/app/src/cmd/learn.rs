@@ -186,6 +186,9 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         check_output(out, "--output")?;
     }
     let task = super::load_task(&args.task)?;
+    if let Some(out) = &args.output {
+        super::check_not_input(out, "--output", &task.input_files())?;
+    }
     let learner = args.learner.learner(&task)?;
     let mut opts = fit_options(&task, &args.settings)?;
     let s = &mut opts.settings;

@@ -18,15 +18,16 @@ pub mod export_problem;
 pub mod gen_grid;
 pub mod learn;
 pub mod objective;
+pub mod output;
 pub mod policy;
 pub mod product;
 pub mod show;
 
-use app::files::write_atomic;
 use mdp::LearningSection as _;
 use std::path::Path;
 
-pub(crate) use product::{bad_input, print_stdout};
+pub(crate) use output::{check_not_input, check_output, is_stdout, print_stdout, write_output};
+pub(crate) use product::bad_input;
 
 /// Whether a subcommand prints anything but errors (`--quiet`).
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -74,38 +75,6 @@ pub fn message(err: &anyhow::Error) -> String {
 /// Exit code for an error: 2 for bad input or usage, 1 for a failed run.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
     if err.chain().any(|e| e.is::<BadInput>()) { 2 } else { 1 }
-}
-
-/// True when `path` is `-` (stdout).
-pub(crate) fn is_stdout(path: &Path) -> bool {
-    path.as_os_str() == "-"
-}
-
-/// Checks, before any work is done, that an output file can be created: its directory
-/// exists and it is not a directory itself. `-` (stdout) always passes.
-pub(crate) fn check_output(path: &Path, flag: &str) -> anyhow::Result<()> {
-    if is_stdout(path) {
-        return Ok(());
-    }
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if !dir.is_dir() {
-        return Err(bad_input(
-            format!("{flag} {}", path.display()),
-            format!("the directory {} does not exist; create it first", dir.display()),
-        ));
-    }
-    if path.is_dir() {
-        return Err(bad_input(
-            format!("{flag} {}", path.display()),
-            "is a directory; give a file name",
-        ));
-    }
-    Ok(())
-}
-
-/// Writes `text` to `path` atomically, or to stdout when `path` is `-`.
-pub(crate) fn write_output(path: &Path, text: &str) -> anyhow::Result<()> {
-    if is_stdout(path) { print_stdout(text) } else { write_atomic(path, text) }
 }
 
 /// Loads a task file with its learning settings; every failure is [`BadInput`] naming the

@@ -59,7 +59,7 @@ pub(crate) fn load_product(path: &Path) -> anyhow::Result<(irl::LoadedTask, mdp:
 }
 
 /// Run `ltl-irl product`.
-pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
+pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
     let (task, product) = load_product(&args.task)?;
     let dfa = product.dfa();
     let mut per_q = vec![0usize; dfa.n_states()];
@@ -69,9 +69,6 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let pm = product.mdp();
     let n_accepting = product.accepting().iter().filter(|&&a| a).count();
     let n_reach = product.reach().iter().filter(|&&r| r).count();
-    if verbosity.is_quiet() {
-        return Ok(());
-    }
     let mut out = String::new();
     match args.format {
         Format::Json => {
@@ -138,15 +135,5 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
             }
         }
     }
-    print_stdout(&out)
-}
-
-/// Write `text` to stdout; a closed pipe (`| head`) is not an error.
-pub(crate) fn print_stdout(text: &str) -> anyhow::Result<()> {
-    use std::io::Write;
-    let mut stdout = std::io::stdout().lock();
-    match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e).context("writing to stdout"),
-        _ => Ok(()),
-    }
+    super::print_stdout(&out)
 }

@@ -147,6 +147,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     }
     let task = super::load_task(&args.task)?;
     if let Some(path) = &args.svg {
+        super::check_not_input(path, "--svg", &task.input_files())?;
         let Some(grid) = &task.grid else {
             return Err(bad_input(
                 format!("--svg {}", path.display()),

@@ -1,0 +1,118 @@
+//! Where every subcommand's output goes: stdout through one checked writer
+//! ([`print_stdout`]), and output files (`--output`, `--svg`) checked before the work
+//! ([`check_output`], [`check_not_input`]) and written by `app::files`. `-` means stdout
+//! for every flag that takes an output file.
+
+use super::bad_input;
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+
+/// True when `path` is `-` (stdout).
+pub(crate) fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Writes `text` to stdout: the one path every subcommand's stdout takes. A closed pipe
+/// (`| head`) ends the output quietly (success); any other failure is the error
+/// "writing to stdout: …" (exit code 1).
+pub(crate) fn print_stdout(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e).context("writing to stdout"),
+        _ => Ok(()),
+    }
+}
+
+/// Writes `text` to `path` (whole or not at all, `app::files`), or to stdout when `path`
+/// is `-`.
+pub(crate) fn write_output(path: &Path, text: &str) -> anyhow::Result<()> {
+    if is_stdout(path) { print_stdout(text) } else { app::files::write_atomic(path, text) }
+}
+
+/// The first ancestor of `dir` that exists, if it is not a directory (`so.txt` for
+/// `so.txt/sub`).
+fn file_in_the_way(dir: &Path) -> Option<&Path> {
+    dir.ancestors()
+        .filter(|a| !a.as_os_str().is_empty())
+        .find(|a| std::fs::symlink_metadata(a).is_ok())
+        .filter(|a| !a.is_dir())
+}
+
+/// Checks, before any work is done, that an output file can be written: its directory
+/// exists and takes new files, it is not a directory, and an existing file is writable.
+/// A FIFO or a device is written directly and passes; so does `-` (stdout). Every
+/// failure is bad input naming `flag`.
+pub(crate) fn check_output(path: &Path, flag: &str) -> anyhow::Result<()> {
+    if is_stdout(path) {
+        return Ok(());
+    }
+    let context = || format!("{flag} {}", path.display());
+    let target = app::files::write_target(path).map_err(|e| bad_input(context(), e))?;
+    if target.is_dir() {
+        return Err(bad_input(context(), "is a directory; give a file name"));
+    }
+    if app::files::is_special(&target) {
+        return Ok(());
+    }
+    let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        let why = match file_in_the_way(dir) {
+            Some(file) => {
+                format!("{} is not a directory; give a path in a directory", file.display())
+            }
+            None => format!("the directory {} does not exist; create it first", dir.display()),
+        };
+        return Err(bad_input(context(), why));
+    }
+    if target.exists() {
+        if let Err(e) = std::fs::OpenOptions::new().write(true).open(&target) {
+            return Err(bad_input(
+                context(),
+                format!(
+                    "cannot write {}: {e}; make it writable or choose another file",
+                    target.display()
+                ),
+            ));
+        }
+    }
+    app::files::check_creatable(&target).map_err(|e| {
+        bad_input(
+            context(),
+            format!("cannot create a file in {}: {e}; choose a writable directory", dir.display()),
+        )
+    })
+}
+
+/// Whether `a` and `b` name one existing file (the same device and inode).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        #[cfg(unix)]
+        (Ok(ma), Ok(mb)) => {
+            use std::os::unix::fs::MetadataExt;
+            ma.dev() == mb.dev() && ma.ino() == mb.ino()
+        }
+        #[cfg(not(unix))]
+        (Ok(_), Ok(_)) => std::fs::canonicalize(a).ok() == std::fs::canonicalize(b).ok(),
+        _ => false,
+    }
+}
+
+/// Refuses an output file that is one of the run's `inputs` (through any symlink or hard
+/// link): writing it would destroy the input. `-` passes.
+pub(crate) fn check_not_input(path: &Path, flag: &str, inputs: &[PathBuf]) -> anyhow::Result<()> {
+    if is_stdout(path) {
+        return Ok(());
+    }
+    match inputs.iter().find(|input| same_file(path, input)) {
+        Some(input) => Err(bad_input(
+            format!("{flag} {}", path.display()),
+            format!(
+                "is the input file {} of this run; writing it would destroy it: choose another \
+                 output file",
+                input.display()
+            ),
+        )),
+        None => Ok(()),
+    }
+}
