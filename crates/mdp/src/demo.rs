@@ -183,8 +183,7 @@ pub fn parse_demonstrations(
 
 /// Read and validate a demonstrations file.
 pub fn load_demonstrations(path: &Path, mdp: &Mdp) -> Result<Vec<Trajectory>, MdpError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| MdpError::Io { path: path.to_path_buf(), source })?;
+    let text = crate::input::read_text(path)?;
     parse_demonstrations(&text, path, mdp)
 }
 

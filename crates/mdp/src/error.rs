@@ -153,6 +153,28 @@ pub enum MdpError {
         /// The cause.
         source: std::io::Error,
     },
+    /// An input file that is a FIFO, a device or a directory, refused before reading.
+    #[error("reading {}: it is {kind}, not a regular file; give the path of a file", path.display())]
+    NotRegularFile {
+        /// The file.
+        path: PathBuf,
+        /// What it is instead (`a character device`).
+        kind: String,
+    },
+    /// An input file over [`crate::input::MAX_INPUT_BYTES`], refused before reading.
+    #[error(
+        "reading {}: the file has {bytes} bytes, over the limit of {limit} bytes ({} MiB) for an input file; use a smaller file",
+        path.display(),
+        limit >> 20
+    )]
+    FileTooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size.
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
     /// A file that is not valid RON for what it should hold.
     #[error("{}:{line}:{col}: {message}", path.display())]
     Parse {

@@ -123,8 +123,7 @@ impl MdpFile {
 
 /// Read an MDP file.
 pub fn load_mdp_file(path: &Path) -> Result<Mdp, MdpError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| MdpError::Io { path: path.to_path_buf(), source })?;
+    let text = crate::input::read_text(path)?;
     parse_mdp(&text, path)
 }
 

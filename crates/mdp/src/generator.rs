@@ -64,6 +64,12 @@ impl GridTaskGen {
                 self.obstacle_fraction
             )));
         }
+        crate::limits::check_states((n as u128) * (n as u128)).map_err(|e| {
+            MdpError::Generator(format!(
+                "size {n}: the {n}×{n} grid has {e}; use a size of at most {}",
+                crate::limits::MAX_STATES.isqrt()
+            ))
+        })?;
         let n_cells = n * n;
         let n_red = ((self.obstacle_fraction * n_cells as f64).round() as usize).min(n_cells - 4);
         for attempt in 0..MAX_ATTEMPTS {

@@ -78,6 +78,11 @@ impl Grid {
             }
             cells.extend(row.into_iter().map(|(_, c)| c));
             n_rows += 1;
+            crate::limits::check_states(cells.len() as u128).map_err(|e| MdpError::GridMap {
+                line: line_no + 1,
+                col: 1,
+                message: format!("the map has {e}; use a smaller map"),
+            })?;
         }
         if n_rows == 0 {
             return Err(MdpError::GridMap { line: 1, col: 1, message: "the map is empty".into() });

@@ -17,6 +17,8 @@ pub mod general;
 pub mod generator;
 pub mod grid;
 pub mod import;
+pub mod input;
+pub mod limits;
 mod model;
 pub mod product;
 pub mod task;

@@ -250,8 +250,7 @@ impl<L: LearningSection> TaskFile<L> {
 
     /// [`TaskFile::load`], reading the demonstrations or not.
     pub fn load_with(path: &Path, demos: Demonstrations) -> Result<LoadedTask<L>, MdpError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| MdpError::Io { path: path.to_path_buf(), source })?;
+        let text = crate::input::read_text(path)?;
         let task = Self::parse(&text, path)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         task.resolve(path, &dir, &text, demos)
@@ -501,8 +500,11 @@ fn load_grid(
     let grid = match (map, rows) {
         (Some(file), None) => {
             let p = dir.join(file);
-            let map_text = std::fs::read_to_string(&p)
-                .map_err(|e| invalid("model.map", format!("cannot read {}: {e}", p.display())))?;
+            let map_text = crate::input::read_text(&p).map_err(|e| {
+                let e = e.to_string();
+                let why = e.strip_prefix("reading ").map(|rest| format!("cannot read {rest}"));
+                invalid("model.map", why.unwrap_or(e))
+            })?;
             Grid::parse(&map_text, legend.clone(), terminal.to_vec(), slip)
                 .map_err(|e| invalid("model.map", format!("{}: {e}", p.display())))?
         }

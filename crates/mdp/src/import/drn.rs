@@ -148,6 +148,9 @@ fn parse_header<'t>(
             }
         } else if t == "@nr_states" {
             let (n, nl) = parse_count(lines.next(), "@nr_states", l, path)?;
+            crate::limits::check_states(n as u128).map_err(|e| {
+                at_line(path, nl, format!("@nr_states declares {e}; use a smaller model"))
+            })?;
             last = nl;
             n_states = Some(n);
         } else if t == "@nr_choices" {

@@ -313,8 +313,7 @@ pub(crate) fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> 
     text.lines().enumerate().map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
 }
 
-/// Read a whole file, mapping a failure to [`MdpError::Io`].
+/// Read a whole file ([`crate::input::read_text`]).
 pub(crate) fn read(path: &Path) -> Result<String, MdpError> {
-    std::fs::read_to_string(path)
-        .map_err(|source| MdpError::Io { path: path.to_path_buf(), source })
+    crate::input::read_text(path)
 }

@@ -163,6 +163,11 @@ fn tra_header(
                 )
             },
         )?;
+    if let Some(&n) = counts.first() {
+        crate::limits::check_states(n as u128).map_err(|e| {
+            at_line(path, hl, format!("the header declares {e}; use a smaller model"))
+        })?;
+    }
     match counts[..] {
         [n, m] => Ok((n, None, m, false)),
         [n, c, m] => Ok((n, Some(c), m, true)),
