@@ -8,9 +8,10 @@ mod cmd;
 
 /// Learn policies from demonstrations with co-safe LTL side information.
 #[derive(Parser, Debug)]
-#[command(name = "ltl-irl", version, about, long_about = None)]
+#[command(name = "ltl-irl", version, about, long_about = None, after_help = cmd::EXIT_CODES)]
 struct Cli {
-    /// Print nothing but errors on stderr.
+    /// Print nothing on stderr but errors: no progress, notes or warnings (the output
+    /// asked for still goes to stdout or its file).
     #[arg(long, global = true)]
     quiet: bool,
     #[command(subcommand)]

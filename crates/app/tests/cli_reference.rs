@@ -72,3 +72,24 @@ fn every_subcommand_help_has_an_example_on_the_paper_fixture() {
         }
     }
 }
+
+/// The exit-code policy of `ltl-irl --help` (its last block) is README's "Exit codes"
+/// section word for word (whitespace aside).
+#[test]
+fn help_and_readme_state_one_exit_code_policy() {
+    let words = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
+    let help = stdout(&["--help"]);
+    let policy = &help[help.find("Exit codes:").expect("--help states the exit codes")..];
+    for code in ["0  success", "1  the run failed", "2  bad usage or input"] {
+        assert!(policy.contains(code), "{policy}");
+    }
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
+    )
+    .unwrap();
+    let section = readme.find("## Exit codes").expect("README has an `## Exit codes` section");
+    let block = &readme[section..];
+    let start = block.find("```text\n").expect("a text block") + "```text\n".len();
+    let end = start + block[start..].find("```").unwrap();
+    assert_eq!(words(&block[start..end]), words(policy), "paste `ltl-irl --help`'s block");
+}

@@ -159,3 +159,89 @@ fn a_solve_that_fails_is_a_failed_run_not_bad_input() {
         ],
     );
 }
+
+/// One exit-code policy (`ltl-irl --help`, README "Exit codes"): 0 success, 1 a failed
+/// run (a solve, the optimiser, a budget, writing), 2 bad usage or input. One row per
+/// kind of error, with a piece of its message.
+#[test]
+fn every_kind_of_error_exits_by_one_policy() {
+    let dir = scratch("exit-codes");
+    let task = paper_task();
+    // A formula whose DFA has 2^17 states, over the default budget of 100000.
+    let xs = "X ".repeat(17);
+    let text = std::fs::read_to_string(fixture("task.ron"))
+        .unwrap()
+        .replace("(r | y) | ((!r U y) & (!y U g1) & (!y U g2))", &format!("F (g1 & {xs}g2)"));
+    let map = fixture("map.txt");
+    let text = text.replace("\"map.txt\"", &format!("{:?}", map.to_str().unwrap()));
+    let text =
+        text.replace("\"demos.ron\"", &format!("{:?}", fixture("demos.ron").to_str().unwrap()));
+    let over_budget = dir.join("budget.ron");
+    std::fs::write(&over_budget, text).unwrap();
+    let over_budget = over_budget.to_str().unwrap();
+    let slipgrid = fixture("../import/slipgrid-task.ron");
+    let slipgrid = slipgrid.to_str().unwrap();
+    let ok: &[&[&str]] = &[&["--help"], &["dfa", "F a"], &["product", &task]];
+    for args in ok {
+        let out = run(args);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let rows: &[(&[&str], i32, &str)] = &[
+        // 1: the run failed.
+        (&["learn", &task, "--case", "3", "--mu", "1e308"], 1, "cannot be evaluated"),
+        (
+            &[
+                "learn",
+                &task,
+                "--case",
+                "2",
+                "--optimizer",
+                "gd",
+                "--step",
+                "1e300",
+                "--max-iters",
+                "3",
+            ],
+            1,
+            "left the region",
+        ),
+        (&["objective", &task, "--case", "2", "--theta", "1e300,0,0,0,0"], 1, "singular system"),
+        (&["dfa", "F a & F b & F c", "--max-states", "2"], 1, "stopped at its budget"),
+        (&["product", over_budget], 1, "stopped at its budget"),
+        (&["evaluate", over_budget], 1, "stopped at its budget"),
+        (&["learn", &task, "--case", "2", "--formula", &format!("F (g1 & {xs}g2)")], 1, "budget"),
+        (
+            &[
+                "evaluate",
+                slipgrid,
+                "--policy",
+                "optimal",
+                "--reach-max-iters",
+                "1",
+                "--reach-precision",
+                "1e-12",
+            ],
+            1,
+            "--reach-max-iters",
+        ),
+        // 2: bad usage or input.
+        (&["dfa"], 2, "FORMULA"),
+        (&["learn", &task, "--case", "2", "--no-such-flag"], 2, "--no-such-flag"),
+        (&["dfa", "a U"], 2, "invalid formula"),
+        (&["product", "no/such/task.ron"], 2, "no/such/task.ron"),
+        (&["gen-grid", "--size", "5000", "--output", "-"], 2, "over the limit"),
+        (&["learn", &task, "--case", "3", "--mu", "-1"], 2, "--mu"),
+    ];
+    for (args, code, needle) in rows {
+        let out = run(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(*code), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: no {needle:?} in {err}");
+        assert!(!err.contains("panicked") && !err.contains("bad input"), "{args:?}: {err}");
+    }
+}

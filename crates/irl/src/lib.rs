@@ -53,6 +53,10 @@ pub enum IrlError {
     /// input.
     #[error(transparent)]
     Solver(#[from] solvers::SolverError),
+    /// The optimiser reached a θ where the objective cannot be evaluated (a solve failed
+    /// or gave a value that is not finite): a failed run, not bad input.
+    #[error("θ: {0}")]
+    Numerical(String),
     /// Parts of a problem assembled in code that do not fit together (features, counts
     /// and the MDP of different sizes): a bug in the caller.
     #[error("problem: {0}")]

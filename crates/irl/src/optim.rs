@@ -266,7 +266,9 @@ pub fn minimize(
 ) -> Result<OptimResult, IrlError> {
     let mut run = Run { obj, evals: 0, start: Instant::now(), on_iter, trace: Vec::new() };
     let mut cur = run.try_eval(theta0)?.ok_or_else(|| {
-        IrlError::Theta(format!("the objective cannot be evaluated at the starting θ {theta0:?}"))
+        IrlError::Numerical(format!(
+            "the objective cannot be evaluated at the starting θ {theta0:?}"
+        ))
     })?;
     run.record(0, &cur, 0.0, None);
     let mut memory: VecDeque<(Vec<f64>, Vec<f64>)> = VecDeque::new();
@@ -289,7 +291,7 @@ pub fn minimize(
                 match run.try_eval(&xn)? {
                     Some(e) => Some((e, step)),
                     None => {
-                        return Err(IrlError::Theta(format!(
+                        return Err(IrlError::Numerical(format!(
                             "gradient descent with step {step} left the region where Eq. (3) \
                              can be solved at θ = {xn:?}: use a smaller step"
                         )));

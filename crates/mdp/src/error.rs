@@ -129,6 +129,15 @@ pub enum MdpError {
         /// The rendered error, with a caret under the bad token.
         message: String,
     },
+    /// A construction stopped at its budget (the DFA's states or table entries,
+    /// `ltl::BuildOptions`): a failed run, not bad input.
+    #[error("{what}: the DFA construction stopped at its budget: {message}")]
+    Budget {
+        /// Which formula (as in [`MdpError::Formula`]).
+        what: String,
+        /// The budget's error, naming the limit and how to raise it.
+        message: String,
+    },
     /// The DFA and the MDP do not fit together.
     #[error("product: {0}")]
     Product(String),

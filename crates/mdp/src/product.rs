@@ -415,8 +415,12 @@ pub fn build_dfa(base: &Mdp, formula: &str, opts: &ltl::BuildOptions) -> Result<
         .collect();
     let mut opts = opts.clone();
     opts.alphabet = Some(alphabet);
-    Dfa::build(formula, &opts)
-        .map_err(|e| MdpError::Formula { what: "formula".into(), message: e.render(formula) })
+    Dfa::build(formula, &opts).map_err(|e| match e {
+        ltl::LtlError::TooManyStates { .. } | ltl::LtlError::TooManyEntries { .. } => {
+            MdpError::Budget { what: "formula".into(), message: e.to_string() }
+        }
+        _ => MdpError::Formula { what: "formula".into(), message: e.render(formula) },
+    })
 }
 
 /// Whether reading the letter `li` forever from `q` reaches Q_F (the sequence

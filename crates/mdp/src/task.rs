@@ -302,14 +302,14 @@ impl<L: LearningSection> TaskFile<L> {
             ));
         }
         // The formula must parse, be co-safe, and speak of propositions the model has.
-        let formula_error = |message: String| MdpError::Formula {
-            what: format!(
+        let formula_what = || {
+            format!(
                 "{}{}: field `formula`",
                 path.display(),
                 field_line(text, "formula").map(|l| format!(":{l}")).unwrap_or_default()
-            ),
-            message,
+            )
         };
+        let formula_error = |message: String| MdpError::Formula { what: formula_what(), message };
         let parsed =
             ltl::parse(&self.formula).map_err(|e| formula_error(e.render(&self.formula)))?;
         let unknown: Vec<String> =
@@ -325,6 +325,9 @@ impl<L: LearningSection> TaskFile<L> {
         crate::product::build_dfa(&mdp, &self.formula, &ltl::BuildOptions::default()).map_err(
             |e| match e {
                 MdpError::Formula { message, .. } => formula_error(message),
+                MdpError::Budget { message, .. } => {
+                    MdpError::Budget { what: formula_what(), message }
+                }
                 other => formula_error(other.to_string()),
             },
         )?;

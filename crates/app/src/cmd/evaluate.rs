@@ -163,7 +163,7 @@ fn run_extremum(
 ) -> anyhow::Result<()> {
     let t = Instant::now();
     let product = task.product(&ltl::BuildOptions::default()).map_err(|e| {
-        super::bad_input(format!("building the product of {}", task.path.display()), e)
+        super::mdp_error(format!("building the product of {}", task.path.display()), e)
     })?;
     let product_s = t.elapsed().as_secs_f64();
     let t = Instant::now();

@@ -50,6 +50,16 @@ impl Verbosity {
     }
 }
 
+/// The exit-code policy, printed by `ltl-irl --help` and kept in README ("Exit codes").
+pub const EXIT_CODES: &str = "Exit codes:\n  \
+    0  success (also when stdout is a pipe closed early, as in `| head`)\n  \
+    1  the run failed: a solve did not converge or met a singular system, the optimiser \
+    reached a θ where the objective cannot be evaluated, a budget was exceeded (DFA states \
+    or table entries, iterations, time), or writing an output failed\n  \
+    2  bad usage or input: an unknown flag or value, a task, map, model or demonstrations \
+    file that cannot be read or is wrong, a size over its limit, an output path that \
+    cannot be written or is one of the inputs";
+
 /// Marker for errors caused by bad input (exit code 2); anything else is a failed run (1).
 #[derive(Debug)]
 pub struct BadInput;
@@ -77,22 +87,40 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
     if err.chain().any(|e| e.is::<BadInput>()) { 2 } else { 1 }
 }
 
-/// Loads a task file with its learning settings; every failure is [`BadInput`] naming the
-/// file.
+/// Loads a task file with its learning settings; a failure names the file, and is
+/// [`BadInput`] unless the task's DFA is over its budget ([`mdp_error`]).
 pub(crate) fn load_task(path: &Path) -> anyhow::Result<irl::LoadedTask> {
-    irl::Task::load(path).map_err(|e| bad_input(format!("loading task {}", path.display()), e))
+    irl::Task::load(path).map_err(|e| mdp_error(format!("loading task {}", path.display()), e))
 }
 
-/// An `irl` error with context: input errors (settings, features, θ, demonstrations, the
-/// model, a policy) are [`BadInput`]; solver failures (and parts of a problem that do not
-/// fit, a bug) are failed runs.
-pub(crate) fn irl_error(context: String, e: irl::IrlError) -> anyhow::Error {
+/// Whether an `mdp` error is a failed run (exit 1) rather than bad input (2): only a
+/// construction stopped at its budget is; every other variant is about the input.
+fn mdp_run_failed(e: &mdp::MdpError) -> bool {
+    matches!(e, mdp::MdpError::Budget { .. })
+}
+
+/// Whether an `irl` error is a failed run (exit 1) rather than bad input (2): any solver
+/// failure, whatever its kind (did not converge, singular, a budget exceeded, …), a θ
+/// where the objective cannot be evaluated, a budget of the model, and parts of a problem
+/// that do not fit (a bug).
+fn irl_run_failed(e: &irl::IrlError) -> bool {
     match e {
-        irl::IrlError::Solver(_) | irl::IrlError::Dimension(_) => {
-            anyhow::Error::new(e).context(context)
+        irl::IrlError::Solver(_) | irl::IrlError::Numerical(_) | irl::IrlError::Dimension(_) => {
+            true
         }
-        other => bad_input(context, other),
+        irl::IrlError::Mdp(m) => mdp_run_failed(m),
+        _ => false,
     }
+}
+
+/// An `mdp` error with context, classified by [`mdp_run_failed`].
+pub(crate) fn mdp_error(context: String, e: mdp::MdpError) -> anyhow::Error {
+    if mdp_run_failed(&e) { anyhow::Error::new(e).context(context) } else { bad_input(context, e) }
+}
+
+/// An `irl` error with context, classified by [`irl_run_failed`].
+pub(crate) fn irl_error(context: String, e: irl::IrlError) -> anyhow::Error {
+    if irl_run_failed(&e) { anyhow::Error::new(e).context(context) } else { bad_input(context, e) }
 }
 
 /// Which gradient of J (`irl::GradientMode`).
@@ -230,4 +258,31 @@ pub(crate) fn check_settings(
     let context =
         if given.is_empty() { "the learning settings".to_string() } else { given.join(" ") };
     settings.check().map_err(|e| bad_input(context, irl::IrlError::Setting(e)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_solver_failure_and_budget_is_a_failed_run_and_input_errors_are_bad_input() {
+        use solvers::SolverError as S;
+        let solver = [
+            S::NotConverged { what: "Q".into(), iterations: 3, residual: 1.0 },
+            S::Singular { what: "block".into() },
+            S::Dimension("d".into()),
+            S::NonFinite("x".into()),
+            S::Internal("i".into()),
+        ];
+        for e in solver {
+            assert_eq!(exit_code(&irl_error("c".into(), irl::IrlError::Solver(e))), 1);
+        }
+        let budget = mdp::MdpError::Budget { what: "formula".into(), message: "m".into() };
+        assert_eq!(exit_code(&mdp_error("c".into(), budget)), 1);
+        let budget = mdp::MdpError::Budget { what: "formula".into(), message: "m".into() };
+        assert_eq!(exit_code(&irl_error("c".into(), irl::IrlError::Mdp(budget))), 1);
+        assert_eq!(exit_code(&irl_error("c".into(), irl::IrlError::Numerical("n".into()))), 1);
+        assert_eq!(exit_code(&irl_error("c".into(), irl::IrlError::Theta("t".into()))), 2);
+        assert_eq!(exit_code(&mdp_error("c".into(), mdp::MdpError::NoInitial)), 2);
+    }
 }

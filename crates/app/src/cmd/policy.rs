@@ -111,7 +111,7 @@ impl PolicyArgs {
             }
             (None, None) => {
                 let product = task.product(&ltl::BuildOptions::default()).map_err(|e| {
-                    bad_input(format!("building the product of {}", task.path.display()), e)
+                    super::mdp_error(format!("building the product of {}", task.path.display()), e)
                 })?;
                 let pi = self.policy.on(&product)?;
                 Ok(PolicyOnProduct {

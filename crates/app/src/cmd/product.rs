@@ -54,7 +54,7 @@ pub(crate) fn load_product(path: &Path) -> anyhow::Result<(irl::LoadedTask, mdp:
     let task = super::load_task(path)?;
     let product = task
         .product(&ltl::BuildOptions::default())
-        .map_err(|e| bad_input(format!("building the product of {}", path.display()), e))?;
+        .map_err(|e| super::mdp_error(format!("building the product of {}", path.display()), e))?;
     Ok((task, product))
 }
 
