@@ -61,7 +61,9 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {}", cmd::message(&err));
+            // Not `eprintln!`, which panics when stderr is closed.
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "error: {}", cmd::message(&err));
             ExitCode::from(cmd::exit_code(&err))
         }
     }

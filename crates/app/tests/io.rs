@@ -324,3 +324,25 @@ fn a_signal_during_the_write_leaves_no_temporary_file() {
         assert!(files_in(&dir).is_empty(), "{signal}: {:?}", files_in(&dir));
     }
 }
+
+#[test]
+fn a_closed_stderr_pipe_loses_the_notes_not_the_run() {
+    let dir = scratch("closed-stderr");
+    let out = dir.join("out.file");
+    let task = paper_task();
+    let mut lines = printing(&task);
+    lines.extend(writing(&task, out.to_str().unwrap()));
+    lines.push(["dfa", "a U"].map(String::from).to_vec()); // an error message too
+    for line in lines {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ltl-irl"))
+            .args(&line)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stderr.take());
+        let r = child.wait_with_output().unwrap();
+        let expected = if line == ["dfa", "a U"] { 2 } else { 0 };
+        assert_eq!(r.status.code(), Some(expected), "{line:?}");
+    }
+}

@@ -81,7 +81,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     if !verbosity.is_quiet() {
         let aps = dfa.aps();
         for (name, meant) in ltl::operator_lookalikes(aps, &|s| aps.iter().any(|a| a == s)) {
-            eprintln!(
+            note!(
                 "note: `{name}` is one proposition; for the operator{} write `{meant}`",
                 if meant.matches(' ').count() > 1 { "s" } else { "" }
             );
@@ -90,7 +90,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
             Some(t) => format!(", trap {}", t.0),
             None => String::new(),
         };
-        eprintln!("{} states over {} APs{trap}", dfa.n_states(), dfa.aps().len());
+        note!("{} states over {} APs{trap}", dfa.n_states(), dfa.aps().len());
     }
     Ok(())
 }

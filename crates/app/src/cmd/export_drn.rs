@@ -38,7 +38,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         let (_, product) = super::product::load_product(&args.task)?;
         super::write_output(&args.output, &mdp::drn::product_to_drn(&product))?;
         if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
-            eprintln!(
+            note!(
                 "wrote {} (the product as an MDP: {} states, {} choices, {} initial)",
                 args.output.display(),
                 product.n_states(),
@@ -53,7 +53,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let text = mdp::drn::to_drn(product, &policy.pi).context("exporting the induced chain")?;
     super::write_output(&args.output, &text)?;
     if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
-        eprintln!(
+        note!(
             "wrote {} ({} states, {} initial)",
             args.output.display(),
             product.n_states(),

@@ -148,7 +148,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     text.push('\n');
     super::write_output(&args.output, &text)?;
     if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
-        eprintln!(
+        note!(
             "wrote {} ({} states, {} rows, {} transitions, {} features)",
             args.output.display(),
             m.n_states(),

@@ -62,7 +62,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     );
     super::write_output(&args.output, &text)?;
     if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
-        eprintln!("wrote {}", args.output.display());
+        note!("wrote {}", args.output.display());
     }
     Ok(())
 }

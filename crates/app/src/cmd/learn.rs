@@ -209,7 +209,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         pb.set_message(format!("J {:.6}  ‖∇J‖ {:.3e}", e.j, e.grad_norm));
         if let Some(note) = &e.note {
             if n_notes == 0 && !verbosity.is_quiet() {
-                pb.suspend(|| eprintln!("note (iteration {}): {note}", e.iter));
+                pb.suspend(|| note!("note (iteration {}): {note}", e.iter));
             }
             n_notes += 1;
         }
@@ -221,10 +221,10 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     })?;
     if !verbosity.is_quiet() {
         if n_notes > 1 {
-            eprintln!("note: the line-search fallback happened {n_notes} times");
+            note!("note: the line-search fallback happened {n_notes} times");
         }
         if matches!(result.reason, irl::StopReason::IterationLimit | irl::StopReason::NoDescent) {
-            eprintln!(
+            note!(
                 "warning: stopped by {} with ‖∇J‖ = {:.3e} above grad_tol = {:.1e}: θ is not \
                  a stationary point",
                 serde_plain(&result.reason),
@@ -250,7 +250,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         json.push('\n');
         super::write_output(out, &json)?;
         if !to_stdout && !verbosity.is_quiet() {
-            eprintln!("wrote {}", out.display());
+            note!("wrote {}", out.display());
         }
     }
     if !to_stdout {

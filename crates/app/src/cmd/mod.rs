@@ -10,6 +10,14 @@ macro_rules! example {
     };
 }
 
+/// `eprintln!` that cannot panic: a closed or full stderr loses the line, not the run.
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod best;
 pub mod dfa;
 pub mod evaluate;

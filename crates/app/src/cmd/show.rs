@@ -162,7 +162,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         let svg = app::render::task_svg(grid, &task.demonstrations, None, &title);
         super::write_output(path, &svg)?;
         if !verbosity.is_quiet() && !super::is_stdout(path) {
-            eprintln!("wrote {}", path.display());
+            note!("wrote {}", path.display());
         }
         if super::is_stdout(path) {
             return Ok(());
