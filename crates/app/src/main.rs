@@ -42,8 +42,25 @@ enum Command {
     Show(cmd::show::Args),
 }
 
+/// Prints clap's help, version or usage error and picks the exit code: 0 for help and
+/// version, 2 for bad usage, 1 when the help cannot be written to stdout (a closed pipe
+/// is not a failure).
+fn clap_exit(e: &clap::Error) -> ExitCode {
+    match e.print() {
+        Err(io) if !e.use_stderr() && io.kind() != std::io::ErrorKind::BrokenPipe => {
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "error: writing to stdout: {io}");
+            ExitCode::from(1)
+        }
+        _ => ExitCode::from(e.exit_code().clamp(0, 255) as u8),
+    }
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(&e),
+    };
     // Without the handler a signal still ends the run; only a temporary file could stay.
     let _ = app::files::remove_temporaries_on_signals();
     let verbosity = cmd::Verbosity::from_quiet_flag(cli.quiet);

@@ -27,6 +27,9 @@ fn printing(task: &str) -> Vec<Vec<String>> {
         &["show", task],
         &["show", task, "--svg", "-"],
         &["gen-grid", "--size", "40", "--output", "-"],
+        &["--help"],
+        &["learn", "--help"],
+        &["--version"],
     ];
     lines.iter().map(|l| l.iter().map(|s| s.to_string()).collect()).collect()
 }
