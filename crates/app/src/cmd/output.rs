@@ -48,12 +48,13 @@ pub(crate) fn check_output(path: &Path, flag: &str) -> anyhow::Result<()> {
         return Ok(());
     }
     let context = || format!("{flag} {}", path.display());
+    if app::files::is_special(path) {
+        // Written directly (also `/dev/stdout`, whose link `canonicalize` cannot follow).
+        return Ok(());
+    }
     let target = app::files::write_target(path).map_err(|e| bad_input(context(), e))?;
     if target.is_dir() {
         return Err(bad_input(context(), "is a directory; give a file name"));
-    }
-    if app::files::is_special(&target) {
-        return Ok(());
     }
     let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !dir.is_dir() {
