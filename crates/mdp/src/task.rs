@@ -283,6 +283,10 @@ impl<L: LearningSection> TaskFile<L> {
                 let mdp = crate::general::load_mdp_file(&p).map_err(|e| match e {
                     // Parse errors already name the MDP file, line and column.
                     MdpError::Parse { .. } => e,
+                    // These name the file already.
+                    e @ (MdpError::Io { .. }
+                    | MdpError::NotRegularFile { .. }
+                    | MdpError::FileTooLarge { .. }) => invalid("model.file", e.to_string()),
                     other => invalid("model.file", format!("{}: {other}", p.display())),
                 })?;
                 (mdp, None)
@@ -341,6 +345,10 @@ impl<L: LearningSection> TaskFile<L> {
                 let p = dir.join(file);
                 crate::demo::load_demonstrations(&p, &mdp).map_err(|e| match e {
                     MdpError::Parse { .. } => e,
+                    // These name the file already.
+                    e @ (MdpError::Io { .. }
+                    | MdpError::NotRegularFile { .. }
+                    | MdpError::FileTooLarge { .. }) => invalid("demonstrations", e.to_string()),
                     other => invalid("demonstrations", format!("{}: {other}", p.display())),
                 })?
             }
