@@ -6,7 +6,8 @@
 pub const MAX_STATES: usize = 1 << 20;
 
 /// Peak memory per state of a grid task, measured (1.45 GB for the 10^6 cells of
-/// `ltl-irl gen-grid --size 1000`, with `/usr/bin/time -v`): the estimate a refusal
+/// `target/debug/ltl-irl gen-grid --size 1000`, with `/usr/bin/time -v`; 0.10 GB at
+/// `--size 250`, 0.40 GB at 500): the estimate a refusal
 /// quotes.
 pub const BYTES_PER_STATE: u128 = 1_500;
 
