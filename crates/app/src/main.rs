@@ -8,9 +8,10 @@ mod cmd;
 
 /// Learn policies from demonstrations with co-safe LTL side information.
 #[derive(Parser, Debug)]
-#[command(name = "ltl-irl", version, about, long_about = None)]
+#[command(name = "ltl-irl", version, about, long_about = None, after_help = cmd::EXIT_CODES)]
 struct Cli {
-    /// Print nothing but errors on stderr.
+    /// Print nothing on stderr but errors: no progress, notes or warnings (the output
+    /// asked for still goes to stdout or its file).
     #[arg(long, global = true)]
     quiet: bool,
     #[command(subcommand)]
@@ -41,8 +42,27 @@ enum Command {
     Show(cmd::show::Args),
 }
 
+/// Prints clap's help, version or usage error and picks the exit code: 0 for help and
+/// version, 2 for bad usage, 1 when the help cannot be written to stdout (a closed pipe
+/// is not a failure).
+fn clap_exit(e: &clap::Error) -> ExitCode {
+    match e.print() {
+        Err(io) if !e.use_stderr() && io.kind() != std::io::ErrorKind::BrokenPipe => {
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "error: writing to stdout: {io}");
+            ExitCode::from(1)
+        }
+        _ => ExitCode::from(e.exit_code().clamp(0, 255) as u8),
+    }
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(&e),
+    };
+    // Without the handler a signal still ends the run; only a temporary file could stay.
+    let _ = app::files::remove_temporaries_on_signals();
     let verbosity = cmd::Verbosity::from_quiet_flag(cli.quiet);
     let result = match cli.command {
         Command::Dfa(args) => cmd::dfa::run(args, verbosity),
@@ -58,7 +78,9 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {}", cmd::message(&err));
+            // Not `eprintln!`, which panics when stderr is closed.
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "error: {}", cmd::message(&err));
             ExitCode::from(cmd::exit_code(&err))
         }
     }

@@ -262,7 +262,7 @@ impl<O: Objective> Run<'_, O> {
 
 /// The evaluation at θ₀, or why the run cannot start there: the solve that failed (a
 /// failed run, as the solver said), or the quantity that is not finite and what to change
-/// (bad settings or θ₀).
+/// (a failed run too: `IrlError::Numerical`).
 fn start_point(
     first: Result<Evaluation, IrlError>,
     theta0: &[f64],
@@ -297,7 +297,7 @@ fn start_point(
             None => return Ok(e),
         }
     };
-    Err(IrlError::Theta(format!("{}: {why}", at())))
+    Err(IrlError::Numerical(format!("{}: {why}", at())))
 }
 
 /// Minimises the objective from θ₀. `on_iter` sees every trace entry as it is made.
@@ -332,7 +332,7 @@ pub fn minimize(
                 match run.try_eval(&xn)? {
                     Some(e) => Some((e, step)),
                     None => {
-                        return Err(IrlError::Theta(format!(
+                        return Err(IrlError::Numerical(format!(
                             "gradient descent with step {step} left the region where Eq. (3) \
                              can be solved at θ = {xn:?}: use a smaller step"
                         )));

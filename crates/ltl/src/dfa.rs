@@ -78,7 +78,9 @@ pub struct Dfa {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct BuildOptions {
     /// Most states the raw (unminimised) automaton may have before the construction stops
-    /// with [`LtlError::TooManyStates`]. Default 100 000.
+    /// with [`LtlError::TooManyStates`]; it also bounds the successor formulas the
+    /// symbolic construction holds ([`STORE_BYTES_PER_STATE`] bytes per state, else
+    /// [`LtlError::TooManySuccessors`]). Default 100 000.
     pub max_states: usize,
     /// Most entries of the transition table (states × letters) and of the symbolic
     /// construction's diagram nodes before the construction stops with
@@ -98,6 +100,12 @@ pub struct BuildOptions {
     /// product whose labels are among the letters; the trap of the full DFA stays a trap.
     pub alphabet: Option<Vec<Vec<String>>>,
 }
+
+/// Bytes of successor formulas the symbolic construction may hold per state of the
+/// budget [`BuildOptions::max_states`]: 4 KiB (400 MiB at the default 100 000 states).
+/// The DFAs of the benchmarks and tests need far less (the `U` chain of 400 operands,
+/// the largest, a few MiB for its 302 states).
+pub const STORE_BYTES_PER_STATE: usize = 4096;
 
 impl Default for BuildOptions {
     fn default() -> Self {

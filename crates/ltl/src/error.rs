@@ -97,6 +97,22 @@ pub enum LtlError {
         /// The limit that was hit.
         limit: usize,
     },
+    /// One state's successor formulas in the symbolic construction need more memory than
+    /// [`crate::BuildOptions::max_states`] allows them ([`crate::STORE_BYTES_PER_STATE`]
+    /// bytes per state of the budget): a state with far more successors than the budget
+    /// of states (`F p1 & … & F p20` has 2^20 from its initial state), found while its
+    /// successors are computed, before they become states.
+    #[error(
+        "the successors of DFA state {state} need more than {} MiB of formulas ({} KiB for each of the budget's max_states = {limit} states): raise it (`--max-states` of `ltl-irl dfa`) or simplify the formula",
+        (*.limit as u128 * crate::STORE_BYTES_PER_STATE as u128).div_ceil(1 << 20),
+        crate::STORE_BYTES_PER_STATE / 1024
+    )]
+    TooManySuccessors {
+        /// The state whose successors were being computed.
+        state: usize,
+        /// The budget of states.
+        limit: usize,
+    },
     /// More table entries (or diagram nodes) than
     /// [`crate::BuildOptions::max_table_entries`] allows; nothing of that size was
     /// allocated.
@@ -159,11 +175,23 @@ impl LtlError {
             | LtlError::BadConstant { span, .. } => Some(span),
             LtlError::NotCoSafe { span, .. } => span.as_mut(),
             LtlError::TooManyStates { .. }
+            | LtlError::TooManySuccessors { .. }
             | LtlError::TooManyEntries { .. }
             | LtlError::TooManyAps { .. }
             | LtlError::EmptyAlphabet
             | LtlError::InvalidDfa { .. } => None,
         }
+    }
+
+    /// Whether the construction stopped at its budget ([`crate::BuildOptions`]): a run
+    /// that needs a larger budget, not a wrong formula.
+    pub fn is_budget(&self) -> bool {
+        matches!(
+            self,
+            LtlError::TooManyStates { .. }
+                | LtlError::TooManySuccessors { .. }
+                | LtlError::TooManyEntries { .. }
+        )
     }
 
     /// The same error with its span (if any) replaced by `f(span)`.

@@ -120,7 +120,7 @@ pub(crate) struct Progression {
     apply_cache: FxMap<(bool, Ref, Ref), Ref>,
     /// Cache of disjunctions of sets of diagrams (subtrees of [`Progression::or_of`]).
     or_memo: FxMap<Vec<Ref>, Ref>,
-    /// Bytes of the interned DNFs (with their index) and of the diagram nodes, about.
+    /// Bytes of the interned DNFs (with their index), about.
     pub store_bytes: usize,
     /// Most `store_bytes` before the construction gives up (`usize::MAX`: no limit).
     pub store_limit: usize,
@@ -128,10 +128,6 @@ pub(crate) struct Progression {
     /// and the caller reports the budget error (the diagram built meanwhile is garbage).
     pub over_budget: bool,
 }
-
-/// Bytes of one diagram node in [`Progression::store_bytes`]: the node and its slot in
-/// the unique table.
-pub(crate) const NODE_BYTES: usize = 24;
 
 impl Progression {
     pub fn new(arena: Arena) -> Progression {
@@ -188,7 +184,7 @@ impl Progression {
         // slot.
         let bytes = 2 * (40 + d.iter().map(|c| 40 + 4 * c.len()).sum::<usize>()) + 32;
         self.store_bytes = self.store_bytes.saturating_add(bytes);
-        if self.store_bytes.saturating_add(NODE_BYTES * self.diagrams.len()) > self.store_limit {
+        if self.store_bytes > self.store_limit {
             self.over_budget = true;
         }
         self.dnfs.push(d.clone());

@@ -125,18 +125,17 @@ fn the_state_limit_is_an_error() {
 }
 
 /// One state's successors can be 2^|AP| (`F p0 & … & F p19` from its initial state):
-/// the symbolic construction's store counts against the entry budget while that state's
-/// diagram is built, not only once its successors are states (the fuzzer found this:
-/// 2^24 successor formulas, 12 GB, before any state budget was checked).
+/// the successor formulas count against the state budget (4 KiB per state) while that
+/// state's diagram is built, not only once its successors are states (the fuzzer found
+/// this: 2^20 successor formulas and 370 MB before the budget of 2 000 states was
+/// checked; 2^24 would have been gigabytes).
 #[test]
 fn a_state_with_too_many_successors_stops_at_the_entry_budget() {
     let f = (0..20).map(|i| format!("F p{i}")).collect::<Vec<_>>().join(" & ");
-    let opts = BuildOptions { max_states: 1_000_000, ..small() };
-    let e = Dfa::build(&f, &opts).unwrap_err();
-    assert!(
-        matches!(&e, LtlError::TooManyEntries { what, limit: 1_048_576, .. } if what.contains("symbolic construction")),
-        "{e}"
-    );
+    let e = Dfa::build(&f, &small()).unwrap_err();
+    assert!(matches!(&e, LtlError::TooManySuccessors { state: 0, limit: 500 }), "{e}");
+    assert!(e.to_string().contains("--max-states"), "{e}");
+    assert!(e.is_budget());
 }
 
 #[test]

@@ -251,8 +251,7 @@ impl<L: LearningSection> TaskFile<L> {
 
     /// [`TaskFile::load`], reading the demonstrations or not.
     pub fn load_with(path: &Path, demos: Demonstrations) -> Result<LoadedTask<L>, MdpError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| MdpError::Io { path: path.to_path_buf(), source })?;
+        let text = crate::input::read_text(path)?;
         let task = Self::parse(&text, path)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         task.resolve(path, &dir, &text, demos)
@@ -285,6 +284,10 @@ impl<L: LearningSection> TaskFile<L> {
                 let mdp = crate::general::load_mdp_file(&p).map_err(|e| match e {
                     // Parse errors already name the MDP file, line and column.
                     MdpError::Parse { .. } => e,
+                    // These name the file already.
+                    e @ (MdpError::Io { .. }
+                    | MdpError::NotRegularFile { .. }
+                    | MdpError::FileTooLarge { .. }) => invalid("model.file", e.to_string()),
                     other => invalid("model.file", format!("{}: {other}", p.display())),
                 })?;
                 (mdp, None)
@@ -304,14 +307,14 @@ impl<L: LearningSection> TaskFile<L> {
             ));
         }
         // The formula must parse, be co-safe, and speak of propositions the model has.
-        let formula_error = |message: String| MdpError::Formula {
-            what: format!(
+        let formula_what = || {
+            format!(
                 "{}{}: field `formula`",
                 path.display(),
                 field_line(text, "formula").map(|l| format!(":{l}")).unwrap_or_default()
-            ),
-            message,
+            )
         };
+        let formula_error = |message: String| MdpError::Formula { what: formula_what(), message };
         let parsed =
             ltl::parse(&self.formula).map_err(|e| formula_error(e.render(&self.formula)))?;
         if let Some(message) = unknown_labels(&mdp, &parsed, "formula") {
@@ -320,6 +323,9 @@ impl<L: LearningSection> TaskFile<L> {
         crate::product::build_dfa(&mdp, &self.formula, &ltl::BuildOptions::default()).map_err(
             |e| match e {
                 MdpError::Formula { message, .. } => formula_error(message),
+                MdpError::Budget { message, .. } => {
+                    MdpError::Budget { what: formula_what(), message }
+                }
                 other => formula_error(other.to_string()),
             },
         )?;
@@ -344,6 +350,10 @@ impl<L: LearningSection> TaskFile<L> {
                 let p = dir.join(file);
                 crate::demo::load_demonstrations(&p, &mdp).map_err(|e| match e {
                     MdpError::Parse { .. } => e,
+                    // These name the file already.
+                    e @ (MdpError::Io { .. }
+                    | MdpError::NotRegularFile { .. }
+                    | MdpError::FileTooLarge { .. }) => invalid("demonstrations", e.to_string()),
                     other => invalid("demonstrations", format!("{}: {other}", p.display())),
                 })?
             }
@@ -423,6 +433,22 @@ impl<L> LoadedTask<L> {
     /// The product of the task's MDP with the DFA of its formula.
     pub fn product(&self, opts: &ltl::BuildOptions) -> Result<crate::Product, MdpError> {
         crate::Product::build(&self.mdp, &self.formula, opts)
+    }
+
+    /// Every file the task reads: the task file, then the map or model files and the
+    /// demonstrations file it names (resolved against [`LoadedTask::dir`]), so that a
+    /// caller can refuse to write over one of them.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let mut files = vec![self.path.clone()];
+        match &self.task.model {
+            ModelSpec::Grid { map, .. } => files.extend(map.iter().map(|m| self.dir.join(m))),
+            ModelSpec::Mdp { file } | ModelSpec::Drn { file } => files.push(self.dir.join(file)),
+            ModelSpec::PrismExplicit { tra, lab, sta } => {
+                files.extend([tra, lab].into_iter().chain(sta).map(|f| self.dir.join(f)))
+            }
+        }
+        files.extend(self.task.demonstrations.iter().map(|d| self.dir.join(d)));
+        files
     }
 }
 
@@ -556,8 +582,11 @@ fn load_grid(
     let grid = match (map, rows) {
         (Some(file), None) => {
             let p = dir.join(file);
-            let map_text = std::fs::read_to_string(&p)
-                .map_err(|e| invalid("model.map", format!("cannot read {}: {e}", p.display())))?;
+            let map_text = crate::input::read_text(&p).map_err(|e| {
+                let e = e.to_string();
+                let why = e.strip_prefix("reading ").map(|rest| format!("cannot read {rest}"));
+                invalid("model.map", why.unwrap_or(e))
+            })?;
             Grid::parse(&map_text, legend.clone(), terminal.to_vec(), slip)
                 .map_err(|e| invalid("model.map", format!("{}: {e}", p.display())))?
         }

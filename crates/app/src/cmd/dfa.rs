@@ -51,9 +51,7 @@ pub struct Args {
 /// names the budget and the option that raises it.
 fn bad_formula(e: &ltl::LtlError, formula: &str) -> anyhow::Error {
     match e {
-        ltl::LtlError::TooManyStates { .. } | ltl::LtlError::TooManyEntries { .. } => {
-            anyhow::anyhow!("the DFA construction stopped at its budget: {e}")
-        }
+        e if e.is_budget() => anyhow::anyhow!("the DFA construction stopped at its budget: {e}"),
         _ => {
             anyhow::Error::new(BadInput).context(format!("invalid formula: {}", e.render(formula)))
         }
@@ -77,11 +75,11 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
                 + "\n"
         }
     };
-    print!("{text}");
+    super::print_stdout(&text)?;
     if !verbosity.is_quiet() {
         let aps = dfa.aps();
         for (name, meant) in ltl::operator_lookalikes(aps, &|s| aps.iter().any(|a| a == s)) {
-            eprintln!(
+            note!(
                 "note: `{name}` is one proposition; for the operator{} write `{meant}`",
                 if meant.matches(' ').count() > 1 { "s" } else { "" }
             );
@@ -90,7 +88,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
             Some(t) => format!(", trap {}", t.0),
             None => String::new(),
         };
-        eprintln!("{} states over {} APs{trap}", dfa.n_states(), dfa.aps().len());
+        note!("{} states over {} APs{trap}", dfa.n_states(), dfa.aps().len());
     }
     Ok(())
 }

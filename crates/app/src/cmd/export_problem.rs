@@ -41,6 +41,7 @@ pub struct Args {
 pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     check_output(&args.output, "--output")?;
     let task = super::load_task(&args.task)?;
+    super::check_not_input(&args.output, "--output", &task.input_files())?;
     let learner = args.learner.learner(&task)?;
     let opts = fit_options(&task, &SettingsArgs { gradient: None, mu: args.mu })?;
     let case = learner.case();
@@ -147,7 +148,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     text.push('\n');
     super::write_output(&args.output, &text)?;
     if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
-        eprintln!(
+        note!(
             "wrote {} ({} states, {} rows, {} transitions, {} features)",
             args.output.display(),
             m.n_states(),

@@ -147,6 +147,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     }
     let task = super::load_task(&args.task)?;
     if let Some(path) = &args.svg {
+        super::check_not_input(path, "--svg", &task.input_files())?;
         let Some(grid) = &task.grid else {
             return Err(bad_input(
                 format!("--svg {}", path.display()),
@@ -161,7 +162,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         let svg = app::render::task_svg(grid, &task.demonstrations, None, &title);
         super::write_output(path, &svg)?;
         if !verbosity.is_quiet() && !super::is_stdout(path) {
-            eprintln!("wrote {}", path.display());
+            note!("wrote {}", path.display());
         }
         if super::is_stdout(path) {
             return Ok(());
