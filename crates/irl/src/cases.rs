@@ -21,6 +21,7 @@ use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use solvers::{EvalOptions, Evaluator, Features, GradientMode, SystemStats, softmax_policy};
 use std::collections::BTreeSet;
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 /// One of the paper's cases.
@@ -419,6 +420,20 @@ impl<'t> Learner<'t> {
         opts: &FitOptions,
         on_iter: &mut dyn FnMut(&TraceEntry),
     ) -> Result<FitResult, IrlError> {
+        self.fit_until(opts, &mut |e| {
+            on_iter(e);
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// [`Learner::fit`], where `on_iter` may stop the run by returning
+    /// `ControlFlow::Break(())` (see [`optim::minimize_until`]): the result is then that
+    /// of the last entry, with [`StopReason::Stopped`].
+    pub fn fit_until(
+        &self,
+        opts: &FitOptions,
+        on_iter: &mut dyn FnMut(&TraceEntry) -> ControlFlow<()>,
+    ) -> Result<FitResult, IrlError> {
         let start = Instant::now();
         let mut problem = self.problem(opts)?;
         let theta0 = self.theta0(opts)?;
@@ -427,7 +442,7 @@ impl<'t> Learner<'t> {
         };
         let s = &opts.settings;
         let result =
-            optim::minimize(&mut objective, &theta0, s.optimizer, &s.stop_rule(), on_iter)?;
+            optim::minimize_until(&mut objective, &theta0, s.optimizer, &s.stop_rule(), on_iter)?;
         let seconds = start.elapsed().as_secs_f64();
         let (q_stats, y_stats) = problem.evaluator().stats();
         let last = &result.last;

@@ -124,6 +124,46 @@ pub fn evaluate_policy(
     })
 }
 
+/// A learned policy's ȳ against P_max, the best achievable satisfaction, over the initial
+/// states (what `ltl-irl learn` reports under the key `p_max`, and `ltl_irl`'s
+/// `satisfaction["p_max"]`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct AgainstBest {
+    /// P_max at each initial state, in the order of the satisfaction table.
+    pub p_max: Vec<(String, f64)>,
+    /// min of P_max over S_I.
+    pub p_max_min: f64,
+    /// Mean of P_max over S_I.
+    pub p_max_mean: f64,
+    /// min over S_I of ȳ / P_max (initial states with P_max = 0 left out; 1 when all are).
+    pub worst_ratio: f64,
+    /// The initial state of the worst ratio.
+    pub worst_ratio_at: String,
+}
+
+/// Compares ȳ at the initial states (`per_initial`, in the product's initial order) with
+/// P_max there (`best`, from `solvers::reach::reach_probability` on `product`).
+pub fn against_best(
+    product: &mdp::Product,
+    per_initial: &[(String, f64)],
+    best: &solvers::reach::Reachability,
+) -> AgainstBest {
+    let init: Vec<usize> = product.mdp().initial().collect();
+    let p_max: Vec<(String, f64)> =
+        per_initial.iter().zip(&init).map(|((n, _), &i)| (n.clone(), best.value[i])).collect();
+    let n = p_max.len().max(1) as f64;
+    let p_max_min = p_max.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let p_max_mean = p_max.iter().map(|p| p.1).sum::<f64>() / n;
+    let (mut worst_ratio, mut worst_ratio_at) = (1.0, String::new());
+    for ((name, y), (_, p)) in per_initial.iter().zip(&p_max) {
+        if *p > 0.0 && y / p < worst_ratio {
+            worst_ratio = y / p;
+            worst_ratio_at = name.clone();
+        }
+    }
+    AgainstBest { p_max, p_max_min, p_max_mean, worst_ratio, worst_ratio_at }
+}
+
 #[cfg(test)]
 mod tests {
     use super::OverInitial;

@@ -16,9 +16,11 @@ pub mod optim;
 pub mod settings;
 
 pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction, SolverStats};
-pub use evaluate::{OverInitial, PolicyEvaluation, evaluate_policy};
+pub use evaluate::{AgainstBest, OverInitial, PolicyEvaluation, against_best, evaluate_policy};
 pub use objective::{Aggregate, Evaluation, GradientAssembly, Problem, Wanted};
-pub use optim::{OptimResult, Optimizer, StopReason, StopRule, TraceEntry, minimize};
+pub use optim::{
+    OptimResult, Optimizer, StopReason, StopRule, TraceEntry, minimize, minimize_until,
+};
 pub use settings::{InitTheta, LearningSettings, LoadedTask, Task};
 pub use solvers::GradientMode;
 

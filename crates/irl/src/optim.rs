@@ -13,6 +13,7 @@ use crate::IrlError;
 use crate::objective::Evaluation;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 /// Which optimiser.
@@ -53,6 +54,8 @@ pub enum StopReason {
     IterationLimit,
     /// No step along the search direction or the negative gradient decreased J.
     NoDescent,
+    /// The progress callback asked to stop ([`minimize_until`]).
+    Stopped,
 }
 
 /// One iteration of the optimiser.
@@ -120,8 +123,10 @@ struct Run<'o, O: Objective> {
     obj: &'o mut O,
     evals: usize,
     start: Instant,
-    /// Called after each iteration (progress bars).
-    on_iter: &'o mut dyn FnMut(&TraceEntry),
+    /// Called after each iteration (progress bars); `Break` stops the run.
+    on_iter: &'o mut dyn FnMut(&TraceEntry) -> ControlFlow<()>,
+    /// Whether `on_iter` asked to stop.
+    stop_requested: bool,
     trace: Vec<TraceEntry>,
 }
 
@@ -156,7 +161,7 @@ impl<O: Objective> Run<'_, O> {
             evaluations: self.evals,
             note,
         };
-        (self.on_iter)(&entry);
+        self.stop_requested |= (self.on_iter)(&entry).is_break();
         self.trace.push(entry);
     }
 
@@ -264,7 +269,30 @@ pub fn minimize(
     stop: &StopRule,
     on_iter: &mut dyn FnMut(&TraceEntry),
 ) -> Result<OptimResult, IrlError> {
-    let mut run = Run { obj, evals: 0, start: Instant::now(), on_iter, trace: Vec::new() };
+    minimize_until(obj, theta0, optimizer, stop, &mut |e| {
+        on_iter(e);
+        ControlFlow::Continue(())
+    })
+}
+
+/// [`minimize`], where `on_iter` may also stop the run: after an entry for which it
+/// returns `ControlFlow::Break(())`, the optimiser ends at that entry's θ with
+/// [`StopReason::Stopped`] (a caller's interrupt, e.g. the Python package's callback).
+pub fn minimize_until(
+    obj: &mut impl Objective,
+    theta0: &[f64],
+    optimizer: Optimizer,
+    stop: &StopRule,
+    on_iter: &mut dyn FnMut(&TraceEntry) -> ControlFlow<()>,
+) -> Result<OptimResult, IrlError> {
+    let mut run = Run {
+        obj,
+        evals: 0,
+        start: Instant::now(),
+        on_iter,
+        stop_requested: false,
+        trace: Vec::new(),
+    };
     let mut cur = run.try_eval(theta0)?.ok_or_else(|| {
         IrlError::Theta(format!("the objective cannot be evaluated at the starting θ {theta0:?}"))
     })?;
@@ -276,6 +304,10 @@ pub fn minimize(
     };
     let mut reason = StopReason::IterationLimit;
     for iter in 1..=stop.max_iters {
+        if run.stop_requested {
+            reason = StopReason::Stopped;
+            break;
+        }
         let g = cur.gradient.clone().unwrap_or_default();
         if norm(&g) <= stop.grad_tol {
             reason = StopReason::GradientNorm;
@@ -358,6 +390,10 @@ pub fn minimize(
         }
         cur = e;
         run.record(iter, &cur, step, note);
+        if run.stop_requested {
+            reason = StopReason::Stopped;
+            break;
+        }
         if (f_old - cur.j).abs() <= stop.rel_tol * f_old.abs().max(1.0) {
             reason = if norm(cur.gradient.as_deref().unwrap_or(&[])) <= stop.grad_tol {
                 StopReason::GradientNorm
@@ -415,6 +451,22 @@ mod tests {
         assert!((r.last.theta[0] - 1.0).abs() < 1e-6 && (r.last.theta[1] - 1.0).abs() < 1e-6);
         assert!(r.trace.len() < 100, "{} iterations", r.trace.len());
         assert!(r.trace.iter().all(|e| e.note.is_none()));
+    }
+
+    #[test]
+    fn a_callback_that_breaks_stops_the_run_at_its_entry() {
+        for (opt, at) in
+            [(Optimizer::Lbfgs, 0), (Optimizer::Lbfgs, 4), (Optimizer::GdBacktracking, 2)]
+        {
+            let mut obj = rosenbrock;
+            let mut on_iter = |e: &TraceEntry| {
+                if e.iter == at { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+            };
+            let r = minimize_until(&mut obj, &[-1.2, 1.0], opt, &stop(200), &mut on_iter).unwrap();
+            assert_eq!(r.reason, StopReason::Stopped, "{opt:?} at {at}");
+            assert_eq!(r.trace.len(), at + 1, "{opt:?} at {at}");
+            assert_eq!(r.last.theta, r.trace[at].theta);
+        }
     }
 
     #[test]

@@ -311,24 +311,7 @@ impl<L: LearningSection> TaskFile<L> {
             ),
             message,
         };
-        let parsed =
-            ltl::parse(&self.formula).map_err(|e| formula_error(e.render(&self.formula)))?;
-        let unknown: Vec<String> =
-            parsed.aps().into_iter().filter(|ap| !mdp.aps().contains(ap)).collect();
-        if !unknown.is_empty() {
-            return Err(formula_error(format!(
-                "the formula speaks of {}, which no state of the model carries (the labels are: \
-                 {}); check the spelling or the legend",
-                unknown.iter().map(|a| format!("'{a}'")).collect::<Vec<_>>().join(", "),
-                mdp.aps().join(", ")
-            )));
-        }
-        crate::product::build_dfa(&mdp, &self.formula, &ltl::BuildOptions::default()).map_err(
-            |e| match e {
-                MdpError::Formula { message, .. } => formula_error(message),
-                other => formula_error(other.to_string()),
-            },
-        )?;
+        check_formula(&mdp, &self.formula).map_err(formula_error)?;
         let initial = initial_states(&mdp, self.initial.as_deref(), path, &invalid)?;
         if initial.is_empty() {
             return Err(invalid("initial", "no state satisfies the initial formula".into()));
@@ -379,38 +362,131 @@ impl<L> TaskFile<L> {
         let keep_init = names_init(&Some(self.formula.clone()))
             || names_init(&self.initial)
             || names_init(&self.terminal);
-        let terminal = match &self.terminal {
-            None => None,
-            Some(t) => {
-                let f = ltl::parse(t).map_err(|e| MdpError::Formula {
-                    what: format!("{}: field `terminal`", path.display()),
-                    message: e.render(t),
-                })?;
-                if f.eval_propositional(&|_| false).is_none() {
-                    return Err(MdpError::Invalid {
-                        path: path.to_path_buf(),
-                        line: field_line(text, "terminal"),
-                        field: "terminal".into(),
-                        message: format!("`{t}` is not propositional; use only &, |, ! and labels"),
-                    });
-                }
-                Some(f)
+        imported_to_mdp(&imported, self.terminal.as_deref(), keep_init, path, text)
+    }
+}
+
+/// The MDP of an imported model (Storm DRN, PRISM explicit) with the states where the
+/// propositional formula `terminal` holds made terminal, and `init` kept as a proposition
+/// when `keep_init`; `path` and `text` (a task file's) name the field `terminal` in
+/// messages. What a task's `Drn`/`PrismExplicit` model and `ltl_irl.Mdp.load` share.
+pub fn imported_to_mdp(
+    imported: &crate::import::ImportedModel,
+    terminal_formula: Option<&str>,
+    keep_init: bool,
+    path: &Path,
+    text: &str,
+) -> Result<Mdp, MdpError> {
+    let terminal = match terminal_formula {
+        None => None,
+        Some(t) => {
+            let f = ltl::parse(t).map_err(|e| MdpError::Formula {
+                what: format!("{}: field `terminal`", path.display()),
+                message: e.render(t),
+            })?;
+            if f.eval_propositional(&|_| false).is_none() {
+                return Err(MdpError::Invalid {
+                    path: path.to_path_buf(),
+                    line: field_line(text, "terminal"),
+                    field: "terminal".into(),
+                    message: format!("`{t}` is not propositional; use only &, |, ! and labels"),
+                });
             }
+            Some(f)
+        }
+    };
+    let holds = |labels: &[String]| {
+        terminal.as_ref().is_some_and(|f| {
+            f.eval_propositional(&|ap| labels.iter().any(|l| l == ap)).unwrap_or(false)
+        })
+    };
+    let opts = crate::import::ImportOptions {
+        keep_init,
+        terminal: terminal.is_some().then_some(&holds as &crate::import::TerminalFn),
+        terminal_source: format!("it satisfies `terminal: {:?}`", terminal_formula.unwrap_or("")),
+    };
+    imported.to_mdp(&opts)
+}
+
+/// Checks that `formula` parses, is co-safe, speaks only of propositions that `mdp`
+/// carries, and has a DFA within the default budget; the error is the message (with a
+/// caret under a bad token), for the caller to say which formula it was.
+pub fn check_formula(mdp: &Mdp, formula: &str) -> Result<(), String> {
+    let parsed = ltl::parse(formula).map_err(|e| e.render(formula))?;
+    let unknown: Vec<String> =
+        parsed.aps().into_iter().filter(|ap| !mdp.aps().contains(ap)).collect();
+    if !unknown.is_empty() {
+        return Err(format!(
+            "the formula speaks of {}, which no state of the model carries (the labels are: \
+             {}); check the spelling or the legend",
+            unknown.iter().map(|a| format!("'{a}'")).collect::<Vec<_>>().join(", "),
+            mdp.aps().join(", ")
+        ));
+    }
+    crate::product::build_dfa(mdp, formula, &ltl::BuildOptions::default()).map_err(
+        |e| match e {
+            MdpError::Formula { message, .. } => message,
+            other => other.to_string(),
+        },
+    )?;
+    Ok(())
+}
+
+impl<L: LearningSection> LoadedTask<L> {
+    /// A task assembled in code rather than read from a file (the Python package's
+    /// `ltl_irl.Task`), with a task file's checks: the formula ([`check_formula`]), S_I
+    /// (`initial`, else the model's own initial states) not empty, every demonstration a
+    /// run of the model, the settings in range. `origin` names the task in messages
+    /// (`ltl_irl.Task: field `learning.mu`: …`) and stands for its path; the task's
+    /// `model` is `Mdp { file: origin }`, since no file holds it.
+    pub fn from_parts(
+        origin: &str,
+        mdp: Mdp,
+        formula: &str,
+        initial: Option<Vec<StateId>>,
+        demonstrations: Vec<Trajectory>,
+        settings: L,
+    ) -> Result<Self, MdpError> {
+        let path = PathBuf::from(origin);
+        let invalid = |field: &str, message: String| MdpError::Invalid {
+            path: path.clone(),
+            line: None,
+            field: field.to_string(),
+            message,
         };
-        let holds = |labels: &[String]| {
-            terminal.as_ref().is_some_and(|f| {
-                f.eval_propositional(&|ap| labels.iter().any(|l| l == ap)).unwrap_or(false)
-            })
+        if let Err(FieldError { field, message }) = settings.check() {
+            return Err(invalid(&format!("learning.{field}"), message));
+        }
+        check_formula(&mdp, formula)
+            .map_err(|message| MdpError::Formula { what: format!("{origin}: formula"), message })?;
+        let initial = initial.unwrap_or_else(|| mdp.initial_ids());
+        if initial.is_empty() {
+            return Err(invalid("initial", "no initial state; give at least one".into()));
+        }
+        let mdp = mdp.with_initial(&initial)?;
+        for tau in &demonstrations {
+            tau.validate(&mdp)?;
+        }
+        let task = TaskFile {
+            name: origin.to_string(),
+            model: ModelSpec::Mdp { file: origin.to_string() },
+            initial: None,
+            terminal: None,
+            formula: formula.to_string(),
+            demonstrations: None,
+            learning: settings.clone(),
         };
-        let opts = crate::import::ImportOptions {
-            keep_init,
-            terminal: terminal.is_some().then_some(&holds as &crate::import::TerminalFn),
-            terminal_source: format!(
-                "it satisfies `terminal: {:?}`",
-                self.terminal.as_deref().unwrap_or("")
-            ),
-        };
-        imported.to_mdp(&opts)
+        Ok(LoadedTask {
+            task,
+            mdp,
+            grid: None,
+            formula: formula.to_string(),
+            initial,
+            demonstrations,
+            settings,
+            dir: PathBuf::new(),
+            path,
+        })
     }
 }
 

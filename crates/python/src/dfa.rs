@@ -1,0 +1,150 @@
+//! `ltl_irl.Dfa`: the minimal complete DFA of a co-safe formula (`ltl::Dfa::build`, paper
+//! Sec. 2.2), with `ltl-irl dfa`'s exports.
+
+use crate::errors::{bad_input, ltl_error};
+use pyo3::prelude::*;
+
+/// The minimal complete DFA of a co-safe LTL formula (Spot's syntax); its accepting
+/// states are absorbing and it has at most one rejecting trap.
+///
+/// Parameters
+/// ----------
+/// formula : str
+///     The co-safe formula, e.g. ``"!h U g"``.
+/// aps : list of iterables of str, optional
+///     The alphabet: label sets (each the propositions true in one letter) to build over,
+///     as a product with an MDP does; ``None`` builds over all 2^AP letters.
+/// max_states, max_table_entries : int
+///     The construction's budget (``ltl-irl dfa --max-states``, ``--max-table-entries``).
+///
+/// Raises
+/// ------
+/// FormulaError
+///     The formula does not parse or is not co-safe (the message shows a caret).
+/// SolverError
+///     The construction reached its budget.
+#[pyclass(frozen, name = "Dfa", module = "ltl_irl")]
+pub struct PyDfa {
+    pub(crate) dfa: ltl::Dfa,
+}
+
+#[pymethods]
+impl PyDfa {
+    #[new]
+    #[pyo3(signature = (formula, aps = None, max_states = None, max_table_entries = None))]
+    fn new(
+        py: Python<'_>,
+        formula: String,
+        aps: Option<Vec<Vec<String>>>,
+        max_states: Option<usize>,
+        max_table_entries: Option<usize>,
+    ) -> PyResult<Self> {
+        let d = ltl::BuildOptions::default();
+        let opts = ltl::BuildOptions {
+            max_states: max_states.unwrap_or(d.max_states),
+            max_table_entries: max_table_entries.unwrap_or(d.max_table_entries),
+            alphabet: aps,
+        };
+        let dfa =
+            py.detach(|| ltl::Dfa::build(&formula, &opts)).map_err(|e| ltl_error(&e, &formula))?;
+        Ok(PyDfa { dfa })
+    }
+
+    /// The atomic propositions, in bit order (sorted by name).
+    #[getter]
+    fn aps(&self) -> Vec<String> {
+        self.dfa.aps().to_vec()
+    }
+
+    /// The number of states.
+    #[getter]
+    fn n_states(&self) -> usize {
+        self.dfa.n_states()
+    }
+
+    /// The states' names (their obligations), indexed by state.
+    #[getter]
+    fn states(&self) -> Vec<String> {
+        (0..self.dfa.n_states())
+            .map(|q| self.dfa.state_name(ltl::DfaState(q as u32)).to_string())
+            .collect()
+    }
+
+    /// The initial state.
+    #[getter]
+    fn initial(&self) -> u32 {
+        self.dfa.initial().0
+    }
+
+    /// The accepting states (absorbing).
+    #[getter]
+    fn accepting(&self) -> Vec<u32> {
+        (0..self.dfa.n_states() as u32)
+            .filter(|&q| self.dfa.is_accepting(ltl::DfaState(q)))
+            .collect()
+    }
+
+    /// The rejecting trap, as a list of zero or one state.
+    #[getter]
+    fn rejecting(&self) -> Vec<u32> {
+        self.dfa.trap().map(|t| t.0).into_iter().collect()
+    }
+
+    /// The edges ``(from, to, guard)``, merged per pair with simplified guards.
+    #[getter]
+    fn edges(&self) -> Vec<(u32, u32, String)> {
+        self.dfa.edges().into_iter().map(|(f, t, g)| (f.0, t.0, g)).collect()
+    }
+
+    /// Whether the finite word ``word`` (a list of label sets, the propositions true at
+    /// each step) leads from the initial state to an accepting one.
+    ///
+    /// Raises
+    /// ------
+    /// TaskError
+    ///     A letter outside the alphabet the DFA was restricted to (``aps``).
+    fn accepts(&self, word: Vec<Vec<String>>) -> PyResult<bool> {
+        let mut q = self.dfa.initial();
+        for (t, labels) in word.iter().enumerate() {
+            let letter = self.dfa.letter_of(labels.iter().map(String::as_str));
+            q = self.dfa.delta(q, letter).ok_or_else(|| {
+                bad_input(
+                    &format!("word, step {t}"),
+                    format!(
+                        "the letter {labels:?} is not in the alphabet the DFA was built over; \
+                         add it to `aps`"
+                    ),
+                )
+            })?;
+        }
+        Ok(self.dfa.is_accepting(q))
+    }
+
+    /// The automaton in HOA v1 (``ltl-irl dfa --format hoa``).
+    fn to_hoa(&self) -> String {
+        self.dfa.to_hoa()
+    }
+
+    /// The automaton in Graphviz DOT (``ltl-irl dfa``).
+    fn to_dot(&self) -> String {
+        self.dfa.to_dot()
+    }
+
+    /// The automaton as JSON text (``ltl-irl dfa --format json``): aps, states, initial,
+    /// accepting, rejecting, edges with guards.
+    fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(&self.dfa.to_json()).unwrap_or_default();
+        s.push('\n');
+        s
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Dfa({} states over {} APs, accepting {:?}, rejecting {:?})",
+            self.dfa.n_states(),
+            self.dfa.aps().len(),
+            self.accepting(),
+            self.rejecting()
+        )
+    }
+}

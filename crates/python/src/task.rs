@@ -1,0 +1,697 @@
+//! `ltl_irl.Task`: a model, a co-safe formula, demonstrations and learning settings
+//! (`irl::LoadedTask`), read from a task file or assembled in memory
+//! (`mdp::LoadedTask::from_parts`), and the calls of `ltl-irl learn`, `objective`,
+//! `evaluate` and `product` on it. Each method mirrors its subcommand's module in
+//! `crates/app/src/cmd/` and runs with the GIL released.
+
+use crate::dfa::PyDfa;
+use crate::errors::{bad_input, irl_error, mdp_error};
+use crate::model::PyMdp;
+use crate::results::{Evaluation, LearnResult, ProductInfo, json_to_py, policy_matrix};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyBool;
+use solvers::reach::{Extremum, ReachOptions, reach_probability};
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+
+/// A task: the labelled MDP M, the co-safe formula φ, the initial states S_I, the
+/// demonstrations D and the learning settings.
+///
+/// Parameters
+/// ----------
+/// mdp : Mdp
+/// formula : str
+///     The co-safe specification φ, over the MDP's labels.
+/// demonstrations : list
+///     Each demonstration is a list of ``(state, action)`` pairs or a pair
+///     ``(states, actions)`` of sequences (``len(states)`` = ``len(actions)`` or one
+///     more); states and actions by index or by name.
+/// initial : sequence of int or str, optional
+///     S_I (default: the MDP's initial states).
+/// name : str
+///     The task's name, used in messages.
+/// gamma, mu, g, tau, gradient, optimizer, step, seed, max_iters, grad_tol, rel_tol, lam,
+/// features
+///     The learning settings of a task file's ``learning`` section (defaults: γ 0.9,
+///     μ 0.01, g ``"sum"`` (or ``"mean"``, ``"soft-min"`` with ``tau``), gradient
+///     ``"exact"`` (or ``"paper"``), optimizer ``"lbfgs"`` (or ``"gd"`` with ``step``,
+///     ``"gd-backtracking"``), θ₀ = 0 (or random with ``seed``), 500 iterations,
+///     grad_tol 1e-6, rel_tol 1e-12, λ (``lam``) 0, the case's features).
+///
+/// Raises
+/// ------
+/// FormulaError
+///     φ does not parse, is not co-safe, or names propositions no state carries.
+/// TaskError
+///     A demonstration that is not a run of the MDP, an empty S_I, a setting out of range.
+#[pyclass(frozen, name = "Task", module = "ltl_irl")]
+pub struct PyTask {
+    task: irl::LoadedTask,
+}
+
+/// The learning settings a call may change.
+#[derive(Default)]
+struct SettingsKw {
+    gamma: Option<f64>,
+    mu: Option<f64>,
+    g: Option<String>,
+    tau: Option<f64>,
+    gradient: Option<String>,
+    optimizer: Option<String>,
+    step: Option<f64>,
+    seed: Option<u64>,
+    max_iters: Option<usize>,
+    grad_tol: Option<f64>,
+    rel_tol: Option<f64>,
+    lambda: Option<f64>,
+    features: Option<Vec<String>>,
+}
+
+/// The gradient mode named `name`.
+fn gradient_mode(name: &str) -> PyResult<irl::GradientMode> {
+    match name {
+        "exact" => Ok(irl::GradientMode::Exact),
+        "paper" => Ok(irl::GradientMode::Paper),
+        _ => Err(bad_input(
+            "gradient",
+            format!("`{name}` is not a mode: use \"exact\" or \"paper\""),
+        )),
+    }
+}
+
+impl SettingsKw {
+    /// `base` with the given settings over it, checked (`LearningSettings::check`).
+    fn apply(&self, base: &irl::LearningSettings) -> PyResult<irl::LearningSettings> {
+        let mut s = base.clone();
+        if let Some(v) = self.gamma {
+            s.gamma = v;
+        }
+        if let Some(v) = self.mu {
+            s.mu = v;
+        }
+        match (self.g.as_deref(), self.tau) {
+            (None, None) => {}
+            (Some("sum"), None) => s.g = irl::Aggregate::Sum,
+            (Some("mean"), None) => s.g = irl::Aggregate::Mean,
+            (Some("soft-min") | None, tau) => {
+                let old = match s.g {
+                    irl::Aggregate::SoftMin { tau } => tau,
+                    _ => 0.1,
+                };
+                if self.g.is_none() && !matches!(s.g, irl::Aggregate::SoftMin { .. }) {
+                    return Err(bad_input("tau", "only g=\"soft-min\" takes a temperature"));
+                }
+                s.g = irl::Aggregate::SoftMin { tau: tau.unwrap_or(old) };
+            }
+            (Some(other), None) => {
+                return Err(bad_input(
+                    "g",
+                    format!("`{other}` is not an aggregate: use \"sum\", \"mean\" or \"soft-min\""),
+                ));
+            }
+            (Some(_), Some(_)) => {
+                return Err(bad_input("tau", "only g=\"soft-min\" takes a temperature"));
+            }
+        }
+        if let Some(g) = &self.gradient {
+            s.gradient = gradient_mode(g)?;
+        }
+        let task_step = match s.optimizer {
+            irl::Optimizer::Gd { step } => Some(step),
+            _ => None,
+        };
+        s.optimizer = match (self.optimizer.as_deref(), self.step) {
+            (None, None) => s.optimizer,
+            (None, Some(step)) if task_step.is_some() => irl::Optimizer::Gd { step },
+            (Some("gd"), step) => irl::Optimizer::Gd { step: step.or(task_step).unwrap_or(0.01) },
+            (Some("lbfgs"), None) => irl::Optimizer::Lbfgs,
+            (Some("gd-backtracking"), None) => irl::Optimizer::GdBacktracking,
+            (None | Some("lbfgs" | "gd-backtracking"), Some(_)) => {
+                return Err(bad_input(
+                    "step",
+                    "only optimizer=\"gd\" takes a fixed step; add optimizer=\"gd\" or drop step",
+                ));
+            }
+            (Some(other), _) => {
+                return Err(bad_input(
+                    "optimizer",
+                    format!(
+                        "`{other}` is not an optimizer: use \"lbfgs\", \"gd\" or \"gd-backtracking\""
+                    ),
+                ));
+            }
+        };
+        if let Some(seed) = self.seed {
+            s.init = irl::InitTheta::Random { seed };
+        }
+        if let Some(v) = self.max_iters {
+            s.max_iters = v;
+        }
+        if let Some(v) = self.grad_tol {
+            s.grad_tol = v;
+        }
+        if let Some(v) = self.rel_tol {
+            s.rel_tol = v;
+        }
+        if let Some(v) = self.lambda {
+            s.lambda = v;
+        }
+        if let Some(f) = &self.features {
+            s.features = f.clone();
+        }
+        use mdp::LearningSection as _;
+        s.check().map_err(|e| bad_input("the learning settings", irl::IrlError::Setting(e)))?;
+        Ok(s)
+    }
+}
+
+/// A trajectory from the normalised `(name, states, actions)` of `ltl_irl._convert`.
+fn trajectory(name: String, states: Vec<i64>, actions: Vec<i64>) -> PyResult<mdp::Trajectory> {
+    let idx = |v: i64, what: &str| {
+        u32::try_from(v).map_err(|_| {
+            bad_input(&format!("demonstration {name}"), format!("{what} index {v} is negative"))
+        })
+    };
+    Ok(mdp::Trajectory {
+        states: states
+            .iter()
+            .map(|&s| idx(s, "state").map(mdp::StateId))
+            .collect::<PyResult<_>>()?,
+        actions: actions
+            .iter()
+            .map(|&a| idx(a, "action").map(mdp::ActionId))
+            .collect::<PyResult<_>>()?,
+        name,
+    })
+}
+
+impl PyTask {
+    /// The learner of `case` (with `features` and `formula` over the task's), as
+    /// `app::cmd::LearnerArgs::learner` prepares it.
+    fn learner(
+        &self,
+        case: u8,
+        features: Option<&[String]>,
+        formula: Option<&str>,
+    ) -> PyResult<irl::Learner<'_>> {
+        let c = irl::Case::from_number(case).map_err(|e| irl_error(&format!("case {case}"), e))?;
+        if formula.is_some() && c == irl::Case::One {
+            return Err(bad_input(
+                "formula",
+                "Case 1 learns in M without a formula; use formula= with case 2 or 3",
+            ));
+        }
+        irl::Learner::new(&self.task, c, features, formula, None).map_err(|e| {
+            irl_error(&format!("preparing Case {case} of {}", self.task.path.display()), e)
+        })
+    }
+}
+
+#[pymethods]
+impl PyTask {
+    #[new]
+    #[pyo3(signature = (mdp, formula, demonstrations, initial = None, *, name = "ltl_irl.Task".to_string(),
+        gamma = None, mu = None, g = None, tau = None, gradient = None, optimizer = None, step = None,
+        seed = None, max_iters = None, grad_tol = None, rel_tol = None, lam = None, features = None))]
+    fn new(
+        py: Python<'_>,
+        mdp: &PyMdp,
+        formula: String,
+        demonstrations: &Bound<'_, PyAny>,
+        initial: Option<&Bound<'_, PyAny>>,
+        name: String,
+        gamma: Option<f64>,
+        mu: Option<f64>,
+        g: Option<String>,
+        tau: Option<f64>,
+        gradient: Option<String>,
+        optimizer: Option<String>,
+        step: Option<f64>,
+        seed: Option<u64>,
+        max_iters: Option<usize>,
+        grad_tol: Option<f64>,
+        rel_tol: Option<f64>,
+        lam: Option<f64>,
+        features: Option<Vec<String>>,
+    ) -> PyResult<Self> {
+        let kw = SettingsKw {
+            gamma,
+            mu,
+            g,
+            tau,
+            gradient,
+            optimizer,
+            step,
+            seed,
+            max_iters,
+            grad_tol,
+            rel_tol,
+            lambda: lam,
+            features,
+        };
+        let settings = kw.apply(&irl::LearningSettings::default())?;
+        let conv = py.import("ltl_irl._convert")?;
+        let m = &mdp.mdp;
+        let (state_names, action_names) = (m.state_names().to_vec(), m.action_names().to_vec());
+        let demos: Vec<(String, Vec<i64>, Vec<i64>)> = conv
+            .call_method1("demonstrations", (demonstrations, state_names.clone(), action_names))?
+            .extract()?;
+        let demos =
+            demos.into_iter().map(|(n, s, a)| trajectory(n, s, a)).collect::<PyResult<Vec<_>>>()?;
+        let initial: Option<Vec<mdp::StateId>> = match initial {
+            None => None,
+            Some(i) => {
+                let v: Vec<i64> =
+                    conv.call_method1("indices", (i, state_names, "initial"))?.extract()?;
+                let n = m.n_states();
+                Some(
+                    v.into_iter()
+                        .map(|s| {
+                            u32::try_from(s)
+                                .ok()
+                                .filter(|&s| (s as usize) < n)
+                                .map(mdp::StateId)
+                                .ok_or_else(|| {
+                                    bad_input(
+                                        "initial",
+                                        format!("state {s} is out of range (0..{n})"),
+                                    )
+                                })
+                        })
+                        .collect::<PyResult<_>>()?,
+                )
+            }
+        };
+        let mdp = m.clone();
+        let task = py
+            .detach(|| irl::LoadedTask::from_parts(&name, mdp, &formula, initial, demos, settings))
+            .map_err(|e| mdp_error("assembling the task", e))?;
+        Ok(PyTask { task })
+    }
+
+    /// Reads a task file (RON) and everything it refers to: its model, S_I, formula,
+    /// demonstrations and learning settings (``ltl-irl``'s task files, see
+    /// docs/task-format.md).
+    ///
+    /// Raises
+    /// ------
+    /// FormulaError, TaskError
+    ///     The message names the file, line and field.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let task = py
+            .detach(|| irl::Task::load(&path))
+            .map_err(|e| mdp_error(&format!("loading task {}", path.display()), e))?;
+        Ok(PyTask { task })
+    }
+
+    /// The task's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.task.task.name.clone()
+    }
+
+    /// The formula φ.
+    #[getter]
+    fn formula(&self) -> String {
+        self.task.formula.clone()
+    }
+
+    /// The base MDP M (with S_I as its initial states).
+    #[getter]
+    fn mdp(&self) -> PyMdp {
+        PyMdp { mdp: self.task.mdp.clone() }
+    }
+
+    /// The demonstrations, as ``(name, states, actions)`` with indices.
+    #[getter]
+    fn demonstrations(&self) -> Vec<(String, Vec<u32>, Vec<u32>)> {
+        self.task
+            .demonstrations
+            .iter()
+            .map(|t| {
+                (
+                    t.name.clone(),
+                    t.states.iter().map(|s| s.0).collect(),
+                    t.actions.iter().map(|a| a.0).collect(),
+                )
+            })
+            .collect()
+    }
+
+    /// The learning settings, as a dict in the JSON spelling of ``ltl-irl learn``'s
+    /// output.
+    #[getter]
+    fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &serde_json::to_value(&self.task.settings).unwrap_or_default())
+    }
+
+    /// Learns θ for one of the paper's cases (``ltl-irl learn``) and judges the learned
+    /// policy by the task's formula.
+    ///
+    /// Parameters
+    /// ----------
+    /// case : int
+    ///     1 (MLIRL in M), 2 (MLIRL in the product), 3 (J_side in the product).
+    /// mu, optimizer, step, gradient, seed, max_iters
+    ///     Override the task's settings (see :class:`Task`).
+    /// features : list of str, optional
+    ///     Feature names (default: the task's, else the case's: Table 1, or Case 1's).
+    /// formula : str, optional
+    ///     Learn with this formula instead of the task's (Cases 2 and 3).
+    /// callback : callable, optional
+    ///     ``callback(iteration, j, grad_norm)`` after every iteration; returning
+    ///     ``False`` stops the run (``reason == "stopped"``). An exception in it stops the
+    ///     run and is raised.
+    ///
+    /// Returns
+    /// -------
+    /// LearnResult
+    ///
+    /// Raises
+    /// ------
+    /// TaskError
+    ///     Bad settings, features or demonstrations.
+    /// SolverError
+    ///     A solve that failed.
+    #[pyo3(signature = (case = 3, *, mu = None, optimizer = None, step = None, gradient = None,
+        features = None, formula = None, seed = None, max_iters = None, callback = None))]
+    fn learn(
+        &self,
+        py: Python<'_>,
+        case: u8,
+        mu: Option<f64>,
+        optimizer: Option<String>,
+        step: Option<f64>,
+        gradient: Option<String>,
+        features: Option<Vec<String>>,
+        formula: Option<String>,
+        seed: Option<u64>,
+        max_iters: Option<usize>,
+        callback: Option<Py<PyAny>>,
+    ) -> PyResult<LearnResult> {
+        let kw =
+            SettingsKw { mu, optimizer, step, gradient, seed, max_iters, ..Default::default() };
+        let settings = kw.apply(&self.task.settings)?;
+        let mut callback_error: Option<PyErr> = None;
+        py.detach(|| -> PyResult<LearnResult> {
+            let learner = self.learner(case, features.as_deref(), formula.as_deref())?;
+            let opts = irl::FitOptions::new(settings);
+            let mut on_iter = |e: &irl::TraceEntry| -> ControlFlow<()> {
+                Python::attach(|py| {
+                    let r = match &callback {
+                        Some(cb) => cb
+                            .call1(py, (e.iter, e.j, e.grad_norm))
+                            .map(|v| v.bind(py).is(PyBool::new(py, false).as_any())),
+                        None => Ok(false),
+                    };
+                    match r.and_then(|stop| py.check_signals().map(|()| stop)) {
+                        Ok(false) => ControlFlow::Continue(()),
+                        Ok(true) => ControlFlow::Break(()),
+                        Err(err) => {
+                            callback_error = Some(err);
+                            ControlFlow::Break(())
+                        }
+                    }
+                })
+            };
+            let result = learner.fit_until(&opts, &mut on_iter).map_err(|e| {
+                irl_error(&format!("learning Case {case} on {}", self.task.path.display()), e)
+            })?;
+            if let Some(err) = callback_error.take() {
+                return Err(err);
+            }
+            let ep = learner.eval_product();
+            let best = reach_probability(
+                ep.mdp(),
+                ep.accepting(),
+                Extremum::Max,
+                &ReachOptions::default(),
+            )
+            .map_err(|e| crate::errors::SolverError::new_err(format!("computing P_max: {e}")))?;
+            let against = irl::against_best(ep, &result.satisfaction.per_initial, &best);
+            let pi = learner
+                .policy(&result.theta, &opts)
+                .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)", e))?;
+            let pi = learner.lift_policy(&pi);
+            let pm = ep.mdp();
+            let mut json = serde_json::to_value(&result).unwrap_or_default();
+            if let Some(obj) = json.as_object_mut() {
+                obj.insert("p_max".into(), serde_json::to_value(&against).unwrap_or_default());
+            }
+            Ok(LearnResult {
+                json,
+                theta: result.theta,
+                policy: policy_matrix(pm, &pi),
+                policy_shape: (pm.n_states(), pm.n_actions()),
+                product_states: pm.state_names().to_vec(),
+            })
+        })
+    }
+
+    /// J_mle (Eq. 4), J_side (Eq. 6) and the gradient of J_side at θ (``ltl-irl
+    /// objective``).
+    ///
+    /// Returns
+    /// -------
+    /// (float, float, ndarray)
+    ///     ``(j_mle, j_side, gradient)``; for Cases 1 and 2, μ = 0 and j_side = J_mle + λ‖θ‖².
+    #[pyo3(signature = (theta, case = 3, gradient = None, *, mu = None, features = None, formula = None))]
+    fn objective<'py>(
+        &self,
+        py: Python<'py>,
+        theta: Vec<f64>,
+        case: u8,
+        gradient: Option<String>,
+        mu: Option<f64>,
+        features: Option<Vec<String>>,
+        formula: Option<String>,
+    ) -> PyResult<(f64, f64, Bound<'py, PyArray1<f64>>)> {
+        let kw = SettingsKw { mu, gradient, ..Default::default() };
+        let settings = kw.apply(&self.task.settings)?;
+        let theta_v = theta;
+        let (j_mle, j, grad) = py.detach(|| -> PyResult<(f64, f64, Vec<f64>)> {
+            let learner = self.learner(case, features.as_deref(), formula.as_deref())?;
+            let ro = check_theta(&theta_v, &learner)?;
+            let opts = irl::FitOptions::new(settings);
+            let mut problem =
+                learner.problem(&opts).map_err(|e| irl_error("setting up the objective", e))?;
+            let ev = problem
+                .evaluate(&ro, irl::Wanted { y_bar: false, gradient: true })
+                .map_err(|e| irl_error(&format!("evaluating the objective at θ = {ro:?}"), e))?;
+            Ok((ev.j_mle, ev.j, ev.gradient.unwrap_or_default()))
+        })?;
+        Ok((j_mle, j, grad.into_pyarray(py)))
+    }
+
+    /// ȳ of paper Eq. (5) for every product state under a policy (``ltl-irl evaluate``).
+    ///
+    /// Parameters
+    /// ----------
+    /// theta : ndarray, optional
+    ///     θ of a learned policy of ``case`` (with ``features`` and ``formula``), judged on
+    ///     its judging product; when given, ``policy`` is ignored.
+    /// policy : str or ndarray
+    ///     ``"uniform"``, ``"optimal"`` (attains P_max), ``"pessimal"`` (P_min), or an
+    ///     ``(S̄, A)`` array over the task's product (rows of :meth:`Task.product`'s
+    ///     states; entries where an action is not enabled are ignored).
+    ///
+    /// Returns
+    /// -------
+    /// Evaluation
+    #[pyo3(signature = (theta = None, policy = None, case = 3, *, features = None, formula = None))]
+    fn evaluate(
+        &self,
+        py: Python<'_>,
+        theta: Option<Vec<f64>>,
+        policy: Option<&Bound<'_, PyAny>>,
+        case: u8,
+        features: Option<Vec<String>>,
+        formula: Option<String>,
+    ) -> PyResult<Evaluation> {
+        enum Choice {
+            Learned(Vec<f64>),
+            Fixed(String),
+            Array(Vec<f64>, usize, usize),
+        }
+        let choice = match (&theta, policy) {
+            (Some(t), _) => Choice::Learned(t.clone()),
+            (None, None) => Choice::Fixed("uniform".into()),
+            (None, Some(p)) => match p.extract::<String>() {
+                Ok(s) => Choice::Fixed(s),
+                Err(_) => {
+                    let a: PyReadonlyArray2<'_, f64> = p.extract().map_err(|_| {
+                        bad_input(
+                            "policy",
+                            "give \"uniform\", \"optimal\", \"pessimal\" or a float (S̄, A) array",
+                        )
+                    })?;
+                    let shape = a.as_array().shape().to_vec();
+                    let (r, c) = (shape[0], shape[1]);
+                    Choice::Array(a.as_array().iter().copied().collect(), r, c)
+                }
+            },
+        };
+        let gamma = self.task.settings.gamma;
+        let eval_opts = solvers::EvalOptions::default();
+        py.detach(|| -> PyResult<Evaluation> {
+            let product_err =
+                |e| mdp_error(&format!("building the product of {}", self.task.path.display()), e);
+            let learner;
+            let fixed;
+            let (product, pi, description): (&mdp::Product, Vec<f64>, String) = match choice {
+                Choice::Learned(t) => {
+                    learner = self.learner(case, features.as_deref(), formula.as_deref())?;
+                    let t = check_theta(&t, &learner)?;
+                    let opts = irl::FitOptions::new(self.task.settings.clone());
+                    let pi = learner
+                        .policy(&t, &opts)
+                        .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)", e))?;
+                    (
+                        learner.eval_product(),
+                        learner.lift_policy(&pi),
+                        format!("case {case}, θ = {t:?}"),
+                    )
+                }
+                Choice::Fixed(name) if name == "optimal" || name == "pessimal" => {
+                    // As `ltl-irl evaluate --policy optimal|pessimal`: the deterministic
+                    // attaining policy's ȳ is P_max (P_min) itself, found by interval
+                    // iteration (its ȳ system may be singular: zero-probability actions).
+                    let product =
+                        self.task.product(&ltl::BuildOptions::default()).map_err(product_err)?;
+                    let ex = if name == "optimal" { Extremum::Max } else { Extremum::Min };
+                    let best = reach_probability(
+                        product.mdp(),
+                        product.accepting(),
+                        ex,
+                        &ReachOptions::default(),
+                    )
+                    .map_err(|e| {
+                        crate::errors::SolverError::new_err(format!(
+                            "computing {}: {e}",
+                            ex.symbol()
+                        ))
+                    })?;
+                    let initial: Vec<usize> = product.mdp().initial().collect();
+                    let over = irl::OverInitial::of(&best.value, &initial);
+                    return Ok(Evaluation {
+                        state_names: product.mdp().state_names().to_vec(),
+                        min: over.min,
+                        mean: over.mean,
+                        residual: best.gap,
+                        initial,
+                        y_bar: best.value,
+                        policy: name,
+                    });
+                }
+                Choice::Fixed(name) => {
+                    if name != "uniform" {
+                        return Err(bad_input(
+                            "policy",
+                            format!(
+                                "`{name}` is not a policy: use \"uniform\", \"optimal\", \
+                                 \"pessimal\" or an (S̄, A) array"
+                            ),
+                        ));
+                    }
+                    fixed =
+                        self.task.product(&ltl::BuildOptions::default()).map_err(product_err)?;
+                    (&fixed, mdp::drn::uniform_policy(&fixed), name)
+                }
+                Choice::Array(a, r, c) => {
+                    fixed =
+                        self.task.product(&ltl::BuildOptions::default()).map_err(product_err)?;
+                    let pm = fixed.mdp();
+                    if (r, c) != (pm.n_states(), pm.n_actions()) {
+                        return Err(bad_input(
+                            "policy",
+                            format!(
+                                "shape ({r}, {c}) for a product of {} states and {} actions; give \
+                                 an (S̄, A) array",
+                                pm.n_states(),
+                                pm.n_actions()
+                            ),
+                        ));
+                    }
+                    let pi = (0..pm.n_rows())
+                        .map(|row| a[pm.row_state(row) * c + pm.row_action(row).idx()])
+                        .collect();
+                    (&fixed, pi, "array".into())
+                }
+            };
+            let e = irl::evaluate_policy(product, gamma, &pi, &eval_opts)
+                .map_err(|e| irl_error("solving for ȳ (Eq. 5)", e))?;
+            Ok(Evaluation {
+                state_names: product.mdp().state_names().to_vec(),
+                min: e.over_initial.min,
+                mean: e.over_initial.mean,
+                residual: e.residual,
+                initial: e.initial,
+                y_bar: e.y_bar,
+                policy: description,
+            })
+        })
+    }
+
+    /// The product M × A_φ of the task's MDP with the DFA of its formula (``ltl-irl
+    /// product``), with its sizes, state names and DFA.
+    fn product(&self, py: Python<'_>) -> PyResult<ProductInfo> {
+        let product =
+            py.detach(|| self.task.product(&ltl::BuildOptions::default())).map_err(|e| {
+                mdp_error(&format!("building the product of {}", self.task.path.display()), e)
+            })?;
+        let dfa = product.dfa();
+        let mut per_q = vec![0usize; dfa.n_states()];
+        let origin: Vec<(usize, usize)> = (0..product.n_states())
+            .map(|i| {
+                let (s, q) = product.origin(i);
+                per_q[q.idx()] += 1;
+                (s.idx(), q.idx())
+            })
+            .collect();
+        let pm = product.mdp();
+        Ok(ProductInfo {
+            n_states: product.n_states(),
+            n_rows: pm.n_rows(),
+            n_transitions: pm.n_transitions(),
+            mdp_states: self.task.mdp.n_states(),
+            dfa_states: dfa.n_states(),
+            state_names: pm.state_names().to_vec(),
+            per_dfa_state: per_q,
+            origin,
+            accepting: product.accepting().to_vec(),
+            reach: product.reach().to_vec(),
+            initial: pm.initial().collect(),
+            dfa: Py::new(py, PyDfa { dfa: dfa.clone() })?,
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Task({:?}: {} states, formula {:?}, {} demonstrations)",
+            self.task.task.name,
+            self.task.mdp.n_states(),
+            self.task.formula,
+            self.task.demonstrations.len()
+        )
+    }
+}
+
+/// θ checked against the learner's features (one finite weight each).
+fn check_theta(theta: &[f64], learner: &irl::Learner<'_>) -> PyResult<Vec<f64>> {
+    let names = learner.features().names();
+    if theta.len() != names.len() || theta.iter().any(|x| !x.is_finite()) {
+        return Err(bad_input(
+            "theta",
+            format!(
+                "{} values for the {} features {}; give one finite weight per feature, in that \
+                 order",
+                theta.len(),
+                names.len(),
+                names.join(", ")
+            ),
+        ));
+    }
+    Ok(theta.to_vec())
+}

@@ -1,0 +1,70 @@
+import json
+
+import pytest
+
+import ltl_irl
+
+PAPER_PHI = "(r | y) | ((!r U y) & (!y U g1) & (!y U g2))"
+
+
+def test_dfa_of_until_has_three_states_accepting_and_trap():
+    d = ltl_irl.Dfa("!h U g")
+    assert d.aps == ["g", "h"]
+    assert d.n_states == 3 and len(d.states) == 3
+    assert d.initial == 0
+    assert len(d.accepting) == 1 and len(d.rejecting) == 1
+    assert d.accepting != d.rejecting
+    edges = d.edges
+    assert all(isinstance(f, int) and isinstance(t, int) and isinstance(g, str) for f, t, g in edges)
+    assert {f for f, _, _ in edges} == set(range(3))
+
+
+@pytest.mark.parametrize(
+    "word, accepted",
+    [
+        ([["g"]], True),
+        ([[], [], ["g"]], True),
+        ([[], ["h"], ["g"]], False),
+        ([["h", "g"]], True),
+        ([[], []], False),
+        ([], False),
+    ],
+)
+def test_accepts_reads_label_sets(word, accepted):
+    assert ltl_irl.Dfa("!h U g").accepts(word) is accepted
+
+
+def test_exports_match_the_cli(tmp_path):
+    from conftest import run_cli
+
+    d = ltl_irl.Dfa(PAPER_PHI)
+    assert d.to_hoa() == run_cli("dfa", PAPER_PHI, "--format", "hoa")
+    assert d.to_dot() == run_cli("dfa", PAPER_PHI)
+    assert json.loads(d.to_json()) == json.loads(run_cli("dfa", PAPER_PHI, "--format", "json"))
+    assert d.to_hoa().startswith("HOA: v1")
+
+
+def test_restricted_alphabet_and_a_letter_outside_it():
+    d = ltl_irl.Dfa("F a", aps=[["a"], []])
+    assert d.accepts([[], ["a"]])
+    with pytest.raises(ltl_irl.TaskError, match="not in the alphabet"):
+        ltl_irl.Dfa("F a & F b", aps=[["a"], []]).accepts([["b"]])
+
+
+def test_bad_formula_is_a_formula_error_with_the_cli_caret():
+    with pytest.raises(ltl_irl.FormulaError) as e:
+        ltl_irl.Dfa("a U")
+    assert str(e.value) == "invalid formula: expected a formula after 'U' at 3\n  a U\n     ^"
+    assert isinstance(e.value, ValueError)
+
+
+def test_not_co_safe_is_a_formula_error():
+    with pytest.raises(ltl_irl.FormulaError, match="co-safe"):
+        ltl_irl.Dfa("G a")
+
+
+def test_budget_is_a_solver_error_naming_the_option():
+    with pytest.raises(ltl_irl.SolverError, match="max_table_entries = 31") as e:
+        ltl_irl.Dfa("F a & F b & F c", max_table_entries=31)
+    assert isinstance(e.value, RuntimeError)
+    assert "budget" in str(e.value)
