@@ -84,6 +84,7 @@ def main():
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
+        print("matplotlib is not installed: no figure")
         return
     means = {mu: np.mean([r[4] for r in seq if r[0] == mu]) for mu in MUS}
     xs = [max(mu, 1e-5) for mu in MUS]
