@@ -3,6 +3,7 @@
 //! the learned ȳ against P_max, and for `export-drn --policy optimal|pessimal`.
 
 use super::bad_input;
+pub use irl::{AgainstBest, against_best};
 use solvers::reach::{Extremum, ReachError, ReachOptions, Reachability, reach_probability};
 
 /// The stopping rule of the interval iteration.
@@ -36,5 +37,3 @@ pub fn reachability(
         other => anyhow::Error::new(other).context(format!("computing {}", extremum.symbol())),
     })
 }
-
-pub use irl::{AgainstBest, against_best};
