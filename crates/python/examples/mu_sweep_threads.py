@@ -45,6 +45,7 @@ def main():
     ap.add_argument("--figure", default="mu_sweep.png")
     args = ap.parse_args()
     task = ltl_irl.Task.load(ROOT / "fixtures" / "paper" / "task.ron")
+    load_before = os.getloadavg()[0]
     sweep(task, 1)  # warm-up: page in the library, fill caches
     one, seq = sweep(task, 1)
     two, par = sweep(task, 2)
@@ -64,7 +65,9 @@ def main():
         "give bit-identical θ and J. Speed-up = one thread's seconds / two threads', "
         "measured in the same run.",
         "",
-        f"Machine: {os.cpu_count()} cores, Python {platform.python_version()}.",
+        f"Machine: {os.cpu_count()} cores, Python {platform.python_version()}; load average "
+        f"(1 min) {load_before:.2f} before the run, {os.getloadavg()[0]:.2f} after: other "
+        "processes on the machine take from the second core what they use.",
         "",
         "| run | seconds | speed-up |",
         "|---|---:|---:|",

@@ -398,7 +398,14 @@ impl PyTask {
         py.detach(|| -> PyResult<LearnResult> {
             let learner = self.learner(case, features.as_deref(), formula.as_deref())?;
             let opts = irl::FitOptions::new(settings);
+            // The GIL is taken back for the callback, and without one at most every 0.1 s
+            // to look for Ctrl-C: two fits on two threads then rarely wait for each other.
+            let mut last_check = std::time::Instant::now();
             let mut on_iter = |e: &irl::TraceEntry| -> ControlFlow<()> {
+                if callback.is_none() && last_check.elapsed().as_secs_f64() < 0.1 {
+                    return ControlFlow::Continue(());
+                }
+                last_check = std::time::Instant::now();
                 Python::attach(|py| {
                     let r = match &callback {
                         Some(cb) => cb
