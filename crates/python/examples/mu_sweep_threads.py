@@ -43,18 +43,24 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--output", help="write the table as Markdown here")
     ap.add_argument("--figure", default="mu_sweep.png")
+    ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
     task = ltl_irl.Task.load(ROOT / "fixtures" / "paper" / "task.ron")
     load_before = os.getloadavg()[0]
     sweep(task, 1)  # warm-up: page in the library, fill caches
-    one, seq = sweep(task, 1)
-    two, par = sweep(task, 2)
-    for a, b in zip(seq, par):
-        assert a[:2] == b[:2] and np.array_equal(a[2], b[2]) and a[3] == b[3], (a, b)
+    ones, twos = [], []
+    for _ in range(args.repeats):  # alternated, so that a change of load hits both
+        one, seq = sweep(task, 1)
+        two, par = sweep(task, 2)
+        for a, b in zip(seq, par):
+            assert a[:2] == b[:2] and np.array_equal(a[2], b[2]) and a[3] == b[3], (a, b)
+        ones.append(one)
+        twos.append(two)
+    one, two = float(np.median(ones)), float(np.median(twos))
     fits = len(seq)
     rows = [
-        ("one thread", one, 1.0),
-        ("two threads", two, one / two),
+        ("one thread", one, 1.0, ones),
+        ("two threads", two, one / two, twos),
     ]
     lines = [
         "# The μ sweep of Figure 5 from Python, on one thread and on two",
@@ -67,11 +73,19 @@ def main():
         "",
         f"Machine: {os.cpu_count()} cores, Python {platform.python_version()}; load average "
         f"(1 min) {load_before:.2f} before the run, {os.getloadavg()[0]:.2f} after: other "
-        "processes on the machine take from the second core what they use.",
+        "processes on the machine take from the second core what they use, so the speed-up "
+        "is bounded by the share of it they leave (that the GIL is released is tested "
+        "apart, in crates/python/tests/test_threads.py).",
         "",
-        "| run | seconds | speed-up |",
-        "|---|---:|---:|",
-    ] + [f"| {n} | {s:.3f} | {x:.2f}× |" for n, s, x in rows] + [
+        f"Each configuration ran {args.repeats} times, alternating; the table gives the "
+        "median seconds (every run in the last column).",
+        "",
+        "| run | median seconds | speed-up | runs |",
+        "|---|---:|---:|---|",
+    ] + [
+        f"| {n} | {s:.3f} | {x:.2f}× | {', '.join(f'{r:.3f}' for r in runs)} |"
+        for n, s, x, runs in rows
+    ] + [
         "",
         "Command: `python crates/python/examples/mu_sweep_threads.py --output "
         "docs/results/python-threads.md` (after `pip install ./crates/python`).",
