@@ -11,6 +11,10 @@
 //! expert uses both orders (g1 then g2, g2 then g1) × two preferences ("vertical first":
 //! up, down, right, left; "horizontal first": right, left, up, down), four trajectories
 //! `d1`…`d4`, which must be pairwise distinct.
+//!
+//! [`Expert::randomised`] is the same expert with the choices drawn from a seed (the order
+//! of the greens, the tie-break preference, the start cell), for the robustness study
+//! (`cargo xtask robustness`).
 
 use crate::{ActionId, Grid, LoadedTask, Mdp, MdpError, StateId, Trajectory};
 use std::collections::VecDeque;
@@ -57,63 +61,10 @@ impl Expert {
 
     /// The demonstrations on a grid task, named `d1`, `d2`, … in variant order.
     pub fn demonstrations<L>(&self, task: &LoadedTask<L>) -> Result<Vec<Trajectory>, MdpError> {
-        let grid = task
-            .grid
-            .as_ref()
-            .ok_or_else(|| MdpError::Generator("the expert needs a grid task".into()))?;
-        let mdp = &task.mdp;
-        let cell_with = |label: &str| -> Result<usize, MdpError> {
-            let cells: Vec<usize> =
-                (0..mdp.n_states()).filter(|&s| mdp.has_label(s, label)).collect();
-            match cells.as_slice() {
-                [s] => Ok(*s),
-                _ => Err(MdpError::Generator(format!(
-                    "the expert needs exactly one cell labelled `{label}`, found {}",
-                    cells.len()
-                ))),
-            }
-        };
-        let start = cell_with(&self.start)?;
-        let goal = cell_with(&self.goal)?;
-        let mut blocked = vec![false; mdp.n_states()];
-        for (s, b) in blocked.iter_mut().enumerate() {
-            *b = self.avoid.iter().any(|l| mdp.has_label(s, l))
-                || self.forbidden.contains(&grid.row_col(s));
-        }
+        let start = Self::cell_with(&task.mdp, &self.start)?;
         let mut out: Vec<Trajectory> = Vec::new();
         for (k, (order, pref)) in self.variants.iter().enumerate() {
-            let waypoints: Vec<usize> =
-                order.iter().map(|l| cell_with(l)).collect::<Result<_, _>>()?;
-            let mut states = vec![StateId(start as u32)];
-            let mut actions = Vec::new();
-            let mut here = start;
-            let mut targets = waypoints.clone();
-            targets.push(goal);
-            for (leg, &target) in targets.iter().enumerate() {
-                let mut leg_blocked = blocked.clone();
-                // Later waypoints and the goal are not entered before their leg.
-                for &later in &targets[leg + 1..] {
-                    leg_blocked[later] = true;
-                }
-                leg_blocked[target] = false;
-                let path = shortest_path(mdp, grid, here, target, &leg_blocked, pref).ok_or_else(
-                    || {
-                        MdpError::Generator(format!(
-                            "variant {}: no path from {} to {}",
-                            k + 1,
-                            mdp.state_name(here),
-                            mdp.state_name(target)
-                        ))
-                    },
-                )?;
-                for (a, s) in path {
-                    actions.push(a);
-                    states.push(StateId(s as u32));
-                }
-                here = target;
-            }
-            let traj = Trajectory { name: format!("d{}", k + 1), states, actions };
-            traj.validate(mdp)?;
+            let traj = self.path_through(task, start, order, pref, format!("d{}", k + 1))?;
             if let Some(same) = out.iter().find(|d| d.states == traj.states) {
                 return Err(MdpError::Generator(format!(
                     "variants {} and {} give the same trajectory; change a preference",
@@ -121,6 +72,129 @@ impl Expert {
                 )));
             }
             out.push(traj);
+        }
+        Ok(out)
+    }
+
+    /// The one cell labelled `label` (an error when there is none or more than one).
+    fn cell_with(mdp: &Mdp, label: &str) -> Result<usize, MdpError> {
+        let cells: Vec<usize> = (0..mdp.n_states()).filter(|&s| mdp.has_label(s, label)).collect();
+        match cells.as_slice() {
+            [s] => Ok(*s),
+            _ => Err(MdpError::Generator(format!(
+                "the expert needs exactly one cell labelled `{label}`, found {}",
+                cells.len()
+            ))),
+        }
+    }
+
+    /// The grid of a task (the expert walks grids only).
+    fn grid_of<L>(task: &LoadedTask<L>) -> Result<&Grid, MdpError> {
+        task.grid.as_ref().ok_or_else(|| MdpError::Generator("the expert needs a grid task".into()))
+    }
+
+    /// Cells never entered: the avoided labels and the forbidden cells.
+    fn blocked<L>(&self, task: &LoadedTask<L>) -> Result<Vec<bool>, MdpError> {
+        let grid = Self::grid_of(task)?;
+        let mdp = &task.mdp;
+        Ok((0..mdp.n_states())
+            .map(|s| {
+                self.avoid.iter().any(|l| mdp.has_label(s, l))
+                    || self.forbidden.contains(&grid.row_col(s))
+            })
+            .collect())
+    }
+
+    /// The shortest path from `start` through the cells labelled `order` to the goal, leg
+    /// by leg, ties broken by `pref` (see the module docs), checked against the MDP.
+    fn path_through<L>(
+        &self,
+        task: &LoadedTask<L>,
+        start: usize,
+        order: &[String],
+        pref: &[u32; 4],
+        name: String,
+    ) -> Result<Trajectory, MdpError> {
+        let grid = Self::grid_of(task)?;
+        let mdp = &task.mdp;
+        let blocked = self.blocked(task)?;
+        let mut targets: Vec<usize> =
+            order.iter().map(|l| Self::cell_with(mdp, l)).collect::<Result<_, _>>()?;
+        targets.push(Self::cell_with(mdp, &self.goal)?);
+        let mut states = vec![StateId(start as u32)];
+        let mut actions = Vec::new();
+        let mut here = start;
+        for (leg, &target) in targets.iter().enumerate() {
+            let mut leg_blocked = blocked.clone();
+            // Later waypoints and the goal are not entered before their leg.
+            for &later in &targets[leg + 1..] {
+                leg_blocked[later] = true;
+            }
+            leg_blocked[target] = false;
+            let path = shortest_path(mdp, grid, here, target, &leg_blocked, pref).ok_or_else(|| {
+                MdpError::Generator(format!(
+                    "{name}: no path from {} to {}",
+                    mdp.state_name(here),
+                    mdp.state_name(target)
+                ))
+            })?;
+            for (a, s) in path {
+                actions.push(a);
+                states.push(StateId(s as u32));
+            }
+            here = target;
+        }
+        let traj = Trajectory { name, states, actions };
+        traj.validate(mdp)?;
+        Ok(traj)
+    }
+
+    /// `n` demonstrations of the *randomised* expert, drawn with ChaCha8 from `seed`: for
+    /// each one, the order of the waypoints is a uniform permutation, the tie-break
+    /// preference a uniform permutation of the four moves, and the start cell the start
+    /// label's cell with probability ½, otherwise a uniform cell of S_I that is neither
+    /// blocked (avoided label, forbidden cell) nor a waypoint nor the goal. The paths are
+    /// as in [`Expert::demonstrations`]; draws may repeat (an expert may show the same
+    /// path twice). Named `s{seed}-{k}`, k = 1…n. The first `m` of the `n` are the draws
+    /// with `n = m`, so sets of increasing size from one seed are nested.
+    pub fn randomised<L>(
+        &self,
+        task: &LoadedTask<L>,
+        n: usize,
+        seed: u64,
+    ) -> Result<Vec<Trajectory>, MdpError> {
+        use rand::seq::SliceRandom;
+        use rand::{Rng, SeedableRng};
+        let mdp = &task.mdp;
+        let start = Self::cell_with(mdp, &self.start)?;
+        let goal = Self::cell_with(mdp, &self.goal)?;
+        let blocked = self.blocked(task)?;
+        let mut waypoints: Vec<String> =
+            self.variants.first().map(|(o, _)| o.clone()).unwrap_or_default();
+        waypoints.sort();
+        let special: Vec<usize> =
+            waypoints.iter().map(|l| Self::cell_with(mdp, l)).collect::<Result<_, _>>()?;
+        let starts: Vec<usize> = task
+            .initial
+            .iter()
+            .map(|s| s.idx())
+            .filter(|&s| !blocked[s] && s != goal && !special.contains(&s))
+            .collect();
+        if starts.is_empty() {
+            return Err(MdpError::Generator(
+                "the randomised expert has no start cell: every cell of S_I is blocked".into(),
+            ));
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let mut order = waypoints.clone();
+            order.shuffle(&mut rng);
+            let mut pref = [0u32, 1, 2, 3];
+            pref.shuffle(&mut rng);
+            let from =
+                if rng.random_bool(0.5) { start } else { starts[rng.random_range(0..starts.len())] };
+            out.push(self.path_through(task, from, &order, &pref, format!("s{seed}-{}", k + 1))?);
         }
         Ok(out)
     }

@@ -116,3 +116,77 @@ fn literal_and_no_safe_variants_load() {
         assert!(p.lift(&task.demonstrations).is_ok());
     }
 }
+
+/// Length of a shortest path between two cells of the grid avoiding `blocked` (BFS on
+/// the 4-neighbourhood: an independent check of the expert's legs).
+fn bfs(grid: &mdp::Grid, from: usize, to: usize, blocked: &dyn Fn(usize) -> bool) -> usize {
+    let mut dist = vec![usize::MAX; grid.n_states()];
+    dist[from] = 0;
+    let mut queue = std::collections::VecDeque::from([from]);
+    while let Some(u) = queue.pop_front() {
+        let (r, c) = grid.row_col(u);
+        let mut next = Vec::new();
+        if r > 1 {
+            next.push(grid.state_idx(r - 1, c));
+        }
+        if r < grid.n_rows() {
+            next.push(grid.state_idx(r + 1, c));
+        }
+        if c > 1 {
+            next.push(grid.state_idx(r, c - 1));
+        }
+        if c < grid.n_cols() {
+            next.push(grid.state_idx(r, c + 1));
+        }
+        for v in next {
+            if dist[v] == usize::MAX && (v == to || !blocked(v)) {
+                dist[v] = dist[u] + 1;
+                queue.push_back(v);
+            }
+        }
+    }
+    dist[to]
+}
+
+#[test]
+fn randomised_expert_draws_shortest_paths_in_both_orders_from_varied_starts_reproducibly() {
+    let task = Task::load_with(&fixture("task.ron"), mdp::Demonstrations::Skip).expect("task");
+    let grid = task.grid.as_ref().expect("grid");
+    let expert = mdp::expert::Expert::paper();
+    let demos = expert.randomised(&task, 16, 7).expect("expert");
+    assert_eq!(demos.len(), 16);
+    let p = product(&task);
+    let lifted = p.lift(&demos).expect("lift");
+    let cell = |l: &str| (0..100).find(|&s| task.mdp.has_label(s, l)).expect(l);
+    let (blue, g1, g2, yellow) = (cell("b"), cell("g1"), cell("g2"), cell("y"));
+    let (mut from_blue, mut g1_first, mut firsts) = (0, 0, std::collections::BTreeSet::new());
+    for (d, h) in demos.iter().zip(&lifted) {
+        assert!(p.is_accepting(*h.states.last().expect("nonempty")), "{} satisfies φ", d.name);
+        let start = d.states[0].idx();
+        from_blue += usize::from(start == blue);
+        assert!(task.initial.contains(&d.states[0]), "{} starts in S_I", d.name);
+        firsts.insert(d.actions[0]);
+        let red = |s: usize| task.mdp.has_label(s, "r");
+        let corner = |s: usize| {
+            let (r, c) = grid.row_col(s);
+            r <= 3 && c >= 8
+        };
+        assert!(d.states.iter().all(|s| !red(s.idx()) && !corner(s.idx())), "{}", d.name);
+        let at = |x: usize| d.states.iter().position(|s| s.idx() == x).expect("visits");
+        let (first, second) = if at(g1) < at(g2) { (g1, g2) } else { (g2, g1) };
+        g1_first += usize::from(first == g1);
+        // Leg by leg a shortest path: the length is the sum of the BFS distances.
+        let avoid = |extra: Vec<usize>| move |s: usize| red(s) || corner(s) || extra.contains(&s);
+        let legs = bfs(grid, start, first, &avoid(vec![second, yellow]))
+            + bfs(grid, first, second, &avoid(vec![yellow]))
+            + bfs(grid, second, yellow, &avoid(vec![]));
+        assert_eq!(d.actions.len(), legs, "{} is a shortest path leg by leg", d.name);
+    }
+    assert!((3..=13).contains(&from_blue), "about half start at blue: {from_blue}");
+    assert!((3..=13).contains(&g1_first), "both orders: {g1_first}");
+    assert!(firsts.len() >= 2, "the tie-break varies: {firsts:?}");
+    // Seeded: the same seed gives the same draws, its first 4 are the set of size 4.
+    assert_eq!(expert.randomised(&task, 16, 7).expect("again"), demos);
+    assert_eq!(expert.randomised(&task, 4, 7).expect("prefix"), demos[..4].to_vec());
+    assert_ne!(expert.randomised(&task, 16, 8).expect("other seed"), demos);
+}
