@@ -10,6 +10,7 @@
 
 pub mod cases;
 pub mod evaluate;
+pub mod expert;
 pub mod features;
 pub mod objective;
 pub mod optim;
@@ -17,6 +18,7 @@ pub mod settings;
 
 pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction, SolverStats};
 pub use evaluate::{OverInitial, PolicyEvaluation, evaluate_policy};
+pub use expert::{Boltzmann, SoftPolicy};
 pub use objective::{Aggregate, Evaluation, GradientAssembly, Problem, Wanted};
 pub use optim::{OptimResult, Optimizer, StopReason, StopRule, TraceEntry, minimize};
 pub use settings::{InitTheta, LearningSettings, LoadedTask, Task};

@@ -1,0 +1,322 @@
+//! A stochastic expert for the robustness study (`cargo xtask robustness`): the softmax
+//! (Boltzmann) policy of a reward on the DFA's transitions, sampled into demonstrations.
+//!
+//! The reward of a product transition (s, q) → (s', q') depends on the DFA states only:
+//!
+//! ```text
+//!   R(q → q') = +r_progress   q' ≠ q and q' is accepting or closer to acceptance
+//!                             (Dfa::distance_to_accepting decreases)
+//!             = −r_trap       q' is the trap and q is not
+//!             = 0             otherwise
+//! ```
+//!
+//! with r_progress = r_trap = 8 and γ = 0.9, as in the first author's public follow-up
+//! experiment code. Soft value iteration on the product,
+//!
+//! ```text
+//!   Q(s̄, a) = Σ_{s̄'} T̄(s̄, a, s̄') (R(q → q') + γ V(s̄')),   V(s̄) = log Σ_a exp Q(s̄, a),
+//! ```
+//!
+//! where an accepting, trap or terminal product state (where a demonstration ends) counts
+//! as absorbing with its |A| actions as self-loops of reward 0, V = log|A| / (1 − γ):
+//! with V = 0 there instead, ending an episode would forfeit the entropy term log Σ exp of
+//! every later step, and the expert would avoid acceptance (it then satisfied φ in none
+//! of 1000 draws on the paper's task). Iterated to a fixed point (a γ-contraction in the
+//! max norm); the expert's policy is
+//! π(s̄, a) = exp(Q(s̄, a) − V(s̄)). A demonstration starts in a cell drawn uniformly from
+//! S_I, takes at most [`Boltzmann::max_steps`] actions drawn from π (and next cells from
+//! T), and is kept when it ends in an accepting product state (it satisfies φ); the others
+//! are drawn again.
+//!
+//! The value iteration lives here, beside the expert that uses it, rather than in
+//! `solvers`: it is a data generator's fixed point, not one of the learning's systems.
+
+use crate::IrlError;
+use mdp::{LoadedTask, Product, StateId, Trajectory};
+use rand::{Rng, SeedableRng};
+
+/// The Boltzmann expert's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Boltzmann {
+    /// Reward for entering an accepting or progress DFA state.
+    pub r_progress: f64,
+    /// Penalty (subtracted) for entering the trap.
+    pub r_trap: f64,
+    /// Discount γ of the soft value iteration.
+    pub gamma: f64,
+    /// Longest demonstration, in actions.
+    pub max_steps: usize,
+    /// Draws allowed per demonstration kept before giving up.
+    pub max_draws: usize,
+}
+
+impl Default for Boltzmann {
+    /// ±8, γ = 0.9, at most 40 steps, 1000 draws per kept demonstration.
+    fn default() -> Self {
+        Self { r_progress: 8.0, r_trap: 8.0, gamma: 0.9, max_steps: 40, max_draws: 1000 }
+    }
+}
+
+/// The expert's soft Q and V on a product, and its policy.
+#[derive(Clone, Debug)]
+pub struct SoftPolicy {
+    /// Q(s̄, a) per product row.
+    pub q: Vec<f64>,
+    /// V(s̄) per product state.
+    pub v: Vec<f64>,
+    /// π(s̄, a) = exp(Q − V) per product row (0 rows at a final state).
+    pub pi: Vec<f64>,
+    /// Sweeps of the value iteration.
+    pub sweeps: usize,
+}
+
+impl Boltzmann {
+    /// Whether product state `i` ends an episode: accepting, trap, or without rows.
+    fn is_final(product: &Product, i: usize) -> bool {
+        product.is_accepting(i)
+            || product.dfa().is_trap(product.origin(i).1)
+            || product.mdp().rows(i).is_empty()
+    }
+
+    /// R(q → q') of the transition from product state `i` to `j` (module docs).
+    pub fn reward(&self, product: &Product, i: usize, j: usize) -> f64 {
+        let dfa = product.dfa();
+        let (q, q2) = (product.origin(i).1, product.origin(j).1);
+        if q2 == q {
+            return 0.0;
+        }
+        if dfa.is_trap(q2) {
+            return -self.r_trap;
+        }
+        let closer = match (dfa.distance_to_accepting(q2), dfa.distance_to_accepting(q)) {
+            (Some(d2), Some(d)) => d2 < d,
+            _ => false,
+        };
+        if dfa.is_accepting(q2) || closer { self.r_progress } else { 0.0 }
+    }
+
+    /// Soft value iteration on `product` to max |ΔV| ≤ 1e-12 (module docs). An error when
+    /// γ is outside (0, 1) or the iteration does not settle in 10⁵ sweeps.
+    pub fn policy(&self, product: &Product) -> Result<SoftPolicy, IrlError> {
+        if !(self.gamma > 0.0 && self.gamma < 1.0) {
+            return Err(IrlError::Dimension(format!(
+                "the Boltzmann expert's γ = {} must lie in (0, 1)",
+                self.gamma
+            )));
+        }
+        let m = product.mdp();
+        let n = m.n_states();
+        let is_final: Vec<bool> = (0..n).map(|i| Self::is_final(product, i)).collect();
+        // The expected immediate reward of each row does not depend on V.
+        let r: Vec<f64> = (0..m.n_rows())
+            .map(|row| {
+                let i = m.row_state(row);
+                let (t, p) = m.transitions(row);
+                t.iter().zip(p).map(|(&j, &pr)| pr * self.reward(product, i, j as usize)).sum()
+            })
+            .collect();
+        let v_final = (m.n_actions().max(1) as f64).ln() / (1.0 - self.gamma);
+        let fill = |i: usize| if is_final[i] { v_final } else { 0.0 };
+        let mut v: Vec<f64> = (0..n).map(fill).collect();
+        let mut q = vec![0.0; m.n_rows()];
+        for sweep in 1..=100_000 {
+            let mut change: f64 = 0.0;
+            let mut next: Vec<f64> = (0..n).map(fill).collect();
+            for i in (0..n).filter(|&i| !is_final[i]) {
+                let rows = m.rows(i);
+                for row in rows.clone() {
+                    let (t, p) = m.transitions(row);
+                    let ev: f64 = t.iter().zip(p).map(|(&j, &pr)| pr * v[j as usize]).sum();
+                    q[row] = r[row] + self.gamma * ev;
+                }
+                let top = q[rows.clone()].iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+                next[i] = top + q[rows].iter().map(|&x| (x - top).exp()).sum::<f64>().ln();
+                change = change.max((next[i] - v[i]).abs());
+            }
+            v = next;
+            if change <= 1e-12 {
+                let mut pi = vec![0.0; m.n_rows()];
+                for i in (0..n).filter(|&i| !is_final[i]) {
+                    for row in m.rows(i) {
+                        pi[row] = (q[row] - v[i]).exp();
+                    }
+                }
+                return Ok(SoftPolicy { q, v, pi, sweeps: sweep });
+            }
+        }
+        Err(IrlError::Dimension("the Boltzmann expert's value iteration did not settle".into()))
+    }
+
+    /// `n` demonstrations of the expert on `task`'s product with its formula, drawn with
+    /// ChaCha8 from `seed` and named `b{seed}-{k}` (module docs). The first `m` of the `n`
+    /// are the draws with `n = m`. An error when a kept demonstration takes more than
+    /// [`Boltzmann::max_draws`] draws.
+    pub fn demonstrations<L>(
+        &self,
+        task: &LoadedTask<L>,
+        n: usize,
+        seed: u64,
+    ) -> Result<Vec<Trajectory>, IrlError> {
+        let product = task.product(&ltl::BuildOptions::default())?;
+        let soft = self.policy(&product)?;
+        let m = product.mdp();
+        if task.initial.is_empty() {
+            return Err(IrlError::Demonstrations("the task has no initial state".into()));
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut out = Vec::with_capacity(n);
+        let mut draws = 0;
+        while out.len() < n {
+            draws += 1;
+            if draws > self.max_draws * (out.len() + 1) {
+                return Err(IrlError::Demonstrations(format!(
+                    "the Boltzmann expert kept {} of {n} demonstrations in {} draws: too few \
+                     satisfy the formula within {} steps",
+                    out.len(),
+                    draws - 1,
+                    self.max_steps
+                )));
+            }
+            let s0 = task.initial[rng.random_range(0..task.initial.len())];
+            let Some(mut i) = product.initial_of(s0) else { continue };
+            let mut states = vec![s0];
+            let mut actions = Vec::new();
+            while !Self::is_final(&product, i) && actions.len() < self.max_steps {
+                let row = pick(&mut rng, m.rows(i), |row| soft.pi[row]);
+                let (t, p) = m.transitions(row);
+                let k = pick(&mut rng, 0..t.len(), |k| p[k]);
+                i = t[k] as usize;
+                actions.push(m.row_action(row));
+                states.push(StateId(product.origin(i).0.0));
+            }
+            if product.is_accepting(i) {
+                let name = format!("b{seed}-{}", out.len() + 1);
+                out.push(Trajectory { name, states, actions });
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// An index of `range` drawn with probability `weight(index)` (the weights sum to 1; the
+/// last index takes what rounding leaves).
+fn pick(
+    rng: &mut impl Rng,
+    range: std::ops::Range<usize>,
+    weight: impl Fn(usize) -> f64,
+) -> usize {
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    let last = range.end.saturating_sub(1);
+    for k in range {
+        acc += weight(k);
+        if u < acc {
+            return k;
+        }
+    }
+    last
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper() -> mdp::LoadedTask {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures/paper/task.ron");
+        mdp::Task::load_with(&path, mdp::Demonstrations::Skip).expect("the paper's task")
+    }
+
+    #[test]
+    fn soft_values_are_a_fixed_point_and_the_policy_a_distribution() {
+        let task = paper();
+        let product = task.product(&ltl::BuildOptions::default()).unwrap();
+        let e = Boltzmann::default();
+        let soft = e.policy(&product).unwrap();
+        let m = product.mdp();
+        for i in 0..m.n_states() {
+            if Boltzmann::is_final(&product, i) {
+                assert_eq!(soft.v[i], 4f64.ln() / (1.0 - 0.9));
+                continue;
+            }
+            let rows = m.rows(i);
+            let sum: f64 = soft.pi[rows.clone()].iter().sum();
+            assert!((sum - 1.0).abs() < 1e-12, "π at {i} sums to {sum}");
+            // The Bellman equation holds at the returned V (independently recomputed).
+            let lse = rows
+                .clone()
+                .map(|row| {
+                    let (t, p) = m.transitions(row);
+                    t.iter()
+                        .zip(p)
+                        .map(|(&j, &pr)| {
+                            pr * (e.reward(&product, i, j as usize) + e.gamma * soft.v[j as usize])
+                        })
+                        .sum::<f64>()
+                        .exp()
+                })
+                .sum::<f64>()
+                .ln();
+            assert!((lse - soft.v[i]).abs() < 1e-9, "V({i}) = {} against {lse}", soft.v[i]);
+        }
+        // Entering the trap costs 8, entering a green 8 closer to acceptance earns 8.
+        let s = |r: usize, c: usize| StateId(((r - 1) * 10 + c - 1) as u32);
+        let blue = product.initial_of(s(2, 1)).unwrap();
+        let rows: Vec<usize> = m.rows(blue).collect();
+        let best = rows.iter().copied().max_by(|&a, &b| soft.q[a].total_cmp(&soft.q[b])).unwrap();
+        assert!(soft.pi[best] > 0.25, "the expert prefers a move at blue");
+    }
+
+    #[test]
+    fn demonstrations_satisfy_the_formula_within_40_steps_and_are_seeded_and_nested() {
+        let task = paper();
+        let e = Boltzmann::default();
+        let demos = e.demonstrations(&task, 8, 3).unwrap();
+        let product = task.product(&ltl::BuildOptions::default()).unwrap();
+        let lifted = product.lift(&demos).unwrap();
+        let mut starts = std::collections::BTreeSet::new();
+        for (d, h) in demos.iter().zip(&lifted) {
+            assert!(d.actions.len() <= 40 && !d.actions.is_empty(), "{}", d.name);
+            assert!(product.is_accepting(*h.states.last().unwrap()), "{} satisfies φ", d.name);
+            assert!(task.initial.contains(&d.states[0]));
+            d.validate(&task.mdp).unwrap();
+            starts.insert(d.states[0]);
+        }
+        assert!(starts.len() >= 4, "uniform start cells: {starts:?}");
+        assert_eq!(e.demonstrations(&task, 8, 3).unwrap(), demos);
+        assert_eq!(e.demonstrations(&task, 3, 3).unwrap(), demos[..3].to_vec());
+        assert_ne!(e.demonstrations(&task, 8, 4).unwrap(), demos);
+        // A 2-step limit keeps nothing: a clear error, not a loop.
+        let short = Boltzmann { max_steps: 2, max_draws: 50, ..Boltzmann::default() };
+        let err = short.demonstrations(&task, 1, 3).unwrap_err().to_string();
+        assert!(err.contains("kept 0 of 1"), "{err}");
+    }
+
+    #[test]
+    fn rewards_follow_the_dfa_transitions() {
+        let task = paper();
+        let product = task.product(&ltl::BuildOptions::default()).unwrap();
+        let e = Boltzmann::default();
+        let dfa = product.dfa();
+        let (mut progress, mut trap, mut zero) = (0, 0, 0);
+        for i in 0..product.n_states() {
+            for j in 0..product.n_states() {
+                let (q, q2) = (product.origin(i).1, product.origin(j).1);
+                let r = e.reward(&product, i, j);
+                match r {
+                    8.0 => {
+                        progress += 1;
+                        assert!(dfa.is_accepting(q2) || q2 != q);
+                    }
+                    -8.0 => {
+                        trap += 1;
+                        assert!(dfa.is_trap(q2) && !dfa.is_trap(q));
+                    }
+                    0.0 => zero += 1,
+                    _ => panic!("reward {r}"),
+                }
+            }
+        }
+        assert!(progress > 0 && trap > 0 && zero > 0);
+    }
+}
