@@ -1,5 +1,5 @@
 //! Project chores: `cargo xtask gen-demos`, `reproduce-paper`, `bench-solvers`,
-//! `bench-ltl`, `bench-pmax`.
+//! `bench-ltl`, `bench-pmax`, `robustness`.
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
 use clap::{Parser, Subcommand};
@@ -10,6 +10,7 @@ mod bench_pmax;
 mod bench_solvers;
 mod gen_demos;
 mod reproduce;
+mod robustness;
 
 /// Project chores for ltl-irl.
 #[derive(Parser, Debug)]
@@ -36,6 +37,10 @@ enum Command {
     /// Reproduce the paper's Figures 3, 4 and 5 on fixtures/paper/ into docs/results/
     /// (Markdown tables, JSON, SVG); `--check` fails when the committed files are stale.
     ReproducePaper(reproduce::Args),
+    /// The paper's cases across seeded demonstration sets of two experts (issue 20):
+    /// docs/results/robustness.{md,json} and SVG plots; `--check [--quick]` fails when the
+    /// committed results are stale.
+    Robustness(robustness::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -46,6 +51,7 @@ fn main() -> anyhow::Result<()> {
         Command::BenchLtl(args) => bench_ltl::run(args),
         Command::BenchPmax(args) => bench_pmax::run(args),
         Command::ReproducePaper(args) => reproduce::run(args),
+        Command::Robustness(args) => robustness::run(args),
     }
 }
 

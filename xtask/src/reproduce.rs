@@ -14,9 +14,9 @@
 //! ([`compare`]: numbers with |a − b| ≤ 1e-6·max(1, |a|), timings excluded). Every file
 //! is written to a temporary name and renamed.
 
-mod compare;
-mod readme;
-mod tables;
+pub(crate) mod compare;
+pub(crate) mod readme;
+pub(crate) mod tables;
 
 use anyhow::{Context, bail};
 use app::files::write_atomic;
@@ -187,7 +187,7 @@ pub fn check_dir(committed: &Path, fresh: &Path, names: &[String]) -> anyhow::Re
 }
 
 /// The paper's Figure 3 numbers (paper notes, "What the paper reports").
-const PAPER: [(u8, f64, f64, [f64; 5]); 3] = [
+pub(crate) const PAPER: [(u8, f64, f64, [f64; 5]); 3] = [
     (1, 6.90e-9, 0.304, [8.5176, 4.2678, -0.0442, -0.8208, 3.7336]),
     (2, 0.430, 0.954, [9.6090, 2.3128, 2.7393, -0.0121, 2.3221]),
     (3, 0.962, 0.999, [10.2010, 1.8908, 3.9550, 8.1854, 1.8855]),
@@ -195,7 +195,7 @@ const PAPER: [(u8, f64, f64, [f64; 5]); 3] = [
 
 /// One of the three configurations of Figures 3 and 4.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
-enum Procedure {
+pub(crate) enum Procedure {
     /// Gradient descent, paper gradient.
     Paper,
     /// Gradient descent, exact gradient.
@@ -207,7 +207,7 @@ enum Procedure {
 const PROCEDURES: [Procedure; 3] = [Procedure::Paper, Procedure::Exact, Procedure::Converged];
 
 impl Procedure {
-    fn key(self) -> &'static str {
+    pub(crate) fn key(self) -> &'static str {
         match self {
             Procedure::Paper => "paper",
             Procedure::Exact => "exact",
@@ -215,7 +215,7 @@ impl Procedure {
         }
     }
 
-    fn describe(self, cfg: &Config) -> String {
+    pub(crate) fn describe(self, cfg: &Config) -> String {
         match self {
             Procedure::Paper => format!(
                 "paper procedure, paper gradient (GD, step {}, ≤ {} iterations, Eq. 7)",
@@ -238,7 +238,7 @@ impl Procedure {
     }
 
     /// The fit options of this procedure from the task's settings.
-    fn options(self, task: &irl::LoadedTask, cfg: &Config) -> FitOptions {
+    pub(crate) fn options(self, task: &irl::LoadedTask, cfg: &Config) -> FitOptions {
         let mut o = FitOptions::new(task.settings.clone());
         let s = &mut o.settings;
         s.lambda = 0.0;
@@ -268,53 +268,53 @@ impl Procedure {
 /// A cell of a satisfaction table: ȳ for a cell of S_I, or the map's mark for the others.
 #[derive(Clone, Debug, Serialize)]
 #[serde(untagged)]
-enum CellValue {
+pub(crate) enum CellValue {
     Value(f64),
     Mark(String),
 }
 
 /// One learning run as written to JSON.
 #[derive(Clone, Debug, Serialize)]
-struct RunRecord {
+pub(crate) struct RunRecord {
     /// `case2-paper`, `mu0.01-seed1`, ….
-    id: String,
-    case: u8,
-    procedure: String,
-    description: String,
-    optimizer: Optimizer,
-    gradient: GradientMode,
-    mu: f64,
-    seed: Option<u64>,
-    learn_formula: Option<String>,
-    eval_formula: String,
-    features: Vec<String>,
-    theta: Vec<f64>,
-    j_mle: f64,
+    pub(crate) id: String,
+    pub(crate) case: u8,
+    pub(crate) procedure: String,
+    pub(crate) description: String,
+    pub(crate) optimizer: Optimizer,
+    pub(crate) gradient: GradientMode,
+    pub(crate) mu: f64,
+    pub(crate) seed: Option<u64>,
+    pub(crate) learn_formula: Option<String>,
+    pub(crate) eval_formula: String,
+    pub(crate) features: Vec<String>,
+    pub(crate) theta: Vec<f64>,
+    pub(crate) j_mle: f64,
     /// The objective minimised (J_side for Case 3).
-    j: f64,
+    pub(crate) j: f64,
     /// ‖∇J‖₂ of the gradient the optimiser used.
-    grad_norm: f64,
+    pub(crate) grad_norm: f64,
     /// ‖∇J‖₂ of the exact gradient at the final θ.
-    exact_grad_norm: f64,
-    iterations: usize,
-    evaluations: usize,
-    stop_reason: irl::StopReason,
-    min: f64,
-    mean: f64,
-    argmin: String,
+    pub(crate) exact_grad_norm: f64,
+    pub(crate) iterations: usize,
+    pub(crate) evaluations: usize,
+    pub(crate) stop_reason: irl::StopReason,
+    pub(crate) min: f64,
+    pub(crate) mean: f64,
+    pub(crate) argmin: String,
     /// P_max, the best achievable satisfaction (`solvers::reach`, ε = 1e-9), min and
     /// mean over S_I, and min over S_I of ȳ / P_max.
-    p_max_min: f64,
-    p_max_mean: f64,
-    worst_ratio: f64,
+    pub(crate) p_max_min: f64,
+    pub(crate) p_max_mean: f64,
+    pub(crate) worst_ratio: f64,
     /// Rows of the grid, top first: ȳ per cell, `R`/`Y` for cells outside S_I.
-    grid: Vec<Vec<CellValue>>,
-    seconds: f64,
+    pub(crate) grid: Vec<Vec<CellValue>>,
+    pub(crate) seconds: f64,
 }
 
 impl RunRecord {
     /// ȳ per cell, `None` outside S_I (for the heatmap).
-    fn values(&self) -> Vec<Option<f64>> {
+    pub(crate) fn values(&self) -> Vec<Option<f64>> {
         self.grid
             .iter()
             .flatten()
@@ -335,13 +335,13 @@ impl RunRecord {
 }
 
 /// The paper's task, loaded, with its grid.
-struct Paper {
-    task: irl::LoadedTask,
-    grid: mdp::Grid,
-    no_safe: String,
+pub(crate) struct Paper {
+    pub(crate) task: irl::LoadedTask,
+    pub(crate) grid: mdp::Grid,
+    pub(crate) no_safe: String,
 }
 
-fn load(fixtures: &Path) -> anyhow::Result<Paper> {
+pub(crate) fn load(fixtures: &Path) -> anyhow::Result<Paper> {
     let task_path = fixtures.join("task.ron");
     let task = irl::Task::load(&task_path)
         .with_context(|| format!("loading the paper's task {}", task_path.display()))?;
@@ -359,17 +359,17 @@ fn load(fixtures: &Path) -> anyhow::Result<Paper> {
 }
 
 /// What to learn in one run.
-struct Spec {
-    id: String,
-    case: Case,
-    learn_formula: Option<String>,
-    procedure: Procedure,
-    mu: Option<f64>,
-    seed: Option<u64>,
+pub(crate) struct Spec {
+    pub(crate) id: String,
+    pub(crate) case: Case,
+    pub(crate) learn_formula: Option<String>,
+    pub(crate) procedure: Procedure,
+    pub(crate) mu: Option<f64>,
+    pub(crate) seed: Option<u64>,
 }
 
 /// Learns one run and tabulates its satisfaction over the grid.
-fn fit(paper: &Paper, spec: &Spec, cfg: &Config) -> anyhow::Result<RunRecord> {
+pub(crate) fn fit(paper: &Paper, spec: &Spec, cfg: &Config) -> anyhow::Result<RunRecord> {
     let task = &paper.task;
     let learner = Learner::new(task, spec.case, None, spec.learn_formula.as_deref(), None)
         .with_context(|| format!("{}: preparing the learner", spec.id))?;
@@ -468,7 +468,7 @@ pub enum Progress {
     Hidden,
 }
 
-fn bar(n: usize, prefix: &str, progress: Progress) -> ProgressBar {
+pub(crate) fn bar(n: usize, prefix: &str, progress: Progress) -> ProgressBar {
     if progress == Progress::Hidden {
         return ProgressBar::hidden();
     }
@@ -650,7 +650,7 @@ fn figure_names() -> Vec<String> {
     v
 }
 
-fn cores() -> usize {
+pub(crate) fn cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 

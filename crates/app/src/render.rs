@@ -1,5 +1,6 @@
 //! SVG drawings (plotters' SVG backend, no system libraries): a grid task drawn like the
-//! paper's Figure 3 ([`task_svg`]) and the μ sweep of Figure 5 ([`line_plot_svg`]).
+//! paper's Figure 3 ([`task_svg`]), a learned policy per DFA layer over ȳ
+//! ([`policy_svg`]) and the μ sweep of Figure 5 ([`line_plot_svg`]).
 //!
 //! ```text
 //!        1   2   3  …            ┌─┐ 1.0
@@ -414,6 +415,146 @@ fn draw_colour_bar(root: &Area<'_>, (x, y): (i32, i32), h: i32) -> Result<(), St
         text_style(12.0, BLACK, HPos::Center, VPos::Center),
     ))
     .map_err(err)
+}
+
+/// One DFA layer of a learned policy on a grid: for every cell, ȳ of the product state
+/// (cell, q) and the policy's most likely move there (`None` where the layer has no such
+/// product state, or the state has no moves).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolicyLayer {
+    /// What the layer is (the DFA state and its obligation).
+    pub title: String,
+    /// ȳ per cell, row-major.
+    pub y_bar: Vec<Option<f64>>,
+    /// The most likely move per cell: its index in [`mdp::GRID_ACTIONS`] order (up,
+    /// right, down, left) and its probability.
+    pub best: Vec<Option<(usize, f64)>>,
+}
+
+/// The layers of the policy `pi` (one probability per row of `learner`'s learning MDP):
+/// one per DFA state of the judging product that is neither accepting nor the trap, in
+/// DFA order, with ȳ under `pi` (`learner.satisfaction`) and the most likely move.
+pub fn policy_layers(
+    learner: &irl::Learner<'_>,
+    pi: &[f64],
+    opts: &irl::FitOptions,
+    grid: &Grid,
+) -> Result<Vec<PolicyLayer>, irl::IrlError> {
+    let (y_bar, _) = learner.satisfaction(pi, opts)?;
+    let ep = learner.eval_product();
+    let lifted = learner.lift_policy(pi);
+    let m = ep.mdp();
+    let dfa = ep.dfa();
+    let mut layers = Vec::new();
+    for q in 0..dfa.n_states() {
+        let q = ltl::DfaState(q as u32);
+        if dfa.is_accepting(q) || dfa.is_trap(q) {
+            continue;
+        }
+        let mut y = vec![None; grid.n_states()];
+        let mut best = vec![None; grid.n_states()];
+        let mut any = false;
+        for i in (0..ep.n_states()).filter(|&i| ep.origin(i).1 == q) {
+            let cell = learner.base_state(i);
+            if cell >= grid.n_states() {
+                continue;
+            }
+            any = true;
+            y[cell] = Some(y_bar[i]);
+            best[cell] = m
+                .rows(i)
+                .max_by(|&a, &b| lifted[a].total_cmp(&lifted[b]))
+                .map(|r| (m.row_action(r).idx(), lifted[r]));
+        }
+        if any {
+            let mut name: String = dfa.state_name(q).chars().take(70).collect();
+            if name.len() < dfa.state_name(q).len() {
+                name.push('…');
+            }
+            layers.push(PolicyLayer { title: format!("q{}: {name}", q.0), y_bar: y, best });
+        }
+    }
+    Ok(layers)
+}
+
+/// The learned policy per DFA layer ([`policy_layers`]), two panels a row: each cell
+/// coloured by ȳ (viridis, value printed low in the cell on grids up to 12×12), with an
+/// arrow for the most likely move whose opacity is its probability; the map's marks as
+/// in [`task_svg`]. Cells outside a layer keep the map's colours.
+pub fn policy_svg(grid: &Grid, layers: &[PolicyLayer], title: &str) -> String {
+    let (n_rows, n_cols) = (grid.n_rows(), grid.n_cols());
+    let small = n_rows <= 12 && n_cols <= 12;
+    let cell: i32 = if small { 40 } else { (400 / n_rows.max(n_cols).max(1) as i32).max(4) };
+    let (gw, gh) = (cell * n_cols as i32, cell * n_rows as i32);
+    let (pad, head) = (24, 40);
+    let per_row = layers.len().clamp(1, 2);
+    let n_panel_rows = layers.len().div_ceil(2).max(1);
+    let (pw, ph) = (gw + 2 * pad, gh + head + pad);
+    let size = ((per_row as i32 * pw + 96) as u32, (40 + n_panel_rows as i32 * ph) as u32);
+    with_svg(size, |root| {
+        root.draw(&Text::new(
+            title.to_string(),
+            (pad, 10),
+            text_style(16.0, BLACK, HPos::Left, VPos::Top),
+        ))
+        .map_err(err)?;
+        for (k, layer) in layers.iter().enumerate() {
+            let left = pad + (k % 2) as i32 * pw;
+            let top = 40 + (k / 2) as i32 * ph + head;
+            root.draw(&Text::new(
+                layer.title.clone(),
+                (left, top - 22),
+                text_style(12.0, BLACK, HPos::Left, VPos::Top),
+            ))
+            .map_err(err)?;
+            for text_pass in [false, true] {
+                for s in 0..grid.n_states() {
+                    let (r, c) = grid.row_col(s);
+                    let (x0, y0) = (left + (c as i32 - 1) * cell, top + (r as i32 - 1) * cell);
+                    let v = layer.y_bar.get(s).copied().flatten();
+                    draw_cell(root, grid, s, (x0, y0), cell, v, small, text_pass)?;
+                    if !text_pass && let Some(Some((a, p))) = layer.best.get(s) {
+                        let dark = v.is_some_and(|v| v.is_nan() || v < 0.55);
+                        draw_arrow(root, (x0, y0), cell, *a, *p, if dark { WHITE } else { BLACK })?;
+                    }
+                }
+            }
+            root.draw(&Rectangle::new([(left, top), (left + gw, top + gh)], BLACK.stroke_width(1)))
+                .map_err(err)?;
+        }
+        draw_colour_bar(root, (per_row as i32 * pw + 8, 40 + head), gh)?;
+        Ok(())
+    })
+}
+
+/// An arrow from a cell's centre in the direction of move `a` (up, right, down, left),
+/// opacity `p`, a little above the centre so the printed value stays readable.
+fn draw_arrow(
+    root: &Area<'_>,
+    (x0, y0): (i32, i32),
+    cell: i32,
+    a: usize,
+    p: f64,
+    colour: RGBColor,
+) -> Result<(), String> {
+    let (cx, cy) = (x0 + cell / 2, y0 + cell * 2 / 5);
+    let len = cell * 3 / 10;
+    let (dx, dy) = match a {
+        0 => (0, -1),
+        1 => (1, 0),
+        2 => (0, 1),
+        _ => (-1, 0),
+    };
+    let tip = (cx + dx * len, cy + dy * len);
+    let tail = (cx - dx * len, cy - dy * len);
+    let head = (cell / 7).max(2);
+    let style = colour.mix(p.clamp(0.05, 1.0)).stroke_width(2);
+    root.draw(&PathElement::new(vec![tail, tip], style)).map_err(err)?;
+    let (bx, by) = (tip.0 - dx * head, tip.1 - dy * head);
+    let wing1 = (bx + dy * head, by + dx * head);
+    let wing2 = (bx - dy * head, by - dx * head);
+    root.draw(&Polygon::new(vec![tip, wing1, wing2], colour.mix(p.clamp(0.05, 1.0)).filled()))
+        .map_err(err)
 }
 
 /// One μ of the Figure 5 sweep: the values of each run (NaN for a run that failed).

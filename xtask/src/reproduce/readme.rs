@@ -5,12 +5,12 @@ use super::tables::*;
 use super::*;
 
 /// Rows 1–3 × columns 8–10: the undemonstrated upper-right corner.
-pub(super) fn upper_right(name: &str) -> bool {
+pub(crate) fn upper_right(name: &str) -> bool {
     rc(name).is_some_and(|(r, c)| r <= 3 && c >= 8)
 }
 
 /// (row, col) of `r{row}c{col}`.
-pub(super) fn rc(name: &str) -> Option<(usize, usize)> {
+pub(crate) fn rc(name: &str) -> Option<(usize, usize)> {
     let rest = name.strip_prefix('r')?;
     let (r, c) = rest.split_once('c')?;
     Some((r.parse().ok()?, c.parse().ok()?))
@@ -112,7 +112,7 @@ pub(super) fn readme_md(
 }
 
 /// Differences below this are ties when checking an ordering.
-pub(super) const TIE: f64 = 1e-3;
+pub(crate) const TIE: f64 = 1e-3;
 
 /// `a < b < c` with gaps above [`TIE`], in words.
 pub(super) fn ordering(a: f64, b: f64, c: f64) -> String {

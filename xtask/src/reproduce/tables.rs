@@ -4,7 +4,7 @@
 use super::*;
 
 /// `v` with `n` significant digits, in scientific notation outside [1e-3, 1e5).
-pub(super) fn sig(v: f64, n: usize) -> String {
+pub(crate) fn sig(v: f64, n: usize) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }

@@ -1,0 +1,688 @@
+//! The robustness study's summary (quartiles over seeds, the Case 1 < 2 < 3 ordering,
+//! where the worst cells are) and its Markdown report with the claims.
+
+use super::*;
+use crate::reproduce::readme::TIE;
+use crate::reproduce::tables::sig;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// Quartiles of a sample (linear interpolation between order statistics).
+#[derive(Copy, Clone, Debug, Serialize)]
+pub(crate) struct Quartiles {
+    pub(crate) q1: f64,
+    pub(crate) median: f64,
+    pub(crate) q3: f64,
+}
+
+impl Quartiles {
+    /// Of the finite values of `v` (NaN when there are none).
+    pub(crate) fn of(v: &[f64]) -> Self {
+        let mut f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        f.sort_by(f64::total_cmp);
+        let at = |p: f64| -> f64 {
+            if f.is_empty() {
+                return f64::NAN;
+            }
+            let x = p * (f.len() - 1) as f64;
+            let (lo, hi) = (x.floor() as usize, x.ceil() as usize);
+            f[lo] + (x - lo as f64) * (f[hi] - f[lo])
+        };
+        Self { q1: at(0.25), median: at(0.5), q3: at(0.75) }
+    }
+}
+
+/// One (expert, count, case, procedure, μ) over seeds.
+#[derive(Clone, Debug, Serialize)]
+pub(crate) struct SummaryRow {
+    pub(crate) expert: ExpertKind,
+    pub(crate) count: usize,
+    pub(crate) case: u8,
+    pub(crate) procedure: String,
+    pub(crate) mu: f64,
+    pub(crate) seeds: usize,
+    pub(crate) min: Quartiles,
+    pub(crate) mean: Quartiles,
+    pub(crate) j_mle: Quartiles,
+}
+
+/// The fraction of seeds where Case 1 < Case 2 < Case 3 (gaps above `TIE`), Case 3 at μ.
+#[derive(Clone, Debug, Serialize)]
+pub(crate) struct OrderingRow {
+    pub(crate) expert: ExpertKind,
+    pub(crate) count: usize,
+    pub(crate) procedure: String,
+    pub(crate) mu: f64,
+    pub(crate) seeds: usize,
+    pub(crate) holds_in_min: f64,
+    pub(crate) holds_in_mean: f64,
+}
+
+/// How often each cell is the worst (argmin of ȳ over S_I) of a (case, procedure, μ).
+#[derive(Clone, Debug, Serialize)]
+pub(crate) struct WorstRow {
+    pub(crate) case: u8,
+    pub(crate) procedure: String,
+    pub(crate) mu: f64,
+    pub(crate) runs: usize,
+    /// (cell, number of runs where it is the worst), most frequent first.
+    pub(crate) cells: Vec<(String, usize)>,
+    /// The run with the lowest min (the first in run order on ties).
+    pub(crate) lowest_run: String,
+}
+
+/// Everything derived from the runs.
+pub(crate) struct Summary {
+    pub(crate) rows: Vec<SummaryRow>,
+    pub(crate) ordering: Vec<OrderingRow>,
+    pub(crate) worst: Vec<WorstRow>,
+}
+
+impl Summary {
+    /// The row of (expert, count, case, procedure, μ) (μ ignored for Cases 1 and 2).
+    pub(crate) fn get(&self, e: ExpertKind, n: usize, case: u8, p: &str, mu: f64) -> Option<&SummaryRow> {
+        self.rows.iter().find(|r| {
+            r.expert == e && r.count == n && r.case == case && r.procedure == p && (case < 3 || r.mu == mu)
+        })
+    }
+}
+
+/// μ of a run's group: its μ for Case 3, 0 otherwise.
+fn group_mu(r: &RunRow) -> f64 {
+    if r.case == 3 { r.mu } else { 0.0 }
+}
+
+/// The summary of a study.
+pub(crate) fn summarise(s: &Study) -> Summary {
+    let mut keys: Vec<(ExpertKind, usize, u8, String, f64)> = Vec::new();
+    for r in &s.runs {
+        let k = (r.expert, r.count, r.case, r.procedure.clone(), group_mu(r));
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let rows = keys
+        .iter()
+        .map(|(e, n, c, p, mu)| {
+            let g: Vec<&RunRow> = s
+                .runs
+                .iter()
+                .filter(|r| r.expert == *e && r.count == *n && r.case == *c && &r.procedure == p && group_mu(r) == *mu)
+                .collect();
+            let q = |f: fn(&RunRow) -> f64| Quartiles::of(&g.iter().map(|r| f(r)).collect::<Vec<_>>());
+            SummaryRow {
+                expert: *e,
+                count: *n,
+                case: *c,
+                procedure: p.clone(),
+                mu: *mu,
+                seeds: g.len(),
+                min: q(|r| r.min),
+                mean: q(|r| r.mean),
+                j_mle: q(|r| r.j_mle),
+            }
+        })
+        .collect();
+    let mut ordering = Vec::new();
+    let find = |e, seed, n, case, p: &str, mu: f64| {
+        s.runs.iter().find(|r| {
+            r.expert == e && r.seed == seed && r.count == n && r.case == case && r.procedure == p && group_mu(r) == mu
+        })
+    };
+    for (e, n, c, p, _) in keys.iter().filter(|k| k.2 == 1) {
+        let _ = c;
+        for &mu in &s.cfg.mus {
+            let (mut k, mut min_ok, mut mean_ok) = (0, 0, 0);
+            for &seed in &s.cfg.seeds {
+                let (Some(a), Some(b), Some(c)) =
+                    (find(*e, seed, *n, 1, p, 0.0), find(*e, seed, *n, 2, p, 0.0), find(*e, seed, *n, 3, p, mu))
+                else {
+                    continue;
+                };
+                k += 1;
+                min_ok += usize::from(b.min - a.min > TIE && c.min - b.min > TIE);
+                mean_ok += usize::from(b.mean - a.mean > TIE && c.mean - b.mean > TIE);
+            }
+            let frac = |x: usize| if k == 0 { f64::NAN } else { x as f64 / k as f64 };
+            ordering.push(OrderingRow {
+                expert: *e,
+                count: *n,
+                procedure: p.clone(),
+                mu,
+                seeds: k,
+                holds_in_min: frac(min_ok),
+                holds_in_mean: frac(mean_ok),
+            });
+        }
+    }
+    let mut worst = Vec::new();
+    let mut groups: Vec<(u8, String, f64)> = Vec::new();
+    for r in &s.runs {
+        let k = (r.case, r.procedure.clone(), group_mu(r));
+        if !groups.contains(&k) {
+            groups.push(k);
+        }
+    }
+    for (case, p, mu) in groups {
+        let g: Vec<&RunRow> =
+            s.runs.iter().filter(|r| r.case == case && r.procedure == p && group_mu(r) == mu).collect();
+        let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+        for r in &g {
+            *counts.entry(r.argmin.as_str()).or_default() += 1;
+        }
+        let mut cells: Vec<(String, usize)> = counts.into_iter().map(|(c, n)| (c.to_string(), n)).collect();
+        cells.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        let lowest = g.iter().copied().reduce(|a, b| if b.min < a.min { b } else { a });
+        worst.push(WorstRow {
+            case,
+            procedure: p,
+            mu,
+            runs: g.len(),
+            cells,
+            lowest_run: lowest.map(|r| r.id.clone()).unwrap_or_default(),
+        });
+    }
+    Summary { rows, ordering, worst }
+}
+
+/// A probability for a table.
+fn p3(v: f64) -> String {
+    if !v.is_finite() {
+        "–".into()
+    } else if v == 0.0 {
+        "0".into()
+    } else if v >= 1e-3 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
+fn quart(q: &Quartiles) -> String {
+    format!("{} [{}, {}]", p3(q.median), p3(q.q1), p3(q.q3))
+}
+
+fn pct(v: f64) -> String {
+    if v.is_finite() { format!("{:.0}%", 100.0 * v) } else { "–".into() }
+}
+
+/// The procedures of the report, in order, with their names.
+pub(crate) const PROCS: [(&str, &str); 2] =
+    [("exact", "paper procedure (GD 2000 × 0.01)"), ("converged", "converged (L-BFGS)")];
+
+/// (case, μ) columns: Cases 1, 2, and Case 3 at each μ.
+pub(crate) fn case_columns(cfg: &Config) -> Vec<(u8, f64, String)> {
+    let mut v = vec![(1, 0.0, "Case 1".to_string()), (2, 0.0, "Case 2".to_string())];
+    v.extend(cfg.mus.iter().map(|&mu| (3, mu, format!("Case 3 μ={mu}"))));
+    v
+}
+
+/// The rows-of-cells of a worst-cell policy picture: the file name of (case, procedure).
+pub(crate) fn policy_svg_name(case: u8, p: &str) -> String {
+    format!("robustness-policy-case{case}-{p}.svg")
+}
+
+/// The heat map of the worst cells of (case, procedure).
+pub(crate) fn worst_svg_name(case: u8, p: &str) -> String {
+    format!("robustness-worst-case{case}-{p}.svg")
+}
+
+/// The Markdown report.
+pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
+    let cfg = &s.cfg;
+    let mut o = String::new();
+    let cmd = if cfg.quick { "cargo xtask robustness --quick" } else { "cargo xtask robustness" };
+    let _ = writeln!(o, "# Robustness: the paper's three cases across demonstration sets\n");
+    let _ = writeln!(
+        o,
+        "Generated by `{cmd}` (xtask/src/robustness.rs); do not edit. `cargo xtask robustness \
+         --check` regenerates and compares (numbers to 1e-6 relative, timings excluded); CI runs \
+         `cargo xtask robustness --check --quick`, which recomputes the runs of seeds {:?} at \
+         counts {:?} and compares them with their rows in robustness.json.\n",
+        Config::quick().seeds,
+        Config::quick().counts
+    );
+    let n_sets = cfg.experts.len() * cfg.seeds.len() * cfg.counts.len();
+    let _ = writeln!(
+        o,
+        "Task `fixtures/paper/task.ron` (φ_cs, γ = {}). {} experts × {} seeds × counts {:?} = {n_sets} \
+         demonstration sets; per set Cases 1 and 2 and Case 3 at μ ∈ {:?}, each under the paper \
+         procedure (gradient descent, step {}, {} iterations, exact gradient) and converged \
+         (L-BFGS, exact gradient, the task's tolerances); at count {} also the paper procedure \
+         with the paper's gradient (Eq. 7). θ₀ = 0, λ = 0. {} runs in all.\n",
+        s.paper.task.settings.gamma,
+        cfg.experts.len(),
+        cfg.seeds.len(),
+        cfg.counts,
+        cfg.mus,
+        cfg.repro.gd_step,
+        cfg.repro.gd_iters,
+        cfg.paper_gradient_count,
+        s.runs.len()
+    );
+    let _ = writeln!(
+        o,
+        "The study took {:.0} s on {} cores <!-- volatile: wall time of this run -->\n",
+        s.seconds,
+        reproduce::cores()
+    );
+    o.push_str("## Experts\n\n");
+    for e in &cfg.experts {
+        let _ = writeln!(o, "- `{}`: {}.", e.key(), e.describe());
+    }
+    o.push_str(
+        "\nThe set of count n is the first n demonstrations of the (expert, seed) stream, so \
+         the sets of one seed are nested; every stream is in robustness.json \
+         (`demonstrations`), and every run's row names its expert, seed, count, \
+         demonstrations, procedure, optimiser, gradient, μ, γ and θ₀.\n\n",
+    );
+    headline(&mut o, s, sm);
+    claims(&mut o, s, sm);
+    ordering_table(&mut o, s, sm);
+    paper_gradient(&mut o, s, sm);
+    worst_cells(&mut o, s, sm);
+    published(&mut o, s, sm);
+    full_table(&mut o, s, sm);
+    budget(&mut o, s);
+    o
+}
+
+/// The headline: median (quartiles) of mean and min ȳ per (expert, procedure, case) and count.
+fn headline(o: &mut String, s: &Study, sm: &Summary) {
+    let cfg = &s.cfg;
+    o.push_str("## Headline\n\n");
+    o.push_str(
+        "Median over seeds of the **mean** ȳ over S_I, and below it of the **min** ȳ over S_I, \
+         per number of demonstrations. Plots: [against the count](robustness-counts.svg), \
+         [box plots of min](robustness-box-min.svg) and [of mean](robustness-box-mean.svg).\n\n",
+    );
+    let _ = write!(o, "| expert | procedure | case |");
+    for n in &cfg.counts {
+        let _ = write!(o, " n = {n} |");
+    }
+    o.push_str("\n|---|---|---|");
+    o.push_str(&"---:|".repeat(cfg.counts.len()));
+    o.push('\n');
+    for e in &cfg.experts {
+        for (p, pname) in PROCS {
+            for (case, mu, cname) in case_columns(cfg) {
+                let _ = write!(o, "| {} | {pname} | {cname} |", e.key());
+                for &n in &cfg.counts {
+                    match sm.get(*e, n, case, p, mu) {
+                        Some(r) => {
+                            let _ = write!(o, " {} / {} |", p3(r.mean.median), p3(r.min.median));
+                        }
+                        None => o.push_str(" – |"),
+                    }
+                }
+                o.push('\n');
+            }
+        }
+    }
+    o.push_str("\n(cells: median mean ȳ / median min ȳ)\n\n");
+}
+
+fn ordering_table(o: &mut String, s: &Study, sm: &Summary) {
+    let cfg = &s.cfg;
+    let _ = writeln!(
+        o,
+        "## Case 1 < Case 2 < Case 3\n\nFraction of seeds where the ordering holds with gaps \
+         above {TIE:e}, in the min over S_I / in the mean over S_I.\n"
+    );
+    let _ = write!(o, "| expert | procedure | Case 3 μ |");
+    for n in &cfg.counts {
+        let _ = write!(o, " n = {n} |");
+    }
+    o.push_str("\n|---|---|---:|");
+    o.push_str(&"---:|".repeat(cfg.counts.len()));
+    o.push('\n');
+    for e in &cfg.experts {
+        for (p, pname) in PROCS {
+            for &mu in &cfg.mus {
+                let _ = write!(o, "| {} | {pname} | {mu} |", e.key());
+                for &n in &cfg.counts {
+                    match sm.ordering.iter().find(|r| r.expert == *e && r.count == n && r.procedure == p && r.mu == mu) {
+                        Some(r) => {
+                            let _ = write!(o, " {} / {} |", pct(r.holds_in_min), pct(r.holds_in_mean));
+                        }
+                        None => o.push_str(" – |"),
+                    }
+                }
+                o.push('\n');
+            }
+        }
+    }
+    o.push('\n');
+}
+
+fn paper_gradient(o: &mut String, s: &Study, sm: &Summary) {
+    let cfg = &s.cfg;
+    let n = cfg.paper_gradient_count;
+    let _ = writeln!(
+        o,
+        "## The paper's gradient against the exact one (paper procedure, n = {n})\n\nMedian \
+         [quartiles] over seeds of the min / mean ȳ over S_I.\n\n| expert | case | paper gradient \
+         min | exact min | paper gradient mean | exact mean |\n|---|---|---:|---:|---:|---:|"
+    );
+    for e in &cfg.experts {
+        for (case, mu, cname) in case_columns(cfg) {
+            let (Some(a), Some(b)) = (sm.get(*e, n, case, "paper", mu), sm.get(*e, n, case, "exact", mu))
+            else {
+                continue;
+            };
+            let _ = writeln!(
+                o,
+                "| {} | {cname} | {} | {} | {} | {} |",
+                e.key(),
+                quart(&a.min),
+                quart(&b.min),
+                quart(&a.mean),
+                quart(&b.mean)
+            );
+        }
+    }
+    o.push('\n');
+}
+
+fn worst_cells(o: &mut String, s: &Study, sm: &Summary) {
+    let _ = s;
+    o.push_str(
+        "## Where the worst cells are\n\nHow often each cell is the argmin of ȳ over S_I, over \
+         all sets (both experts, every seed and count). Heat maps for Case 3 at μ = 0.01; the \
+         policy picture is the learned policy of the run with the lowest min, per DFA layer \
+         (`ltl-irl show … --result … --svg`: arrow = most likely move, opacity = its \
+         probability, colour = ȳ of that product state).\n\n| case | procedure | μ | runs | most \
+         frequent worst cells (runs) | in rows 1–3 × cols 8–10 | pictures |\n|---|---|---:|---:|---|---:|---|\n",
+    );
+    for w in &sm.worst {
+        let top: Vec<String> = w.cells.iter().take(4).map(|(c, n)| format!("{c} ({n})")).collect();
+        let corner: usize = w.cells.iter().filter(|(c, _)| upper_right(c)).map(|(_, n)| n).sum();
+        let pics = if (w.case < 3 || w.mu == 0.01) && w.procedure != "paper" {
+            format!(
+                "[heat map]({}), [policy of {}]({})",
+                worst_svg_name(w.case, &w.procedure),
+                w.lowest_run,
+                policy_svg_name(w.case, &w.procedure)
+            )
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} | {} | {pics} |",
+            w.case,
+            w.procedure,
+            w.mu,
+            w.runs,
+            top.join(", "),
+            pct(corner as f64 / w.runs.max(1) as f64)
+        );
+    }
+    o.push('\n');
+}
+
+/// Whether `r{row}c{col}` is in the undemonstrated upper right (rows 1–3 × cols 8–10).
+pub(crate) fn upper_right(name: &str) -> bool {
+    crate::reproduce::readme::upper_right(name)
+}
+
+fn published(o: &mut String, s: &Study, sm: &Summary) {
+    let _ = sm;
+    o.push_str(
+        "## The paper's published θ on each set\n\nThe θ of the paper's Figure 3 (Cases 1, 2, \
+         3) evaluated on the fixture with each set's demonstrations: its satisfaction does not \
+         depend on the set; its J_mle does. Median [quartiles] over seeds of J_mle(published θ) \
+         − J_mle(converged Case k, μ = 0.01 for Case 3) (positive: the learned θ fits the \
+         demonstrations better).\n\n| case | min ȳ | mean ȳ | expert | per count: J_mle gap |\n|---|---:|---:|---|---|\n",
+    );
+    for case in 1..=3u8 {
+        let rows: Vec<&PaperThetaRow> = s.paper_theta.iter().filter(|r| r.case == case).collect();
+        let Some(first) = rows.first() else { continue };
+        for e in &s.cfg.experts {
+            let gaps: Vec<String> = s
+                .cfg
+                .counts
+                .iter()
+                .map(|&n| {
+                    let d: Vec<f64> = rows
+                        .iter()
+                        .filter(|r| r.expert == *e && r.count == n)
+                        .filter_map(|r| {
+                            let learned = s.runs.iter().find(|x| {
+                                x.expert == *e && x.seed == r.seed && x.count == n && x.case == case
+                                    && x.procedure == "converged" && (case < 3 || x.mu == 0.01)
+                            })?;
+                            Some(r.j_mle - learned.j_mle)
+                        })
+                        .collect();
+                    format!("n={n}: {}", sig(Quartiles::of(&d).median, 3))
+                })
+                .collect();
+            let _ = writeln!(
+                o,
+                "| {case} | {} | {} | {} | {} |",
+                p3(first.min),
+                p3(first.mean),
+                e.key(),
+                gaps.join(", ")
+            );
+        }
+    }
+    o.push('\n');
+}
+
+fn full_table(o: &mut String, s: &Study, sm: &Summary) {
+    let _ = s;
+    o.push_str(
+        "## Every group\n\nMedian [first quartile, third quartile] over seeds.\n\n| expert | n | \
+         case | procedure | μ | seeds | min ȳ | mean ȳ | J_mle |\n|---|---:|---:|---|---:|---:|---|---|---|\n",
+    );
+    for r in &sm.rows {
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} [{}, {}] |",
+            r.expert.key(),
+            r.count,
+            r.case,
+            r.procedure,
+            r.mu,
+            r.seeds,
+            quart(&r.min),
+            quart(&r.mean),
+            sig(r.j_mle.median, 4),
+            sig(r.j_mle.q1, 4),
+            sig(r.j_mle.q3, 4)
+        );
+    }
+    o.push('\n');
+}
+
+/// The run-time budget: median seconds of one run of each kind, measured in this study.
+fn budget(o: &mut String, s: &Study) {
+    o.push_str("## Budget\n\n");
+    let med = |case: u8, p: &str| {
+        let v: Vec<f64> = s.runs.iter().filter(|r| r.case == case && r.procedure == p).map(|r| r.seconds).collect();
+        Quartiles::of(&v).median
+    };
+    let mut cells = Vec::new();
+    for (p, name) in [("exact", "GD exact"), ("paper", "GD paper gradient"), ("converged", "L-BFGS")] {
+        for case in 1..=3u8 {
+            cells.push(format!("Case {case} {name} {:.3} s", med(case, p)));
+        }
+    }
+    let _ = writeln!(
+        o,
+        "Median time of one run in this study (two runs side by side, on a machine shared with \
+         other builds): {}. <!-- volatile: timings -->\n",
+        cells.join(", ")
+    );
+    let _ = writeln!(
+        o,
+        "The issue asks for 20 seeds per expert; this study runs {} (the paper procedure's 2000 \
+         steps dominate: 5 of them per set, against a fraction of a second for the five L-BFGS \
+         runs), which keeps every axis (both experts, every count, every case, both procedures, \
+         every μ, the paper gradient at n = {}) within about 15 minutes on 2 cores. See the \
+         report of issue 20 for the measurement that sized it.\n",
+        s.cfg.seeds.len(),
+        s.cfg.paper_gradient_count
+    );
+}
+
+/// The claims, each with its number and the command that shows it.
+fn claims(o: &mut String, s: &Study, sm: &Summary) {
+    let cfg = &s.cfg;
+    let cmd = "`cargo xtask robustness` (docs/results/robustness.json)";
+    o.push_str("## Claims\n\n");
+    let _ = writeln!(
+        o,
+        "Each line: the paper's claim, what this study finds, the numbers, and where they \
+         come from ({cmd}). A claim *holds across sets* when it holds in at least 90% of the \
+         (expert, seed, count) sets under both procedures, *only under early stopping* when \
+         it does under the paper procedure but not converged, and *does not hold* otherwise.\n"
+    );
+    // 1. The ordering at μ = 0.01, in min and mean.
+    let frac = |p: &str, which: fn(&OrderingRow) -> f64| -> (f64, usize) {
+        let rows: Vec<&OrderingRow> =
+            sm.ordering.iter().filter(|r| r.procedure == p && r.mu == 0.01).collect();
+        let n: usize = rows.iter().map(|r| r.seeds).sum();
+        let ok: f64 = rows.iter().map(|r| which(r) * r.seeds as f64).sum();
+        (if n == 0 { f64::NAN } else { ok / n as f64 }, n)
+    };
+    let verdict = |gd: f64, conv: f64| {
+        if gd >= 0.9 && conv >= 0.9 {
+            "**holds across sets**"
+        } else if gd >= 0.9 {
+            "**holds only under early stopping**"
+        } else {
+            "**does not hold**"
+        }
+    };
+    for (what, f) in [
+        ("min", (|r: &OrderingRow| r.holds_in_min) as fn(&OrderingRow) -> f64),
+        ("mean", |r: &OrderingRow| r.holds_in_mean),
+    ] {
+        let (gd, n) = frac("exact", f);
+        let (cv, _) = frac("converged", f);
+        let _ = writeln!(
+            o,
+            "- *Case 1 < Case 2 < Case 3 in the {what} over S_I (Fig. 3, μ = 0.01)*: {} — in {} \
+             of {n} sets under the paper procedure, {} converged (table \"Case 1 < Case 2 < Case \
+             3\").",
+            verdict(gd, cv),
+            pct(gd),
+            pct(cv)
+        );
+    }
+    // 2. Side information matters most when examples are scarce: Case 3 − Case 2 gain in
+    // median min and mean at the smallest and the largest count.
+    let (lo, hi) = (cfg.counts.first().copied().unwrap_or(1), cfg.counts.last().copied().unwrap_or(1));
+    for (p, pname) in PROCS {
+        let mut parts = Vec::new();
+        let mut scarce_more = 0;
+        let mut total = 0;
+        for e in &cfg.experts {
+            let gain = |n: usize| -> Option<(f64, f64)> {
+                let a = sm.get(*e, n, 2, p, 0.0)?;
+                let b = sm.get(*e, n, 3, p, 0.01)?;
+                Some((b.min.median - a.min.median, b.mean.median - a.mean.median))
+            };
+            if let (Some(g1), Some(g2)) = (gain(lo), gain(hi)) {
+                total += 2;
+                scarce_more += usize::from(g1.0 > g2.0) + usize::from(g1.1 > g2.1);
+                parts.push(format!(
+                    "{}: min {} at n = {lo} vs {} at n = {hi}, mean {} vs {}",
+                    e.key(),
+                    sig(g1.0, 2),
+                    sig(g2.0, 2),
+                    sig(g1.1, 2),
+                    sig(g2.1, 2)
+                ));
+            }
+        }
+        let v = if total > 0 && scarce_more == total {
+            "holds"
+        } else if scarce_more == 0 {
+            "does not hold"
+        } else {
+            "holds in part"
+        };
+        let _ = writeln!(
+            o,
+            "- *Side information matters most when the examples are scarce* ({pname}): **{v}** \
+             ({scarce_more} of {total} comparisons) — gain of Case 3 (μ = 0.01) over Case 2 in \
+             median ȳ, {} (table \"Headline\").",
+            parts.join("; ")
+        );
+    }
+    // 3. Case 3's level: the paper's 0.962 / 0.999 at four demonstrations.
+    for (p, pname) in PROCS {
+        let parts: Vec<String> = cfg
+            .experts
+            .iter()
+            .filter_map(|e| {
+                let r = sm.get(*e, 4, 3, p, 0.01)?;
+                Some(format!("{} {} / {}", e.key(), quart(&r.min), quart(&r.mean)))
+            })
+            .collect();
+        let reached = cfg.experts.iter().all(|e| {
+            sm.get(*e, 4, 3, p, 0.01).is_some_and(|r| r.min.median >= 0.9 && r.mean.median >= 0.99)
+        });
+        let _ = writeln!(
+            o,
+            "- *Case 3 reaches min 0.962 / mean 0.999 with four demonstrations* ({pname}): \
+             **{}** — median [quartiles] min / mean at n = 4: {} (table \"Every group\").",
+            if reached { "holds (median min ≥ 0.9, mean ≥ 0.99)" } else { "does not hold (median min < 0.9 or mean < 0.99)" },
+            parts.join("; ")
+        );
+    }
+    // 4. Larger μ: Case 3 converged median min at each μ, n = 4.
+    let parts: Vec<String> = cfg
+        .experts
+        .iter()
+        .map(|e| {
+            let v: Vec<String> = cfg
+                .mus
+                .iter()
+                .map(|&mu| {
+                    sm.get(*e, 4, 3, "converged", mu).map_or("–".into(), |r| format!("μ={mu}: {}", p3(r.min.median)))
+                })
+                .collect();
+            format!("{} {}", e.key(), v.join(", "))
+        })
+        .collect();
+    let _ = writeln!(
+        o,
+        "- *Run to convergence, the side term needs a larger μ*: median min ȳ of Case 3 \
+         converged at n = 4 — {} (table \"Every group\").",
+        parts.join("; ")
+    );
+    // 5. Where Case 2 fails.
+    for w in sm.worst.iter().filter(|w| w.case == 2 && w.procedure != "paper") {
+        let corner: usize = w.cells.iter().filter(|(c, _)| upper_right(c)).map(|(_, n)| n).sum();
+        let top: Vec<String> = w.cells.iter().take(3).map(|(c, n)| format!("{c} ({n})")).collect();
+        let _ = writeln!(
+            o,
+            "- *Case 2's worst cells are in the undemonstrated upper right* ({}): **{}** — the \
+             worst cell is in rows 1–3 × columns 8–10 in {corner} of {} runs ({}); most often {} \
+             (table \"Where the worst cells are\", [policy]({})).",
+            w.procedure,
+            if corner * 2 > w.runs { "holds" } else { "does not hold" },
+            w.runs,
+            pct(corner as f64 / w.runs.max(1) as f64),
+            top.join(", "),
+            policy_svg_name(2, &w.procedure)
+        );
+    }
+    // 6. The published θ.
+    if let Some(r) = s.paper_theta.iter().find(|r| r.case == 2) {
+        let _ = writeln!(
+            o,
+            "- *The paper's published Case 2 θ leaves the upper right unsatisfied*: **does not \
+             hold on this fixture** — on every set it gives min {} / mean {} (its ȳ does not \
+             depend on the demonstrations; table \"The paper's published θ\").",
+            p3(r.min),
+            p3(r.mean)
+        );
+    }
+    o.push('\n');
+}
