@@ -97,7 +97,12 @@ impl ExpertKind {
     }
 
     /// `n` demonstrations from `seed`.
-    fn draw(self, task: &irl::LoadedTask, n: usize, seed: u64) -> anyhow::Result<Vec<mdp::Trajectory>> {
+    fn draw(
+        self,
+        task: &irl::LoadedTask,
+        n: usize,
+        seed: u64,
+    ) -> anyhow::Result<Vec<mdp::Trajectory>> {
         Ok(match self {
             ExpertKind::ShortestPath => mdp::expert::Expert::paper().randomised(task, n, seed)?,
             ExpertKind::Boltzmann => irl::Boltzmann::default().demonstrations(task, n, seed)?,
@@ -126,7 +131,7 @@ pub struct Config {
 
 /// Seeds of the full study: fewer than the 20 so that it runs in about 15 minutes
 /// on 2 cores (measurements in robustness.md).
-pub const FULL_SEEDS: u64 = 8;
+pub const FULL_SEEDS: u64 = 10;
 
 impl Config {
     /// The committed study.
@@ -299,17 +304,22 @@ pub(crate) fn study(fixtures: &Path, cfg: &Config, progress: Progress) -> anyhow
             }
             for p in procedures {
                 let id = run_id(set, case.number(), p.key(), mu.unwrap_or(0.0));
-                jobs.push((k, Spec { id, case, learn_formula: None, procedure: p, mu, seed: None }));
+                jobs.push((
+                    k,
+                    Spec { id, case, learn_formula: None, procedure: p, mu, seed: None },
+                ));
             }
         }
     }
-    let partial = Study { paper, cfg: cfg.clone(), streams, runs: vec![], paper_theta: vec![], seconds: 0.0 };
+    let partial =
+        Study { paper, cfg: cfg.clone(), streams, runs: vec![], paper_theta: vec![], seconds: 0.0 };
     let papers: Vec<Paper> = sets.iter().map(|s| partial.paper_for(s)).collect();
     let pb = reproduce::bar(jobs.len(), "runs", progress);
     let runs: Vec<anyhow::Result<RunRow>> = jobs
         .par_iter()
         .map(|(k, spec)| {
-            let r = reproduce::fit(&papers[*k], spec, &cfg.repro).map(|r| row(&sets[*k], &papers[*k], r));
+            let r = reproduce::fit(&papers[*k], spec, &cfg.repro)
+                .map(|r| row(&sets[*k], &papers[*k], r));
             pb.set_message(spec.id.clone());
             pb.inc(1);
             r
@@ -360,7 +370,11 @@ fn row(set: &DemoSet, paper: &Paper, r: RunRecord) -> RunRow {
 
 /// The paper's published θ of each case (paper notes, "What the paper reports") judged on
 /// one set: its J_mle there and its satisfaction.
-fn published_theta(set: &DemoSet, paper: &Paper, cfg: &Config) -> anyhow::Result<Vec<PaperThetaRow>> {
+fn published_theta(
+    set: &DemoSet,
+    paper: &Paper,
+    cfg: &Config,
+) -> anyhow::Result<Vec<PaperThetaRow>> {
     let mut out = Vec::new();
     for (case_n, _, _, theta) in reproduce::PAPER {
         let case = Case::from_number(case_n)?;
@@ -508,8 +522,8 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
 /// Compares the quick study's runs, published-θ rows and demonstration streams with the
 /// rows of the same id in the committed full JSON `text`.
 fn check_subset(text: &str, s: &Study) -> Result<(), String> {
-    let committed: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| format!("the committed JSON does not parse: {e}"))?;
+    let committed: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| format!("the committed JSON does not parse: {e}"))?;
     let fresh_runs = serde_json::to_value(&s.runs).map_err(|e| e.to_string())?;
     let fresh_theta = serde_json::to_value(&s.paper_theta).map_err(|e| e.to_string())?;
     let mut compared = 0;

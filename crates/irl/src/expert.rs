@@ -200,11 +200,7 @@ impl Boltzmann {
 
 /// An index of `range` drawn with probability `weight(index)` (the weights sum to 1; the
 /// last index takes what rounding leaves).
-fn pick(
-    rng: &mut impl Rng,
-    range: std::ops::Range<usize>,
-    weight: impl Fn(usize) -> f64,
-) -> usize {
+fn pick(rng: &mut impl Rng, range: std::ops::Range<usize>, weight: impl Fn(usize) -> f64) -> usize {
     let u: f64 = rng.random();
     let mut acc = 0.0;
     let last = range.end.saturating_sub(1);
@@ -222,8 +218,8 @@ mod tests {
     use super::*;
 
     fn paper() -> mdp::LoadedTask {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../fixtures/paper/task.ron");
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper/task.ron");
         mdp::Task::load_with(&path, mdp::Demonstrations::Skip).expect("the paper's task")
     }
 

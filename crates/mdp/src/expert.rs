@@ -131,13 +131,14 @@ impl Expert {
                 leg_blocked[later] = true;
             }
             leg_blocked[target] = false;
-            let path = shortest_path(mdp, grid, here, target, &leg_blocked, pref).ok_or_else(|| {
-                MdpError::Generator(format!(
-                    "{name}: no path from {} to {}",
-                    mdp.state_name(here),
-                    mdp.state_name(target)
-                ))
-            })?;
+            let path =
+                shortest_path(mdp, grid, here, target, &leg_blocked, pref).ok_or_else(|| {
+                    MdpError::Generator(format!(
+                        "{name}: no path from {} to {}",
+                        mdp.state_name(here),
+                        mdp.state_name(target)
+                    ))
+                })?;
             for (a, s) in path {
                 actions.push(a);
                 states.push(StateId(s as u32));
@@ -192,8 +193,11 @@ impl Expert {
             order.shuffle(&mut rng);
             let mut pref = [0u32, 1, 2, 3];
             pref.shuffle(&mut rng);
-            let from =
-                if rng.random_bool(0.5) { start } else { starts[rng.random_range(0..starts.len())] };
+            let from = if rng.random_bool(0.5) {
+                start
+            } else {
+                starts[rng.random_range(0..starts.len())]
+            };
             out.push(self.path_through(task, from, &order, &pref, format!("s{seed}-{}", k + 1))?);
         }
         Ok(out)

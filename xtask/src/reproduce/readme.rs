@@ -72,6 +72,15 @@ pub(super) fn readme_md(
          followed by ` s`, and lines marked volatile) are not compared. `bench-solvers.md` is \
          written by `cargo xtask bench-solvers`, not by this command.\n\n",
     );
+    s.push_str(
+        "**Beyond the fixture's four demonstrations:** [robustness.md](robustness.md) runs the \
+         three cases on seeded demonstration sets of two experts (shortest paths with random \
+         choices, a Boltzmann expert), 1 to 16 demonstrations each, under the paper procedure \
+         and converged, and states which of the paper's claims hold across sets, which only \
+         under early stopping and which do not, each with its number (`cargo xtask \
+         robustness`; `robustness*.svg` and `robustness.json` are written by that command, \
+         not by this one).\n\n",
+    );
     s.push_str("## Files\n\n| file | what |\n|---|---|\n");
     for n in names {
         let what = if n == "README.md" {

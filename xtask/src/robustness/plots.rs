@@ -30,7 +30,8 @@ pub(crate) fn all(s: &Study, sm: &Summary) -> anyhow::Result<Vec<(String, String
     let grid = &s.paper.grid;
     for (p, pname) in PROCS {
         for (case, mu) in [(1u8, 0.0), (2, 0.0), (3, 0.01)] {
-            let Some(w) = sm.worst.iter().find(|w| w.case == case && w.procedure == p && w.mu == mu)
+            let Some(w) =
+                sm.worst.iter().find(|w| w.case == case && w.procedure == p && w.mu == mu)
             else {
                 continue;
             };
@@ -49,7 +50,10 @@ pub(crate) fn all(s: &Study, sm: &Summary) -> anyhow::Result<Vec<(String, String
                 if case == 3 { format!(" μ = {mu}") } else { String::new() },
                 w.runs
             );
-            out.push((worst_svg_name(case, p), app::render::task_svg(grid, &[], Some(&values), &title)));
+            out.push((
+                worst_svg_name(case, p),
+                app::render::task_svg(grid, &[], Some(&values), &title),
+            ));
             out.push((policy_svg_name(case, p), policy_of(s, &w.lowest_run)?));
         }
     }
@@ -75,7 +79,10 @@ fn policy_of(s: &Study, id: &str) -> anyhow::Result<String> {
     Ok(app::render::policy_svg(&paper.grid, &layers, &title))
 }
 
-fn with_svg(size: (u32, u32), draw: impl FnOnce(&Area<'_>) -> anyhow::Result<()>) -> anyhow::Result<String> {
+fn with_svg(
+    size: (u32, u32),
+    draw: impl FnOnce(&Area<'_>) -> anyhow::Result<()>,
+) -> anyhow::Result<String> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
@@ -107,7 +114,10 @@ fn counts_svg(s: &Study, sm: &Summary) -> anyhow::Result<String> {
             let min = k % 2 == 0;
             let mut chart = ChartBuilder::on(panel)
                 .margin(12)
-                .caption(format!("{} — {} ȳ", e.key(), if min { "min" } else { "mean" }), ("sans-serif", 14))
+                .caption(
+                    format!("{} — {} ȳ", e.key(), if min { "min" } else { "mean" }),
+                    ("sans-serif", 14),
+                )
                 .x_label_area_size(36)
                 .y_label_area_size(48)
                 .build_cartesian_2d(-0.2..hi.log2() + 0.2, 0.0..1.02)
@@ -116,7 +126,11 @@ fn counts_svg(s: &Study, sm: &Summary) -> anyhow::Result<String> {
                 .configure_mesh()
                 .x_labels(cfg.counts.len() + 1)
                 .x_label_formatter(&|x: &f64| {
-                    if (x - x.round()).abs() < 1e-6 { format!("{}", 2f64.powf(x.round()) as u64) } else { String::new() }
+                    if (x - x.round()).abs() < 1e-6 {
+                        format!("{}", 2f64.powf(x.round()) as u64)
+                    } else {
+                        String::new()
+                    }
                 })
                 .x_desc("demonstrations (log scale)")
                 .y_desc("ȳ")
@@ -134,9 +148,13 @@ fn counts_svg(s: &Study, sm: &Summary) -> anyhow::Result<String> {
                         })
                         .collect();
                     let conv = p == "converged";
-                    let style = if conv { colour.mix(0.8).stroke_width(1) } else { colour.stroke_width(2) };
+                    let style =
+                        if conv { colour.mix(0.8).stroke_width(1) } else { colour.stroke_width(2) };
                     let series = chart
-                        .draw_series(LineSeries::new(pts.iter().map(|(x, q)| (*x, q.median)), style))
+                        .draw_series(LineSeries::new(
+                            pts.iter().map(|(x, q)| (*x, q.median)),
+                            style,
+                        ))
                         .map_err(err)?;
                     if !conv && k == 0 {
                         series.label(cname.clone()).legend(move |(x, y)| {
@@ -146,12 +164,18 @@ fn counts_svg(s: &Study, sm: &Summary) -> anyhow::Result<String> {
                     let dx = if conv { 0.04 } else { -0.04 };
                     chart
                         .draw_series(pts.iter().map(|(x, q)| {
-                            PathElement::new(vec![(x + dx, q.q1), (x + dx, q.q3)], colour.mix(0.6).stroke_width(1))
+                            PathElement::new(
+                                vec![(x + dx, q.q1), (x + dx, q.q3)],
+                                colour.mix(0.6).stroke_width(1),
+                            )
                         }))
                         .map_err(err)?;
                     if conv {
                         chart
-                            .draw_series(pts.iter().map(|(x, q)| Circle::new((*x, q.median), 3, colour.filled())))
+                            .draw_series(
+                                pts.iter()
+                                    .map(|(x, q)| Circle::new((*x, q.median), 3, colour.filled())),
+                            )
                             .map_err(err)?;
                     }
                 }
@@ -207,7 +231,11 @@ fn box_svg(s: &Study, min: bool) -> anyhow::Result<String> {
                 .x_labels(cols.len())
                 .x_label_formatter(&|x: &f64| {
                     let i = x.round();
-                    if (x - i).abs() < 1e-6 && i >= 0.0 { names.get(i as usize).cloned().unwrap_or_default() } else { String::new() }
+                    if (x - i).abs() < 1e-6 && i >= 0.0 {
+                        names.get(i as usize).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
                 })
                 .y_desc(format!("{what} ȳ"))
                 .draw()
@@ -216,7 +244,12 @@ fn box_svg(s: &Study, min: bool) -> anyhow::Result<String> {
                 let v: Vec<f64> = s
                     .runs
                     .iter()
-                    .filter(|r| r.expert == e && r.case == *case && r.procedure == p && (*case < 3 || r.mu == *mu))
+                    .filter(|r| {
+                        r.expert == e
+                            && r.case == *case
+                            && r.procedure == p
+                            && (*case < 3 || r.mu == *mu)
+                    })
                     .map(|r| if min { r.min } else { r.mean })
                     .filter(|x| x.is_finite())
                     .collect();
@@ -230,17 +263,29 @@ fn box_svg(s: &Study, min: bool) -> anyhow::Result<String> {
                 let colour = COLOURS[j % COLOURS.len()];
                 chart
                     .draw_series([
-                        Rectangle::new([(x - 0.3, q.q1), (x + 0.3, q.q3)], colour.mix(0.3).filled()),
+                        Rectangle::new(
+                            [(x - 0.3, q.q1), (x + 0.3, q.q3)],
+                            colour.mix(0.3).filled(),
+                        ),
                         Rectangle::new([(x - 0.3, q.q1), (x + 0.3, q.q3)], colour.stroke_width(1)),
                     ])
                     .map_err(err)?;
                 chart
                     .draw_series([
-                        PathElement::new(vec![(x - 0.3, q.median), (x + 0.3, q.median)], colour.stroke_width(3)),
+                        PathElement::new(
+                            vec![(x - 0.3, q.median), (x + 0.3, q.median)],
+                            colour.stroke_width(3),
+                        ),
                         PathElement::new(vec![(x, lo), (x, q.q1)], colour.stroke_width(1)),
                         PathElement::new(vec![(x, q.q3), (x, hi)], colour.stroke_width(1)),
-                        PathElement::new(vec![(x - 0.12, lo), (x + 0.12, lo)], colour.stroke_width(1)),
-                        PathElement::new(vec![(x - 0.12, hi), (x + 0.12, hi)], colour.stroke_width(1)),
+                        PathElement::new(
+                            vec![(x - 0.12, lo), (x + 0.12, lo)],
+                            colour.stroke_width(1),
+                        ),
+                        PathElement::new(
+                            vec![(x - 0.12, hi), (x + 0.12, hi)],
+                            colour.stroke_width(1),
+                        ),
                     ])
                     .map_err(err)?;
             }

@@ -80,9 +80,20 @@ pub(crate) struct Summary {
 
 impl Summary {
     /// The row of (expert, count, case, procedure, μ) (μ ignored for Cases 1 and 2).
-    pub(crate) fn get(&self, e: ExpertKind, n: usize, case: u8, p: &str, mu: f64) -> Option<&SummaryRow> {
+    pub(crate) fn get(
+        &self,
+        e: ExpertKind,
+        n: usize,
+        case: u8,
+        p: &str,
+        mu: f64,
+    ) -> Option<&SummaryRow> {
         self.rows.iter().find(|r| {
-            r.expert == e && r.count == n && r.case == case && r.procedure == p && (case < 3 || r.mu == mu)
+            r.expert == e
+                && r.count == n
+                && r.case == case
+                && r.procedure == p
+                && (case < 3 || r.mu == mu)
         })
     }
 }
@@ -107,9 +118,16 @@ pub(crate) fn summarise(s: &Study) -> Summary {
             let g: Vec<&RunRow> = s
                 .runs
                 .iter()
-                .filter(|r| r.expert == *e && r.count == *n && r.case == *c && &r.procedure == p && group_mu(r) == *mu)
+                .filter(|r| {
+                    r.expert == *e
+                        && r.count == *n
+                        && r.case == *c
+                        && &r.procedure == p
+                        && group_mu(r) == *mu
+                })
                 .collect();
-            let q = |f: fn(&RunRow) -> f64| Quartiles::of(&g.iter().map(|r| f(r)).collect::<Vec<_>>());
+            let q =
+                |f: fn(&RunRow) -> f64| Quartiles::of(&g.iter().map(|r| f(r)).collect::<Vec<_>>());
             SummaryRow {
                 expert: *e,
                 count: *n,
@@ -126,7 +144,12 @@ pub(crate) fn summarise(s: &Study) -> Summary {
     let mut ordering = Vec::new();
     let find = |e, seed, n, case, p: &str, mu: f64| {
         s.runs.iter().find(|r| {
-            r.expert == e && r.seed == seed && r.count == n && r.case == case && r.procedure == p && group_mu(r) == mu
+            r.expert == e
+                && r.seed == seed
+                && r.count == n
+                && r.case == case
+                && r.procedure == p
+                && group_mu(r) == mu
         })
     };
     for (e, n, c, p, _) in keys.iter().filter(|k| k.2 == 1) {
@@ -134,9 +157,11 @@ pub(crate) fn summarise(s: &Study) -> Summary {
         for &mu in &s.cfg.mus {
             let (mut k, mut min_ok, mut mean_ok) = (0, 0, 0);
             for &seed in &s.cfg.seeds {
-                let (Some(a), Some(b), Some(c)) =
-                    (find(*e, seed, *n, 1, p, 0.0), find(*e, seed, *n, 2, p, 0.0), find(*e, seed, *n, 3, p, mu))
-                else {
+                let (Some(a), Some(b), Some(c)) = (
+                    find(*e, seed, *n, 1, p, 0.0),
+                    find(*e, seed, *n, 2, p, 0.0),
+                    find(*e, seed, *n, 3, p, mu),
+                ) else {
                     continue;
                 };
                 k += 1;
@@ -164,13 +189,17 @@ pub(crate) fn summarise(s: &Study) -> Summary {
         }
     }
     for (case, p, mu) in groups {
-        let g: Vec<&RunRow> =
-            s.runs.iter().filter(|r| r.case == case && r.procedure == p && group_mu(r) == mu).collect();
+        let g: Vec<&RunRow> = s
+            .runs
+            .iter()
+            .filter(|r| r.case == case && r.procedure == p && group_mu(r) == mu)
+            .collect();
         let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
         for r in &g {
             *counts.entry(r.argmin.as_str()).or_default() += 1;
         }
-        let mut cells: Vec<(String, usize)> = counts.into_iter().map(|(c, n)| (c.to_string(), n)).collect();
+        let mut cells: Vec<(String, usize)> =
+            counts.into_iter().map(|(c, n)| (c.to_string(), n)).collect();
         cells.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
         let lowest = g.iter().copied().reduce(|a, b| if b.min < a.min { b } else { a });
         worst.push(WorstRow {
@@ -341,9 +370,14 @@ fn ordering_table(o: &mut String, s: &Study, sm: &Summary) {
             for &mu in &cfg.mus {
                 let _ = write!(o, "| {} | {pname} | {mu} |", e.key());
                 for &n in &cfg.counts {
-                    match sm.ordering.iter().find(|r| r.expert == *e && r.count == n && r.procedure == p && r.mu == mu) {
+                    match sm
+                        .ordering
+                        .iter()
+                        .find(|r| r.expert == *e && r.count == n && r.procedure == p && r.mu == mu)
+                    {
                         Some(r) => {
-                            let _ = write!(o, " {} / {} |", pct(r.holds_in_min), pct(r.holds_in_mean));
+                            let _ =
+                                write!(o, " {} / {} |", pct(r.holds_in_min), pct(r.holds_in_mean));
                         }
                         None => o.push_str(" – |"),
                     }
@@ -366,7 +400,8 @@ fn paper_gradient(o: &mut String, s: &Study, sm: &Summary) {
     );
     for e in &cfg.experts {
         for (case, mu, cname) in case_columns(cfg) {
-            let (Some(a), Some(b)) = (sm.get(*e, n, case, "paper", mu), sm.get(*e, n, case, "exact", mu))
+            let (Some(a), Some(b)) =
+                (sm.get(*e, n, case, "paper", mu), sm.get(*e, n, case, "exact", mu))
             else {
                 continue;
             };
@@ -449,8 +484,12 @@ fn published(o: &mut String, s: &Study, sm: &Summary) {
                         .filter(|r| r.expert == *e && r.count == n)
                         .filter_map(|r| {
                             let learned = s.runs.iter().find(|x| {
-                                x.expert == *e && x.seed == r.seed && x.count == n && x.case == case
-                                    && x.procedure == "converged" && (case < 3 || x.mu == 0.01)
+                                x.expert == *e
+                                    && x.seed == r.seed
+                                    && x.count == n
+                                    && x.case == case
+                                    && x.procedure == "converged"
+                                    && (case < 3 || x.mu == 0.01)
                             })?;
                             Some(r.j_mle - learned.j_mle)
                         })
@@ -501,11 +540,18 @@ fn full_table(o: &mut String, s: &Study, sm: &Summary) {
 fn budget(o: &mut String, s: &Study) {
     o.push_str("## Budget\n\n");
     let med = |case: u8, p: &str| {
-        let v: Vec<f64> = s.runs.iter().filter(|r| r.case == case && r.procedure == p).map(|r| r.seconds).collect();
+        let v: Vec<f64> = s
+            .runs
+            .iter()
+            .filter(|r| r.case == case && r.procedure == p)
+            .map(|r| r.seconds)
+            .collect();
         Quartiles::of(&v).median
     };
     let mut cells = Vec::new();
-    for (p, name) in [("exact", "GD exact"), ("paper", "GD paper gradient"), ("converged", "L-BFGS")] {
+    for (p, name) in
+        [("exact", "GD exact"), ("paper", "GD paper gradient"), ("converged", "L-BFGS")]
+    {
         for case in 1..=3u8 {
             cells.push(format!("Case {case} {name} {:.3} s", med(case, p)));
         }
@@ -516,13 +562,24 @@ fn budget(o: &mut String, s: &Study) {
          other builds): {}. <!-- volatile: timings -->\n",
         cells.join(", ")
     );
+    let cpu: f64 = s.runs.iter().map(|r| r.seconds).sum();
+    let per_seed = cpu / s.cfg.seeds.len().max(1) as f64;
     let _ = writeln!(
         o,
-        "The issue asks for 20 seeds per expert; this study runs {} (the paper procedure's 2000 \
-         steps dominate: 5 of them per set, against a fraction of a second for the five L-BFGS \
-         runs), which keeps every axis (both experts, every count, every case, both procedures, \
-         every μ, the paper gradient at n = {}) within about 15 minutes on 2 cores. See the \
-         report of issue 20 for the measurement that sized it.\n",
+        "Learning time summed over the {} runs: {cpu:.0} s, {per_seed:.0} s per seed (both \
+         experts, every count); 20 seeds would take about {:.0} s of learning, {:.0} s on 2 \
+         cores. <!-- volatile: timings -->\n",
+        s.runs.len(),
+        20.0 * per_seed,
+        10.0 * per_seed
+    );
+    let _ = writeln!(
+        o,
+        "The issue asks for 20 seeds per expert; this study runs {} so that it stays within \
+         about 15 minutes on 2 cores (the paper procedure's 2000 steps dominate: five of them \
+         per set, against a fraction of a second for the five L-BFGS runs). Every axis is kept: \
+         both experts, every count, every case, both procedures, every μ, and the paper \
+         gradient at n = {}.\n",
         s.cfg.seeds.len(),
         s.cfg.paper_gradient_count
     );
@@ -575,7 +632,8 @@ fn claims(o: &mut String, s: &Study, sm: &Summary) {
     }
     // 2. Side information matters most when examples are scarce: Case 3 − Case 2 gain in
     // median min and mean at the smallest and the largest count.
-    let (lo, hi) = (cfg.counts.first().copied().unwrap_or(1), cfg.counts.last().copied().unwrap_or(1));
+    let (lo, hi) =
+        (cfg.counts.first().copied().unwrap_or(1), cfg.counts.last().copied().unwrap_or(1));
     for (p, pname) in PROCS {
         let mut parts = Vec::new();
         let mut scarce_more = 0;
@@ -587,8 +645,13 @@ fn claims(o: &mut String, s: &Study, sm: &Summary) {
                 Some((b.min.median - a.min.median, b.mean.median - a.mean.median))
             };
             if let (Some(g1), Some(g2)) = (gain(lo), gain(hi)) {
-                total += 2;
-                scarce_more += usize::from(g1.0 > g2.0) + usize::from(g1.1 > g2.1);
+                for (a, b) in [(g1.0, g2.0), (g1.1, g2.1)] {
+                    if a.abs().max(b.abs()) <= TIE {
+                        continue;
+                    }
+                    total += 1;
+                    scarce_more += usize::from(a > b + TIE);
+                }
                 parts.push(format!(
                     "{}: min {} at n = {lo} vs {} at n = {hi}, mean {} vs {}",
                     e.key(),
@@ -599,7 +662,9 @@ fn claims(o: &mut String, s: &Study, sm: &Summary) {
                 ));
             }
         }
-        let v = if total > 0 && scarce_more == total {
+        let v = if total == 0 {
+            "not testable (no gain above the tie)"
+        } else if scarce_more == total {
             "holds"
         } else if scarce_more == 0 {
             "does not hold"
@@ -609,8 +674,10 @@ fn claims(o: &mut String, s: &Study, sm: &Summary) {
         let _ = writeln!(
             o,
             "- *Side information matters most when the examples are scarce* ({pname}): **{v}** \
-             ({scarce_more} of {total} comparisons) — gain of Case 3 (μ = 0.01) over Case 2 in \
-             median ȳ, {} (table \"Headline\").",
+             (in {scarce_more} of {total} comparisons the gain at n = {lo} exceeds the gain at \
+             n = {hi} by more than {TIE:e}; pairs where both gains are within {TIE:e} are not \
+             counted) — gain of Case 3 (μ = 0.01) over Case 2 in median ȳ, {} (table \
+             \"Headline\").",
             parts.join("; ")
         );
     }
@@ -621,17 +688,21 @@ fn claims(o: &mut String, s: &Study, sm: &Summary) {
             .iter()
             .filter_map(|e| {
                 let r = sm.get(*e, 4, 3, p, 0.01)?;
-                Some(format!("{} {} / {}", e.key(), quart(&r.min), quart(&r.mean)))
+                let ok = r.min.median >= 0.9 && r.mean.median >= 0.99;
+                Some(format!(
+                    "{} **{}**: {} / {}",
+                    e.key(),
+                    if ok { "holds" } else { "does not hold" },
+                    quart(&r.min),
+                    quart(&r.mean)
+                ))
             })
             .collect();
-        let reached = cfg.experts.iter().all(|e| {
-            sm.get(*e, 4, 3, p, 0.01).is_some_and(|r| r.min.median >= 0.9 && r.mean.median >= 0.99)
-        });
         let _ = writeln!(
             o,
-            "- *Case 3 reaches min 0.962 / mean 0.999 with four demonstrations* ({pname}): \
-             **{}** — median [quartiles] min / mean at n = 4: {} (table \"Every group\").",
-            if reached { "holds (median min ≥ 0.9, mean ≥ 0.99)" } else { "does not hold (median min < 0.9 or mean < 0.99)" },
+            "- *Case 3 (μ = 0.01) reaches min 0.962 / mean 0.999 with four demonstrations* \
+             ({pname}; holds when the median min ≥ 0.9 and the median mean ≥ 0.99) — median \
+             [quartiles] min / mean at n = 4: {} (table \"Every group\").",
             parts.join("; ")
         );
     }
@@ -644,16 +715,25 @@ fn claims(o: &mut String, s: &Study, sm: &Summary) {
                 .mus
                 .iter()
                 .map(|&mu| {
-                    sm.get(*e, 4, 3, "converged", mu).map_or("–".into(), |r| format!("μ={mu}: {}", p3(r.min.median)))
+                    sm.get(*e, 4, 3, "converged", mu)
+                        .map_or("–".into(), |r| format!("μ={mu}: {}", p3(r.min.median)))
                 })
                 .collect();
-            format!("{} {}", e.key(), v.join(", "))
+            let low = sm.get(*e, 4, 3, "converged", 0.01).is_some_and(|r| r.min.median < 0.5);
+            let high = cfg
+                .mus
+                .last()
+                .and_then(|&mu| sm.get(*e, 4, 3, "converged", mu))
+                .is_some_and(|r| r.min.median >= 0.9);
+            let verdict = if low && high { "holds" } else { "does not hold" };
+            format!("{} **{verdict}** ({})", e.key(), v.join(", "))
         })
         .collect();
     let _ = writeln!(
         o,
-        "- *Run to convergence, the side term needs a larger μ*: median min ȳ of Case 3 \
-         converged at n = 4 — {} (table \"Every group\").",
+        "- *Run to convergence, the side term needs a larger μ than the paper's 0.01* (holds \
+         when the median min ȳ of Case 3 converged at n = 4 is below 0.5 at μ = 0.01 and at \
+         least 0.9 at the largest μ): {} (table \"Every group\").",
         parts.join("; ")
     );
     // 5. Where Case 2 fails.
@@ -677,10 +757,13 @@ fn claims(o: &mut String, s: &Study, sm: &Summary) {
     if let Some(r) = s.paper_theta.iter().find(|r| r.case == 2) {
         let _ = writeln!(
             o,
-            "- *The paper's published Case 2 θ leaves the upper right unsatisfied*: **does not \
-             hold on this fixture** — on every set it gives min {} / mean {} (its ȳ does not \
-             depend on the demonstrations; table \"The paper's published θ\").",
+            "- *The paper's published Case 2 θ leaves some cells unsatisfied (its min 0.430)*: \
+             **{}** (holds when its min ȳ on the fixture is below 0.9) — on every set it gives \
+             min {} at {} / mean {} (its ȳ does not depend on the demonstrations; table \"The \
+             paper's published θ\").",
+            if r.min < 0.9 { "holds" } else { "does not hold on this fixture" },
             p3(r.min),
+            r.argmin,
             p3(r.mean)
         );
     }

@@ -1,7 +1,10 @@
-//! `ltl-irl show TASK [--svg FILE]`: render a task. Grid tasks: the map with its legend
-//! characters, then one copy of the map per demonstration with the action taken at each
-//! visited cell as an arrow; `--svg` writes a picture (`app::render::task_svg`). Other
-//! tasks: states with labels, and the demonstrations, as text.
+//! `ltl-irl show TASK [--result RESULT.json] [--svg FILE]`: render a task. Grid tasks: the
+//! map with its legend characters, then one copy of the map per demonstration with the
+//! action taken at each visited cell as an arrow; `--svg` writes a picture
+//! (`app::render::task_svg`). Other tasks: states with labels, and the demonstrations, as
+//! text. With `--result` (the JSON of `ltl-irl learn`, or a run of `cargo xtask
+//! robustness`): the learned policy per DFA layer, the most likely move per cell with ȳ
+//! (`app::render::policy_layers`, `policy_svg`).
 
 use super::{bad_input, check_output};
 use std::fmt::Write as _;
@@ -17,7 +20,8 @@ use std::path::PathBuf;
         the grid and the demonstrations (grid tasks only).",
     after_help = example!(
         "show fixtures/paper/task.ron",
-        "show fixtures/paper/task.ron --svg paper.svg"
+        "show fixtures/paper/task.ron --svg paper.svg",
+        "show fixtures/paper/task.ron --result result.json --svg policy.svg"
     )
 )]
 pub struct Args {
@@ -26,6 +30,81 @@ pub struct Args {
     /// Also write an SVG picture of the grid and the demonstrations to this file.
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
+    /// A learned θ (the JSON of `ltl-irl learn`, or any object with `case`, `features`,
+    /// `theta` and optionally `learn_formula`, `eval_formula`, `gamma`): show its policy
+    /// per DFA layer, the most likely move per cell over ȳ (grid tasks only).
+    #[arg(long, value_name = "RESULT.json")]
+    pub result: Option<PathBuf>,
+}
+
+/// What `--result` reads of a result file.
+#[derive(serde::Deserialize)]
+struct LearnedTheta {
+    case: u8,
+    features: Vec<String>,
+    theta: Vec<f64>,
+    #[serde(default)]
+    learn_formula: Option<String>,
+    #[serde(default)]
+    eval_formula: Option<String>,
+    #[serde(default)]
+    gamma: Option<f64>,
+}
+
+/// The policy layers of the θ in `path` on `task` (errors name the file).
+fn learned_layers(
+    task: &irl::LoadedTask,
+    grid: &mdp::Grid,
+    path: &std::path::Path,
+) -> anyhow::Result<(Vec<app::render::PolicyLayer>, LearnedTheta)> {
+    let at = || format!("--result {}", path.display());
+    let text = std::fs::read_to_string(path).map_err(|e| bad_input(at(), e))?;
+    let r: LearnedTheta = serde_json::from_str(&text).map_err(|e| {
+        bad_input(
+            format!("{}:{}:{}", path.display(), e.line(), e.column()),
+            format!(
+                "{e}; a result needs `case`, `features` and `theta` (the JSON of `ltl-irl learn`)"
+            ),
+        )
+    })?;
+    let case = irl::Case::from_number(r.case).map_err(|e| bad_input(at(), e))?;
+    let learner = irl::Learner::new(
+        task,
+        case,
+        Some(&r.features),
+        r.learn_formula.as_deref(),
+        r.eval_formula.as_deref(),
+    )
+    .map_err(|e| super::irl_error(at(), e))?;
+    let mut opts = irl::FitOptions::new(task.settings.clone());
+    if let Some(g) = r.gamma {
+        opts.settings.gamma = g;
+    }
+    let pi = learner.policy(&r.theta, &opts).map_err(|e| super::irl_error(at(), e))?;
+    let layers = app::render::policy_layers(&learner, &pi, &opts, grid)
+        .map_err(|e| super::irl_error(at(), e))?;
+    Ok((layers, r))
+}
+
+/// The text rendering of the policy layers: the most likely move per cell (
+/// the map character where the layer has no state or no move).
+fn show_layers(grid: &mdp::Grid, layers: &[app::render::PolicyLayer]) -> String {
+    let mut o = String::new();
+    for layer in layers {
+        let _ = writeln!(o, "\nlayer {}", layer.title);
+        draw_grid(&mut o, grid, |s| match layer.best[s] {
+            Some((a, _)) => ARROWS.get(a).copied().unwrap_or('?'),
+            None => grid.cells()[s],
+        });
+        let worst = (0..grid.n_states())
+            .filter_map(|s| layer.y_bar[s].map(|y| (s, y)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((s, y)) = worst {
+            let (r, c) = grid.row_col(s);
+            let _ = writeln!(o, "lowest ȳ in this layer: {y:.3e} at r{r}c{c}");
+        }
+    }
+    o
 }
 
 /// Arrow of a grid move (`mdp::GRID_ACTIONS` order: up, right, down, left).
@@ -146,6 +225,9 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         check_output(svg, "--svg")?;
     }
     let task = super::load_task(&args.task)?;
+    if let Some(result) = &args.result {
+        return show_result(&task, result, args.svg.as_deref(), verbosity);
+    }
     if let Some(path) = &args.svg {
         let Some(grid) = &task.grid else {
             return Err(bad_input(
@@ -171,5 +253,43 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         Some(grid) => show_grid(&task, grid),
         None => show_mdp(&task),
     };
+    super::print_stdout(&text)
+}
+
+/// `show --result`: the learned policy per DFA layer, as text or (`--svg`) a picture.
+fn show_result(
+    task: &irl::LoadedTask,
+    result: &std::path::Path,
+    svg: Option<&std::path::Path>,
+    verbosity: super::Verbosity,
+) -> anyhow::Result<()> {
+    let Some(grid) = &task.grid else {
+        return Err(bad_input(
+            format!("--result {}", result.display()),
+            format!(
+                "the task {} is a general MDP, not a grid: the policy is drawn on grids only",
+                task.path.display()
+            ),
+        ));
+    };
+    let (layers, r) = learned_layers(task, grid, result)?;
+    if let Some(path) = svg {
+        let title = format!("{}: Case {} policy of {}", task.task.name, r.case, result.display());
+        super::write_output(path, &app::render::policy_svg(grid, &layers, &title))?;
+        if super::is_stdout(path) {
+            return Ok(());
+        }
+        if !verbosity.is_quiet() {
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    let mut text = format!(
+        "task {}: Case {} policy of {}, {} DFA layers (most likely move per cell)\n",
+        task.task.name,
+        r.case,
+        result.display(),
+        layers.len()
+    );
+    text.push_str(&show_layers(grid, &layers));
     super::print_stdout(&text)
 }
