@@ -34,7 +34,7 @@ use crate::reproduce::{self, Paper, Procedure, Progress, RunRecord, Spec};
 use anyhow::{Context, bail};
 use irl::{Case, FitOptions, Learner, Wanted};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -55,10 +55,14 @@ pub struct Args {
     /// Write to (or compare with) DIR instead of docs/results.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Rewrite the Markdown and the SVGs from the committed robustness.json without
+    /// learning (after a change to the report's code); the runs are not recomputed.
+    #[arg(long, conflicts_with_all = ["check", "quick"])]
+    pub report_only: bool,
 }
 
 /// One of the two experts.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ExpertKind {
     /// [`mdp::expert::Expert::randomised`] on [`mdp::expert::Expert::paper`].
@@ -173,7 +177,7 @@ impl DemoSet {
 }
 
 /// One stream of demonstrations as written to JSON.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct StreamRecord {
     pub(crate) id: String,
     pub(crate) expert: ExpertKind,
@@ -182,7 +186,7 @@ pub(crate) struct StreamRecord {
 }
 
 /// One learning run as written to JSON: everything needed to rerun it.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct RunRow {
     pub(crate) id: String,
     pub(crate) expert: ExpertKind,
@@ -214,7 +218,7 @@ pub(crate) struct RunRow {
 }
 
 /// The paper's published θ of one case on one set.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct PaperThetaRow {
     pub(crate) id: String,
     pub(crate) expert: ExpertKind,
@@ -406,6 +410,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let fixtures = root.join("fixtures/paper");
     let committed = args.out.clone().unwrap_or_else(|| root.join("docs/results"));
     let cfg = if args.quick { Config::quick() } else { Config::full() };
+    if args.report_only {
+        let path = committed.join("robustness.json");
+        let s = from_json(&fixtures, &path, &cfg)?;
+        let files = write(&s, &committed)?;
+        eprintln!(
+            "rewrote {} files in {} from {}",
+            files.len(),
+            committed.display(),
+            path.display()
+        );
+        return Ok(());
+    }
     let t = Instant::now();
     let s = study(&fixtures, &cfg, Progress::Shown)?;
     eprintln!(
@@ -471,6 +487,49 @@ pub(crate) fn write(s: &Study, out: &Path) -> anyhow::Result<Vec<String>> {
     emit("robustness.json".into(), json(s, &summary)?)?;
     emit("robustness.md".into(), report::markdown(s, &summary))?;
     Ok(files)
+}
+
+/// The study recorded in a robustness.json written with `cfg` (the seeds, counts, μ and
+/// experts must agree).
+fn from_json(fixtures: &Path, path: &Path, cfg: &Config) -> anyhow::Result<Study> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let c = &v["config"];
+    let same = c["seeds"] == serde_json::json!(cfg.seeds)
+        && c["counts"] == serde_json::json!(cfg.counts)
+        && c["mus"] == serde_json::json!(cfg.mus)
+        && c["experts"] == serde_json::to_value(&cfg.experts)?;
+    if !same {
+        bail!(
+            "{}: written with another configuration; run `cargo xtask robustness`",
+            path.display()
+        );
+    }
+    let paper = reproduce::load(fixtures)?;
+    let field =
+        |k: &str| v.get(k).cloned().with_context(|| format!("{}: no `{k}`", path.display()));
+    let streams: Vec<StreamRecord> = serde_json::from_value(field("demonstrations")?)?;
+    let streams = streams
+        .iter()
+        .map(|st| {
+            let d = st
+                .trajectories
+                .iter()
+                .map(|t| mdp::Trajectory::from_record(t, &paper.task.mdp))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok((st.expert, st.seed, d))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(Study {
+        paper,
+        cfg: cfg.clone(),
+        streams,
+        runs: serde_json::from_value(field("runs")?)?,
+        paper_theta: serde_json::from_value(field("paper_theta")?)?,
+        seconds: v["total_seconds"].as_f64().unwrap_or(f64::NAN),
+    })
 }
 
 /// The JSON document.
@@ -595,6 +654,14 @@ mod tests {
         for f in &files {
             compare::compare_file(a.path(), b.path(), f).unwrap();
         }
+        // The report rebuilt from the JSON alone is the same report.
+        let c = tempfile::tempdir().unwrap();
+        let back = from_json(&fixtures, &a.path().join("robustness.json"), &cfg).unwrap();
+        assert_eq!(write(&back, c.path()).unwrap(), files);
+        for f in &files {
+            compare::compare_file(a.path(), c.path(), f).unwrap();
+        }
+        assert!(from_json(&fixtures, &a.path().join("robustness.json"), &Config::quick()).is_err());
         // The subset check on a smaller study (count 1 only) passes against the larger.
         let text = std::fs::read_to_string(a.path().join("robustness.json")).unwrap();
         let mut small_cfg = cfg.clone();
