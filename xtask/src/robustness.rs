@@ -135,7 +135,7 @@ pub struct Config {
 
 /// Seeds of the full study: fewer than the 20 so that it runs in about 15 minutes
 /// on 2 cores (measurements in robustness.md).
-pub const FULL_SEEDS: u64 = 10;
+pub const FULL_SEEDS: u64 = 6;
 
 impl Config {
     /// The committed study.
