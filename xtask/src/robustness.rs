@@ -133,9 +133,9 @@ pub struct Config {
     pub quick: bool,
 }
 
-/// Seeds of the full study: fewer than the 20 so that it runs in about 15 minutes
-/// on 2 cores (measurements in robustness.md).
-pub const FULL_SEEDS: u64 = 6;
+/// Seeds of the full study: the 20 (about 800 s of learning, under 7 minutes on 2
+/// free cores; measurements in robustness.md).
+pub const FULL_SEEDS: u64 = 20;
 
 impl Config {
     /// The committed study.
@@ -427,7 +427,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     eprintln!(
         "robustness: {} runs on {} sets in {:.1} s on {} cores",
         s.runs.len(),
-        s.runs.len() / runs_per_set(&cfg).max(1),
+        cfg.experts.len() * cfg.seeds.len() * cfg.counts.len(),
         t.elapsed().as_secs_f64(),
         reproduce::cores()
     );
@@ -466,10 +466,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-fn runs_per_set(cfg: &Config) -> usize {
-    2 * cases(cfg).len()
 }
 
 /// Writes the JSON, the Markdown report and the SVGs into `out`; returns their names.

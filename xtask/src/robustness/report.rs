@@ -558,31 +558,33 @@ fn budget(o: &mut String, s: &Study) {
     }
     let _ = writeln!(
         o,
-        "Median time of one run in this study (two runs side by side, on a machine shared with \
-         other builds): {}. <!-- volatile: timings -->\n",
+        "Median wall time of one run in this study (runs side by side on rayon's threads, \
+         on a machine shared with other builds, so wall time, not CPU time): {}. \
+         <!-- volatile: timings -->\n",
         cells.join(", ")
     );
-    let cpu: f64 = s.runs.iter().map(|r| r.seconds).sum();
-    let per_seed = cpu / s.cfg.seeds.len().max(1) as f64;
     let _ = writeln!(
         o,
-        "Learning time summed over the {} runs: {cpu:.0} s, {per_seed:.0} s per seed (both \
-         experts, every count); 20 seeds would take about {:.0} s of learning, {:.0} s on 2 \
-         cores. <!-- volatile: timings -->\n",
-        s.runs.len(),
-        20.0 * per_seed,
-        10.0 * per_seed
+        "The paper procedure's 2000 steps dominate: five of them per set against a fraction \
+         of a second for the five L-BFGS runs.\n"
     );
-    let _ = writeln!(
-        o,
-        "The issue asks for 20 seeds per expert; this study runs {} so that it stays within \
-         about 15 minutes on 2 cores (the paper procedure's 2000 steps dominate: five of them \
-         per set, against a fraction of a second for the five L-BFGS runs). Every axis is kept: \
-         both experts, every count, every case, both procedures, every μ, and the paper \
-         gradient at n = {}.\n",
-        s.cfg.seeds.len(),
-        s.cfg.paper_gradient_count
-    );
+    if s.cfg.seeds.len() >= 20 {
+        let _ = writeln!(
+            o,
+            "This is the issue's full grid: 20 seeds per expert, both experts, every count, \
+             every case, both procedures, every μ, and the paper gradient at n = {}.\n",
+            s.cfg.paper_gradient_count
+        );
+    } else {
+        let _ = writeln!(
+            o,
+            "The issue asks for 20 seeds per expert; this study runs {}, keeping every axis: \
+             both experts, every count, every case, both procedures, every μ, and the paper \
+             gradient at n = {}.\n",
+            s.cfg.seeds.len(),
+            s.cfg.paper_gradient_count
+        );
+    }
 }
 
 /// The claims, each with its number and the command that shows it.
