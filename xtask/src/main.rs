@@ -1,5 +1,5 @@
 //! Project chores: `cargo xtask gen-demos`, `reproduce-paper`, `bench-solvers`,
-//! `bench-ltl`, `bench-pmax`.
+//! `bench-ltl`, `bench-pmax`, `robustness`.
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
 use clap::{Parser, Subcommand};
@@ -11,6 +11,7 @@ mod bench_solvers;
 mod fuzz;
 mod gen_demos;
 mod reproduce;
+mod robustness;
 
 /// Project chores for ltl-irl.
 #[derive(Parser, Debug)]
@@ -41,6 +42,10 @@ enum Command {
     /// model files), each under a time budget; panics and inputs over the budget are
     /// written to fuzz/findings/ and fail the run.
     Fuzz(fuzz::Args),
+    /// The paper's cases across seeded demonstration sets of two experts (issue 20):
+    /// docs/results/robustness.{md,json} and SVG plots; `--check [--quick]` fails when the
+    /// committed results are stale.
+    Robustness(robustness::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -52,6 +57,7 @@ fn main() -> anyhow::Result<()> {
         Command::BenchPmax(args) => bench_pmax::run(args),
         Command::ReproducePaper(args) => reproduce::run(args),
         Command::Fuzz(args) => fuzz::run(args),
+        Command::Robustness(args) => robustness::run(args),
     }
 }
 

@@ -5,12 +5,12 @@ use super::tables::*;
 use super::*;
 
 /// Rows 1–3 × columns 8–10: the undemonstrated upper-right corner.
-pub(super) fn upper_right(name: &str) -> bool {
+pub(crate) fn upper_right(name: &str) -> bool {
     rc(name).is_some_and(|(r, c)| r <= 3 && c >= 8)
 }
 
 /// (row, col) of `r{row}c{col}`.
-pub(super) fn rc(name: &str) -> Option<(usize, usize)> {
+pub(crate) fn rc(name: &str) -> Option<(usize, usize)> {
     let rest = name.strip_prefix('r')?;
     let (r, c) = rest.split_once('c')?;
     Some((r.parse().ok()?, c.parse().ok()?))
@@ -72,6 +72,15 @@ pub(super) fn readme_md(
          followed by ` s`, and lines marked volatile) are not compared. `bench-solvers.md` is \
          written by `cargo xtask bench-solvers`, not by this command.\n\n",
     );
+    s.push_str(
+        "**Beyond the fixture's four demonstrations:** [robustness.md](robustness.md) runs the \
+         three cases on seeded demonstration sets of two experts (shortest paths with random \
+         choices, a Boltzmann expert), 1 to 16 demonstrations each, under the paper procedure \
+         and converged, and states which of the paper's claims hold across sets, which only \
+         under early stopping and which do not, each with its number (`cargo xtask \
+         robustness`; `robustness*.svg` and `robustness.json` are written by that command, \
+         not by this one).\n\n",
+    );
     s.push_str("## Files\n\n| file | what |\n|---|---|\n");
     for n in names {
         let what = if n == "README.md" {
@@ -112,7 +121,7 @@ pub(super) fn readme_md(
 }
 
 /// Differences below this are ties when checking an ordering.
-pub(super) const TIE: f64 = 1e-3;
+pub(crate) const TIE: f64 = 1e-3;
 
 /// `a < b < c` with gaps above [`TIE`], in words.
 pub(super) fn ordering(a: f64, b: f64, c: f64) -> String {
