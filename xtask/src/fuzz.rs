@@ -500,6 +500,9 @@ fn generate(target: Target, seed: u64, i: usize, fx: &Fixtures) -> Input {
     }
 }
 
+/// Largest mutated text, in characters, unless the original is longer.
+const MAX_MUTATED: usize = 64 * 1024;
+
 /// Words spliced into the mutated files: edge values and the format's own tokens.
 const TASK_WORDS: &[&str] = &[
     "0",
@@ -653,8 +656,11 @@ fn print_tree(rng: &mut ChaCha8Rng, depth: u32) -> String {
 /// 1 to 8 edits of `text` (one in most inputs, so that many still reach the later
 /// checks): a word of `words` inserted or put in place of a number or a
 /// token, a line deleted or duplicated, a byte range deleted, a character flipped.
+/// The text stays under [`MAX_MUTATED`] characters (or twice the original): repeated
+/// duplications of a one-line text would otherwise grow it by 50^8.
 fn mutate_text(rng: &mut ChaCha8Rng, text: &str, words: &[&str]) -> String {
     let mut s: Vec<char> = text.chars().collect();
+    let cap = MAX_MUTATED.max(2 * s.len());
     let n = if rng.random_bool(0.6) { 1 } else { rng.random_range(2..=8) };
     for _ in 0..n {
         if s.is_empty() {
@@ -692,6 +698,9 @@ fn mutate_text(rng: &mut ChaCha8Rng, text: &str, words: &[&str]) -> String {
                 let b = s[at..].iter().position(|&c| c == '\n').map_or(s.len(), |p| at + p + 1);
                 let line: Vec<char> = s[a..b].to_vec();
                 for _ in 0..rng.random_range(1..50) {
+                    if s.len() + line.len() > cap {
+                        break;
+                    }
                     s.splice(b..b, line.iter().copied());
                 }
             }
@@ -719,6 +728,17 @@ mod tests {
             assert_eq!(a.files, b.files);
             let c = generate(target, 8, 123, &fx);
             assert_ne!(a.files, c.files, "{target:?}");
+        }
+    }
+
+    /// Repeated line duplications of a one-line text grew one input to 1 GB (and the
+    /// fuzzer out of memory) before mutated texts were capped.
+    #[test]
+    fn mutated_texts_stay_under_the_cap() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..2_000 {
+            let m = mutate_text(&mut rng, "F a & F b & X (c U d)", &["a"]);
+            assert!(m.chars().count() <= MAX_MUTATED + 64, "{} characters", m.len());
         }
     }
 
