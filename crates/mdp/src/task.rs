@@ -307,20 +307,12 @@ impl<L: LearningSection> TaskFile<L> {
             ));
         }
         // The formula must parse, be co-safe, and speak of propositions the model has.
-        let formula_what = || {
-            format!(
-                "{}{}: field `formula`",
-                path.display(),
-                field_line(text, "formula").map(|l| format!(":{l}")).unwrap_or_default()
-            )
-        };
-        check_formula(&mdp, &self.formula).map_err(|e| match e {
-            MdpError::Budget { message, .. } => MdpError::Budget { what: formula_what(), message },
-            MdpError::Formula { message, .. } => {
-                MdpError::Formula { what: formula_what(), message }
-            }
-            other => other,
-        })?;
+        let formula_what = format!(
+            "{}{}: field `formula`",
+            path.display(),
+            field_line(text, "formula").map(|l| format!(":{l}")).unwrap_or_default()
+        );
+        check_formula(&mdp, &self.formula, &formula_what)?;
         // A proposition of the initial formula that no state carries is a typo, not
         // "false": it would silently change S_I.
         if let Some(f) = self.initial.as_deref().and_then(|f| ltl::parse(f).ok()) {
@@ -434,17 +426,18 @@ pub fn imported_to_mdp(
 
 /// Checks that `formula` parses, is co-safe, speaks only of propositions that `mdp`
 /// carries, and has a DFA within the default budget. The error is `MdpError::Formula`
-/// (with a caret under a bad token) or `MdpError::Budget`, its `what` "formula", for the
-/// caller to say which formula it was.
-pub fn check_formula(mdp: &Mdp, formula: &str) -> Result<(), MdpError> {
-    let bad = |message: String| MdpError::Formula { what: "formula".into(), message };
+/// (with a caret under a bad token) or `MdpError::Budget`, with `what` (which formula it
+/// was: `task.ron:11: field `formula``) as its `what`.
+pub fn check_formula(mdp: &Mdp, formula: &str, what: &str) -> Result<(), MdpError> {
+    let bad = |message: String| MdpError::Formula { what: what.into(), message };
     let parsed = ltl::parse(formula).map_err(|e| bad(e.render(formula)))?;
     if let Some(message) = unknown_labels(mdp, &parsed, "formula") {
         return Err(bad(message));
     }
     crate::product::build_dfa(mdp, formula, &ltl::BuildOptions::default()).map_err(
         |e| match e {
-            e @ (MdpError::Formula { .. } | MdpError::Budget { .. }) => e,
+            MdpError::Budget { message, .. } => MdpError::Budget { what: what.into(), message },
+            MdpError::Formula { message, .. } => bad(message),
             other => bad(other.to_string()),
         },
     )?;
@@ -476,15 +469,7 @@ impl<L: LearningSection> LoadedTask<L> {
         if let Err(FieldError { field, message }) = settings.check() {
             return Err(invalid(&format!("learning.{field}"), message));
         }
-        check_formula(&mdp, formula).map_err(|e| match e {
-            MdpError::Budget { message, .. } => {
-                MdpError::Budget { what: format!("{origin}: formula"), message }
-            }
-            MdpError::Formula { message, .. } => {
-                MdpError::Formula { what: format!("{origin}: formula"), message }
-            }
-            other => other,
-        })?;
+        check_formula(&mdp, formula, &format!("{origin}: formula"))?;
         let initial = initial.unwrap_or_else(|| mdp.initial_ids());
         if initial.is_empty() {
             return Err(invalid("initial", "no initial state; give at least one".into()));
