@@ -750,8 +750,9 @@ mod tests {
         assert_eq!(w.run(Target::Formula, &input, 60_000).0, Outcome::Ok);
         let bad = Input { files: vec![("formula.txt".into(), "F (a".into())] };
         assert_eq!(w.run(Target::Formula, &bad, 60_000).0, Outcome::Rejected);
-        // A budget of 0 ms cannot be met.
-        let long = Input { files: vec![("formula.txt".into(), vec!["F p"; 14].join(" & "))] };
+        // A budget of 0 ms cannot be met by an input that takes a while (a 4 MB formula:
+        // the worker must not be done before the budget is read, whatever the load).
+        let long = Input { files: vec![("formula.txt".into(), vec!["a"; 1_000_000].join(" & "))] };
         assert_eq!(w.run(Target::Formula, &long, 0).0, Outcome::OverBudget);
         // A panicking input (an MDP input given to the task target without its files).
         let mut w = Worker::new(fx);
