@@ -385,7 +385,7 @@ impl<'t> Learner<'t> {
         opts: &FitOptions,
     ) -> Result<(Vec<f64>, Satisfaction), IrlError> {
         let ep = self.eval_product();
-        let e = evaluate_policy(ep, opts.settings.gamma, &self.lift_policy(pi), &opts.eval)?;
+        let e = evaluate_policy(ep, &self.lift_policy(pi), &opts.eval)?;
         let name = |i: usize| self.task.mdp.state_name(self.base_state(i)).to_string();
         let per_initial = e.initial.iter().map(|&i| (name(i), e.y_bar[i])).collect();
         let OverInitial { min, argmin, mean } = e.over_initial;

@@ -4,7 +4,7 @@
 
 use crate::IrlError;
 use serde::{Deserialize, Serialize};
-use solvers::{EvalOptions, Evaluator, SystemStats};
+use solvers::{EvalOptions, SystemStats, YBarSolver};
 use std::time::Instant;
 
 /// How far a policy's probabilities at one state may sum from 1.
@@ -95,24 +95,20 @@ pub fn check_policy(mdp: &mdp::Mdp, pi: &[f64]) -> Result<(), IrlError> {
 /// [`IrlError::Policy`].
 pub fn evaluate_policy(
     product: &mdp::Product,
-    gamma: f64,
     pi: &[f64],
     opts: &EvalOptions,
 ) -> Result<PolicyEvaluation, IrlError> {
     let pm = product.mdp();
     check_policy(pm, pi)?;
     let t = Instant::now();
-    let mut ev = Evaluator::new(
-        pm,
-        gamma,
-        Some(solvers::Target::new(product.accepting(), product.reach())),
-        opts.clone(),
-    )?;
+    // Only the ȳ system: the Q system of an `Evaluator` is as large and not needed.
+    let mut ev =
+        YBarSolver::new(pm, solvers::Target::new(product.accepting(), product.reach()), opts)?;
     let setup_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let y = ev.y_bar(pi)?;
     let solve_s = t.elapsed().as_secs_f64();
-    let system = ev.stats().1.unwrap_or_default();
+    let system = ev.stats().clone();
     let initial: Vec<usize> = pm.initial().collect();
     Ok(PolicyEvaluation {
         over_initial: OverInitial::of(&y.y, &initial),

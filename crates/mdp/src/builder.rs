@@ -97,10 +97,12 @@ impl MdpBuilder {
     }
 
     /// Mark `s` initial (an out-of-range state is reported by [`MdpBuilder::build`]).
+    /// Marking a state twice is marking it once; the initial states keep the order of
+    /// their first marking.
     pub fn set_initial(&mut self, s: StateId) {
-        if !self.initial.contains(&s.0) {
-            self.initial.push(s.0);
-        }
+        // Repeats are dropped in `build`: a search here made marking n states O(n²), most
+        // of a large product's construction.
+        self.initial.push(s.0);
     }
 
     /// Mark `s` terminal: no actions, value 0.
@@ -291,6 +293,9 @@ impl MdpBuilder {
         if let Some(&s) = self.initial.iter().find(|&&s| s as usize >= n_states) {
             return Err(MdpError::StateOutOfRange { state: s as usize, n_states });
         }
+        let mut marked = vec![false; n_states];
+        let mut initial = self.initial;
+        initial.retain(|&s| !std::mem::replace(&mut marked[s as usize], true));
         Ok(Mdp {
             state_row_ptr,
             row_state,
@@ -303,7 +308,7 @@ impl MdpBuilder {
             aps,
             label_sets,
             state_label,
-            initial: self.initial,
+            initial,
             terminal: self.terminal,
         })
     }

@@ -141,3 +141,19 @@ fn unknown_action_and_duplicate_state_name() {
         "state name `s0` is used twice",
     );
 }
+
+#[test]
+fn initial_states_marked_twice_count_once_in_the_order_first_marked() {
+    let mut b = MdpBuilder::new(vec!["go".into()]);
+    let s: Vec<StateId> = (0..4).map(|i| b.add_state(&format!("s{i}"), &[])).collect();
+    let a = ActionId(0);
+    for &x in &s {
+        b.add_row(x, a, &[(x, 1.0)]);
+    }
+    for i in [2, 0, 2, 3, 0, 2] {
+        b.set_initial(s[i]);
+    }
+    let m = b.build().unwrap();
+    assert_eq!(m.initial().collect::<Vec<_>>(), vec![2, 0, 3]);
+    assert_eq!(m.n_initial(), 3);
+}

@@ -540,7 +540,6 @@ impl PyTask {
                 }
             },
         };
-        let gamma = self.task.settings.gamma;
         let eval_opts = solvers::EvalOptions::default();
         py.detach(|| -> PyResult<Evaluation> {
             let product_err =
@@ -627,7 +626,7 @@ impl PyTask {
                     (&fixed, pi, "array".into())
                 }
             };
-            let e = irl::evaluate_policy(product, gamma, &pi, &eval_opts)
+            let e = irl::evaluate_policy(product, &pi, &eval_opts)
                 .map_err(|e| irl_error("solving for ȳ (Eq. 5)", e))?;
             Ok(Evaluation {
                 state_names: product.mdp().state_names().to_vec(),

@@ -48,22 +48,7 @@ impl<'a> Evaluator<'a> {
         let n = mdp.n_states();
         let non_terminal: Vec<bool> = (0..n).map(|s| !mdp.is_terminal(s)).collect();
         let q_sys = StateSystem::new(mdp, &non_terminal, gamma, &opts.linear)?;
-        let y = match target {
-            None => None,
-            Some(Target { accepting, reach }) => {
-                if accepting.len() != n || reach.len() != n {
-                    return Err(SolverError::Dimension(format!(
-                        "accepting/reach have {}/{} entries for {n} states",
-                        accepting.len(),
-                        reach.len()
-                    )));
-                }
-                let transient: Vec<bool> =
-                    (0..n).map(|s| reach[s] && !accepting[s] && !mdp.is_terminal(s)).collect();
-                let sys = StateSystem::new(mdp, &transient, 1.0, &opts.linear)?;
-                Some(YPart::new(accepting.to_vec(), sys))
-            }
-        };
+        let y = target.map(|t| YPart::new(mdp, t, &opts.linear)).transpose()?;
         Ok(Self { mdp, gamma, opts, q_sys, y, last_v: None, trail_plan: None })
     }
 

@@ -39,7 +39,7 @@ pub use options::{
 pub use policy::{bellman_residual, log_softmax_policy, softmax_policy};
 pub use q::QSolution;
 pub use system::SystemStats;
-pub use y_bar::{Target, YBar};
+pub use y_bar::{Target, YBar, YBarSolver};
 
 /// Errors of the solvers: each says which system failed and what the numbers were.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]

@@ -3,7 +3,8 @@
 
 use crate::evaluator::remember;
 use crate::system::StateSystem;
-use crate::{Evaluator, SolverError};
+use crate::{EvalOptions, Evaluator, SolverError, SolverOptions, SystemStats};
+use mdp::Mdp;
 use serde::{Deserialize, Serialize};
 
 /// ȳ of Eq. (5) for one policy.
@@ -44,10 +45,87 @@ impl<'t> Target<'t> {
 }
 
 impl YPart {
-    /// The ȳ part of an evaluator: S̄_F per state and the system over the transient
-    /// states, not yet factorised.
-    pub(crate) fn new(accepting: Vec<bool>, sys: StateSystem) -> Self {
-        Self { accepting, sys, pi: Vec::new(), last_y: None, last_psi: None }
+    /// The ȳ part of an evaluator for `mdp`: S̄_F per state and the system over the
+    /// transient states Reach(S̄_F) ∖ S̄_F (non-terminal), not yet factorised.
+    pub(crate) fn new(
+        mdp: &Mdp,
+        target: Target,
+        opts: &SolverOptions,
+    ) -> Result<Self, SolverError> {
+        let n = mdp.n_states();
+        let Target { accepting, reach } = target;
+        if accepting.len() != n || reach.len() != n {
+            return Err(SolverError::Dimension(format!(
+                "accepting/reach have {}/{} entries for {n} states",
+                accepting.len(),
+                reach.len()
+            )));
+        }
+        let transient: Vec<bool> =
+            (0..n).map(|s| reach[s] && !accepting[s] && !mdp.is_terminal(s)).collect();
+        let sys = StateSystem::new(mdp, &transient, 1.0, opts)?;
+        Ok(Self {
+            accepting: accepting.to_vec(),
+            sys,
+            pi: Vec::new(),
+            last_y: None,
+            last_psi: None,
+        })
+    }
+
+    /// Factorises I − P_π for `pi`, unless it is that of the current factorisation.
+    pub(crate) fn factor(&mut self, mdp: &Mdp, pi: &[f64]) -> Result<(), SolverError> {
+        if self.pi.as_slice() != pi {
+            self.sys.set_weights(mdp, pi).map_err(|e| match e {
+                // The softmax gives an exact 0 only when Q values of one state are more
+                // than about 745 apart (e^−745 underflows); then whole regions of the
+                // chain can become closed, and the singular system is the symptom.
+                SolverError::Singular { what } if pi.contains(&0.0) => {
+                    let zeros = pi.iter().filter(|&&p| p == 0.0).count();
+                    SolverError::Singular {
+                        what: format!(
+                            "{what}; the policy gives {zeros} actions a probability of \
+                             exactly 0 (their Q values are more than about 745 below the \
+                             best action's, so e^(Q − max Q) underflows): lower |θ| or \
+                             rescale the features"
+                        ),
+                    }
+                }
+                e => e,
+            })?;
+            self.pi.clear();
+            self.pi.extend_from_slice(pi);
+        }
+        Ok(())
+    }
+
+    /// b(s) = Σ_a π(s,a) Σ_{s'∈S̄_F} T(s,a,s') over the transient states: the right-hand
+    /// side of Eq. (5).
+    pub(crate) fn rhs(&self, mdp: &Mdp, pi: &[f64]) -> Vec<f64> {
+        let mut b = vec![0.0; self.sys.n()];
+        for (p, bp) in b.iter_mut().enumerate() {
+            for r in mdp.rows(self.sys.state(p)) {
+                let (t, pr) = mdp.transitions(r);
+                let hit: f64 = t
+                    .iter()
+                    .zip(pr)
+                    .filter(|(s2, _)| self.accepting[**s2 as usize])
+                    .map(|(_, p)| p)
+                    .sum();
+                *bp += pi[r] * hit;
+            }
+        }
+        b
+    }
+
+    /// ȳ of Eq. (5) under `pi` (see [`Evaluator::y_bar`]), the last solution the start of
+    /// this one and, when `warm`, remembered for the next.
+    pub(crate) fn y_bar(&mut self, mdp: &Mdp, pi: &[f64], warm: bool) -> Result<YBar, SolverError> {
+        self.factor(mdp, pi)?;
+        let b = self.rhs(mdp, pi);
+        let mut z = b.clone();
+        self.sys.solve_from(&mut z, 1, self.last_y.as_deref())?;
+        Ok(self.finish_y(z, &b, warm))
     }
 
     /// ȳ over all states from its solution `z` on the transient states (right-hand side
@@ -82,61 +160,55 @@ impl Evaluator<'_> {
 
     pub(crate) fn factor_y(&mut self, pi: &[f64]) -> Result<(), SolverError> {
         let mdp = self.mdp;
-        let y = self.y_part()?;
-        if y.pi.as_slice() != pi {
-            y.sys.set_weights(mdp, pi).map_err(|e| match e {
-                // The softmax gives an exact 0 only when Q values of one state are more
-                // than about 745 apart (e^−745 underflows); then whole regions of the
-                // chain can become closed, and the singular system is the symptom.
-                SolverError::Singular { what } if pi.contains(&0.0) => {
-                    let zeros = pi.iter().filter(|&&p| p == 0.0).count();
-                    SolverError::Singular {
-                        what: format!(
-                            "{what}; the policy gives {zeros} actions a probability of \
-                             exactly 0 (their Q values are more than about 745 below the \
-                             best action's, so e^(Q − max Q) underflows): lower |θ| or \
-                             rescale the features"
-                        ),
-                    }
-                }
-                e => e,
-            })?;
-            y.pi = pi.to_vec();
-        }
-        Ok(())
+        self.y_part()?.factor(mdp, pi)
     }
 
     /// ȳ of paper Eq. (5) under policy π: 1 on S̄_F, 0 off Reach(S̄_F), and on the
     /// transient states the solution of (I − P_π) ȳ = b, b(s) = Σ_a π Σ_{s'∈S̄_F} T(s,a,s'),
     /// solved block by block over the strongly connected components.
     pub fn y_bar(&mut self, pi: &[f64]) -> Result<YBar, SolverError> {
-        let warm = self.opts.warm_start;
-        self.factor_y(pi)?;
-        let b = self.y_rhs(pi)?;
-        let y = self.y_part()?;
-        let mut z = b.clone();
-        y.sys.solve_from(&mut z, 1, y.last_y.as_deref())?;
-        Ok(y.finish_y(z, &b, warm))
+        let (mdp, warm) = (self.mdp, self.opts.warm_start);
+        self.y_part()?.y_bar(mdp, pi, warm)
     }
 
-    /// b(s) = Σ_a π(s,a) Σ_{s'∈S̄_F} T(s,a,s') over the transient states: the right-hand
-    /// side of Eq. (5).
+    /// The right-hand side of Eq. (5) ([`YPart::rhs`]).
     pub(crate) fn y_rhs(&mut self, pi: &[f64]) -> Result<Vec<f64>, SolverError> {
         let mdp = self.mdp;
-        let y = self.y_part()?;
-        let mut b = vec![0.0; y.sys.n()];
-        for (p, bp) in b.iter_mut().enumerate() {
-            for r in mdp.rows(y.sys.state(p)) {
-                let (t, pr) = mdp.transitions(r);
-                let hit: f64 = t
-                    .iter()
-                    .zip(pr)
-                    .filter(|(s2, _)| y.accepting[**s2 as usize])
-                    .map(|(_, p)| p)
-                    .sum();
-                *bp += pi[r] * hit;
-            }
+        Ok(self.y_part()?.rhs(mdp, pi))
+    }
+}
+
+/// ȳ of paper Eq. (5) alone, for one-off queries such as `ltl-irl evaluate --policy`:
+/// only the system over the transient states is built (an [`Evaluator`] also builds the
+/// Q system, of about as many unknowns, which ȳ under a given π does not need).
+pub struct YBarSolver<'a> {
+    mdp: &'a Mdp,
+    warm_start: bool,
+    part: YPart,
+}
+
+impl<'a> YBarSolver<'a> {
+    /// The ȳ system of `mdp` for `target` (S̄_F and Reach(S̄_F)); `opts.warm_start`
+    /// starts each solve from the last solution.
+    pub fn new(mdp: &'a Mdp, target: Target, opts: &EvalOptions) -> Result<Self, SolverError> {
+        Ok(Self { mdp, warm_start: opts.warm_start, part: YPart::new(mdp, target, &opts.linear)? })
+    }
+
+    /// ȳ under policy π (one probability per row of the MDP), as [`Evaluator::y_bar`]
+    /// computes it, bit for bit.
+    pub fn y_bar(&mut self, pi: &[f64]) -> Result<YBar, SolverError> {
+        if pi.len() != self.mdp.n_rows() {
+            return Err(SolverError::Dimension(format!(
+                "π has {} entries for {} rows",
+                pi.len(),
+                self.mdp.n_rows()
+            )));
         }
-        Ok(b)
+        self.part.y_bar(self.mdp, pi, self.warm_start)
+    }
+
+    /// What the solves of the ȳ system did so far.
+    pub fn stats(&self) -> &SystemStats {
+        self.part.sys.stats()
     }
 }

@@ -79,7 +79,7 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
         ..Default::default()
     };
     args.policy.budget.apply(&mut opts);
-    let eval = irl::evaluate_policy(product, task.settings.gamma, &policy.pi, &opts)
+    let eval = irl::evaluate_policy(product, &policy.pi, &opts)
         .map_err(|e| irl_error("solving for ȳ (Eq. 5)".into(), e))?;
     let over = &eval.over_initial;
     let s = &eval.system;

@@ -7,7 +7,7 @@
 //!   row i: col[row_ptr[i]..row_ptr[i+1]]   a = A values   lu = L̃ (below diag) + Ũ (rest)
 //! ```
 
-use super::ellpack::Rows;
+use super::ellpack::{EntryRows, Rows};
 use super::ilu::{self, FILL};
 use super::kernels::{Stop, norm_inf};
 use std::ops::Range;
@@ -58,21 +58,16 @@ pub(crate) struct BlockMatrix {
     /// 1 / Ũ_ii: the triangular solves multiply (a division on their dependency chain
     /// costs several times a multiplication).
     inv_diag: Vec<f64>,
-    /// A by rows and by columns (for Aᵀx as a gather), from `a`.
-    a_rows: Rows,
-    a_cols: Rows,
-    /// L̃ and Ũ (without its diagonal) by rows, and by columns for the transposed sweeps,
-    /// from `lu`.
-    l_rows: Rows,
-    u_rows: Rows,
-    l_cols: Rows,
-    u_cols: Rows,
+    /// The fixed-width views for solves with A (index 0: A, L̃ and Ũ by rows) and with Aᵀ
+    /// (index 1: by columns, Aᵀx as a gather), made by the first [`BlockMatrix::prepare`]
+    /// of that direction: a ȳ or Newton solve never reads the second, an adjoint alone
+    /// never the first, and each costs about as much memory as the rest of the block.
+    pub(super) views: [Option<Views>; 2],
     /// What no longer matches the current P ([`BlockMatrix::mark_stale`],
     /// [`BlockMatrix::update`]).
     stale: Stale,
-    /// Whether the views of A for A (`a_rows`) and for Aᵀ (`a_cols`) match `a`, and
-    /// those of the factors for either (`l_rows`, `u_rows`; `l_cols`, `u_cols`) match `lu`
-    /// ([`BlockMatrix::prepare`]).
+    /// Whether the views of A for A and for Aᵀ match `a`, and those of the factors for
+    /// either match `lu` ([`BlockMatrix::prepare`]).
     loaded: [bool; 2],
     lu_loaded: [bool; 2],
     /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`],
@@ -94,12 +89,6 @@ impl BlockMatrix {
         let (upd_ptr, upd) = pattern.updates();
         let ilu::Pattern { row_ptr: lrp, col: lcol, src, diag } = pattern;
         let nnz = lcol.len();
-        let [by_rows, by_cols, lower, lower_t, upper, upper_t] = views(n, &lrp, &lcol);
-        // Padding reads a finite value computed before the row: the row itself in the
-        // products, the first (last) unknown in the forward (backward) sweeps, whose own
-        // row is computed apart.
-        let last = n.saturating_sub(1) as u32;
-        let zero = nnz as u32;
         Self {
             n,
             order,
@@ -112,12 +101,7 @@ impl BlockMatrix {
             a: vec![0.0; nnz + 1],
             lu: vec![0.0; nnz + 1],
             inv_diag: vec![0.0; n],
-            a_rows: Rows::new(&by_rows, |i| i as u32, zero),
-            a_cols: Rows::new(&by_cols, |i| i as u32, zero),
-            l_rows: Rows::new(&lower, |_| 0, zero),
-            u_rows: Rows::new(&upper, |_| last, zero),
-            l_cols: Rows::new(&lower_t, |_| last, zero),
-            u_cols: Rows::new(&upper_t, |_| 0, zero),
+            views: [None, None],
             stale: Stale::All,
             loaded: [false; 2],
             lu_loaded: [false; 2],
@@ -227,11 +211,14 @@ impl BlockMatrix {
     /// solve on the generated grids).
     pub(crate) fn prepare(&mut self, transpose: bool, stop: Stop) {
         let t = usize::from(transpose);
-        let (a, l, u) = if transpose {
-            (&mut self.a_cols, &mut self.l_cols, &mut self.u_cols)
-        } else {
-            (&mut self.a_rows, &mut self.l_rows, &mut self.u_rows)
-        };
+        if self.views[t].is_none() {
+            // Fresh views hold zeros until loaded.
+            self.loaded[t] = false;
+            self.lu_loaded[t] = false;
+        }
+        let (n, row_ptr, col) = (self.n, &self.row_ptr, &self.col);
+        let Views { a, l, u } =
+            self.views[t].get_or_insert_with(|| Views::new(n, row_ptr, col, transpose));
         if !self.loaded[t] {
             a.load(&self.a);
             self.loaded[t] = true;
@@ -242,15 +229,20 @@ impl BlockMatrix {
             self.lu_loaded[t] = true;
         }
         if stop == Stop::Backward && self.norm[t].is_none() {
-            let view = if transpose { &self.a_cols } else { &self.a_rows };
-            self.norm[t] = Some((0..self.n).map(|i| view.row_abs_sum(i)).fold(0.0, f64::max));
+            self.norm[t] = Some((0..self.n).map(|i| a.row_abs_sum(i)).fold(0.0, f64::max));
         }
+    }
+
+    /// The views of a direction made by [`BlockMatrix::prepare`].
+    fn view(&self, transpose: bool) -> &Views {
+        let t = usize::from(transpose);
+        debug_assert!(self.loaded[t] && self.lu_loaded[t], "prepare({transpose}) first");
+        self.views[t].as_ref().expect("BlockMatrix::prepare makes the views before a solve")
     }
 
     /// y = A x, or Aᵀ x (level order).
     pub(crate) fn apply(&self, x: &[f64], y: &mut [f64], transpose: bool) {
-        debug_assert!(self.loaded[usize::from(transpose)], "prepare({transpose}) first");
-        let rows = if transpose { &self.a_cols } else { &self.a_rows };
+        let rows = &self.view(transpose).a;
         for (i, yi) in y.iter_mut().enumerate().take(self.n) {
             *yi = rows.row_dot(i, x);
         }
@@ -258,28 +250,28 @@ impl BlockMatrix {
 
     /// z = (L̃Ũ)⁻¹ r, or (L̃Ũ)⁻ᵀ r (level order); `z` may not alias `r`.
     pub(crate) fn precondition(&self, r: &[f64], z: &mut [f64], transpose: bool) {
-        debug_assert!(self.lu_loaded[usize::from(transpose)], "prepare({transpose}) first");
         let n = self.n;
         if n == 0 {
             return;
         }
+        let Views { l, u, .. } = self.view(transpose);
         if transpose {
             // Ũᵀ w = r, forward by the columns of Ũ; then L̃ᵀ z = w, backward by those of L̃.
             z[0] = r[0] * self.inv_diag[0];
             for i in 1..n {
-                z[i] = self.u_cols.sub_row(i, r[i], z) * self.inv_diag[i];
+                z[i] = u.sub_row(i, r[i], z) * self.inv_diag[i];
             }
             for i in (0..n - 1).rev() {
-                z[i] = self.l_cols.sub_row(i, z[i], z);
+                z[i] = l.sub_row(i, z[i], z);
             }
         } else {
             z[0] = r[0];
             for i in 1..n {
-                z[i] = self.l_rows.sub_row(i, r[i], z);
+                z[i] = l.sub_row(i, r[i], z);
             }
             z[n - 1] *= self.inv_diag[n - 1];
             for i in (0..n - 1).rev() {
-                z[i] = self.u_rows.sub_row(i, z[i], z) * self.inv_diag[i];
+                z[i] = u.sub_row(i, z[i], z) * self.inv_diag[i];
             }
         }
     }
@@ -345,32 +337,50 @@ fn level_order(range: &Range<usize>, row_ptr: &[usize], col: &[u32]) -> (Vec<u32
     (order, inv)
 }
 
-/// The fixed-width views' entries of a pattern in level order, as (column, slot) per row:
-/// A by rows and by columns, L̃ by rows and by columns, Ũ (without its diagonal) by rows
-/// and by columns.
-fn views(n: usize, lrp: &[usize], lcol: &[u32]) -> [Vec<Vec<(u32, u32)>>; 6] {
-    // The fixed-width views, their slots pointing into `a` or `lu`.
-    let mut by_rows = vec![Vec::new(); n];
-    let mut lower = vec![Vec::new(); n];
-    let mut upper = vec![Vec::new(); n];
-    let mut by_cols = vec![Vec::new(); n];
-    let mut lower_t = vec![Vec::new(); n];
-    let mut upper_t = vec![Vec::new(); n];
-    for p in 0..n {
-        for e in lrp[p]..lrp[p + 1] {
-            let (c, slot) = (lcol[e] as usize, e as u32);
-            by_rows[p].push((c as u32, slot));
-            by_cols[c].push((p as u32, slot));
-            if c < p {
-                lower[p].push((c as u32, slot));
-                lower_t[c].push((p as u32, slot));
-            } else if c > p {
-                upper[p].push((c as u32, slot));
-                upper_t[c].push((p as u32, slot));
+/// The fixed-width views of one direction of a block's pattern in level order (see
+/// [`BlockMatrix::views`]): A, L̃ and Ũ (without its diagonal), by rows for solves with A
+/// or by columns for solves with Aᵀ, their slots pointing into `a` or `lu`.
+pub(super) struct Views {
+    pub(super) a: Rows,
+    pub(super) l: Rows,
+    pub(super) u: Rows,
+}
+
+impl Views {
+    /// The views of the pattern (`lrp`, `lcol`; `n` rows, columns sorted) by rows, or by
+    /// columns when `transpose`.
+    fn new(n: usize, lrp: &[usize], lcol: &[u32], transpose: bool) -> Self {
+        // (row of the view, column of the view, slot) of each entry e = (p, c): by rows
+        // (p, c), by columns (c, p). By columns, the rows p come in increasing order, so
+        // each view row's entries are in column order too.
+        let each_of = |keep: fn(usize, usize) -> bool| {
+            move |f: &mut dyn FnMut(usize, u32, u32)| {
+                for p in 0..n {
+                    for e in lrp[p]..lrp[p + 1] {
+                        let c = lcol[e] as usize;
+                        if keep(p, c) {
+                            let (i, j) = if transpose { (c, p) } else { (p, c) };
+                            f(i, j as u32, e as u32);
+                        }
+                    }
+                }
             }
+        };
+        let all = EntryRows::collect(n, each_of(|_, _| true));
+        let lower = EntryRows::collect(n, each_of(|p, c| c < p));
+        let upper = EntryRows::collect(n, each_of(|p, c| c > p));
+        // Padding reads a finite value computed before the row: the row itself in the
+        // products, the first (last) unknown in the forward (backward) sweeps, whose own
+        // row is computed apart. By columns, L̃ᵀ is swept backward and Ũᵀ forward.
+        let last = n.saturating_sub(1) as u32;
+        let zero = lcol.len() as u32;
+        let (l_pad, u_pad) = if transpose { (last, 0) } else { (0, last) };
+        Self {
+            a: Rows::new(&all, |i| i as u32, zero),
+            l: Rows::new(&lower, |_| l_pad, zero),
+            u: Rows::new(&upper, |_| u_pad, zero),
         }
     }
-    [by_rows, by_cols, lower, lower_t, upper, upper_t]
 }
 
 #[cfg(test)]

@@ -21,14 +21,54 @@ pub(crate) struct Rows {
     ov_src: Vec<u32>,
 }
 
+/// Rows of (column, source slot) pairs, compressed: row i's are
+/// `entries[ptr[i]..ptr[i + 1]]`, in column order. The input of [`Rows::new`], made in one
+/// allocation per array (a vector per row cost more in allocation and freeing than the
+/// rest of a block's set-up).
+#[derive(Default)]
+pub(crate) struct EntryRows {
+    pub(crate) ptr: Vec<u32>,
+    pub(crate) entries: Vec<(u32, u32)>,
+}
+
+impl EntryRows {
+    /// The rows of `n` rows from (row, column, slot) triples given twice by `each` (a
+    /// count, then a fill: a counting sort), each row's in the order given.
+    pub(crate) fn collect(n: usize, each: impl Fn(&mut dyn FnMut(usize, u32, u32))) -> Self {
+        let mut ptr = vec![0u32; n + 1];
+        each(&mut |i, _, _| ptr[i + 1] += 1);
+        for i in 0..n {
+            ptr[i + 1] += ptr[i];
+        }
+        let mut next: Vec<u32> = ptr[..n].to_vec();
+        let mut entries = vec![(0u32, 0u32); ptr[n] as usize];
+        each(&mut |i, c, slot| {
+            entries[next[i] as usize] = (c, slot);
+            next[i] += 1;
+        });
+        Self { ptr, entries }
+    }
+
+    /// Number of rows.
+    pub(crate) fn n(&self) -> usize {
+        self.ptr.len().saturating_sub(1)
+    }
+
+    /// Row i's (column, slot) pairs.
+    pub(crate) fn row(&self, i: usize) -> &[(u32, u32)] {
+        &self.entries[self.ptr[i] as usize..self.ptr[i + 1] as usize]
+    }
+}
+
 impl Rows {
-    /// `entries[i]` are row i's (column, source slot) pairs in column order; padding
+    /// `entries`' row i are row i's (column, source slot) pairs in column order; padding
     /// reads column `pad(i)`, which must hold a finite value when row i is computed, and
     /// takes its value from slot `zero`.
-    pub(crate) fn new(entries: &[Vec<(u32, u32)>], pad: impl Fn(usize) -> u32, zero: u32) -> Self {
-        let n = entries.len();
-        let mut count = vec![0usize; entries.iter().map(Vec::len).max().unwrap_or(0) + 1];
-        entries.iter().for_each(|e| count[e.len()] += 1);
+    pub(crate) fn new(entries: &EntryRows, pad: impl Fn(usize) -> u32, zero: u32) -> Self {
+        let n = entries.n();
+        let len = |i: usize| entries.row(i).len();
+        let mut count = vec![0usize; (0..n).map(len).max().unwrap_or(0) + 1];
+        (0..n).for_each(|i| count[len(i)] += 1);
         // The smallest w with at most n/32 rows longer.
         let (mut w, mut longer) = (count.len() - 1, 0);
         while w > 0 && longer + count[w] <= n / 32 {
@@ -44,7 +84,8 @@ impl Rows {
             ..Default::default()
         };
         rows.ov_ptr.push(0);
-        for (i, e) in entries.iter().enumerate() {
+        for i in 0..n {
+            let e = entries.row(i);
             for k in 0..w {
                 (rows.col[i * w + k], rows.src[i * w + k]) =
                     e.get(k).copied().unwrap_or((pad(i), zero));

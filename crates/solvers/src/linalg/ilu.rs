@@ -53,7 +53,15 @@ impl Pattern {
         let mut row: Vec<(u32, usize)> = Vec::new();
         // For ILU(k): each placed row's entries right of the diagonal with their levels.
         let (mut u_lev, mut u_lev_ptr): (Vec<(u32, usize)>, Vec<usize>) = (Vec::new(), vec![0]);
-        let mut with_fill = std::collections::BTreeMap::new();
+        // Row p's pattern while its fill is found, dense: level and source entry per
+        // column (`ABSENT` off the pattern), the columns present, and the columns left of
+        // the diagonal still to eliminate with, smallest first. (A sorted map per row
+        // allocated and freed a node per entry, much of a block's set-up.)
+        const ABSENT: usize = usize::MAX;
+        let (mut lev, mut src_at) =
+            if fill > 0 { (vec![ABSENT; n], vec![0usize; n]) } else { (Vec::new(), Vec::new()) };
+        let mut present: Vec<u32> = Vec::new();
+        let mut pending = std::collections::BinaryHeap::new();
         for (p, &i) in order.iter().enumerate() {
             let g = b0 + i as usize;
             row.clear();
@@ -65,26 +73,40 @@ impl Pattern {
             row.sort_unstable_by_key(|x| x.0);
             if fill > 0 {
                 // Row p's pattern and levels: column → (source entry, level).
-                with_fill.clear();
-                with_fill.extend(row.iter().map(|&(c, e)| (c, (e, 0usize))));
-                let mut from = 0u32;
-                while let Some((&k, &(_, lev_ik))) = with_fill.range(from..).next() {
-                    if k as usize >= p {
-                        break;
+                present.clear();
+                for &(c, e) in &row {
+                    (lev[c as usize], src_at[c as usize]) = (0, e);
+                    present.push(c);
+                    if (c as usize) < p {
+                        pending.push(std::cmp::Reverse(c));
                     }
-                    from = k + 1;
+                }
+                // Each k is final when it is taken: only rows k' < k change its level.
+                while let Some(std::cmp::Reverse(k)) = pending.pop() {
+                    let lev_ik = lev[k as usize];
                     for &(j, lev_kj) in &u_lev[u_lev_ptr[k as usize]..u_lev_ptr[k as usize + 1]] {
-                        let lev = lev_ik + lev_kj + 1;
-                        if lev <= fill {
-                            let entry = with_fill.entry(j).or_insert((FILL, lev));
-                            entry.1 = entry.1.min(lev);
+                        let l = lev_ik + lev_kj + 1;
+                        let ju = j as usize;
+                        if l <= fill && l < lev[ju] {
+                            if lev[ju] == ABSENT {
+                                src_at[ju] = FILL;
+                                present.push(j);
+                                if ju < p {
+                                    pending.push(std::cmp::Reverse(j));
+                                }
+                            }
+                            lev[ju] = l;
                         }
                     }
                 }
+                present.sort_unstable();
                 row.clear();
-                row.extend(with_fill.iter().map(|(&c, &(e, _))| (c, e)));
-                u_lev.extend(with_fill.range(p as u32 + 1..).map(|(&c, &(_, lev))| (c, lev)));
+                row.extend(present.iter().map(|&c| (c, src_at[c as usize])));
+                u_lev.extend(
+                    present.iter().filter(|&&c| c as usize > p).map(|&c| (c, lev[c as usize])),
+                );
                 u_lev_ptr.push(u_lev.len());
+                present.iter().for_each(|&c| lev[c as usize] = ABSENT);
             }
             for &(c, e) in &row {
                 if c as usize == p {
@@ -161,5 +183,69 @@ pub(crate) fn factorize(
             *d = if *d < 0.0 { -1e-14 } else { 1e-14 };
         }
         inv_diag[i] = 1.0 / *d;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{FILL, Pattern};
+
+    /// The levels of fill of ILU(k) by the definition (Saad §10.3.3), on a dense level
+    /// matrix: an entry of A has level 0, and eliminating row i with row k < i (in
+    /// order, where lev(i, k) ≤ k) gives (i, j), j > k, the level lev(i, k) + lev(k, j) + 1
+    /// wherever lev(k, j) ≤ `fill`. The pattern is every (i, j) of level ≤ `fill`.
+    fn reference(n: usize, a: &[Vec<bool>], fill: usize) -> Vec<Vec<(usize, usize)>> {
+        let inf = usize::MAX / 4;
+        let mut lev: Vec<Vec<usize>> =
+            a.iter().map(|r| r.iter().map(|&x| if x { 0 } else { inf }).collect()).collect();
+        for i in 0..n {
+            for k in 0..i {
+                if lev[i][k] > fill {
+                    continue;
+                }
+                for j in k + 1..n {
+                    if lev[k][j] <= fill {
+                        lev[i][j] = lev[i][j].min(lev[i][k] + lev[k][j] + 1);
+                    }
+                }
+            }
+        }
+        lev.iter().map(|r| (0..n).filter(|&j| r[j] <= fill).map(|j| (j, r[j])).collect()).collect()
+    }
+
+    #[test]
+    fn ilu_k_pattern_is_the_definitions_on_random_patterns() {
+        let mut rnd = crate::test_grid::uniform(11);
+        for trial in 0..60 {
+            let n = 2 + trial % 23;
+            let density = 0.05 + 0.3 * rnd();
+            let a: Vec<Vec<bool>> =
+                (0..n).map(|i| (0..n).map(|j| i == j || rnd() < density).collect()).collect();
+            let (mut row_ptr, mut col) = (vec![0usize], Vec::new());
+            for r in &a {
+                col.extend((0..n).filter(|&j| r[j]).map(|j| j as u32));
+                row_ptr.push(col.len());
+            }
+            let ident: Vec<u32> = (0..n as u32).collect();
+            for fill in 0..4 {
+                let p = Pattern::new(&(0..n), &row_ptr, &col, &ident, &ident, fill);
+                let want = reference(n, &a, fill);
+                for i in 0..n {
+                    let got: Vec<usize> =
+                        p.col[p.row_ptr[i]..p.row_ptr[i + 1]].iter().map(|&c| c as usize).collect();
+                    let cols: Vec<usize> = want[i].iter().map(|x| x.0).collect();
+                    assert_eq!(got, cols, "trial {trial}, ILU({fill}), row {i}");
+                    // Entries of A keep their slot; fill has none.
+                    for (e, &j) in (p.row_ptr[i]..p.row_ptr[i + 1]).zip(&got) {
+                        let from_a = a[i][j];
+                        assert_eq!(p.src[e] != FILL, from_a, "trial {trial}, ({i}, {j})");
+                        if from_a {
+                            assert_eq!(col[p.src[e]] as usize, j);
+                        }
+                    }
+                    assert_eq!(p.col[p.diag[i]] as usize, i);
+                }
+            }
+        }
     }
 }

@@ -137,10 +137,13 @@ impl StateSystem {
         let mut diag = Vec::with_capacity(n);
         let mut trans_slot = vec![NONE; mdp.n_transitions()];
         let mut slot_of = vec![NONE; n];
+        // One row's columns, reused from row to row.
+        let mut cols_here: Vec<u32> = Vec::new();
         for p in 0..n {
             let s = state_of[p] as usize;
             let start = col.len();
-            let mut cols_here: Vec<u32> = vec![p as u32];
+            cols_here.clear();
+            cols_here.push(p as u32);
             for r in mdp.rows(s) {
                 for &t in mdp.transitions(r).0 {
                     let j = pos_of[t as usize];

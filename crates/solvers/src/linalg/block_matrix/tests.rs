@@ -150,10 +150,11 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
     }
     let mut m = BlockMatrix::new(0..n, &row_ptr, &col, 0);
     assert!(m.order.iter().enumerate().any(|(p, &i)| p != i as usize), "order unchanged");
-    assert_eq!(!m.l_rows.ov_col.is_empty() && !m.u_cols.ov_col.is_empty(), overflow);
     m.refresh(&p, None, 0.9);
     m.prepare(false, Stop::Rhs);
     m.prepare(true, Stop::Backward);
+    let view = |t: usize| m.views[t].as_ref().expect("prepared");
+    assert_eq!(!view(0).l.ov_col.is_empty() && !view(1).u.ov_col.is_empty(), overflow);
     let lu = reference_ilu0(n, &pattern, &dense);
     let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
     for transpose in [false, true] {
