@@ -41,7 +41,7 @@ use std::time::Instant;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Grid sizes N.
-    #[arg(long, value_delimiter = ',', default_values_t = vec![10, 50, 100, 200, 300])]
+    #[arg(long, value_delimiter = ',', default_values_t = vec![10, 50, 100, 200, 300, 500])]
     pub sizes: Vec<usize>,
     /// Also write docs/results/bench-solvers.md.
     #[arg(long)]
@@ -49,6 +49,17 @@ pub struct Args {
     /// Run one size in this process and print its row as JSON (used by the parent).
     #[arg(long, hide = true)]
     pub one: Option<usize>,
+    /// With `--one`: which measurement the child makes (each in its own process, so that
+    /// its peak memory is its own).
+    #[arg(long, hide = true, value_enum, default_value_t = Phase::Main)]
+    pub phase: Phase,
+    /// The Python interpreter with stormpy for the Storm column (`pip install
+    /// stormpy==2.0.0`); without stormpy the column says so.
+    #[arg(long, default_value = "python3")]
+    pub python: String,
+    /// Skip Storm even where stormpy is installed.
+    #[arg(long)]
+    pub no_storm: bool,
     /// Which derivative: `paper` (Eq. 7, nonnegative weights) or `exact` (signed weights w).
     #[arg(long, value_enum, default_value_t = Gradient::Paper)]
     pub gradient: Gradient,
@@ -69,6 +80,28 @@ pub struct Args {
     /// (`SolverOptions::ilu_fill_undiscounted` = 0), to compare in one build.
     #[arg(long)]
     pub no_ilu_fill: bool,
+}
+
+/// What a child process measures.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Phases (a)–(d) and the baseline, one evaluator built once.
+    Main,
+    /// The peak of (c) alone: the product, the features and one evaluator, nothing else.
+    Full,
+    /// ȳ under the uniform policy as a one-off query (`ltl-irl evaluate --policy uniform`):
+    /// the product, then only the ȳ system (`solvers::YBarSolver`), solved once.
+    Query,
+}
+
+impl Phase {
+    fn flag(self) -> &'static str {
+        match self {
+            Phase::Main => "main",
+            Phase::Full => "full",
+            Phase::Query => "query",
+        }
+    }
 }
 
 /// What the measured evaluation switches off, from the flags.
@@ -170,6 +203,37 @@ struct Row {
     q_iterations: usize,
     /// Nonlinear eliminations of that Q solve.
     q_eliminations: usize,
+    /// The one-off ȳ query under the uniform policy ([`Phase::Query`]).
+    #[serde(default)]
+    query: Option<Query>,
+    /// Storm on the same chain, where stormpy is installed.
+    #[serde(default)]
+    storm: Option<Storm>,
+}
+
+/// The one-off ȳ query of a [`Phase::Query`] child: product, set-up and solve (each the
+/// fastest of three fresh ones), the peak of the process and ȳ itself (for Storm's
+/// comparison; not serialised into the table).
+#[derive(serde::Serialize, serde::Deserialize, Debug, Clone)]
+struct Query {
+    product_s: f64,
+    setup_s: f64,
+    solve_s: f64,
+    mem: f64,
+    #[serde(default)]
+    y: Vec<f64>,
+}
+
+/// Storm's ȳ of the same chain (`xtask/storm_bench.py`): loading the DRN, the model
+/// check, the peak of its process, that process's size before the model, and the largest
+/// difference from our ȳ over the states.
+#[derive(serde::Serialize, serde::Deserialize, Debug, Clone)]
+struct Storm {
+    build_s: f64,
+    check_s: f64,
+    mem: f64,
+    base_mem: f64,
+    max_diff: f64,
 }
 
 /// Run `bench-solvers`.
@@ -185,35 +249,67 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let theta_flag = theta_flag(theta);
     if let Some(n) = args.one {
-        let row = one(n, args.gradient.mode(), theta, Variant::of(&args))?;
-        println!("{}", serde_json::to_string(&row)?);
+        let (mode, variant) = (args.gradient.mode(), Variant::of(&args));
+        let json = match args.phase {
+            Phase::Main => serde_json::to_string(&one(n, mode, theta, variant)?)?,
+            Phase::Full => serde_json::to_string(&full_peak(n, mode, theta, variant)?)?,
+            Phase::Query => serde_json::to_string(&query(n)?)?,
+        };
+        println!("{json}");
         return Ok(());
     }
     let exe = std::env::current_exe().context("finding the xtask binary")?;
-    let mut rows = Vec::new();
-    // 0 stands for the paper's task (fixtures/paper/task.ron).
-    for &n in std::iter::once(&0).chain(&args.sizes) {
-        eprintln!("bench-solvers: N = {n}");
+    let child = |n: usize, phase: Phase| -> anyhow::Result<String> {
         let out = std::process::Command::new(&exe)
             .args(["bench-solvers", "--one", &n.to_string(), "--gradient", args.gradient.flag()])
-            .args(["--theta", &theta_flag])
+            .args(["--phase", phase.flag(), "--theta", &theta_flag])
             .args(Variant::of(&args).flags())
             .output()
             .with_context(|| format!("running {} for N = {n}", exe.display()))?;
         if !out.status.success() {
-            bail!("N = {n} failed: {}", String::from_utf8_lossy(&out.stderr));
+            bail!("N = {n} ({phase:?}) failed: {}", String::from_utf8_lossy(&out.stderr));
         }
         let text = String::from_utf8_lossy(&out.stdout);
-        let line = text.lines().last().unwrap_or_default();
-        let row: Row = serde_json::from_str(line)
+        Ok(text.lines().last().unwrap_or_default().to_string())
+    };
+    let storm = if args.no_storm { Err("skipped (--no-storm)".into()) } else { storm_version(&args.python) };
+    match &storm {
+        Ok(v) => eprintln!("bench-solvers: Storm: stormpy {v} ({})", args.python),
+        Err(why) => eprintln!("bench-solvers: Storm not run: {why}"),
+    }
+    let mut rows = Vec::new();
+    // 0 stands for the paper's task (fixtures/paper/task.ron).
+    for &n in std::iter::once(&0).chain(&args.sizes) {
+        eprintln!("bench-solvers: N = {n}");
+        let line = child(n, Phase::Main)?;
+        let mut row: Row = serde_json::from_str(&line)
             .with_context(|| format!("reading the row of N = {n}: {line:?}"))?;
         eprintln!(
             "bench-solvers: N = {n}: a cold Q solve takes {} steps ({} nonlinear eliminations)",
             row.q_iterations, row.q_eliminations
         );
+        let line = child(n, Phase::Full)?;
+        row.full_mem = serde_json::from_str(&line)
+            .with_context(|| format!("reading the (c) peak of N = {n}: {line:?}"))?;
+        let line = child(n, Phase::Query)?;
+        let mut q: Query = serde_json::from_str(&line)
+            .with_context(|| format!("reading the ȳ query of N = {n}: {line:?}"))?;
+        if storm.is_ok() && n > 0 {
+            eprintln!("bench-solvers: N = {n}: Storm");
+            row.storm = Some(run_storm(&args.python, n, &q.y)?);
+        }
+        q.y = Vec::new();
+        row.query = Some(q);
         rows.push(row);
     }
-    let table = table(&rows) + &targets(&rows);
+    let storm_line = match &storm {
+        Ok(v) => format!(
+            "Storm: stormpy {v} from PyPI, run by `{} xtask/storm_bench.py` on the DRN of the uniform policy's chain (`mdp::drn::to_drn`, as `ltl-irl export-drn --policy uniform` writes it); its default settings (sparse engine, default equation solver), `P=? [F \"accept\"]`.\n",
+            args.python
+        ),
+        Err(why) => format!("Storm was not run: {why}.\n"),
+    };
+    let table = table(&rows) + "\n" + &query_table(&rows) + "\n" + &storm_line + &targets(&rows);
     print!("{table}");
     if args.write {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
@@ -295,7 +391,193 @@ fn targets(rows: &[Row]) -> String {
             verdict(r.warm_s < 1e-3)
         );
     }
+    s += "\nIssue 21 targets:\n\n";
+    for n in [200, 300] {
+        let Some(r) = rows.iter().find(|r| r.n == n) else {
+            s += &format!("* N = {n} was not run.\n");
+            continue;
+        };
+        let Some(q) = &r.query else { continue };
+        let ours = q.setup_s + q.solve_s;
+        s += &format!(
+            "* N = {n}: one-off ȳ set-up {} against solve {} (set-up ≤ solve: {});",
+            fmt_s(q.setup_s),
+            fmt_s(q.solve_s),
+            verdict(q.setup_s <= q.solve_s)
+        );
+        match &r.storm {
+            Some(st) => {
+                s += &format!(
+                    " set-up + solve {} = {:.2} × Storm's check {} (≤ 0.5: {}); {:.0} bytes per state against Storm's {:.0} (< 2×: {}).\n",
+                    fmt_s(ours),
+                    ours / st.check_s,
+                    fmt_s(st.check_s),
+                    verdict(ours <= 0.5 * st.check_s),
+                    q.mem / r.states as f64,
+                    st.mem / r.states as f64,
+                    verdict(q.mem < 2.0 * st.mem),
+                );
+            }
+            None => s += " Storm was not run, so the comparisons with it are not checked.\n",
+        }
+    }
+    match rows.iter().find(|r| r.n == 300) {
+        Some(r) => {
+            s += &format!(
+                "* N = 300: full evaluation (c) peak {} (< 600 MiB: {}).\n",
+                mib(r.full_mem),
+                verdict(r.full_mem < 600.0 * 1024.0 * 1024.0)
+            )
+        }
+        None => s += "* N = 300 was not run: the full evaluation's peak is not checked.\n",
+    }
+    match rows.iter().find(|r| r.n == 500) {
+        Some(r) => {
+            let q = r.query.as_ref();
+            s += &format!(
+                "* N = 500 ({} product states): ȳ alone {} (set-up + solve, peak {}), full evaluation {} cold and {} warm (peak {}).\n",
+                r.states,
+                q.map_or("–".into(), |q| fmt_s(q.setup_s + q.solve_s)),
+                q.map_or("–".into(), |q| mib(q.mem)),
+                fmt_s(r.full_s),
+                fmt_s(r.warm_s),
+                mib(r.full_mem),
+            )
+        }
+        None => s += "* N = 500 was not run.\n",
+    }
     s
+}
+
+/// The one-off query table: ȳ under the uniform policy from a task's product, as
+/// `ltl-irl evaluate --policy uniform` computes it, beside Storm on the same chain.
+fn query_table(rows: &[Row]) -> String {
+    use std::fmt::Write;
+    let mut s = String::from(
+        "ȳ under the uniform policy as a one-off query (`ltl-irl evaluate --policy uniform`: only the ȳ system is built, `solvers::YBarSolver`), each phase the fastest of three fresh runs in one process; its peak is that process's (task, product and all). Storm on the same chain: loading the DRN, the model check (fastest of three), and the peak of its process, with in brackets the part above the interpreter and stormpy after import; bytes per state are whole-process peaks over product states; \"max |Δȳ|\" is the largest difference between the two ȳ over all states.\n\n",
+    );
+    let _ = writeln!(
+        s,
+        "| N | product states | product | ȳ set-up | ȳ solve | set-up + solve | peak | bytes / state | Storm load | Storm check | Storm peak | Storm bytes / state | (set-up + solve) / Storm check | max abs Δȳ |"
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows.iter().filter(|r| r.n > 0) {
+        let Some(q) = &r.query else { continue };
+        let ours = q.setup_s + q.solve_s;
+        let per_state = |b: f64| format!("{:.0}", b / r.states as f64);
+        let (load, check, peak, bps, ratio, diff) = match &r.storm {
+            Some(st) => (
+                fmt_s(st.build_s),
+                fmt_s(st.check_s),
+                format!("{} ({})", mib(st.mem), mib(st.mem - st.base_mem)),
+                per_state(st.mem),
+                format!("{:.2}", ours / st.check_s),
+                format!("{:.1e}", st.max_diff),
+            ),
+            None => Default::default(),
+        };
+        let dash = |x: String| if x.is_empty() { "–".to_string() } else { x };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.n,
+            r.states,
+            fmt_s(q.product_s),
+            fmt_s(q.setup_s),
+            fmt_s(q.solve_s),
+            fmt_s(ours),
+            mib(q.mem),
+            per_state(q.mem),
+            dash(load),
+            dash(check),
+            dash(peak),
+            dash(bps),
+            dash(ratio),
+            dash(diff),
+        );
+    }
+    s
+}
+
+/// stormpy's version through `python`, or why it does not run.
+fn storm_version(python: &str) -> Result<String, String> {
+    let out = std::process::Command::new(python)
+        .args(["-c", "import stormpy; print(stormpy.__version__)"])
+        .output()
+        .map_err(|e| format!("{python} does not run ({e})"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "stormpy is not installed for {python} (`pip install stormpy==2.0.0`, then `--python` the interpreter)"
+        ));
+    }
+    Ok(String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+/// How long Storm may take on one size.
+const STORM_LIMIT: std::time::Duration = std::time::Duration::from_secs(1200);
+
+/// Storm on the uniform policy's chain of size `n` (written as DRN to a temporary
+/// directory), against our ȳ `y` of the same states.
+fn run_storm(python: &str, n: usize, y: &[f64]) -> anyhow::Result<Storm> {
+    let product = bench_product(n)?;
+    let pi = mdp::drn::uniform_policy(&product);
+    let dir = tempfile::tempdir().context("making a temporary directory")?;
+    let drn = dir.path().join("chain.drn");
+    let text = mdp::drn::to_drn(&product, &pi)?;
+    std::fs::write(&drn, text).with_context(|| format!("writing {}", drn.display()))?;
+    drop(product);
+    let out = dir.path().join("storm.json");
+    let script = crate::workspace_root().join("xtask/storm_bench.py");
+    let mut child = std::process::Command::new(python)
+        .arg(&script)
+        .arg(&drn)
+        .arg("3")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .with_context(|| format!("running {python} {}", script.display()))?;
+    let t = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        if t.elapsed() > STORM_LIMIT {
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!("Storm took over {} s on N = {n}", STORM_LIMIT.as_secs());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    if !status.success() {
+        let mut err = String::new();
+        if let Some(mut e) = child.stderr.take() {
+            let _ = std::io::Read::read_to_string(&mut e, &mut err);
+        }
+        bail!("Storm failed on N = {n} ({status}): {err}");
+    }
+    #[derive(serde::Deserialize)]
+    struct Out {
+        states: usize,
+        build_s: f64,
+        check_s: f64,
+        peak_bytes: f64,
+        base_bytes: f64,
+        y: Vec<f64>,
+    }
+    let text = std::fs::read_to_string(&out).with_context(|| format!("reading {}", out.display()))?;
+    let o: Out = serde_json::from_str(&text).context("reading Storm's output")?;
+    if o.states != y.len() {
+        bail!("Storm has {} states for N = {n}, we have {}", o.states, y.len());
+    }
+    let max_diff = o.y.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    Ok(Storm {
+        build_s: o.build_s,
+        check_s: o.check_s,
+        mem: o.peak_bytes,
+        base_mem: o.base_bytes,
+        max_diff,
+    })
 }
 
 fn fmt_s(t: f64) -> String {
@@ -350,7 +632,8 @@ fn document(
          θ-independent structures; in brackets, the multiple of one sparse mat-vec \
          P_π x over the transient states of the same chain. Peaks are the process's \
          resident high-water mark while the phase ran (task and product included), one \
-         process per size. The Q solve's cost depends much on θ (how often its \
+         process per size and phase; (c)'s in a process that holds only the product, the \
+         features and one evaluator. The Q solve's cost depends much on θ (how often its \
          quasi-Newton steps stall on a block); `--theta` measures at another, `--no-eliminate` \
          without the Q solve's nonlinear elimination, `--no-trail` with φ solved after \
          ψ instead of trailing it, and `--no-ilu-fill` with ILU(0) for the undiscounted \
@@ -523,6 +806,52 @@ fn matvec_baseline(product: &mdp::Product, pi: &[f64]) -> anyhow::Result<(f64, u
     Ok((matvec_s, transient.len()))
 }
 
+/// [`Phase::Query`]: the product, then ȳ under the uniform policy by a fresh
+/// [`solvers::YBarSolver`], three times; each phase's fastest, and the process's peak.
+fn query(n: usize) -> anyhow::Result<Query> {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let mut best = Query { product_s: f64::INFINITY, setup_s: f64::INFINITY, solve_s: f64::INFINITY, mem: 0.0, y: Vec::new() };
+    for _ in 0..3 {
+        let t = Instant::now();
+        let product = bench_product(n)?;
+        let product_s = t.elapsed().as_secs_f64();
+        let pi = mdp::drn::uniform_policy(&product);
+        let t = Instant::now();
+        let target = solvers::Target::new(product.accepting(), product.reach());
+        let mut y_solver = solvers::YBarSolver::new(product.mdp(), target, &EvalOptions::default())?;
+        let setup_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let y = y_solver.y_bar(&pi)?;
+        let solve_s = t.elapsed().as_secs_f64();
+        best.product_s = best.product_s.min(product_s);
+        best.setup_s = best.setup_s.min(setup_s);
+        best.solve_s = best.solve_s.min(solve_s);
+        best.y = y.y;
+    }
+    best.mem = crate::peak_rss();
+    Ok(best)
+}
+
+/// [`Phase::Full`]: the peak of phase (c) in a process that holds only what it needs
+/// (product, features, one evaluator): the memory of one full evaluation.
+fn full_peak(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyhow::Result<f64> {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let product = bench_product(n)?;
+    let features = bench_features(&product)?;
+    let pm = product.mdp();
+    let target = solvers::Target::new(product.accepting(), product.reach());
+    let mut ev = Evaluator::new(pm, GAMMA, Some(target), variant.options(false))?;
+    let objective = BenchObjective::new(pm, &features, mode, variant);
+    let mut step = 0.0;
+    let (_, mem) = measure(2, || {
+        step += 1e-9;
+        let mut th = theta;
+        th[4] += step;
+        objective.full(&mut ev, &th)
+    })?;
+    Ok(mem)
+}
+
 fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyhow::Result<Row> {
     faer::set_global_parallelism(faer::Par::Seq);
     let t0 = Instant::now();
@@ -579,12 +908,15 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyho
         Ok((y, dy))
     })?;
     let (y_only_s, _) = measure(reps, || Ok(ev.y_bar(&next_pi())?))?;
+    // (c) and (d) do not use dQ/dθ (k columns over the rows).
+    drop(dq);
 
     // (c) J and ∇J by the adjoint method.
     let objective = BenchObjective::new(pm, &features, mode, variant);
     // (c) θ moves a little every call, so no factorisation is reused; cold Q starts.
     let mut step = 0.0;
-    let (full_s, full_mem) = measure(reps, || {
+    // Its peak is measured apart ([`Phase::Full`]).
+    let (full_s, _) = measure(reps, || {
         step += 1e-9;
         let mut th = theta;
         th[4] += step;
@@ -604,8 +936,13 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyho
             objective.full(&mut ev, &th)
         })
     })?;
+    let (matvec_s, n_transient) = matvec_baseline(&product, &sol.pi)?;
+    let (_, y_stats) = ev.stats();
+    let largest_block = y_stats.map_or(0, |s| s.largest_block);
     // (d) As in an optimiser: warm Q starts (the default), θ moving by ±0.01 in every
     // component between calls (a gradient step of 0.01 with gradient entries of order 1).
+    // A fresh evaluator, the first dropped.
+    drop(ev);
     let mut ev_warm = Evaluator::new(
         pm,
         GAMMA,
@@ -619,14 +956,12 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyho
         objective.full(&mut ev_warm, &th)
     })?;
 
-    let (matvec_s, n_transient) = matvec_baseline(&product, &sol.pi)?;
-    let (_, y_stats) = ev.stats();
     Ok(Row {
         n,
         states: product.n_states(),
         transitions: pm.n_transitions(),
         transient: n_transient,
-        largest_block: y_stats.map_or(0, |s| s.largest_block),
+        largest_block,
         build_s,
         setup_s,
         q_s,
@@ -636,10 +971,12 @@ fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyho
         y_mem,
         full_s,
         full_seq_s,
-        full_mem,
+        full_mem: 0.0,
         warm_s,
         matvec_s,
         q_iterations,
         q_eliminations,
+        query: None,
+        storm: None,
     })
 }
