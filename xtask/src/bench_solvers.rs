@@ -272,7 +272,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let text = String::from_utf8_lossy(&out.stdout);
         Ok(text.lines().last().unwrap_or_default().to_string())
     };
-    let storm = if args.no_storm { Err("skipped (--no-storm)".into()) } else { storm_version(&args.python) };
+    let storm = if args.no_storm {
+        Err("skipped (--no-storm)".into())
+    } else {
+        storm_version(&args.python)
+    };
     match &storm {
         Ok(v) => eprintln!("bench-solvers: Storm: stormpy {v} ({})", args.python),
         Err(why) => eprintln!("bench-solvers: Storm not run: {why}"),
@@ -565,7 +569,8 @@ fn run_storm(python: &str, n: usize, y: &[f64]) -> anyhow::Result<Storm> {
         base_bytes: f64,
         y: Vec<f64>,
     }
-    let text = std::fs::read_to_string(&out).with_context(|| format!("reading {}", out.display()))?;
+    let text =
+        std::fs::read_to_string(&out).with_context(|| format!("reading {}", out.display()))?;
     let o: Out = serde_json::from_str(&text).context("reading Storm's output")?;
     if o.states != y.len() {
         bail!("Storm has {} states for N = {n}, we have {}", o.states, y.len());
@@ -810,7 +815,13 @@ fn matvec_baseline(product: &mdp::Product, pi: &[f64]) -> anyhow::Result<(f64, u
 /// [`solvers::YBarSolver`], three times; each phase's fastest, and the process's peak.
 fn query(n: usize) -> anyhow::Result<Query> {
     faer::set_global_parallelism(faer::Par::Seq);
-    let mut best = Query { product_s: f64::INFINITY, setup_s: f64::INFINITY, solve_s: f64::INFINITY, mem: 0.0, y: Vec::new() };
+    let mut best = Query {
+        product_s: f64::INFINITY,
+        setup_s: f64::INFINITY,
+        solve_s: f64::INFINITY,
+        mem: 0.0,
+        y: Vec::new(),
+    };
     for _ in 0..3 {
         let t = Instant::now();
         let product = bench_product(n)?;
@@ -818,7 +829,8 @@ fn query(n: usize) -> anyhow::Result<Query> {
         let pi = mdp::drn::uniform_policy(&product);
         let t = Instant::now();
         let target = solvers::Target::new(product.accepting(), product.reach());
-        let mut y_solver = solvers::YBarSolver::new(product.mdp(), target, &EvalOptions::default())?;
+        let mut y_solver =
+            solvers::YBarSolver::new(product.mdp(), target, &EvalOptions::default())?;
         let setup_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let y = y_solver.y_bar(&pi)?;
@@ -834,7 +846,12 @@ fn query(n: usize) -> anyhow::Result<Query> {
 
 /// [`Phase::Full`]: the peak of phase (c) in a process that holds only what it needs
 /// (product, features, one evaluator): the memory of one full evaluation.
-fn full_peak(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyhow::Result<f64> {
+fn full_peak(
+    n: usize,
+    mode: GradientMode,
+    theta: [f64; 5],
+    variant: Variant,
+) -> anyhow::Result<f64> {
     faer::set_global_parallelism(faer::Par::Seq);
     let product = bench_product(n)?;
     let features = bench_features(&product)?;

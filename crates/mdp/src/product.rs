@@ -204,6 +204,17 @@ impl Product {
         }
         let n_states = origin.len();
         state_row_ptr.push(row_state.len());
+        // Grown state by state: give back what the doublings left over (up to half of
+        // each array, tens of megabytes on large products).
+        for v in [&mut row_state, &mut row_action, &mut col, &mut row_base] {
+            v.shrink_to_fit();
+        }
+        prob.shrink_to_fit();
+        row_ptr.shrink_to_fit();
+        state_row_ptr.shrink_to_fit();
+        origin.shrink_to_fit();
+        accepting.shrink_to_fit();
+        terminal.shrink_to_fit();
         if n_states > u32::MAX as usize - 1 {
             return Err(MdpError::Product(format!("{n_states} product states do not fit in u32")));
         }

@@ -54,6 +54,10 @@ impl Features {
             }
             row_ptr.push(feature.len());
         }
+        // Grown row by row: give back what the doublings left over.
+        row_ptr.shrink_to_fit();
+        feature.shrink_to_fit();
+        value.shrink_to_fit();
         Ok(Self { names, row_ptr, feature, value })
     }
 

@@ -1,6 +1,6 @@
 //! One iterative diagonal block of a system matrix A = I − αP: its own compressed-row
-//! copy in level order, the fixed-width views that products and triangular sweeps read,
-//! and its ILU(k) factors ([`super::ilu`]), refreshed from the system's current P.
+//! copy in level order (which the products read), its ILU(k) factors with the
+//! fixed-width views of them that the triangular sweeps read ([`super::ilu`]), refreshed from the system's current P.
 //!
 //! ```text
 //!   block-local CSR (columns sorted, diagonal explicit)
@@ -44,13 +44,13 @@ pub(crate) struct BlockMatrix {
     row_ptr: Vec<usize>,
     col: Vec<u32>,
     /// For each entry, its slot in the global CSR of P.
-    src: Vec<usize>,
+    src: Vec<u32>,
     pub(super) diag: Vec<usize>,
     /// The updates of the ILU(0) elimination: those of entry e are
     /// `upd[upd_ptr[e]..upd_ptr[e + 1]]`, as (slot updated, slot of row k used).
     upd_ptr: Vec<u32>,
     upd: Vec<(u32, u32)>,
-    /// Values of A, and a last slot that stays 0 (the padding of [`Rows`]).
+    /// Values of A, and a last slot that stays 0 (copied into `lu`'s).
     pub(super) a: Vec<f64>,
     /// ILU(0) factors: L̃ strictly below the diagonal (unit diagonal implied), Ũ on and
     /// above; the last slot stays 0.
@@ -58,17 +58,16 @@ pub(crate) struct BlockMatrix {
     /// 1 / Ũ_ii: the triangular solves multiply (a division on their dependency chain
     /// costs several times a multiplication).
     inv_diag: Vec<f64>,
-    /// The fixed-width views for solves with A (index 0: A, L̃ and Ũ by rows) and with Aᵀ
-    /// (index 1: by columns, Aᵀx as a gather), made by the first [`BlockMatrix::prepare`]
-    /// of that direction: a ȳ or Newton solve never reads the second, an adjoint alone
-    /// never the first, and each costs about as much memory as the rest of the block.
+    /// The fixed-width views of the factors for solves with A (index 0: L̃ and Ũ by rows)
+    /// and with Aᵀ (index 1: by columns), made by the first [`BlockMatrix::prepare`] of
+    /// that direction: a ȳ or Newton solve never reads the second, an adjoint alone never
+    /// the first, and each costs about as much memory as the compressed rows.
     pub(super) views: [Option<Views>; 2],
     /// What no longer matches the current P ([`BlockMatrix::mark_stale`],
     /// [`BlockMatrix::update`]).
     stale: Stale,
-    /// Whether the views of A for A and for Aᵀ match `a`, and those of the factors for
-    /// either match `lu` ([`BlockMatrix::prepare`]).
-    loaded: [bool; 2],
+    /// Whether the views of the factors for A and for Aᵀ match `lu`
+    /// ([`BlockMatrix::prepare`]).
     lu_loaded: [bool; 2],
     /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`],
     /// once computed.
@@ -103,7 +102,6 @@ impl BlockMatrix {
             inv_diag: vec![0.0; n],
             views: [None, None],
             stale: Stale::All,
-            loaded: [false; 2],
             lu_loaded: [false; 2],
             norm: [None; 2],
         }
@@ -162,7 +160,6 @@ impl BlockMatrix {
         let mut a = std::mem::take(&mut self.a);
         self.fill(&mut a, p, alpha);
         self.a = a;
-        self.loaded = [false; 2];
         self.norm = [None; 2];
         self.stale = Stale::Nothing;
     }
@@ -200,7 +197,7 @@ impl BlockMatrix {
     fn fill(&self, out: &mut [f64], vals: &[f64], alpha: f64) {
         out.iter_mut()
             .zip(&self.src)
-            .for_each(|(o, &s)| *o = if s == FILL { 0.0 } else { -alpha * vals[s] });
+            .for_each(|(o, &s)| *o = if s == FILL { 0.0 } else { -alpha * vals[s as usize] });
         self.diag.iter().for_each(|&d| out[d] += 1.0);
     }
 
@@ -213,38 +210,65 @@ impl BlockMatrix {
         let t = usize::from(transpose);
         if self.views[t].is_none() {
             // Fresh views hold zeros until loaded.
-            self.loaded[t] = false;
             self.lu_loaded[t] = false;
         }
         let (n, row_ptr, col) = (self.n, &self.row_ptr, &self.col);
-        let Views { a, l, u } =
+        let Views { l, u } =
             self.views[t].get_or_insert_with(|| Views::new(n, row_ptr, col, transpose));
-        if !self.loaded[t] {
-            a.load(&self.a);
-            self.loaded[t] = true;
-        }
         if !self.lu_loaded[t] {
             l.load(&self.lu);
             u.load(&self.lu);
             self.lu_loaded[t] = true;
         }
         if stop == Stop::Backward && self.norm[t].is_none() {
-            self.norm[t] = Some((0..self.n).map(|i| a.row_abs_sum(i)).fold(0.0, f64::max));
+            self.norm[t] = Some(self.norm_inf_of(transpose));
         }
     }
 
     /// The views of a direction made by [`BlockMatrix::prepare`].
     fn view(&self, transpose: bool) -> &Views {
         let t = usize::from(transpose);
-        debug_assert!(self.loaded[t] && self.lu_loaded[t], "prepare({transpose}) first");
+        debug_assert!(self.lu_loaded[t], "prepare({transpose}) first");
         self.views[t].as_ref().expect("BlockMatrix::prepare makes the views before a solve")
     }
 
-    /// y = A x, or Aᵀ x (level order).
+    /// ‖A‖∞ (largest absolute row sum), or ‖Aᵀ‖∞ (largest absolute column sum).
+    fn norm_inf_of(&self, transpose: bool) -> f64 {
+        let (n, rp, a) = (self.n, &self.row_ptr, &self.a);
+        if transpose {
+            let mut sums = vec![0.0; n];
+            for e in 0..rp[n] {
+                sums[self.col[e] as usize] += a[e].abs();
+            }
+            sums.into_iter().fold(0.0, f64::max)
+        } else {
+            (0..n).map(|i| a[rp[i]..rp[i + 1]].iter().map(|v| v.abs()).sum()).fold(0.0, f64::max)
+        }
+    }
+
+    /// y = A x, or Aᵀ x (level order), from the compressed rows: a gather by rows for A, a
+    /// scatter by rows for Aᵀ. Each y_j sums its terms in increasing order of the other
+    /// index either way, as a gather by columns would. (Fixed-width copies of A for the
+    /// two products were as large as the rest of the block and gained little: a product
+    /// is a small part of an iteration beside the two triangular sweeps.)
     pub(crate) fn apply(&self, x: &[f64], y: &mut [f64], transpose: bool) {
-        let rows = &self.view(transpose).a;
-        for (i, yi) in y.iter_mut().enumerate().take(self.n) {
-            *yi = rows.row_dot(i, x);
+        let (n, rp, col, a) = (self.n, &self.row_ptr, &self.col, &self.a);
+        if transpose {
+            y[..n].iter_mut().for_each(|v| *v = 0.0);
+            for i in 0..n {
+                let xi = x[i];
+                for e in rp[i]..rp[i + 1] {
+                    y[col[e] as usize] += a[e] * xi;
+                }
+            }
+        } else {
+            for (i, yi) in y.iter_mut().enumerate().take(n) {
+                let mut acc = 0.0;
+                for e in rp[i]..rp[i + 1] {
+                    acc += a[e] * x[col[e] as usize];
+                }
+                *yi = acc;
+            }
         }
     }
 
@@ -337,11 +361,10 @@ fn level_order(range: &Range<usize>, row_ptr: &[usize], col: &[u32]) -> (Vec<u32
     (order, inv)
 }
 
-/// The fixed-width views of one direction of a block's pattern in level order (see
-/// [`BlockMatrix::views`]): A, L̃ and Ũ (without its diagonal), by rows for solves with A
-/// or by columns for solves with Aᵀ, their slots pointing into `a` or `lu`.
+/// The fixed-width views of one direction of a block's factors in level order (see
+/// [`BlockMatrix::views`]): L̃ and Ũ (without its diagonal), by rows for solves with A or
+/// by columns for solves with Aᵀ, their slots pointing into `lu`.
 pub(super) struct Views {
-    pub(super) a: Rows,
     pub(super) l: Rows,
     pub(super) u: Rows,
 }
@@ -366,20 +389,15 @@ impl Views {
                 }
             }
         };
-        let all = EntryRows::collect(n, each_of(|_, _| true));
         let lower = EntryRows::collect(n, each_of(|p, c| c < p));
         let upper = EntryRows::collect(n, each_of(|p, c| c > p));
-        // Padding reads a finite value computed before the row: the row itself in the
-        // products, the first (last) unknown in the forward (backward) sweeps, whose own
-        // row is computed apart. By columns, L̃ᵀ is swept backward and Ũᵀ forward.
+        // Padding reads a finite value computed before the row: the first (last) unknown
+        // in the forward (backward) sweeps, whose own row is computed apart. By columns,
+        // L̃ᵀ is swept backward and Ũᵀ forward.
         let last = n.saturating_sub(1) as u32;
         let zero = lcol.len() as u32;
         let (l_pad, u_pad) = if transpose { (last, 0) } else { (0, last) };
-        Self {
-            a: Rows::new(&all, |i| i as u32, zero),
-            l: Rows::new(&lower, |_| l_pad, zero),
-            u: Rows::new(&upper, |_| u_pad, zero),
-        }
+        Self { l: Rows::new(&lower, |_| l_pad, zero), u: Rows::new(&upper, |_| u_pad, zero) }
     }
 }
 

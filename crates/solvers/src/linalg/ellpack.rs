@@ -1,5 +1,5 @@
 //! Sparse rows at a fixed width (ELLPACK) with a compressed-row overflow: the storage of
-//! the iterative blocks' operator and ILU factors for products and triangular sweeps.
+//! the iterative blocks' ILU factors for the triangular sweeps.
 
 /// The rows of a sparse matrix (or of one triangle of it) at a fixed width w
 /// (ELLPACK): row i's first w entries in slots i·w..(i+1)·w, short rows padded with
@@ -96,6 +96,8 @@ impl Rows {
             }
             rows.ov_ptr.push(rows.ov_col.len() as u32);
         }
+        rows.ov_col.shrink_to_fit();
+        rows.ov_src.shrink_to_fit();
         rows.ov_val = vec![0.0; rows.ov_col.len()];
         rows
     }
@@ -115,28 +117,6 @@ impl Rows {
         }
         for e in self.ov_ptr[i] as usize..self.ov_ptr[i + 1] as usize {
             acc -= self.ov_val[e] * x[self.ov_col[e] as usize];
-        }
-        acc
-    }
-
-    /// Σ_j |a_ij| over row i.
-    pub(crate) fn row_abs_sum(&self, i: usize) -> f64 {
-        let w = self.w;
-        let ell: f64 = self.val[i * w..i * w + w].iter().map(|v| v.abs()).sum();
-        let ov = self.ov_ptr[i] as usize..self.ov_ptr[i + 1] as usize;
-        ell + self.ov_val[ov].iter().map(|v| v.abs()).sum::<f64>()
-    }
-
-    /// Σ_j a_ij·x_j over row i, adding in column order.
-    #[inline(always)]
-    pub(crate) fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
-        let w = self.w;
-        let mut acc = 0.0;
-        for (v, &c) in self.val[i * w..i * w + w].iter().zip(&self.col[i * w..i * w + w]) {
-            acc += v * x[c as usize];
-        }
-        for e in self.ov_ptr[i] as usize..self.ov_ptr[i + 1] as usize {
-            acc += self.ov_val[e] * x[self.ov_col[e] as usize];
         }
         acc
     }

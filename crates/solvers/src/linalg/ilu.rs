@@ -13,7 +13,7 @@ use std::ops::Range;
 
 /// The source slot (in the global P) of an entry that ILU(k) fill added to a block's
 /// pattern: its value in A is 0.
-pub(crate) const FILL: usize = usize::MAX;
+pub(crate) const FILL: u32 = u32::MAX;
 
 /// A block's pattern in level order, compressed rows with sorted columns and explicit
 /// diagonal, with the fill of ILU(k).
@@ -22,8 +22,9 @@ pub(crate) struct Pattern {
     pub row_ptr: Vec<usize>,
     /// Columns (level positions).
     pub col: Vec<u32>,
-    /// For each entry, its slot in the global CSR of P ([`FILL`] for fill).
-    pub src: Vec<usize>,
+    /// For each entry, its slot in the global CSR of P ([`FILL`] for fill; slots fit in
+    /// u32 as the system's own do).
+    pub src: Vec<u32>,
     /// The slot of each row's diagonal entry.
     pub diag: Vec<usize>,
 }
@@ -50,7 +51,7 @@ impl Pattern {
         let mut lcol = Vec::new();
         let mut src = Vec::new();
         let mut diag = Vec::with_capacity(n);
-        let mut row: Vec<(u32, usize)> = Vec::new();
+        let mut row: Vec<(u32, u32)> = Vec::new();
         // For ILU(k): each placed row's entries right of the diagonal with their levels.
         let (mut u_lev, mut u_lev_ptr): (Vec<(u32, usize)>, Vec<usize>) = (Vec::new(), vec![0]);
         // Row p's pattern while its fill is found, dense: level and source entry per
@@ -59,7 +60,7 @@ impl Pattern {
         // allocated and freed a node per entry, much of a block's set-up.)
         const ABSENT: usize = usize::MAX;
         let (mut lev, mut src_at) =
-            if fill > 0 { (vec![ABSENT; n], vec![0usize; n]) } else { (Vec::new(), Vec::new()) };
+            if fill > 0 { (vec![ABSENT; n], vec![0u32; n]) } else { (Vec::new(), Vec::new()) };
         let mut present: Vec<u32> = Vec::new();
         let mut pending = std::collections::BinaryHeap::new();
         for (p, &i) in order.iter().enumerate() {
@@ -68,7 +69,7 @@ impl Pattern {
             row.extend(
                 (row_ptr[g]..row_ptr[g + 1])
                     .filter(in_block)
-                    .map(|e| (inv[col[e] as usize - b0], e)),
+                    .map(|e| (inv[col[e] as usize - b0], e as u32)),
             );
             row.sort_unstable_by_key(|x| x.0);
             if fill > 0 {
@@ -117,6 +118,9 @@ impl Pattern {
             }
             lrp.push(lcol.len());
         }
+        // Grown row by row: give back what the doublings left over.
+        lcol.shrink_to_fit();
+        src.shrink_to_fit();
         Self { row_ptr: lrp, col: lcol, src, diag }
     }
 
@@ -240,7 +244,7 @@ mod tests {
                         let from_a = a[i][j];
                         assert_eq!(p.src[e] != FILL, from_a, "trial {trial}, ({i}, {j})");
                         if from_a {
-                            assert_eq!(col[p.src[e]] as usize, j);
+                            assert_eq!(col[p.src[e] as usize] as usize, j);
                         }
                     }
                     assert_eq!(p.col[p.diag[i]] as usize, i);

@@ -125,6 +125,9 @@ impl Workspace {
     /// `len` values, of whatever the last solve left there.
     pub(crate) fn get(&mut self, len: usize) -> &mut [f64] {
         if self.buf.len() < len {
+            // Exactly: a doubling would keep up to twice the largest request (tens of
+            // megabytes for a GMRES basis at N = 300) for the life of the system.
+            self.buf.reserve_exact(len - self.buf.len());
             self.buf.resize(len, 0.0);
         }
         &mut self.buf[..len]

@@ -175,6 +175,7 @@ impl StateSystem {
             }
             row_ptr.push(col.len());
         }
+        col.shrink_to_fit();
         Ok(Rows { row_ptr, col, diag, trans_slot })
     }
 
