@@ -58,17 +58,14 @@ pub(crate) struct BlockMatrix {
     /// 1 / Ũ_ii: the triangular solves multiply (a division on their dependency chain
     /// costs several times a multiplication).
     inv_diag: Vec<f64>,
-    /// The fixed-width views of the factors for solves with A (index 0: L̃ and Ũ by rows)
-    /// and with Aᵀ (index 1: by columns), made by the first [`BlockMatrix::prepare`] of
-    /// that direction: a ȳ or Newton solve never reads the second, an adjoint alone never
-    /// the first, and each costs about as much memory as the compressed rows.
-    pub(super) views: [Option<Views>; 2],
+    /// The fixed-width views of the factors L̃ and Ũ by rows, for the sweeps with A and
+    /// with Aᵀ, made by the first [`BlockMatrix::prepare`].
+    pub(super) views: Option<Views>,
     /// What no longer matches the current P ([`BlockMatrix::mark_stale`],
     /// [`BlockMatrix::update`]).
     stale: Stale,
-    /// Whether the views of the factors for A and for Aᵀ match `lu`
-    /// ([`BlockMatrix::prepare`]).
-    lu_loaded: [bool; 2],
+    /// Whether the views of the factors match `lu` ([`BlockMatrix::prepare`]).
+    lu_loaded: bool,
     /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`],
     /// once computed.
     norm: [Option<f64>; 2],
@@ -100,9 +97,9 @@ impl BlockMatrix {
             a: vec![0.0; nnz + 1],
             lu: vec![0.0; nnz + 1],
             inv_diag: vec![0.0; n],
-            views: [None, None],
+            views: None,
             stale: Stale::All,
-            lu_loaded: [false; 2],
+            lu_loaded: false,
             norm: [None; 2],
         }
     }
@@ -151,7 +148,7 @@ impl BlockMatrix {
             (&self.row_ptr, &self.col, &self.diag),
             (&self.upd_ptr, &self.upd),
         );
-        self.lu_loaded = [false; 2];
+        self.lu_loaded = false;
     }
 
     /// As [`BlockMatrix::refresh`] for A alone: the ILU(0) factors stay those of the
@@ -207,29 +204,27 @@ impl BlockMatrix {
     /// transposed (making both views at every refresh had become a large share of the Q
     /// solve on the generated grids).
     pub(crate) fn prepare(&mut self, transpose: bool, stop: Stop) {
-        let t = usize::from(transpose);
-        if self.views[t].is_none() {
+        if self.views.is_none() {
             // Fresh views hold zeros until loaded.
-            self.lu_loaded[t] = false;
+            self.lu_loaded = false;
         }
         let (n, row_ptr, col) = (self.n, &self.row_ptr, &self.col);
-        let Views { l, u } =
-            self.views[t].get_or_insert_with(|| Views::new(n, row_ptr, col, transpose));
-        if !self.lu_loaded[t] {
+        let Views { l, u } = self.views.get_or_insert_with(|| Views::new(n, row_ptr, col));
+        if !self.lu_loaded {
             l.load(&self.lu);
             u.load(&self.lu);
-            self.lu_loaded[t] = true;
+            self.lu_loaded = true;
         }
+        let t = usize::from(transpose);
         if stop == Stop::Backward && self.norm[t].is_none() {
             self.norm[t] = Some(self.norm_inf_of(transpose));
         }
     }
 
-    /// The views of a direction made by [`BlockMatrix::prepare`].
-    fn view(&self, transpose: bool) -> &Views {
-        let t = usize::from(transpose);
-        debug_assert!(self.lu_loaded[t], "prepare({transpose}) first");
-        self.views[t].as_ref().expect("BlockMatrix::prepare makes the views before a solve")
+    /// The views made by [`BlockMatrix::prepare`].
+    fn view(&self) -> &Views {
+        debug_assert!(self.lu_loaded, "prepare first");
+        self.views.as_ref().expect("BlockMatrix::prepare makes the views before a solve")
     }
 
     /// ‖A‖∞ (largest absolute row sum), or ‖Aᵀ‖∞ (largest absolute column sum).
@@ -278,15 +273,20 @@ impl BlockMatrix {
         if n == 0 {
             return;
         }
-        let Views { l, u, .. } = self.view(transpose);
+        let Views { l, u } = self.view();
         if transpose {
-            // Ũᵀ w = r, forward by the columns of Ũ; then L̃ᵀ z = w, backward by those of L̃.
-            z[0] = r[0] * self.inv_diag[0];
-            for i in 1..n {
-                z[i] = u.sub_row(i, r[i], z) * self.inv_diag[i];
+            // Ũᵀ w = r forward, then L̃ᵀ z = w backward, each by the rows of the factor: an
+            // unknown, once final, is scattered into the later ones (a gather by columns
+            // needed a second, transposed copy of the factors). Ũᵀ's subtractions come in
+            // the gather's order; L̃ᵀ's in the reverse.
+            z[..n].copy_from_slice(&r[..n]);
+            for i in 0..n {
+                let wi = z[i] * self.inv_diag[i];
+                z[i] = wi;
+                u.scatter_row(i, wi, z);
             }
-            for i in (0..n - 1).rev() {
-                z[i] = l.sub_row(i, z[i], z);
+            for p in (1..n).rev() {
+                l.scatter_row(p, z[p], z);
             }
         } else {
             z[0] = r[0];
@@ -361,29 +361,24 @@ fn level_order(range: &Range<usize>, row_ptr: &[usize], col: &[u32]) -> (Vec<u32
     (order, inv)
 }
 
-/// The fixed-width views of one direction of a block's factors in level order (see
-/// [`BlockMatrix::views`]): L̃ and Ũ (without its diagonal), by rows for solves with A or
-/// by columns for solves with Aᵀ, their slots pointing into `lu`.
+/// The fixed-width views of a block's factors in level order (see
+/// [`BlockMatrix::views`]): L̃ and Ũ (without its diagonal) by rows, their slots pointing
+/// into `lu`.
 pub(super) struct Views {
     pub(super) l: Rows,
     pub(super) u: Rows,
 }
 
 impl Views {
-    /// The views of the pattern (`lrp`, `lcol`; `n` rows, columns sorted) by rows, or by
-    /// columns when `transpose`.
-    fn new(n: usize, lrp: &[usize], lcol: &[u32], transpose: bool) -> Self {
-        // (row of the view, column of the view, slot) of each entry e = (p, c): by rows
-        // (p, c), by columns (c, p). By columns, the rows p come in increasing order, so
-        // each view row's entries are in column order too.
+    /// The views of the pattern (`lrp`, `lcol`; `n` rows, columns sorted).
+    fn new(n: usize, lrp: &[usize], lcol: &[u32]) -> Self {
         let each_of = |keep: fn(usize, usize) -> bool| {
             move |f: &mut dyn FnMut(usize, u32, u32)| {
                 for p in 0..n {
                     for e in lrp[p]..lrp[p + 1] {
                         let c = lcol[e] as usize;
                         if keep(p, c) {
-                            let (i, j) = if transpose { (c, p) } else { (p, c) };
-                            f(i, j as u32, e as u32);
+                            f(p, c as u32, e as u32);
                         }
                     }
                 }
@@ -391,13 +386,12 @@ impl Views {
         };
         let lower = EntryRows::collect(n, each_of(|p, c| c < p));
         let upper = EntryRows::collect(n, each_of(|p, c| c > p));
-        // Padding reads a finite value computed before the row: the first (last) unknown
-        // in the forward (backward) sweeps, whose own row is computed apart. By columns,
-        // L̃ᵀ is swept backward and Ũᵀ forward.
+        // Padding reads (in the sweeps with A) a finite value computed before the row:
+        // the first (last) unknown in the forward (backward) sweep, whose own row is
+        // computed apart; in the sweeps with Aᵀ it subtracts 0 from that unknown.
         let last = n.saturating_sub(1) as u32;
         let zero = lcol.len() as u32;
-        let (l_pad, u_pad) = if transpose { (last, 0) } else { (0, last) };
-        Self { l: Rows::new(&lower, |_| l_pad, zero), u: Rows::new(&upper, |_| u_pad, zero) }
+        Self { l: Rows::new(&lower, |_| 0, zero), u: Rows::new(&upper, |_| last, zero) }
     }
 }
 

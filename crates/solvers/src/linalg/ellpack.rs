@@ -120,4 +120,17 @@ impl Rows {
         }
         acc
     }
+
+    /// z_j −= a_ij·x_i for the entries of row i, in column order (padding subtracts 0·x_i
+    /// from the padding column: nothing, for a finite x_i).
+    #[inline(always)]
+    pub(crate) fn scatter_row(&self, i: usize, xi: f64, z: &mut [f64]) {
+        let w = self.w;
+        for (v, &c) in self.val[i * w..i * w + w].iter().zip(&self.col[i * w..i * w + w]) {
+            z[c as usize] -= v * xi;
+        }
+        for e in self.ov_ptr[i] as usize..self.ov_ptr[i + 1] as usize {
+            z[self.ov_col[e] as usize] -= self.ov_val[e] * xi;
+        }
+    }
 }

@@ -153,8 +153,10 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
     m.refresh(&p, None, 0.9);
     m.prepare(false, Stop::Rhs);
     m.prepare(true, Stop::Backward);
-    let view = |t: usize| m.views[t].as_ref().expect("prepared");
-    assert_eq!(!view(0).l.ov_col.is_empty() && !view(1).u.ov_col.is_empty(), overflow);
+    let view = m.views.as_ref().expect("prepared");
+    // The overflow of both factors' rows is read by the sweeps both ways (the transposed
+    // sweeps scatter by the same rows).
+    assert_eq!(!view.l.ov_col.is_empty() && !view.u.ov_col.is_empty(), overflow);
     let lu = reference_ilu0(n, &pattern, &dense);
     let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
     for transpose in [false, true] {
@@ -207,7 +209,8 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
 
 /// A signed grid numbered column by column in two interleaved halves (so that the
 /// levels are not the block's order), with a hub state that every tenth state leads
-/// to and that leads to every seventh (its row and column overflow the fixed width);
+/// to and that leads to every seventh, and a first state that leads to every fifth (their
+/// rows overflow the fixed width of L̃ and of Ũ);
 /// and a random digraph, whose pattern is not symmetric (a state that another leads
 /// to but not back must stay after it, though its own row may put it on an earlier
 /// level).
@@ -232,6 +235,12 @@ fn level_ordered_fixed_width_ilu_matches_the_ilu_of_the_block_order() {
         }
         if g % 7 == 0 {
             pattern[hub].push(perm[g]);
+        }
+    }
+    // And the first state leads to every fifth: a long row of Ũ (the hub's is of L̃).
+    for g in (5..cells).step_by(5) {
+        if !pattern[0].contains(&perm[g]) {
+            pattern[0].push(perm[g]);
         }
     }
     check_level_order_against_reference(pattern, true);
