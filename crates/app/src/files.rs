@@ -4,13 +4,14 @@
 //! - A regular file (or a path that does not exist yet) is written to a temporary file
 //!   `.NAME.PID.tmp` next to it and renamed over it. The temporary file is removed on every
 //!   error path (a failed write, a failed rename, a panic) and, once
-//!   [`remove_temporaries_on_signals`] ran, on SIGINT, SIGTERM and SIGHUP.
+//!   [`remove_temporaries_on_signals`] ran, on SIGINT, SIGTERM and SIGHUP. The bytes may
+//!   be streamed ([`write_with`]): a writer that fails part way leaves no file either.
 //! - A symlink is written through: the file it points to is replaced, the link stays.
 //! - A path that exists and is not a regular file (a FIFO, `/dev/null`, a terminal, any
 //!   character device) is opened and written directly, never replaced.
 
 use anyhow::Context;
-use std::io::Write as _;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 
@@ -134,30 +135,38 @@ pub fn check_creatable(target: &Path) -> std::io::Result<()> {
 /// Writes `contents` to `path`: a regular file whole or not at all, through symlinks, and
 /// a FIFO or device directly (see the module documentation).
 pub fn write_atomic(path: &Path, contents: &str) -> anyhow::Result<()> {
-    write_with(path, &mut |file| file.write_all(contents.as_bytes()))
+    write_with(path, |out| out.write_all(contents.as_bytes()))
 }
 
-/// [`write_atomic`] with the bytes written by `write` (a failure of `write` leaves no
-/// file behind).
+/// Size of the buffer between a streaming writer and the file.
+const BUFFER: usize = 1 << 16;
+
+/// [`write_atomic`] with the bytes `write` streams into a buffered writer as it makes them,
+/// so that no whole document need be held in memory. A failure of `write` part way leaves
+/// no file behind (and the old one in place): the bytes went to the temporary file.
 pub fn write_with(
     path: &Path,
-    write: &mut dyn FnMut(&mut std::fs::File) -> std::io::Result<()>,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> anyhow::Result<()> {
     if is_special(path) {
-        let mut file = std::fs::OpenOptions::new()
+        let file = std::fs::OpenOptions::new()
             .write(true)
             .open(path)
             .with_context(|| format!("opening {}", path.display()))?;
-        return write(&mut file)
-            .and_then(|()| file.flush())
+        let mut out = BufWriter::with_capacity(BUFFER, file);
+        return write(&mut out)
+            .and_then(|()| out.flush())
             .with_context(|| format!("writing {}", path.display()));
     }
     let target = write_target(path)?;
     let (_, tmp) = temporary_for(&target);
-    let (temporary, mut file) =
+    let (temporary, file) =
         Temporary::create(tmp.clone()).with_context(|| format!("creating {}", tmp.display()))?;
-    write(&mut file)
-        .and_then(|()| file.flush())
+    let mut out = BufWriter::with_capacity(BUFFER, file);
+    write(&mut out).with_context(|| format!("writing {}", tmp.display()))?;
+    let file = out
+        .into_inner()
+        .map_err(|e| e.into_error())
         .with_context(|| format!("writing {}", tmp.display()))?;
     if let Ok(m) = std::fs::metadata(&target) {
         // Replacing a file keeps its permissions.
@@ -214,8 +223,9 @@ mod tests {
         let dir = scratch("failed-write");
         let path = dir.join("out.txt");
         write_atomic(&path, "old").unwrap();
-        let e = write_with(&path, &mut |f| {
-            f.write_all(b"partial")?;
+        // More than the buffer holds: part of it reached the temporary file.
+        let e = write_with(&path, |f| {
+            f.write_all(&vec![b'x'; 3 * BUFFER])?;
             Err(std::io::Error::new(std::io::ErrorKind::StorageFull, "disk full"))
         })
         .expect_err("the write fails");

@@ -2,8 +2,8 @@
 //! --product-mdp] --output FILE.drn`: the Markov chain a policy induces on the task's
 //! product, or with `--product-mdp` the product itself as an MDP (every action kept, the
 //! accepting states labelled `accept`, for Storm's `Pmax=? [F "accept"]`), in Storm's
-//! explicit DRN format (`mdp::drn`). The policy flags are
-//! [`super::policy::PolicyArgs`], shared with `evaluate`.
+//! explicit DRN format (`mdp::drn`), streamed to the output as it is made. The policy
+//! flags are [`super::policy::PolicyArgs`], shared with `evaluate`.
 
 use anyhow::Context;
 use std::path::PathBuf;
@@ -36,7 +36,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     super::check_not_input(&args.output, "--output", &task.input_files())?;
     if args.product_mdp {
         let (_, product) = super::product::load_product(&args.task)?;
-        super::write_output(&args.output, &mdp::drn::product_to_drn(&product))?;
+        super::write_output_with(&args.output, |out| mdp::drn::write_product_drn(&product, out))?;
         if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
             note!(
                 "wrote {} (the product as an MDP: {} states, {} choices, {} initial)",
@@ -50,8 +50,9 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     }
     let policy = args.policy.on_product(&task)?;
     let product = policy.product();
-    let text = mdp::drn::to_drn(product, &policy.pi).context("exporting the induced chain")?;
-    super::write_output(&args.output, &text)?;
+    let chain =
+        mdp::drn::InducedChain::new(product, &policy.pi).context("exporting the induced chain")?;
+    super::write_output_with(&args.output, |out| chain.write_drn(out))?;
     if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
         note!(
             "wrote {} ({} states, {} initial)",

@@ -2,10 +2,15 @@
 //! problem of one case as JSON (states, transitions, terminal/accepting/initial states,
 //! the sparse feature matrix, the demonstrated pairs, γ, μ, g), so that anyone can check
 //! the numbers or reuse the problem elsewhere. The schema is `docs/problem-format.md`.
+//!
+//! The document is streamed: written to the output while it is read off the learner's
+//! model ([`Problem`]'s `Serialize`), never built in memory, so its size is bounded by
+//! the model's, not by the JSON's (issue 21: 4.2 GB for a 242 MB file at N = 200 before).
 
 use super::{LearnerArgs, SettingsArgs, check_output, fit_options};
 use anyhow::Context;
-use serde_json::json;
+use serde::Serialize;
+use serde::ser::{SerializeStruct, Serializer};
 use std::path::PathBuf;
 
 /// Version of the format in `docs/problem-format.md`.
@@ -45,108 +50,25 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let learner = args.learner.learner(&task)?;
     let opts = fit_options(&task, &SettingsArgs { gradient: None, mu: args.mu })?;
     let case = learner.case();
-    let m = learner.learning_mdp();
     let product = learner.learning_product();
-    let actions = m.action_names();
-    let states: Vec<serde_json::Value> = (0..m.n_states())
-        .map(|i| {
-            let (base, q) = match product {
-                Some(p) => {
-                    let (s, q) = p.origin(i);
-                    (task.mdp.state_name(s.idx()), Some(q.0))
-                }
-                None => (m.state_name(i), None),
-            };
-            json!({"index": i, "name": m.state_name(i), "mdp_state": base, "dfa_state": q})
-        })
-        .collect();
-    let rows: Vec<serde_json::Value> = (0..m.n_rows())
-        .map(|r| {
-            json!({"row": r, "state": m.row_state(r), "action": actions[m.row_action(r).idx()]})
-        })
-        .collect();
-    let mut transitions = Vec::with_capacity(m.n_transitions());
-    for r in 0..m.n_rows() {
-        let (cols, probs) = m.transitions(r);
-        for (&next, &p) in cols.iter().zip(probs) {
-            if p != 0.0 {
-                transitions.push(json!({
-                    "row": r,
-                    "state": m.row_state(r),
-                    "action": actions[m.row_action(r).idx()],
-                    "next": next,
-                    "probability": p,
-                }));
-            }
-        }
-    }
-    let f = learner.features();
-    let mut entries = Vec::new();
-    for r in 0..f.n_rows() {
-        let (js, vs) = f.row(r);
-        for (&j, &v) in js.iter().zip(vs) {
-            if v != 0.0 {
-                entries.push(json!({"row": r, "feature": j, "value": v}));
-            }
-        }
-    }
-    let demonstrated: Vec<serde_json::Value> = learner
-        .counts()
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| **c > 0.0)
-        .map(|(r, c)| {
-            json!({
-                "row": r,
-                "state": m.row_state(r),
-                "action": actions[m.row_action(r).idx()],
-                "count": c,
-            })
-        })
-        .collect();
-    let terminal: Vec<usize> = (0..m.n_states()).filter(|&s| m.is_terminal(s)).collect();
-    let accepting: Vec<usize> = product
-        .map(|p| (0..p.n_states()).filter(|&s| p.is_accepting(s)).collect())
-        .unwrap_or_default();
-    let reach: Vec<usize> = product
-        .map(|p| (0..p.n_states()).filter(|&s| p.can_reach_accepting(s)).collect())
-        .unwrap_or_default();
-    let initial: Vec<usize> = m.initial().collect();
-    let mu = opts.mu(case);
-    let doc = json!({
-        "format": "ltl-irl-problem",
-        "version": FORMAT_VERSION,
-        "task": task.task.name,
-        "case": case.number(),
-        "formula": product.map(|_| args.learner.formula.clone().unwrap_or(task.formula.clone())),
-        "gamma": task.settings.gamma,
-        "mu": mu,
-        "lambda": opts.settings.lambda,
-        "g": opts.settings.g,
-        "sizes": {
-            "states": m.n_states(),
-            "rows": m.n_rows(),
-            "transitions": transitions.len(),
-            "features": f.n_features(),
-            "initial": initial.len(),
-            "terminal": terminal.len(),
-            "accepting": accepting.len(),
-            "demonstrated_pairs": demonstrated.len(),
-        },
-        "actions": actions,
-        "states": states,
-        "rows": rows,
-        "transitions": transitions,
-        "terminal": terminal,
-        "accepting": accepting,
-        "reach_accepting": reach,
-        "initial": initial,
-        "features": {"names": f.names(), "entries": entries},
-        "demonstrated": demonstrated,
-    });
-    let mut text = serde_json::to_string_pretty(&doc).context("serialising the problem")?;
-    text.push('\n');
-    super::write_output(&args.output, &text)?;
+    let problem = Problem {
+        task: &task,
+        m: learner.learning_mdp(),
+        product,
+        f: learner.features(),
+        counts: learner.counts(),
+        case: case.number(),
+        formula: product.map(|_| args.learner.formula.clone().unwrap_or(task.formula.clone())),
+        // As the document had it when built as a `serde_json::Value` (keys sorted).
+        g: serde_json::to_value(opts.settings.g).context("serialising g")?,
+        mu: opts.mu(case),
+        lambda: opts.settings.lambda,
+    };
+    super::write_output_with(&args.output, |out| {
+        serde_json::to_writer_pretty(&mut *out, &problem)?;
+        out.write_all(b"\n")
+    })?;
+    let (m, f) = (problem.m, problem.f);
     if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
         note!(
             "wrote {} ({} states, {} rows, {} transitions, {} features)",
@@ -158,4 +80,228 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The problem of one case, borrowed from the learner and written as JSON straight from
+/// the model: every array is made while it is written ([`Seq`]), so the document is
+/// never in memory, whatever the model's size.
+struct Problem<'a> {
+    task: &'a irl::LoadedTask,
+    /// The learning MDP (M for Case 1, the product otherwise).
+    m: &'a mdp::Mdp,
+    product: Option<&'a mdp::Product>,
+    f: &'a solvers::Features,
+    counts: &'a [f64],
+    case: u8,
+    formula: Option<String>,
+    g: serde_json::Value,
+    mu: f64,
+    lambda: f64,
+}
+
+/// A JSON array of what `F` iterates, made while it is written (never collected).
+struct Seq<F>(F);
+
+impl<F, I> Serialize for Seq<F>
+where
+    F: Fn() -> I,
+    I: IntoIterator,
+    I::Item: Serialize,
+{
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq((self.0)())
+    }
+}
+
+// The structs below are the objects of the document. Their fields are in alphabetical
+// order, the order of the keys when the document was a `serde_json::Value` (serde_json
+// without `preserve_order` sorts keys): keep them sorted, the format is those bytes
+// (`tests/exports.rs`).
+
+/// One state: its index and name, and for a product the M state and DFA state.
+#[derive(Serialize)]
+struct State<'a> {
+    dfa_state: Option<u32>,
+    index: usize,
+    mdp_state: &'a str,
+    name: &'a str,
+}
+
+/// One row (a state-action pair).
+#[derive(Serialize)]
+struct Row<'a> {
+    action: &'a str,
+    row: usize,
+    state: usize,
+}
+
+/// One nonzero transition probability.
+#[derive(Serialize)]
+struct Transition<'a> {
+    action: &'a str,
+    next: u32,
+    probability: f64,
+    row: usize,
+    state: usize,
+}
+
+/// One nonzero entry of the feature matrix.
+#[derive(Serialize)]
+struct Entry {
+    feature: u32,
+    row: usize,
+    value: f64,
+}
+
+/// One demonstrated row and how often it was demonstrated.
+#[derive(Serialize)]
+struct Demonstrated<'a> {
+    action: &'a str,
+    count: f64,
+    row: usize,
+    state: usize,
+}
+
+/// The feature matrix: its nonzero entries and the feature names.
+#[derive(Serialize)]
+struct FeatureMatrix<'a, E> {
+    entries: E,
+    names: &'a [String],
+}
+
+/// The lengths of the document's arrays.
+#[derive(Serialize)]
+struct Sizes {
+    accepting: usize,
+    demonstrated_pairs: usize,
+    features: usize,
+    initial: usize,
+    rows: usize,
+    states: usize,
+    terminal: usize,
+    transitions: usize,
+}
+
+impl<'a> Problem<'a> {
+    fn action(&self, r: usize) -> &'a str {
+        &self.m.action_names()[self.m.row_action(r).idx()]
+    }
+
+    fn states(&self) -> impl Iterator<Item = State<'a>> + '_ {
+        (0..self.m.n_states()).map(|i| {
+            let (mdp_state, dfa_state) = match self.product {
+                Some(p) => {
+                    let (s, q) = p.origin(i);
+                    (self.task.mdp.state_name(s.idx()), Some(q.0))
+                }
+                None => (self.m.state_name(i), None),
+            };
+            State { dfa_state, index: i, mdp_state, name: self.m.state_name(i) }
+        })
+    }
+
+    fn rows(&self) -> impl Iterator<Item = Row<'a>> + '_ {
+        (0..self.m.n_rows()).map(|r| Row {
+            action: self.action(r),
+            row: r,
+            state: self.m.row_state(r),
+        })
+    }
+
+    fn transitions(&self) -> impl Iterator<Item = Transition<'a>> + '_ {
+        (0..self.m.n_rows()).flat_map(move |r| {
+            let (cols, probs) = self.m.transitions(r);
+            cols.iter().zip(probs).filter(|(_, p)| **p != 0.0).map(move |(&next, &probability)| {
+                Transition {
+                    action: self.action(r),
+                    next,
+                    probability,
+                    row: r,
+                    state: self.m.row_state(r),
+                }
+            })
+        })
+    }
+
+    fn entries(&self) -> impl Iterator<Item = Entry> + '_ {
+        (0..self.f.n_rows()).flat_map(move |r| {
+            let (js, vs) = self.f.row(r);
+            js.iter().zip(vs).filter(|(_, v)| **v != 0.0).map(move |(&feature, &value)| Entry {
+                feature,
+                row: r,
+                value,
+            })
+        })
+    }
+
+    fn demonstrated(&self) -> impl Iterator<Item = Demonstrated<'a>> + '_ {
+        self.counts.iter().enumerate().filter(|(_, c)| **c > 0.0).map(|(r, &count)| Demonstrated {
+            action: self.action(r),
+            count,
+            row: r,
+            state: self.m.row_state(r),
+        })
+    }
+
+    fn terminal(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.m.n_states()).filter(|&s| self.m.is_terminal(s))
+    }
+
+    /// The product states where `pick` holds (none for Case 1).
+    fn product_states(
+        &self,
+        pick: fn(&mdp::Product, usize) -> bool,
+    ) -> impl Iterator<Item = usize> + '_ {
+        self.product.into_iter().flat_map(move |p| (0..p.n_states()).filter(move |&s| pick(p, s)))
+    }
+
+    fn accepting(&self) -> impl Iterator<Item = usize> + '_ {
+        self.product_states(mdp::Product::is_accepting)
+    }
+
+    fn reach_accepting(&self) -> impl Iterator<Item = usize> + '_ {
+        self.product_states(mdp::Product::can_reach_accepting)
+    }
+
+    fn sizes(&self) -> Sizes {
+        Sizes {
+            accepting: self.accepting().count(),
+            demonstrated_pairs: self.demonstrated().count(),
+            features: self.f.n_features(),
+            initial: self.m.initial().count(),
+            rows: self.m.n_rows(),
+            states: self.m.n_states(),
+            terminal: self.terminal().count(),
+            transitions: self.transitions().count(),
+        }
+    }
+}
+
+impl Serialize for Problem<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        // The keys in alphabetical order (see the object structs above).
+        let mut doc = s.serialize_struct("Problem", 20)?;
+        doc.serialize_field("accepting", &Seq(|| self.accepting()))?;
+        doc.serialize_field("actions", self.m.action_names())?;
+        doc.serialize_field("case", &self.case)?;
+        doc.serialize_field("demonstrated", &Seq(|| self.demonstrated()))?;
+        let features = FeatureMatrix { entries: Seq(|| self.entries()), names: self.f.names() };
+        doc.serialize_field("features", &features)?;
+        doc.serialize_field("format", "ltl-irl-problem")?;
+        doc.serialize_field("formula", &self.formula)?;
+        doc.serialize_field("g", &self.g)?;
+        doc.serialize_field("gamma", &self.task.settings.gamma)?;
+        doc.serialize_field("initial", &Seq(|| self.m.initial()))?;
+        doc.serialize_field("lambda", &self.lambda)?;
+        doc.serialize_field("mu", &self.mu)?;
+        doc.serialize_field("reach_accepting", &Seq(|| self.reach_accepting()))?;
+        doc.serialize_field("rows", &Seq(|| self.rows()))?;
+        doc.serialize_field("sizes", &self.sizes())?;
+        doc.serialize_field("states", &Seq(|| self.states()))?;
+        doc.serialize_field("task", &self.task.task.name)?;
+        doc.serialize_field("terminal", &Seq(|| self.terminal()))?;
+        doc.serialize_field("transitions", &Seq(|| self.transitions()))?;
+        doc.serialize_field("version", &FORMAT_VERSION)?;
+        doc.end()
+    }
 }

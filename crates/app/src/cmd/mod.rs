@@ -35,7 +35,9 @@ pub mod show;
 use mdp::LearningSection as _;
 use std::path::Path;
 
-pub(crate) use output::{check_not_input, check_output, is_stdout, print_stdout, write_output};
+pub(crate) use output::{
+    check_not_input, check_output, is_stdout, print_stdout, write_output, write_output_with,
+};
 pub(crate) use product::bad_input;
 
 /// Whether a subcommand prints anything but errors (`--quiet`).

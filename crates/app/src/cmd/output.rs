@@ -5,6 +5,7 @@
 
 use super::bad_input;
 use anyhow::Context;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// True when `path` is `-` (stdout).
@@ -16,9 +17,16 @@ pub(crate) fn is_stdout(path: &Path) -> bool {
 /// (`| head`) ends the output quietly (success); any other failure is the error
 /// "writing to stdout: …" (exit code 1).
 pub(crate) fn print_stdout(text: &str) -> anyhow::Result<()> {
-    use std::io::Write;
-    let mut stdout = std::io::stdout().lock();
-    match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+    stream_stdout(|out| out.write_all(text.as_bytes()))
+}
+
+/// [`print_stdout`] with the bytes `write` streams into a buffered stdout as it makes
+/// them (no whole document in memory). A closed pipe ends `write` at its next write and
+/// the run quietly, as for [`print_stdout`].
+fn stream_stdout(write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> anyhow::Result<()> {
+    // A buffer of its own: stdout's line buffer would make a system call per line.
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    match write(&mut out).and_then(|()| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e).context("writing to stdout"),
         _ => Ok(()),
     }
@@ -27,7 +35,17 @@ pub(crate) fn print_stdout(text: &str) -> anyhow::Result<()> {
 /// Writes `text` to `path` (whole or not at all, `app::files`), or to stdout when `path`
 /// is `-`.
 pub(crate) fn write_output(path: &Path, text: &str) -> anyhow::Result<()> {
-    if is_stdout(path) { print_stdout(text) } else { app::files::write_atomic(path, text) }
+    write_output_with(path, |out| out.write_all(text.as_bytes()))
+}
+
+/// [`write_output`] with the bytes `write` streams as it makes them: to a temporary file
+/// renamed over `path` once `write` succeeded (a failure part way leaves no file,
+/// `app::files::write_with`), or to stdout when `path` is `-`.
+pub(crate) fn write_output_with(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> anyhow::Result<()> {
+    if is_stdout(path) { stream_stdout(write) } else { app::files::write_with(path, write) }
 }
 
 /// The first ancestor of `dir` that exists, if it is not a directory (`so.txt` for
