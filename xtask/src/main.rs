@@ -1,10 +1,11 @@
 //! Project chores: `cargo xtask gen-demos`, `reproduce-paper`, `bench-solvers`,
-//! `bench-ltl`, `bench-pmax`, `robustness`.
+//! `bench-ltl`, `bench-pmax`, `bench-exports`, `robustness`.
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
+mod bench_exports;
 mod bench_ltl;
 mod bench_pmax;
 mod bench_solvers;
@@ -38,6 +39,10 @@ enum Command {
     /// Reproduce the paper's Figures 3, 4 and 5 on fixtures/paper/ into docs/results/
     /// (Markdown tables, JSON, SVG); `--check` fails when the committed files are stale.
     ReproducePaper(reproduce::Args),
+    /// Peak memory, seconds and output size of export-problem and export-drn on a
+    /// generated grid, against an older binary with `--baseline`, and print (or write)
+    /// docs/results/exports.md.
+    BenchExports(bench_exports::Args),
     /// Fuzz the library on seeded generated inputs (formulas, task files, demonstrations,
     /// model files), each under a time budget; panics and inputs over the budget are
     /// written to fuzz/findings/ and fail the run.
@@ -56,6 +61,7 @@ fn main() -> anyhow::Result<()> {
         Command::BenchLtl(args) => bench_ltl::run(args),
         Command::BenchPmax(args) => bench_pmax::run(args),
         Command::ReproducePaper(args) => reproduce::run(args),
+        Command::BenchExports(args) => bench_exports::run(args),
         Command::Fuzz(args) => fuzz::run(args),
         Command::Robustness(args) => robustness::run(args),
     }
