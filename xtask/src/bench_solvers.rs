@@ -60,6 +60,11 @@ pub struct Args {
     /// Skip Storm even where stormpy is installed.
     #[arg(long)]
     pub no_storm: bool,
+    /// Only the one-off ȳ query and one full evaluation per size, each in its own
+    /// process, with their peaks: what fits in memory, for sizes where the whole table
+    /// would take long (`--write` writes docs/results/bench-scale.md).
+    #[arg(long)]
+    pub peaks_only: bool,
     /// Which derivative: `paper` (Eq. 7, nonnegative weights) or `exact` (signed weights w).
     #[arg(long, value_enum, default_value_t = Gradient::Paper)]
     pub gradient: Gradient,
@@ -272,6 +277,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let text = String::from_utf8_lossy(&out.stdout);
         Ok(text.lines().last().unwrap_or_default().to_string())
     };
+    if args.peaks_only {
+        return peaks_only(&args, child);
+    }
     let storm = if args.no_storm {
         Err("skipped (--no-storm)".into())
     } else {
@@ -293,7 +301,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             row.q_iterations, row.q_eliminations
         );
         let line = child(n, Phase::Full)?;
-        row.full_mem = serde_json::from_str(&line)
+        (_, row.full_mem) = serde_json::from_str::<(f64, f64)>(&line)
             .with_context(|| format!("reading the (c) peak of N = {n}: {line:?}"))?;
         let line = child(n, Phase::Query)?;
         let mut q: Query = serde_json::from_str(&line)
@@ -451,6 +459,65 @@ fn targets(rows: &[Row]) -> String {
         None => s += "* N = 500 was not run.\n",
     }
     s
+}
+
+/// `--peaks-only`: per size, the one-off ȳ query and one full evaluation, each in its own
+/// child process, with the peaks per product state.
+fn peaks_only(
+    args: &Args,
+    child: impl Fn(usize, Phase) -> anyhow::Result<String>,
+) -> anyhow::Result<()> {
+    use std::fmt::Write;
+    let mut t = String::from(
+        "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J | full peak | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for &n in &args.sizes {
+        eprintln!("bench-solvers: N = {n} (peaks only)");
+        let line = child(n, Phase::Query)?;
+        let q: Query = serde_json::from_str(&line)
+            .with_context(|| format!("reading the ȳ query of N = {n}"))?;
+        let states = q.y.len();
+        let line = child(n, Phase::Full)?;
+        let (full_s, full_mem): (f64, f64) = serde_json::from_str(&line)
+            .with_context(|| format!("reading the (c) peak of N = {n}"))?;
+        let per = |b: f64| format!("{:.0}", b / states as f64);
+        let _ = writeln!(
+            t,
+            "| {n} | {states} | {} | {} | {} | {} | {} | {} |",
+            fmt_s(q.product_s + q.setup_s + q.solve_s),
+            mib(q.mem),
+            per(q.mem),
+            fmt_s(full_s),
+            mib(full_mem),
+            per(full_mem),
+        );
+    }
+    print!("{t}");
+    if args.write {
+        let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
+        let doc = format!(
+            "# How large a task fits\n\n\
+             Produced by `cargo xtask bench-solvers --peaks-only --sizes {} --write` (release \
+             build, on the project's 2-core machine). Grids from `GridTaskGen {{ seed: {SEED}, \
+             obstacle_fraction: {OBSTACLES} }}` with the paper's φ_cs, as in \
+             [bench-solvers.md](bench-solvers.md). Each column pair is one child process and \
+             its peak resident memory: the ȳ query under the uniform policy as `ltl-irl \
+             evaluate --policy uniform` computes it (product, then only the ȳ system; the \
+             fastest of three), and one full evaluation of J and ∇J as an optimiser makes it \
+             (γ = {GAMMA}, k = 5 features, from a cold Q start; the fastest of two after a \
+             first), with the product and the features it needs. The largest grid the tool \
+             accepts is 1024×1024 (`mdp::limits::MAX_STATES`, 2^20 cells).\n\n{t}",
+            sizes.join(",")
+        );
+        let path = crate::workspace_root().join("docs/results/bench-scale.md");
+        crate::ensure_file_contents(
+            &path,
+            &doc,
+            crate::Ensure::Write,
+            "bench-solvers --peaks-only --write",
+        )?;
+    }
+    Ok(())
 }
 
 /// The one-off query table: ȳ under the uniform policy from a task's product, as
@@ -844,14 +911,15 @@ fn query(n: usize) -> anyhow::Result<Query> {
     Ok(best)
 }
 
-/// [`Phase::Full`]: the peak of phase (c) in a process that holds only what it needs
-/// (product, features, one evaluator): the memory of one full evaluation.
+/// [`Phase::Full`]: phase (c) in a process that holds only what it needs (product,
+/// features, one evaluator): the fastest of two evaluations after a first, and the peak
+/// while they ran, the memory of one full evaluation.
 fn full_peak(
     n: usize,
     mode: GradientMode,
     theta: [f64; 5],
     variant: Variant,
-) -> anyhow::Result<f64> {
+) -> anyhow::Result<(f64, f64)> {
     faer::set_global_parallelism(faer::Par::Seq);
     let product = bench_product(n)?;
     let features = bench_features(&product)?;
@@ -860,13 +928,12 @@ fn full_peak(
     let mut ev = Evaluator::new(pm, GAMMA, Some(target), variant.options(false))?;
     let objective = BenchObjective::new(pm, &features, mode, variant);
     let mut step = 0.0;
-    let (_, mem) = measure(2, || {
+    measure(2, || {
         step += 1e-9;
         let mut th = theta;
         th[4] += step;
         objective.full(&mut ev, &th)
-    })?;
-    Ok(mem)
+    })
 }
 
 fn one(n: usize, mode: GradientMode, theta: [f64; 5], variant: Variant) -> anyhow::Result<Row> {

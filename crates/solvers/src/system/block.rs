@@ -288,6 +288,18 @@ impl StateSystem {
             }
             row_ptr.push(col.len());
         }
+        // Any ordering's bandwidth is at least (n − 1) / diam: states at distance d are at
+        // most d·bandwidth apart. Where state 0 reaches every state (in a strongly connected
+        // block it does), the undirected diameter is at most twice its eccentricity along
+        // the transitions (one search), and
+        // the cost n·kl·(kl + ku) at least n times the bandwidth: a bound that rules out the
+        // large blocks (the generated grids' 80 000 states) before their ordering is made.
+        if let Some(ecc) = eccentricity(nb, &row_ptr, &col) {
+            let bandwidth = (nb - 1).div_ceil(2 * ecc.max(1));
+            if nb.saturating_mul(bandwidth) > self.opts.band_max {
+                return None;
+            }
+        }
         let rcm = rcm_order(nb, &row_ptr, &col);
         let natural: Vec<usize> = (0..nb).collect();
         let (cost, order) = [rcm, natural]
@@ -315,5 +327,82 @@ impl StateSystem {
             deadline: self.deadline,
             lu_fallback_max: self.opts.lu_fallback_max,
         }
+    }
+}
+
+/// The largest number of transitions from state 0 to another state of the block
+/// (`row_ptr`, `col`: block-local compressed rows), by breadth-first search; `None` where
+/// some state cannot be reached from state 0 (every state can in a strongly connected
+/// block; where all can, the undirected diameter is at most twice this).
+fn eccentricity(n: usize, row_ptr: &[usize], col: &[u32]) -> Option<usize> {
+    let mut dist = vec![u32::MAX; n];
+    let mut queue = Vec::with_capacity(n);
+    dist[0] = 0;
+    queue.push(0u32);
+    let mut head = 0;
+    while head < queue.len() {
+        let i = queue[head] as usize;
+        head += 1;
+        for &j in &col[row_ptr[i]..row_ptr[i + 1]] {
+            if dist[j as usize] == u32::MAX {
+                dist[j as usize] = dist[i] + 1;
+                queue.push(j);
+            }
+        }
+    }
+    (queue.len() == n).then(|| dist.iter().map(|&d| d as usize).max().unwrap_or(0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::eccentricity;
+    use crate::linalg::band::{BandLu, rcm_order};
+
+    /// The bound `band_lu` skips a block by, n·⌈(n − 1)/(2·ecc)⌉, is below the band cost of
+    /// every ordering it could have chosen (reverse Cuthill–McKee and the block's own), on
+    /// strongly connected blocks: a cycle with random chords, and grids.
+    #[test]
+    fn the_bandwidth_bound_is_below_the_cost_of_the_orderings() {
+        let mut rnd = crate::test_grid::uniform(3);
+        let mut cases: Vec<Vec<Vec<u32>>> = Vec::new();
+        for trial in 0..40 {
+            let n = 2 + trial * 7;
+            let mut adj: Vec<Vec<u32>> = (0..n).map(|i| vec![((i + 1) % n) as u32]).collect();
+            for _ in 0..(n as f64 * rnd()) as usize {
+                let (i, j) = ((rnd() * n as f64) as usize, (rnd() * n as f64) as usize);
+                adj[i].push(j as u32);
+            }
+            cases.push(adj);
+        }
+        for side in [2, 5, 17, 40] {
+            let n = side * side;
+            cases.push(
+                (0..n)
+                    .map(|g| {
+                        crate::test_grid::neighbours(side, g).iter().map(|&h| h as u32).collect()
+                    })
+                    .collect(),
+            );
+        }
+        for adj in cases {
+            let n = adj.len();
+            let (mut row_ptr, mut col) = (vec![0usize], Vec::new());
+            for mut a in adj {
+                a.sort_unstable();
+                a.dedup();
+                col.extend(a);
+                row_ptr.push(col.len());
+            }
+            let ecc = eccentricity(n, &row_ptr, &col).expect("strongly connected");
+            let bound = n * (n - 1).div_ceil(2 * ecc.max(1));
+            let natural: Vec<usize> = (0..n).collect();
+            for order in [rcm_order(n, &row_ptr, &col), natural] {
+                let cost = BandLu::cost(n, &row_ptr, &col, &order);
+                assert!(bound <= cost, "n = {n}: bound {bound} above the cost {cost}");
+            }
+        }
+        // A state that state 0 does not reach: no bound.
+        assert_eq!(eccentricity(2, &[0, 0, 1], &[0]), None);
+        assert_eq!(eccentricity(3, &[0, 1, 2, 2], &[1, 2]), Some(2));
     }
 }

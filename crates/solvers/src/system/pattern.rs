@@ -1,12 +1,11 @@
 //! The structure of a system, made once per task: the active states, the strongly
-//! connected components of their transition graph (petgraph's Kosaraju) in reverse
+//! connected components of their transition graph (Tarjan's algorithm) in reverse
 //! topological order, and the compressed rows of P over the active indices renumbered
 //! block by block, with the slot of every MDP transition.
 
 use super::{NONE, StateSystem, SystemStats};
 use crate::{SolverError, SolverOptions};
 use mdp::Mdp;
-use petgraph::graph::{DiGraph, NodeIndex};
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -85,18 +84,19 @@ impl StateSystem {
 
     /// The strongly connected components of the active subgraph, numbered so that the
     /// blocks come sinks first (every transition leads to the same or an earlier block):
-    /// each active index's block and each block's range of new indices.
+    /// each active index's block and each block's range of new indices. Tarjan's
+    /// algorithm, iterative, on the active subgraph in compressed rows: it closes a
+    /// component only after every component it reaches, so they come out sinks first.
     fn components_in_solve_order(
         mdp: &Mdp,
         active_states: &[usize],
         tmp_pos: &[u32],
     ) -> Result<(Vec<usize>, Vec<Range<usize>>), SolverError> {
         let n = active_states.len();
-        // The active subgraph, for the strongly connected components.
-        let mut g: DiGraph<(), (), u32> = DiGraph::with_capacity(n, mdp.n_transitions());
-        for _ in 0..n {
-            g.add_node(());
-        }
+        // The active subgraph's successors, compressed (self-loops and repeats dropped).
+        let mut adj_ptr = Vec::with_capacity(n + 1);
+        adj_ptr.push(0usize);
+        let mut adj: Vec<u32> = Vec::new();
         let mut mark = vec![NONE; n];
         for (i, &s) in active_states.iter().enumerate() {
             for r in mdp.rows(s) {
@@ -104,24 +104,76 @@ impl StateSystem {
                     let j = tmp_pos[t as usize];
                     if j != NONE && j as usize != i && mark[j as usize] != i as u32 {
                         mark[j as usize] = i as u32;
-                        g.add_edge(NodeIndex::new(i), NodeIndex::new(j as usize), ());
+                        adj.push(j);
                     }
                 }
             }
+            adj_ptr.push(adj.len());
         }
-        let mut sccs = petgraph::algo::kosaraju_scc(&g);
-        drop(g);
-        // Renumber block by block; blocks must come sinks first. Check, and reverse if the
-        // components came the other way round.
-        let mut order = Self::block_order(&sccs, n);
-        if !Self::is_lower(mdp, active_states, tmp_pos, &order) {
-            sccs.reverse();
-            order = Self::block_order(&sccs, n);
-            if !Self::is_lower(mdp, active_states, tmp_pos, &order) {
-                return Err(SolverError::Internal(
-                    "strongly connected components are not in topological order".into(),
-                ));
+        drop(mark);
+        let mut index = vec![NONE; n];
+        let mut low = vec![0u32; n];
+        let mut on_stack = vec![false; n];
+        let mut stack: Vec<u32> = Vec::new();
+        // The depth-first path: each node with the position of its next successor.
+        let mut path: Vec<(u32, usize)> = Vec::new();
+        let mut block_of = vec![0usize; n];
+        let mut ranges: Vec<Range<usize>> = Vec::new();
+        let mut next_index = 0u32;
+        let mut start = 0;
+        for root in 0..n {
+            if index[root] != NONE {
+                continue;
             }
+            index[root] = next_index;
+            low[root] = next_index;
+            next_index += 1;
+            stack.push(root as u32);
+            on_stack[root] = true;
+            path.push((root as u32, adj_ptr[root]));
+            while let Some(&mut (v, ref mut e)) = path.last_mut() {
+                let v = v as usize;
+                if *e < adj_ptr[v + 1] {
+                    let w = adj[*e] as usize;
+                    *e += 1;
+                    if index[w] == NONE {
+                        index[w] = next_index;
+                        low[w] = next_index;
+                        next_index += 1;
+                        stack.push(w as u32);
+                        on_stack[w] = true;
+                        path.push((w as u32, adj_ptr[w]));
+                    } else if on_stack[w] {
+                        low[v] = low[v].min(index[w]);
+                    }
+                    continue;
+                }
+                path.pop();
+                if let Some(&(u, _)) = path.last() {
+                    low[u as usize] = low[u as usize].min(low[v]);
+                }
+                if low[v] == index[v] {
+                    // v roots a component: the stack down to v.
+                    let b = ranges.len();
+                    let mut size = 0;
+                    while let Some(w) = stack.pop() {
+                        on_stack[w as usize] = false;
+                        block_of[w as usize] = b;
+                        size += 1;
+                        if w as usize == v {
+                            break;
+                        }
+                    }
+                    ranges.push(start..start + size);
+                    start += size;
+                }
+            }
+        }
+        let order = (block_of, ranges);
+        if !Self::is_lower(mdp, active_states, tmp_pos, &order) {
+            return Err(SolverError::Internal(
+                "strongly connected components are not in topological order".into(),
+            ));
         }
         Ok(order)
     }
@@ -177,20 +229,6 @@ impl StateSystem {
         }
         col.shrink_to_fit();
         Ok(Rows { row_ptr, col, diag, trans_slot })
-    }
-
-    fn block_order(sccs: &[Vec<NodeIndex<u32>>], n: usize) -> (Vec<usize>, Vec<Range<usize>>) {
-        let mut block_of = vec![0usize; n];
-        let mut ranges = Vec::with_capacity(sccs.len());
-        let mut start = 0;
-        for (b, c) in sccs.iter().enumerate() {
-            for v in c {
-                block_of[v.index()] = b;
-            }
-            ranges.push(start..start + c.len());
-            start += c.len();
-        }
-        (block_of, ranges)
     }
 
     fn is_lower(

@@ -417,3 +417,76 @@ fn auto_rule_picks_band_direct_or_iterative_by_cost_size_and_discount() {
     let narrow = SolverOptions { band_max: 98, ..opts };
     assert_eq!(kinds(1.0, &narrow), (99, 1, 0, 0));
 }
+
+/// The blocks are the strongly connected components of the active subgraph (as petgraph's
+/// Kosaraju finds them), on random MDPs with random active sets, in an order where every
+/// transition leads to the same or an earlier block.
+#[test]
+fn blocks_are_the_strongly_connected_components_of_the_active_states() {
+    use petgraph::graph::{DiGraph, NodeIndex};
+    let mut rnd = crate::test_grid::uniform(23);
+    for trial in 0..50 {
+        let n = 1 + trial * 3;
+        let mut b = MdpBuilder::new(vec!["a".into(), "b".into()]);
+        for i in 0..n {
+            b.add_state(&format!("s{i}"), &[]);
+        }
+        let pick = |rnd: &mut dyn FnMut() -> f64| StateId((rnd() * n as f64) as u32);
+        for i in 0..n {
+            for a in 0..2 {
+                let (t1, t2) = (pick(&mut rnd), pick(&mut rnd));
+                b.add_row(StateId(i as u32), ActionId(a), &[(t1, 0.5), (t2, 0.5)]);
+            }
+        }
+        b.set_initial(StateId(0));
+        let mdp = b.build().unwrap();
+        let active: Vec<bool> = (0..n).map(|_| rnd() < 0.8).collect();
+        let sys = StateSystem::new(&mdp, &active, 1.0, &SolverOptions::default()).unwrap();
+        // Blocks as sets of MDP states.
+        let mut ours: Vec<Vec<usize>> = (0..sys.n_blocks())
+            .map(|bi| {
+                let mut v: Vec<usize> = sys.block_range(bi).map(|p| sys.state(p)).collect();
+                v.sort_unstable();
+                v
+            })
+            .collect();
+        let mut g: DiGraph<(), ()> = DiGraph::new();
+        let nodes: Vec<NodeIndex> = (0..n).map(|_| g.add_node(())).collect();
+        for s in (0..n).filter(|&s| active[s]) {
+            for r in mdp.rows(s) {
+                for &t in mdp.transitions(r).0 {
+                    if active[t as usize] {
+                        g.add_edge(nodes[s], nodes[t as usize], ());
+                    }
+                }
+            }
+        }
+        let mut theirs: Vec<Vec<usize>> = petgraph::algo::kosaraju_scc(&g)
+            .into_iter()
+            .map(|c| {
+                let mut v: Vec<usize> = c.iter().map(|x| x.index()).collect();
+                v.sort_unstable();
+                v
+            })
+            .filter(|c| active[c[0]])
+            .collect();
+        ours.sort();
+        theirs.sort();
+        assert_eq!(ours, theirs, "trial {trial}");
+        // Sinks first: a transition never leads to a later block.
+        let mut block = vec![usize::MAX; n];
+        for bi in 0..sys.n_blocks() {
+            for p in sys.block_range(bi) {
+                block[sys.state(p)] = bi;
+            }
+        }
+        for s in (0..n).filter(|&s| active[s]) {
+            for r in mdp.rows(s) {
+                for &t in mdp.transitions(r).0 {
+                    let bt = block[t as usize];
+                    assert!(bt == usize::MAX || bt <= block[s], "trial {trial}: {s} → {t}");
+                }
+            }
+        }
+    }
+}
