@@ -85,8 +85,9 @@ impl StateSystem {
     /// The strongly connected components of the active subgraph, numbered so that the
     /// blocks come sinks first (every transition leads to the same or an earlier block):
     /// each active index's block and each block's range of new indices. Tarjan's
-    /// algorithm, iterative, on the active subgraph in compressed rows: it closes a
-    /// component only after every component it reaches, so they come out sinks first.
+    /// algorithm, iterative, on the active subgraph in compressed rows, finds them (no
+    /// graph is built: that and Kosaraju's two passes were a large part of the set-up);
+    /// they are then put in Kosaraju's order, reversed if need be.
     fn components_in_solve_order(
         mdp: &Mdp,
         active_states: &[usize],
@@ -169,13 +170,106 @@ impl StateSystem {
                 }
             }
         }
-        let order = (block_of, ranges);
-        if !Self::is_lower(mdp, active_states, tmp_pos, &order) {
+        // Number the blocks as petgraph's Kosaraju did before (the blocks' order changes
+        // the order of additions in the sweeps, and so the last bits of every result).
+        let order = Self::kosaraju_order(n, &adj_ptr, &adj, block_of, &ranges);
+        if Self::is_lower(mdp, active_states, tmp_pos, &order) {
+            return Ok(order);
+        }
+        let reversed = Self::reverse_blocks(order);
+        if !Self::is_lower(mdp, active_states, tmp_pos, &reversed) {
             return Err(SolverError::Internal(
                 "strongly connected components are not in topological order".into(),
             ));
         }
-        Ok(order)
+        Ok(reversed)
+    }
+
+    /// The components (`block_of`, their sizes in `ranges`) renumbered in the order in
+    /// which `petgraph::algo::kosaraju_scc` on the graph of `adj` (built with its edges
+    /// added source by source, in the order of `adj`) returns them: by decreasing latest
+    /// finishing time, over a component's states, of its first pass, a depth-first
+    /// post-order on the reversed graph from the states in increasing order, where a
+    /// state's predecessors are pushed latest-added edge first (its linked lists).
+    fn kosaraju_order(
+        n: usize,
+        adj_ptr: &[usize],
+        adj: &[u32],
+        block_of: Vec<usize>,
+        ranges: &[Range<usize>],
+    ) -> (Vec<usize>, Vec<Range<usize>>) {
+        // Predecessors, compressed, each state's in increasing order of source (the order
+        // their edges were added).
+        let mut in_ptr = vec![0usize; n + 1];
+        adj.iter().for_each(|&j| in_ptr[j as usize + 1] += 1);
+        for j in 0..n {
+            in_ptr[j + 1] += in_ptr[j];
+        }
+        let mut fill = in_ptr[..n].to_vec();
+        let mut pred = vec![0u32; adj.len()];
+        for i in 0..n {
+            for &j in &adj[adj_ptr[i]..adj_ptr[i + 1]] {
+                pred[fill[j as usize]] = i as u32;
+                fill[j as usize] += 1;
+            }
+        }
+        drop(fill);
+        // petgraph's DfsPostOrder, step for step.
+        let mut discovered = vec![false; n];
+        let mut finished = vec![false; n];
+        let mut latest = vec![0u32; ranges.len()];
+        let mut time = 0u32;
+        let mut stack: Vec<u32> = Vec::new();
+        for root in 0..n {
+            if discovered[root] {
+                continue;
+            }
+            stack.clear();
+            stack.push(root as u32);
+            while let Some(&x) = stack.last() {
+                let x = x as usize;
+                if !discovered[x] {
+                    discovered[x] = true;
+                    for &p in pred[in_ptr[x]..in_ptr[x + 1]].iter().rev() {
+                        if !discovered[p as usize] {
+                            stack.push(p);
+                        }
+                    }
+                } else {
+                    stack.pop();
+                    if !finished[x] {
+                        finished[x] = true;
+                        time += 1;
+                        latest[block_of[x]] = latest[block_of[x]].max(time);
+                    }
+                }
+            }
+        }
+        let mut blocks: Vec<usize> = (0..ranges.len()).collect();
+        blocks.sort_unstable_by_key(|&b| std::cmp::Reverse(latest[b]));
+        let mut new_of = vec![0usize; ranges.len()];
+        let mut new_ranges = Vec::with_capacity(ranges.len());
+        let mut start = 0;
+        for (k, &b) in blocks.iter().enumerate() {
+            new_of[b] = k;
+            new_ranges.push(start..start + ranges[b].len());
+            start += ranges[b].len();
+        }
+        (block_of.into_iter().map(|b| new_of[b]).collect(), new_ranges)
+    }
+
+    /// The same blocks in the reverse order.
+    fn reverse_blocks(
+        (block_of, ranges): (Vec<usize>, Vec<Range<usize>>),
+    ) -> (Vec<usize>, Vec<Range<usize>>) {
+        let nb = ranges.len();
+        let mut new_ranges = Vec::with_capacity(nb);
+        let mut start = 0;
+        for r in ranges.iter().rev() {
+            new_ranges.push(start..start + r.len());
+            start += r.len();
+        }
+        (block_of.into_iter().map(|b| nb - 1 - b).collect(), new_ranges)
     }
 
     /// The compressed rows of P over the active indices (`state_of`, `pos_of`: the
