@@ -41,7 +41,7 @@ use std::time::Instant;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Grid sizes N.
-    #[arg(long, value_delimiter = ',', default_values_t = vec![10, 50, 100, 200, 300, 500])]
+    #[arg(long, value_delimiter = ',', default_values_t = vec![10, 50, 100, 200, 300])]
     pub sizes: Vec<usize>,
     /// Also write docs/results/bench-solvers.md.
     #[arg(long)]
@@ -456,7 +456,9 @@ fn targets(rows: &[Row]) -> String {
                 mib(r.full_mem),
             )
         }
-        None => s += "* N = 500 was not run.\n",
+        None => {
+            s += "* N = 500 is not in this table: its ȳ query and one full evaluation, with their peaks, are in [bench-scale.md](bench-scale.md) (`--peaks-only`).\n"
+        }
     }
     s
 }
