@@ -112,64 +112,7 @@ impl StateSystem {
             adj_ptr.push(adj.len());
         }
         drop(mark);
-        let mut index = vec![NONE; n];
-        let mut low = vec![0u32; n];
-        let mut on_stack = vec![false; n];
-        let mut stack: Vec<u32> = Vec::new();
-        // The depth-first path: each node with the position of its next successor.
-        let mut path: Vec<(u32, usize)> = Vec::new();
-        let mut block_of = vec![0usize; n];
-        let mut ranges: Vec<Range<usize>> = Vec::new();
-        let mut next_index = 0u32;
-        let mut start = 0;
-        for root in 0..n {
-            if index[root] != NONE {
-                continue;
-            }
-            index[root] = next_index;
-            low[root] = next_index;
-            next_index += 1;
-            stack.push(root as u32);
-            on_stack[root] = true;
-            path.push((root as u32, adj_ptr[root]));
-            while let Some(&mut (v, ref mut e)) = path.last_mut() {
-                let v = v as usize;
-                if *e < adj_ptr[v + 1] {
-                    let w = adj[*e] as usize;
-                    *e += 1;
-                    if index[w] == NONE {
-                        index[w] = next_index;
-                        low[w] = next_index;
-                        next_index += 1;
-                        stack.push(w as u32);
-                        on_stack[w] = true;
-                        path.push((w as u32, adj_ptr[w]));
-                    } else if on_stack[w] {
-                        low[v] = low[v].min(index[w]);
-                    }
-                    continue;
-                }
-                path.pop();
-                if let Some(&(u, _)) = path.last() {
-                    low[u as usize] = low[u as usize].min(low[v]);
-                }
-                if low[v] == index[v] {
-                    // v roots a component: the stack down to v.
-                    let b = ranges.len();
-                    let mut size = 0;
-                    while let Some(w) = stack.pop() {
-                        on_stack[w as usize] = false;
-                        block_of[w as usize] = b;
-                        size += 1;
-                        if w as usize == v {
-                            break;
-                        }
-                    }
-                    ranges.push(start..start + size);
-                    start += size;
-                }
-            }
-        }
+        let (block_of, ranges) = Tarjan::new(n).components(&adj_ptr, &adj);
         // Number the blocks as petgraph's Kosaraju did before (the blocks' order changes
         // the order of additions in the sweeps, and so the last bits of every result).
         let order = Self::kosaraju_order(n, &adj_ptr, &adj, block_of, &ranges);
@@ -339,5 +282,88 @@ impl StateSystem {
                 })
             })
         })
+    }
+}
+
+/// The state of Tarjan's algorithm, iterative, over compressed successor rows.
+struct Tarjan {
+    /// Visit number of each node (`NONE`: not yet visited), and the lowest visit number
+    /// it reaches among the nodes still open.
+    index: Vec<u32>,
+    low: Vec<u32>,
+    on_stack: Vec<bool>,
+    /// The open nodes, and the depth-first path with each node's next successor slot.
+    stack: Vec<u32>,
+    path: Vec<(u32, usize)>,
+    next_index: u32,
+}
+
+impl Tarjan {
+    fn new(n: usize) -> Self {
+        Self {
+            index: vec![NONE; n],
+            low: vec![0; n],
+            on_stack: vec![false; n],
+            stack: Vec::new(),
+            path: Vec::new(),
+            next_index: 0,
+        }
+    }
+
+    /// Enters node `x`, whose successors start at slot `first`.
+    fn open(&mut self, x: usize, first: usize) {
+        self.index[x] = self.next_index;
+        self.low[x] = self.next_index;
+        self.next_index += 1;
+        self.stack.push(x as u32);
+        self.on_stack[x] = true;
+        self.path.push((x as u32, first));
+    }
+
+    /// The components of the graph (`adj_ptr`, `adj`): each node's, and each one's range
+    /// of new indices, in the order closed, which puts a component after every one it
+    /// reaches (sinks first).
+    fn components(mut self, adj_ptr: &[usize], adj: &[u32]) -> (Vec<usize>, Vec<Range<usize>>) {
+        let n = self.index.len();
+        let mut block_of = vec![0usize; n];
+        let mut ranges: Vec<Range<usize>> = Vec::new();
+        for root in 0..n {
+            if self.index[root] != NONE {
+                continue;
+            }
+            self.open(root, adj_ptr[root]);
+            while let Some(&mut (v, ref mut e)) = self.path.last_mut() {
+                let v = v as usize;
+                if *e < adj_ptr[v + 1] {
+                    let w = adj[*e] as usize;
+                    *e += 1;
+                    if self.index[w] == NONE {
+                        self.open(w, adj_ptr[w]);
+                    } else if self.on_stack[w] {
+                        self.low[v] = self.low[v].min(self.index[w]);
+                    }
+                    continue;
+                }
+                self.path.pop();
+                if let Some(&(u, _)) = self.path.last() {
+                    self.low[u as usize] = self.low[u as usize].min(self.low[v]);
+                }
+                if self.low[v] == self.index[v] {
+                    // v roots a component: the stack down to v.
+                    let (b, start) = (ranges.len(), ranges.last().map_or(0, |r| r.end));
+                    let mut size = 0;
+                    while let Some(w) = self.stack.pop() {
+                        self.on_stack[w as usize] = false;
+                        block_of[w as usize] = b;
+                        size += 1;
+                        if w as usize == v {
+                            break;
+                        }
+                    }
+                    ranges.push(start..start + size);
+                }
+            }
+        }
+        (block_of, ranges)
     }
 }
