@@ -9,7 +9,7 @@ use mdp::{ActionId, MdpBuilder, StateId};
 use proptest::prelude::*;
 use solvers::{
     EvalOptions, Evaluator, GradientMode, LinearMethod, QMethod, SolverError, SolverOptions,
-    Target, bellman_residual,
+    Target, YBarSolver, bellman_residual,
 };
 
 fn opts(method: LinearMethod) -> EvalOptions {
@@ -149,6 +149,12 @@ fn y_bar_matches_a_dense_solve_of_eq_5() {
             }
             // The closed class and the terminal non-accepting states are 0.
             assert_eq!(y.y[mdp.n_states() - n_acc - 1], 0.0);
+            // ȳ alone, without the Q system, is the same bit for bit.
+            let mut alone = YBarSolver::new(&mdp, Target::new(&acc, &rch), &opts(method)).unwrap();
+            let y_alone = alone.y_bar(&sol.pi).unwrap();
+            assert_eq!(y_alone, y, "seed {seed}, {method:?}");
+            assert_eq!(alone.stats().n, ev.stats().1.unwrap().n);
+            assert!(alone.y_bar(&sol.pi[1..]).is_err(), "π of the wrong length");
         }
     }
 }
