@@ -160,6 +160,10 @@ impl Evaluator<'_> {
 
     pub(crate) fn factor_y(&mut self, pi: &[f64]) -> Result<(), SolverError> {
         let mdp = self.mdp;
+        // Every ȳ solve starts here: the Q system's large scratch vectors (its Newton
+        // steps' GMRES bases) are not needed until the next Q solve, which gives back the
+        // ȳ system's in turn; the two sets are then never held at once.
+        self.q_sys.trim_scratch();
         self.y_part()?.factor(mdp, pi)
     }
 

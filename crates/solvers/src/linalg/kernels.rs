@@ -122,6 +122,19 @@ pub(crate) struct Workspace {
 }
 
 impl Workspace {
+    /// Values the vectors can hold without growing.
+    #[cfg(test)]
+    pub(crate) fn capacity(&self) -> usize {
+        self.buf.capacity()
+    }
+
+    /// Gives the vectors' memory back when they hold more than `max_len` values.
+    pub(crate) fn trim(&mut self, max_len: usize) {
+        if self.buf.capacity() > max_len {
+            self.buf = Vec::new();
+        }
+    }
+
     /// `len` values, of whatever the last solve left there.
     pub(crate) fn get(&mut self, len: usize) -> &mut [f64] {
         if self.buf.len() < len {

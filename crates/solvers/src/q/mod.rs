@@ -128,6 +128,11 @@ impl Evaluator<'_> {
             )));
         }
         check_finite(r, "the reward r = Fθ", "row")?;
+        // The ȳ system's large scratch vectors (its adjoint's GMRES bases) are made again
+        // by its next solve ([`Evaluator::factor_y`] gives back the Q system's).
+        if let Some(y) = self.y.as_mut() {
+            y.sys.trim_scratch();
+        }
         let tol = self.opts.q_tol;
         let mut it = self.start(r);
         let mut work =

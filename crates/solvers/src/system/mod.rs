@@ -54,6 +54,11 @@ use std::sync::Arc;
 /// An unused slot or index.
 const NONE: u32 = u32::MAX;
 
+/// Values of scratch vectors a system keeps between the solves of the Q system and of
+/// the ȳ system ([`StateSystem::trim_scratch`]): 1 Mi values, 8 MiB, so that small
+/// systems (the paper's task) keep all of theirs.
+const KEEP_SCRATCH: usize = 1 << 20;
+
 /// What the solves of one system did, accumulated since it was built.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SystemStats {
@@ -170,6 +175,18 @@ impl StateSystem {
     /// Whether every block is solved exactly (scalar, band or sparse LU).
     pub(crate) fn all_exact(&self) -> bool {
         self.exact
+    }
+
+    /// Gives back the large scratch vectors of the iterative solves (more than
+    /// [`KEEP_SCRATCH`] values a set), for another system's solves to use the memory;
+    /// the next solve makes them again (a GMRES basis on an 80 000-state block is 22 MB,
+    /// and faulting it in again costs about a hundredth of that block's solve).
+    pub(crate) fn trim_scratch(&mut self) {
+        self.scratch.trim(KEEP_SCRATCH);
+        self.scratch_t.trim(KEEP_SCRATCH);
+        if let Ok(mut spare) = self.spare.lock() {
+            spare.iter_mut().for_each(|sc| sc.trim(KEEP_SCRATCH));
+        }
     }
 
     /// Statistics so far.

@@ -19,6 +19,14 @@ pub(crate) struct Scratch {
     pub vecs: Workspace,
 }
 
+impl Scratch {
+    /// Gives back whichever set of vectors holds more than `max_len` values.
+    pub(crate) fn trim(&mut self, max_len: usize) {
+        self.work.trim(max_len);
+        self.vecs.trim(max_len);
+    }
+}
+
 /// Calls a block sweep makes around each level of the condensation
 /// ([`StateSystem::solve_transpose_staged`], [`StateSystem::solve_both_then`]); `level`
 /// lists the level's blocks, `z` is the sweep's vector (one column).

@@ -490,3 +490,39 @@ fn blocks_are_the_strongly_connected_components_of_the_active_states() {
         }
     }
 }
+
+/// Giving the scratch vectors back between solves changes nothing but the memory: the
+/// same iterative solves, forward and transposed, give the same values bit for bit, and
+/// the vectors are gone after a trim below their size.
+#[test]
+fn solves_after_the_scratch_is_given_back_are_the_same() {
+    let mdp = grid(15);
+    let active = non_terminal(&mdp);
+    let pi = policy_like(&mdp);
+    let opts = SolverOptions { method: LinearMethod::Iterative, ..Default::default() };
+    let mut sys = StateSystem::new(&mdp, &active, 1.0, &opts).unwrap();
+    sys.set_weights(&mdp, &pi).unwrap();
+    let b: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
+    let run = |sys: &mut StateSystem| {
+        let (mut z, mut w) = (b.clone(), b.clone());
+        sys.solve(&mut z, 1).unwrap();
+        sys.solve_transpose(&mut w, 1).unwrap();
+        (z, w)
+    };
+    let first = run(&mut sys);
+    let held = |sys: &StateSystem| {
+        [&sys.scratch, &sys.scratch_t]
+            .iter()
+            .map(|s| s.work.capacity() + s.vecs.capacity())
+            .sum::<usize>()
+    };
+    assert!(held(&sys) > 0);
+    sys.scratch.trim(0);
+    sys.scratch_t.trim(0);
+    assert_eq!(held(&sys), 0);
+    assert_eq!(run(&mut sys), first);
+    // The system's own trim keeps vectors of this size.
+    let kept = sys.scratch.work.capacity();
+    sys.trim_scratch();
+    assert_eq!(sys.scratch.work.capacity(), kept);
+}
