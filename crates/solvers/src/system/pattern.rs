@@ -1,5 +1,5 @@
 //! The structure of a system, made once per task: the active states, the strongly
-//! connected components of their transition graph (Tarjan's algorithm) in reverse
+//! connected components of their transition graph (Kosaraju's algorithm) in reverse
 //! topological order, and the compressed rows of P over the active indices renumbered
 //! block by block, with the slot of every MDP transition.
 
@@ -84,10 +84,9 @@ impl StateSystem {
 
     /// The strongly connected components of the active subgraph, numbered so that the
     /// blocks come sinks first (every transition leads to the same or an earlier block):
-    /// each active index's block and each block's range of new indices. Tarjan's
-    /// algorithm, iterative, on the active subgraph in compressed rows, finds them (no
-    /// graph is built: that and Kosaraju's two passes were a large part of the set-up);
-    /// they are then put in Kosaraju's order, reversed if need be.
+    /// each active index's block and each block's range of new indices. Kosaraju's
+    /// algorithm on the active subgraph in compressed rows (building a petgraph graph for
+    /// it was a large part of the set-up), its order reversed if need be.
     fn components_in_solve_order(
         mdp: &Mdp,
         active_states: &[usize],
@@ -112,10 +111,9 @@ impl StateSystem {
             adj_ptr.push(adj.len());
         }
         drop(mark);
-        let (block_of, ranges) = Tarjan::new(n).components(&adj_ptr, &adj);
-        // Number the blocks as petgraph's Kosaraju did before (the blocks' order changes
+        // Numbered as petgraph's Kosaraju numbered them before (the blocks' order changes
         // the order of additions in the sweeps, and so the last bits of every result).
-        let order = Self::kosaraju_order(n, &adj_ptr, &adj, block_of, &ranges);
+        let order = Self::kosaraju(n, &adj_ptr, &adj);
         if Self::is_lower(mdp, active_states, tmp_pos, &order) {
             return Ok(order);
         }
@@ -128,19 +126,16 @@ impl StateSystem {
         Ok(reversed)
     }
 
-    /// The components (`block_of`, their sizes in `ranges`) renumbered in the order in
-    /// which `petgraph::algo::kosaraju_scc` on the graph of `adj` (built with its edges
-    /// added source by source, in the order of `adj`) returns them: by decreasing latest
-    /// finishing time, over a component's states, of its first pass, a depth-first
-    /// post-order on the reversed graph from the states in increasing order, where a
-    /// state's predecessors are pushed latest-added edge first (its linked lists).
-    fn kosaraju_order(
-        n: usize,
-        adj_ptr: &[usize],
-        adj: &[u32],
-        block_of: Vec<usize>,
-        ranges: &[Range<usize>],
-    ) -> (Vec<usize>, Vec<Range<usize>>) {
+    /// The strongly connected components of the graph of `adj` (compressed successor
+    /// rows), in the order in which `petgraph::algo::kosaraju_scc` returns them for that
+    /// graph built with its edges added source by source in the order of `adj`: its
+    /// first pass replayed step for step (a depth-first post-order on the reversed graph
+    /// from the states in increasing order, a state's predecessors pushed latest-added
+    /// edge first, as its linked lists give them), then a search along the transitions
+    /// from each state in decreasing finishing time not yet in a component, which finds
+    /// exactly that state's component. Each state's component, and each component's
+    /// range of new indices.
+    fn kosaraju(n: usize, adj_ptr: &[usize], adj: &[u32]) -> (Vec<usize>, Vec<Range<usize>>) {
         // Predecessors, compressed, each state's in increasing order of source (the order
         // their edges were added).
         let mut in_ptr = vec![0usize; n + 1];
@@ -157,11 +152,10 @@ impl StateSystem {
             }
         }
         drop(fill);
-        // petgraph's DfsPostOrder, step for step.
+        // First pass: petgraph's DfsPostOrder on the reversed graph.
         let mut discovered = vec![false; n];
         let mut finished = vec![false; n];
-        let mut latest = vec![0u32; ranges.len()];
-        let mut time = 0u32;
+        let mut finish_order: Vec<u32> = Vec::with_capacity(n);
         let mut stack: Vec<u32> = Vec::new();
         for root in 0..n {
             if discovered[root] {
@@ -182,23 +176,35 @@ impl StateSystem {
                     stack.pop();
                     if !finished[x] {
                         finished[x] = true;
-                        time += 1;
-                        latest[block_of[x]] = latest[block_of[x]].max(time);
+                        finish_order.push(x as u32);
                     }
                 }
             }
         }
-        let mut blocks: Vec<usize> = (0..ranges.len()).collect();
-        blocks.sort_unstable_by_key(|&b| std::cmp::Reverse(latest[b]));
-        let mut new_of = vec![0usize; ranges.len()];
-        let mut new_ranges = Vec::with_capacity(ranges.len());
-        let mut start = 0;
-        for (k, &b) in blocks.iter().enumerate() {
-            new_of[b] = k;
-            new_ranges.push(start..start + ranges[b].len());
-            start += ranges[b].len();
+        drop((pred, in_ptr, discovered, finished));
+        // Second pass: the components, leaders in decreasing finishing time.
+        let mut block_of = vec![usize::MAX; n];
+        let mut ranges: Vec<Range<usize>> = Vec::new();
+        for &leader in finish_order.iter().rev() {
+            if block_of[leader as usize] != usize::MAX {
+                continue;
+            }
+            let (b, start) = (ranges.len(), ranges.last().map_or(0, |r| r.end));
+            block_of[leader as usize] = b;
+            stack.push(leader);
+            let mut size = 0;
+            while let Some(x) = stack.pop() {
+                size += 1;
+                for &w in &adj[adj_ptr[x as usize]..adj_ptr[x as usize + 1]] {
+                    if block_of[w as usize] == usize::MAX {
+                        block_of[w as usize] = b;
+                        stack.push(w);
+                    }
+                }
+            }
+            ranges.push(start..start + size);
         }
-        (block_of.into_iter().map(|b| new_of[b]).collect(), new_ranges)
+        (block_of, ranges)
     }
 
     /// The same blocks in the reverse order.
@@ -282,88 +288,5 @@ impl StateSystem {
                 })
             })
         })
-    }
-}
-
-/// The state of Tarjan's algorithm, iterative, over compressed successor rows.
-struct Tarjan {
-    /// Visit number of each node (`NONE`: not yet visited), and the lowest visit number
-    /// it reaches among the nodes still open.
-    index: Vec<u32>,
-    low: Vec<u32>,
-    on_stack: Vec<bool>,
-    /// The open nodes, and the depth-first path with each node's next successor slot.
-    stack: Vec<u32>,
-    path: Vec<(u32, usize)>,
-    next_index: u32,
-}
-
-impl Tarjan {
-    fn new(n: usize) -> Self {
-        Self {
-            index: vec![NONE; n],
-            low: vec![0; n],
-            on_stack: vec![false; n],
-            stack: Vec::new(),
-            path: Vec::new(),
-            next_index: 0,
-        }
-    }
-
-    /// Enters node `x`, whose successors start at slot `first`.
-    fn open(&mut self, x: usize, first: usize) {
-        self.index[x] = self.next_index;
-        self.low[x] = self.next_index;
-        self.next_index += 1;
-        self.stack.push(x as u32);
-        self.on_stack[x] = true;
-        self.path.push((x as u32, first));
-    }
-
-    /// The components of the graph (`adj_ptr`, `adj`): each node's, and each one's range
-    /// of new indices, in the order closed, which puts a component after every one it
-    /// reaches (sinks first).
-    fn components(mut self, adj_ptr: &[usize], adj: &[u32]) -> (Vec<usize>, Vec<Range<usize>>) {
-        let n = self.index.len();
-        let mut block_of = vec![0usize; n];
-        let mut ranges: Vec<Range<usize>> = Vec::new();
-        for root in 0..n {
-            if self.index[root] != NONE {
-                continue;
-            }
-            self.open(root, adj_ptr[root]);
-            while let Some(&mut (v, ref mut e)) = self.path.last_mut() {
-                let v = v as usize;
-                if *e < adj_ptr[v + 1] {
-                    let w = adj[*e] as usize;
-                    *e += 1;
-                    if self.index[w] == NONE {
-                        self.open(w, adj_ptr[w]);
-                    } else if self.on_stack[w] {
-                        self.low[v] = self.low[v].min(self.index[w]);
-                    }
-                    continue;
-                }
-                self.path.pop();
-                if let Some(&(u, _)) = self.path.last() {
-                    self.low[u as usize] = self.low[u as usize].min(self.low[v]);
-                }
-                if self.low[v] == self.index[v] {
-                    // v roots a component: the stack down to v.
-                    let (b, start) = (ranges.len(), ranges.last().map_or(0, |r| r.end));
-                    let mut size = 0;
-                    while let Some(w) = self.stack.pop() {
-                        self.on_stack[w as usize] = false;
-                        block_of[w as usize] = b;
-                        size += 1;
-                        if w as usize == v {
-                            break;
-                        }
-                    }
-                    ranges.push(start..start + size);
-                }
-            }
-        }
-        (block_of, ranges)
     }
 }
