@@ -73,6 +73,13 @@ impl YPart {
         })
     }
 
+    /// Gives back the memory of the factorisation's values ([`StateSystem::release_values`]);
+    /// the next [`YPart::factor`] makes them again, whatever its π.
+    pub(crate) fn release_values(&mut self) {
+        self.sys.release_values();
+        self.pi.clear();
+    }
+
     /// Factorises I − P_π for `pi`, unless it is that of the current factorisation.
     pub(crate) fn factor(&mut self, mdp: &Mdp, pi: &[f64]) -> Result<(), SolverError> {
         if self.pi.as_slice() != pi {

@@ -1,10 +1,12 @@
 //! One iterative diagonal block of a system matrix A = I − αP: its own compressed-row
-//! copy in level order (which the products read), its ILU(k) factors with the
-//! fixed-width views of them that the triangular sweeps read ([`super::ilu`]), refreshed from the system's current P.
+//! copy in level order (which the products read), and its ILU(k) factors
+//! ([`super::ilu`]) stored once, at the fixed width that the triangular sweeps read,
+//! refreshed from the system's current P.
 //!
 //! ```text
 //!   block-local CSR (columns sorted, diagonal explicit)
-//!   row i: col[row_ptr[i]..row_ptr[i+1]]   a = A values   lu = L̃ (below diag) + Ũ (rest)
+//!   row i: col[row_ptr[i]..row_ptr[i+1]]   a = A values   entry e of the factors: fv[slot[e]]
+//!   fv = [ L̃ by rows (fixed width, overflow) | Ũ by rows (the same) | 1/Ũ_ii ]
 //! ```
 
 use super::ellpack::{EntryRows, Rows};
@@ -41,31 +43,29 @@ pub(crate) struct BlockMatrix {
     pub(super) n: usize,
     /// Level position → block-local index.
     order: Vec<u32>,
-    row_ptr: Vec<usize>,
+    row_ptr: Vec<u32>,
     col: Vec<u32>,
     /// For each entry, its slot in the global CSR of P.
     src: Vec<u32>,
-    pub(super) diag: Vec<usize>,
-    /// The updates of the ILU(0) elimination: those of entry e are
-    /// `upd[upd_ptr[e]..upd_ptr[e + 1]]`, as (slot updated, slot of row k used).
+    pub(super) diag: Vec<u32>,
+    /// The updates of the ILU elimination: those of entry e are
+    /// `upd[upd_ptr[e]..upd_ptr[e + 1]]`, as (slot updated, slot of row k used), in `fv`
+    /// once the views are made and as entries before.
     upd_ptr: Vec<u32>,
     upd: Vec<(u32, u32)>,
-    /// Values of A, and a last slot that stays 0 (copied into `lu`'s).
+    /// Values of A.
     pub(super) a: Vec<f64>,
-    /// ILU(0) factors: L̃ strictly below the diagonal (unit diagonal implied), Ũ on and
-    /// above; the last slot stays 0.
-    lu: Vec<f64>,
-    /// 1 / Ũ_ii: the triangular solves multiply (a division on their dependency chain
-    /// costs several times a multiplication).
-    inv_diag: Vec<f64>,
-    /// The fixed-width views of the factors L̃ and Ũ by rows, for the sweeps with A and
-    /// with Aᵀ, made by the first [`BlockMatrix::prepare`].
+    /// The layout of the factors by rows in `fv`, L̃ strictly below the diagonal (unit
+    /// diagonal implied) and Ũ strictly above, for the sweeps with A and with Aᵀ, with
+    /// the slot of each entry; made by the first [`BlockMatrix::refresh`] (a block that
+    /// is never solved never holds them).
     pub(super) views: Option<Views>,
+    /// The factors' values, in the slots of `views`, and 1 / Ũ_ii after them; empty until
+    /// the first refresh, and after [`BlockMatrix::release_values`].
+    fv: Vec<f64>,
     /// What no longer matches the current P ([`BlockMatrix::mark_stale`],
     /// [`BlockMatrix::update`]).
     stale: Stale,
-    /// Whether the views of the factors match `lu` ([`BlockMatrix::prepare`]).
-    lu_loaded: bool,
     /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`],
     /// once computed.
     norm: [Option<f64>; 2],
@@ -94,14 +94,28 @@ impl BlockMatrix {
             diag,
             upd_ptr,
             upd,
-            a: vec![0.0; nnz + 1],
-            lu: vec![0.0; nnz + 1],
-            inv_diag: vec![0.0; n],
+            a: vec![0.0; nnz],
             views: None,
+            fv: Vec::new(),
             stale: Stale::All,
-            lu_loaded: false,
             norm: [None; 2],
         }
+    }
+
+    /// Gives back the values of A and of its factors, which the next
+    /// [`BlockMatrix::update`] makes again (the block is marked stale): for a system that
+    /// is idle while the other's solves run. The pattern and the views' layout stay.
+    pub(crate) fn release_values(&mut self) {
+        self.a = Vec::new();
+        self.fv = Vec::new();
+        self.norm = [None; 2];
+        self.stale = Stale::All;
+    }
+
+    /// Values held: those of A and of the factors.
+    #[cfg(test)]
+    pub(crate) fn values_held(&self) -> usize {
+        self.a.capacity() + self.fv.capacity()
     }
 
     /// `internal` = `local` (block order) in level order.
@@ -134,27 +148,44 @@ impl BlockMatrix {
     /// the true residual.
     pub(crate) fn refresh(&mut self, p: &[f64], p_prec: Option<&[f64]>, alpha: f64) {
         self.refresh_keeping_preconditioner(p, alpha);
+        if self.views.is_none() {
+            let views = Views::new(self.n, &self.row_ptr, &self.col, &self.diag);
+            // The updates' entries become slots of `fv`.
+            for (t, f) in &mut self.upd {
+                (*t, *f) = (views.slot[*t as usize], views.slot[*f as usize]);
+            }
+            self.views = Some(views);
+        }
+        let Some(views) = self.views.as_ref() else { return };
+        if self.fv.is_empty() {
+            // Zeros: the padding slots are never written.
+            self.fv = vec![0.0; views.len()];
+        }
+        let fv = &mut self.fv;
         match p_prec {
             Some(pp) => {
-                let mut lu = std::mem::take(&mut self.lu);
-                self.fill(&mut lu, pp, alpha);
-                self.lu = lu;
+                for (&slot, &s) in views.slot.iter().zip(&self.src) {
+                    fv[slot as usize] = if s == FILL { 0.0 } else { -alpha * pp[s as usize] };
+                }
+                self.diag.iter().for_each(|&d| fv[views.slot[d as usize] as usize] += 1.0);
             }
-            None => self.lu.copy_from_slice(&self.a),
+            None => {
+                views.slot.iter().zip(&self.a).for_each(|(&slot, &a)| fv[slot as usize] = a);
+            }
         }
         ilu::factorize(
-            &mut self.lu,
-            &mut self.inv_diag,
-            (&self.row_ptr, &self.col, &self.diag),
+            fv,
+            (&self.row_ptr, &self.col, &self.diag, &views.slot),
+            views.d0,
             (&self.upd_ptr, &self.upd),
         );
-        self.lu_loaded = false;
     }
 
     /// As [`BlockMatrix::refresh`] for A alone: the ILU(0) factors stay those of the
     /// last full refresh, a preconditioner for a nearby matrix.
     pub(crate) fn refresh_keeping_preconditioner(&mut self, p: &[f64], alpha: f64) {
         let mut a = std::mem::take(&mut self.a);
+        a.resize(self.col.len(), 0.0);
         self.fill(&mut a, p, alpha);
         self.a = a;
         self.norm = [None; 2];
@@ -189,42 +220,21 @@ impl BlockMatrix {
         }
     }
 
-    /// `out` = the entries of I − α·`vals` in the block's pattern (the last slot, the
-    /// padding's zero, untouched).
+    /// `out` = the entries of I − α·`vals` in the block's pattern.
     fn fill(&self, out: &mut [f64], vals: &[f64], alpha: f64) {
         out.iter_mut()
             .zip(&self.src)
             .for_each(|(o, &s)| *o = if s == FILL { 0.0 } else { -alpha * vals[s as usize] });
-        self.diag.iter().for_each(|&d| out[d] += 1.0);
+        self.diag.iter().for_each(|&d| out[d as usize] += 1.0);
     }
 
-    /// Makes the views that solves with A (or Aᵀ) read match the values of the last
-    /// [`BlockMatrix::refresh`], and with [`Stop::Backward`] the norm that it needs:
-    /// done on demand, since the Newton steps solve only forward and the adjoints only
-    /// transposed (making both views at every refresh had become a large share of the Q
-    /// solve on the generated grids).
+    /// Makes ready what a solve with A (or Aᵀ) reads beyond the factors: with
+    /// [`Stop::Backward`] the norm that it needs, computed on demand.
     pub(crate) fn prepare(&mut self, transpose: bool, stop: Stop) {
-        if self.views.is_none() {
-            // Fresh views hold zeros until loaded.
-            self.lu_loaded = false;
-        }
-        let (n, row_ptr, col) = (self.n, &self.row_ptr, &self.col);
-        let Views { l, u } = self.views.get_or_insert_with(|| Views::new(n, row_ptr, col));
-        if !self.lu_loaded {
-            l.load(&self.lu);
-            u.load(&self.lu);
-            self.lu_loaded = true;
-        }
         let t = usize::from(transpose);
         if stop == Stop::Backward && self.norm[t].is_none() {
             self.norm[t] = Some(self.norm_inf_of(transpose));
         }
-    }
-
-    /// The views made by [`BlockMatrix::prepare`].
-    fn view(&self) -> &Views {
-        debug_assert!(self.lu_loaded, "prepare first");
-        self.views.as_ref().expect("BlockMatrix::prepare makes the views before a solve")
     }
 
     /// ‖A‖∞ (largest absolute row sum), or ‖Aᵀ‖∞ (largest absolute column sum).
@@ -232,12 +242,13 @@ impl BlockMatrix {
         let (n, rp, a) = (self.n, &self.row_ptr, &self.a);
         if transpose {
             let mut sums = vec![0.0; n];
-            for e in 0..rp[n] {
-                sums[self.col[e] as usize] += a[e].abs();
+            for (&c, v) in self.col.iter().zip(a) {
+                sums[c as usize] += v.abs();
             }
             sums.into_iter().fold(0.0, f64::max)
         } else {
-            (0..n).map(|i| a[rp[i]..rp[i + 1]].iter().map(|v| v.abs()).sum()).fold(0.0, f64::max)
+            let row = |i: usize| &a[rp[i] as usize..rp[i + 1] as usize];
+            (0..n).map(|i| row(i).iter().map(|v| v.abs()).sum()).fold(0.0, f64::max)
         }
     }
 
@@ -252,14 +263,14 @@ impl BlockMatrix {
             y[..n].iter_mut().for_each(|v| *v = 0.0);
             for i in 0..n {
                 let xi = x[i];
-                for e in rp[i]..rp[i + 1] {
+                for e in rp[i] as usize..rp[i + 1] as usize {
                     y[col[e] as usize] += a[e] * xi;
                 }
             }
         } else {
             for (i, yi) in y.iter_mut().enumerate().take(n) {
                 let mut acc = 0.0;
-                for e in rp[i]..rp[i + 1] {
+                for e in rp[i] as usize..rp[i + 1] as usize {
                     acc += a[e] * x[col[e] as usize];
                 }
                 *yi = acc;
@@ -273,7 +284,9 @@ impl BlockMatrix {
         if n == 0 {
             return;
         }
-        let Views { l, u } = self.view();
+        let views = self.views.as_ref().expect("BlockMatrix::refresh makes the factors first");
+        let (l, u) = (views.l.of(&self.fv), views.u.of(&self.fv));
+        let inv_diag = &self.fv[views.d0..views.d0 + n];
         if transpose {
             // Ũᵀ w = r forward, then L̃ᵀ z = w backward, each by the rows of the factor: an
             // unknown, once final, is scattered into the later ones (a gather by columns
@@ -281,7 +294,7 @@ impl BlockMatrix {
             // the gather's order; L̃ᵀ's in the reverse.
             z[..n].copy_from_slice(&r[..n]);
             for i in 0..n {
-                let wi = z[i] * self.inv_diag[i];
+                let wi = z[i] * inv_diag[i];
                 z[i] = wi;
                 u.scatter_row(i, wi, z);
             }
@@ -293,9 +306,9 @@ impl BlockMatrix {
             for i in 1..n {
                 z[i] = l.sub_row(i, r[i], z);
             }
-            z[n - 1] *= self.inv_diag[n - 1];
+            z[n - 1] *= inv_diag[n - 1];
             for i in (0..n - 1).rev() {
-                z[i] = u.sub_row(i, z[i], z) * self.inv_diag[i];
+                z[i] = u.sub_row(i, z[i], z) * inv_diag[i];
             }
         }
     }
@@ -361,21 +374,27 @@ fn level_order(range: &Range<usize>, row_ptr: &[usize], col: &[u32]) -> (Vec<u32
     (order, inv)
 }
 
-/// The fixed-width views of a block's factors in level order (see
-/// [`BlockMatrix::views`]): L̃ and Ũ (without its diagonal) by rows, their slots pointing
-/// into `lu`.
+/// The fixed-width layout of a block's factors in level order (see
+/// [`BlockMatrix::views`]): L̃ and Ũ (without the diagonal) by rows, then 1 / Ũ_ii, with
+/// the slot of each entry of the compressed rows.
 pub(super) struct Views {
     pub(super) l: Rows,
     pub(super) u: Rows,
+    /// The slot of 1 / Ũ_00; the last slot is that of 1 / Ũ_(n−1)(n−1).
+    d0: usize,
+    /// The slot of each entry of the pattern (the diagonal's: d0 + i).
+    slot: Vec<u32>,
+    /// Slots in all: d0 + n.
+    len: usize,
 }
 
 impl Views {
-    /// The views of the pattern (`lrp`, `lcol`; `n` rows, columns sorted).
-    fn new(n: usize, lrp: &[usize], lcol: &[u32]) -> Self {
+    /// The layout of the pattern (`lrp`, `lcol`, `diag`; `n` rows, columns sorted).
+    fn new(n: usize, lrp: &[u32], lcol: &[u32], diag: &[u32]) -> Self {
         let each_of = |keep: fn(usize, usize) -> bool| {
             move |f: &mut dyn FnMut(usize, u32, u32)| {
                 for p in 0..n {
-                    for e in lrp[p]..lrp[p + 1] {
+                    for e in lrp[p] as usize..lrp[p + 1] as usize {
                         let c = lcol[e] as usize;
                         if keep(p, c) {
                             f(p, c as u32, e as u32);
@@ -384,14 +403,24 @@ impl Views {
                 }
             }
         };
-        let lower = EntryRows::collect(n, each_of(|p, c| c < p));
-        let upper = EntryRows::collect(n, each_of(|p, c| c > p));
+        let mut slot = vec![0u32; lcol.len()];
         // Padding reads (in the sweeps with A) a finite value computed before the row:
         // the first (last) unknown in the forward (backward) sweep, whose own row is
         // computed apart; in the sweeps with Aᵀ it subtracts 0 from that unknown.
         let last = n.saturating_sub(1) as u32;
-        let zero = lcol.len() as u32;
-        Self { l: Rows::new(&lower, |_| 0, zero), u: Rows::new(&upper, |_| last, zero) }
+        let l = Rows::new(&EntryRows::collect(n, each_of(|p, c| c < p)), |_| 0, 0, &mut slot);
+        let u =
+            Rows::new(&EntryRows::collect(n, each_of(|p, c| c > p)), |_| last, l.end(), &mut slot);
+        let d0 = u.end();
+        for (i, &d) in diag.iter().enumerate() {
+            slot[d as usize] = (d0 + i) as u32;
+        }
+        Self { l, u, d0, slot, len: d0 + n }
+    }
+
+    /// Slots of the value array: the factors' and the inverted diagonal's.
+    fn len(&self) -> usize {
+        self.len
     }
 }
 

@@ -1,24 +1,32 @@
 //! Sparse rows at a fixed width (ELLPACK) with a compressed-row overflow: the storage of
 //! the iterative blocks' ILU factors for the triangular sweeps.
 
-/// The rows of a sparse matrix (or of one triangle of it) at a fixed width w
-/// (ELLPACK): row i's first w entries in slots i·w..(i+1)·w, short rows padded with
-/// zeros, the entries beyond w (rare: w is chosen so that at most 1/32 of the rows
-/// overflow) in a compressed-row overflow. A loop over a constant w is one the branch
-/// predictor learns; the compressed-row loop over rows of 1 to 5 entries was not, and the
-/// level-ordered ILU(0) sweeps on a grid were much faster at fixed width.
+/// The layout of the rows of a sparse matrix (or of one triangle of it) at a fixed
+/// width w (ELLPACK), over a value array held elsewhere: row i's first w entries in the
+/// slots `off + i·w .. off + (i+1)·w`, short rows padded with slots that stay 0, the
+/// entries beyond w (rare: w is chosen so that at most 1/32 of the rows overflow) in a
+/// compressed-row overflow from slot `ov_off`. A loop over a constant w is one the
+/// branch predictor learns; the compressed-row loop over rows of 1 to 5 entries was not,
+/// and the level-ordered ILU(0) sweeps on a grid were much faster at fixed width. The
+/// values are not stored here: the factorisation writes into the slots directly, so the
+/// factors exist once (a copy of them in compressed rows, loaded into fixed-width
+/// copies before the sweeps, had been a seventh of a full evaluation's memory).
 #[derive(Default)]
 pub(crate) struct Rows {
+    n: usize,
     w: usize,
     col: Vec<u32>,
-    val: Vec<f64>,
-    /// Where each slot's value comes from in the value array given to [`Rows::load`]
-    /// (padding: a slot of that array that holds 0).
-    src: Vec<u32>,
+    off: usize,
+    ov_off: usize,
     ov_ptr: Vec<u32>,
     pub(crate) ov_col: Vec<u32>,
-    ov_val: Vec<f64>,
-    ov_src: Vec<u32>,
+}
+
+/// [`Rows`] with their value array: what the sweeps read.
+pub(crate) struct RowsOf<'a> {
+    rows: &'a Rows,
+    val: &'a [f64],
+    ov_val: &'a [f64],
 }
 
 /// Rows of (column, source slot) pairs, compressed: row i's are
@@ -61,10 +69,17 @@ impl EntryRows {
 }
 
 impl Rows {
-    /// `entries`' row i are row i's (column, source slot) pairs in column order; padding
-    /// reads column `pad(i)`, which must hold a finite value when row i is computed, and
-    /// takes its value from slot `zero`.
-    pub(crate) fn new(entries: &EntryRows, pad: impl Fn(usize) -> u32, zero: u32) -> Self {
+    /// The layout of `entries` (row i's (column, entry) pairs in column order) from slot
+    /// `off` of the value array: `slot[entry]` is set to each entry's slot. Padding reads
+    /// column `pad(i)`, which must hold a finite value when row i is computed; its slots
+    /// are never written, so they keep the array's initial 0. The slots used end at
+    /// [`Rows::end`].
+    pub(crate) fn new(
+        entries: &EntryRows,
+        pad: impl Fn(usize) -> u32,
+        off: usize,
+        slot: &mut [u32],
+    ) -> Self {
         let n = entries.n();
         let len = |i: usize| entries.row(i).len();
         let mut count = vec![0usize; (0..n).map(len).max().unwrap_or(0) + 1];
@@ -76,10 +91,11 @@ impl Rows {
             w -= 1;
         }
         let mut rows = Rows {
+            n,
             w,
             col: vec![0; n * w],
-            val: vec![0.0; n * w],
-            src: vec![zero; n * w],
+            off,
+            ov_off: off + n * w,
             ov_ptr: Vec::with_capacity(n + 1),
             ..Default::default()
         };
@@ -87,36 +103,50 @@ impl Rows {
         for i in 0..n {
             let e = entries.row(i);
             for k in 0..w {
-                (rows.col[i * w + k], rows.src[i * w + k]) =
-                    e.get(k).copied().unwrap_or((pad(i), zero));
+                rows.col[i * w + k] = match e.get(k) {
+                    Some(&(c, entry)) => {
+                        slot[entry as usize] = (off + i * w + k) as u32;
+                        c
+                    }
+                    None => pad(i),
+                };
             }
-            for &(c, src) in e.iter().skip(w) {
+            for &(c, entry) in e.iter().skip(w) {
+                slot[entry as usize] = (rows.ov_off + rows.ov_col.len()) as u32;
                 rows.ov_col.push(c);
-                rows.ov_src.push(src);
             }
             rows.ov_ptr.push(rows.ov_col.len() as u32);
         }
         rows.ov_col.shrink_to_fit();
-        rows.ov_src.shrink_to_fit();
-        rows.ov_val = vec![0.0; rows.ov_col.len()];
         rows
     }
 
-    /// Slot values from `vals` (by [`Rows::src`]).
-    pub(crate) fn load(&mut self, vals: &[f64]) {
-        self.val.iter_mut().zip(&self.src).for_each(|(v, &s)| *v = vals[s as usize]);
-        self.ov_val.iter_mut().zip(&self.ov_src).for_each(|(v, &s)| *v = vals[s as usize]);
+    /// One past the last slot of the value array these rows use.
+    pub(crate) fn end(&self) -> usize {
+        self.ov_off + self.ov_col.len()
     }
 
+    /// The rows with the value array `vals` their slots index.
+    pub(crate) fn of<'a>(&'a self, vals: &'a [f64]) -> RowsOf<'a> {
+        RowsOf {
+            rows: self,
+            val: &vals[self.off..self.off + self.n * self.w],
+            ov_val: &vals[self.ov_off..self.end()],
+        }
+    }
+}
+
+impl RowsOf<'_> {
     /// acc − Σ_j a_ij·x_j over row i, subtracting in column order.
     #[inline(always)]
     pub(crate) fn sub_row(&self, i: usize, mut acc: f64, x: &[f64]) -> f64 {
-        let w = self.w;
-        for (v, &c) in self.val[i * w..i * w + w].iter().zip(&self.col[i * w..i * w + w]) {
+        let r = self.rows;
+        let w = r.w;
+        for (v, &c) in self.val[i * w..i * w + w].iter().zip(&r.col[i * w..i * w + w]) {
             acc -= v * x[c as usize];
         }
-        for e in self.ov_ptr[i] as usize..self.ov_ptr[i + 1] as usize {
-            acc -= self.ov_val[e] * x[self.ov_col[e] as usize];
+        for e in r.ov_ptr[i] as usize..r.ov_ptr[i + 1] as usize {
+            acc -= self.ov_val[e] * x[r.ov_col[e] as usize];
         }
         acc
     }
@@ -125,12 +155,13 @@ impl Rows {
     /// from the padding column: nothing, for a finite x_i).
     #[inline(always)]
     pub(crate) fn scatter_row(&self, i: usize, xi: f64, z: &mut [f64]) {
-        let w = self.w;
-        for (v, &c) in self.val[i * w..i * w + w].iter().zip(&self.col[i * w..i * w + w]) {
+        let r = self.rows;
+        let w = r.w;
+        for (v, &c) in self.val[i * w..i * w + w].iter().zip(&r.col[i * w..i * w + w]) {
             z[c as usize] -= v * xi;
         }
-        for e in self.ov_ptr[i] as usize..self.ov_ptr[i + 1] as usize {
-            z[self.ov_col[e] as usize] -= self.ov_val[e] * xi;
+        for e in r.ov_ptr[i] as usize..r.ov_ptr[i + 1] as usize {
+            z[r.ov_col[e] as usize] -= self.ov_val[e] * xi;
         }
     }
 }

@@ -19,14 +19,14 @@ pub(crate) const FILL: u32 = u32::MAX;
 /// diagonal, with the fill of ILU(k).
 pub(crate) struct Pattern {
     /// Row pointers.
-    pub row_ptr: Vec<usize>,
+    pub row_ptr: Vec<u32>,
     /// Columns (level positions).
     pub col: Vec<u32>,
     /// For each entry, its slot in the global CSR of P ([`FILL`] for fill; slots fit in
     /// u32 as the system's own do).
     pub src: Vec<u32>,
-    /// The slot of each row's diagonal entry.
-    pub diag: Vec<usize>,
+    /// The entry of each row's diagonal.
+    pub diag: Vec<u32>,
 }
 
 impl Pattern {
@@ -111,12 +111,12 @@ impl Pattern {
             }
             for &(c, e) in &row {
                 if c as usize == p {
-                    diag.push(lcol.len());
+                    diag.push(lcol.len() as u32);
                 }
                 lcol.push(c);
                 src.push(e);
             }
-            lrp.push(lcol.len());
+            lrp.push(lcol.len() as u32);
         }
         // Grown row by row: give back what the doublings left over.
         lcol.shrink_to_fit();
@@ -126,8 +126,8 @@ impl Pattern {
 
     /// The updates of the elimination, made once with the pattern instead of by a column
     /// lookup at every refresh: for each entry e = (i, k) below the diagonal, the entries
-    /// (i, j) of the pattern with j > k that row k's entry (k, j) updates, as (slot of
-    /// (i, j), slot of (k, j)), those of entry e at `upd[upd_ptr[e]..upd_ptr[e + 1]]`.
+    /// (i, j) of the pattern with j > k that row k's entry (k, j) updates, as (entry
+    /// (i, j), entry (k, j)), those of entry e at `upd[upd_ptr[e]..upd_ptr[e + 1]]`.
     pub(crate) fn updates(&self) -> (Vec<u32>, Vec<(u32, u32)>) {
         let (lrp, lcol, diag) = (&self.row_ptr, &self.col, &self.diag);
         let n = diag.len();
@@ -137,14 +137,14 @@ impl Pattern {
         let mut upd = Vec::new();
         let mut pos = vec![u32::MAX; n];
         for i in 0..n {
-            let (r0, r1) = (lrp[i], lrp[i + 1]);
+            let (r0, r1) = (lrp[i] as usize, lrp[i + 1] as usize);
             for e in r0..r1 {
                 pos[lcol[e] as usize] = e as u32;
             }
             for e in r0..r1 {
-                if e < diag[i] {
+                if e < diag[i] as usize {
                     let k = lcol[e] as usize;
-                    for f in diag[k] + 1..lrp[k + 1] {
+                    for f in diag[k] as usize + 1..lrp[k + 1] as usize {
                         let slot = pos[lcol[f] as usize];
                         if slot != u32::MAX {
                             upd.push((slot, f as u32));
@@ -161,32 +161,36 @@ impl Pattern {
     }
 }
 
-/// The numeric ILU elimination in place (Saad, Algorithm 10.4): `lu` holds the values
-/// of the matrix on the pattern (`row_ptr`, `col`, `diag`) and becomes L̃ strictly below
-/// the diagonal and Ũ on and above it; `inv_diag` gets 1 / Ũ_ii. Row by row: the
-/// multipliers of the row, each followed by its updates of the row's later entries.
-/// A zero pivot is replaced by a tiny one: the preconditioner stays usable and the
-/// Krylov methods still check the true residual.
+/// The numeric ILU elimination in place (Saad, Algorithm 10.4): `fv` holds the values
+/// of the matrix on the pattern (`row_ptr`, `col`, `diag`), entry e at slot `slot[e]`
+/// and row i's diagonal at slot `d0 + i`, and becomes L̃ strictly below the diagonal
+/// and Ũ above it, with 1 / Ũ_ii at slot `d0 + i` (the sweeps multiply: a division on
+/// their dependency chain costs several times a multiplication). `upd` holds the
+/// updates of [`Pattern::updates`] as slots. Row by row: the multipliers of the row,
+/// each followed by its updates of the row's later entries. A zero pivot is replaced by
+/// a tiny one: the preconditioner stays usable and the Krylov methods still check the
+/// true residual.
 pub(crate) fn factorize(
-    lu: &mut [f64],
-    inv_diag: &mut [f64],
-    (row_ptr, col, diag): (&[usize], &[u32], &[usize]),
+    fv: &mut [f64],
+    (row_ptr, col, diag, slot): (&[u32], &[u32], &[u32], &[u32]),
+    d0: usize,
     (upd_ptr, upd): (&[u32], &[(u32, u32)]),
 ) {
     for i in 0..diag.len() {
-        for e in row_ptr[i]..diag[i] {
-            let l_ik = lu[e] * inv_diag[col[e] as usize];
-            lu[e] = l_ik;
+        for e in row_ptr[i] as usize..diag[i] as usize {
+            let se = slot[e] as usize;
+            let l_ik = fv[se] * fv[d0 + col[e] as usize];
+            fv[se] = l_ik;
             let updates = upd_ptr[e] as usize..upd_ptr[e + 1] as usize;
             for &(target, f) in &upd[updates] {
-                lu[target as usize] -= l_ik * lu[f as usize];
+                fv[target as usize] -= l_ik * fv[f as usize];
             }
         }
-        let d = &mut lu[diag[i]];
+        let d = &mut fv[d0 + i];
         if d.abs() < 1e-14 || !d.is_finite() {
             *d = if *d < 0.0 { -1e-14 } else { 1e-14 };
         }
-        inv_diag[i] = 1.0 / *d;
+        *d = 1.0 / *d;
     }
 }
 
@@ -235,19 +239,19 @@ mod tests {
                 let p = Pattern::new(&(0..n), &row_ptr, &col, &ident, &ident, fill);
                 let want = reference(n, &a, fill);
                 for i in 0..n {
-                    let got: Vec<usize> =
-                        p.col[p.row_ptr[i]..p.row_ptr[i + 1]].iter().map(|&c| c as usize).collect();
+                    let (r0, r1) = (p.row_ptr[i] as usize, p.row_ptr[i + 1] as usize);
+                    let got: Vec<usize> = p.col[r0..r1].iter().map(|&c| c as usize).collect();
                     let cols: Vec<usize> = want[i].iter().map(|x| x.0).collect();
                     assert_eq!(got, cols, "trial {trial}, ILU({fill}), row {i}");
                     // Entries of A keep their slot; fill has none.
-                    for (e, &j) in (p.row_ptr[i]..p.row_ptr[i + 1]).zip(&got) {
+                    for (e, &j) in (r0..r1).zip(&got) {
                         let from_a = a[i][j];
                         assert_eq!(p.src[e] != FILL, from_a, "trial {trial}, ({i}, {j})");
                         if from_a {
                             assert_eq!(col[p.src[e] as usize] as usize, j);
                         }
                     }
-                    assert_eq!(p.col[p.diag[i]] as usize, i);
+                    assert_eq!(p.col[p.diag[i] as usize] as usize, i);
                 }
             }
         }

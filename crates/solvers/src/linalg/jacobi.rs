@@ -23,7 +23,7 @@ pub(crate) fn jacobi(
     let b_norm = norm_inf(b).max(1e-300);
     let (inv_d, ax) = work.get(2 * n).split_at_mut(n);
     for (v, &d) in inv_d.iter_mut().zip(&a.diag) {
-        let d = a.a[d];
+        let d = a.a[d as usize];
         *v = if d.abs() > 1e-300 { 1.0 / d } else { 1.0 };
     }
     let mut res = f64::INFINITY;

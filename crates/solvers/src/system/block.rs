@@ -81,6 +81,18 @@ pub(crate) trait BlockSolver: Send + Sync {
         false
     }
 
+    /// Gives back the memory of the block's values, which the next [`BlockSolver::ready`]
+    /// makes again from P_x (iterative blocks; exact blocks keep their factors, which
+    /// nothing would remake before a solve).
+    fn release_values(&mut self) {}
+
+    /// Values the block holds (A and its factors), for the tests of
+    /// [`BlockSolver::release_values`].
+    #[cfg(test)]
+    fn values_held(&self) -> usize {
+        0
+    }
+
     /// Solves `job` ([`BlockJob`]).
     fn solve(&self, ctx: &BlockContext, job: BlockJob) -> Result<(), SolverError>;
 }

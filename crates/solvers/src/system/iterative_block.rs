@@ -201,6 +201,15 @@ impl BlockSolver for IterativeBlock {
         Ok(false)
     }
 
+    fn release_values(&mut self) {
+        self.m.release_values();
+    }
+
+    #[cfg(test)]
+    fn values_held(&self) -> usize {
+        self.m.values_held()
+    }
+
     fn ready(&mut self, ctx: &BlockContext, transpose: bool) -> bool {
         // The backward error for the adjoint solves only: forward solutions (ȳ, dQ/dθ,
         // dȳ/dθ) stay accurate relative to their right-hand side.

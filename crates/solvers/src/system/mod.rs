@@ -189,6 +189,23 @@ impl StateSystem {
         }
     }
 
+    /// Gives back the values of the iterative blocks (A and its ILU factors, about 30
+    /// bytes per entry), which their next solve makes again from P_x, when the system
+    /// has at least [`KEEP_SCRATCH`] entries: for a system idle while the other's solves
+    /// run, whose next solve refactorises anyway (the ȳ system during the Q solve, since
+    /// a new θ gives a new π). Small systems keep theirs.
+    pub(crate) fn release_values(&mut self) {
+        self.release_values_over(KEEP_SCRATCH);
+    }
+
+    /// [`StateSystem::release_values`] where the system has at least `min_entries`
+    /// entries.
+    fn release_values_over(&mut self, min_entries: usize) {
+        if self.col.len() >= min_entries {
+            self.blocks.iter_mut().for_each(|b| b.solver.release_values());
+        }
+    }
+
     /// Statistics so far.
     pub(crate) fn stats(&self) -> &SystemStats {
         &self.stats

@@ -526,3 +526,41 @@ fn solves_after_the_scratch_is_given_back_are_the_same() {
     sys.trim_scratch();
     assert_eq!(sys.scratch.work.capacity(), kept);
 }
+
+/// Giving back the iterative blocks' values (A and the ILU factors) changes nothing but
+/// the memory: the next solves make them again from P_x and give the same values bit for
+/// bit, with ILU(0) and ILU(1). The system's own release keeps those of a small system.
+#[test]
+fn solves_after_the_values_are_given_back_are_the_same() {
+    let mdp = grid(15);
+    let active = non_terminal(&mdp);
+    let pi = policy_like(&mdp);
+    for fill in [0, 1] {
+        let opts = SolverOptions {
+            method: LinearMethod::Iterative,
+            ilu_fill: fill,
+            ilu_fill_undiscounted: fill,
+            ..Default::default()
+        };
+        let mut sys = StateSystem::new(&mdp, &active, 1.0, &opts).unwrap();
+        sys.set_weights(&mdp, &pi).unwrap();
+        let b: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
+        let run = |sys: &mut StateSystem| {
+            let (mut z, mut w) = (b.clone(), b.clone());
+            sys.solve(&mut z, 1).unwrap();
+            sys.solve_transpose(&mut w, 1).unwrap();
+            (z, w)
+        };
+        let held =
+            |sys: &StateSystem| sys.blocks.iter().map(|b| b.solver.values_held()).sum::<usize>();
+        let first = run(&mut sys);
+        let before = held(&sys);
+        assert!(before > 0, "ILU({fill}): no iterative block");
+        sys.release_values();
+        assert_eq!(held(&sys), before, "ILU({fill}): a small system keeps its values");
+        sys.release_values_over(0);
+        assert_eq!(held(&sys), 0, "ILU({fill})");
+        assert_eq!(run(&mut sys), first, "ILU({fill})");
+        assert_eq!(held(&sys), before, "ILU({fill})");
+    }
+}
