@@ -56,9 +56,10 @@ impl Newton<'_, '_> {
         for (k, &i) in members.iter().enumerate() {
             local[i] = k as u32;
         }
-        // The local index of the target of MDP transition t, where it is in B.
-        let target_in_b = |t: usize| {
-            sys.transition_target(t).and_then(in_block).map(|j| local[j]).filter(|&l| l != OUT)
+        // The local index of the target of MDP transition t from active index p, where
+        // it is in B.
+        let target_in_b = |p: usize, t: usize| {
+            sys.transition_target(p, t).and_then(in_block).map(|j| local[j]).filter(|&l| l != OUT)
         };
         // The pattern of (I − γP)_BB, each row sorted, with its diagonal.
         let (mut row_ptr, mut col, mut cols) = (vec![0usize], Vec::<u32>::new(), Vec::new());
@@ -66,7 +67,9 @@ impl Newton<'_, '_> {
             cols.clear();
             cols.push(k as u32);
             for row in mdp.rows(sys.state(start + i)) {
-                cols.extend((trans_ptr[row]..trans_ptr[row + 1]).filter_map(target_in_b));
+                cols.extend(
+                    (trans_ptr[row]..trans_ptr[row + 1]).filter_map(|t| target_in_b(start + i, t)),
+                );
             }
             cols.sort_unstable();
             cols.dedup();
@@ -104,7 +107,8 @@ impl Newton<'_, '_> {
                 let at = |l: u32| row_ptr[k] + cols.binary_search(&l).unwrap_or(0);
                 vals[at(k as u32)] += 1.0;
                 let phi = g[k] + v[s];
-                self.bell.jacobian_row(s, (q, pi), phi, target_in_b, |l, a| vals[at(l)] -= a);
+                let target = |t| target_in_b(start + i, t);
+                self.bell.jacobian_row(s, (q, pi), phi, target, |l, a| vals[at(l)] -= a);
             }
             lu.clear();
             for (e, &a) in vals.iter().enumerate() {

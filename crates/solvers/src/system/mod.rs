@@ -59,6 +59,23 @@ const NONE: u32 = u32::MAX;
 /// systems (the paper's task) keep all of theirs.
 const KEEP_SCRATCH: usize = 1 << 20;
 
+/// Where each MDP transition goes in the values of P_x: its slot, none where its source
+/// or its target is inactive. Stored as the offset into its source's row, one byte a
+/// transition, where every row has fewer than 255 columns (a grid's have at most 9),
+/// and as the slot itself otherwise: at four bytes a transition, the slots of the two
+/// systems had been a large part of their structure.
+pub(crate) enum TransSlots {
+    /// Offsets into the source's row; [`TransSlots::NO_OFFSET`] for none.
+    Offset(Vec<u8>),
+    /// Slots; [`NONE`] for none.
+    Slot(Vec<u32>),
+}
+
+impl TransSlots {
+    /// The offset of a transition that has no slot.
+    pub(crate) const NO_OFFSET: u8 = u8::MAX;
+}
+
 /// What the solves of one system did, accumulated since it was built.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SystemStats {
@@ -104,8 +121,8 @@ pub(crate) struct StateSystem {
     /// apart from P_x by [`StateSystem::set_weights_preconditioned`].
     p_prec: Option<Vec<f64>>,
     diag: Arc<Vec<usize>>,
-    /// Slot in `p` of each MDP transition, `NONE` when its source or target is inactive.
-    trans_slot: Arc<Vec<u32>>,
+    /// Slot in `p` of each MDP transition, none when its source or target is inactive.
+    trans_slot: Arc<TransSlots>,
     blocks: Vec<Block>,
     /// The blocks level by level of the condensation, each level's in solve order: a
     /// block's level is 0 when it has no entries outside itself, otherwise one more than
@@ -227,10 +244,15 @@ impl StateSystem {
     }
 
     /// The active index of the target of MDP transition `t` (an index into
-    /// [`Mdp::probs`]), where its source and target are both active.
-    pub(crate) fn transition_target(&self, t: usize) -> Option<usize> {
-        let slot = self.trans_slot[t];
-        (slot != NONE).then(|| self.col[slot as usize] as usize)
+    /// [`Mdp::probs`]) from the state at active index `p`, where the target is active.
+    pub(crate) fn transition_target(&self, p: usize, t: usize) -> Option<usize> {
+        let slot = match &*self.trans_slot {
+            TransSlots::Offset(off) => {
+                (off[t] != TransSlots::NO_OFFSET).then(|| self.row_ptr[p] + off[t] as usize)
+            }
+            TransSlots::Slot(slot) => (slot[t] != NONE).then_some(slot[t] as usize),
+        };
+        slot.map(|e| self.col[e] as usize)
     }
 
     /// The number of diagonal blocks.

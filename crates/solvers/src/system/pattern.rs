@@ -3,7 +3,7 @@
 //! topological order, and the compressed rows of P over the active indices renumbered
 //! block by block, with the slot of every MDP transition.
 
-use super::{NONE, StateSystem, SystemStats};
+use super::{NONE, StateSystem, SystemStats, TransSlots};
 use crate::{SolverError, SolverOptions};
 use mdp::Mdp;
 use std::ops::Range;
@@ -16,7 +16,7 @@ struct Rows {
     row_ptr: Vec<usize>,
     col: Vec<u32>,
     diag: Vec<usize>,
-    trans_slot: Vec<u32>,
+    trans_slot: TransSlots,
 }
 
 impl StateSystem {
@@ -271,6 +271,23 @@ impl StateSystem {
             row_ptr.push(col.len());
         }
         col.shrink_to_fit();
+        // Offsets into the rows where every row is short enough.
+        let longest = row_ptr.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
+        let trans_slot = if longest < usize::from(TransSlots::NO_OFFSET) {
+            let mut off = vec![TransSlots::NO_OFFSET; trans_slot.len()];
+            for (p, &s) in state_of.iter().enumerate() {
+                for t in mdp.row_ptr()[mdp.rows(s as usize).start]
+                    ..mdp.row_ptr()[mdp.rows(s as usize).end]
+                {
+                    if trans_slot[t] != NONE {
+                        off[t] = (trans_slot[t] as usize - row_ptr[p]) as u8;
+                    }
+                }
+            }
+            TransSlots::Offset(off)
+        } else {
+            TransSlots::Slot(trans_slot)
+        };
         Ok(Rows { row_ptr, col, diag, trans_slot })
     }
 

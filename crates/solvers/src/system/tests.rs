@@ -564,3 +564,65 @@ fn solves_after_the_values_are_given_back_are_the_same() {
         assert_eq!(held(&sys), before, "ILU({fill})");
     }
 }
+
+/// P_x as the system assembles it, densely: (row, column) → value over active indices.
+fn assembled(sys: &StateSystem) -> std::collections::BTreeMap<(usize, usize), f64> {
+    let mut out = std::collections::BTreeMap::new();
+    for i in 0..sys.n() {
+        for (e, &j) in (sys.row_ptr[i]..sys.row_ptr[i + 1]).zip(sys.row_cols(i)) {
+            out.insert((i, j as usize), sys.p[e]);
+        }
+    }
+    out
+}
+
+/// The slots of the MDP's transitions, kept as offsets into the rows (rows of fewer than
+/// 255 columns) or as slots (a longer row): both give P_x(s, s') = Σ_a x(s, a) T(s, a, s')
+/// over the active states, summed in the transitions' order, and the active target of
+/// each transition.
+#[test]
+fn transition_slots_as_offsets_or_slots_give_p_x() {
+    // A hub that leads to 300 states, each leading back, and a state (inactive) that
+    // leads to all: the hub's row has 301 columns.
+    let hub_mdp = |n: usize| {
+        let mut b = MdpBuilder::new(vec!["a".into(), "b".into()]);
+        for i in 0..n + 2 {
+            b.add_state(&format!("s{i}"), &[]);
+        }
+        let succ: Vec<(StateId, f64)> =
+            (1..=n).map(|i| (StateId(i as u32), 1.0 / n as f64)).collect();
+        b.add_row(StateId(0), ActionId(0), &succ);
+        b.add_row(StateId(0), ActionId(1), &[(StateId(0), 0.5), (StateId(n as u32 + 1), 0.5)]);
+        for i in 1..=n {
+            let back = [(StateId(0), 0.6), (StateId(((i % n) + 1) as u32), 0.4)];
+            b.add_row(StateId(i as u32), ActionId(0), &back);
+        }
+        b.set_terminal(StateId(n as u32 + 1));
+        b.set_initial(StateId(0));
+        b.build().unwrap()
+    };
+    for (mdp, long) in [(grid(6), false), (hub_mdp(20), false), (hub_mdp(300), true)] {
+        let active = non_terminal(&mdp);
+        let mut sys = StateSystem::new(&mdp, &active, 0.9, &SolverOptions::default()).unwrap();
+        assert_eq!(matches!(*sys.trans_slot, TransSlots::Slot(_)), long);
+        let x: Vec<f64> = (0..mdp.n_rows()).map(|r| 0.1 + ((r * 13) % 9) as f64 / 10.0).collect();
+        sys.set_weights(&mdp, &x).unwrap();
+        let pos = |s: usize| (0..sys.n()).find(|&p| sys.state(p) == s);
+        let mut want = std::collections::BTreeMap::new();
+        for p in 0..sys.n() {
+            want.insert((p, p), 0.0);
+            for r in mdp.rows(sys.state(p)) {
+                let (ts, ps) = mdp.transitions(r);
+                for (k, (&t, &pr)) in ts.iter().zip(ps).enumerate() {
+                    let target = pos(t as usize);
+                    let index = mdp.row_ptr()[r] + k;
+                    assert_eq!(sys.transition_target(p, index), target);
+                    if let Some(q) = target {
+                        *want.entry((p, q)).or_insert(0.0) += x[r] * pr;
+                    }
+                }
+            }
+        }
+        assert_eq!(assembled(&sys), want, "long rows: {long}");
+    }
+}

@@ -1,7 +1,7 @@
 //! The values of a system: P_x from per-row weights x, P_x' for the preconditioners,
 //! the factorisation of the blocks, and the Gauss–Seidel sweeps of one block.
 
-use super::{NONE, StateSystem};
+use super::{NONE, StateSystem, TransSlots};
 use crate::SolverError;
 use mdp::Mdp;
 use std::ops::Range;
@@ -11,19 +11,38 @@ impl StateSystem {
     /// the active indices `range`; whether x ≥ 0 there.
     fn assemble(&self, mdp: &Mdp, x: &[f64], out: &mut [f64], range: Range<usize>) -> bool {
         out[self.row_ptr[range.start]..self.row_ptr[range.end]].iter_mut().for_each(|v| *v = 0.0);
+        match &*self.trans_slot {
+            TransSlots::Offset(off) => self.assemble_by(mdp, x, out, range, |row, t| {
+                (off[t] != TransSlots::NO_OFFSET).then(|| row + off[t] as usize)
+            }),
+            TransSlots::Slot(slot) => self.assemble_by(mdp, x, out, range, |_, t| {
+                (slot[t] != NONE).then_some(slot[t] as usize)
+            }),
+        }
+    }
+
+    /// [`StateSystem::assemble`] with `slot_of(start of the source's row, transition)`.
+    fn assemble_by(
+        &self,
+        mdp: &Mdp,
+        x: &[f64],
+        out: &mut [f64],
+        range: Range<usize>,
+        slot_of: impl Fn(usize, usize) -> Option<usize>,
+    ) -> bool {
         let mut nonneg = true;
         let row_ptr = mdp.row_ptr();
         let probs = mdp.probs();
-        for &s in &self.state_of[range] {
-            for r in mdp.rows(s as usize) {
+        for p in range {
+            let (s, start) = (self.state_of[p] as usize, self.row_ptr[p]);
+            for r in mdp.rows(s) {
                 let xr = x[r];
                 if xr < 0.0 {
                     nonneg = false;
                 }
                 for t in row_ptr[r]..row_ptr[r + 1] {
-                    let slot = self.trans_slot[t];
-                    if slot != NONE {
-                        out[slot as usize] += xr * probs[t];
+                    if let Some(slot) = slot_of(start, t) {
+                        out[slot] += xr * probs[t];
                     }
                 }
             }
