@@ -23,40 +23,57 @@ impl Bellman<'_> {
         q: &mut [f64],
         pi: &mut [f64],
     ) -> f64 {
+        let rows = self.mdp.rows(s);
+        self.state_update_rows(r, v, s, &mut q[rows.clone()], &mut pi[rows])
+    }
+
+    /// [`Bellman::state_update`] into `q` and `pi` holding the values of s's rows only,
+    /// in order (the Newton steps on a block keep those of the block's rows alone).
+    #[inline]
+    pub(crate) fn state_update_rows(
+        &self,
+        r: &[f64],
+        v: &[f64],
+        s: usize,
+        q: &mut [f64],
+        pi: &mut [f64],
+    ) -> f64 {
         let mdp = self.mdp;
         let rows = mdp.rows(s);
         if rows.is_empty() {
             return 0.0;
         }
+        let (q, pi) = (&mut q[..rows.len()], &mut pi[..rows.len()]);
         let mut m = f64::NEG_INFINITY;
-        for row in rows.clone() {
+        for (qk, row) in q.iter_mut().zip(rows.clone()) {
             let (t, p) = mdp.transitions(row);
             let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum();
             let qr = r[row] + self.gamma * ev;
-            q[row] = qr;
+            *qk = qr;
             m = m.max(qr);
         }
         let mut z = 0.0;
-        for row in rows.clone() {
+        for (pk, &qk) in pi.iter_mut().zip(q.iter()) {
             // exp(0) = 1 exactly: no call for the largest Q (a quarter of the calls on
             // the grids, where exp was a fifth of the Q solve).
-            let d = q[row] - m;
+            let d = qk - m;
             let e = if d == 0.0 { 1.0 } else { d.exp() };
-            pi[row] = e;
+            *pk = e;
             z += e;
         }
         let mut acc = 0.0;
-        for row in rows {
-            pi[row] /= z;
-            acc += pi[row] * q[row];
+        for (pk, &qk) in pi.iter_mut().zip(q.iter()) {
+            *pk /= z;
+            acc += *pk * qk;
         }
         acc
     }
 
     /// Row s of the Jacobian I − γP_w of G(V) = V − Φ(V) off the diagonal, restricted to
-    /// a set of states, with the Newton weights w = π(1 + Q − Φ) at Φ(s) = `phi`: for each
-    /// transition t out of s's rows whose target is in the set (`local(t)`, its index
-    /// there), `sub(index, γ w p_t)`, the amount to subtract from that entry.
+    /// a set of states, with the Newton weights w = π(1 + Q − Φ) at Φ(s) = `phi` (`q` and
+    /// `pi` hold the values of s's rows only, in order): for each transition t out of s's
+    /// rows whose target is in the set (`local(t)`, its index there), `sub(index, γ w
+    /// p_t)`, the amount to subtract from that entry.
     pub(crate) fn jacobian_row<L>(
         &self,
         s: usize,
@@ -66,8 +83,8 @@ impl Bellman<'_> {
         mut sub: impl FnMut(L, f64),
     ) {
         let (row_ptr, probs) = (self.mdp.row_ptr(), self.mdp.probs());
-        for row in self.mdp.rows(s) {
-            let wr = newton_weight(pi[row], q[row], phi);
+        for (k, row) in self.mdp.rows(s).enumerate() {
+            let wr = newton_weight(pi[k], q[k], phi);
             for t in row_ptr[row]..row_ptr[row + 1] {
                 if let Some(l) = local(t) {
                     sub(l, self.gamma * wr * probs[t]);

@@ -77,7 +77,7 @@ impl YPart {
     /// the next [`YPart::factor`] makes them again, whatever its π.
     pub(crate) fn release_values(&mut self) {
         self.sys.release_values();
-        self.pi.clear();
+        self.pi = Vec::new();
     }
 
     /// Factorises I − P_π for `pi`, unless it is that of the current factorisation.

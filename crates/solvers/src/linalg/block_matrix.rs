@@ -48,11 +48,9 @@ pub(crate) struct BlockMatrix {
     /// For each entry, its slot in the global CSR of P.
     src: Vec<u32>,
     pub(super) diag: Vec<u32>,
-    /// The updates of the ILU elimination: those of entry e are
-    /// `upd[upd_ptr[e]..upd_ptr[e + 1]]`, as (slot updated, slot of row k used), in `fv`
-    /// once the views are made and as entries before.
-    upd_ptr: Vec<u32>,
-    upd: Vec<(u32, u32)>,
+    /// The slot of each column of the row being eliminated ([`ilu::factorize`]; kept,
+    /// so that a factorisation allocates nothing).
+    pos: Vec<u32>,
     /// Values of A.
     pub(super) a: Vec<f64>,
     /// The layout of the factors by rows in `fv`, L̃ strictly below the diagonal (unit
@@ -82,7 +80,6 @@ impl BlockMatrix {
         let n = range.len();
         let (order, inv) = level_order(&range, row_ptr, col);
         let pattern = ilu::Pattern::new(&range, row_ptr, col, &order, &inv, fill);
-        let (upd_ptr, upd) = pattern.updates();
         let ilu::Pattern { row_ptr: lrp, col: lcol, src, diag } = pattern;
         let nnz = lcol.len();
         Self {
@@ -92,13 +89,30 @@ impl BlockMatrix {
             col: lcol,
             src,
             diag,
-            upd_ptr,
-            upd,
+            pos: Vec::new(),
             a: vec![0.0; nnz],
             views: None,
             fv: Vec::new(),
             stale: Stale::All,
             norm: [None; 2],
+        }
+    }
+
+    /// Makes the storage of A's values, of the factors' layout and of their values,
+    /// where not made yet or given back: called where P_x is set, on the thread that
+    /// sets it, so that a solve on another thread allocates nothing (what a thread frees
+    /// stays with its own arena of the allocator).
+    pub(crate) fn make_storage(&mut self) {
+        if self.views.is_none() {
+            self.views = Some(Views::new(self.n, &self.row_ptr, &self.col, &self.diag));
+            self.pos = vec![ilu::NO_SLOT; self.n];
+        }
+        if self.a.is_empty() {
+            self.a = vec![0.0; self.col.len()];
+        }
+        if let (true, Some(views)) = (self.fv.is_empty(), self.views.as_ref()) {
+            // Zeros: the padding slots are never written.
+            self.fv = vec![0.0; views.len()];
         }
     }
 
@@ -148,19 +162,8 @@ impl BlockMatrix {
     /// the true residual.
     pub(crate) fn refresh(&mut self, p: &[f64], p_prec: Option<&[f64]>, alpha: f64) {
         self.refresh_keeping_preconditioner(p, alpha);
-        if self.views.is_none() {
-            let views = Views::new(self.n, &self.row_ptr, &self.col, &self.diag);
-            // The updates' entries become slots of `fv`.
-            for (t, f) in &mut self.upd {
-                (*t, *f) = (views.slot[*t as usize], views.slot[*f as usize]);
-            }
-            self.views = Some(views);
-        }
+        self.make_storage();
         let Some(views) = self.views.as_ref() else { return };
-        if self.fv.is_empty() {
-            // Zeros: the padding slots are never written.
-            self.fv = vec![0.0; views.len()];
-        }
         let fv = &mut self.fv;
         match p_prec {
             Some(pp) => {
@@ -177,15 +180,15 @@ impl BlockMatrix {
             fv,
             (&self.row_ptr, &self.col, &self.diag, &views.slot),
             views.d0,
-            (&self.upd_ptr, &self.upd),
+            &mut self.pos,
         );
     }
 
     /// As [`BlockMatrix::refresh`] for A alone: the ILU(0) factors stay those of the
     /// last full refresh, a preconditioner for a nearby matrix.
     pub(crate) fn refresh_keeping_preconditioner(&mut self, p: &[f64], alpha: f64) {
+        self.make_storage();
         let mut a = std::mem::take(&mut self.a);
-        a.resize(self.col.len(), 0.0);
         self.fill(&mut a, p, alpha);
         self.a = a;
         self.norm = [None; 2];

@@ -1,8 +1,7 @@
 //! The incomplete LU factorisation ILU(k) of an iterative block, A ≈ L̃Ũ with L̃ unit
 //! lower and Ũ upper triangular and (L̃Ũ)_ij = A_ij wherever (i, j) is in the pattern:
-//! the pattern with the fill of level at most k ([`Pattern::new`]), the elimination's
-//! update list made once with it ([`Pattern::updates`]), and the numeric elimination
-//! ([`factorize`]). The transposed system is preconditioned with ŨᵀL̃ᵀ from the same
+//! the pattern with the fill of level at most k ([`Pattern::new`]) and the numeric
+//! elimination ([`factorize`]). The transposed system is preconditioned with ŨᵀL̃ᵀ from the same
 //! factors.
 //!
 //! ## Reference
@@ -123,67 +122,41 @@ impl Pattern {
         src.shrink_to_fit();
         Self { row_ptr: lrp, col: lcol, src, diag }
     }
-
-    /// The updates of the elimination, made once with the pattern instead of by a column
-    /// lookup at every refresh: for each entry e = (i, k) below the diagonal, the entries
-    /// (i, j) of the pattern with j > k that row k's entry (k, j) updates, as (entry
-    /// (i, j), entry (k, j)), those of entry e at `upd[upd_ptr[e]..upd_ptr[e + 1]]`.
-    pub(crate) fn updates(&self) -> (Vec<u32>, Vec<(u32, u32)>) {
-        let (lrp, lcol, diag) = (&self.row_ptr, &self.col, &self.diag);
-        let n = diag.len();
-        let nnz = lcol.len();
-        let mut upd_ptr = Vec::with_capacity(nnz + 1);
-        upd_ptr.push(0u32);
-        let mut upd = Vec::new();
-        let mut pos = vec![u32::MAX; n];
-        for i in 0..n {
-            let (r0, r1) = (lrp[i] as usize, lrp[i + 1] as usize);
-            for e in r0..r1 {
-                pos[lcol[e] as usize] = e as u32;
-            }
-            for e in r0..r1 {
-                if e < diag[i] as usize {
-                    let k = lcol[e] as usize;
-                    for f in diag[k] as usize + 1..lrp[k + 1] as usize {
-                        let slot = pos[lcol[f] as usize];
-                        if slot != u32::MAX {
-                            upd.push((slot, f as u32));
-                        }
-                    }
-                }
-                upd_ptr.push(upd.len() as u32);
-            }
-            for e in r0..r1 {
-                pos[lcol[e] as usize] = u32::MAX;
-            }
-        }
-        (upd_ptr, upd)
-    }
 }
 
 /// The numeric ILU elimination in place (Saad, Algorithm 10.4): `fv` holds the values
 /// of the matrix on the pattern (`row_ptr`, `col`, `diag`), entry e at slot `slot[e]`
 /// and row i's diagonal at slot `d0 + i`, and becomes L̃ strictly below the diagonal
 /// and Ũ above it, with 1 / Ũ_ii at slot `d0 + i` (the sweeps multiply: a division on
-/// their dependency chain costs several times a multiplication). `upd` holds the
-/// updates of [`Pattern::updates`] as slots. Row by row: the multipliers of the row,
-/// each followed by its updates of the row's later entries. A zero pivot is replaced by
-/// a tiny one: the preconditioner stays usable and the Krylov methods still check the
-/// true residual.
+/// their dependency chain costs several times a multiplication). Row by row: the
+/// multipliers of the row, each followed by its updates of the row's later entries,
+/// found through `pos` (one value per row of the block, [`NO_SLOT`] on entry and on
+/// return: the slot of each column of the row being eliminated). A list of the updates
+/// made once with the pattern was as large as the factors and saved little time (the
+/// factorisation is a few per cent of a Q solve). A zero pivot is replaced by a tiny
+/// one: the preconditioner stays usable and the Krylov methods still check the true
+/// residual.
 pub(crate) fn factorize(
     fv: &mut [f64],
     (row_ptr, col, diag, slot): (&[u32], &[u32], &[u32], &[u32]),
     d0: usize,
-    (upd_ptr, upd): (&[u32], &[(u32, u32)]),
+    pos: &mut [u32],
 ) {
     for i in 0..diag.len() {
+        let row = row_ptr[i] as usize..row_ptr[i + 1] as usize;
+        for e in row.clone() {
+            pos[col[e] as usize] = slot[e];
+        }
         for e in row_ptr[i] as usize..diag[i] as usize {
+            let k = col[e] as usize;
             let se = slot[e] as usize;
-            let l_ik = fv[se] * fv[d0 + col[e] as usize];
+            let l_ik = fv[se] * fv[d0 + k];
             fv[se] = l_ik;
-            let updates = upd_ptr[e] as usize..upd_ptr[e + 1] as usize;
-            for &(target, f) in &upd[updates] {
-                fv[target as usize] -= l_ik * fv[f as usize];
+            for f in diag[k] as usize + 1..row_ptr[k + 1] as usize {
+                let target = pos[col[f] as usize];
+                if target != NO_SLOT {
+                    fv[target as usize] -= l_ik * fv[slot[f] as usize];
+                }
             }
         }
         let d = &mut fv[d0 + i];
@@ -191,8 +164,14 @@ pub(crate) fn factorize(
             *d = if *d < 0.0 { -1e-14 } else { 1e-14 };
         }
         *d = 1.0 / *d;
+        for e in row {
+            pos[col[e] as usize] = NO_SLOT;
+        }
     }
 }
+
+/// No slot: a column outside the row being eliminated ([`factorize`]).
+pub(crate) const NO_SLOT: u32 = u32::MAX;
 
 #[cfg(test)]
 mod tests {

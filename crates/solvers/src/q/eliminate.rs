@@ -22,8 +22,9 @@ impl Newton<'_, '_> {
     /// for alone, G_B(V_B; V elsewhere held) = 0, by Newton steps with the exact Jacobian
     /// (I − γP_w) restricted to B (a band LU after reverse Cuthill–McKee) and
     /// backtracking on max_B |G|, until max_B |G| ≤ `target`. V, Q and π change on B
-    /// only. Returns whether B was solved: to `target`, or to [`ELIM_ACCEPT`] times its
-    /// starting residual.
+    /// only; Q and π are those of the block's rows (`rows`: the rows of its i-th state at
+    /// `row_off[i]..row_off[i + 1]` of `q` and `pi`). Returns whether B was solved: to
+    /// `target`, or to [`ELIM_ACCEPT`] times its starting residual.
     ///
     /// Why: on the generated grids a rejected Newton step is local. At N = 300 the step
     /// that failed at ‖G‖∞ ≈ 6.7·10⁻⁴·‖V‖∞ moved about a hundred neighbouring states by
@@ -40,7 +41,8 @@ impl Newton<'_, '_> {
         r: &[f64],
         delta: &[f64],
         target: f64,
-        (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
+        v: &mut [f64],
+        (row_off, q, pi): (&[usize], &mut [f64], &mut [f64]),
     ) -> bool {
         const OUT: u32 = u32::MAX;
         let (mdp, sys) = (self.bell.mdp, &*self.sys);
@@ -86,7 +88,9 @@ impl Newton<'_, '_> {
             let mut m: f64 = 0.0;
             for (k, &i) in members.iter().enumerate() {
                 let s = sys.state(start + i);
-                g[k] = self.bell.state_update(r, v, s, q, pi) - v[s];
+                let rows = row_off[i]..row_off[i + 1];
+                g[k] = self.bell.state_update_rows(r, v, s, &mut q[rows.clone()], &mut pi[rows])
+                    - v[s];
                 m = m.max(g[k].abs());
             }
             m
@@ -108,6 +112,8 @@ impl Newton<'_, '_> {
                 vals[at(k as u32)] += 1.0;
                 let phi = g[k] + v[s];
                 let target = |t| target_in_b(start + i, t);
+                let rows = row_off[i]..row_off[i + 1];
+                let (q, pi) = (&q[rows.clone()], &pi[rows]);
                 self.bell.jacobian_row(s, (q, pi), phi, target, |l, a| vals[at(l)] -= a);
             }
             lu.clear();

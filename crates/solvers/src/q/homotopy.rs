@@ -11,19 +11,17 @@ impl Newton<'_, '_> {
     /// started at V = 0 and, failing that, at the block's current V, with the dense
     /// Jacobian I − γP_w of the block. On success the block's V is the zero found, to
     /// ‖G‖∞ ≤ `tol_abs`; otherwise V is left as it was. Returns the steps made.
-    pub(crate) fn homotopy(
-        &self,
-        bi: usize,
-        r: &[f64],
-        tol_abs: f64,
-        v: &mut [f64],
-        q: &mut [f64],
-        pi: &mut [f64],
-    ) -> usize {
+    pub(crate) fn homotopy(&self, bi: usize, r: &[f64], tol_abs: f64, v: &mut [f64]) -> usize {
         let mdp = self.bell.mdp;
         let cols = mdp.cols();
         let states: Vec<usize> = self.sys.block_range(bi).map(|p| self.sys.state(p)).collect();
         let nb = states.len();
+        // Q and π of the block's rows: those of its i-th state at row_off[i]..row_off[i + 1].
+        let mut row_off = vec![0];
+        for &s in &states {
+            row_off.push(row_off[row_off.len() - 1] + mdp.rows(s).len());
+        }
+        let (mut q, mut pi) = (vec![0.0; row_off[nb]], vec![0.0; row_off[nb]]);
         let mut local = vec![u32::MAX; mdp.n_states()];
         for (i, &s) in states.iter().enumerate() {
             local[s] = i as u32;
@@ -40,12 +38,14 @@ impl Newton<'_, '_> {
                 }
                 jac.iter_mut().for_each(|e| *e = 0.0);
                 for (i, &s) in states.iter().enumerate() {
-                    let phi = self.bell.state_update(r, &vw, s, q, pi);
+                    let rows = row_off[i]..row_off[i + 1];
+                    let (q, pi) = (&mut q[rows.clone()], &mut pi[rows]);
+                    let phi = self.bell.state_update_rows(r, &vw, s, q, pi);
                     gx[i] = x[i] - phi;
                     jac[i * nb + i] = 1.0;
                     let in_block =
                         |t: usize| Some(local[cols[t] as usize]).filter(|&j| j != u32::MAX);
-                    self.bell.jacobian_row(s, (q, pi), phi, in_block, |j, a| {
+                    self.bell.jacobian_row(s, (&*q, &*pi), phi, in_block, |j, a| {
                         jac[i * nb + j as usize] -= a
                     });
                 }

@@ -24,7 +24,7 @@ use crate::evaluator::{check_finite, remember};
 use crate::system::StateSystem;
 use crate::{Evaluator, QMethod, SolverError};
 use anderson::Anderson;
-use newton::{Newton, Scope};
+use newton::{Buffers, Newton, Scope};
 use serde::{Deserialize, Serialize};
 use tuning::{ANDERSON_DEPTH, ANDERSON_WARMUP};
 
@@ -55,14 +55,6 @@ struct Iterate {
     q: Vec<f64>,
     pi: Vec<f64>,
     phi: Vec<f64>,
-}
-
-/// The step buffers of the Newton stepper: δ over the active states, w and the
-/// quasi-Newton weights over rows.
-struct Buffers {
-    delta: Vec<f64>,
-    w: Vec<f64>,
-    xq: Vec<f64>,
 }
 
 /// What a Q solve has done so far: iterations (sweeps plus steps), plain or accelerated
@@ -145,11 +137,7 @@ impl Evaluator<'_> {
         } else {
             self.warm_up(r, &mut it, &mut work);
             if self.opts.q_method == QMethod::Newton {
-                let mut bufs = Buffers {
-                    delta: vec![0.0; self.q_sys.n()],
-                    w: vec![0.0; mdp.n_rows()],
-                    xq: vec![0.0; mdp.n_rows()],
-                };
+                let mut bufs = Buffers::new(self.q_sys.n());
                 self.newton_by_blocks(r, &mut it, &mut bufs, &mut work);
                 self.bellman().apply(r, &it.v, &mut it.q, &mut it.pi, &mut it.phi);
                 let (res, scale) = gap(&it.v, &it.phi);
@@ -292,13 +280,7 @@ impl Evaluator<'_> {
                     let mut newton = Newton { bell, opts, sys, eliminations: 0, deadline };
                     let (mut total, mut scale) = (0, floor);
                     for &bi in blocks {
-                        let (st, sc) = newton.run_block(
-                            bi,
-                            r,
-                            floor,
-                            (&mut it.v, &mut it.q, &mut it.pi),
-                            (&mut b.delta, &mut b.w, &mut b.xq),
-                        );
+                        let (st, sc) = newton.run_block(bi, r, floor, &mut it.v, b);
                         total += st;
                         scale = scale.max(sc);
                     }
@@ -307,22 +289,18 @@ impl Evaluator<'_> {
             let (steps, scale, eliminations) = if there.is_empty() {
                 run_all(level, &mut self.q_sys, it, bufs)
             } else {
-                // The other thread works on copies of the iterate and on a copy of the
-                // system holding its blocks, merged back after.
+                // The other thread works on a copy of V (its blocks' Q and π are in its
+                // own buffers) and on a copy of the system holding its blocks, merged
+                // back after.
                 let here: Vec<usize> =
                     level.iter().copied().filter(|b| !there.contains(b)).collect();
                 let mut copy = self.q_sys.detach(&there);
-                let mut it2 = Iterate {
-                    v: it.v.clone(),
-                    q: it.q.clone(),
-                    pi: it.pi.clone(),
-                    phi: Vec::new(),
-                };
-                let mut bufs2 = Buffers {
-                    delta: vec![0.0; bufs.delta.len()],
-                    w: vec![0.0; bufs.w.len()],
-                    xq: vec![0.0; bufs.xq.len()],
-                };
+                let mut it2 =
+                    Iterate { v: it.v.clone(), q: Vec::new(), pi: Vec::new(), phi: Vec::new() };
+                let mut bufs2 = Buffers::new(bufs.delta.len());
+                // Each thread's buffers grown here, not on the thread.
+                bufs.reserve(&self.q_sys, self.mdp, &here);
+                bufs2.reserve(&copy, self.mdp, &there);
                 let sys = &mut self.q_sys;
                 let ((st_a, sc_a, el_a), (st_b, sc_b, el_b)) = rayon::join(
                     || run_all(&here, sys, it, bufs),
@@ -356,13 +334,7 @@ impl Evaluator<'_> {
             eliminations: 0,
             deadline: work.deadline,
         };
-        let (steps, _, _) = newton.solve(
-            Scope::Whole,
-            r,
-            1.0,
-            (&mut it.v, &mut it.q, &mut it.pi),
-            (&mut bufs.delta, &mut bufs.w, &mut bufs.xq),
-        );
+        let (steps, _, _) = newton.solve(Scope::Whole, r, 1.0, &mut it.v, bufs);
         work.iterations += steps;
     }
 

@@ -6,12 +6,18 @@
 //!
 //! The linearised step solves (I − γP_x) δ = Φ(V) − V, with x = w = π(1 + Q − V)
 //! (Newton) or the clipped x = π·max(0, 1 + λ(Q − V)) (quasi-Newton, an M-matrix).
+//!
+//! Q, π and the weights are held for the rows of the scope's states alone, in the
+//! scope's order ([`RowIndex::Range`]), not over all rows: a block's solve, on either
+//! thread of a shared level, then needs memory for its own rows only (the second
+//! thread's copies of vectors over all rows had been a seventh of a full evaluation's
+//! peak at N = 300). Q and π over all states are recomputed from V after the solves.
 
 use super::line_search::{halvings, sufficient_decrease};
 use super::tuning::*;
 use crate::bellman::Bellman;
 use crate::budget::Deadline;
-use crate::system::StateSystem;
+use crate::system::{RowIndex, StateSystem};
 use crate::{EvalOptions, SolverError};
 use mdp::Mdp;
 use std::ops::Range;
@@ -42,7 +48,8 @@ impl Scope {
         }
     }
 
-    /// P_x on the scope's rows, factorised (iterative blocks preconditioned from `x_prec`).
+    /// P_x on the scope's rows (weights of those rows alone, [`RowIndex::Range`]),
+    /// factorised (iterative blocks preconditioned from `x_prec`).
     fn set_weights(
         self,
         sys: &mut StateSystem,
@@ -52,7 +59,7 @@ impl Scope {
     ) -> Result<(), SolverError> {
         match self {
             Scope::Block(bi) => sys.set_block_weights(bi, mdp, x, x_prec),
-            Scope::Whole => sys.set_weights_preconditioned(mdp, x, x_prec),
+            Scope::Whole => sys.set_weights_indexed(mdp, x, x_prec, RowIndex::Range),
         }
     }
 
@@ -67,7 +74,7 @@ impl Scope {
     ) -> Result<(), SolverError> {
         match self {
             Scope::Block(bi) => sys.set_block_weights_keeping_preconditioner(bi, mdp, x),
-            Scope::Whole => sys.set_weights_preconditioned(mdp, x, Some(x_prec)),
+            Scope::Whole => sys.set_weights_indexed(mdp, x, Some(x_prec), RowIndex::Range),
         }
     }
 
@@ -104,6 +111,90 @@ pub(crate) struct Newton<'e, 'a> {
     pub deadline: Deadline,
 }
 
+/// The buffers of the Newton steps: δ over the system's active indices; over the
+/// scope's states their MDP states, Φ(V) and V before the step, and the start of each
+/// one's rows; over the rows of the scope's states in order ([`RowIndex::Range`]) Q, π,
+/// Newton's weights w and the quasi-Newton ones. All but δ grow to the largest scope
+/// solved and are kept from scope to scope; [`Buffers::reserve`] grows them before a
+/// level is shared between two threads, so that the threads allocate nothing (what a
+/// thread frees stays with its own arena of the allocator, which the others do not
+/// reuse).
+pub(crate) struct Buffers {
+    pub delta: Vec<f64>,
+    states: Vec<usize>,
+    phi: Vec<f64>,
+    v_old: Vec<f64>,
+    row_off: Vec<usize>,
+    q: Vec<f64>,
+    pi: Vec<f64>,
+    w: Vec<f64>,
+    xq: Vec<f64>,
+}
+
+impl Buffers {
+    /// Buffers for a system of `n` active indices.
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            delta: vec![0.0; n],
+            states: Vec::new(),
+            phi: Vec::new(),
+            v_old: Vec::new(),
+            row_off: Vec::new(),
+            q: Vec::new(),
+            pi: Vec::new(),
+            w: Vec::new(),
+            xq: Vec::new(),
+        }
+    }
+
+    /// Room for the solves of `blocks` of `sys` without growing.
+    pub(crate) fn reserve(&mut self, sys: &StateSystem, mdp: &Mdp, blocks: &[usize]) {
+        let (mut states, mut rows) = (0, 0);
+        for &bi in blocks {
+            let range = sys.block_range(bi);
+            states = states.max(range.len());
+            rows = rows.max(range.map(|p| mdp.rows(sys.state(p)).len()).sum());
+        }
+        room(&mut self.states, states);
+        room(&mut self.row_off, states + 1);
+        for b in [&mut self.phi, &mut self.v_old] {
+            room(b, states);
+        }
+        for b in [&mut self.q, &mut self.pi, &mut self.w, &mut self.xq] {
+            room(b, rows);
+        }
+    }
+
+    /// The scope's states and rows: its MDP states, the start of each one's rows, and
+    /// the state and row buffers at their lengths.
+    fn frame(&mut self, sys: &StateSystem, mdp: &Mdp, range: Range<usize>) {
+        self.states.clear();
+        self.states.extend(range.map(|p| sys.state(p)));
+        self.row_off.clear();
+        self.row_off.push(0);
+        let mut at = 0;
+        for &s in &self.states {
+            at += mdp.rows(s).len();
+            self.row_off.push(at);
+        }
+        let n = self.states.len();
+        for b in [&mut self.phi, &mut self.v_old] {
+            room(b, n);
+            b.resize(n, 0.0);
+        }
+        for b in [&mut self.q, &mut self.pi, &mut self.w, &mut self.xq] {
+            room(b, at);
+            b.resize(at, 0.0);
+        }
+    }
+}
+
+/// Room in `b` for `len` values, grown exactly where it has less (a doubling would keep
+/// up to twice the largest block's rows).
+fn room<T>(b: &mut Vec<T>, len: usize) {
+    b.reserve_exact(len.saturating_sub(b.len()));
+}
+
 impl Newton<'_, '_> {
     /// [`Newton::solve`] on block `bi`, then [`Newton::homotopy`] where a block of
     /// at most [`HOMOTOPY_MAX_STATES`] states did not converge; (steps, the scale of the
@@ -113,17 +204,16 @@ impl Newton<'_, '_> {
         bi: usize,
         r: &[f64],
         floor: f64,
-        (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
-        bufs: (&mut [f64], &mut [f64], &mut [f64]),
+        v: &mut [f64],
+        bufs: &mut Buffers,
     ) -> (usize, f64) {
-        let (mut steps, converged, scale) =
-            self.solve(Scope::Block(bi), r, floor, (v, q, pi), bufs);
+        let (mut steps, converged, scale) = self.solve(Scope::Block(bi), r, floor, v, bufs);
         if !converged
             && !self.deadline.passed()
             && self.sys.block_range(bi).len() <= HOMOTOPY_MAX_STATES
         {
             let tol_abs = 0.5 * self.opts.q_tol * scale;
-            steps += self.homotopy(bi, r, tol_abs, v, q, pi);
+            steps += self.homotopy(bi, r, tol_abs, v);
         }
         (steps, scale)
     }
@@ -133,9 +223,9 @@ impl Newton<'_, '_> {
     /// triangular, so Φ on the block depends only on them and on the block itself), or
     /// the whole system. Stops at ‖Φ(V) − V‖∞ ≤ q_tol/2 · max(`floor`, |V| on the scope),
     /// `floor` being max(1, |V|) over the blocks of the lower levels; returns the steps
-    /// made, whether it converged, and that max. `(v, q, pi)` are the iterate, `(z, w,
-    /// xq)` the step buffers (δ over the active indices, w and the quasi-Newton weights
-    /// over rows); only the scope's own entries of them are written.
+    /// made, whether it converged, and that max. `v` is the iterate (only the scope's
+    /// own entries are written), `bufs` the step buffers ([`Buffers`]; δ only on the
+    /// scope's entries).
     ///
     /// Each step is a quasi-Newton step while the relative residual is above the switch
     /// ([`NEWTON_SWITCH`]), a Newton step below it, and a chord step to finish where the
@@ -147,11 +237,14 @@ impl Newton<'_, '_> {
         scope: Scope,
         r: &[f64],
         floor: f64,
-        (v, q, pi): (&mut [f64], &mut [f64], &mut [f64]),
-        (z, w, xq): (&mut [f64], &mut [f64], &mut [f64]),
+        v: &mut [f64],
+        bufs: &mut Buffers,
     ) -> (usize, bool, f64) {
         let range = scope.range(self.sys);
-        let states: Vec<usize> = range.clone().map(|p| self.sys.state(p)).collect();
+        bufs.frame(self.sys, self.bell.mdp, range.clone());
+        let Buffers { delta, states, phi, v_old, row_off, q, pi, w, xq } = bufs;
+        let (z, q, pi, w, xq) = (&mut delta[..], &mut q[..], &mut pi[..], &mut w[..], &mut xq[..]);
+        let (phi, v_old) = (&mut phi[..], &mut v_old[..]);
         let frame = Frame {
             scope,
             r,
@@ -159,9 +252,9 @@ impl Newton<'_, '_> {
             exact: scope.is_exact(self.sys),
             range,
             states,
+            row_off,
         };
-        let mut phi = vec![0.0; frame.states.len()];
-        let (res, sc) = self.eval(&frame, v, q, pi, &mut phi);
+        let (res, sc) = self.eval(&frame, v, q, pi, phi);
         let scale = floor.max(sc);
         let switch = if self.sys.all_exact() { NEWTON_SWITCH_EXACT } else { NEWTON_SWITCH };
         let mut p = Progress {
@@ -175,7 +268,6 @@ impl Newton<'_, '_> {
             undamped: None,
             eliminations: 0,
         };
-        let mut v_old = vec![0.0; frame.states.len()];
         let mut converged = false;
         loop {
             if !p.res.is_finite() {
@@ -191,13 +283,13 @@ impl Newton<'_, '_> {
             p.steps += 1;
             let rel = p.res / p.scale;
             let newton = rel <= p.switch;
-            self.load_step(&frame, (v, q, pi), &phi, (z, w, xq));
+            self.load_step(&frame, (v, q, pi), phi, (z, w, xq));
             let chord = newton
                 && frame.exact
                 && p.undamped
                     .is_some_and(|ratio| p.res * ratio <= CHORD_MARGIN * frame.tol * p.scale);
             if chord && frame.scope.solve(self.sys, z).is_ok() {
-                self.chord_step(&frame, &mut p, (v, q, pi), &mut phi, &mut v_old, z);
+                self.chord_step(&frame, &mut p, (v, q, pi), phi, v_old, z);
                 continue;
             }
             let solved = self.linear_step(&frame, &p, newton, rel, (z, w, xq));
@@ -217,9 +309,9 @@ impl Newton<'_, '_> {
             }
             let delta = &z[frame.range.clone()];
             let go_on = if newton {
-                self.newton_update(&frame, &mut p, (v, q, pi), &mut phi, &v_old, delta)
+                self.newton_update(&frame, &mut p, (v, q, pi), phi, v_old, delta)
             } else {
-                self.quasi_newton_update(&frame, &mut p, (v, q, pi), &mut phi, delta)
+                self.quasi_newton_update(&frame, &mut p, (v, q, pi), phi, delta)
             };
             if !go_on {
                 break;
@@ -245,7 +337,8 @@ impl Newton<'_, '_> {
     ) -> (f64, f64) {
         let (mut res, mut sc): (f64, f64) = (0.0, 1.0);
         for (i, &s) in f.states.iter().enumerate() {
-            phi[i] = self.bell.state_update(f.r, v, s, q, pi);
+            let rows = f.row_off[i]..f.row_off[i + 1];
+            phi[i] = self.bell.state_update_rows(f.r, v, s, &mut q[rows.clone()], &mut pi[rows]);
             res = res.max((phi[i] - v[s]).abs());
             sc = sc.max(phi[i].abs());
         }
@@ -262,7 +355,7 @@ impl Newton<'_, '_> {
         (z, w, xq): (&mut [f64], &mut [f64], &mut [f64]),
     ) {
         for (i, &s) in f.states.iter().enumerate() {
-            for row in self.bell.mdp.rows(s) {
+            for row in f.row_off[i]..f.row_off[i + 1] {
                 let c = q[row] - phi[i];
                 w[row] = pi[row] * (1.0 + c);
                 xq[row] = quasi_weight(pi[row], c);
@@ -402,7 +495,8 @@ impl Newton<'_, '_> {
                     v[s] = v_old[i];
                 }
                 let target = (ELIM_TARGET * p.res).max(f.tol * p.scale);
-                if self.eliminate(bi, f.r, delta, target, (&mut *v, &mut *q, &mut *pi)) {
+                let rows = (f.row_off, &mut *q, &mut *pi);
+                if self.eliminate(bi, f.r, delta, target, &mut *v, rows) {
                     p.eliminations += 1;
                     let (res3, sc3) = self.eval(f, v, q, pi, phi);
                     if res3.is_finite() {
@@ -438,7 +532,9 @@ struct Frame<'f> {
     tol: f64,
     exact: bool,
     range: Range<usize>,
-    states: Vec<usize>,
+    states: &'f [usize],
+    /// The rows of the i-th state in the row buffers: `row_off[i]..row_off[i + 1]`.
+    row_off: &'f [usize],
 }
 
 /// Where one [`Newton::solve`] stands between steps.

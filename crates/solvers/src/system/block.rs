@@ -327,7 +327,7 @@ impl StateSystem {
             range,
             alpha: self.alpha,
             p: &self.p,
-            p_prec: self.p_prec.as_deref(),
+            p_prec: self.prec_set.then_some(&self.p_prec[..]),
             row_ptr: &self.row_ptr,
             col: &self.col,
             diag: &self.diag,

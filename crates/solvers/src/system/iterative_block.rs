@@ -196,8 +196,10 @@ impl BlockSolver for IterativeBlock {
     }
 
     fn factor(&mut self, _: &BlockContext, keep_preconditioner: bool) -> Result<bool, SolverError> {
-        // Refreshed (with its preconditioner, unless kept) on the next solve.
+        // Refreshed (with its preconditioner, unless kept) on the next solve, in storage
+        // made now.
         self.m.mark_stale(keep_preconditioner);
+        self.m.make_storage();
         Ok(false)
     }
 

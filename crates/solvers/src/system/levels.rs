@@ -85,7 +85,15 @@ impl StateSystem {
             row_ptr: Arc::clone(&self.row_ptr),
             col: Arc::clone(&self.col),
             p: self.p.clone(),
-            p_prec: self.p_prec.clone(),
+            // Made here, on the calling thread, where the copy would make it (the memory
+            // a thread frees stays with its own arena of the allocator, which the other
+            // threads do not reuse).
+            p_prec: if self.p_prec.is_empty() && !self.exact {
+                vec![0.0; self.p.len()]
+            } else {
+                self.p_prec.clone()
+            },
+            prec_set: self.prec_set,
             diag: Arc::clone(&self.diag),
             trans_slot: Arc::clone(&self.trans_slot),
             blocks: moved,
@@ -112,8 +120,8 @@ impl StateSystem {
             let range = self.blocks[b].range.clone();
             let slots = self.row_ptr[range.start]..self.row_ptr[range.end];
             self.p[slots.clone()].copy_from_slice(&copy.p[slots.clone()]);
-            if let (Some(mine), Some(theirs)) = (self.p_prec.as_mut(), copy.p_prec.as_ref()) {
-                mine[slots.clone()].copy_from_slice(&theirs[slots]);
+            if self.prec_set && copy.prec_set {
+                self.p_prec[slots.clone()].copy_from_slice(&copy.p_prec[slots]);
             }
         }
         let c = copy.stats;

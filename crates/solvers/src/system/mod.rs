@@ -41,6 +41,7 @@ mod tests;
 mod weights;
 
 pub(crate) use solve::LevelHooks;
+pub(crate) use weights::RowIndex;
 
 use crate::SolverOptions;
 use crate::budget::Deadline;
@@ -118,8 +119,11 @@ pub(crate) struct StateSystem {
     /// Values of P_x (not of I − αP_x).
     p: Vec<f64>,
     /// Values of P_x' for the ILU(0) preconditioner of the iterative blocks, when set
-    /// apart from P_x by [`StateSystem::set_weights_preconditioned`].
-    p_prec: Option<Vec<f64>>,
+    /// apart from P_x by [`StateSystem::set_weights_preconditioned`] (`prec_set`); the
+    /// vector is kept when they are not (a Newton step sets them and a quasi-Newton step
+    /// does not: made and freed step by step, it had fragmented the heap).
+    p_prec: Vec<f64>,
+    prec_set: bool,
     diag: Arc<Vec<usize>>,
     /// Slot in `p` of each MDP transition, none when its source or target is inactive.
     trans_slot: Arc<TransSlots>,
@@ -220,6 +224,13 @@ impl StateSystem {
     fn release_values_over(&mut self, min_entries: usize) {
         if self.col.len() >= min_entries {
             self.blocks.iter_mut().for_each(|b| b.solver.release_values());
+            if !self.exact {
+                // P_x itself: an iterative system sets every row's weights before a
+                // solve (the exact blocks' factors were made from it and are kept).
+                self.p = Vec::new();
+                self.p_prec = Vec::new();
+                self.prec_set = false;
+            }
         }
     }
 

@@ -372,6 +372,8 @@ fn block_sweeps_reach_the_lu_solution_or_say_they_did_not() {
     let range = sys.block_range(bi);
     let b: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1 - 0.2).collect();
     let mut exact = b.clone();
+    // The weights of the block's rows alone.
+    let pi: Vec<f64> = range.clone().flat_map(|p| mdp.rows(sys.state(p))).map(|r| pi[r]).collect();
     sys.set_block_weights(bi, &mdp, &pi, None).unwrap();
     sys.solve_diagonal_block(bi, &mut exact).unwrap();
     let mut z = b.clone();
@@ -560,6 +562,10 @@ fn solves_after_the_values_are_given_back_are_the_same() {
         assert_eq!(held(&sys), before, "ILU({fill}): a small system keeps its values");
         sys.release_values_over(0);
         assert_eq!(held(&sys), 0, "ILU({fill})");
+        assert!(sys.p.is_empty(), "ILU({fill}): P_x given back");
+        // As the ȳ system does before every solve.
+        sys.set_weights(&mdp, &pi).unwrap();
+        assert_eq!(held(&sys), before, "ILU({fill}): made when the weights are set");
         assert_eq!(run(&mut sys), first, "ILU({fill})");
         assert_eq!(held(&sys), before, "ILU({fill})");
     }
@@ -579,7 +585,8 @@ fn assembled(sys: &StateSystem) -> std::collections::BTreeMap<(usize, usize), f6
 /// The slots of the MDP's transitions, kept as offsets into the rows (rows of fewer than
 /// 255 columns) or as slots (a longer row): both give P_x(s, s') = Σ_a x(s, a) T(s, a, s')
 /// over the active states, summed in the transitions' order, and the active target of
-/// each transition.
+/// each transition; and so do the weights given by the rows of the active states in
+/// order ([`RowIndex::Range`]), for the whole system and for one block.
 #[test]
 fn transition_slots_as_offsets_or_slots_give_p_x() {
     // A hub that leads to 300 states, each leading back, and a state (inactive) that
@@ -624,5 +631,19 @@ fn transition_slots_as_offsets_or_slots_give_p_x() {
             }
         }
         assert_eq!(assembled(&sys), want, "long rows: {long}");
+        let local = |range: Range<usize>| -> Vec<f64> {
+            range.flat_map(|p| mdp.rows(sys.state(p))).map(|r| x[r]).collect()
+        };
+        let (all, last) = (local(0..sys.n()), sys.blocks.len() - 1);
+        let block = local(sys.block_range(last));
+        let mut other = StateSystem::new(&mdp, &active, 0.9, &SolverOptions::default()).unwrap();
+        other.set_weights_indexed(&mdp, &all, None, RowIndex::Range).unwrap();
+        assert_eq!(assembled(&other), want, "long rows: {long}, by the active rows");
+        let mut one = StateSystem::new(&mdp, &active, 0.9, &SolverOptions::default()).unwrap();
+        one.set_block_weights(last, &mdp, &block, None).unwrap();
+        let in_last = |&(i, _): &(usize, usize)| one.block_range(last).contains(&i);
+        let got: Vec<_> = assembled(&one).into_iter().filter(|(k, _)| in_last(k)).collect();
+        let want: Vec<_> = want.into_iter().filter(|(k, _)| in_last(k)).collect();
+        assert_eq!(got, want, "long rows: {long}, one block");
     }
 }

@@ -6,16 +6,33 @@ use crate::SolverError;
 use mdp::Mdp;
 use std::ops::Range;
 
+/// How per-row weights x are indexed.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum RowIndex {
+    /// By MDP row.
+    Mdp,
+    /// By the rows of the active indices worked on, in order: x[k] for the k-th row of
+    /// their states (the Newton steps of the Q solve on one block hold the weights of its
+    /// rows alone, not a vector over all rows).
+    Range,
+}
+
 impl StateSystem {
-    /// P_x for per-row weights `x` into `out` (same pattern as `self.p`) on the rows of
-    /// the active indices `range`; whether x ≥ 0 there.
-    fn assemble(&self, mdp: &Mdp, x: &[f64], out: &mut [f64], range: Range<usize>) -> bool {
+    /// P_x for per-row weights `x` (indexed by `index`) into `out` (same pattern as
+    /// `self.p`) on the rows of the active indices `range`; whether x ≥ 0 there.
+    fn assemble(
+        &self,
+        mdp: &Mdp,
+        (x, index): (&[f64], RowIndex),
+        out: &mut [f64],
+        range: Range<usize>,
+    ) -> bool {
         out[self.row_ptr[range.start]..self.row_ptr[range.end]].iter_mut().for_each(|v| *v = 0.0);
         match &*self.trans_slot {
-            TransSlots::Offset(off) => self.assemble_by(mdp, x, out, range, |row, t| {
+            TransSlots::Offset(off) => self.assemble_by(mdp, (x, index), out, range, |row, t| {
                 (off[t] != TransSlots::NO_OFFSET).then(|| row + off[t] as usize)
             }),
-            TransSlots::Slot(slot) => self.assemble_by(mdp, x, out, range, |_, t| {
+            TransSlots::Slot(slot) => self.assemble_by(mdp, (x, index), out, range, |_, t| {
                 (slot[t] != NONE).then_some(slot[t] as usize)
             }),
         }
@@ -25,7 +42,7 @@ impl StateSystem {
     fn assemble_by(
         &self,
         mdp: &Mdp,
-        x: &[f64],
+        (x, index): (&[f64], RowIndex),
         out: &mut [f64],
         range: Range<usize>,
         slot_of: impl Fn(usize, usize) -> Option<usize>,
@@ -33,10 +50,15 @@ impl StateSystem {
         let mut nonneg = true;
         let row_ptr = mdp.row_ptr();
         let probs = mdp.probs();
+        let mut k = 0;
         for p in range {
             let (s, start) = (self.state_of[p] as usize, self.row_ptr[p]);
             for r in mdp.rows(s) {
-                let xr = x[r];
+                let xr = match index {
+                    RowIndex::Mdp => x[r],
+                    RowIndex::Range => x[k],
+                };
+                k += 1;
                 if xr < 0.0 {
                     nonneg = false;
                 }
@@ -67,8 +89,20 @@ impl StateSystem {
         x: &[f64],
         x_prec: Option<&[f64]>,
     ) -> Result<(), SolverError> {
+        self.set_weights_indexed(mdp, x, x_prec, RowIndex::Mdp)
+    }
+
+    /// As [`StateSystem::set_weights_preconditioned`], the weights indexed by `index`
+    /// (with [`RowIndex::Range`]: by the rows of all active states in order).
+    pub(crate) fn set_weights_indexed(
+        &mut self,
+        mdp: &Mdp,
+        x: &[f64],
+        x_prec: Option<&[f64]>,
+        index: RowIndex,
+    ) -> Result<(), SolverError> {
         let prec_wanted = !self.all_exact();
-        self.load_weights(mdp, x, x_prec.filter(|_| prec_wanted), 0..self.n());
+        self.load_weights(mdp, (x, x_prec.filter(|_| prec_wanted)), index, 0..self.n());
         for bi in 0..self.blocks.len() {
             self.factor_block(bi, false)?;
         }
@@ -77,8 +111,9 @@ impl StateSystem {
 
     /// As [`StateSystem::set_weights_preconditioned`] for the rows of block `bi` only, which
     /// is factorised; for a nonlinear solve block by block (Q, where the blocks below are
-    /// already final). The other blocks keep their values, so a whole-system solve needs
-    /// [`StateSystem::set_weights`] again.
+    /// already final). The weights are those of the block's rows alone
+    /// ([`RowIndex::Range`]). The other blocks keep their values, so a whole-system solve
+    /// needs [`StateSystem::set_weights`] again.
     pub(crate) fn set_block_weights(
         &mut self,
         bi: usize,
@@ -87,7 +122,8 @@ impl StateSystem {
         x_prec: Option<&[f64]>,
     ) -> Result<(), SolverError> {
         let iterative = !self.blocks[bi].solver.is_exact();
-        self.load_weights(mdp, x, x_prec.filter(|_| iterative), self.blocks[bi].range.clone());
+        let range = self.blocks[bi].range.clone();
+        self.load_weights(mdp, (x, x_prec.filter(|_| iterative)), RowIndex::Range, range);
         self.factor_block(bi, false)
     }
 
@@ -104,30 +140,47 @@ impl StateSystem {
         mdp: &Mdp,
         x: &[f64],
     ) -> Result<(), SolverError> {
-        self.load_p(mdp, x, self.blocks[bi].range.clone());
+        self.load_p(mdp, (x, RowIndex::Range), self.blocks[bi].range.clone());
         self.factor_block(bi, true)
     }
 
     /// P_x (and P_x' for the preconditioners, when `x_prec` is given) on the rows of the
-    /// active indices `range`; records whether x ≥ 0 there.
-    fn load_weights(&mut self, mdp: &Mdp, x: &[f64], x_prec: Option<&[f64]>, range: Range<usize>) {
-        self.load_p(mdp, x, range.clone());
-        self.p_prec = x_prec.map(|xp| {
-            let mut pp = self.p_prec.take().unwrap_or_else(|| vec![0.0; self.p.len()]);
-            self.assemble(mdp, xp, &mut pp, range);
-            pp
-        });
+    /// active indices `range`, the weights indexed by `index`; records whether x ≥ 0
+    /// there.
+    fn load_weights(
+        &mut self,
+        mdp: &Mdp,
+        (x, x_prec): (&[f64], Option<&[f64]>),
+        index: RowIndex,
+        range: Range<usize>,
+    ) {
+        self.load_p(mdp, (x, index), range.clone());
+        self.prec_set = false;
+        if let Some(xp) = x_prec {
+            let mut pp = std::mem::take(&mut self.p_prec);
+            pp.resize(self.p.len(), 0.0);
+            self.assemble(mdp, (xp, index), &mut pp, range);
+            self.p_prec = pp;
+            self.prec_set = true;
+        }
     }
 
     /// P_x on the rows of the active indices `range` (P_x' left as it is); records whether
     /// x ≥ 0 there.
-    fn load_p(&mut self, mdp: &Mdp, x: &[f64], range: Range<usize>) {
+    fn load_p(&mut self, mdp: &Mdp, x: (&[f64], RowIndex), range: Range<usize>) {
         let mut p = std::mem::take(&mut self.p);
+        if p.is_empty() {
+            // Given back by [`StateSystem::release_values`]: only a load of every row
+            // makes the values whole again.
+            debug_assert_eq!(range, 0..self.n(), "P_x given back: set the weights of all rows");
+            p.resize(self.col.len(), 0.0);
+        }
         self.nonneg = self.assemble(mdp, x, &mut p, range);
         self.p = p;
     }
 
-    /// Sets P_x on the rows of block `bi` from the weights `x` (no factorisation) and
+    /// Sets P_x on the rows of block `bi` from the weights `x` of its rows alone
+    /// ([`RowIndex::Range`]; no factorisation) and
     /// approximates the solution of the diagonal block alone, (I − αP_x)_bb z_b = b_b, by
     /// Gauss–Seidel sweeps in the block's order, in place on the block's entries of `z`,
     /// from z_b = b_b; stops once a sweep changes no entry by more than `tol`·‖z_b‖∞.
@@ -144,7 +197,7 @@ impl StateSystem {
         max_sweeps: usize,
     ) -> bool {
         let range = self.blocks[bi].range.clone();
-        self.load_p(mdp, x, range.clone());
+        self.load_p(mdp, (x, RowIndex::Range), range.clone());
         let b0 = range.start;
         let alpha = self.alpha;
         let (row_ptr, col, p) = (&self.row_ptr, &self.col, &self.p);
