@@ -48,7 +48,7 @@ impl Evaluator<'_> {
     ) -> Result<DQ, SolverError> {
         let mdp = self.mdp;
         let k = features.n_features();
-        let x = self.weights(sol, mode);
+        let x = self.weights_of(sol, mode);
         let prec = self.preconditioner_weights(sol, mode);
         self.q_sys.set_weights_preconditioned(mdp, &x, prec.as_deref())?;
         let n = self.q_sys.n();

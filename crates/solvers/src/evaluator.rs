@@ -91,8 +91,17 @@ impl<'a> Evaluator<'a> {
 
     /// The per-row weights x of the derivative system in `mode`: π or w.
     pub fn weights(&self, sol: &QSolution, mode: GradientMode) -> Vec<f64> {
+        self.weights_of(sol, mode).into_owned()
+    }
+
+    /// [`Evaluator::weights`], borrowing π itself in [`GradientMode::Paper`].
+    pub(crate) fn weights_of<'s>(
+        &self,
+        sol: &'s QSolution,
+        mode: GradientMode,
+    ) -> std::borrow::Cow<'s, [f64]> {
         match mode {
-            GradientMode::Paper => sol.pi.clone(),
+            GradientMode::Paper => std::borrow::Cow::Borrowed(&sol.pi),
             GradientMode::Exact => (0..self.mdp.n_rows())
                 .map(|r| newton_weight(sol.pi[r], sol.q[r], sol.v[self.mdp.row_state(r)]))
                 .collect(),

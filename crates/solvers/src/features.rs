@@ -105,11 +105,17 @@ impl Features {
 
     /// Fᵀ x for a vector x over rows.
     pub fn transpose_times(&self, x: &[f64]) -> Vec<f64> {
+        self.transpose_times_by(|r| x[r])
+    }
+
+    /// Fᵀ x for x over rows given row by row by `x(r)`, without a vector of them.
+    pub fn transpose_times_by(&self, x: impl Fn(usize) -> f64) -> Vec<f64> {
         let mut out = vec![0.0; self.n_features()];
         for r in 0..self.n_rows() {
             let (f, v) = self.row(r);
+            let xr = x(r);
             for (&j, &val) in f.iter().zip(v) {
-                out[j as usize] += val * x[r];
+                out[j as usize] += val * xr;
             }
         }
         out

@@ -115,9 +115,7 @@ pub(crate) fn adjoint_total(
     phi: &[f64],
 ) -> Vec<f64> {
     let phi_state = q_sys.scatter(phi, 1, mdp.n_states());
-    let total: Vec<f64> =
-        (0..mdp.n_rows()).map(|r| alpha[r] + x[r] * phi_state[mdp.row_state(r)]).collect();
-    features.transpose_times(&total)
+    features.transpose_times_by(|r| alpha[r] + x[r] * phi_state[mdp.row_state(r)])
 }
 
 impl Evaluator<'_> {
@@ -306,7 +304,7 @@ impl Evaluator<'_> {
                 }
             }
         }
-        let x = self.weights(sol, mode);
+        let x = self.weights_of(sol, mode);
         let prec = self.preconditioner_weights(sol, mode);
         self.q_sys.set_weights_preconditioned(mdp, &x, prec.as_deref())?;
         let n = self.q_sys.n();

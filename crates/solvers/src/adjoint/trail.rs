@@ -147,7 +147,7 @@ impl Evaluator<'_> {
         self.factor_y(&sol.pi)?;
         let b = self.y_rhs(&sol.pi)?;
         let mut psi = self.psi_rhs(dj_dy)?;
-        let x = self.weights(sol, mode);
+        let x = self.weights_of(sol, mode);
         let prec = self.preconditioner_weights(sol, mode);
         let gamma = self.gamma;
         let Some(yp) = self.y.as_mut() else {
