@@ -221,7 +221,7 @@ impl StateSystem {
 
     /// [`StateSystem::release_values`] where the system has at least `min_entries`
     /// entries.
-    fn release_values_over(&mut self, min_entries: usize) {
+    pub(crate) fn release_values_over(&mut self, min_entries: usize) {
         if self.col.len() >= min_entries {
             self.blocks.iter_mut().for_each(|b| b.solver.release_values());
             if !self.exact {
