@@ -277,9 +277,9 @@ impl StateSystem {
         let trans_slot = if longest < usize::from(TransSlots::NO_OFFSET) {
             let mut off = vec![TransSlots::NO_OFFSET; trans_slot.len()];
             for (p, &s) in state_of.iter().enumerate() {
-                for t in mdp.row_ptr()[mdp.rows(s as usize).start]
-                    ..mdp.row_ptr()[mdp.rows(s as usize).end]
-                {
+                // The transitions of s's rows, which are consecutive.
+                let rows = mdp.rows(s as usize);
+                for t in mdp.row_ptr()[rows.start]..mdp.row_ptr()[rows.end] {
                     if trans_slot[t] != NONE {
                         off[t] = (trans_slot[t] as usize - row_ptr[p]) as u8;
                     }
