@@ -211,10 +211,12 @@ impl StateSystem {
     }
 
     /// Gives back the values of the iterative blocks (A and its ILU factors, about 30
-    /// bytes per entry), which their next solve makes again from P_x, when the system
-    /// has at least [`KEEP_SCRATCH`] entries: for a system idle while the other's solves
-    /// run, whose next solve refactorises anyway (the ȳ system during the Q solve, since
-    /// a new θ gives a new π). Small systems keep theirs.
+    /// bytes per entry), which their next solve makes again from P_x, and P_x itself
+    /// where the system has iterative blocks, when the system has at least
+    /// [`KEEP_SCRATCH`] entries: for a system idle while the other's solves run, whose
+    /// next solve refactorises anyway (the ȳ system during the Q solve, since a new θ
+    /// gives a new π). The caller then sets the weights of every row before the next
+    /// solve, as the ȳ system's factorisation does. Small systems keep theirs.
     pub(crate) fn release_values(&mut self) {
         self.release_values_over(KEEP_SCRATCH);
     }
@@ -225,8 +227,9 @@ impl StateSystem {
         if self.col.len() >= min_entries {
             self.blocks.iter_mut().for_each(|b| b.solver.release_values());
             if !self.exact {
-                // P_x itself: an iterative system sets every row's weights before a
-                // solve (the exact blocks' factors were made from it and are kept).
+                // P_x too, made again by the next setting of every row's weights
+                // (`load_p` checks that in debug builds); the exact blocks keep their
+                // factors, which that setting remakes.
                 self.p = Vec::new();
                 self.p_prec = Vec::new();
                 self.prec_set = false;
