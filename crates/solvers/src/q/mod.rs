@@ -103,8 +103,9 @@ impl Evaluator<'_> {
     /// Otherwise, or where that local solve does not converge, a damped or rejected
     /// Newton step, or one whose linear system could not be solved, sends the block back
     /// to quasi-Newton steps with a 10× tighter switch; a solve that stops improving (no
-    /// new best ‖G‖∞ in 30 quasi-Newton steps), or where 5 Newton steps went wrong,
-    /// continues by Anderson-accelerated sweeps. [`EvalOptions::warmup_sweeps`]
+    /// new best ‖G‖∞ in 30 quasi-Newton steps; where that happens above a switch so
+    /// tightened, Newton steps are tried again first), or where 5 Newton steps went
+    /// wrong, continues by Anderson-accelerated sweeps. [`EvalOptions::warmup_sweeps`]
     /// Gauss–Seidel sweeps come first.
     ///
     /// [`EvalOptions::eliminate`]: crate::EvalOptions::eliminate

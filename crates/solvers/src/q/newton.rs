@@ -455,6 +455,10 @@ impl Newton<'_, '_> {
         } else {
             p.since_best += 1;
             if p.since_best >= MAX_QUASI_STALL {
+                if newton_after_stall(p.bad_newton, &mut p.switch, p.best, p.res / p.scale) {
+                    p.since_best = 0;
+                    return true;
+                }
                 return false;
             }
         }

@@ -99,6 +99,24 @@ pub(crate) fn newton_went_wrong(bad_newton: &mut usize, switch: &mut f64, rel: f
     *bad_newton >= MAX_BAD_NEWTON_STEPS
 }
 
+/// Whether quasi-Newton steps that have stalled (no new best in [`MAX_QUASI_STALL`]) at
+/// the relative residual `rel`, their best `best`, go on with a Newton step: where a
+/// Newton step gone wrong ([`newton_went_wrong`]) had tightened the `switch` below the
+/// best they reach, and fewer than [`MAX_BAD_NEWTON_STEPS`] have gone wrong; the switch
+/// then becomes `rel`. Without this, a block whose quasi-Newton steps contract no
+/// further just above the tightened switch gave up, and so did the whole system after it,
+/// leaving the Q solve to Anderson's sweeps: at N = 300 no block does, at N = 500 with
+/// the bench's θ the last block did (best 2.2·10⁻⁵ against a switch of 1.1·10⁻⁵), and
+/// 1,315 sweeps of the whole system took 108 s of a 132 s Q solve, where the whole
+/// system's Newton steps now finish it (39 s in all).
+pub(crate) fn newton_after_stall(bad_newton: usize, switch: &mut f64, best: f64, rel: f64) -> bool {
+    let go = bad_newton > 0 && bad_newton < MAX_BAD_NEWTON_STEPS && best > *switch;
+    if go {
+        *switch = rel;
+    }
+    go
+}
+
 /// Nonlinear elimination ([`BlockSteps::eliminate`]): the states of a rejected Newton
 /// step whose |δ| exceeds this fraction of its largest entry, and their neighbours, are
 /// solved for locally.
@@ -134,4 +152,29 @@ pub(crate) const ANDERSON_DEPTH: usize = 6;
 /// I − γP_w and in the exact derivative (paper notes, "Eq. (7) is an approximation").
 pub(crate) fn newton_weight(pi: f64, q: f64, v: f64) -> f64 {
     pi * (1.0 + q - v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// After a stall: a Newton step where one went wrong and tightened the switch below
+    /// the best reached, not where none went wrong, where too many did, or where the
+    /// best is already below the switch.
+    #[test]
+    fn a_stall_above_a_tightened_switch_goes_on_with_newton() {
+        // (bad Newton steps, switch, best, rel) → (goes on, switch after)
+        let cases = [
+            ((1, 1.1e-5, 2.2e-5, 3.6e-5), (true, 3.6e-5)),
+            ((4, 1e-6, 2e-5, 4e-5), (true, 4e-5)),
+            ((0, 1e-3, 2e-5, 4e-5), (false, 1e-3)),
+            ((MAX_BAD_NEWTON_STEPS, 1e-6, 2e-5, 4e-5), (false, 1e-6)),
+            ((1, 3e-5, 2e-5, 4e-5), (false, 3e-5)),
+        ];
+        for ((bad, switch, best, rel), (go, after)) in cases {
+            let mut s = switch;
+            assert_eq!(newton_after_stall(bad, &mut s, best, rel), go, "{bad} {switch} {best}");
+            assert_eq!(s, after, "{bad} {switch} {best}");
+        }
+    }
 }
