@@ -228,40 +228,13 @@ impl<'a> YBarSolver<'a> {
 mod tests {
     use super::*;
     use crate::LinearMethod;
-    use mdp::{ActionId, MdpBuilder, StateId};
-
-    /// An m×m grid whose four moves reach the neighbour (off the grid: stay) with 0.8 and
-    /// stay with 0.2; the last cell accepting and terminal.
-    fn slippery(m: usize) -> Mdp {
-        let mut b = MdpBuilder::new(vec!["u".into(), "r".into(), "d".into(), "l".into()]);
-        for i in 0..m * m {
-            b.add_state(&format!("s{i}"), &[]);
-        }
-        for i in 0..m * m - 1 {
-            let (r, c) = (i / m, i % m);
-            let moves = [
-                if r > 0 { i - m } else { i },
-                if c + 1 < m { i + 1 } else { i },
-                if r + 1 < m { i + m } else { i },
-                if c > 0 { i - 1 } else { i },
-            ];
-            for (a, &t) in moves.iter().enumerate() {
-                let (s, t) = (StateId(i as u32), StateId(t as u32));
-                let to = if t == s { vec![(s, 1.0)] } else { vec![(t, 0.8), (s, 0.2)] };
-                b.add_row(s, ActionId(a as u32), &to);
-            }
-        }
-        b.set_terminal(StateId((m * m - 1) as u32));
-        b.set_initial(StateId(0));
-        b.build().unwrap()
-    }
 
     /// ȳ after the ȳ system gave back its values (as it does while a Q solve runs on a
     /// large system) is the same bit for bit: the next factorisation remakes them, even
     /// for the π of the factorisation before.
     #[test]
     fn y_bar_after_the_values_are_given_back_is_the_same() {
-        let mdp = slippery(12);
+        let mdp = crate::test_grid::grid_mdp(12, 0.2);
         let n = mdp.n_states();
         let accepting: Vec<bool> = (0..n).map(|s| s == n - 1).collect();
         let reach = vec![true; n];

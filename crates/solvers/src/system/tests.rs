@@ -67,25 +67,7 @@ fn block_solves_have_small_residuals_for_signed_weights() {
 /// An m×m grid, four deterministic moves (off the grid stays put), the last cell
 /// terminal: one strongly connected block of m² − 1 states.
 fn grid(m: usize) -> Mdp {
-    let mut b = MdpBuilder::new(vec!["u".into(), "r".into(), "d".into(), "l".into()]);
-    for i in 0..m * m {
-        b.add_state(&format!("s{i}"), &[]);
-    }
-    for i in 0..m * m - 1 {
-        let (r, c) = (i / m, i % m);
-        let moves = [
-            if r > 0 { i - m } else { i },
-            if c + 1 < m { i + 1 } else { i },
-            if r + 1 < m { i + m } else { i },
-            if c > 0 { i - 1 } else { i },
-        ];
-        for (a, &t) in moves.iter().enumerate() {
-            b.add_row(StateId(i as u32), ActionId(a as u32), &[(StateId(t as u32), 1.0)]);
-        }
-    }
-    b.set_terminal(StateId((m * m - 1) as u32));
-    b.set_initial(StateId(0));
-    b.build().unwrap()
+    crate::test_grid::grid_mdp(m, 0.0)
 }
 
 /// m×m grid layers: in the first, each of four moves reaches its neighbour (off the
@@ -493,24 +475,32 @@ fn blocks_are_the_strongly_connected_components_of_the_active_states() {
     }
 }
 
+/// I − P_π over the non-terminal states of `mdp` with `opts`, its weights set, and a
+/// right-hand side.
+fn weighted_system(mdp: &Mdp, opts: &SolverOptions) -> (StateSystem, Vec<f64>) {
+    let mut sys = StateSystem::new(mdp, &non_terminal(mdp), 1.0, opts).unwrap();
+    sys.set_weights(mdp, &policy_like(mdp)).unwrap();
+    let b = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
+    (sys, b)
+}
+
+/// `b` solved forward and transposed.
+fn both_ways(sys: &mut StateSystem, b: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let (mut z, mut w) = (b.to_vec(), b.to_vec());
+    sys.solve(&mut z, 1).unwrap();
+    sys.solve_transpose(&mut w, 1).unwrap();
+    (z, w)
+}
+
 /// Giving the scratch vectors back between solves changes nothing but the memory: the
 /// same iterative solves, forward and transposed, give the same values bit for bit, and
 /// the vectors are gone after a trim below their size.
 #[test]
 fn solves_after_the_scratch_is_given_back_are_the_same() {
     let mdp = grid(15);
-    let active = non_terminal(&mdp);
-    let pi = policy_like(&mdp);
     let opts = SolverOptions { method: LinearMethod::Iterative, ..Default::default() };
-    let mut sys = StateSystem::new(&mdp, &active, 1.0, &opts).unwrap();
-    sys.set_weights(&mdp, &pi).unwrap();
-    let b: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
-    let run = |sys: &mut StateSystem| {
-        let (mut z, mut w) = (b.clone(), b.clone());
-        sys.solve(&mut z, 1).unwrap();
-        sys.solve_transpose(&mut w, 1).unwrap();
-        (z, w)
-    };
+    let (mut sys, b) = weighted_system(&mdp, &opts);
+    let run = |sys: &mut StateSystem| both_ways(sys, &b);
     let first = run(&mut sys);
     let held = |sys: &StateSystem| {
         [&sys.scratch, &sys.scratch_t]
@@ -535,7 +525,6 @@ fn solves_after_the_scratch_is_given_back_are_the_same() {
 #[test]
 fn solves_after_the_values_are_given_back_are_the_same() {
     let mdp = grid(15);
-    let active = non_terminal(&mdp);
     let pi = policy_like(&mdp);
     for fill in [0, 1] {
         let opts = SolverOptions {
@@ -544,15 +533,8 @@ fn solves_after_the_values_are_given_back_are_the_same() {
             ilu_fill_undiscounted: fill,
             ..Default::default()
         };
-        let mut sys = StateSystem::new(&mdp, &active, 1.0, &opts).unwrap();
-        sys.set_weights(&mdp, &pi).unwrap();
-        let b: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
-        let run = |sys: &mut StateSystem| {
-            let (mut z, mut w) = (b.clone(), b.clone());
-            sys.solve(&mut z, 1).unwrap();
-            sys.solve_transpose(&mut w, 1).unwrap();
-            (z, w)
-        };
+        let (mut sys, b) = weighted_system(&mdp, &opts);
+        let run = |sys: &mut StateSystem| both_ways(sys, &b);
         let held =
             |sys: &StateSystem| sys.blocks.iter().map(|b| b.solver.values_held()).sum::<usize>();
         let first = run(&mut sys);
