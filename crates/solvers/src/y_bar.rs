@@ -73,9 +73,12 @@ impl YPart {
         })
     }
 
-    /// Gives back the memory of the factorisation's values ([`StateSystem::release_values`]);
-    /// the next [`YPart::factor`] makes them again, whatever its π.
+    /// Gives back, while the Q system's solves run, the large scratch vectors of the ȳ
+    /// system's solves ([`StateSystem::trim_scratch`]: its adjoint's GMRES bases) and the
+    /// values of its factorisation ([`StateSystem::release_values`]); its next solve
+    /// makes them again, and [`YPart::factor`] refactorises whatever its π.
     pub(crate) fn release_values(&mut self) {
+        self.sys.trim_scratch();
         self.sys.release_values();
         self.pi = Vec::new();
     }

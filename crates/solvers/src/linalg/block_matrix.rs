@@ -110,9 +110,11 @@ impl BlockMatrix {
         if self.a.is_empty() {
             self.a = vec![0.0; self.col.len()];
         }
-        if let (true, Some(views)) = (self.fv.is_empty(), self.views.as_ref()) {
-            // Zeros: the padding slots are never written.
-            self.fv = vec![0.0; views.len()];
+        if self.fv.is_empty() {
+            // Zeros: the padding slots are never written. The factors' slots, then the
+            // inverted diagonal's.
+            let d0 = self.views.as_ref().map_or(0, |v| v.d0);
+            self.fv = vec![0.0; d0 + self.n];
         }
     }
 
@@ -161,27 +163,24 @@ impl BlockMatrix {
     /// by a tiny one: the preconditioner stays usable and the Krylov methods still check
     /// the true residual.
     pub(crate) fn refresh(&mut self, p: &[f64], p_prec: Option<&[f64]>, alpha: f64) {
+        // Makes the storage too.
         self.refresh_keeping_preconditioner(p, alpha);
-        self.make_storage();
-        let Some(views) = self.views.as_ref() else { return };
-        let fv = &mut self.fv;
-        match p_prec {
-            Some(pp) => {
-                for (&slot, &s) in views.slot.iter().zip(&self.src) {
-                    fv[slot as usize] = if s == FILL { 0.0 } else { -alpha * pp[s as usize] };
+        let mut fv = std::mem::take(&mut self.fv);
+        if let Some(views) = self.views.as_ref() {
+            match p_prec {
+                Some(pp) => self.fill(&mut fv, pp, alpha, |e| views.slot[e] as usize),
+                None => {
+                    views.slot.iter().zip(&self.a).for_each(|(&slot, &a)| fv[slot as usize] = a);
                 }
-                self.diag.iter().for_each(|&d| fv[views.slot[d as usize] as usize] += 1.0);
             }
-            None => {
-                views.slot.iter().zip(&self.a).for_each(|(&slot, &a)| fv[slot as usize] = a);
-            }
+            ilu::factorize(
+                &mut fv,
+                (&self.row_ptr, &self.col, &self.diag, &views.slot),
+                views.d0,
+                &mut self.pos,
+            );
         }
-        ilu::factorize(
-            fv,
-            (&self.row_ptr, &self.col, &self.diag, &views.slot),
-            views.d0,
-            &mut self.pos,
-        );
+        self.fv = fv;
     }
 
     /// As [`BlockMatrix::refresh`] for A alone: the ILU(0) factors stay those of the
@@ -189,7 +188,7 @@ impl BlockMatrix {
     pub(crate) fn refresh_keeping_preconditioner(&mut self, p: &[f64], alpha: f64) {
         self.make_storage();
         let mut a = std::mem::take(&mut self.a);
-        self.fill(&mut a, p, alpha);
+        self.fill(&mut a, p, alpha, |e| e);
         self.a = a;
         self.norm = [None; 2];
         self.stale = Stale::Nothing;
@@ -223,12 +222,12 @@ impl BlockMatrix {
         }
     }
 
-    /// `out` = the entries of I − α·`vals` in the block's pattern.
-    fn fill(&self, out: &mut [f64], vals: &[f64], alpha: f64) {
-        out.iter_mut()
-            .zip(&self.src)
-            .for_each(|(o, &s)| *o = if s == FILL { 0.0 } else { -alpha * vals[s as usize] });
-        self.diag.iter().for_each(|&d| out[d as usize] += 1.0);
+    /// The entries of I − α·`vals` in the block's pattern, entry e into `out[at(e)]`.
+    fn fill(&self, out: &mut [f64], vals: &[f64], alpha: f64, at: impl Fn(usize) -> usize) {
+        for (e, &s) in self.src.iter().enumerate() {
+            out[at(e)] = if s == FILL { 0.0 } else { -alpha * vals[s as usize] };
+        }
+        self.diag.iter().for_each(|&d| out[at(d as usize)] += 1.0);
     }
 
     /// Makes ready what a solve with A (or Aᵀ) reads beyond the factors: with
@@ -387,8 +386,6 @@ pub(super) struct Views {
     d0: usize,
     /// The slot of each entry of the pattern (the diagonal's: d0 + i).
     slot: Vec<u32>,
-    /// Slots in all: d0 + n.
-    len: usize,
 }
 
 impl Views {
@@ -418,12 +415,7 @@ impl Views {
         for (i, &d) in diag.iter().enumerate() {
             slot[d as usize] = (d0 + i) as u32;
         }
-        Self { l, u, d0, slot, len: d0 + n }
-    }
-
-    /// Slots of the value array: the factors' and the inverted diagonal's.
-    fn len(&self) -> usize {
-        self.len
+        Self { l, u, d0, slot }
     }
 }
 

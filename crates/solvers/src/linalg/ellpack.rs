@@ -29,7 +29,7 @@ pub(crate) struct RowsOf<'a> {
     ov_val: &'a [f64],
 }
 
-/// Rows of (column, source slot) pairs, compressed: row i's are
+/// Rows of (column, entry) pairs, compressed: row i's are
 /// `entries[ptr[i]..ptr[i + 1]]`, in column order. The input of [`Rows::new`], made in one
 /// allocation per array (a vector per row cost more in allocation and freeing than the
 /// rest of a block's set-up).
@@ -40,7 +40,7 @@ pub(crate) struct EntryRows {
 }
 
 impl EntryRows {
-    /// The rows of `n` rows from (row, column, slot) triples given twice by `each` (a
+    /// The rows of `n` rows from (row, column, entry) triples given twice by `each` (a
     /// count, then a fill: a counting sort), each row's in the order given.
     pub(crate) fn collect(n: usize, each: impl Fn(&mut dyn FnMut(usize, u32, u32))) -> Self {
         let mut ptr = vec![0u32; n + 1];
@@ -50,8 +50,8 @@ impl EntryRows {
         }
         let mut next: Vec<u32> = ptr[..n].to_vec();
         let mut entries = vec![(0u32, 0u32); ptr[n] as usize];
-        each(&mut |i, c, slot| {
-            entries[next[i] as usize] = (c, slot);
+        each(&mut |i, c, entry| {
+            entries[next[i] as usize] = (c, entry);
             next[i] += 1;
         });
         Self { ptr, entries }
@@ -62,7 +62,7 @@ impl EntryRows {
         self.ptr.len().saturating_sub(1)
     }
 
-    /// Row i's (column, slot) pairs.
+    /// Row i's (column, entry) pairs.
     pub(crate) fn row(&self, i: usize) -> &[(u32, u32)] {
         &self.entries[self.ptr[i] as usize..self.ptr[i + 1] as usize]
     }

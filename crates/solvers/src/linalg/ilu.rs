@@ -1,8 +1,8 @@
 //! The incomplete LU factorisation ILU(k) of an iterative block, A ≈ L̃Ũ with L̃ unit
 //! lower and Ũ upper triangular and (L̃Ũ)_ij = A_ij wherever (i, j) is in the pattern:
 //! the pattern with the fill of level at most k ([`Pattern::new`]) and the numeric
-//! elimination ([`factorize`]). The transposed system is preconditioned with ŨᵀL̃ᵀ from the same
-//! factors.
+//! elimination ([`factorize`]). The transposed system is preconditioned with ŨᵀL̃ᵀ from
+//! the same factors.
 //!
 //! ## Reference
 //! Y. Saad, "Iterative Methods for Sparse Linear Systems", 2nd ed., SIAM 2003, §10.3

@@ -17,10 +17,8 @@ impl Newton<'_, '_> {
         let states: Vec<usize> = self.sys.block_range(bi).map(|p| self.sys.state(p)).collect();
         let nb = states.len();
         // Q and π of the block's rows: those of its i-th state at row_off[i]..row_off[i + 1].
-        let mut row_off = vec![0];
-        for &s in &states {
-            row_off.push(row_off[row_off.len() - 1] + mdp.rows(s).len());
-        }
+        let mut row_off = Vec::new();
+        super::newton::row_offsets(mdp, &states, &mut row_off);
         let (mut q, mut pi) = (vec![0.0; row_off[nb]], vec![0.0; row_off[nb]]);
         let mut local = vec![u32::MAX; mdp.n_states()];
         for (i, &s) in states.iter().enumerate() {

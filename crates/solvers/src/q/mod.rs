@@ -121,11 +121,10 @@ impl Evaluator<'_> {
             )));
         }
         check_finite(r, "the reward r = Fθ", "row")?;
-        // The ȳ system's large scratch vectors (its adjoint's GMRES bases) and the values
-        // of its factors are made again by its next solve, which refactorises for the new
-        // π ([`Evaluator::factor_y`] gives back the Q system's scratch).
+        // The ȳ system's large scratch vectors and the values of its factors are made
+        // again by its next solve, which refactorises for the new π
+        // ([`Evaluator::factor_y`] gives back the Q system's scratch).
         if let Some(y) = self.y.as_mut() {
-            y.sys.trim_scratch();
             y.release_values();
         }
         let tol = self.opts.q_tol;

@@ -170,14 +170,8 @@ impl Buffers {
     fn frame(&mut self, sys: &StateSystem, mdp: &Mdp, range: Range<usize>) {
         self.states.clear();
         self.states.extend(range.map(|p| sys.state(p)));
-        self.row_off.clear();
-        self.row_off.push(0);
-        let mut at = 0;
-        for &s in &self.states {
-            at += mdp.rows(s).len();
-            self.row_off.push(at);
-        }
-        let n = self.states.len();
+        row_offsets(mdp, &self.states, &mut self.row_off);
+        let (n, at) = (self.states.len(), self.row_off[self.states.len()]);
         for b in [&mut self.phi, &mut self.v_old] {
             room(b, n);
             b.resize(n, 0.0);
@@ -186,6 +180,19 @@ impl Buffers {
             room(b, at);
             b.resize(at, 0.0);
         }
+    }
+}
+
+/// `row_off` = where the rows of each of `states` start when the rows of the states are
+/// laid end to end ([`RowIndex::Range`]), and the end: the i-th state's rows are
+/// `row_off[i]..row_off[i + 1]`.
+pub(super) fn row_offsets(mdp: &Mdp, states: &[usize], row_off: &mut Vec<usize>) {
+    row_off.clear();
+    row_off.push(0);
+    let mut at = 0;
+    for &s in states {
+        at += mdp.rows(s).len();
+        row_off.push(at);
     }
 }
 

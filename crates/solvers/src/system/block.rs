@@ -81,9 +81,9 @@ pub(crate) trait BlockSolver: Send + Sync {
         false
     }
 
-    /// Gives back the memory of the block's values, which the next [`BlockSolver::ready`]
-    /// makes again from P_x (iterative blocks; exact blocks keep their factors, which
-    /// nothing would remake before a solve).
+    /// Gives back the memory of the block's values, which the next
+    /// [`BlockSolver::factor`] allocates and [`BlockSolver::ready`] computes again from
+    /// P_x (iterative blocks; exact blocks keep their factors).
     fn release_values(&mut self) {}
 
     /// Values the block holds (A and its factors), for the tests of

@@ -75,6 +75,27 @@ pub(crate) enum TransSlots {
 impl TransSlots {
     /// The offset of a transition that has no slot.
     pub(crate) const NO_OFFSET: u8 = u8::MAX;
+
+    /// The slot of transition `t` whose source's row starts at slot `row`.
+    #[inline]
+    pub(crate) fn slot(&self, row: usize, t: usize) -> Option<usize> {
+        match self {
+            TransSlots::Offset(off) => Self::by_offset(off, row, t),
+            TransSlots::Slot(slot) => Self::by_slot(slot, t),
+        }
+    }
+
+    /// [`TransSlots::slot`] of [`TransSlots::Offset`].
+    #[inline(always)]
+    pub(crate) fn by_offset(off: &[u8], row: usize, t: usize) -> Option<usize> {
+        (off[t] != Self::NO_OFFSET).then(|| row + off[t] as usize)
+    }
+
+    /// [`TransSlots::slot`] of [`TransSlots::Slot`].
+    #[inline(always)]
+    pub(crate) fn by_slot(slot: &[u32], t: usize) -> Option<usize> {
+        (slot[t] != NONE).then_some(slot[t] as usize)
+    }
 }
 
 /// What the solves of one system did, accumulated since it was built.
@@ -260,13 +281,7 @@ impl StateSystem {
     /// The active index of the target of MDP transition `t` (an index into
     /// [`Mdp::probs`]) from the state at active index `p`, where the target is active.
     pub(crate) fn transition_target(&self, p: usize, t: usize) -> Option<usize> {
-        let slot = match &*self.trans_slot {
-            TransSlots::Offset(off) => {
-                (off[t] != TransSlots::NO_OFFSET).then(|| self.row_ptr[p] + off[t] as usize)
-            }
-            TransSlots::Slot(slot) => (slot[t] != NONE).then_some(slot[t] as usize),
-        };
-        slot.map(|e| self.col[e] as usize)
+        self.trans_slot.slot(self.row_ptr[p], t).map(|e| self.col[e] as usize)
     }
 
     /// The number of diagonal blocks.

@@ -1,7 +1,7 @@
 //! The values of a system: P_x from per-row weights x, P_x' for the preconditioners,
 //! the factorisation of the blocks, and the Gauss–Seidel sweeps of one block.
 
-use super::{NONE, StateSystem, TransSlots};
+use super::{StateSystem, TransSlots};
 use crate::SolverError;
 use mdp::Mdp;
 use std::ops::Range;
@@ -28,13 +28,14 @@ impl StateSystem {
         range: Range<usize>,
     ) -> bool {
         out[self.row_ptr[range.start]..self.row_ptr[range.end]].iter_mut().for_each(|v| *v = 0.0);
+        // The representation chosen once, outside the loop over transitions.
         match &*self.trans_slot {
             TransSlots::Offset(off) => self.assemble_by(mdp, (x, index), out, range, |row, t| {
-                (off[t] != TransSlots::NO_OFFSET).then(|| row + off[t] as usize)
+                TransSlots::by_offset(off, row, t)
             }),
-            TransSlots::Slot(slot) => self.assemble_by(mdp, (x, index), out, range, |_, t| {
-                (slot[t] != NONE).then_some(slot[t] as usize)
-            }),
+            TransSlots::Slot(slot) => {
+                self.assemble_by(mdp, (x, index), out, range, |_, t| TransSlots::by_slot(slot, t))
+            }
         }
     }
 
