@@ -7,9 +7,6 @@ use serde::{Deserialize, Serialize};
 use solvers::{EvalOptions, SystemStats, YBarSolver};
 use std::time::Instant;
 
-/// How far a policy's probabilities at one state may sum from 1.
-pub const POLICY_SUM_TOL: f64 = 1e-6;
-
 /// Seconds spent in each phase of [`evaluate_policy`].
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Timings {
@@ -64,42 +61,17 @@ pub struct PolicyEvaluation {
     pub timings: Timings,
 }
 
-/// Checks that `pi` has one probability per row of `mdp` and is a distribution at every
-/// state with rows (to [`POLICY_SUM_TOL`]).
-pub fn check_policy(mdp: &mdp::Mdp, pi: &[f64]) -> Result<(), IrlError> {
-    if pi.len() != mdp.n_rows() {
-        return Err(IrlError::Policy(format!(
-            "{} probabilities for {} product rows",
-            pi.len(),
-            mdp.n_rows()
-        )));
-    }
-    for s in 0..mdp.n_states() {
-        let rows = mdp.rows(s);
-        if rows.is_empty() {
-            continue;
-        }
-        let sum: f64 = pi[rows.clone()].iter().sum();
-        if pi[rows].iter().any(|p| p.is_nan() || *p < 0.0) || (sum - 1.0).abs() > POLICY_SUM_TOL {
-            return Err(IrlError::Policy(format!(
-                "π at product state {s} is not a distribution (sum {sum})"
-            )));
-        }
-    }
-    Ok(())
-}
-
 /// ȳ of Eq. (5) for the policy `pi` (one probability per product row) on `product`:
 /// (I − P_π) ȳ = P_π 1_{S̄_F} on the states that can reach S̄_F, solved with `opts`.
 /// A policy of the wrong length, or one that is not a distribution at some state, is
-/// [`IrlError::Policy`].
+/// [`mdp::MdpError::Policy`] ([`mdp::Mdp::check_policy`]).
 pub fn evaluate_policy(
     product: &mdp::Product,
     pi: &[f64],
     opts: &EvalOptions,
 ) -> Result<PolicyEvaluation, IrlError> {
     let pm = product.mdp();
-    check_policy(pm, pi)?;
+    pm.check_policy(pi)?;
     let t = Instant::now();
     // Only the ȳ system: the Q system of an `Evaluator` is as large and not needed.
     let mut ev =

@@ -47,9 +47,6 @@ pub enum IrlError {
     /// The demonstrations do not fit the model.
     #[error("demonstrations: {0}")]
     Demonstrations(String),
-    /// A policy vector that is not a policy of the product it is judged on.
-    #[error("policy: {0}")]
-    Policy(String),
     /// A model or task error.
     #[error(transparent)]
     Mdp(#[from] mdp::MdpError),

@@ -46,46 +46,17 @@ pub fn uniform_policy(product: &Product) -> Vec<f64> {
     pi
 }
 
-/// The Markov chain a policy induces on a product, its policy checked: one probability
-/// per product row, none negative or NaN, summing to 1 (tolerance 1e-6) at every state
-/// with rows. Written as DRN by [`InducedChain::write_drn`].
+/// The Markov chain a policy induces on a product, its policy checked by
+/// [`crate::Mdp::check_policy`]. Written as DRN by [`InducedChain::write_drn`].
 pub struct InducedChain<'p> {
     product: &'p Product,
     policy: &'p [f64],
 }
 
 impl<'p> InducedChain<'p> {
-    /// Checks `policy` (π per product row) on `product`. Errors at the first row or state,
-    /// in state order, where it is not a distribution, or when it has the wrong length.
+    /// Checks `policy` (π per product row) on `product` ([`crate::Mdp::check_policy`]).
     pub fn new(product: &'p Product, policy: &'p [f64]) -> Result<Self, MdpError> {
-        let mdp = product.mdp();
-        if policy.len() != mdp.n_rows() {
-            return Err(MdpError::Policy(format!(
-                "{} entries for {} product rows; give one probability per row",
-                policy.len(),
-                mdp.n_rows()
-            )));
-        }
-        for s in 0..mdp.n_states() {
-            let rows = mdp.rows(s);
-            if rows.is_empty() {
-                continue;
-            }
-            let mut total = 0.0;
-            for r in rows {
-                let pi = policy[r];
-                if pi.is_nan() || pi < 0.0 {
-                    return Err(MdpError::Policy(format!("π = {pi} at product row {r}")));
-                }
-                total += pi;
-            }
-            if (total - 1.0).abs() > 1e-6 {
-                return Err(MdpError::Policy(format!(
-                    "π sums to {} at product state {s}, not 1",
-                    crate::Short(total)
-                )));
-            }
-        }
+        product.mdp().check_policy(policy)?;
         Ok(Self { product, policy })
     }
 

@@ -245,4 +245,45 @@ impl Mdp {
         let (cols, _) = self.transitions(r);
         (cols.len() == 1).then(|| cols[0] as usize)
     }
+
+    /// Checks that `pi` is a policy of this MDP: one probability per row, none negative or
+    /// NaN, summing to 1 within [`POLICY_SUM_TOL`] at every state with rows. The error
+    /// ([`crate::MdpError::Policy`]) names the first row or state, in state order, where
+    /// that fails.
+    pub fn check_policy(&self, pi: &[f64]) -> Result<(), crate::MdpError> {
+        let policy_error = |m: String| Err(crate::MdpError::Policy(m));
+        if pi.len() != self.n_rows() {
+            return policy_error(format!(
+                "{} probabilities for {} rows; give one probability per row",
+                pi.len(),
+                self.n_rows()
+            ));
+        }
+        for s in 0..self.n_states() {
+            let rows = self.rows(s);
+            if rows.is_empty() {
+                continue;
+            }
+            let mut total = 0.0;
+            for r in rows {
+                if pi[r].is_nan() || pi[r] < 0.0 {
+                    return policy_error(format!(
+                        "π = {} at row {r} (state {s}); give a probability in [0, 1]",
+                        pi[r]
+                    ));
+                }
+                total += pi[r];
+            }
+            if (total - 1.0).abs() > POLICY_SUM_TOL {
+                return policy_error(format!(
+                    "π sums to {} at state {s}, not 1: not a distribution over its actions",
+                    crate::Short(total)
+                ));
+            }
+        }
+        Ok(())
+    }
 }
+
+/// How far a policy's probabilities at one state may sum from 1 ([`Mdp::check_policy`]).
+pub const POLICY_SUM_TOL: f64 = 1e-6;

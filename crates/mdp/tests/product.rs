@@ -200,6 +200,33 @@ fn drn_of_uniform_policy_parses_back() {
 }
 
 #[test]
+fn a_policy_that_is_not_a_distribution_is_named_where_it_fails() {
+    let p = Product::with_dfa(&chain(&[0]), eventually_b()).expect("product");
+    let s = p.mdp().row_state(1);
+    assert_eq!(p.mdp().rows(s), 1..3, "rows 1 and 2 are the actions of one state");
+    let cases: [(&[f64], Option<String>); 6] = [
+        (&[1.0, 0.5, 0.5], None),
+        (&[1.0, 0.5, 0.5 + 1e-7], None),
+        (&[1.0], Some("1 probabilities for 3 rows; give one probability per row".into())),
+        (&[1.0, -0.5, 1.5], Some(format!("π = -0.5 at row 1 (state {s})"))),
+        (&[1.0, 0.5, f64::NAN], Some(format!("π = NaN at row 2 (state {s})"))),
+        (&[1.0, 0.5, 0.6], Some(format!("π sums to 1.1 at state {s}, not 1"))),
+    ];
+    for (pi, want) in cases {
+        let got = p.mdp().check_policy(pi);
+        let chain = mdp::drn::InducedChain::new(&p, pi);
+        match want {
+            None => assert!(got.is_ok() && chain.is_ok(), "{pi:?}: {got:?}"),
+            Some(want) => {
+                let message = got.expect_err("not a policy").to_string();
+                assert!(message.starts_with(&format!("policy: {want}")), "{pi:?}: {message}");
+                assert_eq!(chain.err().map(|e| e.to_string()), Some(message));
+            }
+        }
+    }
+}
+
+#[test]
 fn drn_of_paper_task_has_one_distribution_per_state() {
     let path =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper/task.ron");

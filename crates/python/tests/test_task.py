@@ -94,7 +94,8 @@ def test_evaluate_an_array_policy_equals_the_uniform_one(paper_task):
     np.testing.assert_allclose(a.y_bar, paper_task.evaluate(policy="uniform").y_bar, atol=1e-12)
     with pytest.raises(ltl_irl.TaskError, match="shape"):
         paper_task.evaluate(policy=np.ones((3, 4)))
-    with pytest.raises(ltl_irl.TaskError, match="not a distribution"):
+    not_a_distribution = r"π sums to \d+ at state \d+, not 1: not a distribution"
+    with pytest.raises(ltl_irl.TaskError, match=not_a_distribution):
         paper_task.evaluate(policy=np.ones((info.n_states, 4)))
     with pytest.raises(ltl_irl.TaskError, match="`greedy` is not a policy"):
         paper_task.evaluate(policy="greedy")
