@@ -316,7 +316,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let storm_line = match &storm {
         Ok(v) => format!(
-            "Storm: stormpy {v} from PyPI, run by `{} xtask/storm_bench.py` on the DRN of the uniform policy's chain (`mdp::drn::to_drn`, as `ltl-irl export-drn --policy uniform` writes it); its default settings (sparse engine, default equation solver), `P=? [F \"accept\"]`.\n",
+            "Storm: stormpy {v} from PyPI, run by `{} xtask/storm_bench.py` on the DRN of the uniform policy's chain (written by `mdp::drn::InducedChain::write_drn`, as `ltl-irl export-drn --policy uniform` writes it); its default settings (sparse engine, default equation solver), `P=? [F \"accept\"]`.\n",
             args.python
         ),
         Err(why) => format!("Storm was not run: {why}.\n"),
@@ -596,8 +596,13 @@ fn run_storm(python: &str, n: usize, y: &[f64]) -> anyhow::Result<Storm> {
     let pi = mdp::drn::uniform_policy(&product);
     let dir = tempfile::tempdir().context("making a temporary directory")?;
     let drn = dir.path().join("chain.drn");
-    let text = mdp::drn::to_drn(&product, &pi)?;
-    std::fs::write(&drn, text).with_context(|| format!("writing {}", drn.display()))?;
+    let chain = mdp::drn::InducedChain::new(&product, &pi)?;
+    let write = || -> std::io::Result<()> {
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&drn)?);
+        chain.write_drn(&mut out)?;
+        std::io::Write::flush(&mut out)
+    };
+    write().with_context(|| format!("writing {}", drn.display()))?;
     drop(product);
     let out = dir.path().join("storm.json");
     let script = crate::workspace_root().join("xtask/storm_bench.py");
