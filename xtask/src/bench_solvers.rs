@@ -597,12 +597,7 @@ fn run_storm(python: &str, n: usize, y: &[f64]) -> anyhow::Result<Storm> {
     let dir = tempfile::tempdir().context("making a temporary directory")?;
     let drn = dir.path().join("chain.drn");
     let chain = mdp::drn::InducedChain::new(&product, &pi)?;
-    let write = || -> std::io::Result<()> {
-        let mut out = std::io::BufWriter::new(std::fs::File::create(&drn)?);
-        chain.write_drn(&mut out)?;
-        std::io::Write::flush(&mut out)
-    };
-    write().with_context(|| format!("writing {}", drn.display()))?;
+    app::files::write_with(&drn, |out| chain.write_drn(out))?;
     drop(product);
     let out = dir.path().join("storm.json");
     let script = crate::workspace_root().join("xtask/storm_bench.py");
