@@ -17,11 +17,17 @@
 //!   bytes), parsed against the paper's MDP.
 //! * **mdp**: mutations of the fixtures' DRN, PRISM explicit (.tra/.lab/.sta) and RON MDP
 //!   files, parsed and converted to an MDP.
+//! * **numeric**: the answers checked (`fuzz/numeric.rs`): small models with extreme
+//!   probabilities against an exact rational reference, and the paper's task at random
+//!   θ against its invariants.
 //!
 //! Outcomes: `ok` (accepted), `rejected` (the library's error, as a user would see it),
-//! `panic` and `over-budget`. A panic or an over-budget input is written to
+//! `panic`, `over-budget` and `violation` (a wrong answer, numeric target). A panic, an
+//! over-budget input or a violation is written to
 //! `fuzz/findings/<target>-<seed>-<index>/` (the input files and a `replay` line) and
 //! makes the run fail; `--replay DIR` runs one finding again.
+
+mod numeric;
 
 use anyhow::{Context, bail};
 use rand::{Rng, SeedableRng};
@@ -65,25 +71,30 @@ pub enum Target {
     Demos,
     /// DRN, PRISM explicit and RON MDP files.
     Mdp,
+    /// The answers: ȳ, P_max and P_min against an exact reference and invariants.
+    Numeric,
     /// Every target in turn.
     All,
 }
 
 impl Target {
+    /// The targets `all` runs, in turn.
+    const EACH: [Target; 5] =
+        [Target::Formula, Target::Task, Target::Demos, Target::Mdp, Target::Numeric];
+
     fn name(self) -> &'static str {
         match self {
             Target::Formula => "formula",
             Target::Task => "task",
             Target::Demos => "demos",
             Target::Mdp => "mdp",
+            Target::Numeric => "numeric",
             Target::All => "all",
         }
     }
 
     fn from_name(s: &str) -> Option<Target> {
-        [Target::Formula, Target::Task, Target::Demos, Target::Mdp]
-            .into_iter()
-            .find(|t| t.name() == s.trim())
+        Target::EACH.into_iter().find(|t| t.name() == s.trim())
     }
 }
 
@@ -100,6 +111,8 @@ enum Outcome {
     Rejected,
     Panic(String),
     OverBudget,
+    /// A wrong answer (the numeric target), with what was wrong.
+    Violation(String),
 }
 
 /// Counts of one target's run.
@@ -109,6 +122,7 @@ struct Tally {
     rejected: usize,
     panics: usize,
     over_budget: usize,
+    violations: usize,
     slowest_ms: f64,
     seconds: f64,
 }
@@ -122,30 +136,32 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return replay(dir, &fixtures, args.budget_ms);
     }
     let targets = match args.target {
-        Target::All => vec![Target::Formula, Target::Task, Target::Demos, Target::Mdp],
+        Target::All => Target::EACH.to_vec(),
         t => vec![t],
     };
     let findings = root.join(&args.findings);
     println!(
-        "| target | inputs | ok | rejected | panics | over budget ({} ms) | slowest (ms) | seconds |",
+        "| target | inputs | ok | rejected | panics | over budget ({} ms) | violations | slowest \
+         (ms) | seconds |",
         args.budget_ms
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let mut bad = 0;
     for target in targets {
         let t = fuzz_target(target, &args, &fixtures, &findings)?;
         println!(
-            "| {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
             target.name(),
             args.iterations,
             t.ok,
             t.rejected,
             t.panics,
             t.over_budget,
+            t.violations,
             t.slowest_ms,
             t.seconds
         );
-        bad += t.panics + t.over_budget;
+        bad += t.panics + t.over_budget + t.violations;
     }
     if bad > 0 {
         bail!("{bad} findings written to {}", findings.display());
@@ -178,8 +194,9 @@ fn fuzz_target(
                             Outcome::Rejected => t.rejected += 1,
                             Outcome::Panic(_) => t.panics += 1,
                             Outcome::OverBudget => t.over_budget += 1,
+                            Outcome::Violation(_) => t.violations += 1,
                         }
-                        if matches!(outcome, Outcome::Panic(_) | Outcome::OverBudget) {
+                        if !matches!(outcome, Outcome::Ok | Outcome::Rejected) {
                             write_finding(findings, target, args.seed, i, &input, &outcome)?;
                         }
                         if matches!(outcome, Outcome::OverBudget) {
@@ -200,6 +217,7 @@ fn fuzz_target(
         total.rejected += t.rejected;
         total.panics += t.panics;
         total.over_budget += t.over_budget;
+        total.violations += t.violations;
         total.slowest_ms = total.slowest_ms.max(t.slowest_ms);
     }
     total.seconds = start.elapsed().as_secs_f64();
@@ -223,8 +241,9 @@ impl Worker {
                     execute(target, &input, &fixtures, scratch.path())
                 }));
                 let outcome = match out {
-                    Ok(true) => Outcome::Ok,
-                    Ok(false) => Outcome::Rejected,
+                    Ok(Ok(true)) => Outcome::Ok,
+                    Ok(Ok(false)) => Outcome::Rejected,
+                    Ok(Err(what)) => Outcome::Violation(what),
                     Err(p) => Outcome::Panic(panic_message(&*p)),
                 };
                 if results.send(outcome).is_err() {
@@ -271,16 +290,17 @@ fn write_finding(
     let dir = findings.join(format!("{}-{seed}-{i}", target.name()));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     for (name, text) in &input.files {
-        std::fs::write(dir.join(name), text)?;
+        app::files::write_atomic(&dir.join(name), text)?;
     }
-    std::fs::write(dir.join("target"), target.name())?;
+    app::files::write_atomic(&dir.join("target"), target.name())?;
     let what = match outcome {
         Outcome::Panic(m) => format!("panic: {m}"),
+        Outcome::Violation(m) => format!("wrong answer: {m}"),
         _ => "over the time budget".into(),
     };
-    std::fs::write(
-        dir.join("finding.txt"),
-        format!(
+    app::files::write_atomic(
+        &dir.join("finding.txt"),
+        &format!(
             "{what}\nregenerate: cargo xtask fuzz --target {} --seed {seed} (input {i})\n\
              replay: cargo xtask fuzz --replay {}\n",
             target.name(),
@@ -292,7 +312,7 @@ fn write_finding(
 
 /// Runs one finding again and reports its outcome.
 fn replay(dir: &Path, fixtures: &Fixtures, budget_ms: u64) -> anyhow::Result<()> {
-    let target = std::fs::read_to_string(dir.join("target"))
+    let target = mdp::input::read_text(&dir.join("target"))
         .ok()
         .and_then(|s| Target::from_name(&s))
         .with_context(|| format!("{} has no readable `target` file", dir.display()))?;
@@ -300,14 +320,14 @@ fn replay(dir: &Path, fixtures: &Fixtures, budget_ms: u64) -> anyhow::Result<()>
     for entry in std::fs::read_dir(dir)? {
         let name = entry?.file_name().to_string_lossy().into_owned();
         if name != "target" && name != "finding.txt" {
-            files.push((name.clone(), std::fs::read_to_string(dir.join(&name))?));
+            files.push((name.clone(), mdp::input::read_text(&dir.join(&name))?));
         }
     }
     // The main file first, as generated.
     files.sort_by_key(|(n, _)| !MAIN_FILES.contains(&n.as_str()));
     let (outcome, ms) = Worker::new(fixtures.clone()).run(target, &Input { files }, budget_ms);
     println!("{}: {outcome:?} in {ms:.1} ms", dir.display());
-    if matches!(outcome, Outcome::Panic(_) | Outcome::OverBudget) {
+    if !matches!(outcome, Outcome::Ok | Outcome::Rejected) {
         bail!("the finding still fails");
     }
     Ok(())
@@ -315,7 +335,7 @@ fn replay(dir: &Path, fixtures: &Fixtures, budget_ms: u64) -> anyhow::Result<()>
 
 /// The first file of each target's inputs.
 const MAIN_FILES: &[&str] =
-    &["formula.txt", "task.ron", "demos.ron", "model.drn", "model.tra", "model.ron"];
+    &["formula.txt", "task.ron", "demos.ron", "model.drn", "model.tra", "model.ron", "theta.txt"];
 
 /// The seed files the generators mutate, read once.
 #[derive(Clone)]
@@ -329,6 +349,7 @@ struct Fixtures {
     sta: String,
     ron_mdp: String,
     paper: std::sync::Arc<mdp::Mdp>,
+    paper_task: std::sync::Arc<irl::LoadedTask>,
 }
 
 impl Fixtures {
@@ -349,16 +370,21 @@ impl Fixtures {
             lab: f("fixtures/import/maze.lab")?,
             sta: f("fixtures/import/maze.sta")?,
             ron_mdp: f("fixtures/small/chain.ron")?,
-            paper: std::sync::Arc::new(task.mdp),
+            paper: std::sync::Arc::new(task.mdp.clone()),
+            paper_task: std::sync::Arc::new(task),
         })
     }
 }
 
-/// Runs `input` against the library; `true` when accepted, `false` when rejected with an
-/// error (whose message must render).
-fn execute(target: Target, input: &Input, fx: &Fixtures, scratch: &Path) -> bool {
+/// Runs `input` against the library; `Ok(true)` when accepted, `Ok(false)` when rejected
+/// with an error (whose message must render), `Err` with what was wrong for a wrong
+/// answer (the numeric target).
+fn execute(target: Target, input: &Input, fx: &Fixtures, scratch: &Path) -> Result<bool, String> {
+    if target == Target::Numeric {
+        return numeric::execute(&input.files, &fx.paper_task);
+    }
     let main = &input.files[0].1;
-    match target {
+    Ok(match target {
         Target::Formula => {
             let opts =
                 ltl::BuildOptions { max_states: 2_000, max_table_entries: 1 << 22, alphabet: None };
@@ -379,10 +405,10 @@ fn execute(target: Target, input: &Input, fx: &Fixtures, scratch: &Path) -> bool
                 std::fs::write(scratch.join(name), text).expect("writing a scratch file");
             }
             let Ok(task) = irl::Task::load(scratch.join("task.ron")) else {
-                return false;
+                return Ok(false);
             };
             let Ok(product) = task.product(&ltl::BuildOptions::default()) else {
-                return false;
+                return Ok(false);
             };
             assert_eq!(product.accepting().len(), product.n_states());
             objective_runs(&task)
@@ -403,10 +429,10 @@ fn execute(target: Target, input: &Input, fx: &Fixtures, scratch: &Path) -> bool
                     sta,
                 )
             } else {
-                return mdp::general::parse_mdp(main, Path::new(name)).is_ok();
+                return Ok(mdp::general::parse_mdp(main, Path::new(name)).is_ok());
             };
             let Ok(model) = imported else {
-                return false;
+                return Ok(false);
             };
             let opts = mdp::import::ImportOptions {
                 keep_init: true,
@@ -415,8 +441,8 @@ fn execute(target: Target, input: &Input, fx: &Fixtures, scratch: &Path) -> bool
             };
             model.to_mdp(&opts).is_ok()
         }
-        Target::All => unreachable!("`all` is split into its targets"),
-    }
+        Target::Numeric | Target::All => unreachable!("handled above, or split into targets"),
+    })
 }
 
 /// Case 3's objective and gradient at θ = 0 and at θ = 1 on a loaded task, with solves
@@ -453,6 +479,7 @@ fn generate(target: Target, seed: u64, i: usize, fx: &Fixtures) -> Input {
         Target::Task => 2,
         Target::Demos => 3,
         Target::Mdp => 4,
+        Target::Numeric => 5,
         Target::All => 0,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(
@@ -496,6 +523,7 @@ fn generate(target: Target, seed: u64, i: usize, fx: &Fixtures) -> Input {
             }
             _ => one("model.ron", mutate_text(&mut rng, &fx.ron_mdp, TASK_WORDS)),
         },
+        Target::Numeric => Input { files: numeric::generate(&mut rng) },
         Target::All => unreachable!("`all` is split into its targets"),
     }
 }

@@ -2,7 +2,8 @@
 //! written whole or not at all, and no temporary file outlives the run.
 //!
 //! - A regular file (or a path that does not exist yet) is written to a temporary file
-//!   `.NAME.PID.tmp` next to it and renamed over it. The temporary file is removed on every
+//!   `.NAME.PID.tmp` next to it and renamed over it (a name too long for that keeps as
+//!   much of `NAME` as fits in [`MAX_NAME_BYTES`] with a hash of the whole name). The temporary file is removed on every
 //!   error path (a failed write, a failed rename, a panic) and, once
 //!   [`remove_temporaries_on_signals`] ran, on SIGINT, SIGTERM and SIGHUP. The bytes may
 //!   be streamed ([`write_with`]): a writer that fails part way leaves no file either.
@@ -112,11 +113,41 @@ pub fn write_target(path: &Path) -> anyhow::Result<PathBuf> {
     anyhow::bail!("{}: too many levels of symbolic links", path.display())
 }
 
+/// The longest file name most file systems take (`NAME_MAX` on Linux), in bytes: an
+/// output's name is checked against it, and a temporary file's name made to fit it.
+pub const MAX_NAME_BYTES: usize = 255;
+
+/// The name of the temporary file for an output named `name` in process `pid`:
+/// `.NAME.PID.tmp`, or, where that would be longer than [`MAX_NAME_BYTES`],
+/// `.PREFIX~HASH.PID.tmp` with as much of the name as fits and a 64-bit FNV-1a hash of
+/// the whole name (two long names that share the prefix get two temporary files).
+fn temporary_name(name: &std::ffi::OsStr, pid: u32) -> std::ffi::OsString {
+    let suffix = format!(".{pid}.tmp");
+    let bytes = name.as_encoded_bytes();
+    if 1 + bytes.len() + suffix.len() <= MAX_NAME_BYTES {
+        let mut tmp = std::ffi::OsString::from(".");
+        tmp.push(name);
+        tmp.push(&suffix);
+        return tmp;
+    }
+    let hash = bytes
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3));
+    let hash = format!("~{hash:016x}");
+    let room = MAX_NAME_BYTES - 1 - hash.len() - suffix.len();
+    let text = name.to_string_lossy();
+    let mut cut = room.min(text.len());
+    while !text.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    format!(".{}{hash}{suffix}", &text[..cut]).into()
+}
+
 /// The directory a temporary file for `target` goes in, and the temporary file's name.
 fn temporary_for(target: &Path) -> (PathBuf, PathBuf) {
     let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    (dir.to_path_buf(), dir.join(format!(".{name}.{}.tmp", std::process::id())))
+    let name = target.file_name().unwrap_or_default();
+    (dir.to_path_buf(), dir.join(temporary_name(name, std::process::id())))
 }
 
 /// Whether `path` exists and is neither a regular file nor a directory (a FIFO, a
@@ -214,7 +245,11 @@ mod tests {
         let e = write_atomic(&blocked, "x").expect_err("a non-empty directory is in the way");
         assert!(format!("{e:#}").contains("renaming"), "{e:#}");
         assert_eq!(names(&dir), ["blocked", "out.txt"]);
-        assert!(temporaries().is_empty());
+        // Other tests of this binary hold temporary files of their own meanwhile: only
+        // this test's directory must have none left in the registry.
+        let ours: Vec<PathBuf> =
+            temporaries().iter().filter(|p| p.starts_with(&dir)).cloned().collect();
+        assert!(ours.is_empty(), "{ours:?}");
         std::fs::remove_dir_all(&dir).ok();
     }
 
@@ -232,6 +267,33 @@ mod tests {
         assert!(format!("{e:#}").contains("disk full"), "{e:#}");
         assert_eq!(names(&dir), ["out.txt"]);
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn names_up_to_the_longest_allowed_are_written_and_their_temporary_names_fit() {
+        let dir = scratch("long-names");
+        // 245 to 255 bytes (`.NAME.PID.tmp` would not fit), one of them of 2-byte
+        // characters, and two long names that differ only at their end.
+        let mut names_written: Vec<String> = (245..=255).map(|n| "n".repeat(n)).collect();
+        names_written.push("é".repeat(127));
+        names_written.push(format!("{}a", "x".repeat(254)));
+        names_written.push(format!("{}b", "x".repeat(254)));
+        for name in &names_written {
+            let tmp = temporary_name(std::ffi::OsStr::new(name), u32::MAX);
+            assert!(tmp.len() <= MAX_NAME_BYTES, "{} bytes for {}", tmp.len(), name.len());
+            let path = dir.join(name);
+            write_atomic(&path, name).unwrap_or_else(|e| panic!("{} bytes: {e:#}", name.len()));
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), *name);
+        }
+        let a = temporary_name(std::ffi::OsStr::new(&names_written[12]), 1);
+        let b = temporary_name(std::ffi::OsStr::new(&names_written[13]), 1);
+        assert_ne!(a, b, "two long names, two temporary files");
+        // A short name keeps its plain temporary name.
+        assert_eq!(temporary_name(std::ffi::OsStr::new("out.json"), 7), ".out.json.7.tmp");
+        let mut expected = names_written.clone();
+        expected.sort();
+        assert_eq!(names(&dir), expected, "no temporary file is left");
         std::fs::remove_dir_all(&dir).ok();
     }
 

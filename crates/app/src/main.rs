@@ -44,8 +44,26 @@ enum Command {
 
 /// Prints clap's help, version or usage error and picks the exit code: 0 for help and
 /// version, 2 for bad usage, 1 when the help cannot be written to stdout (a closed pipe
-/// is not a failure).
+/// is not a failure). A usage error echoes the arguments as typed: it is printed plain,
+/// with their control characters escaped (`cmd::output::escape_controls`).
 fn clap_exit(e: &clap::Error) -> ExitCode {
+    if e.use_stderr() {
+        use clap::CommandFactory as _;
+        use std::io::Write as _;
+        // The same error without clap's styles, whose escape sequences would be escaped
+        // too (and `render().to_string()` strips any escape sequence, the user's too).
+        let plain = Cli::command()
+            .styles(clap::builder::Styles::plain())
+            .try_get_matches_from(std::env::args_os())
+            .err()
+            .filter(|p| p.kind() == e.kind());
+        let text = match plain {
+            Some(p) => p.render().ansi().to_string(),
+            None => e.render().to_string(),
+        };
+        let _ = write!(std::io::stderr(), "{}", cmd::output::escape_controls(&text));
+        return ExitCode::from(e.exit_code().clamp(0, 255) as u8);
+    }
     match e.print() {
         Err(io) if !e.use_stderr() && io.kind() != std::io::ErrorKind::BrokenPipe => {
             use std::io::Write as _;

@@ -179,8 +179,17 @@ fn every_kind_of_error_exits_by_one_policy() {
     let over_budget = dir.join("budget.ron");
     std::fs::write(&over_budget, text).unwrap();
     let over_budget = over_budget.to_str().unwrap();
-    let slipgrid = fixture("../import/slipgrid-task.ron");
-    let slipgrid = slipgrid.to_str().unwrap();
+    // A cycle of two states left with probability 1e-20 or 3e-20 beside a choice of 1/2:
+    // double precision cannot tell P_max (rounding could hide an improvement).
+    let drn = "@type: MDP\n@parameters\n\n@reward_models\n\n@nr_states\n4\n@nr_choices\n5\n\
+               @model\nstate 0 init\n\taction 0\n\t\t1 : 1\n\t\t2 : 1e-20\n\taction 1\n\
+               \t\t2 : 0.5\n\t\t3 : 0.5\nstate 1\n\taction 0\n\t\t0 : 1\n\t\t3 : 3e-20\n\
+               state 2 goal\n\taction 0\n\t\t2 : 1\nstate 3 sink\n\taction 0\n\t\t3 : 1\n";
+    std::fs::write(dir.join("cycle.drn"), drn).unwrap();
+    let cycle = dir.join("cycle.ron");
+    let task_text = r#"(name: "cycle", model: Drn(file: "cycle.drn"), terminal: "goal | sink", formula: "F goal")"#;
+    std::fs::write(&cycle, task_text).unwrap();
+    let cycle = cycle.to_str().unwrap();
     let ok: &[&[&str]] = &[&["--help"], &["dfa", "F a"], &["product", &task]];
     for args in ok {
         let out = run(args);
@@ -199,7 +208,7 @@ fn every_kind_of_error_exits_by_one_policy() {
                 "learn",
                 &task,
                 "--case",
-                "2",
+                "3",
                 "--optimizer",
                 "gd",
                 "--step",
@@ -215,20 +224,7 @@ fn every_kind_of_error_exits_by_one_policy() {
         (&["product", over_budget], 1, "stopped at its budget"),
         (&["evaluate", over_budget], 1, "stopped at its budget"),
         (&["learn", &task, "--case", "2", "--formula", &format!("F (g1 & {xs}g2)")], 1, "budget"),
-        (
-            &[
-                "evaluate",
-                slipgrid,
-                "--policy",
-                "optimal",
-                "--reach-max-iters",
-                "1",
-                "--reach-precision",
-                "1e-12",
-            ],
-            1,
-            "--reach-max-iters",
-        ),
+        (&["evaluate", cycle, "--policy", "optimal"], 1, "cannot be found to ε = 1e-9"),
         // 2: bad usage or input.
         (&["dfa"], 2, "FORMULA"),
         (&["learn", &task, "--case", "2", "--no-such-flag"], 2, "--no-such-flag"),
@@ -245,4 +241,62 @@ fn every_kind_of_error_exits_by_one_policy() {
         assert!(err.contains(needle), "{args:?}: no {needle:?} in {err}");
         assert!(!err.contains("panicked") && !err.contains("bad input"), "{args:?}: {err}");
     }
+}
+
+/// A formula given on the command line goes through the task file's checks (issue 27,
+/// item 4: `--formula 'F zz'` learned and reported P_max 1 for a formula no state can
+/// satisfy): for every command that takes `--formula` and with or without `--features`,
+/// the same refusal (exit 2) as the formula in the task file, naming `--formula`.
+#[test]
+fn a_formula_on_the_command_line_is_checked_as_the_task_files_is() {
+    let dir = scratch("formula-flag");
+    let drn = dir.join("x.drn");
+    let drn = drn.to_str().unwrap();
+    let task = paper_task();
+    let formulas: &[(&str, &str)] = &[
+        ("F zz", "the formula speaks of 'zz', which no state of the model carries"),
+        ("F r & F Fg1", "`Fg1` is one proposition, for the operator write `F g1`"),
+        ("G r", "is not co-safe"),
+        ("F (r", "unbalanced parenthesis"),
+    ];
+    for (formula, needle) in formulas {
+        // The task file with this formula: the reference refusal.
+        let text = std::fs::read_to_string(fixture("task.ron")).unwrap().replace(
+            "formula: \"(r | y) | ((!r U y) & (!y U g1) & (!y U g2))\"",
+            &format!("formula: {formula:?}"),
+        );
+        let text = text
+            .replace("\"map.txt\"", &format!("{:?}", fixture("map.txt").to_str().unwrap()))
+            .replace("\"demos.ron\"", &format!("{:?}", fixture("demos.ron").to_str().unwrap()));
+        let in_file = dir.join("task.ron");
+        std::fs::write(&in_file, text).unwrap();
+        fails(&["learn", in_file.to_str().unwrap(), "--case", "3"], 2, &["`formula`", needle]);
+        std::fs::remove_file(&in_file).unwrap();
+        for (features, theta) in [(None, "1,1,1,1,1"), (Some("f1_demo,f5_step"), "1,1")] {
+            let learner = |cmd: &'static str| -> Vec<String> {
+                let mut line: Vec<String> =
+                    [cmd, &task, "--case", "3", "--formula", formula].map(String::from).to_vec();
+                if let Some(f) = features {
+                    line.extend(["--features".into(), f.into()]);
+                }
+                line
+            };
+            let lines: Vec<Vec<String>> = vec![
+                learner("learn"),
+                [learner("objective"), vec!["--theta".into(), theta.into()]].concat(),
+                [learner("export-problem"), vec!["--output".into(), "-".into()]].concat(),
+                [learner("evaluate"), vec!["--theta".into(), theta.into()]].concat(),
+                [
+                    learner("export-drn"),
+                    vec!["--theta".into(), theta.into(), "--output".into(), drn.into()],
+                ]
+                .concat(),
+            ];
+            for line in lines {
+                let line: Vec<&str> = line.iter().map(String::as_str).collect();
+                fails(&line, 2, &["--formula: ", needle]);
+            }
+        }
+    }
+    assert!(files_in(&dir).is_empty(), "{:?}", files_in(&dir));
 }

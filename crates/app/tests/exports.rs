@@ -3,7 +3,9 @@
 //! small exports compared with committed golden files in `tests/golden/` (readable diffs),
 //! and the paper task's exports pinned by length and FNV-1a hash (too large to commit).
 //! Both were recorded with the binary that built the whole document in memory, before the
-//! exports streamed (issue 21 item 4).
+//! exports streamed (issue 21 item 4); the DRN of the Case 3 policy again when DRN
+//! probabilities took their short form (`3.2e-11`, not 10 zeros: issue 27, item 13; the
+//! same numbers).
 //!
 //! A deliberate change of a format regenerates them: the golden file with the command in
 //! its row (`--output crates/app/tests/golden/NAME`), the hash from the failure message;
@@ -93,16 +95,19 @@ fn the_paper_task_exports_keep_their_length_and_hash() {
             141_941,
             0x7da8_fd3e_7c92_0c92,
         ),
-        (&["export-problem", &maze, "--case", "2"], 19_246, 0xeb99_0b7c_f2c7_085e),
+        // The maze's rows of 13 × 0.07692307692 (1e-11 short of 1) are divided by their
+        // sum on load (`mdp::NORMALISE_ABOVE`): 1/13 to every digit since issue 27, in
+        // this and the maze's DRN exports below.
+        (&["export-problem", &maze, "--case", "2"], 19_324, 0x5882_9deb_eccb_e0a4),
         (&["export-drn", &task, "--policy", "uniform"], 31_386, 0xc231_a7ae_186e_971b),
         (&["export-drn", &task, "--product-mdp"], 44_387, 0x6ea2_addc_3a0c_1388),
         (
             &["export-drn", &task, "--case", "3", "--theta", "25,1.8,1,1.4,27.6"],
-            73_565,
-            0xa0db_ba69_aeb6_87eb,
+            59_043,
+            0x26b8_771e_c53b_9b60,
         ),
-        (&["export-drn", &maze, "--product-mdp"], 1_763, 0x79cd_8a05_01bd_0634),
-        (&["export-drn", &maze, "--policy", "optimal"], 882, 0x3daa_4440_7619_7bcd),
+        (&["export-drn", &maze, "--product-mdp"], 1_841, 0xdf6d_0a39_57a4_69e6),
+        (&["export-drn", &maze, "--policy", "optimal"], 960, 0x5365_7d97_3b35_2177),
     ];
     for &(args, len, hash) in table {
         let bytes = exported(args);

@@ -99,20 +99,23 @@ fn the_product_mdp_export_reads_back_with_the_same_p_max() {
 }
 
 #[test]
-fn a_too_small_sweep_budget_is_a_failed_run_naming_the_option() {
-    let out = run(&[
-        "evaluate",
-        &import("slipgrid-task.ron"),
-        "--policy",
-        "optimal",
-        "--reach-max-iters",
-        "1",
-        "--reach-precision",
-        "1e-12",
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("--reach-max-iters") && err.contains("P_max"), "{err}");
+fn sweeps_spent_before_the_bounds_meet_hand_p_max_over_to_policy_iteration() {
+    let dir = scratch("reach-sweeps");
+    let grid = slippery_grid(&dir);
+    let p_max = |extra: &[&str]| {
+        let args = [&["evaluate", &grid, "--policy", "optimal", "--format", "json"][..], extra];
+        json(&args.concat())
+    };
+    let (full, short) = (p_max(&[]), p_max(&["--reach-max-iters", "1"]));
+    assert_eq!(full["stats"]["method"], "interval-iteration");
+    assert_eq!(short["stats"]["method"], "policy-iteration");
+    assert_eq!(short["stats"]["sweeps"], 1);
+    for (a, b) in floats(&full["value"]).iter().zip(floats(&short["value"])) {
+        assert!((a - b).abs() <= 2e-9, "{a} against {b}");
+    }
+    // The text says which.
+    let text = stdout(&["evaluate", &grid, "--policy", "optimal", "--reach-max-iters", "1"]);
+    assert!(text.contains("policy iteration (the bounds had not met): 1 sweeps"), "{text}");
 }
 
 /// (what, model file name, its text, task `terminal` option, message fragments).

@@ -170,3 +170,40 @@ fn a_size_over_the_limit_is_refused_with_the_limit_and_the_memory() {
         assert!(err.contains(needle) && err.contains("over the limit of 1048576 states"), "{err}");
     }
 }
+
+/// `show --result` reads its result file as every input is read (issue 27, item 7: a
+/// FIFO hung, `/dev/zero` grew to 2 GB, a BOM was not skipped): refused before reading
+/// when it is not a regular file or too large, and read past a byte-order mark.
+#[cfg(unix)]
+#[test]
+fn a_result_file_is_read_as_every_input_is() {
+    let task = fixtures("paper").join("task.ron");
+    let task = task.to_str().unwrap();
+    let dir = scratch("result-input");
+    let result = dir.join("r.json");
+    let json = r#"{"case": 2, "features": ["f1_demo", "f5_step"], "theta": [1.0, 0.5]}"#;
+    std::fs::write(&result, json).unwrap();
+    let show = |result: &Path| run_bounded(&["show", task, "--result", result.to_str().unwrap()]);
+    let (code, expected, err) = show(&result);
+    assert_eq!(code, Some(0), "{err}");
+    std::fs::write(&result, [&b"\xef\xbb\xbf"[..], json.as_bytes()].concat()).unwrap();
+    let (code, out, err) = show(&result);
+    assert_eq!(code, Some(0), "a result with a BOM: {err}");
+    assert_eq!(out, expected, "a result with a BOM");
+    let mut kinds = replacements();
+    kinds.push((
+        "/dev/zero",
+        |p| std::os::unix::fs::symlink("/dev/zero", p).unwrap(),
+        "a character device, not a regular file",
+    ));
+    for (what, make, needle) in kinds {
+        std::fs::remove_file(&result).ok();
+        std::fs::remove_dir(&result).ok();
+        make(&result);
+        let (code, out, err) = show(&result);
+        assert_eq!(code, Some(2), "a result that is {what}: {err}");
+        assert!(err.contains(&format!("--result {}", result.display())), "{what}: {err}");
+        assert!(err.contains(needle), "{what}: {err}");
+        assert!(out.is_empty(), "{what}");
+    }
+}

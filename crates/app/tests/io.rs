@@ -248,6 +248,58 @@ fn an_output_that_is_one_of_the_inputs_is_refused_and_left_alone() {
         .map(|n| std::fs::read(dir.join(n)).unwrap())
         .collect();
     assert_eq!(before, after);
+    // The inputs that are not the task's: `show --result`'s file, as the `--svg` output,
+    // directly and through a link (issue 27, item 7: it was overwritten with the SVG).
+    let result = dir.join("r.json");
+    let json = r#"{"case": 2, "features": ["f1_demo", "f5_step"], "theta": [1.0, 0.5]}"#;
+    std::fs::write(&result, json).unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink("r.json", dir.join("r-link.svg")).unwrap();
+    for out in ["r.json", "r-link.svg"] {
+        let out = dir.join(out);
+        if !out.exists() {
+            continue;
+        }
+        let line = ["show", &task, "--result", result.to_str().unwrap(), "--svg"];
+        let r = run(&[&line[..], &[out.to_str().unwrap()]].concat());
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{out:?}: {err}");
+        assert!(err.contains("is the input file") && err.contains("r.json"), "{out:?}: {err}");
+        assert!(r.stdout.is_empty(), "{out:?}");
+        assert_eq!(std::fs::read_to_string(&result).unwrap(), json, "{out:?}");
+    }
+}
+
+/// Output names of up to 255 bytes are written, although `.NAME.PID.tmp` would be
+/// longer (issue 27, item 11: 245–255 bytes failed with "File name too long"), and a
+/// longer one is refused before the work, naming its length; no temporary file stays.
+#[test]
+fn output_names_up_to_255_bytes_are_written_and_longer_ones_refused_first() {
+    let dir = scratch("long-names");
+    let task = copy_paper_task(&dir);
+    for n in [245, 250, 254, 255] {
+        let name = "n".repeat(n);
+        let out = dir.join(&name);
+        for line in writing(&task, out.to_str().unwrap()) {
+            let r = run(&strs(&line));
+            assert!(
+                r.status.success(),
+                "{n} bytes, {line:?}: {}",
+                String::from_utf8_lossy(&r.stderr)
+            );
+            assert!(std::fs::metadata(&out).unwrap().len() > 0, "{n} bytes, {line:?}");
+            std::fs::remove_file(&out).unwrap();
+        }
+    }
+    let out = dir.join("n".repeat(256));
+    for line in writing(&task, out.to_str().unwrap()) {
+        let r = run(&strs(&line));
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{line:?}: {err}");
+        assert!(err.contains("the file name has 256 bytes, more than the 255"), "{line:?}: {err}");
+        assert!(r.stdout.is_empty(), "{line:?}");
+    }
+    assert_eq!(files_in(&dir), ["demos.ron", "map.txt", "task.ron"]);
 }
 
 #[cfg(unix)]

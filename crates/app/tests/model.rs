@@ -80,6 +80,47 @@ fn gen_grid_is_deterministic_per_seed_and_writes_a_loadable_task() {
     assert!(p["reach_accepting_states"].as_u64().unwrap() > 0);
 }
 
+/// `gen-grid` never writes a task its loader refuses (issue 27, item 9): arguments that
+/// cannot give one are refused before the work, naming the flag (exit 2, no file); every
+/// task it writes, down to the smallest size and obstacle fraction, loads.
+#[test]
+fn gen_grid_refuses_what_its_loader_would_and_every_task_it_writes_loads() {
+    let dir = scratch("gen-grid-loads");
+    let out = dir.join("g.ron");
+    let out = out.to_str().unwrap();
+    let refused: &[(&[&str], &[&str])] = &[
+        (&["--size", "2"], &["--size 2", "too small", "use N ≥ 3"]),
+        (&["--size", "1"], &["--size 1", "use N ≥ 3"]),
+        (&["--size", "10", "--obstacles", "0"], &["--obstacles 0", "no red cell", "at least 0.01"]),
+        (&["--size", "3", "--obstacles", "0.05"], &["--obstacles 0.05", "no red cell"]),
+        (&["--size", "5", "--obstacles", "1"], &["--obstacles 1", "not in [0, 1)"]),
+        (&["--size", "5", "--slip", "1"], &["--slip 1", "[0, 1)"]),
+    ];
+    for (args, needles) in refused {
+        let line = [&["gen-grid", "--output", out][..], args].concat();
+        let r = run(&line);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{line:?}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{line:?}: no {n:?} in {err}");
+        }
+        assert!(files_in(&dir).is_empty(), "{line:?}: {:?}", files_in(&dir));
+    }
+    for args in [
+        &["--size", "3"][..],
+        &["--size", "3", "--obstacles", "0.9"],
+        &["--size", "4", "--seed", "5"],
+        &["--size", "10", "--obstacles", "0.01"],
+        &["--size", "10", "--obstacles", "0.005", "--slip", "0.1"],
+    ] {
+        let line = [&["gen-grid", "--output", out][..], args].concat();
+        stdout(&line);
+        let loaded = run(&["product", out]);
+        assert!(loaded.status.success(), "{line:?}: {}", String::from_utf8_lossy(&loaded.stderr));
+        std::fs::remove_file(out).unwrap();
+    }
+}
+
 #[test]
 fn export_drn_of_the_uniform_policy_has_one_distribution_per_product_state() {
     let dir = scratch("drn");

@@ -94,4 +94,62 @@ fn bad_result_files_are_input_errors_naming_the_place_and_write_nothing() {
         &["--result", "θ", "1 values for the 2 features"],
     );
     check(r#"{"case": 2, "features": ["no_such_feature"], "theta": [1.0]}"#, &["no_such_feature"]);
+    // Its formulas go through the task file's checks (issue 27, item 4).
+    let two = r#""case": 3, "features": ["f1_demo", "f5_step"], "theta": [1, 1]"#;
+    check(
+        &format!(r#"{{{two}, "learn_formula": "F zz"}}"#),
+        &["bad.json: field `learn_formula`", "speaks of 'zz'"],
+    );
+    check(
+        &format!(r#"{{{two}, "eval_formula": "G r"}}"#),
+        &["bad.json: field `eval_formula`", "is not co-safe"],
+    );
+}
+
+/// A result's γ is checked as the task file's `learning.gamma` is, with its message, and
+/// both take every double in (0, 1) (issue 27, item 10: γ = 1.5 was exit 1 "dimension
+/// mismatch", and 0.9999999999999999 was read as 1 and refused).
+#[test]
+fn a_result_gamma_is_checked_as_the_task_files_gamma() {
+    let dir = scratch("show-policy-gamma");
+    let task_text = std::fs::read_to_string(fixture("task.ron")).unwrap();
+    for name in ["map.txt", "demos.ron"] {
+        std::fs::copy(fixture(name), dir.join(name)).unwrap();
+    }
+    let result = dir.join("r.json");
+    let theta = r#""case": 2, "features": ["f1_demo", "f5_step"], "theta": [1.0, 0.5]"#;
+    for (gamma, refused) in [
+        ("1.5", Some("γ = 1.5 is not in (0, 1)")),
+        ("1", Some("γ = 1 is not in (0, 1)")),
+        ("1.0000000000000002", Some("γ = 1.0000000000000002 is not in (0, 1)")),
+        ("0", Some("γ = 0 is not in (0, 1)")),
+        ("-1e-300", Some("γ = -1e-300 is not in (0, 1)")),
+        ("0.9999999999999999", None),
+        ("1e-300", None),
+        ("0.5", None),
+    ] {
+        let task = dir.join("task.ron");
+        std::fs::write(&task, task_text.replace("gamma: 0.9,", &format!("gamma: {gamma},")))
+            .unwrap();
+        let task = task.to_str().unwrap();
+        std::fs::write(&result, format!("{{{theta}, \"gamma\": {gamma}}}")).unwrap();
+        let in_task = run(&["product", task]);
+        let show = run(&["show", &paper_task(), "--result", result.to_str().unwrap()]);
+        let (task_err, show_err) =
+            (String::from_utf8_lossy(&in_task.stderr), String::from_utf8_lossy(&show.stderr));
+        match refused {
+            Some(message) => {
+                assert_eq!(in_task.status.code(), Some(2), "task γ = {gamma}: {task_err}");
+                assert_eq!(show.status.code(), Some(2), "result γ = {gamma}: {show_err}");
+                assert!(task_err.contains(&format!("`learning.gamma`: {message}")), "{task_err}");
+                assert!(show_err.contains(&format!("--result {}", result.display())), "{show_err}");
+                assert!(show_err.contains(message), "result γ = {gamma}: {show_err}");
+                assert!(!show_err.contains("dimension"), "{show_err}");
+            }
+            None => {
+                assert!(in_task.status.success(), "task γ = {gamma}: {task_err}");
+                assert!(show.status.success(), "result γ = {gamma}: {show_err}");
+            }
+        }
+    }
 }

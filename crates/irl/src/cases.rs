@@ -101,6 +101,12 @@ pub struct FitResult {
     pub evaluations: usize,
     /// Why the optimiser stopped.
     pub reason: StopReason,
+    /// Whether θ is a stationary point, ‖∇J‖₂ ≤ grad_tol (see [`optim::OptimResult`]).
+    #[serde(default)]
+    pub stationary: bool,
+    /// When it is not, whatever the stop reason: the warning to show.
+    #[serde(default)]
+    pub warning: Option<String>,
     /// The formula learned with (the product's), if any.
     pub learn_formula: Option<String>,
     /// The formula judged by.
@@ -183,7 +189,9 @@ pub struct Learner<'t> {
 impl<'t> Learner<'t> {
     /// Prepares `task` for `case`. `features`: names (None: the task's list, or the case's
     /// default); `learn_formula` overrides the task's formula for learning (Cases 2/3) and
-    /// `eval_formula` the one that judges (default: the task's).
+    /// `eval_formula` the one that judges (default: the task's). The products are built
+    /// within the task's DFA budget (`task.dfa_budget`). Demonstrations are needed by the
+    /// objective ([`Learner::problem`]) and by `f1_demo`, not by a policy of a given θ.
     pub fn new(
         task: &'t LoadedTask,
         case: Case,
@@ -191,7 +199,7 @@ impl<'t> Learner<'t> {
         learn_formula: Option<&str>,
         eval_formula: Option<&str>,
     ) -> Result<Self, IrlError> {
-        let opts = ltl::BuildOptions::default();
+        let opts = task.dfa_budget.clone();
         let eval_formula = eval_formula.unwrap_or(&task.formula).to_string();
         let names: Vec<String> = match features {
             Some(f) if !f.is_empty() => f.to_vec(),
@@ -201,12 +209,6 @@ impl<'t> Learner<'t> {
                 _ => TABLE1.iter().map(|s| s.to_string()).collect(),
             },
         };
-        if task.demonstrations.is_empty() {
-            return Err(IrlError::Demonstrations(format!(
-                "the task {} has no demonstrations: learning needs at least one",
-                task.path.display()
-            )));
-        }
         // The loaded task checked its demonstrations; a task assembled in code may not have.
         for tau in &task.demonstrations {
             tau.validate(&task.mdp)?;
@@ -282,6 +284,18 @@ impl<'t> Learner<'t> {
         }
     }
 
+    /// Checks that the task has demonstrations, which the objective (J_mle, paper Eq. 4)
+    /// and the exported problem need; a policy of a given θ does not.
+    pub fn check_demonstrations(&self) -> Result<(), IrlError> {
+        if self.task.demonstrations.is_empty() {
+            return Err(IrlError::Demonstrations(format!(
+                "the task {} has no demonstrations: learning needs at least one",
+                self.task.path.display()
+            )));
+        }
+        Ok(())
+    }
+
     /// The MDP learning happens in (M for Case 1, the product otherwise).
     pub fn learning_mdp(&self) -> &Mdp {
         match &self.learn_product {
@@ -324,6 +338,7 @@ impl<'t> Learner<'t> {
     pub fn problem(&self, opts: &FitOptions) -> Result<Problem<'_>, IrlError> {
         let s = &opts.settings;
         s.check()?;
+        self.check_demonstrations()?;
         let mdp = self.learning_mdp();
         let target =
             self.learn_product.as_ref().map(|p| solvers::Target::new(p.accepting(), p.reach()));
@@ -470,6 +485,8 @@ impl<'t> Learner<'t> {
             iterations: result.trace.len().saturating_sub(1),
             evaluations: result.trace.last().map_or(0, |t| t.evaluations),
             reason: result.reason,
+            stationary: result.stationary,
+            warning: result.warning,
             learn_formula: self.learn_formula.clone(),
             eval_formula: self.eval_formula.clone(),
             satisfaction,

@@ -78,8 +78,32 @@ pub fn evaluate_policy(
         YBarSolver::new(pm, solvers::Target::new(product.accepting(), product.reach()), opts)?;
     let setup_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let y = ev.y_bar(pi)?;
+    // Checked: an answer to print ([`YBarSolver::y_bar_checked`]).
+    let y = ev.y_bar_checked(pi)?;
     let solve_s = t.elapsed().as_secs_f64();
+    // A posteriori, by graph analysis: where every policy reaches S̄_F surely (P_min = 1),
+    // so must this one, and where none can (P_max = 0, off Reach(S̄_F)) the solve gave 0.
+    let mut y = y;
+    let sure = solvers::reach::surely_reached(pm, product.accepting());
+    for s in 0..pm.n_states() {
+        let wrong = (sure[s] && y.y[s] < 1.0 - solvers::PROBABILITY_TOL)
+            || (!product.reach()[s] && y.y[s] != 0.0);
+        if wrong {
+            let (lower, upper) = if sure[s] { (1.0, 1.0) } else { (0.0, 0.0) };
+            return Err(IrlError::Solver(solvers::SolverError::AgainstBounds {
+                what: "ȳ",
+                state: s,
+                value: y.y[s],
+                lower,
+                upper,
+                graph: true,
+                advice: "try the other `--method`",
+            }));
+        }
+        if sure[s] {
+            y.y[s] = 1.0;
+        }
+    }
     let system = ev.stats().clone();
     let initial: Vec<usize> = pm.initial().collect();
     Ok(PolicyEvaluation {
@@ -110,13 +134,28 @@ pub struct AgainstBest {
 }
 
 /// Compares ȳ at the initial states (`per_initial`, in the product's initial order) with
-/// P_max there (`best`, from `solvers::reach::reach_probability` on `product`).
+/// P_max there (`best`, from `solvers::reach::reach_probability` on `product`). Checked
+/// a posteriori: a ȳ above P_max's upper bound (beyond [`solvers::PROBABILITY_TOL`]) means
+/// one of the two is wrong, [`solvers::SolverError::AgainstBounds`].
 pub fn against_best(
     product: &mdp::Product,
     per_initial: &[(String, f64)],
     best: &solvers::reach::Reachability,
-) -> AgainstBest {
+) -> Result<AgainstBest, IrlError> {
     let init: Vec<usize> = product.mdp().initial().collect();
+    for ((_, y), &i) in per_initial.iter().zip(&init) {
+        if *y > best.upper[i] + solvers::PROBABILITY_TOL {
+            return Err(IrlError::Solver(solvers::SolverError::AgainstBounds {
+                what: "ȳ",
+                state: i,
+                value: *y,
+                lower: 0.0,
+                upper: best.upper[i],
+                graph: false,
+                advice: "try the other `--method`, or lower |θ|",
+            }));
+        }
+    }
     let p_max: Vec<(String, f64)> =
         per_initial.iter().zip(&init).map(|((n, _), &i)| (n.clone(), best.value[i])).collect();
     let n = p_max.len().max(1) as f64;
@@ -129,7 +168,7 @@ pub fn against_best(
             worst_ratio_at = name.clone();
         }
     }
-    AgainstBest { p_max, p_max_min, p_max_mean, worst_ratio, worst_ratio_at }
+    Ok(AgainstBest { p_max, p_max_min, p_max_mean, worst_ratio, worst_ratio_at })
 }
 
 #[cfg(test)]

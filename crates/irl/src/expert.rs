@@ -101,7 +101,7 @@ impl Boltzmann {
         if !(self.gamma > 0.0 && self.gamma < 1.0) {
             return Err(IrlError::Dimension(format!(
                 "the Boltzmann expert's γ = {} must lie in (0, 1)",
-                self.gamma
+                mdp::Short(self.gamma)
             )));
         }
         let m = product.mdp();

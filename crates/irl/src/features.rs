@@ -14,7 +14,8 @@
 //! | `enter:AP[|AP…]` | probability that the next state carries one of the APs |
 //! | `avoid:AP[|AP…]` | minus that probability |
 //! | `auto_accept`, `auto_progress`, `auto_trap` | the automatic rule, one per class of DFA transition |
-//! | `auto_edges` | one feature per DFA edge q → q' with q ≠ q' (expands to many names) |
+//! | `auto_edges` | one feature per DFA edge q → q' with q ≠ q' (expands to the names `edge_qI_qJ`) |
+//! | `edge_qI_qJ` | one DFA edge: the probability that the step takes q_I → q_J (I ≠ J) |
 //!
 //! f3 (paper notes, "Table 1 feature f3"): Table 1 says "probability to reach q_2, q_3 for
 //! the first time", which does not match Table 2's numbering. This project reads it as the
@@ -87,10 +88,22 @@ fn aps_of(spec: &str) -> Vec<&str> {
     spec.split('|').map(str::trim).collect()
 }
 
+/// A column of the feature matrix: its name, its value per row, and whether the name was
+/// written (false) or made by the expansion of `auto_edges` (true).
+type Column = (String, Vec<f64>, bool);
+
+/// The edge q_I → q_J of a name `edge_qI_qJ`.
+fn edge_of_name(name: &str) -> Option<(u32, u32)> {
+    let (from, to) = name.strip_prefix("edge_q")?.split_once("_q")?;
+    let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
+    (digits(from) && digits(to)).then_some(())?;
+    Some((from.parse().ok()?, to.parse().ok()?))
+}
+
 /// Builds the named features on `ctx`. `auto_edges` expands to one column per DFA edge.
 pub fn build(names: &[String], ctx: &FeatureContext<'_>) -> Result<Features, IrlError> {
     let mdp = ctx.mdp;
-    let mut columns: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut columns: Vec<Column> = Vec::new();
     let need_product = |name: &str| -> Result<&Product, IrlError> {
         ctx.product.ok_or_else(|| IrlError::Feature {
             name: name.to_string(),
@@ -131,56 +144,83 @@ pub fn build(names: &[String], ctx: &FeatureContext<'_>) -> Result<Features, Irl
         let n = name.as_str();
         match n {
             "f1_demo" | "demo" => {
+                if ctx.demonstrated.is_empty() {
+                    return Err(IrlError::Feature {
+                        name: name.clone(),
+                        message: "is 1 on the demonstrated pairs, and the task has no \
+                                  demonstrations: drop it or give the task demonstrations"
+                            .into(),
+                    });
+                }
                 columns.push((
                     name.clone(),
                     (0..mdp.n_rows())
                         .map(|r| f64::from(u8::from(ctx.demonstrated.contains(&r))))
                         .collect(),
+                    false,
                 ));
             }
             "f2_accept" | "auto_accept" => {
                 let p = need_product(n)?;
-                columns.push((name.clone(), class_col(p, TransitionClass::Accept, 1.0)));
+                columns.push((name.clone(), class_col(p, TransitionClass::Accept, 1.0), false));
             }
             "f3_progress" | "auto_progress" => {
                 let p = need_product(n)?;
-                columns.push((name.clone(), class_col(p, TransitionClass::Progress, 1.0)));
+                columns.push((name.clone(), class_col(p, TransitionClass::Progress, 1.0), false));
             }
             "auto_trap" => {
                 let p = need_product(n)?;
-                columns.push((name.clone(), class_col(p, TransitionClass::Trap, -1.0)));
+                columns.push((name.clone(), class_col(p, TransitionClass::Trap, -1.0), false));
             }
             "f4_red" => {
                 check_aps(n, &["r"])?;
-                columns.push((name.clone(), enter(&["r"], -1.0)));
+                columns.push((name.clone(), enter(&["r"], -1.0), false));
             }
             "f2_yellow" => {
                 check_aps(n, &["y"])?;
-                columns.push((name.clone(), enter(&["y"], 1.0)));
+                columns.push((name.clone(), enter(&["y"], 1.0), false));
             }
             "f3_green" => {
                 check_aps(n, &["g1", "g2"])?;
-                columns.push((name.clone(), enter(&["g1", "g2"], 1.0)));
+                columns.push((name.clone(), enter(&["g1", "g2"], 1.0), false));
             }
             "f5_step" | "step" => {
-                columns.push((name.clone(), vec![-1.0; mdp.n_rows()]));
+                columns.push((name.clone(), vec![-1.0; mdp.n_rows()], false));
             }
-            "auto_edges" => columns.extend(edge_columns(mdp, need_product(n)?)),
+            "auto_edges" => columns
+                .extend(edge_columns(mdp, need_product(n)?).into_iter().map(|(e, c)| (e, c, true))),
             _ => {
-                if let Some(spec) = n.strip_prefix("enter:") {
+                if let Some((from, to)) = edge_of_name(n) {
+                    let p = need_product(n)?;
+                    let mut edges = edge_columns(mdp, p);
+                    let names: Vec<String> = edges.iter().map(|e| e.0.clone()).collect();
+                    let Some(k) = edges.iter().position(|e| e.0 == format!("edge_q{from}_q{to}"))
+                    else {
+                        return Err(IrlError::Feature {
+                            name: name.clone(),
+                            message: format!(
+                                "the DFA has no edge q{from} → q{to} between two states; its \
+                                 edges are {}",
+                                if names.is_empty() { "none".into() } else { names.join(", ") }
+                            ),
+                        });
+                    };
+                    columns.push((name.clone(), edges.swap_remove(k).1, false));
+                } else if let Some(spec) = n.strip_prefix("enter:") {
                     let aps = aps_of(spec);
                     check_aps(n, &aps)?;
-                    columns.push((name.clone(), enter(&aps, 1.0)));
+                    columns.push((name.clone(), enter(&aps, 1.0), false));
                 } else if let Some(spec) = n.strip_prefix("avoid:") {
                     let aps = aps_of(spec);
                     check_aps(n, &aps)?;
-                    columns.push((name.clone(), enter(&aps, -1.0)));
+                    columns.push((name.clone(), enter(&aps, -1.0), false));
                 } else {
                     return Err(IrlError::Feature {
                         name: name.clone(),
                         message: format!(
                             "unknown feature; known: {}, {}, f2_yellow, f3_green, enter:AP, \
-                             avoid:AP, auto_accept, auto_progress, auto_trap, auto_edges",
+                             avoid:AP, auto_accept, auto_progress, auto_trap, auto_edges, \
+                             edge_qI_qJ",
                             TABLE1.join(", "),
                             "demo, step"
                         ),
@@ -216,20 +256,40 @@ fn edge_columns(mdp: &Mdp, p: &Product) -> Vec<(String, Vec<f64>)> {
 }
 
 /// The sparse feature matrix of named dense columns, refusing two equal columns.
-fn assemble(mdp: &Mdp, columns: Vec<(String, Vec<f64>)>) -> Result<Features, IrlError> {
+fn assemble(mdp: &Mdp, columns: Vec<Column>) -> Result<Features, IrlError> {
     // Two equal columns (an alias listed twice, or two names for one quantity on this
     // model) leave θ unidentifiable: refuse them.
-    for (i, (name, col)) in columns.iter().enumerate() {
-        if let Some((other, _)) = columns[..i].iter().find(|(_, c)| c == col) {
+    for (i, (name, col, expanded)) in columns.iter().enumerate() {
+        let Some((other, _, other_expanded)) = columns[..i].iter().find(|(_, c, _)| c == col)
+        else {
+            continue;
+        };
+        if *expanded || *other_expanded {
+            // A name the user did not write: say which names to write instead (the
+            // features without the repeats, each edge by its accepted name).
+            let mut keep: Vec<&str> = Vec::new();
+            for (k, (n, c, _)) in columns.iter().enumerate() {
+                if !columns[..k].iter().any(|(_, c2, _)| c2 == c) {
+                    keep.push(n);
+                }
+            }
             return Err(IrlError::Feature {
-                name: name.clone(),
-                message: if other == name {
-                    "listed twice: each feature may appear once".into()
-                } else {
-                    format!("is the same column as '{other}' on this model: keep one of them")
-                },
+                name: "auto_edges".into(),
+                message: format!(
+                    "gives {name} the same column as {other} on this model; list the features \
+                     by name instead of auto_edges, without the repeats: {}",
+                    keep.join(",")
+                ),
             });
         }
+        return Err(IrlError::Feature {
+            name: name.clone(),
+            message: if other == name {
+                "listed twice: each feature may appear once".into()
+            } else {
+                format!("is the same column as '{other}' on this model: keep one of them")
+            },
+        });
     }
     let names: Vec<String> = columns.iter().map(|c| c.0.clone()).collect();
     let rows = (0..mdp.n_rows()).map(|r| {

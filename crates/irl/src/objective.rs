@@ -255,10 +255,32 @@ impl<'a> Problem<'a> {
             }
             None => f64::NAN,
         };
-        let reg: f64 = self.lambda * theta.iter().map(|t| t * t).sum::<f64>();
-        let j = j_mle + reg - if side { self.mu * g } else { 0.0 };
-        for (gj, t) in gradient.iter_mut().flatten().zip(theta) {
-            *gj += 2.0 * self.lambda * t;
+        // No regulariser when λ = 0, so that ‖θ‖² overflowing to ∞ is not 0·∞ = NaN.
+        let reg = if self.lambda == 0.0 {
+            0.0
+        } else {
+            self.lambda * theta.iter().map(|t| t * t).sum::<f64>()
+        };
+        let side_term = if side { self.mu * g } else { 0.0 };
+        let j = j_mle + reg - side_term;
+        if self.lambda != 0.0 {
+            for (gj, t) in gradient.iter_mut().flatten().zip(theta) {
+                *gj += 2.0 * self.lambda * t;
+            }
+        }
+        let gradient_finite = gradient.iter().flatten().all(|x| x.is_finite());
+        if !j.is_finite() || !gradient_finite {
+            // A failed evaluation (exit 1), which the line search takes as a point
+            // infinitely bad, never a number printed as `null`.
+            let what = if j.is_finite() { "dJ/dθ" } else { "J" };
+            return Err(IrlError::Solver(solvers::SolverError::NonFinite(format!(
+                "{what} at θ = [{}] (J_mle = {}, μ·g = {}, λ‖θ‖² = {}): θ is too large for \
+                 double precision; lower |θ| or rescale the features",
+                theta.iter().map(|t| mdp::Short(*t).to_string()).collect::<Vec<_>>().join(", "),
+                mdp::Short(j_mle),
+                mdp::Short(side_term),
+                mdp::Short(reg)
+            ))));
         }
         Ok(Evaluation {
             theta: theta.to_vec(),

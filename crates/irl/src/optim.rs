@@ -5,6 +5,11 @@
 //! search may fail: L-BFGS then resets its memory and takes a backtracking gradient step,
 //! and says so in the trace.
 //!
+//! Only the gradient-norm test guarantees a stationary point; the relative change of J,
+//! the iteration limit, a failed descent and a caller's stop can end anywhere. Every
+//! result says whether its θ is stationary and, when it is not, carries the warning a
+//! front end shows ([`stationarity`]), for every stop reason alike.
+//!
 //! ## Reference
 //! J. Nocedal and S. J. Wright, *Numerical Optimization*, 2nd ed., Springer 2006:
 //! Algorithm 7.4 (L-BFGS two-loop recursion), Algorithms 3.5–3.6 (strong Wolfe line search).
@@ -43,7 +48,9 @@ pub struct StopRule {
     pub max_iters: usize,
 }
 
-/// Why the optimiser stopped.
+/// Why the optimiser stopped. Only [`StopReason::GradientNorm`] means θ is a stationary
+/// point (‖∇J‖₂ ≤ grad_tol); every other reason can end above the tolerance, and then the
+/// result says so ([`OptimResult::stationary`], [`OptimResult::warning`]).
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StopReason {
@@ -57,6 +64,62 @@ pub enum StopReason {
     NoDescent,
     /// The progress callback asked to stop ([`minimize_until`]).
     Stopped,
+}
+
+impl StopReason {
+    /// The name the JSON output and the messages use (`relative-change`).
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::GradientNorm => "gradient-norm",
+            StopReason::RelativeChange => "relative-change",
+            StopReason::IterationLimit => "iteration-limit",
+            StopReason::NoDescent => "no-descent",
+            StopReason::Stopped => "stopped",
+        }
+    }
+}
+
+/// Whether the optimiser's last point is stationary, ‖∇J‖₂ = `grad_norm` ≤ grad_tol (a
+/// NaN norm is not), and if it is not, the warning that says so, whatever the stop
+/// reason: the reason, ‖∇J‖, grad_tol and what to change, e.g. `stopped by
+/// relative-change with ‖∇J‖ = 5.123e1 above grad_tol = 1.0e-6: θ is not a stationary
+/// point (|ΔJ| of the last iteration was at most rel_tol·max(1, |J|) ≈ 4.5e4 …)`. `j` is
+/// J at that point.
+pub fn stationarity(
+    reason: StopReason,
+    grad_norm: f64,
+    j: f64,
+    stop: &StopRule,
+) -> (bool, Option<String>) {
+    if grad_norm <= stop.grad_tol {
+        return (true, None);
+    }
+    let stopped_by = match reason {
+        StopReason::Stopped => "stopped by the caller".to_string(),
+        r => format!("stopped by {}", r.name()),
+    };
+    let advice = match reason {
+        StopReason::RelativeChange => format!(
+            " (|ΔJ| of the last iteration was at most rel_tol·max(1, |J|) ≈ {:.1e}, J = \
+             {:.3e}: lower rel_tol, or make |J| smaller; a large μ·g(ȳ), such as a SoftMin's \
+             with a large τ, makes the test loose)",
+            stop.rel_tol * j.abs().max(1.0),
+            j
+        ),
+        StopReason::IterationLimit => {
+            format!(" (after max_iters = {} iterations: raise max_iters)", stop.max_iters)
+        }
+        StopReason::NoDescent => " (no step along the search direction or −∇J decreased J: \
+                                  with the paper gradient, which is not ∇J, try the exact one)"
+            .to_string(),
+        StopReason::Stopped | StopReason::GradientNorm => String::new(),
+    };
+    let warning = format!(
+        "{stopped_by} with ‖∇J‖ = {grad_norm:.3e} above grad_tol = {:.1e}: θ is not a \
+         stationary point{advice}",
+        stop.grad_tol
+    );
+    (false, Some(warning))
 }
 
 /// One iteration of the optimiser.
@@ -92,6 +155,13 @@ pub struct OptimResult {
     pub last: Evaluation,
     /// Why it stopped.
     pub reason: StopReason,
+    /// Whether the returned θ is a stationary point, ‖∇J‖₂ ≤ grad_tol: always for
+    /// [`StopReason::GradientNorm`], and for no other reason but a [`StopReason::Stopped`]
+    /// that happened to be there.
+    pub stationary: bool,
+    /// When θ is not a stationary point, the warning to show ([`stationarity`]): the stop
+    /// reason, ‖∇J‖, grad_tol and what to change.
+    pub warning: Option<String>,
     /// Every iteration.
     pub trace: Vec<TraceEntry>,
 }
@@ -365,8 +435,13 @@ pub fn minimize_until(
                     Some(e) => Some((e, step)),
                     None => {
                         return Err(IrlError::Numerical(format!(
-                            "gradient descent with step {step} left the region where Eq. (3) \
-                             can be solved at θ = {xn:?}: use a smaller step"
+                            "gradient descent with step {} left the region where Eq. (3) \
+                             can be solved at θ = [{}]: use a smaller step",
+                            mdp::Short(step),
+                            xn.iter()
+                                .map(|t| mdp::Short(*t).to_string())
+                                .collect::<Vec<_>>()
+                                .join(", ")
                         )));
                     }
                 }
@@ -453,7 +528,9 @@ pub fn minimize_until(
     {
         reason = StopReason::GradientNorm;
     }
-    Ok(OptimResult { last: cur, reason, trace: run.trace })
+    let (stationary, warning) =
+        stationarity(reason, norm(cur.gradient.as_deref().unwrap_or(&[])), cur.j, stop);
+    Ok(OptimResult { last: cur, reason, stationary, warning, trace: run.trace })
 }
 
 #[cfg(test)]

@@ -242,6 +242,7 @@ fn each_case_learns_a_stationary_point_whose_satisfaction_is_the_policys() {
             fit.iterations,
             fit.reason
         );
+        assert!(fit.stationary && fit.warning.is_none(), "case {case:?}: {:?}", fit.warning);
         assert_eq!(fit.features.len(), 5);
         assert!(fit.solver_stats.q.n_factorizations > 0, "{:?}", fit.solver_stats);
         assert_eq!(fit.solver_stats.y.is_some(), case != Case::One);

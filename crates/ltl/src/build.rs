@@ -12,7 +12,12 @@
 //! The budget ([`BuildOptions`]): at most `max_states` raw states (checked as each is
 //! found, before its transitions are computed), and at most `max_table_entries` entries
 //! of 4 bytes for the transition table and for the symbolic construction's diagram
-//! nodes (checked before the table is allocated and as nodes are made).
+//! nodes (checked before the table is allocated and as nodes are made). `max_states`
+//! also bounds the bytes of the states' formulas ([`crate::STORE_BYTES_PER_STATE`] per
+//! state) and the steps of work on them ([`crate::STEPS_PER_STATE`] per state), both
+//! counted inside the progression as the formulas are made (from the initial state's
+//! DNF on) and checked after each state's successors: every loop of the progression
+//! stops once a budget is spent, and the error names it.
 
 use crate::arena::{Arena, Nnf, check_co_safe};
 use crate::dfa::{BuildOptions, Dfa, Letter};
@@ -20,7 +25,7 @@ use crate::diagram::Marks;
 use crate::error::LtlError;
 use crate::minimise::{DenseRows, DiagramRows, Quotient, Rows, minimise};
 use crate::parse::{Kind, Spanned};
-use crate::progress::{Dnf, Progression};
+use crate::progress::{Dnf, Exceeded, Progression};
 use rustc_hash::FxHashMap as FxMap;
 use std::collections::BTreeSet;
 
@@ -99,7 +104,17 @@ pub(crate) fn build_spanned(t: &Spanned, opts: &BuildOptions) -> Result<Dfa, Ltl
     let root = Nnf { arena: &mut arena, memo: FxMap::default() }.go(t, false, None);
     check_co_safe(&arena, root)?;
     let mut pg = Progression::new(arena);
+    // The successor formulas get STORE_BYTES_PER_STATE bytes per state of the budget: one
+    // state's diagram can have 2^|AP| leaves (`F p1 & … & F p20` from its initial state),
+    // and the leaves are counted as states only once it is built. The work on the states'
+    // formulas gets STEPS_PER_STATE steps per state: a state can be a DNF of 2^k cubes
+    // (`F(X a) & … & F(X^k a)`), made (and minimised) before it is a state.
+    pg.store_limit = opts.max_states.saturating_mul(crate::STORE_BYTES_PER_STATE);
+    pg.steps.limit = (opts.max_states as u64).saturating_mul(crate::STEPS_PER_STATE);
     let init = pg.dnf_of(root);
+    if let Some(e) = pg.exceeded() {
+        return Err(exceeded(e, 0, &pg, opts));
+    }
     match letters {
         None => build_symbolic(pg, aps, init, opts),
         Some(ls) => build_per_letter(pg, aps, ls, init, opts),
@@ -111,6 +126,17 @@ fn too_many_states(opts: &BuildOptions) -> LtlError {
     LtlError::TooManyStates { limit: opts.max_states }
 }
 
+/// The error for a budget of the progression exceeded while state `state`'s successors
+/// (or the initial state, 0) were computed.
+fn exceeded(e: Exceeded, state: usize, pg: &Progression, opts: &BuildOptions) -> LtlError {
+    match e {
+        Exceeded::Store => LtlError::TooManySuccessors { state, limit: opts.max_states },
+        Exceeded::Steps => {
+            LtlError::TooMuchWork { state, steps: pg.steps.limit, limit: opts.max_states }
+        }
+    }
+}
+
 /// Full alphabet: one decision diagram of successors per raw state.
 fn build_symbolic(
     mut pg: Progression,
@@ -119,10 +145,6 @@ fn build_symbolic(
     opts: &BuildOptions,
 ) -> Result<Dfa, LtlError> {
     let n_aps = aps.len() as u32;
-    // The successor formulas get STORE_BYTES_PER_STATE bytes per state of the budget: one
-    // state's diagram can have 2^|AP| leaves (`F p1 & … & F p20` from its initial state),
-    // and the leaves are counted as states only once it is built.
-    pg.store_limit = opts.max_states.saturating_mul(crate::STORE_BYTES_PER_STATE);
     // Raw states are the DNFs (leaf values) reached; `state_of_leaf` is their inverse.
     let mut leaf_of_state: Vec<u32> = vec![pg.intern(init)];
     let mut state_of_leaf: Vec<u32> = Vec::new();
@@ -133,8 +155,8 @@ fn build_symbolic(
     while q < leaf_of_state.len() {
         let d = pg.dnfs[leaf_of_state[q] as usize].clone();
         let root = pg.state_diagram(&d);
-        if pg.over_budget {
-            return Err(LtlError::TooManySuccessors { state: q, limit: opts.max_states });
+        if let Some(e) = pg.exceeded() {
+            return Err(exceeded(e, q, &pg, opts));
         }
         if pg.diagrams.len() > opts.max_table_entries {
             return Err(over_budget(
@@ -196,6 +218,7 @@ fn build_per_letter(
     opts: &BuildOptions,
 ) -> Result<Dfa, LtlError> {
     let m = ls.len();
+    pg.charge_store(&init);
     let mut states: Vec<Dnf> = vec![init.clone()];
     let mut index: FxMap<Dnf, u32> = FxMap::default();
     index.insert(init, 0);
@@ -212,11 +235,18 @@ fn build_per_letter(
                 Some(&s) => s,
                 None => {
                     let succ = pg.progress_state(&d, key);
+                    if let Some(e) = pg.exceeded() {
+                        return Err(exceeded(e, q, &pg, opts));
+                    }
                     let s = match index.get(&succ) {
                         Some(&s) => s,
                         None => {
                             if states.len() >= opts.max_states {
                                 return Err(too_many_states(opts));
+                            }
+                            pg.charge_store(&succ);
+                            if let Some(e) = pg.exceeded() {
+                                return Err(exceeded(e, q, &pg, opts));
                             }
                             let s = states.len() as u32;
                             states.push(succ.clone());

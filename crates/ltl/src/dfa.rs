@@ -72,15 +72,20 @@ pub struct Dfa {
 /// automaton, checked before it is allocated; with an explicit alphabet, also of the
 /// raw automaton as it grows) and for the nodes of the symbolic construction's decision
 /// diagrams. Over the full alphabet 2^AP the table has 2^|AP| letters per state, so the
-/// entry budget is also what limits the number of APs; there is no other limit.
-/// Exceeding either is [`LtlError::TooManyStates`] or [`LtlError::TooManyEntries`],
+/// entry budget is also what limits the number of APs. `max_states` also gives the
+/// states' formulas their memory ([`STORE_BYTES_PER_STATE`]) and the work on them
+/// ([`STEPS_PER_STATE`]), counted as the formulas are made, so that a state whose
+/// formula is huge stops the construction before it is a state; there is no other
+/// limit. Exceeding one is [`LtlError::TooManyStates`], [`LtlError::TooManySuccessors`],
+/// [`LtlError::TooMuchWork`] or [`LtlError::TooManyEntries`] ([`LtlError::is_budget`]),
 /// whose message names the option to raise.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct BuildOptions {
     /// Most states the raw (unminimised) automaton may have before the construction stops
     /// with [`LtlError::TooManyStates`]; it also bounds the successor formulas the
-    /// symbolic construction holds ([`STORE_BYTES_PER_STATE`] bytes per state, else
-    /// [`LtlError::TooManySuccessors`]). Default 100 000.
+    /// construction holds ([`STORE_BYTES_PER_STATE`] bytes per state, else
+    /// [`LtlError::TooManySuccessors`]) and the work on them ([`STEPS_PER_STATE`] steps
+    /// per state, else [`LtlError::TooMuchWork`]). Default 100 000.
     pub max_states: usize,
     /// Most entries of the transition table (states × letters) and of the symbolic
     /// construction's diagram nodes before the construction stops with
@@ -106,6 +111,18 @@ pub struct BuildOptions {
 /// The DFAs of the benchmarks and tests need far less (the `U` chain of 400 operands,
 /// the largest, a few MiB for its 302 states).
 pub const STORE_BYTES_PER_STATE: usize = 4096;
+
+/// Steps of work on the states' formulas (their DNFs) that the construction may take per
+/// state of the budget [`BuildOptions::max_states`], else [`LtlError::TooMuchWork`]:
+/// 10⁹ steps at the default 100 000 states. A step is an atom of a cube read, merged or
+/// copied (a cube made costs 16 more, a containment test one more, an apply of two
+/// decision diagrams 16), 1–5 ns of a release build, so the default budget stops a
+/// construction within about 5 s (8 s in the dev profile). The largest formulas measured
+/// that build take less: `F(X a) & … & F(X¹² a)` 7.5·10⁸ steps (1 s), the `U` chain of
+/// 400 operands over 7 propositions 5.9·10⁸ (2.8 s), that of the benchmarks over 4
+/// propositions 3·10⁷; `F(X a) & … & F(X¹⁹ a)` (the language of `F X¹⁹ a`, but states of
+/// up to 2^19 cubes) is stopped at its initial state in under a second.
+pub const STEPS_PER_STATE: u64 = 10_000;
 
 impl Default for BuildOptions {
     fn default() -> Self {

@@ -91,7 +91,7 @@ pub enum LtlError {
     },
     /// More states than [`crate::BuildOptions::max_states`] allows.
     #[error(
-        "the DFA has more than {limit} states, the budget max_states: raise it (`--max-states` of `ltl-irl dfa`) or simplify the formula"
+        "the DFA has more than {limit} states, the budget max_states = {limit}: raise it (`--max-states`) or simplify the formula"
     )]
     TooManyStates {
         /// The limit that was hit.
@@ -103,8 +103,8 @@ pub enum LtlError {
     /// of states (`F p1 & … & F p20` has 2^20 from its initial state), found while its
     /// successors are computed, before they become states.
     #[error(
-        "the successors of DFA state {state} need more than {} MiB of formulas ({} KiB for each of the budget's max_states = {limit} states): raise it (`--max-states` of `ltl-irl dfa`) or simplify the formula",
-        (*.limit as u128 * crate::STORE_BYTES_PER_STATE as u128).div_ceil(1 << 20),
+        "the successors of DFA state {state} need more than {} of formulas ({} KiB for each of the budget's max_states = {limit} states): raise it (`--max-states`) or simplify the formula",
+        bytes_text(*.limit as u128 * crate::STORE_BYTES_PER_STATE as u128),
         crate::STORE_BYTES_PER_STATE / 1024
     )]
     TooManySuccessors {
@@ -113,10 +113,28 @@ pub enum LtlError {
         /// The budget of states.
         limit: usize,
     },
+    /// The progression took more steps of work than [`crate::BuildOptions::max_states`]
+    /// allows it ([`crate::STEPS_PER_STATE`] per state of the budget): formulas whose
+    /// states are large DNFs (`F(X a) & F(X X a) & … & F(X¹⁹ a)`, whose states have up to
+    /// 2^19 cubes although its minimal DFA has 21 states), stopped while the DNFs are
+    /// being made.
+    #[error(
+        "the formulas of the DFA's states need more than {steps} steps of work (at state {state}; {} steps for each of the budget's max_states = {limit} states): raise it (`--max-states`) or simplify the formula",
+        crate::STEPS_PER_STATE
+    )]
+    TooMuchWork {
+        /// The state whose successors were being computed (0 also for the initial
+        /// state's own formula).
+        state: usize,
+        /// The steps allowed.
+        steps: u64,
+        /// The budget of states.
+        limit: usize,
+    },
     /// More table entries (or diagram nodes) than
     /// [`crate::BuildOptions::max_table_entries`] allows; nothing of that size was
     /// allocated.
-    #[error("{what} needs {needed} entries of 4 bytes ({} MiB), more than the budget max_table_entries = {limit}: raise it (`--max-table-entries` of `ltl-irl dfa`), restrict the alphabet or simplify the formula", needed.div_ceil(1 << 18))]
+    #[error("{what} needs {needed} entries of 4 bytes ({}), more than the budget max_table_entries = {limit}: raise it (`--max-table-entries`), restrict the alphabet or simplify the formula", bytes_text(needed.saturating_mul(4)))]
     TooManyEntries {
         /// What needs the entries.
         what: String,
@@ -155,6 +173,26 @@ fn at_opt(span: &Option<Range<usize>>) -> String {
     }
 }
 
+/// `bytes` for a message: `16 bytes`, `4 KiB`, `390.6 MiB`, `2 GiB` (binary units, one
+/// decimal unless the value is whole).
+fn bytes_text(bytes: u128) -> String {
+    const UNITS: [&str; 6] = ["KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    if bytes < 1024 {
+        return format!("{bytes} bytes");
+    }
+    let mut unit = 0;
+    let mut scale: u128 = 1024;
+    while unit + 1 < UNITS.len() && bytes >= scale * 1024 {
+        scale *= 1024;
+        unit += 1;
+    }
+    if bytes % scale == 0 {
+        format!("{} {}", bytes / scale, UNITS[unit])
+    } else {
+        format!("{:.1} {}", bytes as f64 / scale as f64, UNITS[unit])
+    }
+}
+
 impl LtlError {
     /// The byte span of the input the error points at, if it has one.
     pub fn span(&self) -> Option<Range<usize>> {
@@ -176,6 +214,7 @@ impl LtlError {
             LtlError::NotCoSafe { span, .. } => span.as_mut(),
             LtlError::TooManyStates { .. }
             | LtlError::TooManySuccessors { .. }
+            | LtlError::TooMuchWork { .. }
             | LtlError::TooManyEntries { .. }
             | LtlError::TooManyAps { .. }
             | LtlError::EmptyAlphabet
@@ -190,6 +229,7 @@ impl LtlError {
             self,
             LtlError::TooManyStates { .. }
                 | LtlError::TooManySuccessors { .. }
+                | LtlError::TooMuchWork { .. }
                 | LtlError::TooManyEntries { .. }
         )
     }

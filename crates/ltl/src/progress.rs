@@ -23,6 +23,11 @@
 //! a few cubes (the suffixes of a `U` chain, the states `N0 ∨ … ∨ Nk` of a nesting of
 //! `F`), so the work per state is about what is new in it.
 //!
+//! Both ways count their work against one deterministic budget ([`Steps`], set from
+//! [`crate::BuildOptions::max_states`]): a state is a DNF that can have exponentially
+//! many cubes in the formula's size (`F(X a) & … & F(X^k a)`: 2^k), made and minimised
+//! before it is a state, so neither the state nor the entry budget would see it in time.
+//!
 //! ## Reference
 //! F. Bacchus and F. Kabanza, "Using temporal logics to express search control knowledge
 //! for planning", Artificial Intelligence 116 (2000): the progression rules.
@@ -30,6 +35,7 @@
 use crate::arena::{Arena, Id, Node};
 use crate::diagram::{Diagrams, Ref, leaf, leaf_value};
 use rustc_hash::FxHashMap as FxMap;
+use std::cell::Cell;
 
 /// A monotone Boolean function of atoms in canonical minimal DNF.
 pub(crate) type Dnf = Vec<Vec<Id>>;
@@ -38,46 +44,108 @@ pub(crate) fn dnf_true() -> Dnf {
     vec![vec![]]
 }
 
-fn is_subset(a: &[Id], b: &[Id]) -> bool {
-    // both sorted
+/// Whether the sorted cube `a` is a subset of the sorted cube `b`; adds the atoms of `b`
+/// it read (plus one) to `cost`.
+fn is_subset(a: &[Id], b: &[Id], cost: &mut u64) -> bool {
     let mut j = 0;
-    for &x in a {
-        while j < b.len() && b[j] < x {
+    let found = 'test: {
+        for &x in a {
+            while j < b.len() && b[j] < x {
+                j += 1;
+            }
+            if j == b.len() || b[j] != x {
+                break 'test false;
+            }
             j += 1;
         }
-        if j == b.len() || b[j] != x {
-            return false;
-        }
-        j += 1;
+        true
+    };
+    *cost += 1 + j as u64;
+    found
+}
+
+/// A deterministic budget of work on the states' formulas, in steps: an atom of a cube
+/// read, merged, copied or sorted is one step, a cube made or copied [`CUBE_STEPS`]
+/// more (its allocation), a containment test of two cubes one plus the atoms it reads,
+/// a non-trivial apply of two diagrams `CUBE_STEPS`. A product of two DNFs is paid for
+/// before it is allocated, so the steps bound both the time of the construction (a step
+/// is 1–5 ns of a release build, measured on the families of `docs/results/bench-ltl.md`
+/// and on `F(X a) & … & F(X^k a)`) and the size of every intermediate DNF, which the
+/// state and entry budgets only see once it is a state or a leaf. Once the budget is
+/// spent every operation returns at once with a meaningless result, and the caller
+/// reports the error ([`Progression::exceeded`]).
+pub(crate) struct Steps {
+    used: Cell<u64>,
+    /// Most steps (`u64::MAX`: no limit).
+    pub limit: u64,
+}
+
+impl Steps {
+    /// No limit.
+    pub fn unlimited() -> Steps {
+        Steps { used: Cell::new(0), limit: u64::MAX }
     }
-    true
+
+    /// Spends `n` steps; `false` when that goes past the limit (and from then on).
+    fn spend(&self, n: u64) -> bool {
+        let used = self.used.get().saturating_add(n);
+        self.used.set(used);
+        used <= self.limit
+    }
+
+    /// Whether the budget is spent.
+    pub fn exhausted(&self) -> bool {
+        self.used.get() > self.limit
+    }
+}
+
+/// Steps of a cube made, copied or sorted, beside one per atom: an allocation and its
+/// release cost about as much as reading 16 atoms.
+const CUBE_STEPS: u64 = 16;
+
+/// The size of a DNF in steps: its cubes and their atoms.
+fn size(d: &Dnf) -> u64 {
+    d.iter().map(|c| CUBE_STEPS + c.len() as u64).sum()
 }
 
 /// Sorts, deduplicates and removes cubes that contain another cube. A cube can only be
 /// contained in a kept cube whose smallest atom it has, so kept cubes are indexed by
 /// their smallest atom: disjunctions of many small cubes (a `U` chain's states) cost
-/// about their size instead of its square.
-fn minimise(mut cubes: Dnf) -> Dnf {
+/// about their size instead of its square. Every cube sorted and every containment test
+/// is a step of `steps`; past the budget the result is `false`.
+fn minimise(mut cubes: Dnf, steps: &Steps) -> Dnf {
+    if !steps.spend(size(&cubes)) {
+        return Vec::new();
+    }
     cubes.sort_unstable_by(|a, b| a.len().cmp(&b.len()).then_with(|| a.cmp(b)));
     cubes.dedup();
     if cubes.first().is_some_and(|c| c.is_empty()) {
         return dnf_true();
     }
     let mut kept: Dnf = Vec::with_capacity(cubes.len());
+    let mut tests = 0;
     if cubes.len() <= 8 {
         for c in cubes {
-            if !kept.iter().any(|k| is_subset(k, &c)) {
+            if !kept.iter().any(|k| is_subset(k, &c, &mut tests)) {
                 kept.push(c);
             }
+        }
+        if !steps.spend(tests) {
+            return Vec::new();
         }
     } else {
         let mut by_first: FxMap<Id, Vec<u32>> = FxMap::default();
         for c in cubes {
+            // The look-ups of this cube's atoms, and its containment tests.
+            tests = c.len() as u64;
             let covered = c.iter().any(|x| {
-                by_first
-                    .get(x)
-                    .is_some_and(|ks| ks.iter().any(|&k| is_subset(&kept[k as usize], &c)))
+                by_first.get(x).is_some_and(|ks| {
+                    ks.iter().any(|&k| is_subset(&kept[k as usize], &c, &mut tests))
+                })
             });
+            if !steps.spend(tests) {
+                return Vec::new();
+            }
             if !covered {
                 by_first.entry(c[0]).or_default().push(kept.len() as u32);
                 kept.push(c);
@@ -127,6 +195,17 @@ pub(crate) struct Progression {
     /// Set once `store_bytes` passed `store_limit`: every apply then returns at once,
     /// and the caller reports the budget error (the diagram built meanwhile is garbage).
     pub over_budget: bool,
+    /// The budget of work of both ways of progressing, and of the initial state's DNF.
+    pub steps: Steps,
+}
+
+/// Which budget of the progression was exceeded ([`Progression::exceeded`]).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum Exceeded {
+    /// `store_bytes` passed `store_limit`.
+    Store,
+    /// The steps passed their limit.
+    Steps,
 }
 
 impl Progression {
@@ -166,6 +245,7 @@ impl Progression {
             store_bytes: 0,
             store_limit: usize::MAX,
             over_budget: false,
+            steps: Steps::unlimited(),
         };
         let f = pg.intern(Vec::new());
         let t = pg.intern(dnf_true());
@@ -179,6 +259,15 @@ impl Progression {
             return i;
         }
         let i = self.dnfs.len() as u32;
+        self.charge_store(&d);
+        self.dnfs.push(d.clone());
+        self.dnf_index.insert(d, i);
+        i
+    }
+
+    /// Counts a DNF kept in a list and an index (the interned DNFs, the per-letter
+    /// construction's states) against `store_limit`.
+    pub fn charge_store(&mut self, d: &Dnf) {
         // Two copies (the list and the index) of the vector of cubes and of each cube,
         // each allocation with the allocator's overhead (about 16 bytes), and the index's
         // slot.
@@ -187,9 +276,17 @@ impl Progression {
         if self.store_bytes > self.store_limit {
             self.over_budget = true;
         }
-        self.dnfs.push(d.clone());
-        self.dnf_index.insert(d, i);
-        i
+    }
+
+    /// The budget exceeded so far, if any: the results computed since are garbage.
+    pub fn exceeded(&self) -> Option<Exceeded> {
+        if self.over_budget {
+            Some(Exceeded::Store)
+        } else if self.steps.exhausted() {
+            Some(Exceeded::Steps)
+        } else {
+            None
+        }
     }
 
     /// Empties the caches of the symbolic construction (the diagrams and DNFs stay).
@@ -206,7 +303,7 @@ impl Progression {
     /// The conjunction (`is_and`) or disjunction of two diagrams: Shannon expansion on
     /// the highest AP either tests, DNF conjunction or disjunction at the leaves.
     fn apply(&mut self, is_and: bool, a: Ref, b: Ref) -> Ref {
-        if self.over_budget {
+        if self.over_budget || self.steps.exhausted() {
             return FALSE_LEAF;
         }
         let (zero, unit) = if is_and { (FALSE_LEAF, TRUE_LEAF) } else { (TRUE_LEAF, FALSE_LEAF) };
@@ -222,6 +319,9 @@ impl Progression {
         let key = (is_and, a.min(b), a.max(b));
         if let Some(&r) = self.apply_cache.get(&key) {
             return r;
+        }
+        if !self.steps.spend(CUBE_STEPS) {
+            return FALSE_LEAF;
         }
         let r = match (leaf_value(a), leaf_value(b)) {
             (Some(x), Some(y)) => {
@@ -313,6 +413,9 @@ impl Progression {
     pub fn state_diagram(&mut self, d: &Dnf) -> Ref {
         let mut cubes = Vec::with_capacity(d.len());
         for c in d {
+            if !self.steps.spend(1 + c.len() as u64) {
+                return FALSE_LEAF;
+            }
             let mut cube = TRUE_LEAF;
             for &a in c {
                 let pa = self.prog_diagram(a);
@@ -342,6 +445,9 @@ impl Progression {
         if set.len() <= 2 {
             return set.iter().fold(FALSE_LEAF, |acc, &x| self.apply(false, acc, x));
         }
+        if !self.steps.spend(set.len() as u64) {
+            return FALSE_LEAF;
+        }
         if let Some(&r) = self.or_memo.get(set) {
             return r;
         }
@@ -368,6 +474,14 @@ impl Progression {
         }
         if b.len() == 1 && b[0].is_empty() {
             return a.clone();
+        }
+        // Each pair of cubes is merged: the steps of the product, spent before it is
+        // allocated.
+        let pairs = (a.len() as u64)
+            .saturating_mul(size(b))
+            .saturating_add((b.len() as u64).saturating_mul(size(a)));
+        if !self.steps.spend(pairs) {
+            return Vec::new();
         }
         let mut out = Vec::with_capacity(a.len() * b.len());
         for ca in a {
@@ -397,7 +511,7 @@ impl Progression {
                 out.push(m);
             }
         }
-        minimise(out)
+        minimise(out, &self.steps)
     }
 
     fn or(&self, mut a: Dnf, b: Dnf) -> Dnf {
@@ -408,7 +522,7 @@ impl Progression {
             return a;
         }
         a.extend(b);
-        minimise(a)
+        minimise(a, &self.steps)
     }
 
     pub fn dnf_of(&mut self, id: Id) -> Dnf {
@@ -539,6 +653,9 @@ impl Progression {
         }
         let mut acc: Dnf = Vec::new();
         'cubes: for c in d {
+            if !self.steps.spend(1 + c.len() as u64) {
+                return Vec::new();
+            }
             let mut single: Vec<Id> = Vec::new();
             let mut general: Option<Dnf> = None;
             for &a in c {

@@ -12,6 +12,13 @@ use std::collections::HashMap;
 /// Tolerance on the sum of a row.
 pub const ROW_SUM_TOL: f64 = 1e-9;
 
+/// A row whose probabilities sum to 1 within [`ROW_SUM_TOL`] but further from it than
+/// this (the rounding of summing a few decimals) is divided by its sum on building, so
+/// that the model is a distribution in every row; closer rows are kept as written. (The
+/// solvers read a self-loop as 1 minus the row's exits, `solvers` `load_diagonal`, so
+/// the rounding of a self-loop next to exits of 10⁻²⁰ never decides an answer.)
+pub const NORMALISE_ABOVE: f64 = 8.0 * f64::EPSILON;
+
 #[derive(Clone, Debug)]
 struct RowRec {
     state: u32,
@@ -270,9 +277,15 @@ impl MdpBuilder {
             if self.terminal[rec.state as usize] {
                 return Err(MdpError::TerminalWithRows { state, action });
             }
+            let row_start = col.len();
             let sum = self.merge_entries(rec, (&state, &action), (&mut col, &mut prob))?;
             if (sum - 1.0).abs() > ROW_SUM_TOL || !sum.is_finite() {
                 return Err(MdpError::RowSum { state, action, sum });
+            }
+            if (sum - 1.0).abs() > NORMALISE_ABOVE {
+                // Within the tolerance but beyond the rounding of its own sum: the row
+                // made a distribution, so that every solver reads the same model.
+                prob[row_start..].iter_mut().for_each(|p| *p /= sum);
             }
             row_state.push(rec.state);
             row_action.push(rec.action);

@@ -24,6 +24,9 @@
 //! \t\t1 : 1
 //! ```
 //!
+//! Probabilities are written in the shortest form that reads back as the same number
+//! ([`crate::Short`]): `0.25`, and `1e-30` rather than 29 zeros (Storm reads both).
+//!
 //! States are the product's own numbering. P_π(i, j) = Σ_a π(i, a) T̄(i, a, j) with
 //! targets ascending (Storm's builder wants them sorted); a terminal state gets a
 //! self-loop with probability 1, because a DTMC state needs a distribution. Labels: `init`
@@ -100,7 +103,7 @@ impl<'p> InducedChain<'p> {
                     p += acc[k].1;
                     k += 1;
                 }
-                writeln!(out, "\t\t{c} : {p}")?;
+                writeln!(out, "\t\t{c} : {}", crate::Short(p))?;
             }
         }
         Ok(())
@@ -144,7 +147,7 @@ pub fn write_product_drn(product: &Product, mut out: impl Write) -> io::Result<(
             row.extend(cols.iter().copied().zip(probs.iter().copied()));
             row.sort_by_key(|&(c, _)| c);
             for &(c, p) in &row {
-                writeln!(out, "\t\t{c} : {p}")?;
+                writeln!(out, "\t\t{c} : {}", crate::Short(p))?;
             }
         }
     }

@@ -32,12 +32,33 @@ pub const MAX_ATTEMPTS: u64 = 100;
 /// A generator of random N×N grid tasks.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GridTaskGen {
-    /// Side length N (≥ 2).
+    /// Side length N (≥ 3: the start, the greens and the yellow take four cells, and the
+    /// formula needs a red one).
     pub n: usize,
     /// The seed.
     pub seed: u64,
-    /// Fraction of the cells that are red, in [0, 1).
+    /// Fraction of the cells that are red, in [0, 1), at least one cell's worth.
     pub obstacle_fraction: f64,
+}
+
+/// A parameter of [`GridTaskGen`], so that a caller can name the flag or field it came
+/// from.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum GenParam {
+    /// [`GridTaskGen::n`].
+    Size,
+    /// [`GridTaskGen::obstacle_fraction`].
+    Obstacles,
+}
+
+/// A parameter of [`GridTaskGen`] that cannot give a task the task loader accepts.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct GenParamError {
+    /// Which parameter.
+    pub param: GenParam,
+    /// What is wrong and what to use instead.
+    pub message: String,
 }
 
 /// A generated task.
@@ -52,26 +73,61 @@ pub struct GeneratedTask {
 }
 
 impl GridTaskGen {
-    /// Generate the task.
-    pub fn generate(&self) -> Result<GeneratedTask, MdpError> {
+    /// The number of red cells: the obstacle fraction of the N² cells, rounded, and at
+    /// most all but the four cells of the start, the greens and the yellow.
+    pub fn n_red(&self) -> usize {
+        let n_cells = self.n.saturating_mul(self.n);
+        let wanted = (self.obstacle_fraction * n_cells as f64).round();
+        // `as` saturates (and NaN gives 0); the check refuses both.
+        (wanted as usize).min(n_cells.saturating_sub(4))
+    }
+
+    /// Checks that the parameters give a task that the task loader accepts, before
+    /// anything is allocated: a size within [`crate::limits::MAX_STATES`] with room for
+    /// every kind of cell, and an obstacle fraction in [0, 1) that gives at least one red
+    /// cell (the paper's formula speaks of `r`, and a task whose model has no `r` cell is
+    /// refused as naming an unknown label).
+    pub fn check(&self) -> Result<(), GenParamError> {
         let n = self.n;
-        if n < 2 {
-            return Err(MdpError::Generator(format!("size {n} is too small; use N ≥ 2")));
-        }
-        if !(0.0..1.0).contains(&self.obstacle_fraction) {
-            return Err(MdpError::Generator(format!(
-                "obstacle fraction {} is not in [0, 1)",
-                self.obstacle_fraction
+        let size = |message: String| GenParamError { param: GenParam::Size, message };
+        let obstacles = |message: String| GenParamError { param: GenParam::Obstacles, message };
+        if n < 3 {
+            return Err(size(format!(
+                "size {n} is too small: the start, the two greens and the yellow take four \
+                 cells and the formula needs a red one; use N ≥ 3"
             )));
         }
         crate::limits::check_states((n as u128) * (n as u128)).map_err(|e| {
-            MdpError::Generator(format!(
+            size(format!(
                 "size {n}: the {n}×{n} grid has {e}; use a size of at most {}",
                 crate::limits::MAX_STATES.isqrt()
             ))
         })?;
+        let f = self.obstacle_fraction;
+        if !(0.0..1.0).contains(&f) {
+            return Err(obstacles(format!(
+                "obstacle fraction {} is not in [0, 1); use e.g. 0.2",
+                crate::Short(f)
+            )));
+        }
+        if self.n_red() == 0 {
+            return Err(obstacles(format!(
+                "obstacle fraction {} gives no red cell on the {n}×{n} grid, and the paper's \
+                 formula speaks of `r` (a task with no `r` cell does not load); use at least {} \
+                 (one cell)",
+                crate::Short(f),
+                crate::Short(1.0 / (n * n) as f64)
+            )));
+        }
+        Ok(())
+    }
+
+    /// Generate the task.
+    pub fn generate(&self) -> Result<GeneratedTask, MdpError> {
+        let n = self.n;
+        self.check().map_err(|e| MdpError::Generator(e.message))?;
         let n_cells = n * n;
-        let n_red = ((self.obstacle_fraction * n_cells as f64).round() as usize).min(n_cells - 4);
+        let n_red = self.n_red();
         for attempt in 0..MAX_ATTEMPTS {
             let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
             rng.set_stream(attempt);
@@ -115,7 +171,8 @@ impl GridTaskGen {
         }
         Err(MdpError::Generator(format!(
             "no satisfiable task in {MAX_ATTEMPTS} attempts (size {n}, seed {}, obstacles {}); lower the obstacle fraction",
-            self.seed, self.obstacle_fraction
+            self.seed,
+            crate::Short(self.obstacle_fraction)
         )))
     }
 }

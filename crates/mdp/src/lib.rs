@@ -25,14 +25,14 @@ mod ron_hint;
 mod short;
 pub mod task;
 
-pub use builder::{MdpBuilder, ROW_SUM_TOL};
+pub use builder::{MdpBuilder, NORMALISE_ABOVE, ROW_SUM_TOL};
 pub use demo::{Trajectory, TrajectoryRecord};
 pub use error::MdpError;
 pub use generator::{GeneratedTask, GridTaskGen};
 pub use grid::{GRID_ACTIONS, Grid};
 pub use model::{ActionId, Mdp, POLICY_SUM_TOL, StateId};
 pub use product::{Product, ProductTrajectory};
-pub use short::Short;
+pub use short::{Fixed, Short};
 pub use task::{
     Demonstrations, FieldError, LearningSection, LoadedTask, ModelSpec, Task, TaskFile, Unread,
 };

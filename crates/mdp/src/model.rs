@@ -269,7 +269,7 @@ impl Mdp {
                 if pi[r].is_nan() || pi[r] < 0.0 {
                     return policy_error(format!(
                         "π = {} at row {r} (state {s}); give a probability in [0, 1]",
-                        pi[r]
+                        crate::Short(pi[r])
                     ));
                 }
                 total += pi[r];

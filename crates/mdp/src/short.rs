@@ -1,4 +1,5 @@
-//! Numbers in messages, in short form: `1e-300`, not a `0.` and 299 zeros.
+//! Numbers in messages, in short form: `1e-300`, not a `0.` and 299 zeros; and numbers
+//! in tables with a fixed number of decimals, `1.5e300` rather than 301 digits.
 
 use std::fmt;
 
@@ -20,9 +21,49 @@ impl fmt::Display for Short {
     }
 }
 
+/// Displays an `f64` with a fixed number of decimals, as `{:.N}` does (`0.308235`,
+/// `-2.500000`, `+1.000000` with the `+` flag), for the columns of a table; but from 10¹⁵
+/// in magnitude in scientific notation with as many decimals in the mantissa
+/// (`4.454347e306`), where `{:.N}` would spell out every digit of the integer part.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Fixed(pub f64, pub usize);
+
+impl fmt::Display for Fixed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let Fixed(x, digits) = *self;
+        let sign = if f.sign_plus() && x.is_sign_positive() && !x.is_nan() { "+" } else { "" };
+        if x.is_finite() && x.abs() >= 1e15 {
+            write!(f, "{sign}{x:.digits$e}")
+        } else {
+            write!(f, "{sign}{x:.digits$}")
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::Short;
+    use super::{Fixed, Short};
+
+    #[test]
+    fn fixed_decimals_unless_the_integer_part_is_long() {
+        let cases = [
+            (0.308235, 6, "0.308235"),
+            (96.4824744, 6, "96.482474"),
+            (1e-9, 6, "0.000000"),
+            (-2.5, 3, "-2.500"),
+            (999999999999999.0, 1, "999999999999999.0"),
+            (1e15, 2, "1.00e15"),
+            (4.454347296e306, 6, "4.454347e306"),
+            (-8.6e151, 6, "-8.600000e151"),
+            (f64::INFINITY, 6, "inf"),
+        ];
+        for (x, digits, text) in cases {
+            assert_eq!(Fixed(x, digits).to_string(), text);
+        }
+        assert_eq!(format!("{:+}", Fixed(20.0219, 6)), "+20.021900");
+        assert_eq!(format!("{:+}", Fixed(-1e300, 6)), "-1.000000e300");
+        assert_eq!(format!("{:+}", Fixed(1e300, 2)), "+1.00e300");
+    }
 
     #[test]
     fn numbers_are_short_and_read_back_as_themselves() {

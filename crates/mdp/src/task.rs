@@ -180,6 +180,10 @@ pub struct LoadedTask<L = Unread> {
     pub path: PathBuf,
     /// The directory relative paths are resolved against.
     pub dir: PathBuf,
+    /// The budget of the DFA construction (`max_states`, `max_table_entries`; the
+    /// alphabet is the model's) that the formula was checked within, for every later
+    /// construction on the task too (`irl::Learner` builds its products within it).
+    pub dfa_budget: ltl::BuildOptions,
 }
 
 /// 1-based line of the first occurrence of `field:` in `text`, if any.
@@ -251,10 +255,20 @@ impl<L: LearningSection> TaskFile<L> {
 
     /// [`TaskFile::load`], reading the demonstrations or not.
     pub fn load_with(path: &Path, demos: Demonstrations) -> Result<LoadedTask<L>, MdpError> {
+        Self::load_within(path, demos, &ltl::BuildOptions::default())
+    }
+
+    /// [`TaskFile::load_with`], with the formula's DFA built within `budget` (the
+    /// command line's `--max-states`, `--max-table-entries`) rather than the default.
+    pub fn load_within(
+        path: &Path,
+        demos: Demonstrations,
+        budget: &ltl::BuildOptions,
+    ) -> Result<LoadedTask<L>, MdpError> {
         let text = crate::input::read_text(path)?;
         let task = Self::parse(&text, path)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        task.resolve(path, &dir, &text, demos)
+        task.resolve_within(path, &dir, &text, demos, budget)
     }
 
     /// Resolve the model, initial states and demonstrations of a parsed task; relative
@@ -265,6 +279,18 @@ impl<L: LearningSection> TaskFile<L> {
         dir: &Path,
         text: &str,
         demos: Demonstrations,
+    ) -> Result<LoadedTask<L>, MdpError> {
+        self.resolve_within(path, dir, text, demos, &ltl::BuildOptions::default())
+    }
+
+    /// [`TaskFile::resolve`], with the formula's DFA built within `budget`.
+    pub fn resolve_within(
+        self,
+        path: &Path,
+        dir: &Path,
+        text: &str,
+        demos: Demonstrations,
+        budget: &ltl::BuildOptions,
     ) -> Result<LoadedTask<L>, MdpError> {
         let invalid = |field: &str, message: String| MdpError::Invalid {
             path: path.to_path_buf(),
@@ -312,7 +338,7 @@ impl<L: LearningSection> TaskFile<L> {
             path.display(),
             field_line(text, "formula").map(|l| format!(":{l}")).unwrap_or_default()
         );
-        check_formula(&mdp, &self.formula, &formula_what)?;
+        check_formula_within(&mdp, &self.formula, &formula_what, budget)?;
         // A proposition of the initial formula that no state carries is a typo, not
         // "false": it would silently change S_I.
         if let Some(f) = self.initial.as_deref().and_then(|f| ltl::parse(f).ok()) {
@@ -353,6 +379,7 @@ impl<L: LearningSection> TaskFile<L> {
             demonstrations,
             path: path.to_path_buf(),
             dir: dir.to_path_buf(),
+            dfa_budget: budget.clone(),
         })
     }
 }
@@ -428,19 +455,31 @@ pub fn imported_to_mdp(
 /// carries, and has a DFA within the default budget. The error is `MdpError::Formula`
 /// (with a caret under a bad token) or `MdpError::Budget`, with `what` (which formula it
 /// was: `task.ron:11: field `formula``) as its `what`.
+///
+/// The one check of a formula: a task file's `formula`, a task made in memory, and a
+/// formula given on the command line over a task's (`--formula`, a result's
+/// `learn_formula`) all go through it.
 pub fn check_formula(mdp: &Mdp, formula: &str, what: &str) -> Result<(), MdpError> {
+    check_formula_within(mdp, formula, what, &ltl::BuildOptions::default())
+}
+
+/// [`check_formula`] with the DFA built within `budget` instead of the default.
+pub fn check_formula_within(
+    mdp: &Mdp,
+    formula: &str,
+    what: &str,
+    budget: &ltl::BuildOptions,
+) -> Result<(), MdpError> {
     let bad = |message: String| MdpError::Formula { what: what.into(), message };
     let parsed = ltl::parse(formula).map_err(|e| bad(e.render(formula)))?;
     if let Some(message) = unknown_labels(mdp, &parsed, "formula") {
         return Err(bad(message));
     }
-    crate::product::build_dfa(mdp, formula, &ltl::BuildOptions::default()).map_err(
-        |e| match e {
-            MdpError::Budget { message, .. } => MdpError::Budget { what: what.into(), message },
-            MdpError::Formula { message, .. } => bad(message),
-            other => bad(other.to_string()),
-        },
-    )?;
+    crate::product::build_dfa(mdp, formula, budget).map_err(|e| match e {
+        MdpError::Budget { message, .. } => MdpError::Budget { what: what.into(), message },
+        MdpError::Formula { message, .. } => bad(message),
+        other => bad(other.to_string()),
+    })?;
     Ok(())
 }
 
@@ -497,6 +536,7 @@ impl<L: LearningSection> LoadedTask<L> {
             settings,
             dir: PathBuf::new(),
             path,
+            dfa_budget: ltl::BuildOptions::default(),
         })
     }
 }

@@ -170,10 +170,42 @@ fn generator_is_deterministic_per_seed_and_satisfiable() {
     assert!(p.can_reach_accepting(i));
 }
 
+/// Parameters that cannot give a task the loader accepts are refused by `check` (and by
+/// `generate`), naming the parameter; every accepted one, down to the smallest size and
+/// fraction, gives a task that the loader reads back.
 #[test]
-fn generator_rejects_bad_parameters() {
-    assert!(GridTaskGen { n: 1, seed: 0, obstacle_fraction: 0.1 }.generate().is_err());
-    assert!(GridTaskGen { n: 5, seed: 0, obstacle_fraction: 1.0 }.generate().is_err());
+fn generator_refuses_what_the_loader_would_and_makes_only_loadable_tasks() {
+    use mdp::generator::GenParam::{Obstacles, Size};
+    let refused: &[(usize, f64, mdp::generator::GenParam, &str)] = &[
+        (1, 0.1, Size, "size 1 is too small"),
+        (2, 0.2, Size, "use N ≥ 3"),
+        (2000, 0.2, Size, "use a size of at most 1024"),
+        (5, 1.0, Obstacles, "obstacle fraction 1 is not in [0, 1)"),
+        (5, -1e-300, Obstacles, "obstacle fraction -1e-300 is not in [0, 1)"),
+        (5, f64::NAN, Obstacles, "not in [0, 1)"),
+        (10, 0.0, Obstacles, "obstacle fraction 0 gives no red cell on the 10×10 grid"),
+        (10, 0.004, Obstacles, "use at least 0.01 (one cell)"),
+        (3, 0.05, Obstacles, "gives no red cell on the 3×3 grid"),
+    ];
+    for &(n, obstacle_fraction, param, needle) in refused {
+        let g = GridTaskGen { n, seed: 0, obstacle_fraction };
+        let e = g.check().expect_err(needle);
+        assert_eq!(e.param, param, "{n}, {obstacle_fraction}: {e}");
+        assert!(e.message.contains(needle), "{n}, {obstacle_fraction}: {e}");
+        let e = g.generate().expect_err(needle).to_string();
+        assert!(e.contains(needle), "{n}, {obstacle_fraction}: {e}");
+    }
+    for (n, obstacle_fraction) in [(3, 0.12), (3, 0.9), (4, 0.05), (10, 0.005), (10, 0.01)] {
+        let g = GridTaskGen { n, seed: 3, obstacle_fraction };
+        g.check().unwrap_or_else(|e| panic!("{n}, {obstacle_fraction}: {e}"));
+        let generated = g.generate().unwrap_or_else(|e| panic!("{n}, {obstacle_fraction}: {e}"));
+        let text = generated.task.to_ron();
+        Task::parse(&text, Path::new("gen.ron"))
+            .and_then(|t| {
+                t.resolve(Path::new("gen.ron"), Path::new("."), &text, Demonstrations::Skip)
+            })
+            .unwrap_or_else(|e| panic!("{n}, {obstacle_fraction}: the loader refuses it: {e}"));
+    }
 }
 
 #[test]
@@ -191,4 +223,25 @@ fn task_over_a_general_mdp_file_loads_with_its_demonstrations() {
     assert_eq!(h[0].states, [0, 1]);
     assert_eq!(h[1].states, [0, 2, 2, 3]);
     assert_eq!(h[1].rows.len(), 3);
+}
+
+/// A task is read within the DFA budget it is given (the command line's `--max-states`):
+/// its formula is checked within it, and the loaded task keeps it for every later
+/// construction.
+#[test]
+fn the_formula_is_checked_within_the_budget_the_task_is_loaded_with() {
+    let path =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/paper/task.ron");
+    let small = ltl::BuildOptions { max_states: 3, ..ltl::BuildOptions::default() };
+    match Task::load_within(&path, Demonstrations::Skip, &small) {
+        Err(MdpError::Budget { what, message }) => {
+            assert!(what.ends_with("task.ron:11: field `formula`"), "{what}");
+            assert!(message.contains("the budget max_states = 3"), "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let large = ltl::BuildOptions { max_states: 7, ..ltl::BuildOptions::default() };
+    let task = Task::load_within(&path, Demonstrations::Skip, &large).expect("7 states are enough");
+    assert_eq!(task.dfa_budget, large);
+    assert_eq!(Task::load(&path).expect("task").dfa_budget, ltl::BuildOptions::default());
 }

@@ -199,6 +199,35 @@ fn drn_of_uniform_policy_parses_back() {
     assert!(mdp::drn::to_drn(&p, &[1.0]).is_err());
 }
 
+/// Probabilities are written in the shortest form that reads back as the same number:
+/// `1e-300`, not `0.` and 299 zeros (Storm's DRN parser reads the exponent form), in the
+/// chain of a policy and in the product as an MDP alike.
+#[test]
+fn drn_probabilities_are_short_and_read_back_exactly() {
+    for (p, text) in [(1e-300, "1e-300"), (3.25e-7, "3.25e-7"), (1e-4, "0.0001"), (0.5, "0.5")] {
+        // s0 --go--> p s1 {b}, 1 − p s2;  s2 --go--> s2.
+        let mut b = MdpBuilder::new(vec!["go".into()]);
+        let s0 = b.add_state("s0", &[]);
+        let s1 = b.add_state("s1", &["b"]);
+        let s2 = b.add_state("s2", &[]);
+        b.set_initial(s0);
+        b.set_terminal(s1);
+        b.add_row(s0, ActionId(0), &[(s1, p), (s2, 1.0 - p)]);
+        b.add_row(s2, ActionId(0), &[(s2, 1.0)]);
+        let p_ = Product::with_dfa(&b.build().unwrap(), eventually_b()).expect("product");
+        let chain = mdp::drn::to_drn(&p_, &mdp::drn::uniform_policy(&p_)).expect("drn");
+        let mut mdp_text = Vec::new();
+        mdp::drn::write_product_drn(&p_, &mut mdp_text).unwrap();
+        let mdp_text = String::from_utf8(mdp_text).unwrap();
+        for drn in [&chain, &mdp_text] {
+            assert!(drn.contains(&format!("\t\t1 : {text}\n")), "{p}: {drn}");
+            assert!(!drn.contains("0.0000"), "{p}: {drn}");
+        }
+        let states = read_drn(&chain);
+        assert_eq!(states[0].1, [(1, p), (2, 1.0 - p)], "{p}: read back exactly");
+    }
+}
+
 #[test]
 fn a_policy_that_is_not_a_distribution_is_named_where_it_fails() {
     let p = Product::with_dfa(&chain(&[0]), eventually_b()).expect("product");

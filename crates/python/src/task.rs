@@ -437,7 +437,8 @@ impl PyTask {
                 &ReachOptions::default(),
             )
             .map_err(|e| crate::errors::SolverError::new_err(format!("computing P_max: {e}")))?;
-            let against = irl::against_best(ep, &result.satisfaction.per_initial, &best);
+            let against = irl::against_best(ep, &result.satisfaction.per_initial, &best)
+                .map_err(|e| irl_error("checking ȳ against P_max", e))?;
             let pi = learner
                 .policy(&result.theta, &opts)
                 .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)", e))?;

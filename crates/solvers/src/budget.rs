@@ -87,7 +87,8 @@ pub fn check_time_limit(limit: f64) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!(
-            "the time limit of a solve must be a positive number of seconds (or inf), not {limit}"
+            "the time limit of a solve must be a positive number of seconds (or inf), not {}",
+            mdp::Short(limit)
         ))
     }
 }

@@ -14,7 +14,9 @@ pub enum LinearMethod {
     /// band LU (after a reverse Cuthill–McKee ordering, or in its own order where that is
     /// narrower) costs at most [`SolverOptions::band_max`] flops is factorised as a band
     /// with partial pivoting (the paper's blocks of about 100 states, on which the band is
-    /// cheaper than the rules below and exact); otherwise a block of at most
+    /// cheaper than the rules below and exact), or, for a policy's chain (α = 1, weights
+    /// π ≥ 0), by the elimination of Grassmann, Taksar and Heyman, which never subtracts
+    /// (`BandLu::factorize_gth`); otherwise a block of at most
     /// [`SolverOptions::direct_max`] states (discounted systems, α = γ) or
     /// [`SolverOptions::direct_max_undiscounted`] states (ȳ systems, α = 1) gets faer's
     /// sparse LU (symbolic analysis once per task, one numeric factorisation per θ, shared
@@ -34,7 +36,11 @@ pub enum LinearMethod {
     /// the generated grids.
     #[default]
     Auto,
-    /// faer sparse LU for every block.
+    /// A factorisation for every block: faer's sparse LU, except a block of a ȳ system
+    /// (α = 1) whose band LU costs at most [`SolverOptions::band_max`] flops, which is
+    /// factorised as a band as in [`LinearMethod::Auto`], so that a policy's chain gets
+    /// the elimination of Grassmann, Taksar and Heyman (accurate however close to closed
+    /// the chain is; faer's LU subtracts, and loses exits below 10⁻¹⁶).
     Direct,
     /// Iterative for every block: ILU(0)-preconditioned BiCGSTAB for nonnegative weights
     /// (discounted or ȳ blocks, forward or transposed: on the generated grids it was

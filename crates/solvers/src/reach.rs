@@ -11,7 +11,10 @@
 //!   x(s) = opt_a Σ_s' T(s, a, s') x(s'),   x = 1 on F,   x = 0 where P_opt = 0,
 //! ```
 //!
-//! stopped when the bounds are within 2ε of each other at every state; the reported
+//! with each row's stay in its own node solved for (self-loop elimination,
+//! `Quotient::row_values`: a self-loop of 1 − 2·10⁻⁹ costs one sweep, not billions, and
+//! one that rounds to 1 beside exits of 10⁻²⁰ keeps its exits), stopped when the bounds
+//! are within 2ε of each other at every state; the reported
 //! value is their midpoint, within ε of P_opt. Where the upper bound creeps down (a
 //! region a policy can dwell in for a long time without being an end component, as on a
 //! slippery grid), an optimistic step (Hartmanns & Kaminski, CAV 2020) guesses
@@ -29,17 +32,39 @@
 //!   actions are its states' actions that leave it (the MEC quotient). The quotient holds
 //!   no end component.
 //!
-//! The policy: at a node, the action that is best for the midpoint values; inside a
-//! collapsed MEC, the state owning the best leaving action takes it and the others move
-//! towards that state with actions that stay in the MEC (an attractor strategy, which
-//! reaches it with probability 1); where P_min = 0, an action that avoids F for ever.
-//! Terminal states have no actions and value 0, unless they are targets (value 1).
+//! Both also find the states of value 1 by graph analysis (P_max = 1: the greatest set
+//! from which some policy reaches F inside it; P_min = 1: the states from which no path
+//! avoiding F reaches a state of P_min = 0), fixed at 1 like F.
+//!
+//! **Policy iteration** follows (`Quotient::policy_iteration`): from the policy greedy
+//! for the midpoint values, each policy's value solved as a linear system
+//! ([`crate::YBarSolver`], the elimination of Grassmann, Taksar and Heyman on band
+//! blocks), improved until it settles. It gives the attaining policy (the greedy policy
+//! of values within ε can be far from attaining them: two states whose tied actions send
+//! each other round a cycle that leaks to a sink), checks the bounds a posteriori (a
+//! policy's value is a lower bound of P_max and an upper bound of P_min; an upper bound
+//! the optimistic step passed below it is replaced), and gives the values where the
+//! bounds have not met after [`ReachOptions::max_iters`] sweeps (at most 1 000: a chain
+//! slower than the sweeps, such as a cycle left with probability 10⁻²⁰;
+//! [`ReachMethod::PolicyIteration`]). Where rounding could hide an improvement worth
+//! more than ε (the longest expected number of moves of any policy's chain, times the
+//! rounding of one move's value, above ε), the answer is refused
+//! ([`ReachError::IllConditioned`]): double precision cannot tell it.
+//!
+//! The policy: at a node, the action that is best for the values; inside a collapsed MEC,
+//! the state owning the best leaving action takes it and the others move towards that
+//! state with actions that stay in the MEC (an attractor strategy, which reaches it with
+//! probability 1); where P_min = 0, an action that avoids F for ever; where P_max = 1, an
+//! action of the graph analysis that moves towards F inside the set. Terminal states have
+//! no actions and value 0, unless they are targets (value 1).
 //!
 //! ## Reference
 //!
 //! C. Baier, J. Klein, L. Leuschner, D. Parker, S. Wunderlich, "Ensuring the reliability
 //! of your model checker: interval iteration for Markov decision processes", CAV 2017;
 //! S. Haddad, B. Monmege, "Interval iteration algorithm for MDPs and IMDPs", TCS 2018;
+//! M. L. Puterman, *Markov Decision Processes*, 1994, §7.2 (policy iteration);
+//! W. K. Grassmann, M. I. Taksar, D. P. Heyman, Operations Research 33, 1985;
 //! A. Hartmanns, B. L. Kaminski, "Optimistic value iteration", CAV 2020;
 //! C. Baier, J.-P. Katoen, *Principles of Model Checking*, Sec. 10.6 (MECs, Alg. 47).
 
@@ -72,7 +97,8 @@ impl Extremum {
 pub struct ReachOptions {
     /// ε: stop when upper − lower ≤ 2ε at every state; the midpoint is within ε.
     pub precision: f64,
-    /// Sweeps allowed before giving up.
+    /// Sweeps of interval iteration allowed before policy iteration takes over (it does
+    /// after at most 1 000 in any case, where the bounds have not met by then).
     pub max_iters: usize,
     /// Seconds allowed before giving up (`--solve-time-limit`; `f64::INFINITY` for
     /// none). Default [`crate::DEFAULT_TIME_LIMIT`].
@@ -92,9 +118,8 @@ pub enum ReachError {
     /// The bounds did not meet within the budget.
     #[error(
         "interval iteration for {what} did not converge: the bounds are {gap:.3e} apart after \
-         {iterations} sweeps (the stopping rule wants {want:.1e}); raise the sweep limit \
-         (`--reach-max-iters`, ReachOptions::max_iters) or loosen the precision \
-         (`--reach-precision`)"
+         {iterations} sweeps (the stopping rule wants {want:.1e}), and policy iteration \
+         failed ({policy_iteration}); loosen the precision (`--reach-precision`)"
     )]
     NotConverged {
         /// `P_max` or `P_min`.
@@ -105,6 +130,52 @@ pub enum ReachError {
         gap: f64,
         /// 2ε.
         want: f64,
+        /// Why policy iteration, tried after the sweeps, failed too.
+        policy_iteration: String,
+    },
+    /// The attaining policy's value, solved, falls outside the bounds of interval iteration
+    /// (one of the two is wrong: the model is too ill-conditioned for double precision).
+    #[error(
+        "{what}: the attaining policy's value {attained:.6e} is outside the bounds \
+         [{lower:.6e}, {upper:.6e}] of interval iteration (the model is too ill-conditioned \
+         for double precision); loosen the precision (`--reach-precision`) or make the \
+         smallest probabilities larger"
+    )]
+    Inconsistent {
+        /// `P_max` or `P_min`.
+        what: &'static str,
+        /// The lower bound.
+        lower: f64,
+        /// The upper bound.
+        upper: f64,
+        /// The value the policy attains.
+        attained: f64,
+    },
+    /// Double precision cannot tell the optimum to the precision asked for: the attaining
+    /// policy's chain stays so long in the undecided states that rounding in one step's
+    /// values can hide an improvement worth more than ε.
+    #[error(
+        "{what} cannot be found to ε = {} in double precision: some policy's chain makes up \
+         to {tau:.1e} moves from states with a choice before it leaves the undecided states, \
+         so rounding can hide an improvement worth up to {bound:.1e} (a cycle left with a \
+         probability near 1e-16 or below); make the smallest probabilities of the model \
+         larger{}",
+        mdp::Short(*.precision),
+        if *.bound < 1.0 {
+            format!(", or loosen the precision above {} (`--reach-precision`)", mdp::Short(*.bound))
+        } else {
+            String::new()
+        }
+    )]
+    IllConditioned {
+        /// `P_max` or `P_min`.
+        what: &'static str,
+        /// The longest expected stay in the undecided states.
+        tau: f64,
+        /// τ times the rounding of one step's values.
+        bound: f64,
+        /// ε.
+        precision: f64,
     },
     /// The bounds did not meet within the time limit.
     #[error(
@@ -131,12 +202,29 @@ pub enum ReachError {
     Input(String),
 }
 
+/// How [`reach_probability`] found its values.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReachMethod {
+    /// The bounds met: the value is their midpoint, within ε of the true one.
+    IntervalIteration,
+    /// The bounds had not met after [`POLICY_ITERATION_AFTER`] sweeps: the value is that
+    /// of the policy policy iteration ended with, each policy's ȳ solved directly (with
+    /// the elimination of Grassmann, Taksar and Heyman on band blocks); one bound is that
+    /// value, the other the iteration's.
+    PolicyIteration,
+}
+
 /// P_max or P_min at every state, with the bounds and an attaining policy.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Reachability {
+    /// How the values were found.
+    pub method: ReachMethod,
     /// Which extremum.
     pub extremum: Extremum,
-    /// The value (midpoint of the bounds) at every state; within ε of the true one.
+    /// The value at every state: the midpoint of the bounds, within ε of the true one
+    /// ([`ReachMethod::IntervalIteration`]), or the value of the attaining policy
+    /// ([`ReachMethod::PolicyIteration`]).
     pub value: Vec<f64>,
     /// Lower bound at every state.
     pub lower: Vec<f64>,
@@ -149,6 +237,8 @@ pub struct Reachability {
     pub iterations: usize,
     /// States whose value 0 was found by graph analysis.
     pub n_zero: usize,
+    /// States outside the target whose value 1 was found by graph analysis.
+    pub n_one: usize,
     /// States in collapsed maximal end components (P_max only).
     pub n_mec_states: usize,
     /// Number of collapsed maximal end components (P_max only).
@@ -162,6 +252,32 @@ const NONE: u32 = u32::MAX;
 /// Rounding allowed for in the optimistic check B(u) ≤ u (a few units in the last place
 /// of a probability).
 const VERIFY_SLACK: f64 = 4.0 * f64::EPSILON;
+
+/// How close two rows' values (self-loops eliminated) may be, relative to the values they
+/// read, for rounding to hide which is better ([`Quotient::certify`]): a few dozen units
+/// of rounding, for the row sums and the solved values they read.
+const TIE: f64 = 8.0 * f64::EPSILON;
+
+/// Below this, a transition's probability can be lost in a row's rounding next to others
+/// of order 1 over the long stays that such exits allow: where an undecided state has one,
+/// policy iteration's optimum is certified ([`Quotient::certify`]). Above it (the grids'
+/// slips of 1/30, the imports' 1/13), interval iteration's bounds stand, checked by the
+/// attaining policy's solved value; there the certificate, which bounds every tie by the
+/// longest stay of any policy, refused slippery grids from N = 150 whose answers it
+/// could not fault.
+const TINY_PROBABILITY: f64 = 1e-9;
+
+/// How far above an upper bound a policy's solved value may be by the solve's rounding
+/// before the bound is taken to be wrong.
+const SOLVED_SLACK: f64 = 1e-12;
+
+/// Sweeps of interval iteration after which policy iteration takes over where the bounds
+/// have not met ([`Quotient::policy_iteration`]): the generated grids' slippery products
+/// need up to about 600.
+const POLICY_ITERATION_AFTER: usize = 1_000;
+
+/// Improvement steps of policy iteration before it gives up.
+const POLICY_ITERATION_MAX_STEPS: usize = 100;
 
 /// P_max(◇ target) or P_min(◇ target) on `mdp` by interval iteration (see the module
 /// docs). `target[s]` marks F; a target state should be terminal (the product's accepting
@@ -182,7 +298,7 @@ pub fn reach_probability(
     if !(opts.precision > 0.0 && opts.precision < 1.0) {
         return Err(ReachError::Input(format!(
             "precision {} is not in (0, 1); use e.g. 1e-9",
-            opts.precision
+            mdp::Short(opts.precision)
         )));
     }
     let preds = predecessors(mdp);
@@ -191,18 +307,91 @@ pub fn reach_probability(
         Extremum::Max => (cannot_reach(mdp, target, &preds), Vec::new()),
         Extremum::Min => can_avoid(mdp, target, &preds),
     };
-    let maybe: Vec<bool> = (0..n).map(|s| !target[s] && !zero[s]).collect();
+    // Value 1 by graph analysis, and for P_max the rows that reach F with probability 1.
+    let (one, one_row) = match extremum {
+        Extremum::Max => surely_reach_some(mdp, target, &zero, &preds),
+        Extremum::Min => (surely_reach_every(mdp, target, &zero, &preds), Vec::new()),
+    };
+    let maybe: Vec<bool> = (0..n).map(|s| !target[s] && !zero[s] && !one[s]).collect();
+    // The targets and the states of value 1 alike: fixed at 1 in the iteration.
+    let sure: Vec<bool> = (0..n).map(|s| target[s] || one[s]).collect();
     let q = match extremum {
         Extremum::Max => Quotient::collapse_mecs(mdp, &preds, &maybe),
         Extremum::Min => Quotient::identity(mdp, &maybe),
     };
-    let (lo, hi, iterations, gap) = q.interval_iteration(mdp, target, &zero, extremum, opts)?;
+    let want = 2.0 * opts.precision;
+    let fixed = (&sure[..], &zero[..]);
+    let sweeps = opts.max_iters.min(POLICY_ITERATION_AFTER);
+    let Bounds { mut lo, mut hi, iterations, gap } =
+        q.interval_iteration(mdp, fixed, extremum, opts, sweeps)?;
+    let mut mid: Vec<f64> = (0..q.n_nodes).map(|k| 0.5 * (lo[k] + hi[k])).collect();
+    // The attaining policy by policy iteration from the bounds' midpoint: the policy
+    // greedy for values within ε of the optimum can still be far from it (two states
+    // whose tied rows send each other round a cycle that leaks to a sink), where
+    // improving it on its own solved values cannot; and where the bounds have not met (a
+    // chain slower than the sweeps, such as a cycle left with probability 10⁻²⁰), the
+    // value too.
+    let sets = (&maybe[..], &zero[..], &avoid_row[..], &one_row[..]);
+    // The certificate of policy iteration's optimum (`Quotient::certify`) where the values
+    // are its own, and where a row of an undecided state has a probability so small that
+    // the optimistic step's slack, or a comparison of two rows, can lose it.
+    let tiny = (0..n).any(|s| {
+        maybe[s] && mdp.rows(s).any(|r| mdp.transitions(r).1.iter().any(|&p| p < TINY_PROBABILITY))
+    });
+    let certified = gap > want || tiny;
+    let (x, policy) = q
+        .policy_iteration(mdp, (&preds, &sure), sets, extremum, (opts, certified), &mid)
+        .map_err(|why| match why {
+            PiFailure::Solver(why) => ReachError::NotConverged {
+                what: extremum.symbol(),
+                iterations,
+                gap,
+                want,
+                policy_iteration: why.to_string(),
+            },
+            PiFailure::IllConditioned { tau, bound } => ReachError::IllConditioned {
+                what: extremum.symbol(),
+                tau,
+                bound,
+                precision: opts.precision,
+            },
+        })?;
+    // A posteriori. The lower bound, iterated up from 0, is sound; the upper bound is
+    // sound but for the optimistic step's slack; the policy's value x is a lower bound of
+    // P_max and an upper bound of P_min (up to the solve's rounding), and the value of a
+    // policy that no improvement step changes. Below the lower bound, something is wrong.
+    if let Some(k) = (0..q.n_nodes).find(|&k| x[k].is_nan() || x[k] < lo[k] - want) {
+        return Err(ReachError::Inconsistent {
+            what: extremum.symbol(),
+            lower: lo[k],
+            upper: hi[k],
+            attained: x[k],
+        });
+    }
+    let above = (0..q.n_nodes).any(|k| x[k] > hi[k] + SOLVED_SLACK);
+    let method = if gap > want || above {
+        // The bounds had not met, or the optimistic upper bound passed a chain slower
+        // than its slack: the policy's value, with the bounds that stay sound.
+        for k in 0..q.n_nodes {
+            match extremum {
+                Extremum::Max if x[k] > hi[k] + SOLVED_SLACK => {
+                    (lo[k], hi[k]) = (lo[k].max(x[k]), 1.0)
+                }
+                Extremum::Max => lo[k] = lo[k].max(x[k]),
+                Extremum::Min => hi[k] = x[k].max(lo[k]),
+            }
+        }
+        mid.clone_from(&x);
+        ReachMethod::PolicyIteration
+    } else {
+        ReachMethod::IntervalIteration
+    };
+    let gap = (0..q.n_nodes).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
     let lower: Vec<f64> = (0..n).map(|s| lo[q.node_of[s] as usize]).collect();
     let upper: Vec<f64> = (0..n).map(|s| hi[q.node_of[s] as usize]).collect();
-    let mid: Vec<f64> = (0..q.n_nodes).map(|k| 0.5 * (lo[k] + hi[k])).collect();
     let value: Vec<f64> = (0..n).map(|s| mid[q.node_of[s] as usize]).collect();
-    let policy = q.policy(mdp, &preds, &mid, &maybe, &zero, &avoid_row, extremum);
     Ok(Reachability {
+        method,
         extremum,
         value,
         lower,
@@ -210,10 +399,20 @@ pub fn reach_probability(
         policy,
         iterations,
         n_zero: zero.iter().filter(|&&z| z).count(),
+        n_one: one.iter().filter(|&&o| o).count(),
         n_mec_states: q.n_mec_states,
         n_mecs: q.n_mecs,
         gap,
     })
+}
+
+/// The states from which every policy reaches `target` with probability 1 (P_min = 1, the
+/// targets included), by graph analysis alone: where every policy's ȳ must be 1.
+pub fn surely_reached(mdp: &Mdp, target: &[bool]) -> Vec<bool> {
+    let preds = predecessors(mdp);
+    let (zero, _) = can_avoid(mdp, target, &preds);
+    let one = surely_reach_every(mdp, target, &zero, &preds);
+    (0..mdp.n_states()).map(|s| target[s] || one[s]).collect()
 }
 
 /// For every state, the rows that have it as a successor (CSR: `ptr`, `rows`).
@@ -246,19 +445,24 @@ fn predecessors(mdp: &Mdp) -> Preds {
 
 /// States from which no path reaches `target` (P_max = 0).
 fn cannot_reach(mdp: &Mdp, target: &[bool], preds: &Preds) -> Vec<bool> {
-    let n = mdp.n_states();
-    let mut reach = target.to_vec();
-    let mut stack: Vec<usize> = (0..n).filter(|&s| target[s]).collect();
+    backward(mdp, preds, target, |_| true).iter().map(|&r| !r).collect()
+}
+
+/// The states with a path to a state of `from` through states that `enter` lets in (a
+/// backward search over `preds`; the states of `from` included).
+fn backward(mdp: &Mdp, preds: &Preds, from: &[bool], enter: impl Fn(usize) -> bool) -> Vec<bool> {
+    let mut reach = from.to_vec();
+    let mut stack: Vec<usize> = (0..mdp.n_states()).filter(|&s| from[s]).collect();
     while let Some(t) = stack.pop() {
         for &r in &preds.rows[preds.ptr[t]..preds.ptr[t + 1]] {
             let s = mdp.row_state(r as usize);
-            if !reach[s] {
+            if !reach[s] && enter(s) {
                 reach[s] = true;
                 stack.push(s);
             }
         }
     }
-    reach.iter().map(|&r| !r).collect()
+    reach
 }
 
 /// States where some policy avoids `target` for ever (P_min = 0), and for each of them
@@ -295,6 +499,77 @@ fn can_avoid(mdp: &Mdp, target: &[bool], preds: &Preds) -> (Vec<bool>, Vec<u32>)
         })
         .collect();
     (zero, avoid)
+}
+
+/// States outside `target` with P_max = 1 (Baier & Katoen, Alg. 46 in effect): the
+/// greatest U ⊆ ¬`zero` such that every state of U reaches `target` inside U, i.e. the
+/// least R = target ∪ {s ∈ U : some row of s has all its successors in U and one in R}
+/// equals U; and for each of them the row that put it into R in the last round (a
+/// policy that follows these rows moves towards `target` with every step and never
+/// leaves U, so reaches it with probability 1).
+fn surely_reach_some(
+    mdp: &Mdp,
+    target: &[bool],
+    zero: &[bool],
+    preds: &Preds,
+) -> (Vec<bool>, Vec<u32>) {
+    let n = mdp.n_states();
+    let mut in_u: Vec<bool> = (0..n).map(|s| !zero[s]).collect();
+    loop {
+        let row_in_u: Vec<bool> = (0..mdp.n_rows())
+            .map(|r| mdp.transitions(r).0.iter().all(|&t| in_u[t as usize]))
+            .collect();
+        let mut in_r = target.to_vec();
+        let mut via = vec![NONE; n];
+        let mut stack: Vec<usize> = (0..n).filter(|&s| target[s]).collect();
+        while let Some(t) = stack.pop() {
+            for &r in &preds.rows[preds.ptr[t]..preds.ptr[t + 1]] {
+                let s = mdp.row_state(r as usize);
+                if in_u[s] && !in_r[s] && row_in_u[r as usize] {
+                    in_r[s] = true;
+                    via[s] = r;
+                    stack.push(s);
+                }
+            }
+        }
+        if in_r == in_u {
+            let one = (0..n).map(|s| in_u[s] && !target[s]).collect();
+            return (one, via);
+        }
+        in_u = in_r;
+    }
+}
+
+/// States outside `target` with P_min = 1: those from which no path avoiding `target`
+/// reaches a state of `zero` (P_min = 0: a policy avoids `target` for ever there), the
+/// complement of a backward search from `zero` that does not pass through `target`
+/// (avoiding `target` with positive probability means ending in an end component, or a
+/// terminal state, outside it, and such states are in `zero`).
+fn surely_reach_every(mdp: &Mdp, target: &[bool], zero: &[bool], preds: &Preds) -> Vec<bool> {
+    let can_miss = backward(mdp, preds, zero, |s| !target[s]);
+    (0..mdp.n_states()).map(|s| !can_miss[s] && !target[s]).collect()
+}
+
+/// Why policy iteration gave no answer.
+enum PiFailure {
+    /// A solve failed, or the policies did not settle.
+    Solver(crate::SolverError),
+    /// Rounding can hide improvements worth more than the precision ([`certify`]).
+    IllConditioned { tau: f64, bound: f64 },
+}
+
+impl From<crate::SolverError> for PiFailure {
+    fn from(e: crate::SolverError) -> Self {
+        PiFailure::Solver(e)
+    }
+}
+
+/// The bounds of interval iteration per node, the sweeps made and the largest gap left.
+struct Bounds {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    iterations: usize,
+    gap: f64,
 }
 
 /// The nodes the iteration runs on: states, or collapsed MECs.
@@ -530,23 +805,60 @@ impl Quotient {
         &self.node_rows[self.node_ptr[k]..self.node_ptr[k + 1]]
     }
 
-    /// Σ_s' T(r, s') x(node(s')).
-    fn row_value(&self, mdp: &Mdp, r: usize, x: &[f64]) -> f64 {
+    /// The value of row `r` of node `k` for the bounds `xs` (one vector or two at once),
+    /// its stay in the node solved for (self-loop elimination):
+    ///
+    /// ```text
+    ///   Σ_{s' ∉ k} T(r, s') x(node(s')) / Σ_{s' ∉ k} T(r, s'),
+    /// ```
+    ///
+    /// the value that x(k) = (1 − e) x(k) + Σ_{s' ∉ k} T(r, s') x(node(s')) solves, with e
+    /// the row's exit probability summed from its exits. It has the fixed points of the
+    /// plain Bellman row Σ_s' T(r, s') x(node(s')) and is monotone in x like it, but it
+    /// moves a node with a self-loop of 1 − 2·10⁻⁹ to its value in one sweep where the
+    /// plain row needs billions, and it never reads a self-loop that rounds to 1 beside
+    /// exits of 10⁻²⁰ as a closed state (its exits keep every digit). A row that never
+    /// leaves the node (e = 0; none of the undecided nodes has one, since none holds an
+    /// end component) keeps the node's values.
+    fn row_values<const K: usize>(
+        &self,
+        mdp: &Mdp,
+        r: usize,
+        k: usize,
+        xs: [&[f64]; K],
+    ) -> [f64; K] {
         let (t, p) = mdp.transitions(r);
-        t.iter().zip(p).map(|(&t, &p)| p * x[self.node_of[t as usize] as usize]).sum()
+        let (mut acc, mut exit) = ([0.0; K], 0.0);
+        for (&t, &p) in t.iter().zip(p) {
+            let j = self.node_of[t as usize] as usize;
+            if j != k {
+                exit += p;
+                for (a, x) in acc.iter_mut().zip(&xs) {
+                    *a += p * x[j];
+                }
+            }
+        }
+        if exit > 0.0 { acc.map(|a| a / exit) } else { xs.map(|x| x[k]) }
+    }
+
+    /// [`Quotient::row_values`] for one vector: row `r`'s value with the stay in its node
+    /// `node(state of r)` solved for.
+    fn row_value(&self, mdp: &Mdp, r: usize, x: &[f64]) -> f64 {
+        let k = self.node_of[mdp.row_state(r)] as usize;
+        self.row_values(mdp, r, k, [x])[0]
     }
 
     /// Gauss–Seidel interval iteration on the undecided nodes, in order of their backward
-    /// distance from the targets; returns (lower, upper, sweeps, final gap) per node.
-    #[allow(clippy::type_complexity)]
+    /// distance from the targets, for at most `max_sweeps` sweeps; the bounds per node
+    /// when they have met or the sweeps are spent, an error past the time limit.
     fn interval_iteration(
         &self,
         mdp: &Mdp,
-        target: &[bool],
-        zero: &[bool],
+        (target, zero): (&[bool], &[bool]),
         extremum: Extremum,
         opts: &ReachOptions,
-    ) -> Result<(Vec<f64>, Vec<f64>, usize, f64), ReachError> {
+        max_sweeps: usize,
+    ) -> Result<Bounds, ReachError> {
         let n = mdp.n_states();
         let mut lo = vec![0.0; self.n_nodes];
         let mut hi = vec![1.0; self.n_nodes];
@@ -571,6 +883,12 @@ impl Quotient {
             Extremum::Max => f64::NEG_INFINITY,
             Extremum::Min => f64::INFINITY,
         };
+        let mut gap = order.iter().map(|&k| hi[k as usize] - lo[k as usize]).fold(0.0, f64::max);
+        let mut iterations = 0;
+        // Optimistic verification: tried when a sweep moves the lower bound by less than
+        // this; halved after each failed attempt.
+        let mut verify_below = 0.1 * opts.precision;
+        let mut candidate = vec![0.0; self.n_nodes];
         let bellman = |k: usize, x: &[f64]| {
             let mut v = start;
             for &r in self.rows_of(k) {
@@ -578,22 +896,8 @@ impl Quotient {
             }
             v
         };
-        let mut gap = order.iter().map(|&k| hi[k as usize] - lo[k as usize]).fold(0.0, f64::max);
-        let mut iterations = 0;
-        // Optimistic verification: tried when a sweep moves the lower bound by less than
-        // this; halved after each failed attempt.
-        let mut verify_below = 0.1 * opts.precision;
-        let mut candidate = vec![0.0; self.n_nodes];
         let deadline = Deadline::after(opts.time_limit);
-        while gap > want {
-            if iterations >= opts.max_iters {
-                return Err(ReachError::NotConverged {
-                    what: extremum.symbol(),
-                    iterations,
-                    gap,
-                    want,
-                });
-            }
+        while gap > want && iterations < max_sweeps {
             if deadline.passed() {
                 return Err(ReachError::OverTime {
                     what: extremum.symbol(),
@@ -611,13 +915,7 @@ impl Quotient {
                 // Both bounds in one pass over the node's rows.
                 let (mut l, mut h) = (start, start);
                 for &r in self.rows_of(k) {
-                    let (t, p) = mdp.transitions(r as usize);
-                    let (mut sl, mut sh) = (0.0, 0.0);
-                    for (&t, &p) in t.iter().zip(p) {
-                        let j = self.node_of[t as usize] as usize;
-                        sl += p * lo[j];
-                        sh += p * hi[j];
-                    }
+                    let [sl, sh] = self.row_values(mdp, r as usize, k, [&lo, &hi]);
                     l = opt(l, sl);
                     h = opt(h, sh);
                 }
@@ -631,7 +929,11 @@ impl Quotient {
             if gap > want && moved < verify_below {
                 // u = min(hi, lo + ε) is an upper bound if B(u) ≤ u: B is monotone and
                 // the undecided part holds no end component, so B^k(u) decreases to the
-                // unique fixed point. Rounding in B(u) is allowed for (VERIFY_SLACK).
+                // unique fixed point. Rounding in B(u) is allowed for (VERIFY_SLACK): an
+                // absolute slack, without which the states still creeping up would never
+                // pass, and which passes a chain whose exits below it are its whole value
+                // (a cycle left with probability 10⁻²⁶): the policy iteration that
+                // follows catches that.
                 candidate.copy_from_slice(&hi);
                 for &k in &order {
                     let k = k as usize;
@@ -649,7 +951,193 @@ impl Quotient {
                 }
             }
         }
-        Ok((lo, hi, iterations, gap))
+        Ok(Bounds { lo, hi, iterations, gap })
+    }
+
+    /// Policy iteration from the values `start` per node: the policy greedy for the current
+    /// values ([`Quotient::policy`]), its probability of reaching `sure` solved as a linear
+    /// system over the undecided states ([`crate::YBarSolver`], whose band blocks use the
+    /// elimination of Grassmann, Taksar and Heyman: an exit of 10⁻²⁶ from a cycle, which
+    /// sweeps would need 10²⁶ rounds to carry, is kept to full precision), improved until
+    /// the policy, or its values, no longer change; the values per node. No policy closes a
+    /// chain among the undecided states (they hold no end component once the MECs are
+    /// collapsed, and inside a MEC the attractor policy leaves it), so every system is
+    /// regular; each improvement raises (P_max) or lowers (P_min) the values, and a policy
+    /// that no step improves is optimal (Puterman, *Markov Decision Processes*, §7.2).
+    /// Returns the values per node and the last policy (per row), whose values they are.
+    #[allow(clippy::type_complexity)]
+    fn policy_iteration(
+        &self,
+        mdp: &Mdp,
+        (preds, sure): (&Preds, &[bool]),
+        (maybe, zero, avoid_row, one_row): (&[bool], &[bool], &[u32], &[u32]),
+        extremum: Extremum,
+        (opts, certified): (&ReachOptions, bool),
+        start: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>), PiFailure> {
+        let n = mdp.n_states();
+        let sets = (maybe, zero, avoid_row, one_row);
+        let reach: Vec<bool> = (0..n).map(|s| !zero[s]).collect();
+        let mut eval = crate::EvalOptions::default();
+        eval.linear.time_limit = opts.time_limit;
+        let mut ev = crate::YBarSolver::new(mdp, crate::Target::new(sure, &reach), &eval)?;
+        let mut x = start.to_vec();
+        let mut last: Option<Vec<f64>> = None;
+        let mut moved = f64::INFINITY;
+        for _ in 0..POLICY_ITERATION_MAX_STEPS {
+            let pi = self.policy(
+                mdp,
+                preds,
+                &x,
+                (maybe, zero),
+                (avoid_row, one_row),
+                extremum,
+                last.as_deref(),
+                None,
+            );
+            if last.as_ref() == Some(&pi) {
+                return self.certify(
+                    mdp,
+                    (preds, &mut ev, extremum),
+                    sets,
+                    (x, pi),
+                    (opts.precision, certified),
+                );
+            }
+            let y = ev.y_bar(&pi)?.y;
+            // A MEC's states share one value (the attractor reaches its exit surely).
+            let mut next = vec![f64::NAN; self.n_nodes];
+            for s in 0..n {
+                let k = self.node_of[s] as usize;
+                if next[k].is_nan() {
+                    next[k] = y[s];
+                }
+            }
+            moved = next.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            x = next;
+            if moved <= VERIFY_SLACK && last.is_some() {
+                // Only rounding moved: the greedy choice between rows of one value.
+                return self.certify(
+                    mdp,
+                    (preds, &mut ev, extremum),
+                    sets,
+                    (x, pi),
+                    (opts.precision, certified),
+                );
+            }
+            last = Some(pi);
+        }
+        Err(PiFailure::Solver(crate::SolverError::NotConverged {
+            what: "policy iteration".into(),
+            iterations: POLICY_ITERATION_MAX_STEPS,
+            residual: moved,
+            advice: "the values still change between policies",
+        }))
+    }
+
+    /// The values `x` of the policy `pi` that policy iteration ended with, if rounding
+    /// cannot hide an improvement worth more than `precision`. Rows are compared with
+    /// their self-loops eliminated; a row whose value is within [`TIE`] (relative to the
+    /// values the rows read) of the chosen row's, or better, is undecided: rounding could
+    /// hide a gain of up to that band there,
+    /// and a gain δ at a state is worth up to δ times the expected number of moves the
+    /// optimal policy's chain makes from such states. The optimal policy is `pi` with some
+    /// undecided rows switched to rows tied with them, so that number is bounded by τ, the
+    /// largest expected number of those moves over such policies
+    /// ([`crate::YBarSolver::expected_moves`], maximised by policy iteration from `pi` over
+    /// the tied rows, which stops as soon as a policy breaks the bound): where τ times the
+    /// band exceeds the
+    /// precision (a cycle of two states left with probability 10⁻²⁰, whose two rows tie,
+    /// has τ ≈ 10²⁰), double precision cannot tell the optimum, and
+    /// [`PiFailure::IllConditioned`] says so. Where no row is undecided, nothing is hidden.
+    #[allow(clippy::type_complexity)]
+    fn certify(
+        &self,
+        mdp: &Mdp,
+        (preds, ev, extremum): (&Preds, &mut crate::YBarSolver, Extremum),
+        (maybe, zero, avoid_row, one_row): (&[bool], &[bool], &[u32], &[u32]),
+        (x, pi): (Vec<f64>, Vec<f64>),
+        (precision, needed): (f64, bool),
+    ) -> Result<(Vec<f64>, Vec<f64>), PiFailure> {
+        if !needed {
+            return Ok((x, pi));
+        }
+        // The scale of node k's values: rounding in its rows' values is relative to it.
+        let scale = |k: usize| {
+            let mut m = x[k].abs();
+            for &r in self.rows_of(k) {
+                for &t in mdp.transitions(r as usize).0 {
+                    m = m.max(x[self.node_of[t as usize] as usize].abs());
+                }
+            }
+            m
+        };
+        let mut tie_scale = 0.0f64;
+        // The rows a hidden improvement could switch to: the chosen ones, and those tied
+        // with them (or better) within rounding.
+        let mut tied = vec![false; mdp.n_rows()];
+        let undecided: Vec<bool> = (0..self.n_nodes)
+            .map(|k| {
+                let rows = self.rows_of(k);
+                let Some(&chosen) = rows.iter().find(|&&r| pi[r as usize] > 0.0) else {
+                    return false;
+                };
+                tied[chosen as usize] = true;
+                let v = self.row_value(mdp, chosen as usize, &x);
+                let band = TIE * scale(k);
+                let mut open = false;
+                for &r in rows {
+                    let w = self.row_value(mdp, r as usize, &x);
+                    let better = match extremum {
+                        Extremum::Max => w > v,
+                        Extremum::Min => w < v,
+                    };
+                    if r != chosen && (better || (w - v).abs() <= band) {
+                        tied[r as usize] = true;
+                        open = true;
+                    }
+                }
+                if open {
+                    tie_scale = tie_scale.max(band);
+                }
+                open
+            })
+            .collect();
+        let counted: Vec<bool> =
+            (0..mdp.n_states()).map(|s| maybe[s] && undecided[self.node_of[s] as usize]).collect();
+        if !counted.contains(&true) || tie_scale == 0.0 {
+            return Ok((x, pi));
+        }
+        let mut longest = pi.clone();
+        for _ in 0..POLICY_ITERATION_MAX_STEPS {
+            let moves = ev.expected_moves(&longest, &counted)?;
+            let tau = moves.iter().copied().fold(0.0, f64::max);
+            let bound = tau * tie_scale;
+            if bound.is_nan() || bound > precision {
+                return Err(PiFailure::IllConditioned { tau, bound });
+            }
+            // One move more than the successor's (the transform keeps the greedy rows).
+            let mut per_node = vec![0.0f64; self.n_nodes];
+            for (s, m) in moves.iter().enumerate() {
+                let k = self.node_of[s] as usize;
+                per_node[k] = per_node[k].max(*m);
+            }
+            let next = self.policy(
+                mdp,
+                preds,
+                &per_node,
+                (maybe, zero),
+                (avoid_row, one_row),
+                Extremum::Max,
+                Some(&longest),
+                Some(&tied),
+            );
+            if next == longest {
+                break;
+            }
+            longest = next;
+        }
+        Ok((x, pi))
     }
 
     /// The undecided nodes, nearest the targets first (backward breadth-first search over
@@ -708,17 +1196,20 @@ impl Quotient {
         order
     }
 
-    /// The attaining policy (see the module docs), one row per non-terminal state.
+    /// The attaining policy (see the module docs), one row per non-terminal state; the
+    /// rows of `keep` where no other is better beyond rounding, and at a node only rows
+    /// that `allowed` lets through, where given.
     #[allow(clippy::too_many_arguments)]
     fn policy(
         &self,
         mdp: &Mdp,
         preds: &Preds,
         mid: &[f64],
-        maybe: &[bool],
-        zero: &[bool],
-        avoid_row: &[u32],
+        (maybe, zero): (&[bool], &[bool]),
+        (avoid_row, one_row): (&[u32], &[u32]),
         extremum: Extremum,
+        keep: Option<&[f64]>,
+        allowed: Option<&[bool]>,
     ) -> Vec<f64> {
         let n = mdp.n_states();
         let mut choice = vec![NONE; n];
@@ -730,10 +1221,22 @@ impl Quotient {
             let mut best = NONE;
             let mut best_v = 0.0;
             for &r in rows {
+                if allowed.is_some_and(|a| !a[r as usize]) {
+                    continue;
+                }
                 let v = self.row_value(mdp, r as usize, mid);
                 if best == NONE || better(v, best_v) {
                     best = r;
                     best_v = v;
+                }
+            }
+            // The row of the policy `keep` stays unless another is better beyond
+            // rounding: policy iteration then never cycles between rows of one value.
+            let kept = keep.and_then(|pi| rows.iter().copied().find(|&r| pi[r as usize] > 0.0));
+            if let Some(r) = kept {
+                let v = self.row_value(mdp, r as usize, mid);
+                if (best_v - v).abs() <= VERIFY_SLACK || !better(best_v, v) {
+                    return r;
                 }
             }
             best
@@ -758,6 +1261,8 @@ impl Quotient {
                 best_row(self.rows_of(k))
             } else if zero[s] && extremum == Extremum::Min && avoid_row[s] != NONE {
                 avoid_row[s]
+            } else if extremum == Extremum::Max && one_row.get(s).is_some_and(|&r| r != NONE) {
+                one_row[s]
             } else {
                 mdp.rows(s).start as u32
             };

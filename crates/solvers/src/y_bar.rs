@@ -16,6 +16,14 @@ pub struct YBar {
     pub residual: f64,
 }
 
+/// The largest forward error bound of an answer [`YPart::y_bar_checked`] lets through.
+pub const FORWARD_TOL: f64 = 1e-6;
+
+/// What to change when ȳ comes out of range.
+const Y_BAR_ADVICE: &str = "lower |θ| (or rescale the features) so that the policy keeps \
+     every action's probability above about 1e-16, or try the other `--method` (direct or \
+     iterative)";
+
 pub(crate) struct YPart {
     pub(crate) accepting: Vec<bool>,
     pub(crate) sys: StateSystem,
@@ -135,17 +143,63 @@ impl YPart {
         let b = self.rhs(mdp, pi);
         let mut z = b.clone();
         self.sys.solve_from(&mut z, 1, self.last_y.as_deref())?;
-        Ok(self.finish_y(z, &b, warm))
+        self.finish_y(z, &b, warm)
+    }
+
+    /// [`YPart::y_bar`] for an answer to print: where a block was solved by a Krylov
+    /// method or a pivoting LU (whose precision the residual alone bounds), the forward
+    /// error is bounded too. A = I − P_π is an M-matrix, A⁻¹ ≥ 0, so
+    ///
+    /// ```text
+    ///   ‖z − z*‖∞ ≤ ‖A⁻¹‖∞ ‖b − A z‖∞ = τ ‖r‖∞,   τ = ‖A⁻¹ 1‖∞,
+    /// ```
+    ///
+    /// τ the longest expected stay in the transient states, solved with the same system
+    /// (t = A⁻¹1 up to its own residual r_t: τ ≤ ‖t‖∞ / (1 − ‖r_t‖∞)); an answer whose
+    /// bound exceeds [`FORWARD_TOL`] is [`SolverError::Inaccurate`], where a policy close
+    /// to deterministic on a cycle makes τ huge and a small residual meaningless.
+    pub(crate) fn y_bar_checked(
+        &mut self,
+        mdp: &Mdp,
+        pi: &[f64],
+        warm: bool,
+    ) -> Result<YBar, SolverError> {
+        self.factor(mdp, pi)?;
+        let b = self.rhs(mdp, pi);
+        let mut z = b.clone();
+        self.sys.solve_from(&mut z, 1, self.last_y.as_deref())?;
+        if self.sys.n() > 0 && !self.sys.keeps_exits() {
+            let size = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let r = self.sys.residual(&z, &b) * size(&b).max(1e-300);
+            let ones = vec![1.0; self.sys.n()];
+            let mut t = ones.clone();
+            self.sys.solve_from(&mut t, 1, None)?;
+            let r_t = self.sys.residual(&t, &ones);
+            let tau = if r_t < 1.0 { size(&t) / (1.0 - r_t) } else { f64::INFINITY };
+            let bound = tau * r;
+            if bound.is_nan() || bound > FORWARD_TOL {
+                return Err(SolverError::Inaccurate { what: "ȳ", bound, tau, residual: r });
+            }
+        }
+        self.finish_y(z, &b, warm)
     }
 
     /// ȳ over all states from its solution `z` on the transient states (right-hand side
-    /// `b`), remembered for the next start when `warm`.
-    pub(crate) fn finish_y(&mut self, z: Vec<f64>, b: &[f64], warm: bool) -> YBar {
+    /// `b`), remembered for the next start when `warm`. Checked a posteriori: every value
+    /// a probability up to round-off, which is clamped ([`crate::check_probabilities`]);
+    /// beyond it, [`SolverError::NotAProbability`].
+    pub(crate) fn finish_y(
+        &mut self,
+        mut z: Vec<f64>,
+        b: &[f64],
+        warm: bool,
+    ) -> Result<YBar, SolverError> {
         let residual = self.sys.residual(&z, b);
+        crate::check_probabilities(&mut z, ("ȳ", Y_BAR_ADVICE), residual, |p| self.sys.state(p))?;
         if warm {
             remember(&mut self.last_y, &z);
         }
-        YBar { y: y_on_states(&self.accepting, &self.sys, &z), residual }
+        Ok(YBar { y: y_on_states(&self.accepting, &self.sys, &z), residual })
     }
 }
 
@@ -211,6 +265,58 @@ impl<'a> YBarSolver<'a> {
     /// ȳ under policy π (one probability per row of the MDP), as [`Evaluator::y_bar`]
     /// computes it, bit for bit.
     pub fn y_bar(&mut self, pi: &[f64]) -> Result<YBar, SolverError> {
+        self.check_len(pi)?;
+        self.part.y_bar(self.mdp, pi, self.warm_start)
+    }
+
+    /// [`YBarSolver::y_bar`] with its forward error bounded where the residual alone
+    /// does not bound it (a Krylov or pivoting LU solve; [`FORWARD_TOL`]): for an answer
+    /// to print. The same ȳ, or [`SolverError::Inaccurate`].
+    pub fn y_bar_checked(&mut self, pi: &[f64]) -> Result<YBar, SolverError> {
+        self.check_len(pi)?;
+        self.part.y_bar_checked(self.mdp, pi, self.warm_start)
+    }
+
+    /// The expected number of moves (steps to another state; a self-loop is no move) the
+    /// chain of π makes from the states marked `counted` while in the transient states,
+    /// from every state (0 off them): the solution of (I − P_π) m = e, e(s) = 1 − P_π(s, s)
+    /// the probability of moving where `counted[s]` (0 elsewhere), with the factorisation
+    /// of π. Its maximum is how much the chain with its self-loops eliminated amplifies an
+    /// error made at each move from those states.
+    pub fn expected_moves(
+        &mut self,
+        pi: &[f64],
+        counted: &[bool],
+    ) -> Result<Vec<f64>, SolverError> {
+        self.check_len(pi)?;
+        self.part.factor(self.mdp, pi)?;
+        let sys = &mut self.part.sys;
+        let mut m: Vec<f64> = (0..sys.n())
+            .map(|p| {
+                let s = sys.state(p);
+                if !counted[s] {
+                    return 0.0;
+                }
+                self.mdp
+                    .rows(s)
+                    .map(|r| {
+                        let (t, pr) = self.mdp.transitions(r);
+                        let out: f64 = t
+                            .iter()
+                            .zip(pr)
+                            .filter(|(t, _)| **t as usize != s)
+                            .map(|(_, p)| p)
+                            .sum();
+                        pi[r] * out
+                    })
+                    .sum()
+            })
+            .collect();
+        sys.solve_from(&mut m, 1, None)?;
+        Ok(sys.scatter(&m, 1, self.mdp.n_states()))
+    }
+
+    fn check_len(&self, pi: &[f64]) -> Result<(), SolverError> {
         if pi.len() != self.mdp.n_rows() {
             return Err(SolverError::Dimension(format!(
                 "π has {} entries for {} rows",
@@ -218,7 +324,7 @@ impl<'a> YBarSolver<'a> {
                 self.mdp.n_rows()
             )));
         }
-        self.part.y_bar(self.mdp, pi, self.warm_start)
+        Ok(())
     }
 
     /// What the solves of the ȳ system did so far.

@@ -5,7 +5,9 @@
 
 use mdp::{ActionId, Mdp, MdpBuilder, Product, StateId};
 use proptest::prelude::*;
-use solvers::reach::{Extremum, ReachError, ReachOptions, Reachability, reach_probability};
+use solvers::reach::{
+    Extremum, ReachError, ReachMethod, ReachOptions, Reachability, reach_probability,
+};
 use solvers::{EvalOptions, Evaluator};
 use std::path::Path;
 
@@ -178,19 +180,54 @@ fn a_hand_built_mdp_with_an_end_component_has_the_known_values() {
     assert_eq!(chain_value(&product, &lo.policy)[i0], 0.0);
 }
 
+/// A generated 12×12 grid with slip 0.1 (P_max below 1 at some initial cells, and not 0
+/// or 1 by graph analysis).
+fn slippery_grid() -> Product {
+    let generated =
+        mdp::GridTaskGen { n: 12, seed: 3, obstacle_fraction: 0.05 }.generate().unwrap();
+    let mut task = generated.task;
+    if let mdp::ModelSpec::Grid { slip, .. } = &mut task.model {
+        *slip = 0.1;
+    }
+    let text = task.to_ron();
+    let loaded = task
+        .resolve(Path::new("grid.ron"), Path::new("."), &text, mdp::Demonstrations::Skip)
+        .unwrap();
+    loaded.product(&ltl::BuildOptions::default()).unwrap()
+}
+
 #[test]
-fn a_too_small_budget_is_an_error_naming_the_option() {
-    let product = task_product("fixtures/import/slipgrid-task.ron");
-    let opts = ReachOptions { precision: 1e-12, max_iters: 2, ..Default::default() };
-    let e =
-        reach_probability(product.mdp(), product.accepting(), Extremum::Max, &opts).unwrap_err();
-    assert!(matches!(e, ReachError::NotConverged { iterations: 2, .. }), "{e:?}");
-    assert!(e.to_string().contains("--reach-max-iters"), "{e}");
+fn sweeps_spent_before_the_bounds_meet_hand_over_to_policy_iteration_with_the_same_values() {
+    let product = slippery_grid();
+    let (mdp, acc) = (product.mdp(), product.accepting());
+    for extremum in [Extremum::Max, Extremum::Min] {
+        let full = reach_probability(mdp, acc, extremum, &ReachOptions::default()).unwrap();
+        assert_eq!(full.method, ReachMethod::IntervalIteration);
+        assert!(full.iterations > 2, "{extremum:?}: {} sweeps", full.iterations);
+        let opts = ReachOptions { max_iters: 2, ..Default::default() };
+        let short = reach_probability(mdp, acc, extremum, &opts).unwrap();
+        assert_eq!((short.method, short.iterations), (ReachMethod::PolicyIteration, 2));
+        for s in 0..mdp.n_states() {
+            let (v, w) = (full.value[s], short.value[s]);
+            assert!((v - w).abs() <= 2e-9, "{extremum:?} state {s}: {v} against {w}");
+            assert!(short.lower[s] <= v + 1e-9 && v - 1e-9 <= short.upper[s], "state {s}");
+        }
+        // The policy iteration's policy attains its value.
+        let y = y_bar(&product, &short.policy);
+        for s in 0..y.len() {
+            assert!(
+                (y[s] - short.value[s]).abs() < 1e-12,
+                "state {s}: {} {}",
+                y[s],
+                short.value[s]
+            );
+        }
+    }
 }
 
 #[test]
 fn a_passed_time_limit_stops_the_interval_iteration_with_an_error_naming_the_option() {
-    let product = task_product("fixtures/import/slipgrid-task.ron");
+    let product = slippery_grid();
     let opts = ReachOptions { precision: 1e-12, time_limit: 1e-9, ..Default::default() };
     let e =
         reach_probability(product.mdp(), product.accepting(), Extremum::Max, &opts).unwrap_err();
@@ -223,17 +260,7 @@ fn p_max_is_one_on_every_initial_cell_of_the_paper_task() {
 
 #[test]
 fn on_a_slippery_grid_p_max_is_below_one_somewhere_and_its_policy_attains_it() {
-    let generated =
-        mdp::GridTaskGen { n: 12, seed: 3, obstacle_fraction: 0.05 }.generate().unwrap();
-    let mut task = generated.task;
-    if let mdp::ModelSpec::Grid { slip, .. } = &mut task.model {
-        *slip = 0.1;
-    }
-    let text = task.to_ron();
-    let loaded = task
-        .resolve(Path::new("grid.ron"), Path::new("."), &text, mdp::Demonstrations::Skip)
-        .unwrap();
-    let product = loaded.product(&ltl::BuildOptions::default()).unwrap();
+    let product = slippery_grid();
     let hi = reach(&product, Extremum::Max);
     let lo = reach(&product, Extremum::Min);
     let init: Vec<usize> = product.mdp().initial().collect();

@@ -9,11 +9,23 @@ use solvers::reach::{Extremum, ReachError, ReachOptions, Reachability, reach_pro
 /// The stopping rule of the interval iteration.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ReachArgs {
-    /// ε of P_max / P_min: the reported value is within ε of the true one.
-    #[arg(long, value_name = "EPS", default_value_t = ReachOptions::default().precision)]
+    /// ε of P_max / P_min: the reported value is within ε of the true one; in (0, 1).
+    #[arg(
+        long,
+        value_name = "EPS",
+        default_value_t = ReachOptions::default().precision,
+        value_parser = super::budget::parse_fraction,
+        allow_hyphen_values = true
+    )]
     pub reach_precision: f64,
-    /// Sweeps allowed to the interval iteration of P_max / P_min.
-    #[arg(long, value_name = "N", default_value_t = ReachOptions::default().max_iters)]
+    /// Sweeps allowed to the interval iteration of P_max / P_min. At least 1.
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = ReachOptions::default().max_iters,
+        value_parser = super::budget::parse_limit,
+        allow_hyphen_values = true
+    )]
     pub reach_max_iters: usize,
 }
 
@@ -38,7 +50,9 @@ pub fn reachability(
         time_limit: budget.solve_time_limit,
     };
     reach_probability(product.mdp(), product.accepting(), extremum, &opts).map_err(|e| match e {
-        ReachError::Input(_) => bad_input(format!("--reach-precision {}", args.reach_precision), e),
+        ReachError::Input(_) => {
+            bad_input(format!("--reach-precision {}", mdp::Short(args.reach_precision)), e)
+        }
         other => anyhow::Error::new(other).context(format!("computing {}", extremum.symbol())),
     })
 }

@@ -3,7 +3,7 @@
 
 use crate::cmd::BadInput;
 use anyhow::Context;
-use ltl::{BuildOptions, Dfa};
+use ltl::Dfa;
 
 /// Output format of `ltl-irl dfa`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -33,15 +33,8 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Dot)]
     pub format: Format,
-    /// Budget: most states of the unminimised automaton; the construction stops with
-    /// exit code 1 when it finds one more, before computing its transitions.
-    #[arg(long, default_value_t = BuildOptions::default().max_states)]
-    pub max_states: usize,
-    /// Budget: most entries (4 bytes each) of the transition table, states × letters
-    /// (2^APs letters), and of the construction's decision-diagram nodes; checked before
-    /// the memory is spent (exit code 1). The default is 512 MiB.
-    #[arg(long, default_value_t = BuildOptions::default().max_table_entries)]
-    pub max_table_entries: usize,
+    #[command(flatten)]
+    pub budget: super::budget::DfaBudgetArgs,
 }
 
 /// The error for a formula that does not parse or is not co-safe: exit code 2 (the
@@ -61,11 +54,7 @@ fn bad_formula(e: &ltl::LtlError, formula: &str) -> anyhow::Error {
 /// Run `ltl-irl dfa`: print the DFA on stdout; a bad formula is a [`BadInput`] error
 /// whose message shows the formula with a caret under the problem.
 pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
-    let opts = BuildOptions {
-        max_states: args.max_states,
-        max_table_entries: args.max_table_entries,
-        ..BuildOptions::default()
-    };
+    let opts = args.budget.options();
     let dfa = Dfa::build(&args.formula, &opts).map_err(|e| bad_formula(&e, &args.formula))?;
     let text = match args.format {
         Format::Dot => dfa.to_dot(),
@@ -96,6 +85,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ltl::BuildOptions;
 
     #[test]
     fn bad_formulas_exit_with_code_2_and_show_the_caret() {

@@ -12,8 +12,8 @@
 //! (`solvers::reach`).
 
 use super::irl_error;
-use super::print_stdout;
 use super::product::Format;
+use super::{print_stdout, print_text};
 use anyhow::Context;
 use solvers::{EvalOptions, LinearMethod, SolverOptions};
 use std::path::PathBuf;
@@ -61,12 +61,14 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    #[command(flatten)]
+    pub dfa: super::budget::DfaBudgetArgs,
 }
 
 /// Run `ltl-irl evaluate`.
 pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
     let t = Instant::now();
-    let task = super::load_task(&args.task)?;
+    let task = super::load_task(&args.task, &args.dfa)?;
     if let (None, Some(extremum)) = (args.policy.case, args.policy.policy.extremum()) {
         return run_extremum(&args, &task, extremum);
     }
@@ -153,7 +155,10 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
     if !out.ends_with('\n') {
         out.push('\n');
     }
-    print_stdout(&out)
+    match args.format {
+        Format::Json => print_stdout(&out),
+        Format::Text => print_text(&out),
+    }
 }
 
 /// `evaluate --policy optimal|pessimal`: P_max or P_min per product state.
@@ -163,9 +168,7 @@ fn run_extremum(
     extremum: solvers::reach::Extremum,
 ) -> anyhow::Result<()> {
     let t = Instant::now();
-    let product = task.product(&ltl::BuildOptions::default()).map_err(|e| {
-        super::mdp_error(format!("building the product of {}", task.path.display()), e)
-    })?;
+    let product = super::task_product(task)?;
     let product_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let best = super::best::reachability(&product, extremum, &args.reach, &args.policy.budget)?;
@@ -197,10 +200,12 @@ fn run_extremum(
                 "min_initial": min,
                 "mean_initial": mean,
                 "stats": {
+                    "method": best.method,
                     "precision": args.reach.reach_precision,
                     "sweeps": best.iterations,
                     "gap": best.gap,
                     "zero_by_graph": best.n_zero,
+                    "one_by_graph": best.n_one,
                     "mecs": best.n_mecs,
                     "mec_states": best.n_mec_states,
                     "seconds": { "product": product_s, "solve": solve_s },
@@ -222,13 +227,20 @@ fn run_extremum(
                 "{sym} over {} initial states: min {min:.6}, mean {mean:.6}",
                 initial.len()
             );
+            let method = match best.method {
+                solvers::reach::ReachMethod::IntervalIteration => "interval iteration",
+                solvers::reach::ReachMethod::PolicyIteration => {
+                    "policy iteration (the bounds had not met)"
+                }
+            };
             let _ = writeln!(
                 o,
-                "interval iteration: {} sweeps, bounds within {:.1e} (ε = {:.1e}), {} states 0 by graph analysis, {} end components collapsed ({} states)",
+                "{method}: {} sweeps, bounds within {:.1e} (ε = {:.1e}), {} states 0 and {} states 1 by graph analysis, {} end components collapsed ({} states)",
                 best.iterations,
                 best.gap,
                 args.reach.reach_precision,
                 best.n_zero,
+                best.n_one,
                 best.n_mecs,
                 best.n_mec_states
             );
@@ -250,5 +262,8 @@ fn run_extremum(
     if !out.ends_with('\n') {
         out.push('\n');
     }
-    print_stdout(&out)
+    match args.format {
+        Format::Json => print_stdout(&out),
+        Format::Text => print_text(&out),
+    }
 }

@@ -27,15 +27,17 @@ pub struct Args {
     /// Where to write the DRN file (`-`: stdout).
     #[arg(long)]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub dfa: super::budget::DfaBudgetArgs,
 }
 
 /// Run `ltl-irl export-drn`.
 pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     super::check_output(&args.output, "--output")?;
-    let task = super::load_task(&args.task)?;
+    let task = super::load_task(&args.task, &args.dfa)?;
     super::check_not_input(&args.output, "--output", &task.input_files())?;
     if args.product_mdp {
-        let (_, product) = super::product::load_product(&args.task)?;
+        let product = super::task_product(&task)?;
         super::write_output_with(&args.output, |out| mdp::drn::write_product_drn(&product, out))?;
         if !verbosity.is_quiet() && !super::is_stdout(&args.output) {
             note!(

@@ -40,14 +40,22 @@ pub struct Args {
     /// Where to write the JSON (`-`: stdout).
     #[arg(long, value_name = "FILE.json")]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub dfa: super::budget::DfaBudgetArgs,
 }
 
 /// Run `ltl-irl export-problem`.
 pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     check_output(&args.output, "--output")?;
-    let task = super::load_task(&args.task)?;
+    let task = super::load_task(&args.task, &args.dfa)?;
     super::check_not_input(&args.output, "--output", &task.input_files())?;
     let learner = args.learner.learner(&task)?;
+    learner.check_demonstrations().map_err(|e| {
+        super::irl_error(
+            format!("preparing Case {} of {}", args.learner.case, task.path.display()),
+            e,
+        )
+    })?;
     let opts = fit_options(&task, &SettingsArgs { gradient: None, mu: args.mu })?;
     let case = learner.case();
     let product = learner.learning_product();

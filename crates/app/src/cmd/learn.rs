@@ -66,6 +66,8 @@ pub struct Args {
     pub reach: super::best::ReachArgs,
     #[command(flatten)]
     pub budget: super::budget::BudgetArgs,
+    #[command(flatten)]
+    pub dfa: super::budget::DfaBudgetArgs,
 }
 
 /// The optimiser from the flags over the task's (its step is checked with the other
@@ -125,17 +127,17 @@ fn summary(task: &irl::LoadedTask, r: &irl::FitResult, best: &super::best::Again
     );
     let _ = writeln!(o, "{:<width$}  θ", "feature");
     for (name, t) in r.features.iter().zip(&r.theta) {
-        let _ = writeln!(o, "{name:<width$}  {t:+.6}");
+        let _ = writeln!(o, "{name:<width$}  {:+}", mdp::Fixed(*t, 6));
     }
     let s = &r.satisfaction;
     let rows = [
-        ("J_mle", format!("{:.6}", r.j_mle)),
+        ("J_mle", mdp::Fixed(r.j_mle, 6).to_string()),
         (
             "J",
             format!(
-                "{:.6}{}",
-                r.j,
-                if r.case == 3 { format!(" (μ = {})", r.mu) } else { String::new() }
+                "{}{}",
+                mdp::Fixed(r.j, 6),
+                if r.case == 3 { format!(" (μ = {})", mdp::Short(r.mu)) } else { String::new() }
             ),
         ),
         ("‖∇J‖", format!("{:.3e}", r.grad_norm)),
@@ -187,7 +189,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     if let Some(out) = &args.output {
         check_output(out, "--output")?;
     }
-    let task = super::load_task(&args.task)?;
+    let task = super::load_task(&args.task, &args.dfa)?;
     if let Some(out) = &args.output {
         super::check_not_input(out, "--output", &task.input_files())?;
     }
@@ -209,7 +211,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let mut n_notes = 0usize;
     let mut on_iter = |e: &irl::TraceEntry| {
         pb.set_position(e.iter as u64);
-        pb.set_message(format!("J {:.6}  ‖∇J‖ {:.3e}", e.j, e.grad_norm));
+        pb.set_message(format!("J {}  ‖∇J‖ {:.3e}", mdp::Fixed(e.j, 6), e.grad_norm));
         if let Some(note) = &e.note {
             if n_notes == 0 && !verbosity.is_quiet() {
                 pb.suspend(|| note!("note (iteration {}): {note}", e.iter));
@@ -226,14 +228,9 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         if n_notes > 1 {
             note!("note: the line-search fallback happened {n_notes} times");
         }
-        if matches!(result.reason, irl::StopReason::IterationLimit | irl::StopReason::NoDescent) {
-            note!(
-                "warning: stopped by {} with ‖∇J‖ = {:.3e} above grad_tol = {:.1e}: θ is not \
-                 a stationary point",
-                serde_plain(&result.reason),
-                result.grad_norm,
-                opts.settings.grad_tol
-            );
+        // Every stop away from a stationary point, whatever its reason.
+        if let Some(warning) = &result.warning {
+            note!("warning: {warning}");
         }
     }
     let reach = super::best::reachability(
@@ -243,7 +240,8 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         &args.budget,
     )?;
     let best =
-        super::best::against_best(learner.eval_product(), &result.satisfaction.per_initial, &reach);
+        super::best::against_best(learner.eval_product(), &result.satisfaction.per_initial, &reach)
+            .map_err(|e| super::irl_error("checking ȳ against P_max".into(), e))?;
     let to_stdout = args.output.as_deref().is_some_and(super::is_stdout);
     if let Some(out) = &args.output {
         let mut value = serde_json::to_value(&result).context("serialising the result")?;
@@ -258,7 +256,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         }
     }
     if !to_stdout {
-        super::print_stdout(&summary(&task, &result, &best))?;
+        super::print_text(&summary(&task, &result, &best))?;
     }
     Ok(())
 }

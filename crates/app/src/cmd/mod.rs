@@ -11,10 +11,13 @@ macro_rules! example {
 }
 
 /// `eprintln!` that cannot panic: a closed or full stderr loses the line, not the run.
+/// Control characters of the user text in the line are escaped
+/// ([`output::escape_controls`]).
 macro_rules! note {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        let _ = writeln!(std::io::stderr(), $($arg)*);
+        let line = format!($($arg)*);
+        let _ = writeln!(std::io::stderr(), "{}", $crate::cmd::output::escape_controls(&line));
     }};
 }
 
@@ -36,7 +39,8 @@ use mdp::LearningSection as _;
 use std::path::Path;
 
 pub(crate) use output::{
-    check_not_input, check_output, is_stdout, print_stdout, write_output, write_output_with,
+    check_not_input, check_output, is_stdout, print_stdout, print_text, write_output,
+    write_output_with,
 };
 pub(crate) use product::bad_input;
 
@@ -64,9 +68,11 @@ impl Verbosity {
 /// The exit-code policy, printed by `ltl-irl --help` and kept in README ("Exit codes").
 pub const EXIT_CODES: &str = "Exit codes:\n  \
     0  success (also when stdout is a pipe closed early, as in `| head`)\n  \
-    1  the run failed: a solve did not converge or met a singular system, the optimiser \
-    reached a θ where the objective cannot be evaluated, a budget was exceeded (DFA states \
-    or table entries, iterations, time), or writing an output failed\n  \
+    1  the run failed: a solve did not converge or met a singular system, an answer \
+    failed its checks (a probability outside [0, 1], a ȳ outside [P_min, P_max], an error \
+    bound beyond what double precision can tell), the optimiser reached a θ where the \
+    objective cannot be evaluated, a budget was exceeded (DFA states or table entries, \
+    iterations, time), or writing an output failed\n  \
     2  bad usage or input: an unknown flag or value, a task, map, model or demonstrations \
     file that cannot be read or is wrong, a size over its limit, an output path that \
     cannot be written or is one of the inputs";
@@ -84,13 +90,16 @@ impl std::fmt::Display for BadInput {
 impl std::error::Error for BadInput {}
 
 /// The message of an error: its chain joined by ": ", without the [`BadInput`] marker
-/// (which only selects the exit code).
+/// (which only selects the exit code), with the control characters of the user text it
+/// echoes (a name, a path, a flag's value) escaped ([`output::escape_controls`]).
 pub fn message(err: &anyhow::Error) -> String {
-    err.chain()
+    let text = err
+        .chain()
         .filter(|e| !e.is::<BadInput>())
         .map(|e| e.to_string())
         .collect::<Vec<_>>()
-        .join(": ")
+        .join(": ");
+    output::escape_controls(&text).into_owned()
 }
 
 /// Exit code for an error: 2 for bad input or usage, 1 for a failed run.
@@ -98,10 +107,37 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
     if err.chain().any(|e| e.is::<BadInput>()) { 2 } else { 1 }
 }
 
-/// Loads a task file with its learning settings; a failure names the file, and is
-/// [`BadInput`] unless the task's DFA is over its budget ([`mdp_error`]).
-pub(crate) fn load_task(path: &Path) -> anyhow::Result<irl::LoadedTask> {
-    irl::Task::load(path).map_err(|e| mdp_error(format!("loading task {}", path.display()), e))
+/// Loads a task file with its learning settings, its formula's DFA built within the
+/// budget `dfa` (`--max-states`, `--max-table-entries`, kept in the task for every later
+/// construction); a failure names the file, and is [`BadInput`] unless the task's DFA is
+/// over its budget ([`mdp_error`]).
+pub(crate) fn load_task(
+    path: &Path,
+    dfa: &budget::DfaBudgetArgs,
+) -> anyhow::Result<irl::LoadedTask> {
+    irl::Task::load_within(path, mdp::Demonstrations::Read, &dfa.options())
+        .map_err(|e| mdp_error(format!("loading task {}", path.display()), e))
+}
+
+/// The product of `task`'s MDP with the DFA of its formula, within the task's budget.
+pub(crate) fn task_product(task: &irl::LoadedTask) -> anyhow::Result<mdp::Product> {
+    task.product(&task.dfa_budget)
+        .map_err(|e| mdp_error(format!("building the product of {}", task.path.display()), e))
+}
+
+/// Checks a formula given over the task's (`--formula`, a result file's `learn_formula`
+/// or `eval_formula`; `what` names it) exactly as the task file's `formula` is checked
+/// when the task is read (`mdp::task::check_formula_within`, within the task's DFA
+/// budget): it parses, is co-safe, speaks only of labels the model carries and has a DFA
+/// within the budget. The error is `context: what: …`.
+pub(crate) fn check_formula(
+    task: &irl::LoadedTask,
+    formula: &str,
+    what: &str,
+    context: impl FnOnce() -> String,
+) -> anyhow::Result<()> {
+    mdp::task::check_formula_within(&task.mdp, formula, what, &task.dfa_budget)
+        .map_err(|e| mdp_error(context(), e))
 }
 
 /// Whether an `mdp` error is a failed run (exit 1) rather than bad input (2): only a
@@ -184,6 +220,11 @@ impl LearnerArgs {
                 "--formula".into(),
                 "Case 1 learns in M without a formula; use --formula with --case 2 or 3",
             ));
+        }
+        if let Some(formula) = &self.formula {
+            check_formula(task, formula, "--formula", || {
+                format!("preparing Case {} of {}", self.case, task.path.display())
+            })?;
         }
         let features: Vec<String> =
             self.features.iter().map(|f| f.trim().to_string()).filter(|f| !f.is_empty()).collect();

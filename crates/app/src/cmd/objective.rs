@@ -36,11 +36,13 @@ pub struct Args {
     pub settings: SettingsArgs,
     #[command(flatten)]
     pub budget: super::budget::BudgetArgs,
+    #[command(flatten)]
+    pub dfa: super::budget::DfaBudgetArgs,
 }
 
 /// Run `ltl-irl objective`.
 pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
-    let task = super::load_task(&args.task)?;
+    let task = super::load_task(&args.task, &args.dfa)?;
     let learner = args.learner.learner(&task)?;
     let theta = parse_theta(&args.theta, &learner)?;
     let mut opts = fit_options(&task, &args.settings)?;

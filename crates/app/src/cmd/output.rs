@@ -13,6 +13,36 @@ pub(crate) fn is_stdout(path: &Path) -> bool {
     path.as_os_str() == "-"
 }
 
+/// `text` with its control characters but the line feed (ESC, CR, BEL, tab, DEL, the C1
+/// controls) and the bidirectional overrides written as escapes (`\u{1b}`, `\r`), so
+/// that user text (a task's name, a state's, a path) echoed in a message or a summary
+/// cannot drive the terminal.
+pub fn escape_controls(text: &str) -> std::borrow::Cow<'_, str> {
+    let escaped = |c: char| {
+        (c.is_control() && c != '\n')
+            || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+    };
+    if !text.chars().any(escaped) {
+        return text.into();
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        if escaped(c) {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out.into()
+}
+
+/// Writes a human-readable summary to stdout ([`print_stdout`]) with the control
+/// characters of the user text in it escaped ([`escape_controls`]). Exports (JSON, DOT,
+/// HOA) go to [`print_stdout`] as they are.
+pub(crate) fn print_text(text: &str) -> anyhow::Result<()> {
+    print_stdout(&escape_controls(text))
+}
+
 /// Writes `text` to stdout: the one path every subcommand's stdout takes. A closed pipe
 /// (`| head`) ends the output quietly (success); any other failure is the error
 /// "writing to stdout: …" (exit code 1).
@@ -74,6 +104,17 @@ pub(crate) fn check_output(path: &Path, flag: &str) -> anyhow::Result<()> {
     if target.is_dir() {
         return Err(bad_input(context(), "is a directory; give a file name"));
     }
+    let name_bytes = target.file_name().map_or(0, |n| n.as_encoded_bytes().len());
+    if name_bytes > app::files::MAX_NAME_BYTES {
+        return Err(bad_input(
+            context(),
+            format!(
+                "the file name has {name_bytes} bytes, more than the {} a file name may have; \
+                 choose a shorter name",
+                app::files::MAX_NAME_BYTES
+            ),
+        ));
+    }
     let dir = target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !dir.is_dir() {
         let why = match file_in_the_way(dir) {
@@ -133,5 +174,26 @@ pub(crate) fn check_not_input(path: &Path, flag: &str, inputs: &[PathBuf]) -> an
             ),
         )),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::escape_controls;
+
+    #[test]
+    fn control_characters_but_the_line_feed_are_escaped() {
+        let cases = [
+            ("paper", "paper"),
+            ("a\u{1b}[31mred", "a\\u{1b}[31mred"),
+            ("bell\u{7}, cr\r, tab\t", "bell\\u{7}, cr\\r, tab\\t"),
+            ("del\u{7f} c1\u{9b}", "del\\u{7f} c1\\u{9b}"),
+            ("rtl\u{202e}txt", "rtl\\u{202e}txt"),
+            ("two\nlines", "two\nlines"),
+            ("é, γ, ȳ, ←", "é, γ, ȳ, ←"),
+        ];
+        for (text, shown) in cases {
+            assert_eq!(escape_controls(text), shown, "{text:?}");
+        }
     }
 }

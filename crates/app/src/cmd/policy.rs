@@ -118,9 +118,7 @@ impl PolicyArgs {
                 })
             }
             (None, None) => {
-                let product = task.product(&ltl::BuildOptions::default()).map_err(|e| {
-                    super::mdp_error(format!("building the product of {}", task.path.display()), e)
-                })?;
+                let product = super::task_product(task)?;
                 let pi = self.policy.on(&product, &self.budget)?;
                 Ok(PolicyOnProduct {
                     on: Judged::Fixed(Box::new(product)),

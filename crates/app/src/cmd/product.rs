@@ -42,6 +42,8 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    #[command(flatten)]
+    pub dfa: super::budget::DfaBudgetArgs,
 }
 
 /// An error caused by the user's input: exit code 2, with `context` and the cause.
@@ -49,18 +51,20 @@ pub(crate) fn bad_input(context: String, cause: impl std::fmt::Display) -> anyho
     anyhow::Error::new(BadInput).context(format!("{cause}")).context(context)
 }
 
-/// Load a task and build its product; input errors are [`BadInput`].
-pub(crate) fn load_product(path: &Path) -> anyhow::Result<(irl::LoadedTask, mdp::Product)> {
-    let task = super::load_task(path)?;
-    let product = task
-        .product(&ltl::BuildOptions::default())
-        .map_err(|e| super::mdp_error(format!("building the product of {}", path.display()), e))?;
+/// Load a task and build its product within the budget `dfa`; input errors are
+/// [`BadInput`].
+pub(crate) fn load_product(
+    path: &Path,
+    dfa: &super::budget::DfaBudgetArgs,
+) -> anyhow::Result<(irl::LoadedTask, mdp::Product)> {
+    let task = super::load_task(path, dfa)?;
+    let product = super::task_product(&task)?;
     Ok((task, product))
 }
 
 /// Run `ltl-irl product`.
 pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
-    let (task, product) = load_product(&args.task)?;
+    let (task, product) = load_product(&args.task, &args.dfa)?;
     let dfa = product.dfa();
     let mut per_q = vec![0usize; dfa.n_states()];
     for i in 0..product.n_states() {
@@ -70,6 +74,7 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
     let n_accepting = product.accepting().iter().filter(|&&a| a).count();
     let n_reach = product.reach().iter().filter(|&&r| r).count();
     let mut out = String::new();
+    let json = args.format == Format::Json;
     match args.format {
         Format::Json => {
             let per: Vec<serde_json::Value> = (0..dfa.n_states())
@@ -135,5 +140,5 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
             }
         }
     }
-    super::print_stdout(&out)
+    if json { super::print_stdout(&out) } else { super::print_text(&out) }
 }

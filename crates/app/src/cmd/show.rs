@@ -6,7 +6,7 @@
 //! robustness`): the learned policy per DFA layer, the most likely move per cell with ȳ
 //! (`app::render::policy_layers`, `policy_svg`).
 
-use super::{bad_input, check_output};
+use super::{bad_input, check_output, check_settings};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -35,6 +35,8 @@ pub struct Args {
     /// per DFA layer, the most likely move per cell over ȳ (grid tasks only).
     #[arg(long, value_name = "RESULT.json")]
     pub result: Option<PathBuf>,
+    #[command(flatten)]
+    pub dfa: super::budget::DfaBudgetArgs,
 }
 
 /// What `--result` reads of a result file.
@@ -51,14 +53,17 @@ struct LearnedTheta {
     gamma: Option<f64>,
 }
 
-/// The policy layers of the θ in `path` on `task` (errors name the file).
+/// The policy layers of the θ in `path` on `task` (errors name the file). The file is
+/// read as every input is (`mdp::input::read_text`: a regular file of bounded size, a
+/// byte-order mark skipped), its formulas are checked as a task's, and its γ as the
+/// task file's `learning.gamma`.
 fn learned_layers(
     task: &irl::LoadedTask,
     grid: &mdp::Grid,
     path: &std::path::Path,
 ) -> anyhow::Result<(Vec<app::render::PolicyLayer>, LearnedTheta)> {
     let at = || format!("--result {}", path.display());
-    let text = std::fs::read_to_string(path).map_err(|e| bad_input(at(), e))?;
+    let text = mdp::input::read_text(path).map_err(|e| bad_input(at(), e))?;
     let r: LearnedTheta = serde_json::from_str(&text).map_err(|e| {
         bad_input(
             format!("{}:{}:{}", path.display(), e.line(), e.column()),
@@ -68,6 +73,13 @@ fn learned_layers(
         )
     })?;
     let case = irl::Case::from_number(r.case).map_err(|e| bad_input(at(), e))?;
+    for (field, formula) in [("learn_formula", &r.learn_formula), ("eval_formula", &r.eval_formula)]
+    {
+        if let Some(f) = formula {
+            let what = format!("{}: field `{field}`", path.display());
+            super::check_formula(task, f, &what, at)?;
+        }
+    }
     let learner = irl::Learner::new(
         task,
         case,
@@ -79,6 +91,8 @@ fn learned_layers(
     let mut opts = irl::FitOptions::new(task.settings.clone());
     if let Some(g) = r.gamma {
         opts.settings.gamma = g;
+        // The task file's check of `learning.gamma`, and its message.
+        check_settings(&opts.settings, &[at()])?;
     }
     let pi = learner.policy(&r.theta, &opts).map_err(|e| super::irl_error(at(), e))?;
     let layers = app::render::policy_layers(&learner, &pi, &opts, grid)
@@ -135,7 +149,7 @@ fn show_grid(task: &irl::LoadedTask, grid: &mdp::Grid) -> String {
         task.task.name,
         grid.n_rows(),
         grid.n_cols(),
-        grid.slip(),
+        mdp::Short(grid.slip()),
         task.initial.len(),
         task.formula
     );
@@ -224,12 +238,17 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     if let Some(svg) = &args.svg {
         check_output(svg, "--svg")?;
     }
-    let task = super::load_task(&args.task)?;
+    let task = super::load_task(&args.task, &args.dfa)?;
+    if let Some(svg) = &args.svg {
+        // Every input of the run: the task's files and the result file.
+        let mut inputs = task.input_files();
+        inputs.extend(args.result.iter().cloned());
+        super::check_not_input(svg, "--svg", &inputs)?;
+    }
     if let Some(result) = &args.result {
         return show_result(&task, result, args.svg.as_deref(), verbosity);
     }
     if let Some(path) = &args.svg {
-        super::check_not_input(path, "--svg", &task.input_files())?;
         let Some(grid) = &task.grid else {
             return Err(bad_input(
                 format!("--svg {}", path.display()),
@@ -254,7 +273,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         Some(grid) => show_grid(&task, grid),
         None => show_mdp(&task),
     };
-    super::print_stdout(&text)
+    super::print_text(&text)
 }
 
 /// `show --result`: the learned policy per DFA layer, as text or (`--svg`) a picture.
@@ -281,7 +300,7 @@ fn show_result(
             return Ok(());
         }
         if !verbosity.is_quiet() {
-            eprintln!("wrote {}", path.display());
+            note!("wrote {}", path.display());
         }
     }
     let mut text = format!(
@@ -292,5 +311,5 @@ fn show_result(
         layers.len()
     );
     text.push_str(&show_layers(grid, &layers));
-    super::print_stdout(&text)
+    super::print_text(&text)
 }

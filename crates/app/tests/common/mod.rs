@@ -16,6 +16,18 @@ pub fn paper_task() -> String {
 }
 
 /// Runs `ltl-irl args…` (help is rendered without wrapping).
+/// A generated 12×12 grid task with slip 0.1 written into `dir` (`gen-grid`): P_max is
+/// below 1 at some cells and not found by graph analysis, so interval iteration runs.
+#[allow(dead_code)]
+pub fn slippery_grid(dir: &Path) -> String {
+    let path = dir.join("slippery.ron");
+    let path = path.to_str().unwrap().to_string();
+    let args = ["gen-grid", "--size", "12", "--seed", "3", "--obstacles", "0.05", "--slip", "0.1"];
+    let out = run(&[&args[..], &["--output", &path]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    path
+}
+
 pub fn run(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_ltl-irl"))
         .args(args)

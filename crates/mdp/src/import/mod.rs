@@ -103,7 +103,8 @@ pub(crate) fn parse_probability(text: &str, path: &Path, line: usize) -> Result<
             path,
             line,
             format!(
-                "probability {p} (`{t}`) is not in [0, 1]; write a probability between 0 and 1"
+                "probability {} (`{t}`) is not in [0, 1]; write a probability between 0 and 1",
+                crate::Short(p)
             ),
         )),
         None => Err(at_line(

@@ -235,7 +235,7 @@ impl Evaluator<'_> {
         if warm {
             remember(&mut y.last_psi, &psi);
         }
-        Ok((y.finish_y(z, &b, warm), YAdjoint { psi }))
+        Ok((y.finish_y(z, &b, warm)?, YAdjoint { psi }))
     }
 
     /// dJ/dθ of a scalar objective J(Q, ȳ) by the adjoint method: given the explicit

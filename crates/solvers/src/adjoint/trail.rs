@@ -215,7 +215,7 @@ impl Evaluator<'_> {
         if warm {
             remember(last_psi, &psi);
         }
-        let y = yp.finish_y(z, &b, warm);
+        let y = yp.finish_y(z, &b, warm)?;
         Ok((y, YAdjoint { psi }, grad))
     }
 }

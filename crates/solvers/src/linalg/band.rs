@@ -180,6 +180,49 @@ impl BandLu {
         if self.row_dominant() { self.factorize_unpivoted() } else { self.factorize_pivoted() }
     }
 
+    /// Factorises in place a block of I − P_π for a policy π (an M-matrix whose
+    /// off-diagonal entries are −P_π ≤ 0), given `out`, the probability of leaving the
+    /// block from each row (in band order, overwritten), by the elimination of Grassmann,
+    /// Taksar and Heyman: without interchanges, each pivot taken as the sum of what its
+    /// reduced row sends elsewhere,
+    ///
+    /// ```text
+    ///   u_kk = out_k + Σ_{j > k} (−a_kj),   out_i += (−a_ik / u_kk)·out_k  (i > k),
+    /// ```
+    ///
+    /// never as a difference: every quantity is a sum of nonnegative terms, so the
+    /// factors keep a small relative error however close the chain is to closing (a cycle
+    /// left with probability 10⁻²⁰ is solved to full precision, where the subtraction
+    /// 1 − P_kk in the plain elimination loses everything). `Err(position)` where a
+    /// pivot is 0 (a closed class: the system is singular) or not finite.
+    ///
+    /// ## Reference
+    /// W. K. Grassmann, M. I. Taksar, D. P. Heyman, "Regenerative analysis and steady
+    /// state distributions for Markov chains", Operations Research 33, 1985;
+    /// C. A. O'Cinneide, "Entrywise perturbation theory and error analysis for Markov
+    /// chains", Numer. Math. 65, 1993.
+    pub(crate) fn factorize_gth(&mut self, out: &mut [f64]) -> Result<(), usize> {
+        self.ext.copy_from_slice(&self.ext0);
+        let (n, kl, w) = (self.n, self.kl, self.width());
+        for k in 0..n {
+            self.piv[k] = k as u32;
+            let right = self.ext[k] as usize;
+            let row = &self.a[k * w + kl + 1..=k * w + kl + right - k];
+            let d = out[k] + row.iter().map(|&v| -v).sum::<f64>();
+            if d == 0.0 || !d.is_finite() {
+                return Err(k);
+            }
+            self.a[k * w + kl] = d;
+            self.eliminate(k);
+            let ok = out[k];
+            for i in k + 1..=self.low[k] as usize {
+                // The multiplier a_ik / u_kk ≤ 0, stored where a_ik was.
+                out[i] -= self.a[i * w + k + kl - i] * ok;
+            }
+        }
+        Ok(())
+    }
+
     /// Elimination without interchanges.
     fn factorize_unpivoted(&mut self) -> Result<(), usize> {
         let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width());
@@ -401,5 +444,85 @@ mod tests {
             lu.add(e, 1.0);
         }
         assert_eq!(lu.factorize(), Err(1));
+    }
+}
+
+#[cfg(test)]
+mod gth_tests {
+    use super::*;
+
+    /// The elimination of Grassmann, Taksar and Heyman on I − P for a substochastic P on a
+    /// ring of n states (each moves to its two neighbours and leaves with probability
+    /// `leave`): the same solutions as the plain elimination where the chain is far from
+    /// closed, and the exact one (by symmetry, ȳ = 1/2 from the state between the two
+    /// exits) where it leaves with probability 1e-20, which the plain elimination loses.
+    #[test]
+    fn gth_elimination_keeps_exits_the_plain_one_loses() {
+        let n = 9;
+        let (mut row_ptr, mut col) = (vec![0usize], Vec::new());
+        for i in 0..n {
+            let mut r = [(i + n - 1) % n, i, (i + 1) % n];
+            r.sort_unstable();
+            col.extend(r.iter().map(|&j| j as u32));
+            row_ptr.push(col.len());
+        }
+        // Exits at states 0 (the "goal" side, b = leave) and 4 (the other side, b = 0);
+        // every other state keeps its mass on the ring.
+        for (leave, exact) in [(0.3, None), (1e-20, Some(0.5))] {
+            let out: Vec<f64> =
+                (0..n).map(|i| if i == 0 || i == 4 { leave } else { 0.0 }).collect();
+            let b: Vec<f64> = (0..n).map(|i| if i == 0 { leave } else { 0.0 }).collect();
+            let order = rcm_order(n, &row_ptr, &col);
+            let factor = |gth: bool| {
+                let mut lu = BandLu::new(n, &row_ptr, &col, &order);
+                lu.clear();
+                for i in 0..n {
+                    let stay = 1.0 - out[i];
+                    for e in row_ptr[i]..row_ptr[i + 1] {
+                        let j = col[e] as usize;
+                        // Half of what stays to each neighbour; the diagonal: what leaves i.
+                        lu.add(e, if j == i { out[i] + stay } else { -0.5 * stay });
+                    }
+                }
+                let mut by_pos = vec![0.0; n];
+                for i in 0..n {
+                    by_pos[lu.pos[i] as usize] = out[i];
+                }
+                let ok = if gth { lu.factorize_gth(&mut by_pos) } else { lu.factorize() };
+                (lu, ok)
+            };
+            let solve = |lu: &BandLu| {
+                let mut x = vec![0.0; n];
+                for i in 0..n {
+                    x[lu.pos[i] as usize] = b[i];
+                }
+                lu.solve(&mut x, false);
+                (0..n).map(|i| x[lu.pos[i] as usize]).collect::<Vec<f64>>()
+            };
+            let (gth, ok) = factor(true);
+            ok.unwrap();
+            let y = solve(&gth);
+            match exact {
+                None => {
+                    let (plain, ok) = factor(false);
+                    ok.unwrap();
+                    let z = solve(&plain);
+                    for i in 0..n {
+                        assert!((y[i] - z[i]).abs() < 1e-14, "state {i}: {} vs {}", y[i], z[i]);
+                    }
+                }
+                Some(half) => {
+                    // States 2 and 6 are as far from one exit as from the other.
+                    assert!((y[2] - half).abs() < 1e-12, "{y:?}");
+                    assert!(y.iter().all(|v| (0.0..=1.0).contains(v)), "{y:?}");
+                    let (plain, ok) = factor(false);
+                    let lost = ok.is_err() || {
+                        let z = solve(&plain);
+                        z.iter().any(|v| !v.is_finite()) || (z[2] - half).abs() > 1e-3
+                    };
+                    assert!(lost, "the plain elimination was expected to lose the exits");
+                }
+            }
+        }
     }
 }

@@ -14,6 +14,14 @@ use super::ilu::{self, FILL};
 use super::kernels::{Stop, norm_inf};
 use std::ops::Range;
 
+/// The system's current values that A is made from: P (by the global CSR's slots) and
+/// A's diagonal (by the system's index).
+#[derive(Copy, Clone)]
+pub(crate) struct Values<'v> {
+    pub p: &'v [f64],
+    pub a_diag: &'v [f64],
+}
+
 /// What of a [`BlockMatrix`] no longer matches the current P.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 enum Stale {
@@ -41,6 +49,8 @@ enum Stale {
 /// order: [`BlockMatrix::to_level_order`] and [`BlockMatrix::to_block_order`] convert.
 pub(crate) struct BlockMatrix {
     pub(super) n: usize,
+    /// The system's index of the block's first unknown (block-local index 0).
+    start: usize,
     /// Level position → block-local index.
     order: Vec<u32>,
     row_ptr: Vec<u32>,
@@ -84,6 +94,7 @@ impl BlockMatrix {
         let nnz = lcol.len();
         Self {
             n,
+            start: range.start,
             order,
             row_ptr: lrp,
             col: lcol,
@@ -162,13 +173,13 @@ impl BlockMatrix {
     /// ILU(0) is stable where that of the signed matrix is not). A zero pivot is replaced
     /// by a tiny one: the preconditioner stays usable and the Krylov methods still check
     /// the true residual.
-    pub(crate) fn refresh(&mut self, p: &[f64], p_prec: Option<&[f64]>, alpha: f64) {
+    pub(crate) fn refresh(&mut self, p: Values, p_prec: Option<&[f64]>, alpha: f64) {
         // Makes the storage too.
         self.refresh_keeping_preconditioner(p, alpha);
         let mut fv = std::mem::take(&mut self.fv);
         if let Some(views) = self.views.as_ref() {
             match p_prec {
-                Some(pp) => self.fill(&mut fv, pp, alpha, |e| views.slot[e] as usize),
+                Some(pp) => self.fill(&mut fv, (pp, None), alpha, |e| views.slot[e] as usize),
                 None => {
                     views.slot.iter().zip(&self.a).for_each(|(&slot, &a)| fv[slot as usize] = a);
                 }
@@ -185,10 +196,10 @@ impl BlockMatrix {
 
     /// As [`BlockMatrix::refresh`] for A alone: the ILU(0) factors stay those of the
     /// last full refresh, a preconditioner for a nearby matrix.
-    pub(crate) fn refresh_keeping_preconditioner(&mut self, p: &[f64], alpha: f64) {
+    pub(crate) fn refresh_keeping_preconditioner(&mut self, p: Values, alpha: f64) {
         self.make_storage();
         let mut a = std::mem::take(&mut self.a);
-        self.fill(&mut a, p, alpha, |e| e);
+        self.fill(&mut a, (p.p, Some(p.a_diag)), alpha, |e| e);
         self.a = a;
         self.norm = [None; 2];
         self.stale = Stale::Nothing;
@@ -208,7 +219,7 @@ impl BlockMatrix {
     /// Brings A, and its factors where they are due, up to date with the global values
     /// `p` (and `p_prec` for the factors, as in [`BlockMatrix::refresh`]); whether it
     /// refactorised.
-    pub(crate) fn update(&mut self, p: &[f64], p_prec: Option<&[f64]>, alpha: f64) -> bool {
+    pub(crate) fn update(&mut self, p: Values, p_prec: Option<&[f64]>, alpha: f64) -> bool {
         match self.stale {
             Stale::Nothing => false,
             Stale::Matrix => {
@@ -222,12 +233,25 @@ impl BlockMatrix {
         }
     }
 
-    /// The entries of I − α·`vals` in the block's pattern, entry e into `out[at(e)]`.
-    fn fill(&self, out: &mut [f64], vals: &[f64], alpha: f64, at: impl Fn(usize) -> usize) {
+    /// The entries of I − α·`vals` in the block's pattern, entry e into `out[at(e)]`; the
+    /// diagonal ones from `a_diag` (the system's diagonal of A, by the system's index)
+    /// where given, 1 − α·`vals` otherwise.
+    fn fill(
+        &self,
+        out: &mut [f64],
+        (vals, a_diag): (&[f64], Option<&[f64]>),
+        alpha: f64,
+        at: impl Fn(usize) -> usize,
+    ) {
         for (e, &s) in self.src.iter().enumerate() {
             out[at(e)] = if s == FILL { 0.0 } else { -alpha * vals[s as usize] };
         }
-        self.diag.iter().for_each(|&d| out[at(d as usize)] += 1.0);
+        match a_diag {
+            Some(a_diag) => self.diag.iter().zip(&self.order).for_each(|(&d, &i)| {
+                out[at(d as usize)] = a_diag[self.start + i as usize];
+            }),
+            None => self.diag.iter().for_each(|&d| out[at(d as usize)] += 1.0),
+        }
     }
 
     /// Makes ready what a solve with A (or Aᵀ) reads beyond the factors: with

@@ -24,10 +24,14 @@ pub(crate) struct BlockContext<'s> {
     /// Values of P_x, and those of P_x' for the preconditioners where set apart.
     pub p: &'s [f64],
     pub p_prec: Option<&'s [f64]>,
-    /// The system's compressed rows (columns sorted, diagonal explicit) and diagonal slots.
+    /// The diagonal of I − αP_x per active index (see [`StateSystem::load_diagonal`]).
+    pub a_diag: &'s [f64],
+    /// Where the weights are a policy (α = 1), the probability of leaving the block per
+    /// active index; NaN elsewhere.
+    pub a_out: &'s [f64],
+    /// The system's compressed rows (columns sorted, diagonal explicit).
     pub row_ptr: &'s [usize],
     pub col: &'s [u32],
-    pub diag: &'s [usize],
     /// MDP state of each active index (for messages).
     pub state_of: &'s [u32],
     /// Whether the current weights are all nonnegative.
@@ -44,16 +48,22 @@ pub(crate) struct BlockContext<'s> {
 
 impl BlockContext<'_> {
     /// The entries of (I − αP_x)_bb at the CSR slots `entries` (the block's own pattern
-    /// in row order), with 1 added at the positions `diag_at` among them.
+    /// in row order, one diagonal entry a row), the diagonal ones, at the positions
+    /// `diag_at` among them, from [`BlockContext::a_diag`].
     pub(crate) fn values<'a>(
         &'a self,
         entries: &'a [u32],
         diag_at: &'a [u32],
     ) -> impl Iterator<Item = f64> + 'a {
         let mut next_diag = diag_at.iter().peekable();
+        let mut row = self.range.start;
         entries.iter().enumerate().map(move |(k, &e)| {
-            let a = -self.alpha * self.p[e as usize];
-            if next_diag.next_if(|&&d| d as usize == k).is_some() { a + 1.0 } else { a }
+            if next_diag.next_if(|&&d| d as usize == k).is_some() {
+                row += 1;
+                self.a_diag[row - 1]
+            } else {
+                -self.alpha * self.p[e as usize]
+            }
         })
     }
 }
@@ -64,6 +74,14 @@ impl BlockContext<'_> {
 pub(crate) trait BlockSolver: Send + Sync {
     /// Whether the block is solved exactly (by a division or a factorisation).
     fn is_exact(&self) -> bool;
+
+    /// Whether the last factorisation kept the precision of a policy's exits (a division
+    /// by the exits, or the elimination of Grassmann, Taksar and Heyman), so that its
+    /// solutions are accurate however close to closed the chain is; a Krylov solve or a
+    /// pivoting LU subtracts, and only bounds its error through the residual.
+    fn keeps_exits(&self) -> bool {
+        false
+    }
 
     /// The block's P_x has changed: factorise it now (exact blocks), or mark it for a
     /// refresh before the next solve (iterative ones: with `keep_preconditioner`, A is
@@ -118,13 +136,17 @@ impl BlockSolver for ScalarBlock {
         true
     }
 
+    fn keeps_exits(&self) -> bool {
+        true
+    }
+
     fn factor(&mut self, _: &BlockContext, _: bool) -> Result<bool, SolverError> {
         Ok(false)
     }
 
     fn solve(&self, ctx: &BlockContext, job: BlockJob) -> Result<(), SolverError> {
         let i = ctx.range.start;
-        let a = 1.0 - ctx.alpha * ctx.p[ctx.diag[i]];
+        let a = ctx.a_diag[i];
         if a.abs() < 1e-300 || !a.is_finite() {
             return Err(SolverError::Singular {
                 what: format!("state {} (a closed class of one state)", ctx.state_of[i]),
@@ -141,11 +163,17 @@ pub(crate) struct BandBlock {
     /// The CSR slots of the block's own pattern in row order, and which are diagonal.
     entries: Vec<u32>,
     diag_at: Vec<u32>,
+    /// Whether the last factorisation was that of Grassmann, Taksar and Heyman.
+    gth: bool,
 }
 
 impl BlockSolver for BandBlock {
     fn is_exact(&self) -> bool {
         true
+    }
+
+    fn keeps_exits(&self) -> bool {
+        self.gth
     }
 
     fn factor(&mut self, ctx: &BlockContext, _: bool) -> Result<bool, SolverError> {
@@ -154,7 +182,19 @@ impl BlockSolver for BandBlock {
             self.lu.add(k, a);
         }
         let nb = ctx.range.len();
-        self.lu.factorize().map_err(|at| SolverError::Singular {
+        let out = &ctx.a_out[ctx.range.clone()];
+        self.gth = out.iter().all(|o| o.is_finite());
+        let factored = if self.gth {
+            // A policy's chain: the elimination of Grassmann, Taksar and Heyman.
+            let mut by_pos = vec![0.0; nb];
+            for (local, &pos) in self.lu.pos.iter().enumerate() {
+                by_pos[pos as usize] = out[local];
+            }
+            self.lu.factorize_gth(&mut by_pos)
+        } else {
+            self.lu.factorize()
+        };
+        factored.map_err(|at| SolverError::Singular {
             what: format!("block of {nb} states (band LU: zero pivot at {at} of {nb})"),
         })?;
         Ok(true)
@@ -258,14 +298,17 @@ impl StateSystem {
             LinearMethod::Auto if self.alpha < 1.0 => size <= opts.direct_max,
             LinearMethod::Auto => size <= opts.direct_max_undiscounted,
         };
-        let band =
-            (opts.method == LinearMethod::Auto && size > 1).then(|| self.band_lu(&range)).flatten();
+        // A band for `Direct` too in the ȳ systems, where it carries the elimination of
+        // Grassmann, Taksar and Heyman.
+        let band_allowed = opts.method == LinearMethod::Auto
+            || (opts.method == LinearMethod::Direct && self.alpha == 1.0);
+        let band = (band_allowed && size > 1).then(|| self.band_lu(&range)).flatten();
         let solver: Box<dyn BlockSolver> = if size == 1 {
             Box::new(ScalarBlock)
         } else if let Some(lu) = band {
             self.stats.n_band += 1;
             let (entries, diag_at) = block_entries(&self.row_ptr, &self.col, &range);
-            Box::new(BandBlock { lu, entries, diag_at })
+            Box::new(BandBlock { lu, entries, diag_at, gth: false })
         } else if direct {
             self.stats.n_direct += 1;
             let (entries, diag_at) = block_entries(&self.row_ptr, &self.col, &range);
@@ -328,9 +371,10 @@ impl StateSystem {
             alpha: self.alpha,
             p: &self.p,
             p_prec: self.prec_set.then_some(&self.p_prec[..]),
+            a_diag: &self.a_diag,
+            a_out: &self.a_out,
             row_ptr: &self.row_ptr,
             col: &self.col,
-            diag: &self.diag,
             state_of: &self.state_of,
             nonneg: self.nonneg,
             tol: self.tol,

@@ -5,7 +5,7 @@
 
 use super::block::{BlockContext, BlockJob, BlockSolver, block_entries};
 use super::solve::{Counts, Scratch};
-use crate::linalg::block_matrix::BlockMatrix;
+use crate::linalg::block_matrix::{BlockMatrix, Values};
 use crate::linalg::kernels::{Goal, IterStats, Stop, pow2_near};
 use crate::linalg::sparse_lu::{ColumnPattern, solve_columns};
 use crate::linalg::{jacobi::jacobi, krylov};
@@ -216,7 +216,8 @@ impl BlockSolver for IterativeBlock {
         // The backward error for the adjoint solves only: forward solutions (ȳ, dQ/dθ,
         // dȳ/dθ) stay accurate relative to their right-hand side.
         let stop = if transpose { ctx.stop } else { Stop::Rhs };
-        let refactored = self.m.update(ctx.p, ctx.p_prec, ctx.alpha);
+        let values = Values { p: ctx.p, a_diag: ctx.a_diag };
+        let refactored = self.m.update(values, ctx.p_prec, ctx.alpha);
         self.m.prepare(transpose, stop);
         refactored
     }

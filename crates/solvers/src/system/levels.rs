@@ -85,6 +85,8 @@ impl StateSystem {
             row_ptr: Arc::clone(&self.row_ptr),
             col: Arc::clone(&self.col),
             p: self.p.clone(),
+            a_diag: self.a_diag.clone(),
+            a_out: self.a_out.clone(),
             // Made here, on the calling thread, where the copy would make it (the memory
             // a thread frees stays with its own arena of the allocator, which the other
             // threads do not reuse).
@@ -120,6 +122,8 @@ impl StateSystem {
             let range = self.blocks[b].range.clone();
             let slots = self.row_ptr[range.start]..self.row_ptr[range.end];
             self.p[slots.clone()].copy_from_slice(&copy.p[slots.clone()]);
+            self.a_diag[range.clone()].copy_from_slice(&copy.a_diag[range.clone()]);
+            self.a_out[range.clone()].copy_from_slice(&copy.a_out[range.clone()]);
             if self.prec_set && copy.prec_set {
                 self.p_prec[slots.clone()].copy_from_slice(&copy.p_prec[slots]);
             }

@@ -139,6 +139,12 @@ pub(crate) struct StateSystem {
     col: Arc<Vec<u32>>,
     /// Values of P_x (not of I − αP_x).
     p: Vec<f64>,
+    /// The diagonal of I − αP_x per active index ([`StateSystem::load_diagonal`]): what
+    /// every solve reads as A_ii, never 1 − αP_x(i, i) recomputed from `p`.
+    a_diag: Vec<f64>,
+    /// Where the weights are a policy and α = 1, the probability of leaving each active
+    /// index's block; NaN elsewhere ([`StateSystem::load_diagonal`]).
+    a_out: Vec<f64>,
     /// Values of P_x' for the ILU(0) preconditioner of the iterative blocks, when set
     /// apart from P_x by [`StateSystem::set_weights_preconditioned`] (`prec_set`); the
     /// vector is kept when they are not (a Newton step sets them and a quasi-Newton step
@@ -219,6 +225,12 @@ impl StateSystem {
         self.exact
     }
 
+    /// Whether every block's last factorisation kept the precision of a policy's exits
+    /// ([`block::BlockSolver::keeps_exits`]).
+    pub(crate) fn keeps_exits(&self) -> bool {
+        self.blocks.iter().all(|b| b.solver.keeps_exits())
+    }
+
     /// Gives back the large scratch vectors of the iterative solves (more than
     /// [`KEEP_SCRATCH`] values a set), for another system's solves to use the memory;
     /// the next solve makes them again (a GMRES basis on an 80 000-state block is 22 MB,
@@ -294,9 +306,11 @@ impl StateSystem {
         let mut worst: f64 = 0.0;
         let mut scale: f64 = 1e-300;
         for i in 0..self.n() {
-            let mut az = z[i];
+            let mut az = self.a_diag[i] * z[i];
             for e in self.row_ptr[i]..self.row_ptr[i + 1] {
-                az -= self.alpha * self.p[e] * z[self.col[e] as usize];
+                if e != self.diag[i] {
+                    az -= self.alpha * self.p[e] * z[self.col[e] as usize];
+                }
             }
             worst = worst.max((b[i] - az).abs());
             scale = scale.max(b[i].abs());

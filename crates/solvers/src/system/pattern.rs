@@ -57,6 +57,8 @@ impl StateSystem {
             row_ptr: Arc::new(row_ptr),
             col: Arc::new(col),
             p: vec![0.0; nnz],
+            a_diag: vec![1.0; n],
+            a_out: vec![f64::NAN; n],
             p_prec: Vec::new(),
             prec_set: false,
             diag: Arc::new(diag),

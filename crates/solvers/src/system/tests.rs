@@ -307,7 +307,12 @@ fn ilu_krylov_and_band_blocks_agree_with_lu_forward_and_transposed_on_a_grid() {
         pi.iter().enumerate().map(|(r, p)| p * (1.0 + [0.6, -0.2, 0.1, -1.0][r % 4])).collect();
     for (alpha, x) in [(1.0, &pi), (0.9, &pi), (0.9, &w)] {
         let solve = |method: LinearMethod, transpose: bool| {
-            let opts = SolverOptions { method, ..Default::default() };
+            let mut opts = SolverOptions { method, ..Default::default() };
+            if method == LinearMethod::Direct {
+                // `Direct` makes bands of the ȳ system's narrow blocks too: band_max 0
+                // keeps the sparse LU that this test compares.
+                opts.band_max = 0;
+            }
             let mut sys = StateSystem::new(&mdp, &active, alpha, &opts).unwrap();
             assert_eq!(sys.stats().largest_block, m * m - 1);
             sys.set_weights(&mdp, x).unwrap();

@@ -176,8 +176,77 @@ impl StateSystem {
             debug_assert_eq!(range, 0..self.n(), "P_x given back: set the weights of all rows");
             p.resize(self.col.len(), 0.0);
         }
-        self.nonneg = self.assemble(mdp, x, &mut p, range);
+        self.nonneg = self.assemble(mdp, x, &mut p, range.clone());
         self.p = p;
+        self.load_diagonal(mdp, x, range);
+    }
+
+    /// The diagonal of I − αP_x on the rows of the active indices `range`, from P_x and
+    /// the weights `x` (indexed by `index`): 1 − αP_x(s, s), except where α = 1 and the
+    /// weights of s are nonnegative (a policy: the ȳ system and its derivatives), where it
+    /// is the probability of leaving s,
+    ///
+    /// ```text
+    ///   1 − P_x(s, s) = Σ_a x(s, a) Σ_{s' ≠ s} T(s, a, s'),
+    /// ```
+    ///
+    /// summed from the exits (the device of Grassmann, Taksar and Heyman, 1985): with a
+    /// self-loop that rounds to 1 beside exits of 1e-20, the subtraction gives 0 (or the
+    /// rounding of the row's sum) and makes a regular system singular in floating point,
+    /// where the sum of positive exits keeps every digit. There the probability of
+    /// leaving the state's block (for a lower block or a state outside the system) is
+    /// kept too, for the band blocks' elimination ([`crate::linalg::band::BandLu::factorize_gth`]);
+    /// NaN elsewhere. The rows are read as summing to 1 (the model's rows do within
+    /// [`mdp::ROW_SUM_TOL`], a policy's within [`mdp::POLICY_SUM_TOL`]).
+    fn load_diagonal(&mut self, mdp: &Mdp, (x, index): (&[f64], RowIndex), range: Range<usize>) {
+        let (row_ptr, cols, probs) = (mdp.row_ptr(), mdp.cols(), mdp.probs());
+        let mut k = 0;
+        let blocks: Vec<Range<usize>> = self.blocks.iter().map(|b| b.range.clone()).collect();
+        let mut bi = blocks.partition_point(|b| b.end <= range.start);
+        for i in range {
+            while bi < blocks.len() && blocks[bi].end <= i {
+                bi += 1;
+            }
+            // Before the blocks are made (never solved with), the whole system is one.
+            let block = blocks.get(bi).cloned().unwrap_or(0..self.n());
+            let s = self.state_of[i] as usize;
+            let rows = mdp.rows(s);
+            let first = k;
+            k += rows.len();
+            let xs = |j: usize, r: usize| match index {
+                RowIndex::Mdp => x[r],
+                RowIndex::Range => x[first + j],
+            };
+            let policy =
+                self.alpha == 1.0 && rows.clone().enumerate().all(|(j, r)| xs(j, r) >= 0.0);
+            if !policy {
+                self.a_diag[i] = 1.0 - self.alpha * self.p[self.diag[i]];
+                self.a_out[i] = f64::NAN;
+                continue;
+            }
+            let (mut exits, mut out) = (0.0, 0.0);
+            let start = self.row_ptr[i];
+            for (j, r) in rows.enumerate() {
+                let (mut e, mut o) = (0.0, 0.0);
+                for t in row_ptr[r]..row_ptr[r + 1] {
+                    if cols[t] as usize == s {
+                        continue;
+                    }
+                    e += probs[t];
+                    let inside = self
+                        .trans_slot
+                        .slot(start, t)
+                        .is_some_and(|slot| block.contains(&(self.col[slot] as usize)));
+                    if !inside {
+                        o += probs[t];
+                    }
+                }
+                exits += xs(j, r) * e;
+                out += xs(j, r) * o;
+            }
+            self.a_diag[i] = exits;
+            self.a_out[i] = out;
+        }
     }
 
     /// Sets P_x on the rows of block `bi` from the weights `x` of its rows alone
@@ -203,8 +272,7 @@ impl StateSystem {
         let alpha = self.alpha;
         let (row_ptr, col, p) = (&self.row_ptr, &self.col, &self.p);
         let b = z[range.clone()].to_vec();
-        let inv_diag: Vec<f64> =
-            range.clone().map(|i| 1.0 / (1.0 - alpha * p[self.diag[i]])).collect();
+        let inv_diag: Vec<f64> = range.clone().map(|i| 1.0 / self.a_diag[i]).collect();
         let zb = &mut z[range.clone()];
         for _ in 0..max_sweeps {
             let (mut change, mut size): (f64, f64) = (0.0, 0.0);

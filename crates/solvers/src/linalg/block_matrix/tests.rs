@@ -87,6 +87,17 @@ fn ready(
     ready_filled(n, (row_ptr, col), p, prec, alpha, 0)
 }
 
+/// The diagonal of A = I − αP, 1 − αP_ii (0 where row i has no diagonal entry).
+fn diagonal_of_a(n: usize, (row_ptr, col): (&[usize], &[u32]), p: &[f64], alpha: f64) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            (row_ptr[i]..row_ptr[i + 1])
+                .find(|&e| col[e] as usize == i)
+                .map_or(0.0, |e| 1.0 - alpha * p[e])
+        })
+        .collect()
+}
+
 /// [`ready`] with the preconditioner ILU(`fill`).
 fn ready_filled(
     n: usize,
@@ -97,7 +108,8 @@ fn ready_filled(
     fill: usize,
 ) -> BlockMatrix {
     let mut m = BlockMatrix::new(0..n, row_ptr, col, fill);
-    m.refresh(p, prec, alpha);
+    let a_diag = diagonal_of_a(n, (row_ptr, col), p, alpha);
+    m.refresh(Values { p, a_diag: &a_diag }, prec, alpha);
     m.prepare(false, Stop::Rhs);
     m.prepare(true, Stop::Backward);
     m
@@ -150,7 +162,8 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
     }
     let mut m = BlockMatrix::new(0..n, &row_ptr, &col, 0);
     assert!(m.order.iter().enumerate().any(|(p, &i)| p != i as usize), "order unchanged");
-    m.refresh(&p, None, 0.9);
+    let a_diag = diagonal_of_a(n, (&row_ptr, &col), &p, 0.9);
+    m.refresh(Values { p: &p, a_diag: &a_diag }, None, 0.9);
     m.prepare(false, Stop::Rhs);
     m.prepare(true, Stop::Backward);
     let view = m.views.as_ref().expect("prepared");
@@ -384,7 +397,8 @@ fn a_kept_preconditioner_is_the_old_matrix_s_and_the_operator_the_new() {
     let old = ready(n, (&row_ptr, &col), &p_old, None, 0.9);
     let new = ready(n, (&row_ptr, &col), &p_new, None, 0.9);
     let mut kept = ready(n, (&row_ptr, &col), &p_old, None, 0.9);
-    kept.refresh_keeping_preconditioner(&p_new, 0.9);
+    let a_diag = diagonal_of_a(n, (&row_ptr, &col), &p_new, 0.9);
+    kept.refresh_keeping_preconditioner(Values { p: &p_new, a_diag: &a_diag }, 0.9);
     kept.prepare(false, Stop::Rhs);
     kept.prepare(true, Stop::Backward);
     let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
