@@ -1015,7 +1015,8 @@ impl Quotient {
             }
             moved = next.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             x = next;
-            if moved <= VERIFY_SLACK && last.is_some() {
+            let size = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if moved <= VERIFY_SLACK * size && last.is_some() {
                 // Only rounding moved: the greedy choice between rows of one value.
                 return self.certify(
                     mdp,
@@ -1231,11 +1232,13 @@ impl Quotient {
                 }
             }
             // The row of the policy `keep` stays unless another is better beyond
-            // rounding: policy iteration then never cycles between rows of one value.
+            // rounding (relative to the values: P_min can be 10⁻⁸ and its improvements
+            // 10⁻²⁰): policy iteration then never cycles between rows of one value.
             let kept = keep.and_then(|pi| rows.iter().copied().find(|&r| pi[r as usize] > 0.0));
             if let Some(r) = kept {
                 let v = self.row_value(mdp, r as usize, mid);
-                if (best_v - v).abs() <= VERIFY_SLACK || !better(best_v, v) {
+                let rounding = VERIFY_SLACK * v.abs().max(best_v.abs());
+                if (best_v - v).abs() <= rounding || !better(best_v, v) {
                     return r;
                 }
             }
