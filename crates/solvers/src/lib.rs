@@ -164,7 +164,7 @@ pub enum SolverError {
         advice: &'static str,
     },
     /// A solution whose forward error bound is too large to print
-    /// ([`y_bar::FORWARD_TOL`]): the residual is small, but the chain stays so long in the
+    /// ([`FORWARD_TOL`]): the residual is small, but the chain stays so long in the
     /// transient states that it does not bound the error.
     #[error(
         "{what} cannot be trusted: its error may reach {bound:.1e} (the residual {residual:.1e} \

@@ -46,10 +46,11 @@
 //! the optimistic step passed below it is replaced), and gives the values where the
 //! bounds have not met after [`ReachOptions::max_iters`] sweeps (at most 1 000: a chain
 //! slower than the sweeps, such as a cycle left with probability 10⁻²⁰;
-//! [`ReachMethod::PolicyIteration`]). Where rounding could hide an improvement worth
-//! more than ε (the longest expected number of moves of any policy's chain, times the
-//! rounding of one move's value, above ε), the answer is refused
-//! ([`ReachError::IllConditioned`]): double precision cannot tell it.
+//! [`ReachMethod::PolicyIteration`]). There, and where an undecided state has a
+//! probability below 1e-9, the optimum is certified (`Quotient::certify`): where rounding
+//! could hide an improvement worth more than ε (rows tied within rounding, times the
+//! longest expected number of moves of a policy switched among them, above ε), the
+//! answer is refused ([`ReachError::IllConditioned`]): double precision cannot tell it.
 //!
 //! The policy: at a node, the action that is best for the values; inside a collapsed MEC,
 //! the state owning the best leaving action takes it and the others move towards that
@@ -208,7 +209,7 @@ pub enum ReachError {
 pub enum ReachMethod {
     /// The bounds met: the value is their midpoint, within ε of the true one.
     IntervalIteration,
-    /// The bounds had not met after [`POLICY_ITERATION_AFTER`] sweeps: the value is that
+    /// The bounds had not met after `max_iters` sweeps (at most 1 000): the value is that
     /// of the policy policy iteration ended with, each policy's ȳ solved directly (with
     /// the elimination of Grassmann, Taksar and Heyman on band blocks); one bound is that
     /// value, the other the iteration's.

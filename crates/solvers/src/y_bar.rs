@@ -16,7 +16,7 @@ pub struct YBar {
     pub residual: f64,
 }
 
-/// The largest forward error bound of an answer [`YPart::y_bar_checked`] lets through.
+/// The largest forward error bound of an answer [`YBarSolver::y_bar_checked`] lets through.
 pub const FORWARD_TOL: f64 = 1e-6;
 
 /// What to change when ȳ comes out of range.

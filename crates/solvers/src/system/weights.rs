@@ -199,16 +199,23 @@ impl StateSystem {
     /// NaN elsewhere. The rows are read as summing to 1 (the model's rows do within
     /// [`mdp::ROW_SUM_TOL`], a policy's within [`mdp::POLICY_SUM_TOL`]).
     fn load_diagonal(&mut self, mdp: &Mdp, (x, index): (&[f64], RowIndex), range: Range<usize>) {
+        if self.alpha != 1.0 {
+            // A discounted system (Q, dQ/dθ): no policy's chain, no exits to sum.
+            for i in range {
+                self.a_diag[i] = 1.0 - self.alpha * self.p[self.diag[i]];
+                self.a_out[i] = f64::NAN;
+            }
+            return;
+        }
         let (row_ptr, cols, probs) = (mdp.row_ptr(), mdp.cols(), mdp.probs());
         let mut k = 0;
-        let blocks: Vec<Range<usize>> = self.blocks.iter().map(|b| b.range.clone()).collect();
-        let mut bi = blocks.partition_point(|b| b.end <= range.start);
+        let mut bi = self.blocks.partition_point(|b| b.range.end <= range.start);
         for i in range {
-            while bi < blocks.len() && blocks[bi].end <= i {
+            while bi < self.blocks.len() && self.blocks[bi].range.end <= i {
                 bi += 1;
             }
             // Before the blocks are made (never solved with), the whole system is one.
-            let block = blocks.get(bi).cloned().unwrap_or(0..self.n());
+            let block = self.blocks.get(bi).map_or(0..self.n(), |b| b.range.clone());
             let s = self.state_of[i] as usize;
             let rows = mdp.rows(s);
             let first = k;
@@ -217,8 +224,7 @@ impl StateSystem {
                 RowIndex::Mdp => x[r],
                 RowIndex::Range => x[first + j],
             };
-            let policy =
-                self.alpha == 1.0 && rows.clone().enumerate().all(|(j, r)| xs(j, r) >= 0.0);
+            let policy = rows.clone().enumerate().all(|(j, r)| xs(j, r) >= 0.0);
             if !policy {
                 self.a_diag[i] = 1.0 - self.alpha * self.p[self.diag[i]];
                 self.a_out[i] = f64::NAN;
