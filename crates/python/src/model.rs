@@ -288,12 +288,14 @@ impl PyMdp {
                         return Err(bad_input(
                             &context,
                             format!(
-                                "slip probability {slip} is not in [0, 1); use e.g. 0.0 or 0.1"
+                                "slip probability {} is not in [0, 1); use e.g. 0.0 or 0.1",
+                                mdp::Short(slip)
                             ),
                         ));
                     }
-                    let text = std::fs::read_to_string(&path)
-                        .map_err(|e| bad_input(&context, format!("cannot read it: {e}")))?;
+                    // Through the shared reader: its size, FIFO and UTF-8 checks, and BOM.
+                    let text = mdp::input::read_text(&path)
+                        .map_err(|e| bad_input(&context, e.to_string()))?;
                     let grid =
                         mdp::Grid::parse(&text, legend, terminal_labels.unwrap_or_default(), slip)
                             .map_err(err)?;

@@ -100,3 +100,12 @@ def test_load_errors_name_the_file():
         ltl_irl.Mdp.load(FIXTURES / "paper" / "map.txt")
     with pytest.raises(ltl_irl.TaskError, match="slip probability 1.5"):
         ltl_irl.Mdp.load(FIXTURES / "paper" / "map.txt", legend={".": ["w"]}, slip=1.5)
+
+
+def test_a_map_is_read_as_every_input_is(tmp_path):
+    # Through the shared reader (size, FIFO and UTF-8 checks): a directory is refused
+    # with the reader's message, not an OS error.
+    folder = tmp_path / "map.txt"
+    folder.mkdir()
+    with pytest.raises(ltl_irl.TaskError, match="directory"):
+        ltl_irl.Mdp.load(folder, legend={".": ["w"]})
