@@ -200,6 +200,16 @@ impl<'t> Learner<'t> {
         eval_formula: Option<&str>,
     ) -> Result<Self, IrlError> {
         let opts = task.dfa_budget.clone();
+        // A formula given over the task's is checked as the task file's is (it parses, is
+        // co-safe, names only labels the model carries, has a DFA within the budget), for
+        // every front end: a formula no state can satisfy is bad input, not ȳ = 0.
+        let given =
+            [(learn_formula, "the formula to learn with"), (eval_formula, "the judging formula")];
+        for (formula, what) in given {
+            if let Some(f) = formula {
+                mdp::task::check_formula_within(&task.mdp, f, what, &opts)?;
+            }
+        }
         let eval_formula = eval_formula.unwrap_or(&task.formula).to_string();
         let names: Vec<String> = match features {
             Some(f) if !f.is_empty() => f.to_vec(),

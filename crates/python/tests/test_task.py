@@ -197,3 +197,9 @@ def test_case1_and_the_judging_formula():
     r = t.learn(case=1, max_iters=20)
     assert r.case == 1 and math.isfinite(r.j)
     assert r.policy.shape[0] == len(r.product_states)
+
+
+def test_a_formula_given_to_learn_is_checked_as_the_task_files_is(paper_task):
+    # A formula no state can satisfy is bad input (it reported ȳ = 0.308 from the CLI).
+    with pytest.raises(ltl_irl.FormulaError, match="zz"):
+        paper_task.learn(case=3, formula="F zz")
