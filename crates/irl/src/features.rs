@@ -190,22 +190,9 @@ pub fn build(names: &[String], ctx: &FeatureContext<'_>) -> Result<Features, Irl
             "auto_edges" => columns
                 .extend(edge_columns(mdp, need_product(n)?).into_iter().map(|(e, c)| (e, c, true))),
             _ => {
-                if let Some((from, to)) = edge_of_name(n) {
-                    let p = need_product(n)?;
-                    let mut edges = edge_columns(mdp, p);
-                    let names: Vec<String> = edges.iter().map(|e| e.0.clone()).collect();
-                    let Some(k) = edges.iter().position(|e| e.0 == format!("edge_q{from}_q{to}"))
-                    else {
-                        return Err(IrlError::Feature {
-                            name: name.clone(),
-                            message: format!(
-                                "the DFA has no edge q{from} → q{to} between two states; its \
-                                 edges are {}",
-                                if names.is_empty() { "none".into() } else { names.join(", ") }
-                            ),
-                        });
-                    };
-                    columns.push((name.clone(), edges.swap_remove(k).1, false));
+                if let Some(edge) = edge_of_name(n) {
+                    let column = edge_column(mdp, need_product(n)?, name, edge)?;
+                    columns.push((name.clone(), column, false));
                 } else if let Some(spec) = n.strip_prefix("enter:") {
                     let aps = aps_of(spec);
                     check_aps(n, &aps)?;
@@ -230,6 +217,28 @@ pub fn build(names: &[String], ctx: &FeatureContext<'_>) -> Result<Features, Irl
         }
     }
     assemble(mdp, columns)
+}
+
+/// The column of the feature `name` = `edge_qI_qJ` (the DFA edge `(I, J)`): that of
+/// [`edge_columns`], or an error that lists the edges there are.
+fn edge_column(
+    mdp: &Mdp,
+    p: &Product,
+    name: &str,
+    (from, to): (u32, u32),
+) -> Result<Vec<f64>, IrlError> {
+    let mut edges = edge_columns(mdp, p);
+    let Some(k) = edges.iter().position(|e| e.0 == format!("edge_q{from}_q{to}")) else {
+        let names: Vec<String> = edges.iter().map(|e| e.0.clone()).collect();
+        return Err(IrlError::Feature {
+            name: name.to_string(),
+            message: format!(
+                "the DFA has no edge q{from} → q{to} between two states; its edges are {}",
+                if names.is_empty() { "none".into() } else { names.join(", ") }
+            ),
+        });
+    };
+    Ok(edges.swap_remove(k).1)
 }
 
 /// `auto_edges`: one column per DFA edge q → q′ with q ≠ q′ of the product `p` (whose MDP

@@ -329,9 +329,9 @@ pub fn reach_probability(
     let want = 2.0 * opts.precision;
     let fixed = (&sure[..], &zero[..]);
     let sweeps = opts.max_iters.min(POLICY_ITERATION_AFTER);
-    let Bounds { mut lo, mut hi, iterations, gap } =
-        q.interval_iteration(mdp, fixed, extremum, opts, sweeps)?;
-    let mut mid: Vec<f64> = (0..q.n_nodes).map(|k| 0.5 * (lo[k] + hi[k])).collect();
+    let mut bounds = q.interval_iteration(mdp, fixed, extremum, opts, sweeps)?;
+    let (iterations, gap) = (bounds.iterations, bounds.gap);
+    let mid: Vec<f64> = (0..q.n_nodes).map(|k| 0.5 * (bounds.lo[k] + bounds.hi[k])).collect();
     // The attaining policy by policy iteration from the bounds' midpoint: the policy
     // greedy for values within ε of the optimum can still be far from it (two states
     // whose tied rows send each other round a cycle that leaks to a sink), where
@@ -363,36 +363,8 @@ pub fn reach_probability(
                 precision: opts.precision,
             },
         })?;
-    // A posteriori. The lower bound, iterated up from 0, is sound; the upper bound is
-    // sound but for the optimistic step's slack; the policy's value x is a lower bound of
-    // P_max and an upper bound of P_min (up to the solve's rounding), and the value of a
-    // policy that no improvement step changes. Below the lower bound, something is wrong.
-    if let Some(k) = (0..q.n_nodes).find(|&k| x[k].is_nan() || x[k] < lo[k] - want) {
-        return Err(ReachError::Inconsistent {
-            what: extremum.symbol(),
-            lower: lo[k],
-            upper: hi[k],
-            attained: x[k],
-        });
-    }
-    let above = (0..q.n_nodes).any(|k| x[k] > hi[k] + SOLVED_SLACK);
-    let method = if gap > want || above {
-        // The bounds had not met, or the optimistic upper bound passed a chain slower
-        // than its slack: the policy's value, with the bounds that stay sound.
-        for k in 0..q.n_nodes {
-            match extremum {
-                Extremum::Max if x[k] > hi[k] + SOLVED_SLACK => {
-                    (lo[k], hi[k]) = (lo[k].max(x[k]), 1.0)
-                }
-                Extremum::Max => lo[k] = lo[k].max(x[k]),
-                Extremum::Min => hi[k] = x[k].max(lo[k]),
-            }
-        }
-        mid.clone_from(&x);
-        ReachMethod::PolicyIteration
-    } else {
-        ReachMethod::IntervalIteration
-    };
+    let (mid, method) = reconcile(extremum, &mut bounds, (mid, x), want)?;
+    let Bounds { lo, hi, .. } = bounds;
     let gap = (0..q.n_nodes).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
     let lower: Vec<f64> = (0..n).map(|s| lo[q.node_of[s] as usize]).collect();
     let upper: Vec<f64> = (0..n).map(|s| hi[q.node_of[s] as usize]).collect();
@@ -411,6 +383,43 @@ pub fn reach_probability(
         n_mecs: q.n_mecs,
         gap,
     })
+}
+
+/// Interval iteration's bounds (midpoint `mid`) and policy iteration's values `x` per
+/// node, reconciled a posteriori: the values to report, and how they were found. The
+/// lower bound, iterated up from 0, is sound; the upper bound is sound but for the
+/// optimistic step's slack; `x` is the value of a policy that no improvement step
+/// changes, a lower bound of P_max and an upper bound of P_min (up to the solve's
+/// rounding). Below the lower bound, something is wrong ([`ReachError::Inconsistent`]);
+/// where the bounds had not met, or `x` is above an upper bound that the optimistic step
+/// passed, the values are `x`, with the bounds that stay sound.
+fn reconcile(
+    extremum: Extremum,
+    bounds: &mut Bounds,
+    (mid, x): (Vec<f64>, Vec<f64>),
+    want: f64,
+) -> Result<(Vec<f64>, ReachMethod), ReachError> {
+    let Bounds { lo, hi, gap, .. } = bounds;
+    if let Some(k) = (0..x.len()).find(|&k| x[k].is_nan() || x[k] < lo[k] - want) {
+        return Err(ReachError::Inconsistent {
+            what: extremum.symbol(),
+            lower: lo[k],
+            upper: hi[k],
+            attained: x[k],
+        });
+    }
+    let above = (0..x.len()).any(|k| x[k] > hi[k] + SOLVED_SLACK);
+    if *gap <= want && !above {
+        return Ok((mid, ReachMethod::IntervalIteration));
+    }
+    for k in 0..x.len() {
+        match extremum {
+            Extremum::Max if x[k] > hi[k] + SOLVED_SLACK => (lo[k], hi[k]) = (lo[k].max(x[k]), 1.0),
+            Extremum::Max => lo[k] = lo[k].max(x[k]),
+            Extremum::Min => hi[k] = x[k].max(lo[k]),
+        }
+    }
+    Ok((x, ReachMethod::PolicyIteration))
 }
 
 /// Why policy iteration gave no answer.

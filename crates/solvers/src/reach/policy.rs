@@ -39,6 +39,7 @@ impl Quotient {
         let mut x = start.to_vec();
         let mut last: Option<Vec<f64>> = None;
         let mut moved = f64::INFINITY;
+        let mut settled = None;
         for _ in 0..POLICY_ITERATION_MAX_STEPS {
             let pi = self.policy(
                 mdp,
@@ -51,13 +52,8 @@ impl Quotient {
                 None,
             );
             if last.as_ref() == Some(&pi) {
-                return self.certify(
-                    mdp,
-                    (preds, &mut ev, extremum),
-                    sets,
-                    (x, pi),
-                    (opts.precision, certified),
-                );
+                settled = Some((x, pi));
+                break;
             }
             let y = ev.y_bar(&pi)?.y;
             // A MEC's states share one value (the attractor reaches its exit surely).
@@ -73,15 +69,19 @@ impl Quotient {
             let size = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if moved <= VERIFY_SLACK * size && last.is_some() {
                 // Only rounding moved: the greedy choice between rows of one value.
-                return self.certify(
-                    mdp,
-                    (preds, &mut ev, extremum),
-                    sets,
-                    (x, pi),
-                    (opts.precision, certified),
-                );
+                settled = Some((x, pi));
+                break;
             }
             last = Some(pi);
+        }
+        if let Some(found) = settled {
+            return self.certify(
+                mdp,
+                (preds, &mut ev, extremum),
+                sets,
+                found,
+                (opts.precision, certified),
+            );
         }
         Err(PiFailure::Solver(crate::SolverError::NotConverged {
             what: "policy iteration".into(),
