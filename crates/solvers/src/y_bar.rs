@@ -139,11 +139,18 @@ impl YPart {
     /// ȳ of Eq. (5) under `pi` (see [`Evaluator::y_bar`]), the last solution the start of
     /// this one and, when `warm`, remembered for the next.
     pub(crate) fn y_bar(&mut self, mdp: &Mdp, pi: &[f64], warm: bool) -> Result<YBar, SolverError> {
+        let (z, b) = self.solve_y(mdp, pi)?;
+        self.finish_y(z, &b, warm)
+    }
+
+    /// The solution z of (I − P_π) z = b on the transient states, and b (Eq. 5), from
+    /// the last solution.
+    fn solve_y(&mut self, mdp: &Mdp, pi: &[f64]) -> Result<(Vec<f64>, Vec<f64>), SolverError> {
         self.factor(mdp, pi)?;
         let b = self.rhs(mdp, pi);
         let mut z = b.clone();
         self.sys.solve_from(&mut z, 1, self.last_y.as_deref())?;
-        self.finish_y(z, &b, warm)
+        Ok((z, b))
     }
 
     /// [`YPart::y_bar`] for an answer to print: where a block was solved by a Krylov
@@ -164,10 +171,7 @@ impl YPart {
         pi: &[f64],
         warm: bool,
     ) -> Result<YBar, SolverError> {
-        self.factor(mdp, pi)?;
-        let b = self.rhs(mdp, pi);
-        let mut z = b.clone();
-        self.sys.solve_from(&mut z, 1, self.last_y.as_deref())?;
+        let (z, b) = self.solve_y(mdp, pi)?;
         if self.sys.n() > 0 && !self.sys.keeps_exits() {
             let size = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let r = self.sys.residual(&z, &b) * size(&b).max(1e-300);
