@@ -295,26 +295,10 @@ impl<'a> YBarSolver<'a> {
         self.check_len(pi)?;
         self.part.factor(self.mdp, pi)?;
         let sys = &mut self.part.sys;
+        // The probability of moving is the diagonal of I − P_π, which the factorisation
+        // summed from the exits.
         let mut m: Vec<f64> = (0..sys.n())
-            .map(|p| {
-                let s = sys.state(p);
-                if !counted[s] {
-                    return 0.0;
-                }
-                self.mdp
-                    .rows(s)
-                    .map(|r| {
-                        let (t, pr) = self.mdp.transitions(r);
-                        let out: f64 = t
-                            .iter()
-                            .zip(pr)
-                            .filter(|(t, _)| **t as usize != s)
-                            .map(|(_, p)| p)
-                            .sum();
-                        pi[r] * out
-                    })
-                    .sum()
-            })
+            .map(|p| if counted[sys.state(p)] { sys.diagonal()[p] } else { 0.0 })
             .collect();
         sys.solve_from(&mut m, 1, None)?;
         Ok(sys.scatter(&m, 1, self.mdp.n_states()))

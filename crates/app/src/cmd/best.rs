@@ -18,7 +18,8 @@ pub struct ReachArgs {
         allow_hyphen_values = true
     )]
     pub reach_precision: f64,
-    /// Sweeps allowed to the interval iteration of P_max / P_min. At least 1.
+    /// Sweeps of interval iteration for P_max / P_min before policy iteration takes over
+    /// where the bounds have not met (it does after 1 000 in any case). At least 1.
     #[arg(
         long,
         value_name = "N",

@@ -225,6 +225,13 @@ impl StateSystem {
         self.exact
     }
 
+    /// The diagonal of I − αP_x per active index as the solves read it: for a policy's
+    /// chain (α = 1, x = π ≥ 0), the probability of leaving each state
+    /// ([`StateSystem::load_diagonal`]).
+    pub(crate) fn diagonal(&self) -> &[f64] {
+        &self.a_diag
+    }
+
     /// Whether every block's last factorisation kept the precision of a policy's exits
     /// ([`block::BlockSolver::keeps_exits`]).
     pub(crate) fn keeps_exits(&self) -> bool {
