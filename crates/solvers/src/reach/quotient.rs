@@ -4,7 +4,6 @@
 
 use super::{NONE, Preds, Quotient};
 use mdp::Mdp;
-use petgraph::graph::{DiGraph, NodeIndex};
 
 impl Quotient {
     /// Every state its own node, with all its rows.
@@ -119,10 +118,11 @@ impl Quotient {
                 states_of_id.push(s);
             }
         }
-        let mut g: DiGraph<(), (), u32> = DiGraph::with_capacity(states_of_id.len(), 0);
-        for _ in 0..states_of_id.len() {
-            g.add_node(());
-        }
+        // Every allowed transition between alive states, repeats and self-loops
+        // included, in the order petgraph's graph had them (its components' order).
+        let mut adj_ptr = Vec::with_capacity(states_of_id.len() + 1);
+        adj_ptr.push(0usize);
+        let mut adj: Vec<u32> = Vec::new();
         for &s in &states_of_id {
             for r in mdp.rows(s) {
                 if !allowed[r] {
@@ -131,17 +131,16 @@ impl Quotient {
                 for &t in mdp.transitions(r).0 {
                     let j = ids[t as usize];
                     if j != NONE {
-                        g.add_edge(NodeIndex::new(ids[s] as usize), NodeIndex::new(j as usize), ());
+                        adj.push(j);
                     }
                 }
             }
+            adj_ptr.push(adj.len());
         }
-        for (c, scc) in petgraph::algo::kosaraju_scc(&g).into_iter().enumerate() {
-            for v in scc {
-                comp[states_of_id[v.index()]] = c as u32;
-            }
+        let (block_of, _) = crate::scc::kosaraju(states_of_id.len(), &adj_ptr, &adj);
+        for (id, &s) in states_of_id.iter().enumerate() {
+            comp[s] = block_of[id] as u32;
         }
-        drop(g);
         (comp, states_of_id)
     }
 

@@ -116,7 +116,7 @@ impl StateSystem {
         drop(mark);
         // Numbered as petgraph's Kosaraju numbered them before (the blocks' order changes
         // the order of additions in the sweeps, and so the last bits of every result).
-        let order = Self::kosaraju(n, &adj_ptr, &adj);
+        let order = crate::scc::kosaraju(n, &adj_ptr, &adj);
         if Self::is_lower(mdp, active_states, tmp_pos, &order) {
             return Ok(order);
         }
@@ -127,87 +127,6 @@ impl StateSystem {
             ));
         }
         Ok(reversed)
-    }
-
-    /// The strongly connected components of the graph of `adj` (compressed successor
-    /// rows), in the order in which `petgraph::algo::kosaraju_scc` returns them for that
-    /// graph built with its edges added source by source in the order of `adj`: its
-    /// first pass replayed step for step (a depth-first post-order on the reversed graph
-    /// from the states in increasing order, a state's predecessors pushed latest-added
-    /// edge first, as its linked lists give them), then a search along the transitions
-    /// from each state in decreasing finishing time not yet in a component, which finds
-    /// exactly that state's component. Each state's component, and each component's
-    /// range of new indices.
-    fn kosaraju(n: usize, adj_ptr: &[usize], adj: &[u32]) -> (Vec<usize>, Vec<Range<usize>>) {
-        // Predecessors, compressed, each state's in increasing order of source (the order
-        // their edges were added).
-        let mut in_ptr = vec![0usize; n + 1];
-        adj.iter().for_each(|&j| in_ptr[j as usize + 1] += 1);
-        for j in 0..n {
-            in_ptr[j + 1] += in_ptr[j];
-        }
-        let mut fill = in_ptr[..n].to_vec();
-        let mut pred = vec![0u32; adj.len()];
-        for i in 0..n {
-            for &j in &adj[adj_ptr[i]..adj_ptr[i + 1]] {
-                pred[fill[j as usize]] = i as u32;
-                fill[j as usize] += 1;
-            }
-        }
-        drop(fill);
-        // First pass: petgraph's DfsPostOrder on the reversed graph.
-        let mut discovered = vec![false; n];
-        let mut finished = vec![false; n];
-        let mut finish_order: Vec<u32> = Vec::with_capacity(n);
-        let mut stack: Vec<u32> = Vec::new();
-        for root in 0..n {
-            if discovered[root] {
-                continue;
-            }
-            stack.clear();
-            stack.push(root as u32);
-            while let Some(&x) = stack.last() {
-                let x = x as usize;
-                if !discovered[x] {
-                    discovered[x] = true;
-                    for &p in pred[in_ptr[x]..in_ptr[x + 1]].iter().rev() {
-                        if !discovered[p as usize] {
-                            stack.push(p);
-                        }
-                    }
-                } else {
-                    stack.pop();
-                    if !finished[x] {
-                        finished[x] = true;
-                        finish_order.push(x as u32);
-                    }
-                }
-            }
-        }
-        drop((pred, in_ptr, discovered, finished));
-        // Second pass: the components, leaders in decreasing finishing time.
-        let mut block_of = vec![usize::MAX; n];
-        let mut ranges: Vec<Range<usize>> = Vec::new();
-        for &leader in finish_order.iter().rev() {
-            if block_of[leader as usize] != usize::MAX {
-                continue;
-            }
-            let (b, start) = (ranges.len(), ranges.last().map_or(0, |r| r.end));
-            block_of[leader as usize] = b;
-            stack.push(leader);
-            let mut size = 0;
-            while let Some(x) = stack.pop() {
-                size += 1;
-                for &w in &adj[adj_ptr[x as usize]..adj_ptr[x as usize + 1]] {
-                    if block_of[w as usize] == usize::MAX {
-                        block_of[w as usize] = b;
-                        stack.push(w);
-                    }
-                }
-            }
-            ranges.push(start..start + size);
-        }
-        (block_of, ranges)
     }
 
     /// The same blocks in the reverse order.
