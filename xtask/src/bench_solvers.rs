@@ -18,7 +18,7 @@
 //! * (a) Q of Eq. (3) and dQ/dθ (Eq. 7 by default; `--gradient exact` for the exact one);
 //! * (b) ȳ of Eq. (5) and dȳ/dθ of Eq. (9) (π and dQ/dθ given), and ȳ alone;
 //! * (c) one objective-and-gradient evaluation, every Q solve from V = 0 (cold): Q, ȳ and
-//!   the adjoint gradient (same mode; `Evaluator::y_bar_adjoint_and_gradient`: ȳ on one
+//!   the adjoint gradient (same mode; `Assembly::Adjoint`: ȳ on one
 //!   thread beside its adjoint ψ and the adjoint φ of Q trailing ψ level by level on the
 //!   other, and again on one thread in the next column; `--no-trail`: φ after both) of
 //!   J = −Σ_{(s̄,a)∈D} log π(s̄,a) − μ Σ_{s̄∈S̄_I} ȳ(s̄) (a J_mle-like term over a fixed
@@ -77,8 +77,8 @@ pub struct Args {
     #[arg(long)]
     pub no_eliminate: bool,
     /// In (c) and (d), solve the adjoint φ of Q after ȳ and ψ
-    /// (`Evaluator::y_bar_and_adjoint`, then `adjoint_gradient_with`) instead of trailing
-    /// ψ level by level (`Evaluator::y_bar_adjoint_and_gradient`), to compare in one build.
+    /// (`Assembly::AdjointSideBySide`) instead of trailing
+    /// ψ level by level (`Assembly::Adjoint`), to compare in one build.
     #[arg(long)]
     pub no_trail: bool,
     /// Precondition the undiscounted systems (ȳ, dȳ/dθ, ψ) by ILU(0) instead of ILU(1)
@@ -837,15 +837,15 @@ impl<'a> BenchObjective<'a> {
                 dj_dq[a] += sol.pi[a];
             }
         }
-        let (y, grad) = if self.variant.trail {
-            let (y, _, grad) =
-                ev.y_bar_adjoint_and_gradient(&sol, features, mode, &dj_dq, dj_dy)?;
-            (y, grad)
+        let assembly = if self.variant.trail {
+            solvers::Assembly::Adjoint
         } else {
-            let (y, psi) = ev.y_bar_and_adjoint(&sol.pi, dj_dy)?;
-            let grad = ev.adjoint_gradient_with(&sol, features, mode, &dj_dq, Some((&y, &psi)))?;
-            (y, grad)
+            solvers::Assembly::AdjointSideBySide
         };
+        let dj_dy = solvers::DjDy::Constant(dj_dy);
+        let request = solvers::GradientRequest { features, mode, dj_dq: &dj_dq, dj_dy, assembly };
+        let (y, grad) = ev.gradient(&sol, &request)?;
+        let y = y.ok_or_else(|| anyhow::anyhow!("the gradient of J_side came without ȳ"))?;
         for &s in &self.initial {
             j -= MU * y.y[s];
         }

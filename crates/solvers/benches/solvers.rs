@@ -4,7 +4,9 @@
 //! `cargo xtask bench-solvers` covers the large sizes and peak memory.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use solvers::{EvalOptions, Evaluator, Features, GradientMode, Target};
+use solvers::{
+    Assembly, DjDy, EvalOptions, Evaluator, Features, GradientMode, GradientRequest, Target,
+};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -52,11 +54,10 @@ fn paper_product() -> mdp::Product {
     task.product(&ltl::BuildOptions::default()).expect("its product")
 }
 
-/// J and ∇J at θ: Q, ȳ, one adjoint solve per system.
+/// J and ∇J at θ: Q, ȳ, one adjoint solve per system (ȳ, then ψ, then φ).
 fn full(ev: &mut Evaluator<'_>, f: &Features, theta: &[f64], demo: &[usize], mu: f64) -> Vec<f64> {
     let pm = ev.mdp();
     let sol = ev.solve_q(&f.reward(theta)).expect("Q converges");
-    let y = ev.y_bar(&sol.pi).expect("ȳ solves");
     let mut dj_dq = vec![0.0; pm.n_rows()];
     for &row in demo {
         dj_dq[row] -= 1.0;
@@ -68,8 +69,14 @@ fn full(ev: &mut Evaluator<'_>, f: &Features, theta: &[f64], demo: &[usize], mu:
     for s in pm.initial() {
         dj_dy[s] = -mu;
     }
-    ev.adjoint_gradient(&sol, f, GradientMode::Exact, &dj_dq, Some((&y, &dj_dy)))
-        .expect("the adjoint solves")
+    let request = GradientRequest {
+        features: f,
+        mode: GradientMode::Exact,
+        dj_dq: &dj_dq,
+        dj_dy: DjDy::Constant(&dj_dy),
+        assembly: Assembly::AdjointSequential,
+    };
+    ev.gradient(&sol, &request).expect("the adjoint solves").1
 }
 
 fn bench(c: &mut Criterion) {

@@ -1,19 +1,21 @@
-//! The softmax Bellman map of paper Eq. (3) in V-form, Φ(V)(s) = Σ_a π(s,a) Q(s,a) with
-//! Q = r + γTV and π = softmax(Q) (paper notes, "Solve in V-form"), and the rows of its
-//! Jacobian that Newton's method needs.
+//! The Bellman map of a policy model in V-form, Φ(V)(s) = V_model(Q(s,·)) with
+//! Q = r + γTV (paper notes, "Solve in V-form"; for paper Eq. 3, V_model = Σ_a π Q with
+//! π = softmax(Q)), and the rows of its Jacobian that Newton's method needs.
 
-use crate::q::tuning::newton_weight;
+use crate::PolicyModel;
 use mdp::Mdp;
 
-/// The softmax Bellman map of Eq. (3) on one MDP.
+/// The Bellman map of one policy model on one MDP.
 #[derive(Copy, Clone)]
 pub(crate) struct Bellman<'a> {
     pub mdp: &'a Mdp,
     pub gamma: f64,
+    pub model: PolicyModel,
 }
 
 impl Bellman<'_> {
-    /// Q(s,·), π(s,·) from V, and returns Σ_a π(s,a) Q(s,a) (0 at a terminal state).
+    /// Q(s,·), π(s,·) from V, and returns the model's value of Q(s,·) (0 at a terminal
+    /// state).
     #[inline]
     pub(crate) fn state_update(
         &self,
@@ -44,33 +46,16 @@ impl Bellman<'_> {
             return 0.0;
         }
         let (q, pi) = (&mut q[..rows.len()], &mut pi[..rows.len()]);
-        let mut m = f64::NEG_INFINITY;
-        for (qk, row) in q.iter_mut().zip(rows.clone()) {
+        for (qk, row) in q.iter_mut().zip(rows) {
             let (t, p) = mdp.transitions(row);
             let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum();
-            let qr = r[row] + self.gamma * ev;
-            *qk = qr;
-            m = m.max(qr);
+            *qk = r[row] + self.gamma * ev;
         }
-        let mut z = 0.0;
-        for (pk, &qk) in pi.iter_mut().zip(q.iter()) {
-            // exp(0) = 1 exactly: no call for the largest Q (a quarter of the calls on
-            // the grids, where exp was a fifth of the Q solve).
-            let d = qk - m;
-            let e = if d == 0.0 { 1.0 } else { d.exp() };
-            *pk = e;
-            z += e;
-        }
-        let mut acc = 0.0;
-        for (pk, &qk) in pi.iter_mut().zip(q.iter()) {
-            *pk /= z;
-            acc += *pk * qk;
-        }
-        acc
+        self.model.policy_and_value(q, pi)
     }
 
     /// Row s of the Jacobian I − γP_w of G(V) = V − Φ(V) off the diagonal, restricted to
-    /// a set of states, with the Newton weights w = π(1 + Q − Φ) at Φ(s) = `phi` (`q` and
+    /// a set of states, with the model's Newton weights w at Φ(s) = `phi` (`q` and
     /// `pi` hold the values of s's rows only, in order): for each transition t out of s's
     /// rows whose target is in the set (`local(t)`, its index there), `sub(index, γ w
     /// p_t)`, the amount to subtract from that entry.
@@ -84,7 +69,7 @@ impl Bellman<'_> {
     ) {
         let (row_ptr, probs) = (self.mdp.row_ptr(), self.mdp.probs());
         for (k, row) in self.mdp.rows(s).enumerate() {
-            let wr = newton_weight(pi[k], q[k], phi);
+            let wr = self.model.newton_weight(pi[k], q[k], phi);
             for t in row_ptr[row]..row_ptr[row + 1] {
                 if let Some(l) = local(t) {
                     sub(l, self.gamma * wr * probs[t]);
@@ -93,8 +78,8 @@ impl Bellman<'_> {
         }
     }
 
-    /// Q = r + γ T V, π = softmax(Q) and Φ(V) = Σ_a π Q over every state, into the
-    /// given buffers.
+    /// Q = r + γ T V, π = softmax(Q) and Φ(V) over every state, into the given
+    /// buffers.
     pub(crate) fn apply(
         &self,
         r: &[f64],

@@ -2,6 +2,7 @@
 //! dπ/dθ (Eq. 8) and dȳ/dθ (Eq. 9 with the π weight the printed equation drops), each
 //! column by column, forward (one solve per feature).
 
+use crate::system::Solve;
 use crate::y_bar::YBar;
 use crate::{Evaluator, Features, GradientMode, QSolution, SolverError};
 use mdp::Mdp;
@@ -61,7 +62,7 @@ impl Evaluator<'_> {
                 }
             }
         }
-        self.q_sys.solve(&mut z, k)?;
+        self.q_sys.solve(&mut z, Solve::columns(k))?;
         let ns = mdp.n_states();
         let dv = self.q_sys.scatter(&z, k, ns);
         let nr = mdp.n_rows();
@@ -124,7 +125,7 @@ impl Evaluator<'_> {
                 z[j * n + p] = rows.map(|r| pi[r] * c[r] * d[r]).sum();
             }
         }
-        yp.sys.solve(&mut z, k)?;
+        yp.sys.solve(&mut z, Solve::columns(k))?;
         Ok(yp.sys.scatter(&z, k, mdp.n_states()))
     }
 }

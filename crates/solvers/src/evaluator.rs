@@ -9,10 +9,9 @@
 
 use crate::adjoint::TrailPlan;
 use crate::bellman::Bellman;
-use crate::q::tuning::{newton_weight, quasi_weight};
 use crate::system::{StateSystem, SystemStats};
 use crate::y_bar::{Target, YPart};
-use crate::{EvalOptions, GradientMode, QSolution, SolverError};
+use crate::{EvalOptions, GradientMode, PolicyModel, QSolution, SolverError};
 use mdp::Mdp;
 use std::sync::Arc;
 
@@ -20,6 +19,9 @@ use std::sync::Arc;
 pub struct Evaluator<'a> {
     pub(crate) mdp: &'a Mdp,
     pub(crate) gamma: f64,
+    /// How V and π follow from Q ([`PolicyModel::Boltzmann`], paper Eq. 3, unless
+    /// [`Evaluator::with_policy_model`] says otherwise).
+    pub(crate) model: PolicyModel,
     pub(crate) opts: EvalOptions,
     pub(crate) q_sys: StateSystem,
     pub(crate) y: Option<YPart>,
@@ -49,7 +51,31 @@ impl<'a> Evaluator<'a> {
         let non_terminal: Vec<bool> = (0..n).map(|s| !mdp.is_terminal(s)).collect();
         let q_sys = StateSystem::new(mdp, &non_terminal, gamma, &opts.linear)?;
         let y = target.map(|t| YPart::new(mdp, t, &opts.linear)).transpose()?;
-        Ok(Self { mdp, gamma, opts, q_sys, y, last_v: None, trail_plan: None })
+        Ok(Self {
+            mdp,
+            gamma,
+            model: PolicyModel::default(),
+            opts,
+            q_sys,
+            y,
+            last_v: None,
+            trail_plan: None,
+        })
+    }
+
+    /// This evaluator under policy model `model` (every later solve; the structures made
+    /// by [`Evaluator::new`] do not depend on it).
+    pub fn with_policy_model(mut self, model: PolicyModel) -> Self {
+        if model != self.model {
+            self.last_v = None;
+        }
+        self.model = model;
+        self
+    }
+
+    /// The policy model.
+    pub fn policy_model(&self) -> PolicyModel {
+        self.model
     }
 
     /// The MDP.
@@ -64,12 +90,12 @@ impl<'a> Evaluator<'a> {
 
     /// The Bellman map of this evaluator's MDP and discount.
     pub(crate) fn bellman(&self) -> Bellman<'a> {
-        Bellman { mdp: self.mdp, gamma: self.gamma }
+        Bellman { mdp: self.mdp, gamma: self.gamma, model: self.model }
     }
 
-    /// The preconditioner weights for a derivative system in `mode`: `None` for π (an
-    /// M-matrix already), the clipped π·max(0, 1 + λ(Q − V)) of the quasi-Newton steps
-    /// for the signed w.
+    /// The preconditioner weights for a derivative system in `mode`: `None` for π or a
+    /// model whose Newton weights are nonnegative (an M-matrix already), the model's
+    /// quasi-Newton weights for signed ones.
     pub(crate) fn preconditioner_weights(
         &self,
         sol: &QSolution,
@@ -77,24 +103,20 @@ impl<'a> Evaluator<'a> {
     ) -> Option<Vec<f64>> {
         let mdp = self.mdp;
         match mode {
-            GradientMode::Paper => None,
-            GradientMode::Exact => Some(
+            GradientMode::Exact if self.model.signed_weights() => Some(
                 (0..mdp.n_rows())
                     .map(|r| {
                         let c = sol.q[r] - sol.v[mdp.row_state(r)];
-                        quasi_weight(sol.pi[r], c)
+                        self.model.quasi_weight(sol.pi[r], c)
                     })
                     .collect(),
             ),
+            _ => None,
         }
     }
 
-    /// The per-row weights x of the derivative system in `mode`: π or w.
-    pub fn weights(&self, sol: &QSolution, mode: GradientMode) -> Vec<f64> {
-        self.weights_of(sol, mode).into_owned()
-    }
-
-    /// [`Evaluator::weights`], borrowing π itself in [`GradientMode::Paper`].
+    /// The per-row weights x of the derivative system in `mode`: π (Eq. 7, borrowed) or
+    /// the model's Newton weights w (the exact derivative).
     pub(crate) fn weights_of<'s>(
         &self,
         sol: &'s QSolution,
@@ -103,7 +125,9 @@ impl<'a> Evaluator<'a> {
         match mode {
             GradientMode::Paper => std::borrow::Cow::Borrowed(&sol.pi),
             GradientMode::Exact => (0..self.mdp.n_rows())
-                .map(|r| newton_weight(sol.pi[r], sol.q[r], sol.v[self.mdp.row_state(r)]))
+                .map(|r| {
+                    self.model.newton_weight(sol.pi[r], sol.q[r], sol.v[self.mdp.row_state(r)])
+                })
                 .collect(),
         }
     }

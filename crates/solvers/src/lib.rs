@@ -19,24 +19,27 @@ mod derivative;
 mod evaluator;
 mod features;
 mod linalg;
+mod model;
 mod options;
 mod policy;
 mod q;
 pub mod reach;
+mod scc;
 mod system;
 #[cfg(test)]
 mod test_grid;
 mod y_bar;
 
-pub use adjoint::{Assembly, DjDy, GradientRequest, YAdjoint};
+pub use adjoint::{Assembly, DjDy, GradientRequest};
 pub use budget::{DEFAULT_TIME_LIMIT, TIME_LIMIT_OPTION, check_time_limit};
 pub use derivative::DQ;
 pub use evaluator::Evaluator;
 pub use features::Features;
+pub use model::PolicyModel;
 pub use options::{
     EvalOptions, GradientMode, LU_FALLBACK_KRYLOV_ITERS, LinearMethod, QMethod, SolverOptions,
 };
-pub use policy::{bellman_residual, log_softmax_policy, softmax_policy};
+pub use policy::{log_softmax_policy, softmax_policy};
 pub use q::QSolution;
 pub use system::SystemStats;
 pub use y_bar::{FORWARD_TOL, Target, YBar, YBarSolver};

@@ -1,5 +1,6 @@
-//! The softmax policy of paper Eq. (2), computed stably (log-sum-exp with the maximum
-//! subtracted, so |Q| in the thousands neither overflows nor loses the policy).
+//! The softmax policy of paper Eq. (2), every policy model's π
+//! ([`crate::PolicyModel`]), computed stably (log-sum-exp with the maximum subtracted, so
+//! |Q| in the thousands neither overflows nor loses the policy).
 
 use mdp::Mdp;
 
@@ -39,19 +40,4 @@ pub fn log_softmax_policy(mdp: &Mdp, q: &[f64]) -> Vec<f64> {
         }
     }
     out
-}
-
-/// ‖Q − (r + γ T Σ_a' π_Q Q)‖∞: how far `q` is from the fixed point of paper Eq. (3).
-/// Terminal states have value 0.
-pub fn bellman_residual(mdp: &Mdp, r: &[f64], gamma: f64, q: &[f64]) -> f64 {
-    let pi = softmax_policy(mdp, q);
-    let v: Vec<f64> =
-        (0..mdp.n_states()).map(|s| mdp.rows(s).map(|a| pi[a] * q[a]).sum()).collect();
-    (0..mdp.n_rows())
-        .map(|row| {
-            let (t, p) = mdp.transitions(row);
-            let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum();
-            (q[row] - r[row] - gamma * ev).abs()
-        })
-        .fold(0.0, f64::max)
 }

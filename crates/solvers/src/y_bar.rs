@@ -2,7 +2,7 @@
 //! Reach(S̄_F), and (I − P_π) ȳ = b on the transient states, solved block by block.
 
 use crate::evaluator::remember;
-use crate::system::StateSystem;
+use crate::system::{Solve, StateSystem};
 use crate::{EvalOptions, Evaluator, SolverError, SolverOptions, SystemStats};
 use mdp::Mdp;
 use serde::{Deserialize, Serialize};
@@ -149,7 +149,7 @@ impl YPart {
         self.factor(mdp, pi)?;
         let b = self.rhs(mdp, pi);
         let mut z = b.clone();
-        self.sys.solve_from(&mut z, 1, self.last_y.as_deref())?;
+        self.sys.solve(&mut z, Solve::from(self.last_y.as_deref()))?;
         Ok((z, b))
     }
 
@@ -177,7 +177,7 @@ impl YPart {
             let r = self.sys.residual(&z, &b) * size(&b).max(1e-300);
             let ones = vec![1.0; self.sys.n()];
             let mut t = ones.clone();
-            self.sys.solve_from(&mut t, 1, None)?;
+            self.sys.solve(&mut t, Solve::ONE)?;
             let r_t = self.sys.residual(&t, &ones);
             let tau = if r_t < 1.0 { size(&t) / (1.0 - r_t) } else { f64::INFINITY };
             let bound = tau * r;
@@ -300,7 +300,7 @@ impl<'a> YBarSolver<'a> {
         let mut m: Vec<f64> = (0..sys.n())
             .map(|p| if counted[sys.state(p)] { sys.diagonal()[p] } else { 0.0 })
             .collect();
-        sys.solve_from(&mut m, 1, None)?;
+        sys.solve(&mut m, Solve::ONE)?;
         Ok(sys.scatter(&m, 1, self.mdp.n_states()))
     }
 

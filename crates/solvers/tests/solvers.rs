@@ -8,8 +8,8 @@ use common::*;
 use mdp::{ActionId, MdpBuilder, StateId};
 use proptest::prelude::*;
 use solvers::{
-    EvalOptions, Evaluator, GradientMode, LinearMethod, QMethod, SolverError, SolverOptions,
-    Target, YBarSolver, bellman_residual,
+    Assembly, DjDy, EvalOptions, Evaluator, GradientMode, GradientRequest, LinearMethod,
+    PolicyModel, QMethod, QSolution, SolverError, SolverOptions, Target, YBar, YBarSolver,
 };
 
 fn opts(method: LinearMethod) -> EvalOptions {
@@ -43,6 +43,19 @@ fn paper_product() -> mdp::Product {
     task.product(&ltl::BuildOptions::default()).expect("the product builds")
 }
 
+/// dJ/dθ of J with ∂J/∂Q = `dj_dq` and ∂J/∂ȳ = `dj_dy` (`None`: J does not depend on ȳ)
+/// through the one entry point, [`Evaluator::gradient`], assembled by `assembly`; and ȳ.
+fn gradient_by(
+    ev: &mut Evaluator<'_>,
+    (sol, f, mode): (&QSolution, &solvers::Features, GradientMode),
+    dj_dq: &[f64],
+    dj_dy: Option<&[f64]>,
+    assembly: Assembly,
+) -> Result<(Option<YBar>, Vec<f64>), SolverError> {
+    let dj_dy = dj_dy.map_or(DjDy::None, DjDy::Constant);
+    ev.gradient(sol, &GradientRequest { features: f, mode, dj_dq, dj_dy, assembly })
+}
+
 fn rel_err(a: &[f64], b: &[f64]) -> f64 {
     let num = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
     let den = b.iter().map(|y| y * y).sum::<f64>().sqrt().max(1e-8);
@@ -60,8 +73,8 @@ fn q_fixed_point_has_small_bellman_residual_and_direct_equals_iterative() {
         let mut iter = Evaluator::new(&mdp, 0.9, None, opts(LinearMethod::Iterative)).unwrap();
         let a = direct.solve_q(&r).unwrap();
         let b = iter.solve_q(&r).unwrap();
-        assert!(bellman_residual(&mdp, &r, 0.9, &a.q) < 1e-9, "seed {seed}");
-        assert!(bellman_residual(&mdp, &r, 0.9, &b.q) < 1e-9, "seed {seed}");
+        assert!(PolicyModel::Boltzmann.bellman_residual(&mdp, &r, 0.9, &a.q) < 1e-9, "seed {seed}");
+        assert!(PolicyModel::Boltzmann.bellman_residual(&mdp, &r, 0.9, &b.q) < 1e-9, "seed {seed}");
         for (x, y) in a.q.iter().zip(&b.q) {
             assert!((x - y).abs() < 1e-9 * (1.0 + x.abs()), "seed {seed}: {x} vs {y}");
         }
@@ -78,7 +91,10 @@ fn anderson_sweeps_reach_the_same_fixed_point_as_newton() {
             Evaluator::new(&mdp, 0.9, None, EvalOptions::default()).unwrap().solve_q(&r).unwrap();
         let o = EvalOptions { q_method: QMethod::Anderson, ..Default::default() };
         let anderson = Evaluator::new(&mdp, 0.9, None, o).unwrap().solve_q(&r).unwrap();
-        assert!(bellman_residual(&mdp, &r, 0.9, &anderson.q) < 1e-9, "seed {seed}");
+        assert!(
+            PolicyModel::Boltzmann.bellman_residual(&mdp, &r, 0.9, &anderson.q) < 1e-9,
+            "seed {seed}"
+        );
         for (x, y) in newton.q.iter().zip(&anderson.q) {
             assert!((x - y).abs() < 1e-9 * (1.0 + x.abs()), "seed {seed}: {x} vs {y}");
         }
@@ -99,7 +115,7 @@ fn newton_converges_on_random_mdps_across_reward_scales() {
             let sol = ev.solve_q(&r).unwrap_or_else(|e| panic!("seed {seed} scale {scale}: {e}"));
             let big = sol.q.iter().fold(1.0f64, |m, x| m.max(x.abs()));
             assert!(
-                bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-9 * big,
+                PolicyModel::Boltzmann.bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-9 * big,
                 "seed {seed} scale {scale}"
             );
         }
@@ -121,7 +137,7 @@ fn q_is_stable_for_rewards_in_the_thousands() {
     let sol = ev.solve_q(&r).unwrap();
     assert!(sol.pi.iter().all(|p| p.is_finite() && *p >= 0.0));
     let scale = sol.q.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-    assert!(bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-9 * scale);
+    assert!(PolicyModel::Boltzmann.bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-9 * scale);
 }
 
 #[test]
@@ -196,7 +212,8 @@ proptest! {
             let b: f64 = dy[j * ns..(j + 1) * ns].iter().zip(&obj.cy).map(|(a, b)| a * b).sum();
             a + b
         }).collect();
-        let adjoint = ev.adjoint_gradient(&sol, &f, GradientMode::Exact, &obj.cq, Some((&y, &obj.cy))).unwrap();
+        let exact = (&sol, &f, GradientMode::Exact);
+        let (_, adjoint) = gradient_by(&mut ev, exact, &obj.cq, Some(&obj.cy), Assembly::AdjointSequential).unwrap();
         // Ridders' extrapolated central differences, each from cold Q solves as `sol` was,
         // so that a difference never follows a warm start onto another fixed point. Near a
         // fold of Eq. (3) the fixed point jumps within a step of 1e-3 and its higher
@@ -318,9 +335,10 @@ fn forward_and_adjoint_agree_in_paper_mode_too() {
                     + dy[j * ns..(j + 1) * ns].iter().zip(&obj.cy).map(|(a, b)| a * b).sum::<f64>()
             })
             .collect();
-        let adjoint = ev
-            .adjoint_gradient(&sol, &f, GradientMode::Paper, &obj.cq, Some((&y, &obj.cy)))
-            .unwrap();
+        let paper = (&sol, &f, GradientMode::Paper);
+        let (_, adjoint) =
+            gradient_by(&mut ev, paper, &obj.cq, Some(&obj.cy), Assembly::AdjointSequential)
+                .unwrap();
         assert!(rel_err(&adjoint, &forward) < 1e-9, "seed {seed}");
     }
 }
@@ -362,12 +380,13 @@ fn oscillating_boltzmann_iteration_reports_non_convergence() {
     }
     let mut newton = Evaluator::new(&mdp, 0.98, None, EvalOptions::default()).unwrap();
     let sol = newton.solve_q(&r).expect("Newton converges");
-    assert!(bellman_residual(&mdp, &r, 0.98, &sol.q) < 1e-9);
+    assert!(PolicyModel::Boltzmann.bellman_residual(&mdp, &r, 0.98, &sol.q) < 1e-9);
 }
 
-/// ȳ and its adjoint solved together (`y_bar_and_adjoint`) give the ȳ of `y_bar` and the
-/// gradient of `adjoint_gradient`, bit for bit, in both modes and whatever the linear
-/// method.
+/// ȳ and its adjoint solved side by side (`Assembly::AdjointSideBySide`) give the ȳ and
+/// the gradient of the solves one after the other (`Assembly::AdjointSequential`), bit
+/// for bit, in both modes and whatever the linear method; with φ trailing ψ
+/// (`Assembly::Adjoint`) ȳ bit for bit and the gradient to rounding.
 #[test]
 fn y_bar_with_its_adjoint_equals_the_separate_solves() {
     for seed in 0..12 {
@@ -380,27 +399,24 @@ fn y_bar_with_its_adjoint_equals_the_separate_solves() {
         let mode = if seed % 2 == 0 { GradientMode::Exact } else { GradientMode::Paper };
         let new =
             || Evaluator::new(&mdp, 0.9, Some(Target::new(&acc, &rch)), opts(method)).unwrap();
-        let (mut apart, mut together) = (new(), new());
-        let sol = apart.solve_q(&r).unwrap();
-        let y = apart.y_bar(&sol.pi).unwrap();
-        let g = apart.adjoint_gradient(&sol, &f, mode, &obj.cq, Some((&y, &obj.cy))).unwrap();
-        let sol2 = together.solve_q(&r).unwrap();
-        let (y2, psi) = together.y_bar_and_adjoint(&sol2.pi, &obj.cy).unwrap();
-        let g2 =
-            together.adjoint_gradient_with(&sol2, &f, mode, &obj.cq, Some((&y2, &psi))).unwrap();
+        let run = |assembly: Assembly| {
+            let mut ev = new();
+            let sol = ev.solve_q(&r).unwrap();
+            let (y, g) =
+                gradient_by(&mut ev, (&sol, &f, mode), &obj.cq, Some(&obj.cy), assembly).unwrap();
+            (y.unwrap(), g, ev.stats())
+        };
+        let (y, g, apart) = run(Assembly::AdjointSequential);
+        let (y2, g2, together) = run(Assembly::AdjointSideBySide);
         assert_eq!(y, y2, "seed {seed}");
         assert_eq!(g, g2, "seed {seed}");
-        assert_eq!(apart.stats(), together.stats(), "seed {seed}");
-        // φ trailing ψ: ȳ and ψ bit for bit, the gradient to rounding (β summed in
-        // another order).
-        let mut trailing = new();
-        let sol3 = trailing.solve_q(&r).unwrap();
-        let (y3, psi3, g3) =
-            trailing.y_bar_adjoint_and_gradient(&sol3, &f, mode, &obj.cq, &obj.cy).unwrap();
+        assert_eq!(apart, together, "seed {seed}");
+        // φ trailing ψ: ȳ bit for bit, the gradient to rounding (β summed in another
+        // order).
+        let (y3, g3, trailing) = run(Assembly::Adjoint);
         assert_eq!(y2, y3, "seed {seed}: ȳ");
-        assert_eq!(psi, psi3, "seed {seed}: ψ");
         assert!(rel_err(&g3, &g2) < 1e-12, "seed {seed}: {g3:?} vs {g2:?}");
-        assert_eq!(trailing.stats().1, together.stats().1, "seed {seed}: ȳ statistics");
+        assert_eq!(trailing.1, together.1, "seed {seed}: ȳ statistics");
     }
 }
 
@@ -428,13 +444,13 @@ fn two_threads_give_the_results_of_one() {
             for seed in 0..3 {
                 let theta = random_theta(seed, 5, 2.0);
                 let sol = ev.solve_q(&f.reward(&theta)).unwrap();
-                let (y, psi) = ev.y_bar_and_adjoint(&sol.pi, &dj_dy).unwrap();
-                let mode = GradientMode::Exact;
-                let g = ev.adjoint_gradient_with(&sol, &f, mode, &dj_dq, Some((&y, &psi))).unwrap();
+                let at = (&sol, &f, GradientMode::Exact);
+                let side = Assembly::AdjointSideBySide;
+                let (y, g) = gradient_by(&mut ev, at, &dj_dq, Some(&dj_dy), side).unwrap();
                 // And with φ trailing ψ (on a second thread where two are used).
-                let (y_t, psi_t, g_t) =
-                    ev.y_bar_adjoint_and_gradient(&sol, &f, mode, &dj_dq, &dj_dy).unwrap();
-                out.push((sol, y, g, ev.stats(), (y_t, psi_t, g_t)));
+                let (y_t, g_t) =
+                    gradient_by(&mut ev, at, &dj_dq, Some(&dj_dy), Assembly::Adjoint).unwrap();
+                out.push((sol, y, g, ev.stats(), (y_t, g_t)));
             }
             out
         };
@@ -445,13 +461,13 @@ fn two_threads_give_the_results_of_one() {
             assert_eq!(a.1, b.1, "{method:?}, θ {seed}: ȳ");
             assert_eq!(a.2, b.2, "{method:?}, θ {seed}: gradient");
             assert_eq!(a.3, b.3, "{method:?}, θ {seed}: statistics");
-            assert_eq!(a.4, b.4, "{method:?}, θ {seed}: ȳ, ψ and gradient, φ trailing ψ");
-            assert!(rel_err(&a.4.2, &a.2) < 1e-12, "{method:?}, θ {seed}: trailing gradient");
+            assert_eq!(a.4, b.4, "{method:?}, θ {seed}: ȳ and gradient, φ trailing ψ");
+            assert!(rel_err(&a.4.1, &a.2) < 1e-12, "{method:?}, θ {seed}: trailing gradient");
         }
     }
 }
 
-/// Where a solve of `y_bar_adjoint_and_gradient` fails (Krylov starved: an iteration
+/// Where a solve of the trailing adjoint (`Assembly::Adjoint`) fails (Krylov starved: an iteration
 /// limit of 1, no LU fallback), the error is the solve's non-convergence, on one thread
 /// and on two (where φ waits on ψ: it must not be left waiting), never a hang or an
 /// internal error.
@@ -479,9 +495,8 @@ fn phi_trailing_psi_reports_a_failed_solve() {
         };
         let o = EvalOptions { linear: starved, ..Default::default() };
         let mut ev = Evaluator::new(m, 0.9, target, o).unwrap();
-        let out = two.install(|| {
-            ev.y_bar_adjoint_and_gradient(&sol, &f, GradientMode::Exact, &dj_dq, &dj_dy)
-        });
+        let at = (&sol, &f, GradientMode::Exact);
+        let out = two.install(|| gradient_by(&mut ev, at, &dj_dq, Some(&dj_dy), Assembly::Adjoint));
         assert!(
             matches!(out, Err(SolverError::NotConverged { .. })),
             "parallel_min_states {parallel_min_states}: {:?}",
@@ -509,22 +524,26 @@ fn non_finite_inputs_are_errors_naming_the_entry() {
     );
     let (mut dj_dq, mut dj_dy) = (vec![0.0; mdp.n_rows()], vec![0.0; mdp.n_states()]);
     dj_dy[5] = f64::INFINITY;
-    let mode = GradientMode::Exact;
-    assert_eq!(
-        ev.y_bar_adjoint_and_gradient(&sol, &f, mode, &dj_dq, &dj_dy).map(|_| ()).map_err(message),
-        Err("not a finite number: ∂J/∂ȳ is inf at state 5".into())
-    );
-    assert!(matches!(ev.y_adjoint(&sol.pi, &dj_dy), Err(SolverError::NonFinite(_))));
+    let at = (&sol, &f, GradientMode::Exact);
+    for assembly in [Assembly::Adjoint, Assembly::AdjointSequential, Assembly::Forward] {
+        assert_eq!(
+            gradient_by(&mut ev, at, &dj_dq, Some(&dj_dy), assembly).map(|_| ()).map_err(message),
+            Err("not a finite number: ∂J/∂ȳ is inf at state 5".into()),
+            "{assembly:?}"
+        );
+    }
     dj_dy[5] = 0.0;
     dj_dq[1] = f64::NAN;
-    assert_eq!(
-        ev.y_bar_adjoint_and_gradient(&sol, &f, mode, &dj_dq, &dj_dy).map(|_| ()).map_err(message),
-        Err("not a finite number: ∂J/∂Q is NaN at row 1".into())
-    );
-    assert!(matches!(
-        ev.adjoint_gradient_with(&sol, &f, mode, &dj_dq, None),
-        Err(SolverError::NonFinite(_))
-    ));
+    for dj_dy in [Some(dj_dy.as_slice()), None] {
+        for assembly in [Assembly::Adjoint, Assembly::AdjointSequential, Assembly::Forward] {
+            assert_eq!(
+                gradient_by(&mut ev, at, &dj_dq, dj_dy, assembly).map(|_| ()).map_err(message),
+                Err("not a finite number: ∂J/∂Q is NaN at row 1".into()),
+                "{assembly:?}, ∂J/∂ȳ given: {}",
+                dj_dy.is_some()
+            );
+        }
+    }
 }
 
 /// Where the Krylov methods fail (here: an iteration limit of 1), an iterative block is
@@ -552,16 +571,15 @@ fn iterative_blocks_fall_back_to_an_lu_where_krylov_fails() {
         // Transposed: the adjoint gradient of Σ ȳ against the forward one.
         let ones = vec![1.0; mdp.n_states()];
         let zero = vec![0.0; mdp.n_rows()];
-        let adj =
-            ev.adjoint_gradient(&sol, &f, GradientMode::Paper, &zero, Some((&y, &ones))).unwrap();
+        let seq = Assembly::AdjointSequential;
+        let (_, adj) =
+            gradient_by(&mut ev, (&sol, &f, GradientMode::Paper), &zero, Some(&ones), seq).unwrap();
         let mut reference =
             Evaluator::new(&mdp, 0.9, Some(Target::new(&acc, &rch)), EvalOptions::default())
                 .unwrap();
         let sol_r = reference.solve_q(&r).unwrap();
-        let y_r = reference.y_bar(&sol_r.pi).unwrap();
-        let want = reference
-            .adjoint_gradient(&sol_r, &f, GradientMode::Paper, &zero, Some((&y_r, &ones)))
-            .unwrap();
+        let paper = (&sol_r, &f, GradientMode::Paper);
+        let (_, want) = gradient_by(&mut reference, paper, &zero, Some(&ones), seq).unwrap();
         assert!(rel_err(&adj, &want) < 1e-8, "seed {seed}: {adj:?} vs {want:?}");
         let (_, ys) = ev.stats();
         fell_back += ys.map_or(0, |st| st.n_fallbacks);
@@ -601,7 +619,7 @@ fn newton_finishes_a_block_stalled_at_a_ghost_by_homotopy() {
     assert!(matches!(stalled, Err(SolverError::NotConverged { .. })), "{stalled:?}");
     let o = EvalOptions { q_tol: 1e-15, ..Default::default() };
     let sol = Evaluator::new(&mdp, 0.9, None, o).unwrap().solve_q(&r).expect("converges");
-    assert!(bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-13);
+    assert!(PolicyModel::Boltzmann.bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-13);
     for (s, want) in [(3, -2.60477), (4, 0.58871), (6, 0.90976)] {
         assert!((sol.v[s] - want).abs() < 1e-5, "V({s}) = {} vs {want}", sol.v[s]);
     }
@@ -622,8 +640,8 @@ fn paper_task_q_and_y_bar_agree_across_methods_with_small_residuals() {
         let mut iterative = Evaluator::new(m, 0.9, target, opts(LinearMethod::Iterative)).unwrap();
         let a = direct.solve_q(&r).unwrap();
         let b = iterative.solve_q(&r).unwrap();
-        assert!(bellman_residual(m, &r, 0.9, &a.q) < 1e-9, "seed {seed}");
-        assert!(bellman_residual(m, &r, 0.9, &b.q) < 1e-9, "seed {seed}");
+        assert!(PolicyModel::Boltzmann.bellman_residual(m, &r, 0.9, &a.q) < 1e-9, "seed {seed}");
+        assert!(PolicyModel::Boltzmann.bellman_residual(m, &r, 0.9, &b.q) < 1e-9, "seed {seed}");
         for (x, y) in a.q.iter().zip(&b.q) {
             assert!((x - y).abs() < 1e-8 * (1.0 + x.abs()), "seed {seed}: {x} vs {y}");
         }
@@ -658,7 +676,7 @@ fn nonlinear_elimination_reaches_the_same_fixed_point_in_no_more_steps() {
         let a = Evaluator::new(m, 0.9, None, on.clone()).unwrap().solve_q(&r).unwrap();
         let b = Evaluator::new(m, 0.9, None, off.clone()).unwrap().solve_q(&r).unwrap();
         assert_eq!(b.eliminations, 0, "seed {seed}: eliminations while switched off");
-        assert!(bellman_residual(m, &r, 0.9, &a.q) < 1e-9, "seed {seed}");
+        assert!(PolicyModel::Boltzmann.bellman_residual(m, &r, 0.9, &a.q) < 1e-9, "seed {seed}");
         let scale = a.v.iter().fold(1.0f64, |s, x| s.max(x.abs()));
         for (x, y) in a.v.iter().zip(&b.v) {
             assert!((x - y).abs() < 1e-9 * scale, "seed {seed}: V {x} vs {y}");

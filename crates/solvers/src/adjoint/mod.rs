@@ -10,16 +10,15 @@
 //! c(s,a) = Σ_{s'} T(s,a,s') ȳ(s') − ȳ(s), φ = (I − γP_x)⁻ᵀ γ Tᵀα, and
 //! dJ/dθ = Fᵀ(α + x φ(s)), x = π (Eq. 7) or w (the exact derivative).
 //!
-//! The pieces ([`Evaluator::y_adjoint`], [`Evaluator::y_bar_and_adjoint`],
-//! [`Evaluator::adjoint_gradient_with`], [`Evaluator::y_bar_adjoint_and_gradient`]) are
-//! public for the tests that check the pipelines against each other.
+//! The pipelines are chosen by [`Assembly`], so that tests and benches can compare them
+//! through the one entry point; the pieces are private to the crate.
 
 mod trail;
 
 pub(crate) use trail::TrailPlan;
 
 use crate::evaluator::{check_finite, remember};
-use crate::system::StateSystem;
+use crate::system::{NoHooks, Solve, StateSystem};
 use crate::y_bar::YBar;
 use crate::{Evaluator, Features, GradientMode, QSolution, SolverError};
 use mdp::Mdp;
@@ -29,9 +28,9 @@ use std::ops::Range;
 /// The adjoint of ȳ for one π and one ∂J/∂ȳ: ψ = (I − P_π)⁻ᵀ ∂J/∂ȳ on the transient
 /// states, from [`Evaluator::y_bar_and_adjoint`], for [`Evaluator::adjoint_gradient_with`].
 #[derive(Clone, Debug, PartialEq)]
-pub struct YAdjoint {
+pub(crate) struct YAdjoint {
     /// ψ over the transient states, in the ȳ system's order.
-    psi: Vec<f64>,
+    pub(crate) psi: Vec<f64>,
 }
 
 /// How an objective depends on ȳ.
@@ -46,7 +45,9 @@ pub enum DjDy<'d> {
     OfY(&'d dyn Fn(&YBar) -> Vec<f64>),
 }
 
-/// How a gradient is assembled.
+/// How a gradient is assembled. Every choice gives the same gradient up to rounding;
+/// they differ in speed, and the adjoint pipelines are there to be compared (tests,
+/// `cargo xtask bench-solvers`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Assembly {
@@ -55,8 +56,15 @@ pub enum Assembly {
     Auto,
     /// dQ/dθ and dȳ/dθ column by column, then the chain rule.
     Forward,
-    /// The adjoint method.
+    /// The adjoint method: where ∂J/∂ȳ is known before ȳ ([`DjDy::Constant`]), ȳ and ψ
+    /// side by side with φ trailing ψ level by level (on two threads where the system is
+    /// large); otherwise as [`Assembly::AdjointSequential`].
     Adjoint,
+    /// The adjoint method, one solve after the other: ȳ, then ψ, then φ.
+    AdjointSequential,
+    /// The adjoint method with ȳ and ψ side by side (for [`DjDy::Constant`]), then φ:
+    /// ȳ and the gradient of [`Assembly::AdjointSequential`], bit for bit.
+    AdjointSideBySide,
 }
 
 /// What [`Evaluator::gradient`] is asked for: the features F (r = Fθ), which derivative of
@@ -84,6 +92,17 @@ pub(crate) fn check_dj_dq(dj_dq: &[f64], nr: usize) -> Result<(), SolverError> {
         )));
     }
     check_finite(dj_dq, "∂J/∂Q", "row")
+}
+
+/// ∂J/∂ȳ has one finite entry per state.
+fn check_dj_dy(dj_dy: &[f64], ns: usize) -> Result<(), SolverError> {
+    if dj_dy.len() != ns {
+        return Err(SolverError::Dimension(format!(
+            "∂J/∂ȳ has {} entries for {ns} states",
+            dj_dy.len()
+        )));
+    }
+    check_finite(dj_dy, "∂J/∂ȳ", "state")
 }
 
 /// β += γ Tᵀα over the rows `rows`: the right-hand side of φ's system
@@ -130,14 +149,25 @@ impl Evaluator<'_> {
     ) -> Result<(Option<YBar>, Vec<f64>), SolverError> {
         let GradientRequest { features, mode, dj_dq, dj_dy, assembly } = *request;
         let adjoint = match assembly {
-            Assembly::Adjoint => true,
             Assembly::Forward => false,
             Assembly::Auto => features.n_features() >= 2,
+            Assembly::Adjoint | Assembly::AdjointSequential | Assembly::AdjointSideBySide => true,
         };
         if let (true, DjDy::Constant(dj_dy)) = (adjoint, dj_dy) {
-            let (y, _, grad) =
-                self.y_bar_adjoint_and_gradient(sol, features, mode, dj_dq, dj_dy)?;
-            return Ok((Some(y), grad));
+            match assembly {
+                Assembly::AdjointSequential => {}
+                Assembly::AdjointSideBySide => {
+                    let (y, psi) = self.y_bar_and_adjoint(&sol.pi, dj_dy)?;
+                    let grad =
+                        self.adjoint_gradient_with(sol, features, mode, dj_dq, Some((&y, &psi)))?;
+                    return Ok((Some(y), grad));
+                }
+                _ => {
+                    let (y, _, grad) =
+                        self.y_bar_adjoint_and_gradient(sol, features, mode, dj_dq, dj_dy)?;
+                    return Ok((Some(y), grad));
+                }
+            }
         }
         let y = match dj_dy {
             DjDy::None => None,
@@ -190,6 +220,7 @@ impl Evaluator<'_> {
             .map(|j| dq.dq[j * nr..(j + 1) * nr].iter().zip(dj_dq).map(|(a, b)| a * b).sum())
             .collect();
         if let Some((y, dj_dy)) = side {
+            check_dj_dy(dj_dy, self.mdp.n_states())?;
             let dy = self.dy_dtheta(&sol.pi, y, &dq)?;
             let ns = dj_dy.len();
             for (j, gj) in grad.iter_mut().enumerate() {
@@ -201,14 +232,7 @@ impl Evaluator<'_> {
 
     /// ∂J/∂ȳ (per state) on the transient states: the right-hand side of ψ.
     pub(crate) fn psi_rhs(&mut self, dj_dy: &[f64]) -> Result<Vec<f64>, SolverError> {
-        let ns = self.mdp.n_states();
-        if dj_dy.len() != ns {
-            return Err(SolverError::Dimension(format!(
-                "∂J/∂ȳ has {} entries for {ns} states",
-                dj_dy.len()
-            )));
-        }
-        check_finite(dj_dy, "∂J/∂ȳ", "state")?;
+        check_dj_dy(dj_dy, self.mdp.n_states())?;
         let y = self.y_part()?;
         Ok((0..y.sys.n()).map(|p| dj_dy[y.sys.state(p)]).collect())
     }
@@ -216,11 +240,9 @@ impl Evaluator<'_> {
     /// [`Evaluator::y_bar`] and the adjoint ψ = (I − P_π)⁻ᵀ ∂J/∂ȳ of an objective whose
     /// ∂J/∂ȳ (`dj_dy`, per state) does not depend on ȳ, as for J_side with a sum or mean
     /// of ȳ over the initial states: both solves share the factorisation and run side by
-    /// side on two threads where the system is large (the adjoint is the longer solve, and
-    /// hides ȳ's); the results are those of
-    /// [`Evaluator::y_bar`] and of the adjoint inside [`Evaluator::adjoint_gradient`],
-    /// bit for bit.
-    pub fn y_bar_and_adjoint(
+    /// side on two threads where the system is large; the results are those of
+    /// [`Evaluator::y_bar`] and of [`Evaluator::y_adjoint`], bit for bit.
+    pub(crate) fn y_bar_and_adjoint(
         &mut self,
         pi: &[f64],
         dj_dy: &[f64],
@@ -231,52 +253,40 @@ impl Evaluator<'_> {
         let mut psi = self.psi_rhs(dj_dy)?;
         let y = self.y_part()?;
         let mut z = b.clone();
-        y.sys.solve_both(&mut z, y.last_y.as_deref(), &mut psi, y.last_psi.as_deref())?;
+        let (fwd, tr, _) = y.sys.solve_both_then(
+            (&mut z, y.last_y.as_deref()),
+            (&mut psi, y.last_psi.as_deref()),
+            |_: &StateSystem, _: &[usize], _: &[f64]| {},
+            |_: &StateSystem, _: &[f64]| {},
+        );
+        fwd?;
+        tr?;
         if warm {
             remember(&mut y.last_psi, &psi);
         }
         Ok((y.finish_y(z, &b, warm)?, YAdjoint { psi }))
     }
 
-    /// dJ/dθ of a scalar objective J(Q, ȳ) by the adjoint method: given the explicit
-    /// partial derivatives ∂J/∂Q (per row) and ∂J/∂ȳ (per state, or `None`), two
-    /// transposed solves replace the k forward columns:
-    ///
-    /// ψ = (I − P_π)⁻ᵀ ∂J/∂ȳ on the transient states, α = ∂J/∂Q + ψ(s) π c,
-    /// φ = (I − γP_x)⁻ᵀ γ Tᵀα, and dJ/dθ = Fᵀ(α + x φ(s)).
-    pub fn adjoint_gradient(
-        &mut self,
-        sol: &QSolution,
-        features: &Features,
-        mode: GradientMode,
-        dj_dq: &[f64],
-        dj_dy: Option<(&YBar, &[f64])>,
-    ) -> Result<Vec<f64>, SolverError> {
-        let side = match dj_dy {
-            Some((y, lambda)) => Some((y, self.y_adjoint(&sol.pi, lambda)?)),
-            None => None,
-        };
-        self.adjoint_gradient_with(sol, features, mode, dj_dq, side.as_ref().map(|(y, a)| (*y, a)))
-    }
-
     /// The adjoint of ȳ alone, ψ = (I − P_π)⁻ᵀ ∂J/∂ȳ (`dj_dy` per state), for
     /// [`Evaluator::adjoint_gradient_with`]; [`Evaluator::y_bar_and_adjoint`] solves it
     /// beside ȳ where ∂J/∂ȳ is known before ȳ.
-    pub fn y_adjoint(&mut self, pi: &[f64], dj_dy: &[f64]) -> Result<YAdjoint, SolverError> {
+    pub(crate) fn y_adjoint(&mut self, pi: &[f64], dj_dy: &[f64]) -> Result<YAdjoint, SolverError> {
         let warm = self.opts.warm_start;
         self.factor_y(pi)?;
         let mut psi = self.psi_rhs(dj_dy)?;
         let yp = self.y_part()?;
-        yp.sys.solve_transpose_from(&mut psi, 1, yp.last_psi.as_deref())?;
+        yp.sys.solve_transpose(&mut psi, Solve::from(yp.last_psi.as_deref()), &mut NoHooks)?;
         if warm {
             remember(&mut yp.last_psi, &psi);
         }
         Ok(YAdjoint { psi })
     }
 
-    /// [`Evaluator::adjoint_gradient`] with ψ already solved (by
-    /// [`Evaluator::y_bar_and_adjoint`], for the same π as `sol`'s).
-    pub fn adjoint_gradient_with(
+    /// dJ/dθ of a scalar objective J(Q, ȳ) by the adjoint method, with ψ already solved
+    /// (by [`Evaluator::y_adjoint`] or [`Evaluator::y_bar_and_adjoint`], for the same π
+    /// as `sol`'s; `None` where J does not depend on ȳ): given ∂J/∂Q (per row),
+    /// α = ∂J/∂Q + ψ(s) π c, φ = (I − γP_x)⁻ᵀ γ Tᵀα, and dJ/dθ = Fᵀ(α + x φ(s)).
+    pub(crate) fn adjoint_gradient_with(
         &mut self,
         sol: &QSolution,
         features: &Features,
@@ -311,7 +321,7 @@ impl Evaluator<'_> {
         let mut beta = vec![0.0; mdp.n_states()];
         add_gamma_t_alpha(mdp, self.gamma, 0..nr, &alpha, &mut beta);
         let mut phi: Vec<f64> = (0..n).map(|p| beta[self.q_sys.state(p)]).collect();
-        self.q_sys.solve_transpose(&mut phi, 1)?;
+        self.q_sys.solve_transpose(&mut phi, Solve::ONE, &mut NoHooks)?;
         Ok(adjoint_total(mdp, &self.q_sys, features, &alpha, &x, &phi))
     }
 }

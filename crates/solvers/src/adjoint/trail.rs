@@ -5,7 +5,7 @@
 use super::{YAdjoint, add_gamma_t_alpha, adjoint_total, check_dj_dq};
 use crate::derivative::contrast;
 use crate::evaluator::remember;
-use crate::system::{LevelHooks, StateSystem};
+use crate::system::{LevelHooks, Solve, StateSystem};
 use crate::y_bar::{YBar, YPart, y_on_states};
 use crate::{Evaluator, Features, GradientMode, QSolution, SolverError};
 use mdp::Mdp;
@@ -132,7 +132,7 @@ impl Evaluator<'_> {
     /// its gradient to rounding: β = γTᵀα is summed group by group of ψ's levels rather
     /// than in row order, and added to the pushes of the levels above rather than taking
     /// them. One thread or two, the same arithmetic.
-    pub fn y_bar_adjoint_and_gradient(
+    pub(crate) fn y_bar_adjoint_and_gradient(
         &mut self,
         sol: &QSolution,
         features: &Features,
@@ -198,7 +198,7 @@ impl Evaluator<'_> {
                 }
             }
             let mut phi = vec![0.0; q_sys.n()];
-            q_sys.solve_transpose_staged(&mut phi, &mut hooks)?;
+            q_sys.solve_transpose(&mut phi, Solve::ONE, &mut hooks)?;
             Ok(adjoint_total(mdp, q_sys, features, &hooks.alpha, &x, &phi))
         };
         let mut z = b.clone();

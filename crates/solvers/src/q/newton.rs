@@ -17,7 +17,7 @@ use super::line_search::{halvings, sufficient_decrease};
 use super::tuning::*;
 use crate::bellman::Bellman;
 use crate::budget::Deadline;
-use crate::system::{RowIndex, StateSystem};
+use crate::system::{RowIndex, Solve, StateSystem};
 use crate::{EvalOptions, SolverError};
 use mdp::Mdp;
 use std::ops::Range;
@@ -82,7 +82,7 @@ impl Scope {
     fn solve(self, sys: &mut StateSystem, z: &mut [f64]) -> Result<(), SolverError> {
         match self {
             Scope::Block(bi) => sys.solve_diagonal_block(bi, z),
-            Scope::Whole => sys.solve(z, 1),
+            Scope::Whole => sys.solve(z, Solve::ONE),
         }
     }
 
@@ -352,8 +352,9 @@ impl Newton<'_, '_> {
         (res, sc)
     }
 
-    /// A step's weights on the scope's rows, Newton's w = π(1 + Q − Φ) and the clipped
-    /// quasi-Newton ones, and its right-hand side Φ(V) − V.
+    /// A step's weights on the scope's rows, the model's Newton weights w (π(1 + Q − Φ)
+    /// for Eq. 3) and its nonnegative quasi-Newton ones, and its right-hand side
+    /// Φ(V) − V.
     fn load_step(
         &self,
         f: &Frame,
@@ -363,9 +364,7 @@ impl Newton<'_, '_> {
     ) {
         for (i, &s) in f.states.iter().enumerate() {
             for row in f.row_off[i]..f.row_off[i + 1] {
-                let c = q[row] - phi[i];
-                w[row] = pi[row] * (1.0 + c);
-                xq[row] = quasi_weight(pi[row], c);
+                (w[row], xq[row]) = self.bell.model.step_weights(pi[row], q[row] - phi[i]);
             }
             z[f.range.start + i] = phi[i] - v[s];
         }

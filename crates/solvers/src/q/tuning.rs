@@ -47,15 +47,6 @@ pub(crate) const DAMPED_OK: f64 = 0.25;
 /// tolerance; where the chord step does not reach the tolerance, a Newton step follows.
 pub(crate) const CHORD_MARGIN: f64 = 0.1;
 
-/// λ of the quasi-Newton weights π·max(0, 1 + λ(Q − V)).
-pub(crate) const QUASI_LAMBDA: f64 = 0.5;
-
-/// The quasi-Newton weight π·max(0, 1 + λ(Q − V)) of a row with policy `pi` and
-/// advantage `c` = Q − V (its Newton weight is π(1 + c)).
-pub(crate) fn quasi_weight(pi: f64, c: f64) -> f64 {
-    pi * (1.0 + QUASI_LAMBDA * c).max(0.0)
-}
-
 /// Largest strongly connected block of the Q system on which a stalled Newton solve is
 /// finished by the homotopy of [`crate::continuation`]: a dense LU of n + 1 unknowns per
 /// corrector iteration, about 1.2·10⁶ flops at 120. The curves seen took 26–80 steps of
@@ -147,12 +138,6 @@ pub(crate) const ANDERSON_WARMUP: usize = 50;
 
 /// History length of the Anderson acceleration of the sweeps.
 pub(crate) const ANDERSON_DEPTH: usize = 6;
-
-/// w(s, a) = π(s,a)·(1 + Q(s,a) − V(s)): the weight of a row in Newton's Jacobian
-/// I − γP_w and in the exact derivative (paper notes, "Eq. (7) is an approximation").
-pub(crate) fn newton_weight(pi: f64, q: f64, v: f64) -> f64 {
-    pi * (1.0 + q - v)
-}
 
 #[cfg(test)]
 mod tests {

@@ -40,7 +40,7 @@ mod solve;
 mod tests;
 mod weights;
 
-pub(crate) use solve::LevelHooks;
+pub(crate) use solve::{LevelHooks, NoHooks, Solve};
 pub(crate) use weights::RowIndex;
 
 use crate::SolverOptions;
@@ -176,7 +176,7 @@ pub(crate) struct StateSystem {
     deadline: Deadline,
     stats: SystemStats,
     /// Scratch vectors of the iterative solves, kept between them; a second set for the
-    /// transposed solve of [`StateSystem::solve_both`], which runs beside a forward one.
+    /// transposed solve of [`StateSystem::solve_both_then`], which runs beside a forward one.
     scratch: Scratch,
     scratch_t: Scratch,
     /// Scratch sets for the second thread of a split level ([`StateSystem::sweep`]).

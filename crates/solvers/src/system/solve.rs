@@ -28,7 +28,7 @@ impl Scratch {
 }
 
 /// Calls a block sweep makes around each level of the condensation
-/// ([`StateSystem::solve_transpose_staged`], [`StateSystem::solve_both_then`]); `level`
+/// ([`StateSystem::solve_transpose`], [`StateSystem::solve_both_then`]); `level`
 /// lists the level's blocks, `z` is the sweep's vector (one column).
 pub(crate) trait LevelHooks {
     /// Before the level's blocks are solved: may add to their right-hand sides.
@@ -46,7 +46,7 @@ pub(crate) trait LevelHooks {
     fn after(&mut self, _sys: &StateSystem, _level: &[usize], _z: &[f64]) {}
 }
 
-pub(super) struct NoHooks;
+pub(crate) struct NoHooks;
 
 impl LevelHooks for NoHooks {}
 
@@ -56,6 +56,31 @@ struct Reporting<F>(F);
 impl<F: FnMut(&StateSystem, &[usize], &[f64])> LevelHooks for Reporting<F> {
     fn after(&mut self, sys: &StateSystem, level: &[usize], z: &[f64]) {
         (self.0)(sys, level, z)
+    }
+}
+
+/// How [`StateSystem::solve`] and [`StateSystem::solve_transpose`] solve: the number of
+/// columns, and a start for the iterative blocks of the first (`n` values, the solution
+/// of a nearby system: the last θ's), taken block by block where it leaves a smaller
+/// residual than the right-hand side does.
+#[derive(Clone, Copy)]
+pub(crate) struct Solve<'g> {
+    pub k: usize,
+    pub guess: Option<&'g [f64]>,
+}
+
+impl<'g> Solve<'g> {
+    /// One column, no start.
+    pub(crate) const ONE: Solve<'static> = Solve { k: 1, guess: None };
+
+    /// `k` columns, no start.
+    pub(crate) fn columns(k: usize) -> Self {
+        Solve { k, guess: None }
+    }
+
+    /// One column started from `guess` where given.
+    pub(crate) fn from(guess: Option<&'g [f64]>) -> Self {
+        Solve { k: 1, guess }
     }
 }
 
@@ -88,40 +113,27 @@ impl StateSystem {
         self.solve_block(bi, z, 1, false, None)
     }
 
-    /// Solves (I − αP_x) Z = B in place for `k` columns stored column-major in `z`
-    /// (`z.len() == n·k`).
-    pub(crate) fn solve(&mut self, z: &mut [f64], k: usize) -> Result<(), SolverError> {
-        self.solve_from(z, k, None)
-    }
-
-    /// [`StateSystem::solve`] where the iterative blocks of the first column may start
-    /// from `guess` (`n` values, the solution of a nearby system: the last θ's), block by
-    /// block where it leaves a smaller residual than the right-hand side does.
-    pub(crate) fn solve_from(
-        &mut self,
-        z: &mut [f64],
-        k: usize,
-        guess: Option<&[f64]>,
-    ) -> Result<(), SolverError> {
+    /// Solves (I − αP_x) Z = B in place, as `how` says: `how.k` columns stored
+    /// column-major in `z` (`z.len() == n·k`), the iterative blocks of the first column
+    /// started from `how.guess` where given ([`Solve::from`]).
+    pub(crate) fn solve(&mut self, z: &mut [f64], how: Solve) -> Result<(), SolverError> {
         self.ready(false);
-        self.sweep_counted(z, k, false, guess, &mut NoHooks)
+        self.sweep_counted(z, how.k, false, how.guess, &mut NoHooks)
     }
 
-    /// Solves (I − αP_x)ᵀ Z = B in place (the adjoint system).
-    pub(crate) fn solve_transpose(&mut self, z: &mut [f64], k: usize) -> Result<(), SolverError> {
-        self.solve_transpose_from(z, k, None)
-    }
-
-    /// [`StateSystem::solve_transpose`] with a starting guess, as in
-    /// [`StateSystem::solve_from`].
-    pub(crate) fn solve_transpose_from(
+    /// Solves (I − αP_x)ᵀ Z = B in place (the adjoint system), as `how` says, with
+    /// `hooks` around each level ([`LevelHooks`]; `&mut NoHooks` for none): they may add
+    /// to the right-hand side of each level's blocks just before they are solved (the
+    /// contributions of the levels above are in `z` by then) and see each level's
+    /// solution as it is done.
+    pub(crate) fn solve_transpose(
         &mut self,
         z: &mut [f64],
-        k: usize,
-        guess: Option<&[f64]>,
+        how: Solve,
+        hooks: &mut impl LevelHooks,
     ) -> Result<(), SolverError> {
         self.ready(true);
-        self.sweep_counted(z, k, true, guess, &mut NoHooks)
+        self.sweep_counted(z, how.k, true, how.guess, hooks)
     }
 
     /// [`StateSystem::sweep`] in the system's own scratch vectors, its counts added to
@@ -140,34 +152,6 @@ impl StateSystem {
         self.scratch = sc;
         self.add(counts);
         out
-    }
-
-    /// One forward solve (`z`, from `guess`) and one transposed solve (`zt`, from
-    /// `guess_t`) of the current system, one column each, side by side on two threads
-    /// (rayon's pool) when the system has at least
-    /// [`SolverOptions::parallel_min_states`] states: the factors are shared, and each
-    /// solve has its own scratch vectors. The results are those of
-    /// [`StateSystem::solve_from`] and [`StateSystem::solve_transpose_from`], bit for bit,
-    /// and so are the statistics. Where both fail, the forward solve's error is returned.
-    pub(crate) fn solve_both(
-        &mut self,
-        z: &mut [f64],
-        guess: Option<&[f64]>,
-        zt: &mut [f64],
-        guess_t: Option<&[f64]>,
-    ) -> Result<(), SolverError> {
-        if self.n() < self.opts.parallel_min_states || rayon::current_num_threads() < 2 {
-            let fwd = self.solve_from(z, 1, guess);
-            let tr = self.solve_transpose_from(zt, 1, guess_t);
-            return fwd.and(tr);
-        }
-        let (fwd, tr) = self.two_sweeps(|this, sc, sc_t, counts, counts_t| {
-            rayon::join(
-                || this.sweep(z, 1, false, guess, sc, counts, &mut NoHooks),
-                || this.sweep(zt, 1, true, guess_t, sc_t, counts_t, &mut NoHooks),
-            )
-        });
-        fwd.and(tr)
     }
 
     /// Runs `f` on the ready system (both ways) with the forward and the transposed
@@ -189,16 +173,22 @@ impl StateSystem {
         out
     }
 
-    /// [`StateSystem::solve_both`], one column each, where the transposed solve reports
-    /// each level as it is done (`after_t`, on its thread: the level's entries of `zt`
-    /// are then final) and the forward solve's thread goes on with `then(self, z)` once
-    /// `z` is solved; `after_t` is dropped as soon as the transposed solve ends, whether
-    /// or not it succeeded, so a `then` that waits on what it sends is not left waiting.
-    /// On two threads where [`StateSystem::solve_both`] would use them (the forward
-    /// solve and `then` on a second, scoped, thread outside rayon's pool, so that `then`
-    /// may block); otherwise the transposed solve first, then the forward one and `then`.
-    /// The results are those of [`StateSystem::solve_both`], bit for bit, and so are the
-    /// statistics; `then` runs only where the forward solve succeeded.
+    /// One forward solve (`z`, from `guess`) and one transposed solve (`zt`, from
+    /// `guess_t`) of the current system, one column each, where the transposed solve
+    /// reports each level as it is done (`after_t`, on its thread: the level's entries of
+    /// `zt` are then final) and the forward solve's thread goes on with `then(self, z)`
+    /// once `z` is solved; `after_t` is dropped as soon as the transposed solve ends,
+    /// whether or not it succeeded, so a `then` that waits on what it sends is not left
+    /// waiting. Side by side on two threads when the system has at least
+    /// [`SolverOptions::parallel_min_states`] states and rayon's pool has two (the forward
+    /// solve and `then` on a second, scoped, thread outside the pool, so that `then` may
+    /// block): the factors are shared, and each solve has its own scratch vectors.
+    /// Otherwise the transposed solve first, then the forward one and `then`. The
+    /// results are those of [`StateSystem::solve`] and [`StateSystem::solve_transpose`],
+    /// bit for bit, and so are the statistics; `then` runs only where the forward solve
+    /// succeeded.
+    ///
+    /// [`SolverOptions::parallel_min_states`]: crate::SolverOptions::parallel_min_states
     pub(crate) fn solve_both_then<T: Send>(
         &mut self,
         (z, guess): (&mut [f64], Option<&[f64]>),
@@ -232,19 +222,6 @@ impl StateSystem {
             }
         });
         (fwd, tr, next)
-    }
-
-    /// Solves (I − αP_x)ᵀ z = b in place, one column, where `hooks` may add to the
-    /// right-hand side of each level's blocks just before they are solved (the
-    /// contributions of the levels above are in `z` by then) and see each level's
-    /// solution as it is done.
-    pub(crate) fn solve_transpose_staged(
-        &mut self,
-        z: &mut [f64],
-        hooks: &mut impl LevelHooks,
-    ) -> Result<(), SolverError> {
-        self.ready(true);
-        self.sweep_counted(z, 1, true, None, hooks)
     }
 
     /// Adds what solves did to the statistics.

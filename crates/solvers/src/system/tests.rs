@@ -46,11 +46,11 @@ fn block_solves_have_small_residuals_for_signed_weights() {
         sys.set_weights(&mdp, &x).unwrap();
         let b = vec![1.0, -2.0, 0.5, 3.0];
         let mut z = b.clone();
-        sys.solve(&mut z, 1).unwrap();
+        sys.solve(&mut z, Solve::ONE).unwrap();
         assert!(sys.residual(&z, &b) < 1e-12, "{method:?}: {}", sys.residual(&z, &b));
         // Transposed: check bᵀ z_forward = z_tᵀ b' identities via explicit Aᵀ.
         let mut zt = b.clone();
-        sys.solve_transpose(&mut zt, 1).unwrap();
+        sys.solve_transpose(&mut zt, Solve::ONE, &mut NoHooks).unwrap();
         let n = sys.n();
         let mut atz = zt.clone();
         for i in 0..n {
@@ -113,7 +113,7 @@ fn layers(m: usize, lower: usize) -> Mdp {
 }
 
 /// Shared out between two threads (`parallel_min_states` 1, a two-thread pool), the
-/// solves give the results and statistics of one thread, bit for bit: `solve_both`
+/// solves give the results and statistics of one thread, bit for bit: `solve_both_then`
 /// against a forward and a transposed solve one after the other, and sweeps whose
 /// level of two independent blocks is split, with one and three columns; undiscounted
 /// and discounted, from the right-hand side and from guesses, and where every
@@ -164,10 +164,16 @@ fn two_threads_case(lower: usize) {
         let guess: Vec<f64> = b[..n].iter().map(|x| 3.0 * x).collect();
         for g in [None, Some(guess.as_slice())] {
             let (mut z1, mut zt1) = (b[..n].to_vec(), bt.clone());
-            one.solve_from(&mut z1, 1, g).unwrap();
-            one.solve_transpose_from(&mut zt1, 1, g).unwrap();
+            one.solve(&mut z1, Solve::from(g)).unwrap();
+            one.solve_transpose(&mut zt1, Solve::from(g), &mut NoHooks).unwrap();
             let (mut z2, mut zt2) = (b[..n].to_vec(), bt.clone());
-            both.solve_both(&mut z2, g, &mut zt2, g).unwrap();
+            let (fwd, tr, _) = both.solve_both_then(
+                (&mut z2, g),
+                (&mut zt2, g),
+                |_: &StateSystem, _: &[usize], _: &[f64]| {},
+                |_: &StateSystem, _: &[f64]| {},
+            );
+            fwd.and(tr).unwrap();
             assert!(same(&z1, &z2), "{what}, guess {}: forward", g.is_some());
             assert!(same(&zt1, &zt2), "{what}, guess {}: transposed", g.is_some());
             assert_eq!(one.stats(), both.stats(), "{what}");
@@ -184,19 +190,19 @@ fn two_threads_case(lower: usize) {
         }
         // Three columns each way.
         let (mut fwd, mut z2) = (b.clone(), b.clone());
-        one.solve(&mut fwd, 3).unwrap();
-        both.solve(&mut z2, 3).unwrap();
+        one.solve(&mut fwd, Solve::columns(3)).unwrap();
+        both.solve(&mut z2, Solve::columns(3)).unwrap();
         assert!(same(&fwd, &z2), "{what}: three columns");
         let (mut z1, mut z2) = (b.clone(), b.clone());
-        one.solve_transpose(&mut z1, 3).unwrap();
-        both.solve_transpose(&mut z2, 3).unwrap();
+        one.solve_transpose(&mut z1, Solve::columns(3), &mut NoHooks).unwrap();
+        both.solve_transpose(&mut z2, Solve::columns(3), &mut NoHooks).unwrap();
         assert!(same(&z1, &z2), "{what}: three columns transposed");
         assert_eq!(one.stats(), both.stats(), "{what}");
         // A column of a three-column solve (gathered per block) is that column solved
         // alone (in place), where no LU solves several at once.
         for c in 0..3 {
             let mut zc = b[c * n..(c + 1) * n].to_vec();
-            one.solve(&mut zc, 1).unwrap();
+            one.solve(&mut zc, Solve::ONE).unwrap();
             assert!(same(&zc, &fwd[c * n..(c + 1) * n]) || opts.max_iters == 1, "{what}");
         }
         if opts.max_iters == 1 {
@@ -222,9 +228,9 @@ fn iterative_solves_are_invariant_to_the_scale_of_the_right_hand_side() {
                 let mut z: Vec<f64> =
                     (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1 * scale).collect();
                 if transpose {
-                    sys.solve_transpose(&mut z, 1).unwrap();
+                    sys.solve_transpose(&mut z, Solve::ONE, &mut NoHooks).unwrap();
                 } else {
-                    sys.solve(&mut z, 1).unwrap();
+                    sys.solve(&mut z, Solve::ONE).unwrap();
                 }
                 assert_eq!(sys.stats().n_fallbacks, 0, "α {alpha} T {transpose} ×{scale}");
                 z
@@ -268,9 +274,9 @@ fn start_guess_case(fill: usize) {
             sys.set_weights(&mdp, x).unwrap();
             let mut z: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
             if transpose {
-                sys.solve_transpose_from(&mut z, 1, guess).unwrap();
+                sys.solve_transpose(&mut z, Solve::from(guess), &mut NoHooks).unwrap();
             } else {
-                sys.solve_from(&mut z, 1, guess).unwrap();
+                sys.solve(&mut z, Solve::from(guess)).unwrap();
             }
             (z, sys.stats().iterations)
         };
@@ -318,9 +324,9 @@ fn ilu_krylov_and_band_blocks_agree_with_lu_forward_and_transposed_on_a_grid() {
             sys.set_weights(&mdp, x).unwrap();
             let mut z: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
             if transpose {
-                sys.solve_transpose(&mut z, 1).unwrap();
+                sys.solve_transpose(&mut z, Solve::ONE, &mut NoHooks).unwrap();
             } else {
-                sys.solve(&mut z, 1).unwrap();
+                sys.solve(&mut z, Solve::ONE).unwrap();
             }
             let st = sys.stats();
             (z, (st.n_direct, st.n_iterative, st.n_band))
@@ -492,8 +498,8 @@ fn weighted_system(mdp: &Mdp, opts: &SolverOptions) -> (StateSystem, Vec<f64>) {
 /// `b` solved forward and transposed.
 fn both_ways(sys: &mut StateSystem, b: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let (mut z, mut w) = (b.to_vec(), b.to_vec());
-    sys.solve(&mut z, 1).unwrap();
-    sys.solve_transpose(&mut w, 1).unwrap();
+    sys.solve(&mut z, Solve::ONE).unwrap();
+    sys.solve_transpose(&mut w, Solve::ONE, &mut NoHooks).unwrap();
     (z, w)
 }
 
