@@ -21,12 +21,15 @@
 //! arm of the `dispatch!` macro below, plus its [`PolicyModel`] variant.
 
 mod boltzmann;
+mod max_ent;
 
 use mdp::Mdp;
 use serde::{Deserialize, Serialize};
 
-/// Which policy model links Q, V and π.
+/// Which policy model links Q, V and π. Results written as JSON spell it by its
+/// [`PolicyModel::name`] (`boltzmann`, `maxent`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 #[non_exhaustive]
 pub enum PolicyModel {
     /// Paper Eq. (3): V(s) = Σ_a π(s,a) Q(s,a) with π = softmax(Q), a Boltzmann policy
@@ -34,6 +37,10 @@ pub enum PolicyModel {
     /// paper notes, "Eq. (3) may have no unique solution").
     #[default]
     Boltzmann,
+    /// Maximum causal entropy (Ziebart 2010; soft value iteration): V(s) =
+    /// log Σ_a exp Q(s,a), π = exp(Q − V) = softmax(Q). Its fixed point is unique (Φ is a
+    /// γ-contraction) and its derivative has the nonnegative weights π.
+    MaxEnt,
 }
 
 /// Runs `$body` with `$m` naming the module of `$model`'s functions: the one place that
@@ -45,15 +52,19 @@ macro_rules! dispatch {
                 use boltzmann as $m;
                 $body
             }
+            PolicyModel::MaxEnt => {
+                use max_ent as $m;
+                $body
+            }
         }
     };
 }
 
 impl PolicyModel {
     /// Every model, the default first.
-    pub const ALL: &'static [PolicyModel] = &[PolicyModel::Boltzmann];
+    pub const ALL: &'static [PolicyModel] = &[PolicyModel::Boltzmann, PolicyModel::MaxEnt];
 
-    /// The model's name as the front ends spell it (`boltzmann`).
+    /// The model's name as the front ends spell it (`boltzmann`, `maxent`).
     pub fn name(self) -> &'static str {
         dispatch!(self, m => m::NAME)
     }
@@ -133,7 +144,7 @@ impl std::fmt::Display for PolicyModel {
 impl std::str::FromStr for PolicyModel {
     type Err = String;
 
-    /// `boltzmann` (any case).
+    /// `boltzmann` or `maxent` (any case).
     fn from_str(s: &str) -> Result<Self, String> {
         let all = PolicyModel::ALL;
         all.iter().copied().find(|m| m.name().eq_ignore_ascii_case(s)).ok_or_else(|| {
@@ -166,10 +177,12 @@ pub(crate) fn softmax_into(q: &[f64], pi: &mut [f64]) -> (f64, f64) {
 mod tests {
     use super::PolicyModel;
 
-    /// Names round-trip through `FromStr`, in any case; an unknown name lists the known.
+    /// Names round-trip through `FromStr`, in any case, and are serde's; an unknown name
+    /// lists the known.
     #[test]
     fn names_parse_back() {
         for &m in PolicyModel::ALL {
+            assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{}\"", m.name()));
             assert_eq!(m.name().parse::<PolicyModel>(), Ok(m));
             assert_eq!(m.name().to_uppercase().parse::<PolicyModel>(), Ok(m));
         }

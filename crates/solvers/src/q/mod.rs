@@ -68,7 +68,11 @@ struct Work {
 }
 
 impl Evaluator<'_> {
-    /// The fixed point of paper Eq. (3) for rewards `r` (one per row), solved in V-form.
+    /// The fixed point of the evaluator's policy model for rewards `r` (one per row),
+    /// solved in V-form: paper Eq. (3) by default, or the maximum-entropy model
+    /// ([`crate::PolicyModel::MaxEnt`]), whose weights are π in both phases below, so
+    /// that every step is a Newton step, soft policy iteration: it converges from any
+    /// start to the model's unique fixed point (see `model/max_ent.rs`).
     ///
     /// [`QMethod::Newton`] solves G(V) = V − Φ(V) = 0 by linearised steps
     /// (I − γP_x) δ = Φ(V) − V with two choices of per-row weights x:
