@@ -11,7 +11,8 @@
 //! ```
 //!
 //! with r_progress = r_trap = 8 and γ = 0.9, as in the first author's public follow-up
-//! experiment code. Soft value iteration on the product,
+//! experiment code. The maximum causal entropy model (`solvers::PolicyModel::MaxEnt`,
+//! the learner's second model) on the product,
 //!
 //! ```text
 //!   Q(s̄, a) = Σ_{s̄'} T̄(s̄, a, s̄') (R(q → q') + γ V(s̄')),   V(s̄) = log Σ_a exp Q(s̄, a),
@@ -21,18 +22,19 @@
 //! as absorbing with its |A| actions as self-loops of reward 0, V = log|A| / (1 − γ):
 //! with V = 0 there instead, ending an episode would forfeit the entropy term log Σ exp of
 //! every later step, and the expert would avoid acceptance (it then satisfied φ in none
-//! of 1000 draws on the paper's task). Iterated to a fixed point (a γ-contraction in the
-//! max norm); the expert's policy is
-//! π(s̄, a) = exp(Q(s̄, a) − V(s̄)). A demonstration starts in a cell drawn uniformly from
+//! of 1000 draws on the paper's task). Its fixed point (unique: a γ-contraction in the max
+//! norm) is solved by the learner's own solver, on the product with every final state's
+//! rows replaced by |A| self-loops of reward 0 (whose value is then log|A| / (1 − γ)); the
+//! expert's policy is π(s̄, a) = exp(Q(s̄, a) − V(s̄)). A demonstration starts in a cell drawn uniformly from
 //! S_I, takes at most [`Boltzmann::max_steps`] actions drawn from π (and next cells from
 //! T), and is kept when it ends in an accepting product state (it satisfies φ); the others
 //! are drawn again.
 //!
-//! The value iteration lives here, beside the expert that uses it, rather than in
-//! `solvers`: it is a data generator's fixed point, not one of the learning's systems.
+//! One implementation of the soft Bellman equation in the codebase: the expert's Q is the
+//! learner's MaxEnt Q on that absorbing product.
 
 use crate::IrlError;
-use mdp::{LoadedTask, Product, StateId, Trajectory};
+use mdp::{ActionId, LoadedTask, MdpBuilder, Product, StateId, Trajectory};
 use rand::{Rng, SeedableRng};
 
 /// The Boltzmann expert's parameters.
@@ -66,8 +68,8 @@ pub struct SoftPolicy {
     pub v: Vec<f64>,
     /// π(s̄, a) = exp(Q − V) per product row (0 rows at a final state).
     pub pi: Vec<f64>,
-    /// Sweeps of the value iteration.
-    pub sweeps: usize,
+    /// Iterations of the solve (Newton steps and sweeps).
+    pub iterations: usize,
 }
 
 impl Boltzmann {
@@ -95,8 +97,9 @@ impl Boltzmann {
         if dfa.is_accepting(q2) || closer { self.r_progress } else { 0.0 }
     }
 
-    /// Soft value iteration on `product` to max |ΔV| ≤ 1e-12 (module docs). An error when
-    /// γ is outside (0, 1) or the iteration does not settle in 10⁵ sweeps.
+    /// The expert's soft Q, V and π on `product` (module docs), solved by
+    /// `solvers::Evaluator` under `PolicyModel::MaxEnt` to its default tolerance. An error
+    /// when γ is outside (0, 1) or the solve fails.
     pub fn policy(&self, product: &Product) -> Result<SoftPolicy, IrlError> {
         if !(self.gamma > 0.0 && self.gamma < 1.0) {
             return Err(IrlError::Dimension(format!(
@@ -115,36 +118,49 @@ impl Boltzmann {
                 t.iter().zip(p).map(|(&j, &pr)| pr * self.reward(product, i, j as usize)).sum()
             })
             .collect();
-        let v_final = (m.n_actions().max(1) as f64).ln() / (1.0 - self.gamma);
-        let fill = |i: usize| if is_final[i] { v_final } else { 0.0 };
-        let mut v: Vec<f64> = (0..n).map(fill).collect();
-        let mut q = vec![0.0; m.n_rows()];
-        for sweep in 1..=100_000 {
-            let mut change: f64 = 0.0;
-            let mut next: Vec<f64> = (0..n).map(fill).collect();
-            for i in (0..n).filter(|&i| !is_final[i]) {
-                let rows = m.rows(i);
-                for row in rows.clone() {
+        // The product with every final state absorbing: |A| self-loops of reward 0.
+        let mut b = MdpBuilder::new(m.action_names().to_vec());
+        let mut r_abs = Vec::with_capacity(m.n_rows());
+        for i in 0..n {
+            b.add_state(&format!("{i}"), &[]);
+        }
+        // A model has initial states; the solve does not read them.
+        m.initial().for_each(|i| b.set_initial(StateId(i as u32)));
+        for i in 0..n {
+            let s = StateId(i as u32);
+            if is_final[i] {
+                for a in 0..m.n_actions().max(1) {
+                    b.add_row(s, ActionId(a as u32), &[(s, 1.0)]);
+                    r_abs.push(0.0);
+                }
+            } else {
+                for row in m.rows(i) {
                     let (t, p) = m.transitions(row);
-                    let ev: f64 = t.iter().zip(p).map(|(&j, &pr)| pr * v[j as usize]).sum();
-                    q[row] = r[row] + self.gamma * ev;
+                    let to: Vec<(StateId, f64)> =
+                        t.iter().zip(p).map(|(&j, &pr)| (StateId(j), pr)).collect();
+                    b.add_row(s, m.row_action(row), &to);
+                    r_abs.push(r[row]);
                 }
-                let top = q[rows.clone()].iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
-                next[i] = top + q[rows].iter().map(|&x| (x - top).exp()).sum::<f64>().ln();
-                change = change.max((next[i] - v[i]).abs());
-            }
-            v = next;
-            if change <= 1e-12 {
-                let mut pi = vec![0.0; m.n_rows()];
-                for i in (0..n).filter(|&i| !is_final[i]) {
-                    for row in m.rows(i) {
-                        pi[row] = (q[row] - v[i]).exp();
-                    }
-                }
-                return Ok(SoftPolicy { q, v, pi, sweeps: sweep });
             }
         }
-        Err(IrlError::Dimension("the Boltzmann expert's value iteration did not settle".into()))
+        let absorbing = b.build()?;
+        let mut ev =
+            solvers::Evaluator::new(&absorbing, self.gamma, None, solvers::EvalOptions::default())?
+                .with_policy_model(solvers::PolicyModel::MaxEnt);
+        let sol = ev.solve_q(&r_abs)?;
+        let v = sol.v;
+        // Q and π on the product's own rows (none at a final state).
+        let mut q = vec![0.0; m.n_rows()];
+        let mut pi = vec![0.0; m.n_rows()];
+        for i in (0..n).filter(|&i| !is_final[i]) {
+            for row in m.rows(i) {
+                let (t, p) = m.transitions(row);
+                let ev: f64 = t.iter().zip(p).map(|(&j, &pr)| pr * v[j as usize]).sum();
+                q[row] = r[row] + self.gamma * ev;
+                pi[row] = (q[row] - v[i]).exp();
+            }
+        }
+        Ok(SoftPolicy { q, v, pi, iterations: sol.iterations })
     }
 
     /// `n` demonstrations of the expert on `task`'s product with its formula, drawn with
@@ -232,7 +248,8 @@ mod tests {
         let m = product.mdp();
         for i in 0..m.n_states() {
             if Boltzmann::is_final(&product, i) {
-                assert_eq!(soft.v[i], 4f64.ln() / (1.0 - 0.9));
+                let v_final = 4f64.ln() / (1.0 - 0.9);
+                assert!((soft.v[i] - v_final).abs() < 1e-12 * v_final, "V({i}) = {}", soft.v[i]);
                 continue;
             }
             let rows = m.rows(i);
