@@ -19,6 +19,7 @@ pub mod settings;
 pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction, SolverStats};
 pub use evaluate::{AgainstBest, OverInitial, PolicyEvaluation, against_best, evaluate_policy};
 pub use expert::{Boltzmann, SoftPolicy};
+pub use mdp::ErrorKind;
 pub use objective::{Aggregate, Evaluation, GradientAssembly, Problem, Wanted};
 pub use optim::{
     OptimResult, Optimizer, StopReason, StopRule, TraceEntry, minimize, minimize_until,
@@ -62,4 +63,91 @@ pub enum IrlError {
     /// and the MDP of different sizes): a bug in the caller.
     #[error("problem: {0}")]
     Dimension(String),
+    /// P_max or P_min could not be computed (`solvers::reach`): a precision out of range
+    /// is bad input, any other failure (the bounds did not meet, a time limit) a failed
+    /// run.
+    #[error("computing {what}: {error}")]
+    Reach {
+        /// `P_max` or `P_min`.
+        what: &'static str,
+        /// Why.
+        error: solvers::reach::ReachError,
+    },
+}
+
+impl IrlError {
+    /// Whose fault the error is, what both front ends read (the command line's exit code,
+    /// the Python package's exception class): any solver failure, whatever its kind (did
+    /// not converge, singular, a budget exceeded, …), a θ where the objective cannot be
+    /// evaluated, parts of a problem that do not fit (a bug), P_max that could not be
+    /// computed and a model's budget reached are failed runs; a formula is a bad formula
+    /// ([`mdp::MdpError::kind`]); everything else is bad input.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            IrlError::Solver(_) | IrlError::Numerical(_) | IrlError::Dimension(_) => {
+                ErrorKind::FailedRun
+            }
+            IrlError::Reach { error: solvers::reach::ReachError::Input(_), .. } => {
+                ErrorKind::BadInput
+            }
+            IrlError::Reach { .. } => ErrorKind::FailedRun,
+            IrlError::Mdp(m) => m.kind(),
+            _ => ErrorKind::BadInput,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ErrorKind, IrlError};
+    use solvers::SolverError as S;
+    use solvers::reach::ReachError as R;
+
+    #[test]
+    fn every_solver_failure_and_budget_is_a_failed_run_and_input_errors_are_bad_input() {
+        use ErrorKind::{BadFormula, BadInput, FailedRun};
+        let budget = || mdp::MdpError::Budget { what: "formula".into(), message: "m".into() };
+        let formula = || mdp::MdpError::Formula { what: "formula".into(), message: "m".into() };
+        let cases: Vec<(IrlError, ErrorKind)> = vec![
+            (
+                S::NotConverged { what: "Q".into(), iterations: 3, residual: 1.0, advice: "" }
+                    .into(),
+                FailedRun,
+            ),
+            (S::Singular { what: "block".into() }.into(), FailedRun),
+            (S::Dimension("d".into()).into(), FailedRun),
+            (S::NonFinite("x".into()).into(), FailedRun),
+            (S::Internal("i".into()).into(), FailedRun),
+            (
+                S::OverTime { what: "Q".into(), limit: 1.0, iterations: 3, residual: 1.0 }.into(),
+                FailedRun,
+            ),
+            (IrlError::Numerical("n".into()), FailedRun),
+            (IrlError::Dimension("d".into()), FailedRun),
+            (IrlError::Mdp(budget()), FailedRun),
+            (IrlError::Reach { what: "P_max", error: R::Input("i".into()) }, BadInput),
+            (
+                IrlError::Reach {
+                    what: "P_max",
+                    error: R::Inconsistent { what: "P_max", lower: 0.0, upper: 0.1, attained: 1.0 },
+                },
+                FailedRun,
+            ),
+            (IrlError::Mdp(formula()), BadFormula),
+            (IrlError::Mdp(mdp::MdpError::NoInitial), BadInput),
+            (IrlError::Theta("t".into()), BadInput),
+            (IrlError::Demonstrations("d".into()), BadInput),
+            (IrlError::Feature { name: "f".into(), message: "m".into() }, BadInput),
+        ];
+        for (e, want) in cases {
+            assert_eq!(e.kind(), want, "{e}");
+        }
+        assert_eq!(budget().kind(), FailedRun);
+        let ltl_budget = ltl::Dfa::build(
+            "F a & F b",
+            &ltl::BuildOptions { max_states: 1, ..Default::default() },
+        );
+        assert_eq!(ltl_budget.map(|_| ()).unwrap_err().kind(), FailedRun);
+        assert_eq!(ltl::parse("a U").map(|_| ()).unwrap_err().kind(), BadFormula);
+    }
 }

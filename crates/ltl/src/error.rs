@@ -3,6 +3,31 @@
 
 use std::ops::Range;
 
+/// Whose fault an error is: the input's (a formula, a model, a setting to fix) or the
+/// run's (a solve that did not converge, a budget reached). Every library error of the
+/// workspace answers it (`LtlError::kind`, `mdp::MdpError::kind`, `irl::IrlError::kind`),
+/// and both front ends read it: the command line's exit code (2 for bad input, 1 for a
+/// failed run) and the Python package's exception class (`FormulaError` and `TaskError`,
+/// both `ValueError`, or `SolverError`, a `RuntimeError`).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// A formula that does not parse, is not co-safe, or names propositions the model does
+    /// not carry: bad input.
+    BadFormula,
+    /// Any other bad input: a model, a task file, demonstrations, a setting, θ, a policy.
+    BadInput,
+    /// A failed run: a solve that did not converge or met a singular system, an answer
+    /// that failed its checks, a construction or an iteration over its budget.
+    FailedRun,
+}
+
+impl ErrorKind {
+    /// True for [`ErrorKind::FailedRun`]: the input was fine, the run was not.
+    pub fn is_failed_run(self) -> bool {
+        self == ErrorKind::FailedRun
+    }
+}
+
 /// Everything that can go wrong when parsing a formula or building its DFA.
 ///
 /// Spans are byte ranges into the formula text; an empty span (`start == end`) points
@@ -220,6 +245,12 @@ impl LtlError {
             | LtlError::EmptyAlphabet
             | LtlError::InvalidDfa { .. } => None,
         }
+    }
+
+    /// Whether this is a wrong formula ([`ErrorKind::BadFormula`]) or a construction that
+    /// stopped at its budget ([`ErrorKind::FailedRun`], [`LtlError::is_budget`]).
+    pub fn kind(&self) -> ErrorKind {
+        if self.is_budget() { ErrorKind::FailedRun } else { ErrorKind::BadFormula }
     }
 
     /// Whether the construction stopped at its budget ([`crate::BuildOptions`]): a run

@@ -31,6 +31,6 @@ mod parse;
 mod progress;
 
 pub use dfa::{BuildOptions, Dfa, DfaState, Letter, STEPS_PER_STATE, STORE_BYTES_PER_STATE};
-pub use error::{LtlError, MAX_ECHO};
+pub use error::{ErrorKind, LtlError, MAX_ECHO};
 pub use formula::{Formula, operator_lookalikes};
 pub use parse::{MAX_DEPTH, parse};

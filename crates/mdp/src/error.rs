@@ -224,3 +224,17 @@ pub enum MdpError {
     #[error("generator: {0}")]
     Generator(String),
 }
+
+impl MdpError {
+    /// Whose fault the error is ([`crate::ErrorKind`]): a construction stopped at its
+    /// budget ([`MdpError::Budget`]) is a failed run, a formula that does not parse, is
+    /// not co-safe or names labels the model lacks ([`MdpError::Formula`]) a bad formula,
+    /// and every other variant is about the input.
+    pub fn kind(&self) -> crate::ErrorKind {
+        match self {
+            MdpError::Budget { .. } => crate::ErrorKind::FailedRun,
+            MdpError::Formula { .. } => crate::ErrorKind::BadFormula,
+            _ => crate::ErrorKind::BadInput,
+        }
+    }
+}

@@ -30,6 +30,7 @@ pub use demo::{Trajectory, TrajectoryRecord};
 pub use error::MdpError;
 pub use generator::{GeneratedTask, GridTaskGen};
 pub use grid::{GRID_ACTIONS, Grid};
+pub use ltl::ErrorKind;
 pub use model::{ActionId, Mdp, POLICY_SUM_TOL, StateId};
 pub use product::{Product, ProductTrajectory};
 pub use short::{Fixed, Short};

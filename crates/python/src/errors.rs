@@ -31,42 +31,38 @@ create_exception!(
     "A failed run: a solve that did not converge, or a construction over its budget."
 );
 
+/// The exception of an error of this `kind` (`ltl::ErrorKind`, the library's own
+/// classification, which the CLI's exit code reads too).
+pub fn exception(kind: ltl::ErrorKind, message: String) -> PyErr {
+    match kind {
+        ltl::ErrorKind::BadFormula => FormulaError::new_err(message),
+        ltl::ErrorKind::BadInput => TaskError::new_err(message),
+        ltl::ErrorKind::FailedRun => SolverError::new_err(message),
+    }
+}
+
 /// A formula error of `ltl` for `formula`: over the construction's budget is a failed
 /// run, anything else bad input shown with a caret (`ltl-irl dfa`'s messages).
 pub fn ltl_error(e: &ltl::LtlError, formula: &str) -> PyErr {
-    match e {
-        e if e.is_budget() => {
-            SolverError::new_err(format!("the DFA construction stopped at its budget: {e}"))
-        }
-        _ => FormulaError::new_err(format!("invalid formula: {}", e.render(formula))),
-    }
+    let message = match e.kind() {
+        ltl::ErrorKind::FailedRun => format!("the DFA construction stopped at its budget: {e}"),
+        _ => format!("invalid formula: {}", e.render(formula)),
+    };
+    exception(e.kind(), message)
 }
 
-/// An `mdp` error after `context`: formula errors are [`FormulaError`], a construction
-/// over its budget (a run that failed, exit 1 in the CLI) [`SolverError`], the rest
-/// [`TaskError`].
+/// An `mdp` error after `context`, by `mdp::MdpError::kind`: formula errors are
+/// [`FormulaError`], a construction over its budget (a run that failed, exit 1 in the CLI)
+/// [`SolverError`], the rest [`TaskError`].
 pub fn mdp_error(context: &str, e: mdp::MdpError) -> PyErr {
-    let message = format!("{context}: {e}");
-    match e {
-        mdp::MdpError::Formula { .. } => FormulaError::new_err(message),
-        mdp::MdpError::Budget { .. } => SolverError::new_err(message),
-        _ => TaskError::new_err(message),
-    }
+    exception(e.kind(), format!("{context}: {e}"))
 }
 
-/// An `irl` error after `context`, split as `app::cmd::irl_error` splits it: solver
-/// failures (and parts that do not fit, a bug) are [`SolverError`], formula errors
-/// [`FormulaError`], other input errors [`TaskError`].
+/// An `irl` error after `context`, by `irl::IrlError::kind`, which the CLI's exit code
+/// reads too: solver failures (and parts that do not fit, a bug) are [`SolverError`],
+/// formula errors [`FormulaError`], other input errors [`TaskError`].
 pub fn irl_error(context: &str, e: irl::IrlError) -> PyErr {
-    let message = format!("{context}: {e}");
-    match e {
-        irl::IrlError::Solver(_)
-        | irl::IrlError::Dimension(_)
-        | irl::IrlError::Numerical(_)
-        | irl::IrlError::Mdp(mdp::MdpError::Budget { .. }) => SolverError::new_err(message),
-        irl::IrlError::Mdp(mdp::MdpError::Formula { .. }) => FormulaError::new_err(message),
-        _ => TaskError::new_err(message),
-    }
+    exception(e.kind(), format!("{context}: {e}"))
 }
 
 /// A bad argument of a Python call: [`TaskError`] with `what: message`.

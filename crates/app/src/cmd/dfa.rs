@@ -43,8 +43,10 @@ pub struct Args {
 /// over the construction's budget is a failed run instead (exit code 1), and its message
 /// names the budget and the option that raises it.
 fn bad_formula(e: &ltl::LtlError, formula: &str) -> anyhow::Error {
-    match e {
-        e if e.is_budget() => anyhow::anyhow!("the DFA construction stopped at its budget: {e}"),
+    match e.kind() {
+        ltl::ErrorKind::FailedRun => {
+            anyhow::anyhow!("the DFA construction stopped at its budget: {e}")
+        }
         _ => {
             anyhow::Error::new(BadInput).context(format!("invalid formula: {}", e.render(formula)))
         }

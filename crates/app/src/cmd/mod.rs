@@ -140,34 +140,28 @@ pub(crate) fn check_formula(
         .map_err(|e| mdp_error(context(), e))
 }
 
-/// Whether an `mdp` error is a failed run (exit 1) rather than bad input (2): only a
-/// construction stopped at its budget is; every other variant is about the input.
-fn mdp_run_failed(e: &mdp::MdpError) -> bool {
-    matches!(e, mdp::MdpError::Budget { .. })
-}
-
-/// Whether an `irl` error is a failed run (exit 1) rather than bad input (2): any solver
-/// failure, whatever its kind (did not converge, singular, a budget exceeded, …), a θ
-/// where the objective cannot be evaluated, a budget of the model, and parts of a problem
-/// that do not fit (a bug).
-fn irl_run_failed(e: &irl::IrlError) -> bool {
-    match e {
-        irl::IrlError::Solver(_) | irl::IrlError::Numerical(_) | irl::IrlError::Dimension(_) => {
-            true
-        }
-        irl::IrlError::Mdp(m) => mdp_run_failed(m),
-        _ => false,
+/// An error of a library with context: bad input (exit 2) or a failed run (exit 1), as
+/// the library classifies it (`ltl::ErrorKind`, the `kind` of every library error).
+pub(crate) fn classified(
+    context: String,
+    kind: mdp::ErrorKind,
+    e: impl std::error::Error + Send + Sync + 'static,
+) -> anyhow::Error {
+    if kind.is_failed_run() {
+        anyhow::Error::new(e).context(context)
+    } else {
+        bad_input(context, e)
     }
 }
 
-/// An `mdp` error with context, classified by [`mdp_run_failed`].
+/// An `mdp` error with context, classified by `mdp::MdpError::kind`.
 pub(crate) fn mdp_error(context: String, e: mdp::MdpError) -> anyhow::Error {
-    if mdp_run_failed(&e) { anyhow::Error::new(e).context(context) } else { bad_input(context, e) }
+    classified(context, e.kind(), e)
 }
 
-/// An `irl` error with context, classified by [`irl_run_failed`].
+/// An `irl` error with context, classified by `irl::IrlError::kind`.
 pub(crate) fn irl_error(context: String, e: irl::IrlError) -> anyhow::Error {
-    if irl_run_failed(&e) { anyhow::Error::new(e).context(context) } else { bad_input(context, e) }
+    classified(context, e.kind(), e)
 }
 
 /// Which gradient of J (`irl::GradientMode`).
