@@ -220,6 +220,10 @@ pub enum MdpError {
         /// What is wrong and how to fix it.
         message: String,
     },
+    /// A model file that its format cannot read as given (a grid map without its legend,
+    /// a slip probability out of range).
+    #[error("{0}")]
+    Model(String),
     /// The random task generator found no satisfiable task.
     #[error("generator: {0}")]
     Generator(String),

@@ -32,6 +32,16 @@ pub struct Grid {
     slip: f64,
 }
 
+/// The one check of a grid world's slip probability p (the intended move with
+/// probability 1 − p, each other move with p/3): p ∈ [0, 1). The error is the message, for the
+/// caller to place (a map's, a task file's field `model.slip`, a flag, a keyword).
+pub fn check_slip(slip: f64) -> Result<(), String> {
+    if (0.0..1.0).contains(&slip) {
+        return Ok(());
+    }
+    Err(format!("slip probability {} is not in [0, 1); use e.g. 0.0 or 0.1", crate::Short(slip)))
+}
+
 impl Grid {
     /// Parse `map` (one row per line; whitespace inside a line and blank lines are
     /// ignored) with `legend` (every character of the map must be in it), the labels
@@ -87,13 +97,7 @@ impl Grid {
         if n_rows == 0 {
             return Err(MdpError::GridMap { line: 1, col: 1, message: "the map is empty".into() });
         }
-        if !(0.0..1.0).contains(&slip) {
-            return Err(MdpError::GridMap {
-                line: 1,
-                col: 1,
-                message: format!("slip probability {} is not in [0, 1)", crate::Short(slip)),
-            });
-        }
+        check_slip(slip).map_err(|message| MdpError::GridMap { line: 1, col: 1, message })?;
         Ok(Grid { n_rows, n_cols, cells, legend, terminal, slip })
     }
 
@@ -240,5 +244,30 @@ impl Grid {
             });
         }
         b.build()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_slip;
+
+    #[test]
+    fn a_slip_probability_is_in_zero_to_one_excluding_one() {
+        let cases = [
+            (0.0, None),
+            (0.1, None),
+            (0.999, None),
+            (1.0, Some("slip probability 1 is not in [0, 1); use e.g. 0.0 or 0.1")),
+            (-1e-300, Some("slip probability -1e-300 is not in [0, 1)")),
+            (f64::NAN, Some("slip probability NaN is not in [0, 1)")),
+            (f64::INFINITY, Some("is not in [0, 1)")),
+        ];
+        for (slip, want) in cases {
+            match (check_slip(slip), want) {
+                (Ok(()), None) => {}
+                (Err(e), Some(w)) => assert!(e.contains(w), "{slip}: {e}"),
+                (got, want) => panic!("{slip}: {got:?}, want {want:?}"),
+            }
+        }
     }
 }

@@ -187,7 +187,7 @@ pub struct LoadedTask<L = Unread> {
 }
 
 /// 1-based line of the first occurrence of `field:` in `text`, if any.
-fn field_line(text: &str, field: &str) -> Option<usize> {
+pub(crate) fn field_line(text: &str, field: &str) -> Option<usize> {
     let key = field.rsplit('.').next().unwrap_or(field);
     text.lines()
         .position(|l| {
@@ -307,7 +307,8 @@ impl<L: LearningSection> TaskFile<L> {
             }
             ModelSpec::Mdp { file } => {
                 let p = dir.join(file);
-                let mdp = crate::general::load_mdp_file(&p).map_err(|e| match e {
+                let ron = crate::import::ModelFile::Ron(p.clone());
+                let mdp = crate::import::load(&ron, &Default::default()).map_err(|e| match e {
                     // Parse errors already name the MDP file, line and column.
                     MdpError::Parse { .. } => e,
                     // These name the file already.
@@ -388,15 +389,9 @@ impl<L> TaskFile<L> {
     /// The MDP of a `Drn` or `PrismExplicit` model, with the task's `terminal` formula
     /// applied (see [`crate::import`]).
     fn load_imported(&self, path: &Path, dir: &Path, text: &str) -> Result<Mdp, MdpError> {
-        let imported = match &self.model {
-            ModelSpec::Drn { file } => crate::import::drn::load_drn(&dir.join(file))?,
-            ModelSpec::PrismExplicit { tra, lab, sta } => crate::import::prism::load_prism(
-                &dir.join(tra),
-                &dir.join(lab),
-                sta.as_ref().map(|s| dir.join(s)).as_deref(),
-            )?,
-            _ => unreachable!("load_imported is called for imported models"),
-        };
+        let file = crate::import::ModelFile::of_spec(&self.model, dir)
+            .filter(crate::import::ModelFile::is_imported)
+            .expect("load_imported is called for imported models");
         let names_init = |f: &Option<String>| {
             f.as_deref()
                 .and_then(|f| ltl::parse(f).ok())
@@ -405,50 +400,14 @@ impl<L> TaskFile<L> {
         let keep_init = names_init(&Some(self.formula.clone()))
             || names_init(&self.initial)
             || names_init(&self.terminal);
-        imported_to_mdp(&imported, self.terminal.as_deref(), keep_init, path, text)
+        let opts = crate::import::LoadOptions {
+            terminal: self.terminal.as_deref(),
+            keep_init,
+            terminal_in: Some((path, text)),
+            ..Default::default()
+        };
+        crate::import::load(&file, &opts)
     }
-}
-
-/// The MDP of an imported model (Storm DRN, PRISM explicit) with the states where the
-/// propositional formula `terminal` holds made terminal, and `init` kept as a proposition
-/// when `keep_init`; `path` and `text` (a task file's) name the field `terminal` in
-/// messages. What a task's `Drn`/`PrismExplicit` model and `ltl_irl.Mdp.load` share.
-pub fn imported_to_mdp(
-    imported: &crate::import::ImportedModel,
-    terminal_formula: Option<&str>,
-    keep_init: bool,
-    path: &Path,
-    text: &str,
-) -> Result<Mdp, MdpError> {
-    let terminal = match terminal_formula {
-        None => None,
-        Some(t) => {
-            let f = ltl::parse(t).map_err(|e| MdpError::Formula {
-                what: format!("{}: field `terminal`", path.display()),
-                message: e.render(t),
-            })?;
-            if f.eval_propositional(&|_| false).is_none() {
-                return Err(MdpError::Invalid {
-                    path: path.to_path_buf(),
-                    line: field_line(text, "terminal"),
-                    field: "terminal".into(),
-                    message: format!("`{t}` is not propositional; use only &, |, ! and labels"),
-                });
-            }
-            Some(f)
-        }
-    };
-    let holds = |labels: &[String]| {
-        terminal.as_ref().is_some_and(|f| {
-            f.eval_propositional(&|ap| labels.iter().any(|l| l == ap)).unwrap_or(false)
-        })
-    };
-    let opts = crate::import::ImportOptions {
-        keep_init,
-        terminal: terminal.is_some().then_some(&holds as &crate::import::TerminalFn),
-        terminal_source: format!("it satisfies `terminal: {:?}`", terminal_formula.unwrap_or("")),
-    };
-    imported.to_mdp(&opts)
 }
 
 /// Checks that `formula` parses, is co-safe, speaks only of propositions that `mdp`
@@ -682,15 +641,7 @@ fn load_grid(
     invalid: &dyn Fn(&str, String) -> MdpError,
 ) -> Result<Grid, MdpError> {
     let GridSpec { map, rows, legend, terminal, slip } = spec;
-    if !(0.0..1.0).contains(&slip) {
-        return Err(invalid(
-            "model.slip",
-            format!(
-                "slip probability {} is not in [0, 1); use e.g. 0.0 or 0.1",
-                crate::Short(slip)
-            ),
-        ));
-    }
+    crate::grid::check_slip(slip).map_err(|message| invalid("model.slip", message))?;
     let grid = match (map, rows) {
         (Some(file), None) => {
             let p = dir.join(file);

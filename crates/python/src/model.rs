@@ -236,73 +236,24 @@ impl PyMdp {
         slip: f64,
         keep_init: bool,
     ) -> PyResult<Self> {
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-        let terminal_labels: Option<Vec<String>> = match terminal {
-            Some(t) if ext != "drn" && ext != "tra" => Some(t.extract()?),
-            _ => None,
+        let file = mdp::import::ModelFile::by_extension(&path);
+        // `terminal` is a formula for a model checker's file, labels for a grid map.
+        let (terminal, terminal_labels): (Option<String>, Option<Vec<String>>) = match terminal {
+            Some(t) if file.is_imported() => (Some(t.extract()?), None),
+            Some(t) => (None, Some(t.extract()?)),
+            None => (None, None),
         };
-        let terminal_formula: Option<String> = match terminal {
-            Some(t) if ext == "drn" || ext == "tra" => Some(t.extract()?),
-            _ => None,
+        let opts = mdp::import::LoadOptions {
+            legend,
+            terminal_labels: terminal_labels.unwrap_or_default(),
+            slip,
+            terminal: terminal.as_deref(),
+            keep_init,
+            terminal_in: None,
         };
-        let context = format!("loading the model {}", path.display());
-        let mdp = py.detach(|| -> PyResult<mdp::Mdp> {
-            let err = |e| mdp_error(&context, e);
-            match ext.as_str() {
-                "ron" => mdp::general::load_mdp_file(&path).map_err(err),
-                "drn" => {
-                    let m = mdp::import::drn::load_drn(&path).map_err(err)?;
-                    mdp::task::imported_to_mdp(
-                        &m,
-                        terminal_formula.as_deref(),
-                        keep_init,
-                        &path,
-                        "",
-                    )
-                    .map_err(err)
-                }
-                "tra" => {
-                    let lab = path.with_extension("lab");
-                    let sta = path.with_extension("sta");
-                    let sta = sta.exists().then_some(sta);
-                    let m =
-                        mdp::import::prism::load_prism(&path, &lab, sta.as_deref()).map_err(err)?;
-                    mdp::task::imported_to_mdp(
-                        &m,
-                        terminal_formula.as_deref(),
-                        keep_init,
-                        &path,
-                        "",
-                    )
-                    .map_err(err)
-                }
-                _ => {
-                    let Some(legend) = legend else {
-                        return Err(bad_input(
-                            &context,
-                            "a grid map needs `legend` (character → labels); a RON MDP ends \
-                             in .ron, a DRN file in .drn, PRISM explicit files in .tra",
-                        ));
-                    };
-                    if !(0.0..1.0).contains(&slip) {
-                        return Err(bad_input(
-                            &context,
-                            format!(
-                                "slip probability {} is not in [0, 1); use e.g. 0.0 or 0.1",
-                                mdp::Short(slip)
-                            ),
-                        ));
-                    }
-                    // Through the shared reader: its size, FIFO and UTF-8 checks, and BOM.
-                    let text = mdp::input::read_text(&path)
-                        .map_err(|e| bad_input(&context, e.to_string()))?;
-                    let grid =
-                        mdp::Grid::parse(&text, legend, terminal_labels.unwrap_or_default(), slip)
-                            .map_err(err)?;
-                    grid.to_mdp().map_err(err)
-                }
-            }
-        })?;
+        let mdp = py
+            .detach(|| mdp::import::load(&file, &opts))
+            .map_err(|e| mdp_error(&format!("loading the model {}", path.display()), e))?;
         Ok(PyMdp { mdp })
     }
 

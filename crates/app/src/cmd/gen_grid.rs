@@ -52,12 +52,8 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         };
         bad_input(flag, e)
     })?;
-    if !(0.0..1.0).contains(&args.slip) {
-        return Err(bad_input(
-            format!("--slip {}", mdp::Short(args.slip)),
-            "the slip probability must be in [0, 1)",
-        ));
-    }
+    mdp::grid::check_slip(args.slip)
+        .map_err(|e| bad_input(format!("--slip {}", mdp::Short(args.slip)), e))?;
     let mut generated =
         generator.generate().map_err(|e| bad_input("generating the grid task".into(), e))?;
     if let mdp::ModelSpec::Grid { slip, .. } = &mut generated.task.model {

@@ -26,7 +26,10 @@
 //! * Rewards are read past and ignored (learning does not use them).
 
 pub mod drn;
+mod load;
 pub mod prism;
+
+pub use load::{LoadOptions, ModelFile, imported_to_mdp, load};
 
 use crate::{ActionId, Mdp, MdpBuilder, MdpError, ROW_SUM_TOL, StateId};
 use std::collections::HashMap;
