@@ -14,6 +14,7 @@ pub mod expert;
 pub mod features;
 pub mod objective;
 pub mod optim;
+pub mod overrides;
 pub mod settings;
 
 pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction, SolverStats};
@@ -23,6 +24,9 @@ pub use mdp::ErrorKind;
 pub use objective::{Aggregate, Evaluation, GradientAssembly, Problem, Wanted};
 pub use optim::{
     OptimResult, Optimizer, StopReason, StopRule, TraceEntry, minimize, minimize_until,
+};
+pub use overrides::{
+    AggregateName, OptimizerName, OverrideError, SettingsOverrides, Spelling, gradient_from_name,
 };
 pub use settings::{InitTheta, LearningSettings, LoadedTask, Task};
 pub use solvers::GradientMode;

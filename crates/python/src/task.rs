@@ -5,7 +5,7 @@
 //! `crates/app/src/cmd/` and runs with the GIL released.
 
 use crate::dfa::PyDfa;
-use crate::errors::{bad_input, irl_error, mdp_error};
+use crate::errors::{TaskError, bad_input, irl_error, mdp_error};
 use crate::model::PyMdp;
 use crate::results::{Evaluation, LearnResult, ProductInfo, json_to_py, policy_matrix};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2};
@@ -68,101 +68,43 @@ struct SettingsKw {
     features: Option<Vec<String>>,
 }
 
-/// The gradient mode named `name`.
-fn gradient_mode(name: &str) -> PyResult<irl::GradientMode> {
-    match name {
-        "exact" => Ok(irl::GradientMode::Exact),
-        "paper" => Ok(irl::GradientMode::Paper),
-        _ => Err(bad_input(
-            "gradient",
-            format!("`{name}` is not a mode: use \"exact\" or \"paper\""),
-        )),
-    }
-}
-
 impl SettingsKw {
-    /// `base` with the given settings over it, checked (`LearningSettings::check`).
+    /// `base` with the given settings over it, checked (`irl::SettingsOverrides::apply`,
+    /// the rules of `ltl-irl learn`'s flags, spelt as keywords).
     fn apply(&self, base: &irl::LearningSettings) -> PyResult<irl::LearningSettings> {
-        let mut s = base.clone();
-        if let Some(v) = self.gamma {
-            s.gamma = v;
-        }
-        if let Some(v) = self.mu {
-            s.mu = v;
-        }
-        match (self.g.as_deref(), self.tau) {
-            (None, None) => {}
-            (Some("sum"), None) => s.g = irl::Aggregate::Sum,
-            (Some("mean"), None) => s.g = irl::Aggregate::Mean,
-            (Some("soft-min") | None, tau) => {
-                let old = match s.g {
-                    irl::Aggregate::SoftMin { tau } => tau,
-                    _ => 0.1,
-                };
-                if self.g.is_none() && !matches!(s.g, irl::Aggregate::SoftMin { .. }) {
-                    return Err(bad_input("tau", "only g=\"soft-min\" takes a temperature"));
-                }
-                s.g = irl::Aggregate::SoftMin { tau: tau.unwrap_or(old) };
-            }
-            (Some(other), None) => {
-                return Err(bad_input(
-                    "g",
-                    format!("`{other}` is not an aggregate: use \"sum\", \"mean\" or \"soft-min\""),
-                ));
-            }
-            (Some(_), Some(_)) => {
-                return Err(bad_input("tau", "only g=\"soft-min\" takes a temperature"));
-            }
-        }
-        if let Some(g) = &self.gradient {
-            s.gradient = gradient_mode(g)?;
-        }
-        let task_step = match s.optimizer {
-            irl::Optimizer::Gd { step } => Some(step),
-            _ => None,
+        let sp = irl::Spelling::Keywords;
+        let named = |e: irl::OverrideError| TaskError::new_err(e.to_string());
+        let overrides = irl::SettingsOverrides {
+            gamma: self.gamma,
+            mu: self.mu,
+            g: self
+                .g
+                .as_deref()
+                .map(|g| irl::AggregateName::from_name(g, sp))
+                .transpose()
+                .map_err(named)?,
+            tau: self.tau,
+            gradient: self
+                .gradient
+                .as_deref()
+                .map(|g| irl::gradient_from_name(g, sp))
+                .transpose()
+                .map_err(named)?,
+            optimizer: self
+                .optimizer
+                .as_deref()
+                .map(|o| irl::OptimizerName::from_name(o, sp))
+                .transpose()
+                .map_err(named)?,
+            step: self.step,
+            seed: self.seed,
+            max_iters: self.max_iters,
+            grad_tol: self.grad_tol,
+            rel_tol: self.rel_tol,
+            lambda: self.lambda,
+            features: self.features.clone(),
         };
-        s.optimizer = match (self.optimizer.as_deref(), self.step) {
-            (None, None) => s.optimizer,
-            (None, Some(step)) if task_step.is_some() => irl::Optimizer::Gd { step },
-            (Some("gd"), step) => irl::Optimizer::Gd { step: step.or(task_step).unwrap_or(0.01) },
-            (Some("lbfgs"), None) => irl::Optimizer::Lbfgs,
-            (Some("gd-backtracking"), None) => irl::Optimizer::GdBacktracking,
-            (None | Some("lbfgs" | "gd-backtracking"), Some(_)) => {
-                return Err(bad_input(
-                    "step",
-                    "only optimizer=\"gd\" takes a fixed step; add optimizer=\"gd\" or drop step",
-                ));
-            }
-            (Some(other), _) => {
-                return Err(bad_input(
-                    "optimizer",
-                    format!(
-                        "`{other}` is not an optimizer: use \"lbfgs\", \"gd\" or \"gd-backtracking\""
-                    ),
-                ));
-            }
-        };
-        if let Some(seed) = self.seed {
-            s.init = irl::InitTheta::Random { seed };
-        }
-        if let Some(v) = self.max_iters {
-            s.max_iters = v;
-        }
-        if let Some(v) = self.grad_tol {
-            s.grad_tol = v;
-        }
-        if let Some(v) = self.rel_tol {
-            s.rel_tol = v;
-        }
-        if let Some(v) = self.lambda {
-            s.lambda = v;
-        }
-        if let Some(f) = &self.features {
-            s.features = f.clone();
-        }
-        use mdp::LearningSection as _;
-        s.check().map_err(|e| bad_input("the learning settings", irl::IrlError::Setting(e)))?;
-        Ok(s)
+        overrides.apply(base, sp).map_err(named)
     }
 }
 

@@ -7,7 +7,7 @@
 //! model ([`Problem`]'s `Serialize`), never built in memory, so its size is bounded by
 //! the model's, not by the JSON's (issue 21: 4.2 GB for a 242 MB file at N = 200 before).
 
-use super::{LearnerArgs, SettingsArgs, check_output, fit_options};
+use super::{LearnerArgs, check_output, fit_options};
 use anyhow::Context;
 use serde::Serialize;
 use serde::ser::{SerializeStruct, Serializer};
@@ -56,7 +56,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
             e,
         )
     })?;
-    let opts = fit_options(&task, &SettingsArgs { gradient: None, mu: args.mu })?;
+    let opts = fit_options(&task, &irl::SettingsOverrides { mu: args.mu, ..Default::default() })?;
     let case = learner.case();
     let product = learner.learning_product();
     let problem = Problem {

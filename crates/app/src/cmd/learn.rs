@@ -5,9 +5,7 @@
 //! (`solvers::reach`), on the initial states: min, mean and the worst ratio ȳ / P_max
 //! (JSON: the key `p_max`).
 
-use super::{
-    LearnerArgs, SettingsArgs, bad_input, check_output, check_settings, fit_options, irl_error,
-};
+use super::{LearnerArgs, SettingsArgs, check_output, fit_options, irl_error};
 use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -70,31 +68,27 @@ pub struct Args {
     pub dfa: super::budget::DfaBudgetArgs,
 }
 
-/// The optimiser from the flags over the task's (its step is checked with the other
-/// settings).
-fn optimizer(args: &Args, task_opt: irl::Optimizer) -> anyhow::Result<irl::Optimizer> {
-    let task_step = match task_opt {
-        irl::Optimizer::Gd { step } => Some(step),
-        _ => None,
-    };
-    let opt = match args.optimizer {
-        None => match (task_opt, args.step) {
-            (irl::Optimizer::Gd { .. }, Some(step)) => irl::Optimizer::Gd { step },
-            (o, _) => o,
-        },
-        Some(OptimizerChoice::Lbfgs) => irl::Optimizer::Lbfgs,
-        Some(OptimizerChoice::GdBacktracking) => irl::Optimizer::GdBacktracking,
-        Some(OptimizerChoice::Gd) => {
-            irl::Optimizer::Gd { step: args.step.or(task_step).unwrap_or(0.01) }
+impl From<OptimizerChoice> for irl::OptimizerName {
+    fn from(o: OptimizerChoice) -> Self {
+        match o {
+            OptimizerChoice::Lbfgs => irl::OptimizerName::Lbfgs,
+            OptimizerChoice::Gd => irl::OptimizerName::Gd,
+            OptimizerChoice::GdBacktracking => irl::OptimizerName::GdBacktracking,
         }
-    };
-    if args.step.is_some() && !matches!(opt, irl::Optimizer::Gd { .. }) {
-        return Err(bad_input(
-            "--step".into(),
-            "only `--optimizer gd` takes a fixed step; add `--optimizer gd` or drop --step",
-        ));
     }
-    Ok(opt)
+}
+
+impl Args {
+    /// The learning flags as settings over the task's.
+    fn overrides(&self) -> irl::SettingsOverrides {
+        irl::SettingsOverrides {
+            optimizer: self.optimizer.map(Into::into),
+            step: self.step,
+            seed: self.seed,
+            max_iters: self.max_iters,
+            ..self.settings.overrides()
+        }
+    }
 }
 
 /// The progress bar: hidden with `--quiet`; indicatif hides it when stderr is not a
@@ -194,19 +188,8 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         super::check_not_input(out, "--output", &task.input_files())?;
     }
     let learner = args.learner.learner(&task)?;
-    let mut opts = fit_options(&task, &args.settings)?;
+    let mut opts = fit_options(&task, &args.overrides())?;
     args.budget.apply(&mut opts.eval);
-    let s = &mut opts.settings;
-    s.optimizer = optimizer(&args, s.optimizer)?;
-    if let Some(seed) = args.seed {
-        s.init = irl::InitTheta::Random { seed };
-    }
-    if let Some(n) = args.max_iters {
-        s.max_iters = n;
-    }
-    let mut given = args.settings.given();
-    given.extend(args.step.map(|step| format!("--step {}", mdp::Short(step))));
-    check_settings(s, &given)?;
     let pb = progress(verbosity, opts.settings.max_iters);
     let mut n_notes = 0usize;
     let mut on_iter = |e: &irl::TraceEntry| {

@@ -35,7 +35,6 @@ pub mod policy;
 pub mod product;
 pub mod show;
 
-use mdp::LearningSection as _;
 use std::path::Path;
 
 pub(crate) use output::{
@@ -273,37 +272,26 @@ pub struct SettingsArgs {
 }
 
 impl SettingsArgs {
-    /// The flags that were given, as typed (for messages).
-    pub fn given(&self) -> Vec<String> {
-        let gradient = self.gradient.map(|g| format!("--gradient {g:?}").to_lowercase());
-        gradient.into_iter().chain(self.mu.map(|mu| format!("--mu {}", mdp::Short(mu)))).collect()
+    /// The flags as settings over the task's.
+    pub fn overrides(&self) -> irl::SettingsOverrides {
+        irl::SettingsOverrides {
+            gradient: self.gradient.map(Into::into),
+            mu: self.mu,
+            ..Default::default()
+        }
     }
 }
 
-/// The task's learning settings with the command line's `--gradient` and `--mu`, checked.
+/// The task's learning settings with the command line's `overrides`, checked
+/// (`irl::SettingsOverrides::apply`); the error names the flags given.
 pub(crate) fn fit_options(
     task: &irl::LoadedTask,
-    flags: &SettingsArgs,
+    overrides: &irl::SettingsOverrides,
 ) -> anyhow::Result<irl::FitOptions> {
-    let mut opts = irl::FitOptions::new(task.settings.clone());
-    if let Some(g) = flags.gradient {
-        opts.settings.gradient = g.into();
-    }
-    if let Some(mu) = flags.mu {
-        opts.settings.mu = mu;
-    }
-    check_settings(&opts.settings, &flags.given())?;
-    Ok(opts)
-}
-
-/// Checks settings that the command line changed; the error names the flags `given`.
-pub(crate) fn check_settings(
-    settings: &irl::LearningSettings,
-    given: &[String],
-) -> anyhow::Result<()> {
-    let context =
-        if given.is_empty() { "the learning settings".to_string() } else { given.join(" ") };
-    settings.check().map_err(|e| bad_input(context, irl::IrlError::Setting(e)))
+    let settings = overrides
+        .apply(&task.settings, irl::Spelling::Flags)
+        .map_err(|e| anyhow::Error::new(BadInput).context(e))?;
+    Ok(irl::FitOptions::new(settings))
 }
 
 #[cfg(test)]

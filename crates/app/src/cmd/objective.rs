@@ -45,7 +45,7 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
     let task = super::load_task(&args.task, &args.dfa)?;
     let learner = args.learner.learner(&task)?;
     let theta = parse_theta(&args.theta, &learner)?;
-    let mut opts = fit_options(&task, &args.settings)?;
+    let mut opts = fit_options(&task, &args.settings.overrides())?;
     args.budget.apply(&mut opts.eval);
     let case = learner.case();
     let mut problem =

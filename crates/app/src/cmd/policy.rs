@@ -2,7 +2,7 @@
 //! or a learned one (`--case N --theta …`, with the `--features` and `--formula` it was
 //! learned with), and the policy vector π over the rows of the product it is judged on.
 
-use super::{LearnerArgs, SettingsArgs, bad_input, fit_options, irl_error, parse_theta};
+use super::{LearnerArgs, bad_input, fit_options, irl_error, parse_theta};
 
 /// A fixed policy.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,7 +108,7 @@ impl PolicyArgs {
                 };
                 let learner = la.learner(task)?;
                 let theta_v = parse_theta(theta, &learner)?;
-                let mut opts = fit_options(task, &SettingsArgs::default())?;
+                let mut opts = fit_options(task, &Default::default())?;
                 self.budget.apply(&mut opts.eval);
                 let pi = learned_policy(&learner, &theta_v, &opts)?;
                 Ok(PolicyOnProduct {

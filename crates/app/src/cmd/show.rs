@@ -6,7 +6,8 @@
 //! robustness`): the learned policy per DFA layer, the most likely move per cell with ȳ
 //! (`app::render::policy_layers`, `policy_svg`).
 
-use super::{bad_input, check_output, check_settings};
+use super::{bad_input, check_output};
+use mdp::LearningSection as _;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -92,7 +93,7 @@ fn learned_layers(
     if let Some(g) = r.gamma {
         opts.settings.gamma = g;
         // The task file's check of `learning.gamma`, and its message.
-        check_settings(&opts.settings, &[at()])?;
+        opts.settings.check().map_err(|e| bad_input(at(), irl::IrlError::Setting(e)))?;
     }
     let pi = learner.policy(&r.theta, &opts).map_err(|e| super::irl_error(at(), e))?;
     let layers = app::render::policy_layers(&learner, &pi, &opts, grid)
