@@ -11,7 +11,7 @@
 //! MDP, so it is multiplied with the second DFA and the policy lifted through the rows.
 
 use crate::IrlError;
-use crate::evaluate::{OverInitial, evaluate_policy};
+use crate::evaluate::{AgainstBest, OverInitial, against_best, evaluate_policy, reachability};
 use crate::features::{self, CASE1, FeatureContext, TABLE1};
 use crate::objective::{Evaluation, GradientAssembly, Problem, Wanted};
 use crate::optim::{self, Optimizer, StopReason, TraceEntry};
@@ -19,6 +19,7 @@ use crate::settings::{InitTheta, LearningSettings, LoadedTask};
 use mdp::{FieldError, LearningSection, Mdp, Product};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
+use solvers::reach::{Extremum, ReachOptions};
 use solvers::{EvalOptions, Evaluator, Features, GradientMode, SystemStats, softmax_policy};
 use std::collections::BTreeSet;
 use std::ops::ControlFlow;
@@ -120,6 +121,15 @@ pub struct FitResult {
     pub solver_stats: SolverStats,
     /// Every iteration.
     pub trace: Vec<TraceEntry>,
+    /// The learned policy π_θ on the rows of the judging product
+    /// ([`Learner::eval_product`]; Case 1's lifted), from the last evaluation's Q. Not
+    /// written with the result: a front end shapes it for its users.
+    #[serde(skip)]
+    pub policy: Vec<f64>,
+    /// The satisfaction against P_max, the best achievable (computed with
+    /// [`FitOptions::reach`]).
+    #[serde(default)]
+    pub p_max: AgainstBest,
 }
 
 /// Statistics of the two systems of an evaluator.
@@ -144,17 +154,20 @@ pub struct FitOptions {
     pub eval: EvalOptions,
     /// Forward or adjoint gradients.
     pub assembly: GradientAssembly,
+    /// The stopping rule and budget of P_max, which the learned policy is judged against.
+    pub reach: ReachOptions,
 }
 
 impl FitOptions {
-    /// A fit with `settings`, θ₀ from `settings.init`, the default solver settings and the
-    /// automatic choice of gradient assembly.
+    /// A fit with `settings`, θ₀ from `settings.init`, the default solver and P_max
+    /// settings and the automatic choice of gradient assembly.
     pub fn new(settings: LearningSettings) -> Self {
         Self {
             settings,
             theta0: None,
             eval: EvalOptions::default(),
             assembly: GradientAssembly::Auto,
+            reach: ReachOptions::default(),
         }
     }
 
@@ -384,6 +397,14 @@ impl<'t> Learner<'t> {
         Ok(softmax_policy(mdp, &q.q))
     }
 
+    /// The learned policy π_θ lifted to the rows of the judging product
+    /// ([`Learner::eval_product`]; Case 1's policy ignores the DFA state: π̄(s̄, a) =
+    /// π(s, a)): what `ltl-irl evaluate --case N --theta …` and `ltl_irl.Task.evaluate`
+    /// judge.
+    pub fn judged_policy(&self, theta: &[f64], opts: &FitOptions) -> Result<Vec<f64>, IrlError> {
+        Ok(self.lift_policy(&self.policy(theta, opts)?))
+    }
+
     /// A policy on the learning MDP's rows, lifted to the judging product's rows.
     pub fn lift_policy(&self, pi: &[f64]) -> Vec<f64> {
         match &self.eval {
@@ -478,6 +499,9 @@ impl<'t> Learner<'t> {
             None => self.policy(&last.theta, opts)?,
         };
         let (_, satisfaction) = self.satisfaction(&pi, opts)?;
+        let ep = self.eval_product();
+        let best = reachability(ep, Extremum::Max, &opts.reach)?;
+        let p_max = against_best(ep, &satisfaction.per_initial, &best)?;
         let grad_norm = last
             .gradient
             .as_ref()
@@ -503,6 +527,8 @@ impl<'t> Learner<'t> {
             seconds,
             solver_stats: SolverStats { q: q_stats, y: y_stats },
             trace: result.trace,
+            policy: self.lift_policy(&pi),
+            p_max,
         })
     }
 }

@@ -4,6 +4,7 @@
 
 use crate::IrlError;
 use serde::{Deserialize, Serialize};
+use solvers::reach::{Extremum, ReachOptions, Reachability, reach_probability};
 use solvers::{EvalOptions, SystemStats, YBarSolver};
 use std::time::Instant;
 
@@ -119,7 +120,7 @@ pub fn evaluate_policy(
 /// A learned policy's ȳ against P_max, the best achievable satisfaction, over the initial
 /// states (what `ltl-irl learn` reports under the key `p_max`, and `ltl_irl`'s
 /// `satisfaction["p_max"]`).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct AgainstBest {
     /// P_max at each initial state, in the order of the satisfaction table.
     pub p_max: Vec<(String, f64)>,
@@ -131,6 +132,18 @@ pub struct AgainstBest {
     pub worst_ratio: f64,
     /// The initial state of the worst ratio.
     pub worst_ratio_at: String,
+}
+
+/// P_max or P_min of reaching the accepting states of `product` (`solvers::reach`, interval
+/// iteration with the stopping rule and budget `opts`), with the attaining deterministic
+/// policy; a failure is [`IrlError::Reach`].
+pub fn reachability(
+    product: &mdp::Product,
+    extremum: Extremum,
+    opts: &ReachOptions,
+) -> Result<Reachability, IrlError> {
+    reach_probability(product.mdp(), product.accepting(), extremum, opts)
+        .map_err(|error| IrlError::Reach { what: extremum.symbol(), error })
 }
 
 /// Compares ȳ at the initial states (`per_initial`, in the product's initial order) with

@@ -15,10 +15,13 @@ pub mod features;
 pub mod objective;
 pub mod optim;
 pub mod overrides;
+pub mod policy_spec;
 pub mod settings;
 
 pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction, SolverStats};
-pub use evaluate::{AgainstBest, OverInitial, PolicyEvaluation, against_best, evaluate_policy};
+pub use evaluate::{
+    AgainstBest, OverInitial, PolicyEvaluation, against_best, evaluate_policy, reachability,
+};
 pub use expert::{Boltzmann, SoftPolicy};
 pub use mdp::ErrorKind;
 pub use objective::{Aggregate, Evaluation, GradientAssembly, Problem, Wanted};
@@ -28,6 +31,7 @@ pub use optim::{
 pub use overrides::{
     AggregateName, OptimizerName, OverrideError, SettingsOverrides, Spelling, gradient_from_name,
 };
+pub use policy_spec::{ExtremumEvaluation, PolicySpec, evaluate_extremum};
 pub use settings::{InitTheta, LearningSettings, LoadedTask, Task};
 pub use solvers::GradientMode;
 

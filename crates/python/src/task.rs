@@ -11,7 +11,7 @@ use crate::results::{Evaluation, LearnResult, ProductInfo, json_to_py, policy_ma
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyBool;
-use solvers::reach::{Extremum, ReachOptions, reach_probability};
+use solvers::reach::ReachOptions;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 
@@ -371,29 +371,12 @@ impl PyTask {
             if let Some(err) = callback_error.take() {
                 return Err(err);
             }
-            let ep = learner.eval_product();
-            let best = reach_probability(
-                ep.mdp(),
-                ep.accepting(),
-                Extremum::Max,
-                &ReachOptions::default(),
-            )
-            .map_err(|e| crate::errors::SolverError::new_err(format!("computing P_max: {e}")))?;
-            let against = irl::against_best(ep, &result.satisfaction.per_initial, &best)
-                .map_err(|e| irl_error("checking ȳ against P_max", e))?;
-            let pi = learner
-                .policy(&result.theta, &opts)
-                .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)", e))?;
-            let pi = learner.lift_policy(&pi);
-            let pm = ep.mdp();
-            let mut json = serde_json::to_value(&result).unwrap_or_default();
-            if let Some(obj) = json.as_object_mut() {
-                obj.insert("p_max".into(), serde_json::to_value(&against).unwrap_or_default());
-            }
+            let pm = learner.eval_product().mdp();
+            let json = serde_json::to_value(&result).unwrap_or_default();
             Ok(LearnResult {
                 json,
                 theta: result.theta,
-                policy: policy_matrix(pm, &pi),
+                policy: policy_matrix(pm, &result.policy),
                 policy_shape: (pm.n_states(), pm.n_actions()),
                 product_states: pm.state_names().to_vec(),
             })
@@ -460,116 +443,50 @@ impl PyTask {
         features: Option<Vec<String>>,
         formula: Option<String>,
     ) -> PyResult<Evaluation> {
-        enum Choice {
-            Learned(Vec<f64>),
-            Fixed(String),
-            Array(Vec<f64>, usize, usize),
-        }
-        let choice = match (&theta, policy) {
-            (Some(t), _) => Choice::Learned(t.clone()),
-            (None, None) => Choice::Fixed("uniform".into()),
-            (None, Some(p)) => match p.extract::<String>() {
-                Ok(s) => Choice::Fixed(s),
-                Err(_) => {
-                    let a: PyReadonlyArray2<'_, f64> = p.extract().map_err(|_| {
-                        bad_input(
-                            "policy",
-                            "give \"uniform\", \"optimal\", \"pessimal\" or a float (S̄, A) array",
-                        )
-                    })?;
-                    let shape = a.as_array().shape().to_vec();
-                    let (r, c) = (shape[0], shape[1]);
-                    Choice::Array(a.as_array().iter().copied().collect(), r, c)
-                }
-            },
+        let spec = match policy {
+            _ if theta.is_some() => None,
+            None => Some(irl::PolicySpec::Uniform),
+            Some(p) => Some(policy_spec(p)?),
         };
-        let eval_opts = solvers::EvalOptions::default();
+        let reach = ReachOptions::default();
         py.detach(|| -> PyResult<Evaluation> {
-            let product_err =
-                |e| mdp_error(&format!("building the product of {}", self.task.path.display()), e);
             let learner;
             let fixed;
-            let (product, pi, description): (&mdp::Product, Vec<f64>, String) = match choice {
-                Choice::Learned(t) => {
+            let (product, pi, description) = match (spec, theta) {
+                (None, Some(t)) => {
                     learner = self.learner(case, features.as_deref(), formula.as_deref())?;
                     let t = check_theta(&t, &learner)?;
                     let opts = irl::FitOptions::new(self.task.settings.clone());
                     let pi = learner
-                        .policy(&t, &opts)
+                        .judged_policy(&t, &opts)
                         .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)", e))?;
-                    (
-                        learner.eval_product(),
-                        learner.lift_policy(&pi),
-                        format!("case {case}, θ = {t:?}"),
-                    )
+                    (learner.eval_product(), pi, format!("case {case}, θ = {t:?}"))
                 }
-                Choice::Fixed(name) if name == "optimal" || name == "pessimal" => {
-                    // As `ltl-irl evaluate --policy optimal|pessimal`: the deterministic
-                    // attaining policy's ȳ is P_max (P_min) itself, found by interval
-                    // iteration (its ȳ system may be singular: zero-probability actions).
-                    let product =
-                        self.task.product(&ltl::BuildOptions::default()).map_err(product_err)?;
-                    let ex = if name == "optimal" { Extremum::Max } else { Extremum::Min };
-                    let best = reach_probability(
-                        product.mdp(),
-                        product.accepting(),
-                        ex,
-                        &ReachOptions::default(),
-                    )
-                    .map_err(|e| {
-                        crate::errors::SolverError::new_err(format!(
-                            "computing {}: {e}",
-                            ex.symbol()
-                        ))
+                (spec, _) => {
+                    let spec = spec.unwrap_or(irl::PolicySpec::Uniform);
+                    fixed = self.task.product(&ltl::BuildOptions::default()).map_err(|e| {
+                        mdp_error(
+                            &format!("building the product of {}", self.task.path.display()),
+                            e,
+                        )
                     })?;
-                    let initial: Vec<usize> = product.mdp().initial().collect();
-                    let over = irl::OverInitial::of(&best.value, &initial);
-                    return Ok(Evaluation {
-                        state_names: product.mdp().state_names().to_vec(),
-                        min: over.min,
-                        mean: over.mean,
-                        residual: best.gap,
-                        initial,
-                        y_bar: best.value,
-                        policy: name,
-                    });
-                }
-                Choice::Fixed(name) => {
-                    if name != "uniform" {
-                        return Err(bad_input(
-                            "policy",
-                            format!(
-                                "`{name}` is not a policy: use \"uniform\", \"optimal\", \
-                                 \"pessimal\" or an (S̄, A) array"
-                            ),
-                        ));
+                    if let Some(extremum) = spec.extremum() {
+                        let e = irl::evaluate_extremum(&fixed, extremum, &reach).map_err(plain)?;
+                        return Ok(Evaluation {
+                            state_names: fixed.mdp().state_names().to_vec(),
+                            min: e.over_initial.min,
+                            mean: e.over_initial.mean,
+                            residual: e.best.gap,
+                            initial: e.initial,
+                            y_bar: e.best.value,
+                            policy: spec.name().to_string(),
+                        });
                     }
-                    fixed =
-                        self.task.product(&ltl::BuildOptions::default()).map_err(product_err)?;
-                    (&fixed, mdp::drn::uniform_policy(&fixed), name)
-                }
-                Choice::Array(a, r, c) => {
-                    fixed =
-                        self.task.product(&ltl::BuildOptions::default()).map_err(product_err)?;
-                    let pm = fixed.mdp();
-                    if (r, c) != (pm.n_states(), pm.n_actions()) {
-                        return Err(bad_input(
-                            "policy",
-                            format!(
-                                "shape ({r}, {c}) for a product of {} states and {} actions; give \
-                                 an (S̄, A) array",
-                                pm.n_states(),
-                                pm.n_actions()
-                            ),
-                        ));
-                    }
-                    let pi = (0..pm.n_rows())
-                        .map(|row| a[pm.row_state(row) * c + pm.row_action(row).idx()])
-                        .collect();
-                    (&fixed, pi, "array".into())
+                    let pi = spec.policy(&fixed, &reach).map_err(plain)?;
+                    (&fixed, pi, spec.name().to_string())
                 }
             };
-            let e = irl::evaluate_policy(product, &pi, &eval_opts)
+            let e = irl::evaluate_policy(product, &pi, &solvers::EvalOptions::default())
                 .map_err(|e| irl_error("solving for ȳ (Eq. 5)", e))?;
             Ok(Evaluation {
                 state_names: product.mdp().state_names().to_vec(),
@@ -643,4 +560,22 @@ fn check_theta(theta: &[f64], learner: &irl::Learner<'_>) -> PyResult<Vec<f64>> 
         ));
     }
     Ok(theta.to_vec())
+}
+
+/// The policy of `evaluate(policy=…)`: a name or a float `(S̄, A)` array.
+fn policy_spec(p: &Bound<'_, PyAny>) -> PyResult<irl::PolicySpec> {
+    if let Ok(name) = p.extract::<String>() {
+        return irl::PolicySpec::from_name(&name).map_err(plain);
+    }
+    let a: PyReadonlyArray2<'_, f64> = p.extract().map_err(|_| {
+        bad_input("policy", "give \"uniform\", \"optimal\", \"pessimal\" or a float (S̄, A) array")
+    })?;
+    let a = a.as_array();
+    let shape = (a.shape()[0], a.shape()[1]);
+    Ok(irl::PolicySpec::Array { values: a.iter().copied().collect(), shape })
+}
+
+/// An `irl` error that names what it is about itself (`policy: …`, `computing P_max: …`).
+fn plain(e: irl::IrlError) -> PyErr {
+    crate::errors::exception(e.kind(), e.to_string())
 }

@@ -1,10 +1,10 @@
-//! The best and worst achievable satisfaction on a task's product, P_max and P_min
-//! (`solvers::reach`), for `evaluate --policy optimal|pessimal`, for `learn`'s report of
-//! the learned ȳ against P_max, and for `export-drn --policy optimal|pessimal`.
+//! The flags of P_max and P_min, the best and worst achievable satisfaction on a task's
+//! product (`irl::reachability`): for `evaluate --policy optimal|pessimal`, for `learn`'s
+//! report of the learned ȳ against P_max (`irl::FitResult::p_max`), and for `export-drn
+//! --policy optimal|pessimal`.
 
 use super::bad_input;
-pub use irl::{AgainstBest, against_best};
-use solvers::reach::{Extremum, ReachError, ReachOptions, Reachability, reach_probability};
+use solvers::reach::{ReachError, ReachOptions};
 
 /// The stopping rule of the interval iteration.
 #[derive(clap::Args, Debug, Clone)]
@@ -37,23 +37,24 @@ impl Default for ReachArgs {
     }
 }
 
-/// P_max or P_min of reaching the accepting states of `product`. A budget too small is a
-/// failed run (exit 1); a bad precision is bad input.
-pub fn reachability(
-    product: &mdp::Product,
-    extremum: Extremum,
-    args: &ReachArgs,
-    budget: &super::budget::BudgetArgs,
-) -> anyhow::Result<Reachability> {
-    let opts = ReachOptions {
-        precision: args.reach_precision,
-        max_iters: args.reach_max_iters,
-        time_limit: budget.solve_time_limit,
-    };
-    reach_probability(product.mdp(), product.accepting(), extremum, &opts).map_err(|e| match e {
-        ReachError::Input(_) => {
-            bad_input(format!("--reach-precision {}", mdp::Short(args.reach_precision)), e)
+impl ReachArgs {
+    /// The stopping rule with the solves' time limit (`--solve-time-limit`).
+    pub fn options(&self, budget: &super::budget::BudgetArgs) -> ReachOptions {
+        ReachOptions {
+            precision: self.reach_precision,
+            max_iters: self.reach_max_iters,
+            time_limit: budget.solve_time_limit,
         }
-        other => anyhow::Error::new(other).context(format!("computing {}", extremum.symbol())),
-    })
+    }
+}
+
+/// A failure of P_max or P_min: a bad precision names `--reach-precision`.
+pub(crate) fn reach_error(e: irl::IrlError, args: &ReachArgs) -> anyhow::Error {
+    match e {
+        irl::IrlError::Reach { error: error @ ReachError::Input(_), .. } => {
+            bad_input(format!("--reach-precision {}", mdp::Short(args.reach_precision)), error)
+        }
+        other if other.kind().is_failed_run() => anyhow::Error::new(other),
+        other => anyhow::Error::new(super::BadInput).context(other),
+    }
 }

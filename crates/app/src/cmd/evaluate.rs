@@ -171,11 +171,12 @@ fn run_extremum(
     let product = super::task_product(task)?;
     let product_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let best = super::best::reachability(&product, extremum, &args.reach, &args.policy.budget)?;
+    let irl::ExtremumEvaluation { best, initial, over_initial } =
+        irl::evaluate_extremum(&product, extremum, &args.reach.options(&args.policy.budget))
+            .map_err(|e| super::best::reach_error(e, &args.reach))?;
     let solve_s = t.elapsed().as_secs_f64();
     let pm = product.mdp();
-    let initial: Vec<usize> = pm.initial().collect();
-    let irl::OverInitial { min, mean, .. } = irl::OverInitial::of(&best.value, &initial);
+    let irl::OverInitial { min, mean, .. } = over_initial;
     let action: Vec<Option<&str>> = (0..pm.n_states())
         .map(|s| {
             pm.rows(s)

@@ -1,9 +1,9 @@
 //! `ltl-irl learn TASK --case 1|2|3 [...] [--output FILE.json|-]`: fit θ for one of the
 //! paper's cases (`irl::Learner::fit`), with a progress bar on stderr (J and ‖∇J‖ live),
 //! a summary table on stdout and the whole `irl::FitResult` as JSON. Both report the
-//! learned policy's satisfaction ȳ next to P_max, the best achievable one
-//! (`solvers::reach`), on the initial states: min, mean and the worst ratio ȳ / P_max
-//! (JSON: the key `p_max`).
+//! learned policy's satisfaction ȳ next to P_max, the best achievable one, on the initial
+//! states: min, mean and the worst ratio ȳ / P_max (`irl::FitResult::p_max`, which the fit
+//! computes with the `--reach-*` flags; JSON: the key `p_max`).
 
 use super::{LearnerArgs, SettingsArgs, check_output, fit_options, irl_error};
 use anyhow::Context;
@@ -108,7 +108,8 @@ fn progress(verbosity: super::Verbosity, max_iters: usize) -> indicatif::Progres
 }
 
 /// The summary table of a fit.
-fn summary(task: &irl::LoadedTask, r: &irl::FitResult, best: &super::best::AgainstBest) -> String {
+fn summary(task: &irl::LoadedTask, r: &irl::FitResult) -> String {
+    let best = &r.p_max;
     let mut o = String::new();
     let width = r.features.iter().map(|f| f.chars().count()).max().unwrap_or(0).max(12);
     let _ = writeln!(
@@ -190,6 +191,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let learner = args.learner.learner(&task)?;
     let mut opts = fit_options(&task, &args.overrides())?;
     args.budget.apply(&mut opts.eval);
+    opts.reach = args.reach.options(&args.budget);
     let pb = progress(verbosity, opts.settings.max_iters);
     let mut n_notes = 0usize;
     let mut on_iter = |e: &irl::TraceEntry| {
@@ -216,21 +218,10 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
             note!("warning: {warning}");
         }
     }
-    let reach = super::best::reachability(
-        learner.eval_product(),
-        solvers::reach::Extremum::Max,
-        &args.reach,
-        &args.budget,
-    )?;
-    let best =
-        super::best::against_best(learner.eval_product(), &result.satisfaction.per_initial, &reach)
-            .map_err(|e| super::irl_error("checking ȳ against P_max".into(), e))?;
     let to_stdout = args.output.as_deref().is_some_and(super::is_stdout);
     if let Some(out) = &args.output {
-        let mut value = serde_json::to_value(&result).context("serialising the result")?;
-        if let Some(obj) = value.as_object_mut() {
-            obj.insert("p_max".into(), serde_json::to_value(&best).context("serialising P_max")?);
-        }
+        // Through a `serde_json::Value`: its keys sorted, as every `learn` result has them.
+        let value = serde_json::to_value(&result).context("serialising the result")?;
         let mut json = serde_json::to_string_pretty(&value).context("serialising the result")?;
         json.push('\n');
         super::write_output(out, &json)?;
@@ -239,7 +230,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         }
     }
     if !to_stdout {
-        super::print_text(&summary(&task, &result, &best))?;
+        super::print_text(&summary(&task, &result))?;
     }
     Ok(())
 }

@@ -16,29 +16,33 @@ pub enum PolicyChoice {
     Pessimal,
 }
 
+impl From<PolicyChoice> for irl::PolicySpec {
+    fn from(p: PolicyChoice) -> Self {
+        match p {
+            PolicyChoice::Uniform => irl::PolicySpec::Uniform,
+            PolicyChoice::Optimal => irl::PolicySpec::Optimal,
+            PolicyChoice::Pessimal => irl::PolicySpec::Pessimal,
+        }
+    }
+}
+
 impl PolicyChoice {
     /// The extremum the policy attains, if any.
     pub fn extremum(self) -> Option<solvers::reach::Extremum> {
-        match self {
-            PolicyChoice::Uniform => None,
-            PolicyChoice::Optimal => Some(solvers::reach::Extremum::Max),
-            PolicyChoice::Pessimal => Some(solvers::reach::Extremum::Min),
-        }
+        irl::PolicySpec::from(self).extremum()
     }
 
-    /// π per row of `product`, within the solves' `budget`.
+    /// π per row of `product` (`irl::PolicySpec::policy`), P_max and P_min with the
+    /// default stopping rule within the solves' `budget`.
     pub fn on(
         self,
         product: &mdp::Product,
         budget: &super::budget::BudgetArgs,
     ) -> anyhow::Result<Vec<f64>> {
-        match self.extremum() {
-            None => Ok(mdp::drn::uniform_policy(product)),
-            Some(extremum) => {
-                let reach = Default::default();
-                Ok(super::best::reachability(product, extremum, &reach, budget)?.policy)
-            }
-        }
+        let reach = super::best::ReachArgs::default();
+        irl::PolicySpec::from(self)
+            .policy(product, &reach.options(budget))
+            .map_err(|e| super::best::reach_error(e, &reach))
     }
 }
 
@@ -123,7 +127,7 @@ impl PolicyArgs {
                 Ok(PolicyOnProduct {
                     on: Judged::Fixed(Box::new(product)),
                     pi,
-                    description: format!("{:?}", self.policy).to_lowercase(),
+                    description: irl::PolicySpec::from(self.policy).name().to_string(),
                 })
             }
             _ => Err(bad_input(
@@ -135,14 +139,13 @@ impl PolicyArgs {
 }
 
 /// The learned policy π_θ of `learner`, lifted to the rows of its judging product
-/// `learner.eval_product()` (Case 1's policy ignores the DFA state: π̄(s̄, a) = π(s, a)).
+/// (`irl::Learner::judged_policy`).
 pub(crate) fn learned_policy(
     learner: &irl::Learner<'_>,
     theta: &[f64],
     opts: &irl::FitOptions,
 ) -> anyhow::Result<Vec<f64>> {
-    let pi = learner
-        .policy(theta, opts)
-        .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)".into(), e))?;
-    Ok(learner.lift_policy(&pi))
+    learner
+        .judged_policy(theta, opts)
+        .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)".into(), e))
 }
