@@ -29,7 +29,8 @@ pub use optim::{
     OptimResult, Optimizer, StopReason, StopRule, TraceEntry, minimize, minimize_until,
 };
 pub use overrides::{
-    AggregateName, OptimizerName, OverrideError, SettingsOverrides, Spelling, gradient_from_name,
+    AggregateName, OptimizerName, OverrideError, SettingsOverrides, Spelling, check_case_formula,
+    gradient_from_name,
 };
 pub use policy_spec::{ExtremumEvaluation, PolicySpec, evaluate_extremum};
 pub use settings::{InitTheta, LearningSettings, LoadedTask, Task};

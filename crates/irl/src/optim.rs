@@ -433,17 +433,7 @@ pub fn minimize_until(
                 let xn = axpy(&x, -step, &g);
                 match run.try_eval(&xn)? {
                     Some(e) => Some((e, step)),
-                    None => {
-                        return Err(IrlError::Numerical(format!(
-                            "gradient descent with step {} left the region where Eq. (3) \
-                             can be solved at θ = [{}]: use a smaller step",
-                            mdp::Short(step),
-                            xn.iter()
-                                .map(|t| mdp::Short(*t).to_string())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )));
-                    }
+                    None => return Err(left_the_region(step, &xn)),
                 }
             }
             Optimizer::GdBacktracking => {
@@ -455,23 +445,7 @@ pub fn minimize_until(
                 r.map(|(e, s)| (e, s * norm(&g)))
             }
             Optimizer::Lbfgs => {
-                // Two-loop recursion: d = −H∇J.
-                let mut q = g.clone();
-                let mut alphas = Vec::with_capacity(memory.len());
-                for (s, y) in memory.iter().rev() {
-                    let a = dot(s, &q) / dot(y, s);
-                    q = axpy(&q, -a, y);
-                    alphas.push(a);
-                }
-                let gamma = memory
-                    .back()
-                    .map_or(1.0 / norm(&g).max(1e-300), |(s, y)| dot(s, y) / dot(y, y));
-                let mut r: Vec<f64> = q.iter().map(|v| v * gamma).collect();
-                for ((s, y), a) in memory.iter().zip(alphas.iter().rev()) {
-                    let b = dot(y, &r) / dot(y, s);
-                    r = axpy(&r, a - b, s);
-                }
-                let d: Vec<f64> = r.iter().map(|v| -v).collect();
+                let d = lbfgs_direction(&memory, &g);
                 match run.wolfe(&x, &cur, &d, 1.0)? {
                     Some((e, a)) => Some((e, a * norm(&d))),
                     None => {
@@ -498,15 +472,7 @@ pub fn minimize_until(
         };
         let f_old = cur.j;
         if optimizer == Optimizer::Lbfgs {
-            let s: Vec<f64> = e.theta.iter().zip(&x).map(|(a, b)| a - b).collect();
-            let gn = e.gradient.clone().unwrap_or_default();
-            let y: Vec<f64> = gn.iter().zip(&g).map(|(a, b)| a - b).collect();
-            if dot(&s, &y) > 1e-12 * norm(&s) * norm(&y) {
-                memory.push_back((s, y));
-                if memory.len() > 10 {
-                    memory.pop_front();
-                }
-            }
+            remember(&mut memory, &x, &g, &e);
         }
         cur = e;
         run.record(iter, &cur, step, note);
@@ -531,6 +497,56 @@ pub fn minimize_until(
     let (stationary, warning) =
         stationarity(reason, norm(cur.gradient.as_deref().unwrap_or(&[])), cur.j, stop);
     Ok(OptimResult { last: cur, reason, stationary, warning, trace: run.trace })
+}
+
+/// The error of a fixed gradient step that reached a θ (`xn`) where the objective cannot
+/// be evaluated.
+fn left_the_region(step: f64, xn: &[f64]) -> IrlError {
+    IrlError::Numerical(format!(
+        "gradient descent with step {} left the region where Eq. (3) can be solved at θ = \
+         [{}]: use a smaller step",
+        mdp::Short(step),
+        xn.iter().map(|t| mdp::Short(*t).to_string()).collect::<Vec<_>>().join(", ")
+    ))
+}
+
+/// The L-BFGS direction d = −H∇J by the two-loop recursion over the pairs (s, y) of
+/// `memory` (oldest first), with the initial scaling γ = sᵀy / yᵀy of the newest pair
+/// (1 / ‖∇J‖ without one).
+///
+/// ## Reference
+///
+/// J. Nocedal, S. J. Wright, *Numerical Optimization*, 2nd ed., Alg. 7.4.
+fn lbfgs_direction(memory: &VecDeque<(Vec<f64>, Vec<f64>)>, g: &[f64]) -> Vec<f64> {
+    let mut q = g.to_vec();
+    let mut alphas = Vec::with_capacity(memory.len());
+    for (s, y) in memory.iter().rev() {
+        let a = dot(s, &q) / dot(y, s);
+        q = axpy(&q, -a, y);
+        alphas.push(a);
+    }
+    let gamma = memory.back().map_or(1.0 / norm(g).max(1e-300), |(s, y)| dot(s, y) / dot(y, y));
+    let mut r: Vec<f64> = q.iter().map(|v| v * gamma).collect();
+    for ((s, y), a) in memory.iter().zip(alphas.iter().rev()) {
+        let b = dot(y, &r) / dot(y, s);
+        r = axpy(&r, a - b, s);
+    }
+    r.iter().map(|v| -v).collect()
+}
+
+/// Keeps the step s = θ' − θ and the gradient change y = ∇J' − ∇J of the step from `x`
+/// (gradient `g`) to `e` in the L-BFGS `memory` (at most 10 pairs) when the curvature
+/// condition sᵀy > 10⁻¹²‖s‖‖y‖ holds.
+fn remember(memory: &mut VecDeque<(Vec<f64>, Vec<f64>)>, x: &[f64], g: &[f64], e: &Evaluation) {
+    let s: Vec<f64> = e.theta.iter().zip(x).map(|(a, b)| a - b).collect();
+    let gn = e.gradient.clone().unwrap_or_default();
+    let y: Vec<f64> = gn.iter().zip(g).map(|(a, b)| a - b).collect();
+    if dot(&s, &y) > 1e-12 * norm(&s) * norm(&y) {
+        memory.push_back((s, y));
+        if memory.len() > 10 {
+            memory.pop_front();
+        }
+    }
 }
 
 #[cfg(test)]

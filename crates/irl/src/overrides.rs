@@ -6,6 +6,7 @@
 //! [`LearningSettings`]'s check. The errors ([`OverrideError`]) name each setting as the
 //! front end spells it ([`Spelling`]).
 
+use crate::cases::Case;
 use crate::objective::Aggregate;
 use crate::optim::Optimizer;
 use crate::settings::{InitTheta, LearningSettings};
@@ -79,6 +80,18 @@ pub enum OverrideError {
         tau: String,
         /// The aggregate that takes one, as spelt.
         soft_min: String,
+    },
+    /// A formula to learn with given for Case 1, which learns in M without one.
+    #[error(
+        "{formula}: Case 1 learns in M without a formula; use {formula_with} with {case} 2 or 3"
+    )]
+    FormulaWithCaseOne {
+        /// The formula setting, as spelt.
+        formula: String,
+        /// How to give it, as spelt (`--formula`, `formula=`).
+        formula_with: String,
+        /// The case setting, as spelt.
+        case: String,
     },
     /// A value out of its range ([`LearningSettings`]'s check); `given` names the settings
     /// given (or says `the learning settings`).
@@ -156,6 +169,26 @@ impl AggregateName {
 pub fn gradient_from_name(name: &str, spelling: Spelling) -> Result<GradientMode, OverrideError> {
     let table = [("exact", GradientMode::Exact), ("paper", GradientMode::Paper)];
     by_name("gradient", name, &table, "a mode", "\"exact\" or \"paper\"", spelling)
+}
+
+/// The Case 1 check: a formula to learn with (over the task's) is for Cases 2 and 3, since
+/// Case 1 learns in M, without a formula.
+pub fn check_case_formula(
+    case: Case,
+    formula: Option<&str>,
+    spelling: Spelling,
+) -> Result<(), OverrideError> {
+    if formula.is_none() || case != Case::One {
+        return Ok(());
+    }
+    Err(OverrideError::FormulaWithCaseOne {
+        formula: spelling.name("formula"),
+        formula_with: match spelling {
+            Spelling::Flags => spelling.name("formula"),
+            Spelling::Keywords => "formula=".into(),
+        },
+        case: spelling.name("case"),
+    })
 }
 
 /// Settings given over a task's; `None` (or empty `features`) keeps the task's.
@@ -411,6 +444,36 @@ mod tests {
                 _ => false,
             };
             assert!(ok, "{overrides:?} ({spelling:?}): {got:?}, want {want:?}");
+        }
+    }
+
+    #[test]
+    fn a_formula_to_learn_with_is_for_cases_two_and_three() {
+        use Spelling::{Flags, Keywords};
+        let cases = [
+            (Case::One, None, Flags, None),
+            (Case::Two, Some("F y"), Flags, None),
+            (Case::Three, Some("F y"), Keywords, None),
+            (
+                Case::One,
+                Some("F y"),
+                Flags,
+                Some(
+                    "--formula: Case 1 learns in M without a formula; use --formula with --case 2 or 3",
+                ),
+            ),
+            (
+                Case::One,
+                Some("F y"),
+                Keywords,
+                Some(
+                    "formula: Case 1 learns in M without a formula; use formula= with case 2 or 3",
+                ),
+            ),
+        ];
+        for (case, formula, spelling, want) in cases {
+            let got = check_case_formula(case, formula, spelling).err().map(|e| e.to_string());
+            assert_eq!(got.as_deref(), want, "{case:?} {formula:?} {spelling:?}");
         }
     }
 

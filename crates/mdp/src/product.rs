@@ -219,18 +219,7 @@ impl Product {
             return Err(MdpError::Product(format!("{n_states} product states do not fit in u32")));
         }
 
-        // Labels: L̄(s, q) = L(s), keeping only the label sets that occur.
-        let mut remap = vec![u32::MAX; label_sets.len()];
-        let mut new_sets: Vec<Vec<u32>> = Vec::new();
-        let mut new_state_label = Vec::with_capacity(n_states);
-        for &(s, _) in &origin {
-            let l = state_label[s.idx()] as usize;
-            if remap[l] == u32::MAX {
-                remap[l] = new_sets.len() as u32;
-                new_sets.push(label_sets[l].clone());
-            }
-            new_state_label.push(remap[l]);
-        }
+        let (new_sets, new_state_label) = product_labels(&origin, label_sets, state_label);
         let state_names: Vec<String> =
             origin.iter().map(|&(s, q)| format!("{},q{}", base.state_name(s.idx()), q.0)).collect();
 
@@ -499,4 +488,24 @@ fn letters_of_label_sets(base: &Mdp, dfa: &Dfa) -> Result<Vec<usize>, MdpError> 
         }
     }
     Ok(letter_of_label)
+}
+/// The labels of the product's states, L̄(s, q) = L(s), keeping only the label sets that
+/// occur (in the order they first occur): the sets and each state's index into them.
+fn product_labels(
+    origin: &[(StateId, DfaState)],
+    label_sets: &[Vec<u32>],
+    state_label: &[u32],
+) -> (Vec<Vec<u32>>, Vec<u32>) {
+    let mut remap = vec![u32::MAX; label_sets.len()];
+    let mut new_sets: Vec<Vec<u32>> = Vec::new();
+    let mut new_state_label = Vec::with_capacity(origin.len());
+    for &(s, _) in origin {
+        let l = state_label[s.idx()] as usize;
+        if remap[l] == u32::MAX {
+            remap[l] = new_sets.len() as u32;
+            new_sets.push(label_sets[l].clone());
+        }
+        new_state_label.push(remap[l]);
+    }
+    (new_sets, new_state_label)
 }

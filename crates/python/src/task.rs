@@ -138,12 +138,8 @@ impl PyTask {
         formula: Option<&str>,
     ) -> PyResult<irl::Learner<'_>> {
         let c = irl::Case::from_number(case).map_err(|e| irl_error(&format!("case {case}"), e))?;
-        if formula.is_some() && c == irl::Case::One {
-            return Err(bad_input(
-                "formula",
-                "Case 1 learns in M without a formula; use formula= with case 2 or 3",
-            ));
-        }
+        irl::check_case_formula(c, formula, irl::Spelling::Keywords)
+            .map_err(|e| TaskError::new_err(e.to_string()))?;
         irl::Learner::new(&self.task, c, features, formula, None).map_err(|e| {
             irl_error(&format!("preparing Case {case} of {}", self.task.path.display()), e)
         })

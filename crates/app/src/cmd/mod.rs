@@ -208,12 +208,8 @@ impl LearnerArgs {
     /// The learner for `task`.
     pub fn learner<'t>(&self, task: &'t irl::LoadedTask) -> anyhow::Result<irl::Learner<'t>> {
         let case = self.case()?;
-        if self.formula.is_some() && case == irl::Case::One {
-            return Err(bad_input(
-                "--formula".into(),
-                "Case 1 learns in M without a formula; use --formula with --case 2 or 3",
-            ));
-        }
+        irl::check_case_formula(case, self.formula.as_deref(), irl::Spelling::Flags)
+            .map_err(|e| anyhow::Error::new(BadInput).context(e))?;
         if let Some(formula) = &self.formula {
             check_formula(task, formula, "--formula", || {
                 format!("preparing Case {} of {}", self.case, task.path.display())
