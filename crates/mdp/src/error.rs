@@ -220,7 +220,25 @@ pub enum MdpError {
         /// What is wrong and how to fix it.
         message: String,
     },
+    /// A model file that its format cannot read as given (a grid map without its legend,
+    /// a slip probability out of range).
+    #[error("{0}")]
+    Model(String),
     /// The random task generator found no satisfiable task.
     #[error("generator: {0}")]
     Generator(String),
+}
+
+impl MdpError {
+    /// Whose fault the error is ([`crate::ErrorKind`]): a construction stopped at its
+    /// budget ([`MdpError::Budget`]) is a failed run, a formula that does not parse, is
+    /// not co-safe or names labels the model lacks ([`MdpError::Formula`]) a bad formula,
+    /// and every other variant is about the input.
+    pub fn kind(&self) -> crate::ErrorKind {
+        match self {
+            MdpError::Budget { .. } => crate::ErrorKind::FailedRun,
+            MdpError::Formula { .. } => crate::ErrorKind::BadFormula,
+            _ => crate::ErrorKind::BadInput,
+        }
+    }
 }

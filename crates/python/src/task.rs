@@ -5,13 +5,13 @@
 //! `crates/app/src/cmd/` and runs with the GIL released.
 
 use crate::dfa::PyDfa;
-use crate::errors::{bad_input, irl_error, mdp_error};
+use crate::errors::{TaskError, bad_input, irl_error, mdp_error};
 use crate::model::PyMdp;
 use crate::results::{Evaluation, LearnResult, ProductInfo, json_to_py, policy_matrix};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyBool;
-use solvers::reach::{Extremum, ReachOptions, reach_probability};
+use solvers::reach::ReachOptions;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 
@@ -68,101 +68,43 @@ struct SettingsKw {
     features: Option<Vec<String>>,
 }
 
-/// The gradient mode named `name`.
-fn gradient_mode(name: &str) -> PyResult<irl::GradientMode> {
-    match name {
-        "exact" => Ok(irl::GradientMode::Exact),
-        "paper" => Ok(irl::GradientMode::Paper),
-        _ => Err(bad_input(
-            "gradient",
-            format!("`{name}` is not a mode: use \"exact\" or \"paper\""),
-        )),
-    }
-}
-
 impl SettingsKw {
-    /// `base` with the given settings over it, checked (`LearningSettings::check`).
+    /// `base` with the given settings over it, checked (`irl::SettingsOverrides::apply`,
+    /// the rules of `ltl-irl learn`'s flags, spelt as keywords).
     fn apply(&self, base: &irl::LearningSettings) -> PyResult<irl::LearningSettings> {
-        let mut s = base.clone();
-        if let Some(v) = self.gamma {
-            s.gamma = v;
-        }
-        if let Some(v) = self.mu {
-            s.mu = v;
-        }
-        match (self.g.as_deref(), self.tau) {
-            (None, None) => {}
-            (Some("sum"), None) => s.g = irl::Aggregate::Sum,
-            (Some("mean"), None) => s.g = irl::Aggregate::Mean,
-            (Some("soft-min") | None, tau) => {
-                let old = match s.g {
-                    irl::Aggregate::SoftMin { tau } => tau,
-                    _ => 0.1,
-                };
-                if self.g.is_none() && !matches!(s.g, irl::Aggregate::SoftMin { .. }) {
-                    return Err(bad_input("tau", "only g=\"soft-min\" takes a temperature"));
-                }
-                s.g = irl::Aggregate::SoftMin { tau: tau.unwrap_or(old) };
-            }
-            (Some(other), None) => {
-                return Err(bad_input(
-                    "g",
-                    format!("`{other}` is not an aggregate: use \"sum\", \"mean\" or \"soft-min\""),
-                ));
-            }
-            (Some(_), Some(_)) => {
-                return Err(bad_input("tau", "only g=\"soft-min\" takes a temperature"));
-            }
-        }
-        if let Some(g) = &self.gradient {
-            s.gradient = gradient_mode(g)?;
-        }
-        let task_step = match s.optimizer {
-            irl::Optimizer::Gd { step } => Some(step),
-            _ => None,
+        let sp = irl::Spelling::Keywords;
+        let named = |e: irl::OverrideError| TaskError::new_err(e.to_string());
+        let overrides = irl::SettingsOverrides {
+            gamma: self.gamma,
+            mu: self.mu,
+            g: self
+                .g
+                .as_deref()
+                .map(|g| irl::AggregateName::from_name(g, sp))
+                .transpose()
+                .map_err(named)?,
+            tau: self.tau,
+            gradient: self
+                .gradient
+                .as_deref()
+                .map(|g| irl::gradient_from_name(g, sp))
+                .transpose()
+                .map_err(named)?,
+            optimizer: self
+                .optimizer
+                .as_deref()
+                .map(|o| irl::OptimizerName::from_name(o, sp))
+                .transpose()
+                .map_err(named)?,
+            step: self.step,
+            seed: self.seed,
+            max_iters: self.max_iters,
+            grad_tol: self.grad_tol,
+            rel_tol: self.rel_tol,
+            lambda: self.lambda,
+            features: self.features.clone(),
         };
-        s.optimizer = match (self.optimizer.as_deref(), self.step) {
-            (None, None) => s.optimizer,
-            (None, Some(step)) if task_step.is_some() => irl::Optimizer::Gd { step },
-            (Some("gd"), step) => irl::Optimizer::Gd { step: step.or(task_step).unwrap_or(0.01) },
-            (Some("lbfgs"), None) => irl::Optimizer::Lbfgs,
-            (Some("gd-backtracking"), None) => irl::Optimizer::GdBacktracking,
-            (None | Some("lbfgs" | "gd-backtracking"), Some(_)) => {
-                return Err(bad_input(
-                    "step",
-                    "only optimizer=\"gd\" takes a fixed step; add optimizer=\"gd\" or drop step",
-                ));
-            }
-            (Some(other), _) => {
-                return Err(bad_input(
-                    "optimizer",
-                    format!(
-                        "`{other}` is not an optimizer: use \"lbfgs\", \"gd\" or \"gd-backtracking\""
-                    ),
-                ));
-            }
-        };
-        if let Some(seed) = self.seed {
-            s.init = irl::InitTheta::Random { seed };
-        }
-        if let Some(v) = self.max_iters {
-            s.max_iters = v;
-        }
-        if let Some(v) = self.grad_tol {
-            s.grad_tol = v;
-        }
-        if let Some(v) = self.rel_tol {
-            s.rel_tol = v;
-        }
-        if let Some(v) = self.lambda {
-            s.lambda = v;
-        }
-        if let Some(f) = &self.features {
-            s.features = f.clone();
-        }
-        use mdp::LearningSection as _;
-        s.check().map_err(|e| bad_input("the learning settings", irl::IrlError::Setting(e)))?;
-        Ok(s)
+        overrides.apply(base, sp).map_err(named)
     }
 }
 
@@ -196,12 +138,8 @@ impl PyTask {
         formula: Option<&str>,
     ) -> PyResult<irl::Learner<'_>> {
         let c = irl::Case::from_number(case).map_err(|e| irl_error(&format!("case {case}"), e))?;
-        if formula.is_some() && c == irl::Case::One {
-            return Err(bad_input(
-                "formula",
-                "Case 1 learns in M without a formula; use formula= with case 2 or 3",
-            ));
-        }
+        irl::check_case_formula(c, formula, irl::Spelling::Keywords)
+            .map_err(|e| TaskError::new_err(e.to_string()))?;
         irl::Learner::new(&self.task, c, features, formula, None).map_err(|e| {
             irl_error(&format!("preparing Case {case} of {}", self.task.path.display()), e)
         })
@@ -429,29 +367,12 @@ impl PyTask {
             if let Some(err) = callback_error.take() {
                 return Err(err);
             }
-            let ep = learner.eval_product();
-            let best = reach_probability(
-                ep.mdp(),
-                ep.accepting(),
-                Extremum::Max,
-                &ReachOptions::default(),
-            )
-            .map_err(|e| crate::errors::SolverError::new_err(format!("computing P_max: {e}")))?;
-            let against = irl::against_best(ep, &result.satisfaction.per_initial, &best)
-                .map_err(|e| irl_error("checking ȳ against P_max", e))?;
-            let pi = learner
-                .policy(&result.theta, &opts)
-                .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)", e))?;
-            let pi = learner.lift_policy(&pi);
-            let pm = ep.mdp();
-            let mut json = serde_json::to_value(&result).unwrap_or_default();
-            if let Some(obj) = json.as_object_mut() {
-                obj.insert("p_max".into(), serde_json::to_value(&against).unwrap_or_default());
-            }
+            let pm = learner.eval_product().mdp();
+            let json = serde_json::to_value(&result).unwrap_or_default();
             Ok(LearnResult {
                 json,
                 theta: result.theta,
-                policy: policy_matrix(pm, &pi),
+                policy: policy_matrix(pm, &result.policy),
                 policy_shape: (pm.n_states(), pm.n_actions()),
                 product_states: pm.state_names().to_vec(),
             })
@@ -518,116 +439,50 @@ impl PyTask {
         features: Option<Vec<String>>,
         formula: Option<String>,
     ) -> PyResult<Evaluation> {
-        enum Choice {
-            Learned(Vec<f64>),
-            Fixed(String),
-            Array(Vec<f64>, usize, usize),
-        }
-        let choice = match (&theta, policy) {
-            (Some(t), _) => Choice::Learned(t.clone()),
-            (None, None) => Choice::Fixed("uniform".into()),
-            (None, Some(p)) => match p.extract::<String>() {
-                Ok(s) => Choice::Fixed(s),
-                Err(_) => {
-                    let a: PyReadonlyArray2<'_, f64> = p.extract().map_err(|_| {
-                        bad_input(
-                            "policy",
-                            "give \"uniform\", \"optimal\", \"pessimal\" or a float (S̄, A) array",
-                        )
-                    })?;
-                    let shape = a.as_array().shape().to_vec();
-                    let (r, c) = (shape[0], shape[1]);
-                    Choice::Array(a.as_array().iter().copied().collect(), r, c)
-                }
-            },
+        let spec = match policy {
+            _ if theta.is_some() => None,
+            None => Some(irl::PolicySpec::Uniform),
+            Some(p) => Some(policy_spec(p)?),
         };
-        let eval_opts = solvers::EvalOptions::default();
+        let reach = ReachOptions::default();
         py.detach(|| -> PyResult<Evaluation> {
-            let product_err =
-                |e| mdp_error(&format!("building the product of {}", self.task.path.display()), e);
             let learner;
             let fixed;
-            let (product, pi, description): (&mdp::Product, Vec<f64>, String) = match choice {
-                Choice::Learned(t) => {
+            let (product, pi, description) = match (spec, theta) {
+                (None, Some(t)) => {
                     learner = self.learner(case, features.as_deref(), formula.as_deref())?;
                     let t = check_theta(&t, &learner)?;
                     let opts = irl::FitOptions::new(self.task.settings.clone());
                     let pi = learner
-                        .policy(&t, &opts)
+                        .judged_policy(&t, &opts)
                         .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)", e))?;
-                    (
-                        learner.eval_product(),
-                        learner.lift_policy(&pi),
-                        format!("case {case}, θ = {t:?}"),
-                    )
+                    (learner.eval_product(), pi, format!("case {case}, θ = {t:?}"))
                 }
-                Choice::Fixed(name) if name == "optimal" || name == "pessimal" => {
-                    // As `ltl-irl evaluate --policy optimal|pessimal`: the deterministic
-                    // attaining policy's ȳ is P_max (P_min) itself, found by interval
-                    // iteration (its ȳ system may be singular: zero-probability actions).
-                    let product =
-                        self.task.product(&ltl::BuildOptions::default()).map_err(product_err)?;
-                    let ex = if name == "optimal" { Extremum::Max } else { Extremum::Min };
-                    let best = reach_probability(
-                        product.mdp(),
-                        product.accepting(),
-                        ex,
-                        &ReachOptions::default(),
-                    )
-                    .map_err(|e| {
-                        crate::errors::SolverError::new_err(format!(
-                            "computing {}: {e}",
-                            ex.symbol()
-                        ))
+                (spec, _) => {
+                    let spec = spec.unwrap_or(irl::PolicySpec::Uniform);
+                    fixed = self.task.product(&ltl::BuildOptions::default()).map_err(|e| {
+                        mdp_error(
+                            &format!("building the product of {}", self.task.path.display()),
+                            e,
+                        )
                     })?;
-                    let initial: Vec<usize> = product.mdp().initial().collect();
-                    let over = irl::OverInitial::of(&best.value, &initial);
-                    return Ok(Evaluation {
-                        state_names: product.mdp().state_names().to_vec(),
-                        min: over.min,
-                        mean: over.mean,
-                        residual: best.gap,
-                        initial,
-                        y_bar: best.value,
-                        policy: name,
-                    });
-                }
-                Choice::Fixed(name) => {
-                    if name != "uniform" {
-                        return Err(bad_input(
-                            "policy",
-                            format!(
-                                "`{name}` is not a policy: use \"uniform\", \"optimal\", \
-                                 \"pessimal\" or an (S̄, A) array"
-                            ),
-                        ));
+                    if let Some(extremum) = spec.extremum() {
+                        let e = irl::evaluate_extremum(&fixed, extremum, &reach).map_err(plain)?;
+                        return Ok(Evaluation {
+                            state_names: fixed.mdp().state_names().to_vec(),
+                            min: e.over_initial.min,
+                            mean: e.over_initial.mean,
+                            residual: e.best.gap,
+                            initial: e.initial,
+                            y_bar: e.best.value,
+                            policy: spec.name().to_string(),
+                        });
                     }
-                    fixed =
-                        self.task.product(&ltl::BuildOptions::default()).map_err(product_err)?;
-                    (&fixed, mdp::drn::uniform_policy(&fixed), name)
-                }
-                Choice::Array(a, r, c) => {
-                    fixed =
-                        self.task.product(&ltl::BuildOptions::default()).map_err(product_err)?;
-                    let pm = fixed.mdp();
-                    if (r, c) != (pm.n_states(), pm.n_actions()) {
-                        return Err(bad_input(
-                            "policy",
-                            format!(
-                                "shape ({r}, {c}) for a product of {} states and {} actions; give \
-                                 an (S̄, A) array",
-                                pm.n_states(),
-                                pm.n_actions()
-                            ),
-                        ));
-                    }
-                    let pi = (0..pm.n_rows())
-                        .map(|row| a[pm.row_state(row) * c + pm.row_action(row).idx()])
-                        .collect();
-                    (&fixed, pi, "array".into())
+                    let pi = spec.policy(&fixed, &reach).map_err(plain)?;
+                    (&fixed, pi, spec.name().to_string())
                 }
             };
-            let e = irl::evaluate_policy(product, &pi, &eval_opts)
+            let e = irl::evaluate_policy(product, &pi, &solvers::EvalOptions::default())
                 .map_err(|e| irl_error("solving for ȳ (Eq. 5)", e))?;
             Ok(Evaluation {
                 state_names: product.mdp().state_names().to_vec(),
@@ -701,4 +556,22 @@ fn check_theta(theta: &[f64], learner: &irl::Learner<'_>) -> PyResult<Vec<f64>> 
         ));
     }
     Ok(theta.to_vec())
+}
+
+/// The policy of `evaluate(policy=…)`: a name or a float `(S̄, A)` array.
+fn policy_spec(p: &Bound<'_, PyAny>) -> PyResult<irl::PolicySpec> {
+    if let Ok(name) = p.extract::<String>() {
+        return irl::PolicySpec::from_name(&name).map_err(plain);
+    }
+    let a: PyReadonlyArray2<'_, f64> = p.extract().map_err(|_| {
+        bad_input("policy", "give \"uniform\", \"optimal\", \"pessimal\" or a float (S̄, A) array")
+    })?;
+    let a = a.as_array();
+    let shape = (a.shape()[0], a.shape()[1]);
+    Ok(irl::PolicySpec::Array { values: a.iter().copied().collect(), shape })
+}
+
+/// An `irl` error that names what it is about itself (`policy: …`, `computing P_max: …`).
+fn plain(e: irl::IrlError) -> PyErr {
+    crate::errors::exception(e.kind(), e.to_string())
 }

@@ -35,7 +35,6 @@ pub mod policy;
 pub mod product;
 pub mod show;
 
-use mdp::LearningSection as _;
 use std::path::Path;
 
 pub(crate) use output::{
@@ -140,34 +139,28 @@ pub(crate) fn check_formula(
         .map_err(|e| mdp_error(context(), e))
 }
 
-/// Whether an `mdp` error is a failed run (exit 1) rather than bad input (2): only a
-/// construction stopped at its budget is; every other variant is about the input.
-fn mdp_run_failed(e: &mdp::MdpError) -> bool {
-    matches!(e, mdp::MdpError::Budget { .. })
-}
-
-/// Whether an `irl` error is a failed run (exit 1) rather than bad input (2): any solver
-/// failure, whatever its kind (did not converge, singular, a budget exceeded, …), a θ
-/// where the objective cannot be evaluated, a budget of the model, and parts of a problem
-/// that do not fit (a bug).
-fn irl_run_failed(e: &irl::IrlError) -> bool {
-    match e {
-        irl::IrlError::Solver(_) | irl::IrlError::Numerical(_) | irl::IrlError::Dimension(_) => {
-            true
-        }
-        irl::IrlError::Mdp(m) => mdp_run_failed(m),
-        _ => false,
+/// An error of a library with context: bad input (exit 2) or a failed run (exit 1), as
+/// the library classifies it (`ltl::ErrorKind`, the `kind` of every library error).
+pub(crate) fn classified(
+    context: String,
+    kind: mdp::ErrorKind,
+    e: impl std::error::Error + Send + Sync + 'static,
+) -> anyhow::Error {
+    if kind.is_failed_run() {
+        anyhow::Error::new(e).context(context)
+    } else {
+        bad_input(context, e)
     }
 }
 
-/// An `mdp` error with context, classified by [`mdp_run_failed`].
+/// An `mdp` error with context, classified by `mdp::MdpError::kind`.
 pub(crate) fn mdp_error(context: String, e: mdp::MdpError) -> anyhow::Error {
-    if mdp_run_failed(&e) { anyhow::Error::new(e).context(context) } else { bad_input(context, e) }
+    classified(context, e.kind(), e)
 }
 
-/// An `irl` error with context, classified by [`irl_run_failed`].
+/// An `irl` error with context, classified by `irl::IrlError::kind`.
 pub(crate) fn irl_error(context: String, e: irl::IrlError) -> anyhow::Error {
-    if irl_run_failed(&e) { anyhow::Error::new(e).context(context) } else { bad_input(context, e) }
+    classified(context, e.kind(), e)
 }
 
 /// Which gradient of J (`irl::GradientMode`).
@@ -215,12 +208,8 @@ impl LearnerArgs {
     /// The learner for `task`.
     pub fn learner<'t>(&self, task: &'t irl::LoadedTask) -> anyhow::Result<irl::Learner<'t>> {
         let case = self.case()?;
-        if self.formula.is_some() && case == irl::Case::One {
-            return Err(bad_input(
-                "--formula".into(),
-                "Case 1 learns in M without a formula; use --formula with --case 2 or 3",
-            ));
-        }
+        irl::check_case_formula(case, self.formula.as_deref(), irl::Spelling::Flags)
+            .map_err(|e| anyhow::Error::new(BadInput).context(e))?;
         if let Some(formula) = &self.formula {
             check_formula(task, formula, "--formula", || {
                 format!("preparing Case {} of {}", self.case, task.path.display())
@@ -279,37 +268,26 @@ pub struct SettingsArgs {
 }
 
 impl SettingsArgs {
-    /// The flags that were given, as typed (for messages).
-    pub fn given(&self) -> Vec<String> {
-        let gradient = self.gradient.map(|g| format!("--gradient {g:?}").to_lowercase());
-        gradient.into_iter().chain(self.mu.map(|mu| format!("--mu {}", mdp::Short(mu)))).collect()
+    /// The flags as settings over the task's.
+    pub fn overrides(&self) -> irl::SettingsOverrides {
+        irl::SettingsOverrides {
+            gradient: self.gradient.map(Into::into),
+            mu: self.mu,
+            ..Default::default()
+        }
     }
 }
 
-/// The task's learning settings with the command line's `--gradient` and `--mu`, checked.
+/// The task's learning settings with the command line's `overrides`, checked
+/// (`irl::SettingsOverrides::apply`); the error names the flags given.
 pub(crate) fn fit_options(
     task: &irl::LoadedTask,
-    flags: &SettingsArgs,
+    overrides: &irl::SettingsOverrides,
 ) -> anyhow::Result<irl::FitOptions> {
-    let mut opts = irl::FitOptions::new(task.settings.clone());
-    if let Some(g) = flags.gradient {
-        opts.settings.gradient = g.into();
-    }
-    if let Some(mu) = flags.mu {
-        opts.settings.mu = mu;
-    }
-    check_settings(&opts.settings, &flags.given())?;
-    Ok(opts)
-}
-
-/// Checks settings that the command line changed; the error names the flags `given`.
-pub(crate) fn check_settings(
-    settings: &irl::LearningSettings,
-    given: &[String],
-) -> anyhow::Result<()> {
-    let context =
-        if given.is_empty() { "the learning settings".to_string() } else { given.join(" ") };
-    settings.check().map_err(|e| bad_input(context, irl::IrlError::Setting(e)))
+    let settings = overrides
+        .apply(&task.settings, irl::Spelling::Flags)
+        .map_err(|e| anyhow::Error::new(BadInput).context(e))?;
+    Ok(irl::FitOptions::new(settings))
 }
 
 #[cfg(test)]
