@@ -179,7 +179,7 @@ fn best(a: Option<Measured>, b: Measured) -> Measured {
 fn fnv1a(path: &Path) -> anyhow::Result<(u64, u64)> {
     let mut file =
         std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
-    let (mut len, mut hash) = (0u64, 0xcbf2_9ce4_8422_2325u64);
+    let (mut len, mut hash) = (0u64, app::files::FNV1A_BASIS);
     let mut buf = vec![0u8; 1 << 16];
     loop {
         let n = file.read(&mut buf).with_context(|| format!("reading {}", path.display()))?;
@@ -187,7 +187,7 @@ fn fnv1a(path: &Path) -> anyhow::Result<(u64, u64)> {
             return Ok((len, hash));
         }
         len += n as u64;
-        hash = buf[..n].iter().fold(hash, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3));
+        hash = app::files::fnv1a_continue(hash, &buf[..n]);
     }
 }
 

@@ -130,10 +130,7 @@ fn temporary_name(name: &std::ffi::OsStr, pid: u32) -> std::ffi::OsString {
         tmp.push(&suffix);
         return tmp;
     }
-    let hash = bytes
-        .iter()
-        .fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3));
-    let hash = format!("~{hash:016x}");
+    let hash = format!("~{:016x}", fnv1a(bytes));
     let room = MAX_NAME_BYTES - 1 - hash.len() - suffix.len();
     let text = name.to_string_lossy();
     let mut cut = room.min(text.len());
@@ -141,6 +138,22 @@ fn temporary_name(name: &std::ffi::OsStr, pid: u32) -> std::ffi::OsString {
         cut -= 1;
     }
     format!(".{}{hash}{suffix}", &text[..cut]).into()
+}
+
+/// The offset basis of 64-bit FNV-1a: the hash of no bytes.
+pub const FNV1A_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// 64-bit FNV-1a (Fowler–Noll–Vo) of `bytes`: a stable hash that needs no dependency, for
+/// the names of temporary files and for pinning an output's bytes (`tests/exports.rs`,
+/// `cargo xtask bench-exports`). [`fnv1a_continue`] feeds it in pieces.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    fnv1a_continue(FNV1A_BASIS, bytes)
+}
+
+/// FNV-1a of the bytes hashed to `hash` followed by `bytes`: h ← (h ⊕ b)·(2⁴⁰ + 2⁸ + 0xb3)
+/// per byte, so that `fnv1a_continue(fnv1a(a), b) == fnv1a(a ++ b)`.
+pub fn fnv1a_continue(hash: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(hash, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
 }
 
 /// The directory a temporary file for `target` goes in, and the temporary file's name.
@@ -215,6 +228,14 @@ pub fn write_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fnv1a_has_the_known_answers_and_continues_in_pieces() {
+        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a(b"foobar"), 0x8594_4171_f739_67e8);
+        assert_eq!(fnv1a_continue(fnv1a(b"foo"), b"bar"), fnv1a(b"foobar"));
+    }
 
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("app-files-{}-{name}", std::process::id()));

@@ -12,6 +12,7 @@
 //! and `docs/problem-format.md` says what changed.
 
 mod common;
+use app::files::fnv1a;
 use common::*;
 use std::path::PathBuf;
 
@@ -23,13 +24,6 @@ fn fixtures(rel: &str) -> String {
         .to_str()
         .expect("utf-8 path")
         .to_string()
-}
-
-/// 64-bit FNV-1a of `bytes` (a stable hash that needs no dependency).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes
-        .iter()
-        .fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
 }
 
 /// The bytes `args` (with `--output OUT` appended) writes to stdout (`OUT` = `-`) and to
