@@ -116,8 +116,8 @@ fn write_task(dir: &Path, n: usize) -> anyhow::Result<PathBuf> {
     task.demonstrations = Some("demos.ron".into());
     let path = dir.join("grid.ron");
     let text = task.with_learning(irl::LearningSettings::default()).to_ron();
-    std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
-    std::fs::write(dir.join("demos.ron"), "[]\n").context("writing demos.ron")?;
+    app::files::write_atomic(&path, &text)?;
+    app::files::write_atomic(&dir.join("demos.ron"), "[]\n")?;
     let loaded = irl::Task::load_with(&path, mdp::Demonstrations::Skip)
         .with_context(|| format!("loading {}", path.display()))?;
     let m = &loaded.mdp;
@@ -131,7 +131,7 @@ fn write_task(dir: &Path, n: usize) -> anyhow::Result<PathBuf> {
         m.state_name(*next as usize),
         m.action_names()[m.row_action(r).idx()]
     );
-    std::fs::write(dir.join("demos.ron"), demos).context("writing demos.ron")?;
+    app::files::write_atomic(&dir.join("demos.ron"), &demos)?;
     Ok(path)
 }
 

@@ -228,7 +228,7 @@ fn mona_version() -> Option<String> {
 fn run_mona(f: &str, dir: &std::path::Path, limit: Duration) -> Result<(f64, Option<f64>), String> {
     let parsed = ltl::parse(f).map_err(|e| e.to_string())?;
     let path = dir.join("formula.mona");
-    std::fs::write(&path, mona_program(&parsed)).map_err(|e| e.to_string())?;
+    app::files::write_atomic(&path, &mona_program(&parsed)).map_err(|e| format!("{e:#}"))?;
     let t = Instant::now();
     let mut child = Command::new("mona")
         .arg("-s")

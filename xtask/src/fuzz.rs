@@ -402,7 +402,8 @@ fn execute(target: Target, input: &Input, fx: &Fixtures, scratch: &Path) -> Resu
         }
         Target::Task => {
             for (name, text) in &input.files {
-                std::fs::write(scratch.join(name), text).expect("writing a scratch file");
+                app::files::write_atomic(&scratch.join(name), text)
+                    .expect("writing a scratch file");
             }
             let Ok(task) = irl::Task::load(scratch.join("task.ron")) else {
                 return Ok(false);
