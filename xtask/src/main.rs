@@ -13,6 +13,7 @@ mod fuzz;
 mod gen_demos;
 mod reproduce;
 mod robustness;
+mod study;
 
 /// Project chores for ltl-irl.
 #[derive(Parser, Debug)]

@@ -2,28 +2,24 @@
 //! 4 and 5 on `fixtures/paper/`, written to `docs/results/` as Markdown tables, JSON and
 //! SVG pictures (see `docs/results/README.md` for the index).
 //!
-//! Configurations, all from θ = 0 unless stated:
-//! * *paper procedure*: the paper's gradient descent, fixed step 0.01, at most 2000
-//!   iterations, the task's tolerances, λ = 0; with the `paper` (Eq. 7) or the `exact`
-//!   gradient (paper notes, "Eq. (7) is an approximation"). The paper states neither its
-//!   step nor its stopping rule: both are this project's choice.
-//! * *converged*: the tool's default, L-BFGS with the exact gradient, run to the task's
-//!   tolerances (a stationary point).
+//! Configurations, all from θ = 0 unless stated: the paper procedure (gradient descent,
+//! fixed step 0.01, at most 2000 iterations, with the paper's or the exact gradient) and
+//! converged (L-BFGS, exact gradient), as [`crate::study::Procedure`] describes them.
 //!
 //! `--check` regenerates into a temporary folder and compares with the committed files
-//! ([`compare`]: numbers with |a − b| ≤ 1e-6·max(1, |a|), timings excluded). Every file
+//! ([`crate::study::compare`]: numbers with |a − b| ≤ 1e-6·max(1, |a|), timings excluded). Every file
 //! is written to a temporary name and renamed.
 
-pub(crate) mod compare;
 pub(crate) mod readme;
 pub(crate) mod tables;
 
+use crate::study::{
+    self, Budget, FitRecord, Fitted, PAPER, PROCEDURES, Paper, Procedure, Progress, Spec, compare,
+};
 use anyhow::{Context, bail};
 use app::files::write_atomic;
 use app::render::{self, SweepPoint};
-use indicatif::{ProgressBar, ProgressStyle};
-use irl::{Case, FitOptions, FitResult, GradientMode, InitTheta, Learner, Optimizer};
-use rayon::prelude::*;
+use irl::Case;
 use readme::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -53,12 +49,8 @@ pub struct Args {
 /// How much to run.
 #[derive(Clone, Debug)]
 pub struct Config {
-    /// Iterations of the paper procedure.
-    pub gd_iters: usize,
-    /// Step of the paper procedure.
-    pub gd_step: f64,
-    /// Iteration limit of the converged runs (None: the task's).
-    pub converged_iters: Option<usize>,
+    /// How long the procedures run.
+    pub budget: Budget,
     /// The μ of Figure 5.
     pub mus: Vec<f64>,
     /// The seeds of Figure 5's runs.
@@ -72,26 +64,12 @@ impl Config {
     pub fn full() -> Self {
         let mut mus = vec![0.0];
         mus.extend((0..13).map(|i| 10f64.powf(-4.0 + 5.0 * i as f64 / 12.0)));
-        Self {
-            gd_iters: 2000,
-            gd_step: 0.01,
-            converged_iters: None,
-            mus,
-            seeds: vec![1, 2, 3],
-            quick: false,
-        }
+        Self { budget: Budget::full(), mus, seeds: vec![1, 2, 3], quick: false }
     }
 
     /// The reduced configuration (`--quick`).
     pub fn quick() -> Self {
-        Self {
-            gd_iters: 20,
-            gd_step: 0.01,
-            converged_iters: Some(20),
-            mus: vec![0.0, 0.01, 1.0],
-            seeds: vec![1],
-            quick: true,
-        }
+        Self { budget: Budget::quick(), mus: vec![0.0, 0.01, 1.0], seeds: vec![1], quick: true }
     }
 }
 
@@ -108,7 +86,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.check {
         let tmp = tempfile::tempdir().context("creating a temporary folder")?;
         let files = generate(&fixtures, tmp.path(), &cfg, Progress::Shown)?;
-        check_dir(&out, tmp.path(), &files)?;
+        compare::check_dir(&out, tmp.path(), &files, NOT_UP_TO_DATE)?;
         if let Some(readme) = &readme {
             let fresh = readme_block(tmp.path())?;
             let text = std::fs::read_to_string(readme)
@@ -170,101 +148,6 @@ fn readme_block(results: &Path) -> anyhow::Result<String> {
     let table: Vec<&str> = text[start..end].lines().filter(|l| l.starts_with('|')).collect();
     Ok(format!("\n{}\n", table.join("\n")))
 }
-
-/// Compares the files `names` of `committed` with those of `fresh`; the error starts
-/// with [`NOT_UP_TO_DATE`] and names the first difference.
-pub fn check_dir(committed: &Path, fresh: &Path, names: &[String]) -> anyhow::Result<()> {
-    for name in names {
-        if let Err(e) = compare::compare_file(committed, fresh, name) {
-            bail!(
-                "{NOT_UP_TO_DATE} (numbers compared with |a − b| ≤ {:e}·max(1, |a|), timings \
-                 excluded; first difference: {e})",
-                compare::REL_TOL
-            );
-        }
-    }
-    Ok(())
-}
-
-/// The paper's Figure 3 numbers (paper notes, "What the paper reports").
-pub(crate) const PAPER: [(u8, f64, f64, [f64; 5]); 3] = [
-    (1, 6.90e-9, 0.304, [8.5176, 4.2678, -0.0442, -0.8208, 3.7336]),
-    (2, 0.430, 0.954, [9.6090, 2.3128, 2.7393, -0.0121, 2.3221]),
-    (3, 0.962, 0.999, [10.2010, 1.8908, 3.9550, 8.1854, 1.8855]),
-];
-
-/// One of the three configurations of Figures 3 and 4.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub(crate) enum Procedure {
-    /// Gradient descent, paper gradient.
-    Paper,
-    /// Gradient descent, exact gradient.
-    Exact,
-    /// L-BFGS, exact gradient, to the task's tolerances.
-    Converged,
-}
-
-const PROCEDURES: [Procedure; 3] = [Procedure::Paper, Procedure::Exact, Procedure::Converged];
-
-impl Procedure {
-    pub(crate) fn key(self) -> &'static str {
-        match self {
-            Procedure::Paper => "paper",
-            Procedure::Exact => "exact",
-            Procedure::Converged => "converged",
-        }
-    }
-
-    pub(crate) fn describe(self, cfg: &Config) -> String {
-        match self {
-            Procedure::Paper => format!(
-                "paper procedure, paper gradient (GD, step {}, ≤ {} iterations, Eq. 7)",
-                cfg.gd_step, cfg.gd_iters
-            ),
-            Procedure::Exact => format!(
-                "paper procedure, exact gradient (GD, step {}, ≤ {} iterations)",
-                cfg.gd_step, cfg.gd_iters
-            ),
-            Procedure::Converged => "converged (L-BFGS, exact gradient)".into(),
-        }
-    }
-
-    fn short(self) -> &'static str {
-        match self {
-            Procedure::Paper => "GD, paper gradient",
-            Procedure::Exact => "GD, exact gradient",
-            Procedure::Converged => "L-BFGS, converged",
-        }
-    }
-
-    /// The fit options of this procedure from the task's settings.
-    pub(crate) fn options(self, task: &irl::LoadedTask, cfg: &Config) -> FitOptions {
-        let mut o = FitOptions::new(task.settings.clone());
-        let s = &mut o.settings;
-        s.lambda = 0.0;
-        s.init = InitTheta::Zeros;
-        match self {
-            Procedure::Paper | Procedure::Exact => {
-                s.optimizer = Optimizer::Gd { step: cfg.gd_step };
-                s.max_iters = cfg.gd_iters;
-                s.gradient = if self == Procedure::Paper {
-                    GradientMode::Paper
-                } else {
-                    GradientMode::Exact
-                };
-            }
-            Procedure::Converged => {
-                s.optimizer = Optimizer::Lbfgs;
-                s.gradient = GradientMode::Exact;
-                if let Some(n) = cfg.converged_iters {
-                    s.max_iters = n;
-                }
-            }
-        }
-        o
-    }
-}
-
 /// A cell of a satisfaction table: ȳ for a cell of S_I, or the map's mark for the others.
 #[derive(Clone, Debug, Serialize)]
 #[serde(untagged)]
@@ -273,35 +156,17 @@ pub(crate) enum CellValue {
     Mark(String),
 }
 
-/// One learning run as written to JSON.
+/// One run of a figure as written to its JSON: the studies' record of the fit and what
+/// the figures add (θ₀'s seed, the formulas, P_max and the grid of ȳ).
 #[derive(Clone, Debug, Serialize)]
 pub(crate) struct RunRecord {
-    /// `case2-paper`, `mu0.01-seed1`, ….
-    pub(crate) id: String,
-    pub(crate) case: u8,
-    pub(crate) procedure: String,
-    pub(crate) description: String,
-    pub(crate) optimizer: Optimizer,
-    pub(crate) gradient: GradientMode,
-    pub(crate) mu: f64,
+    #[serde(flatten)]
+    pub(crate) fit: FitRecord,
+    /// The seed of a random θ₀ (Figure 5), none for θ₀ = 0.
     pub(crate) seed: Option<u64>,
     pub(crate) learn_formula: Option<String>,
     pub(crate) eval_formula: String,
-    pub(crate) features: Vec<String>,
-    pub(crate) theta: Vec<f64>,
-    pub(crate) j_mle: f64,
-    /// The objective minimised (J_side for Case 3).
-    pub(crate) j: f64,
-    /// ‖∇J‖₂ of the gradient the optimiser used.
-    pub(crate) grad_norm: f64,
-    /// ‖∇J‖₂ of the exact gradient at the final θ.
-    pub(crate) exact_grad_norm: f64,
-    pub(crate) iterations: usize,
     pub(crate) evaluations: usize,
-    pub(crate) stop_reason: irl::StopReason,
-    pub(crate) min: f64,
-    pub(crate) mean: f64,
-    pub(crate) argmin: String,
     /// P_max, the best achievable satisfaction (`solvers::reach`, ε = 1e-9), min and
     /// mean over S_I, and min over S_I of ȳ / P_max.
     pub(crate) p_max_min: f64,
@@ -309,7 +174,6 @@ pub(crate) struct RunRecord {
     pub(crate) worst_ratio: f64,
     /// Rows of the grid, top first: ȳ per cell, `R`/`Y` for cells outside S_I.
     pub(crate) grid: Vec<Vec<CellValue>>,
-    pub(crate) seconds: f64,
 }
 
 impl RunRecord {
@@ -333,62 +197,9 @@ impl RunRecord {
         }
     }
 }
-
-/// The paper's task, loaded, with its grid.
-pub(crate) struct Paper {
-    pub(crate) task: irl::LoadedTask,
-    pub(crate) grid: mdp::Grid,
-    pub(crate) no_safe: String,
-}
-
-pub(crate) fn load(fixtures: &Path) -> anyhow::Result<Paper> {
-    let task_path = fixtures.join("task.ron");
-    let task = irl::Task::load(&task_path)
-        .with_context(|| format!("loading the paper's task {}", task_path.display()))?;
-    let grid = task
-        .grid
-        .clone()
-        .with_context(|| format!("{}: the paper's task must be a grid", task_path.display()))?;
-    let ns_path = fixtures.join("task-no-safe.ron");
-    let text = std::fs::read_to_string(&ns_path)
-        .with_context(|| format!("reading Figure 4's task {}", ns_path.display()))?;
-    let no_safe = irl::Task::parse(&text, &ns_path)
-        .with_context(|| format!("parsing {}", ns_path.display()))?
-        .formula;
-    Ok(Paper { task, grid, no_safe })
-}
-
-/// What to learn in one run.
-pub(crate) struct Spec {
-    pub(crate) id: String,
-    pub(crate) case: Case,
-    pub(crate) learn_formula: Option<String>,
-    pub(crate) procedure: Procedure,
-    pub(crate) mu: Option<f64>,
-    pub(crate) seed: Option<u64>,
-}
-
-/// Learns one run and tabulates its satisfaction over the grid.
-pub(crate) fn fit(paper: &Paper, spec: &Spec, cfg: &Config) -> anyhow::Result<RunRecord> {
-    let task = &paper.task;
-    let learner = Learner::new(task, spec.case, None, spec.learn_formula.as_deref(), None)
-        .with_context(|| format!("{}: preparing the learner", spec.id))?;
-    let mut opts = spec.procedure.options(task, cfg);
-    if let Some(mu) = spec.mu {
-        opts.settings.mu = mu;
-    }
-    if let Some(seed) = spec.seed {
-        opts.settings.init = InitTheta::Random { seed };
-    }
-    let r: FitResult =
-        learner.fit(&opts, &mut |_| {}).with_context(|| format!("{}: learning", spec.id))?;
-    // The exact gradient's norm at the final θ (for the paper-gradient runs it differs
-    // from the norm the optimiser saw).
-    let mut exact = opts.clone();
-    exact.settings.gradient = GradientMode::Exact;
-    let e = learner.problem(&exact)?.evaluate(&r.theta, irl::Wanted::GRADIENT)?;
-    let exact_grad_norm =
-        e.gradient.as_deref().map_or(f64::NAN, |g| g.iter().map(|x| x * x).sum::<f64>().sqrt());
+/// Learns one run of a figure and judges it: P_max over S_I and ȳ over the grid.
+fn fit(paper: &Paper, spec: &Spec, cfg: &Config) -> anyhow::Result<RunRecord> {
+    let Fitted { record, result: r, learner } = study::fit(paper, spec, &cfg.budget)?;
     let ep = learner.eval_product();
     let best = solvers::reach::reach_probability(
         ep.mdp(),
@@ -408,14 +219,30 @@ pub(crate) fn fit(paper: &Paper, spec: &Spec, cfg: &Config) -> anyhow::Result<Ru
         .filter(|(_, p)| **p > 0.0)
         .map(|((_, y), p)| y / p)
         .fold(1.0, f64::min);
-    let index = task.mdp.state_index();
+    Ok(RunRecord {
+        fit: record,
+        seed: spec.seed,
+        learn_formula: r.learn_formula,
+        eval_formula: r.eval_formula,
+        evaluations: r.evaluations,
+        p_max_min,
+        p_max_mean,
+        worst_ratio,
+        grid: grid(paper, &r.satisfaction.per_initial),
+    })
+}
+
+/// The rows of the grid, top first: ȳ of `per_initial` in the cells of S_I, the map's
+/// mark in the others.
+fn grid(paper: &Paper, per_initial: &[(String, f64)]) -> Vec<Vec<CellValue>> {
+    let index = paper.task.mdp.state_index();
     let mut cells: Vec<Option<f64>> = vec![None; paper.grid.n_states()];
-    for (name, y) in &r.satisfaction.per_initial {
+    for (name, y) in per_initial {
         if let Some(s) = index.get(name.as_str()) {
             cells[s.idx()] = Some(*y);
         }
     }
-    let grid = (0..paper.grid.n_rows())
+    (0..paper.grid.n_rows())
         .map(|row| {
             (0..paper.grid.n_cols())
                 .map(|col| {
@@ -427,82 +254,35 @@ pub(crate) fn fit(paper: &Paper, spec: &Spec, cfg: &Config) -> anyhow::Result<Ru
                 })
                 .collect()
         })
-        .collect();
-    Ok(RunRecord {
-        id: spec.id.clone(),
-        case: r.case,
-        procedure: spec.procedure.key().into(),
-        description: spec.procedure.describe(cfg),
-        optimizer: r.optimizer,
-        gradient: r.gradient,
-        mu: r.mu,
-        seed: spec.seed,
-        learn_formula: r.learn_formula,
-        eval_formula: r.eval_formula,
-        features: r.features,
-        theta: r.theta,
-        j_mle: r.j_mle,
-        j: r.j,
-        grad_norm: r.grad_norm,
-        exact_grad_norm,
-        iterations: r.iterations,
-        evaluations: r.evaluations,
-        stop_reason: r.reason,
-        min: r.satisfaction.min,
-        mean: r.satisfaction.mean,
-        argmin: r.satisfaction.argmin,
-        p_max_min,
-        p_max_mean,
-        worst_ratio,
-        grid,
-        seconds: r.seconds,
-    })
+        .collect()
 }
 
-/// Whether [`generate`] shows progress bars on stderr.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum Progress {
-    /// One bar per figure.
-    Shown,
-    /// None (tests).
-    Hidden,
-}
-
-pub(crate) fn bar(n: usize, prefix: &str, progress: Progress) -> ProgressBar {
-    if progress == Progress::Hidden {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(n as u64);
-    pb.set_style(
-        ProgressStyle::with_template("{prefix:>9} [{bar:30}] {pos}/{len} runs {elapsed} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    pb.set_prefix(prefix.to_string());
-    pb.enable_steady_tick(std::time::Duration::from_millis(250));
-    pb
-}
-
-/// Runs the specs in parallel, in order, with a progress bar.
+/// Runs the specs in parallel, in order, with a progress bar; their runs and the seconds
+/// they took together.
 fn fit_all(
     paper: &Paper,
     specs: &[Spec],
     cfg: &Config,
     stage: &str,
     progress: Progress,
-) -> anyhow::Result<Vec<RunRecord>> {
-    let pb = bar(specs.len(), stage, progress);
-    let out: Vec<anyhow::Result<RunRecord>> = specs
-        .par_iter()
-        .map(|s| {
-            let r = fit(paper, s, cfg);
-            pb.set_message(s.id.clone());
-            pb.inc(1);
-            r
-        })
-        .collect();
-    pb.finish_and_clear();
-    out.into_iter().collect()
+) -> anyhow::Result<(Vec<RunRecord>, f64)> {
+    let t = Instant::now();
+    let runs = study::fit_in_parallel(specs, stage, progress, |s| &s.id, |s| fit(paper, s, cfg))?;
+    Ok((runs, t.elapsed().as_secs_f64()))
+}
+
+/// Writes the generated files into one folder and lists them in the order written.
+struct Emit<'a> {
+    out: &'a Path,
+    files: Vec<String>,
+}
+
+impl Emit<'_> {
+    fn file(&mut self, name: String, text: String) -> anyhow::Result<()> {
+        write_atomic(&self.out.join(&name), &text)?;
+        self.files.push(name);
+        Ok(())
+    }
 }
 
 /// Generates every result file into `out` (which must exist) and returns their names.
@@ -513,16 +293,35 @@ pub fn generate(
     progress: Progress,
 ) -> anyhow::Result<Vec<String>> {
     let start = Instant::now();
-    let paper = load(fixtures)?;
-    let mut files = Vec::new();
-    let mut emit = |name: String, text: String| -> anyhow::Result<()> {
-        write_atomic(&out.join(&name), &text)?;
-        files.push(name);
-        Ok(())
-    };
+    let paper = study::load(fixtures)?;
+    let mut emit = Emit { out, files: Vec::new() };
+    let (fig3, fig3_seconds) = figure3(&paper, cfg, progress, &mut emit)?;
+    let (fig4, fig4_seconds) = figure4(&paper, &fig3, cfg, progress, &mut emit)?;
+    let (fig5, fig5_seconds) = figure5(&paper, cfg, progress, &mut emit)?;
+    let total = start.elapsed().as_secs_f64();
+    let mut names: Vec<String> = figure_names();
+    names.push("README.md".into());
+    emit.file("README.md".into(), readme_md(&paper, &fig3, &fig4, &fig5, cfg, &names, total))?;
+    eprintln!(
+        "reproduce-paper: Figure 3 {fig3_seconds:.1} s, Figure 4 {fig4_seconds:.1} s, Figure 5 \
+         {fig5_seconds:.1} s, total {total:.1} s on {} cores",
+        study::cores()
+    );
+    Ok(emit.files)
+}
 
-    // Figure 3.
-    let t = Instant::now();
+/// The heat map of a run with the task's demonstrations.
+fn heatmap(paper: &Paper, r: &RunRecord, title: &str) -> String {
+    render::task_svg(&paper.grid, &paper.task.demonstrations, Some(&r.values()), title)
+}
+
+/// Figure 3: the three cases under the three procedures.
+fn figure3(
+    paper: &Paper,
+    cfg: &Config,
+    progress: Progress,
+    emit: &mut Emit<'_>,
+) -> anyhow::Result<(Vec<RunRecord>, f64)> {
     let specs: Vec<Spec> = [Case::One, Case::Two, Case::Three]
         .into_iter()
         .flat_map(|case| {
@@ -536,19 +335,25 @@ pub fn generate(
             })
         })
         .collect();
-    let fig3 = fit_all(&paper, &specs, cfg, "Figure 3", progress)?;
-    let fig3_seconds = t.elapsed().as_secs_f64();
+    let (fig3, seconds) = fit_all(paper, &specs, cfg, "Figure 3", progress)?;
     for r in &fig3 {
-        let title = format!("Figure 3 — Case {}, {}", r.case, Procedure::of(&r.procedure).short());
-        let svg =
-            render::task_svg(&paper.grid, &paper.task.demonstrations, Some(&r.values()), &title);
-        emit(format!("figure3-{}.svg", r.id), svg)?;
+        let title =
+            format!("Figure 3 — Case {}, {}", r.fit.case, Procedure::of(&r.fit.procedure).short());
+        emit.file(format!("figure3-{}.svg", r.fit.id), heatmap(paper, r, &title))?;
     }
-    emit("figure3.md".into(), figure3_md(&paper, &fig3, cfg, fig3_seconds))?;
-    emit("figure3.json".into(), json(&paper, cfg, "figure3", &fig3, fig3_seconds)?)?;
+    emit.file("figure3.md".into(), figure3_md(paper, &fig3, cfg, seconds))?;
+    emit.file("figure3.json".into(), json(paper, cfg, "figure3", &fig3, seconds)?)?;
+    Ok((fig3, seconds))
+}
 
-    // Figure 4.
-    let t = Instant::now();
+/// Figure 4: Case 3 learned without φ_safe, judged by φ_cs.
+fn figure4(
+    paper: &Paper,
+    fig3: &[RunRecord],
+    cfg: &Config,
+    progress: Progress,
+    emit: &mut Emit<'_>,
+) -> anyhow::Result<(Vec<RunRecord>, f64)> {
     let specs: Vec<Spec> = PROCEDURES
         .map(|p| Spec {
             id: format!("case3-{}", p.key()),
@@ -560,22 +365,26 @@ pub fn generate(
         })
         .into_iter()
         .collect();
-    let fig4 = fit_all(&paper, &specs, cfg, "Figure 4", progress)?;
-    let fig4_seconds = t.elapsed().as_secs_f64();
+    let (fig4, seconds) = fit_all(paper, &specs, cfg, "Figure 4", progress)?;
     for r in &fig4 {
         let title = format!(
             "Figure 4 — Case 3 without φ_safe, judged by φ_cs, {}",
-            Procedure::of(&r.procedure).short()
+            Procedure::of(&r.fit.procedure).short()
         );
-        let svg =
-            render::task_svg(&paper.grid, &paper.task.demonstrations, Some(&r.values()), &title);
-        emit(format!("figure4-{}.svg", r.procedure), svg)?;
+        emit.file(format!("figure4-{}.svg", r.fit.procedure), heatmap(paper, r, &title))?;
     }
-    emit("figure4.md".into(), figure4_md(&paper, &fig4, &fig3, cfg, fig4_seconds))?;
-    emit("figure4.json".into(), json(&paper, cfg, "figure4", &fig4, fig4_seconds)?)?;
+    emit.file("figure4.md".into(), figure4_md(paper, &fig4, fig3, cfg, seconds))?;
+    emit.file("figure4.json".into(), json(paper, cfg, "figure4", &fig4, seconds)?)?;
+    Ok((fig4, seconds))
+}
 
-    // Figure 5.
-    let t = Instant::now();
+/// Figure 5: Case 3 converged against μ, from seeded random θ₀.
+fn figure5(
+    paper: &Paper,
+    cfg: &Config,
+    progress: Progress,
+    emit: &mut Emit<'_>,
+) -> anyhow::Result<(Vec<RunRecord>, f64)> {
     let specs: Vec<Spec> = cfg
         .mus
         .iter()
@@ -590,13 +399,13 @@ pub fn generate(
             })
         })
         .collect();
-    let fig5 = fit_all(&paper, &specs, cfg, "Figure 5", progress)?;
-    let fig5_seconds = t.elapsed().as_secs_f64();
+    let (fig5, seconds) = fit_all(paper, &specs, cfg, "Figure 5", progress)?;
     let points: Vec<SweepPoint> = cfg
         .mus
         .iter()
         .map(|&mu| {
-            let runs: Vec<&RunRecord> = fig5.iter().filter(|r| r.mu == mu).collect();
+            let runs: Vec<&FitRecord> =
+                fig5.iter().map(|r| &r.fit).filter(|r| r.mu == mu).collect();
             SweepPoint {
                 mu,
                 min: runs.iter().map(|r| r.min).collect(),
@@ -609,30 +418,10 @@ pub fn generate(
         "Figure 5 — Case 3 against μ, {} seeded runs each (L-BFGS, exact gradient)",
         cfg.seeds.len()
     );
-    emit("figure5.svg".into(), render::line_plot_svg(&points, &title))?;
-    emit("figure5.md".into(), figure5_md(&fig5, cfg, fig5_seconds))?;
-    emit("figure5.json".into(), json(&paper, cfg, "figure5", &fig5, fig5_seconds)?)?;
-
-    let total = start.elapsed().as_secs_f64();
-    let mut names: Vec<String> = figure_names();
-    names.push("README.md".into());
-    emit("README.md".into(), readme_md(&paper, &fig3, &fig4, &fig5, cfg, &names, total))?;
-    eprintln!(
-        "reproduce-paper: Figure 3 {fig3_seconds:.1} s, Figure 4 {fig4_seconds:.1} s, Figure 5 \
-         {fig5_seconds:.1} s, total {total:.1} s on {} cores",
-        cores()
-    );
-    Ok(files)
-}
-
-impl Procedure {
-    fn of(key: &str) -> Procedure {
-        match key {
-            "paper" => Procedure::Paper,
-            "exact" => Procedure::Exact,
-            _ => Procedure::Converged,
-        }
-    }
+    emit.file("figure5.svg".into(), render::line_plot_svg(&points, &title))?;
+    emit.file("figure5.md".into(), figure5_md(&fig5, cfg, seconds))?;
+    emit.file("figure5.json".into(), json(paper, cfg, "figure5", &fig5, seconds)?)?;
+    Ok((fig5, seconds))
 }
 
 /// The names of the files generated, README.md excepted, in the order written.
@@ -648,10 +437,6 @@ fn figure_names() -> Vec<String> {
             .map(String::from),
     );
     v
-}
-
-pub(crate) fn cores() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 #[cfg(test)]
@@ -677,7 +462,7 @@ mod tests {
         assert_eq!(files, listed, "the README's index lists what is written");
         let again = generate(&fixtures(), b.path(), &cfg, Progress::Hidden).unwrap();
         assert_eq!(files, again);
-        check_dir(a.path(), b.path(), &files).unwrap();
+        compare::check_dir(a.path(), b.path(), &files, NOT_UP_TO_DATE).unwrap();
         // No temporary file is left behind.
         let leftovers: Vec<_> = std::fs::read_dir(a.path())
             .unwrap()
@@ -692,13 +477,14 @@ mod tests {
         let j = v["runs"][0]["j_mle"].as_f64().unwrap();
         v["runs"][0]["j_mle"] = serde_json::json!(j * (1.0 + 1e-4));
         std::fs::write(&path, serde_json::to_string_pretty(&v).unwrap()).unwrap();
-        let e = check_dir(a.path(), b.path(), &files).unwrap_err().to_string();
+        let e =
+            compare::check_dir(a.path(), b.path(), &files, NOT_UP_TO_DATE).unwrap_err().to_string();
         assert!(e.starts_with(NOT_UP_TO_DATE), "{e}");
         assert!(e.contains("figure3.json") && e.contains("$.runs[0].j_mle"), "{e}");
         // Within the tolerance it passes again.
         v["runs"][0]["j_mle"] = serde_json::json!(j * (1.0 + 1e-9));
         std::fs::write(&path, serde_json::to_string_pretty(&v).unwrap()).unwrap();
-        check_dir(a.path(), b.path(), &files).unwrap();
+        compare::check_dir(a.path(), b.path(), &files, NOT_UP_TO_DATE).unwrap();
     }
 
     #[test]
@@ -722,9 +508,5 @@ mod tests {
         assert_eq!(c.mus[0], 0.0);
         assert!((c.mus[1] - 1e-4).abs() < 1e-18 && (c.mus[13] - 10.0).abs() < 1e-12);
         assert_eq!(c.seeds, [1, 2, 3]);
-        assert_eq!(sig(0.0123456, 3), "0.0123");
-        assert_eq!(sig(6.9e-9, 3), "6.90e-9");
-        assert_eq!(rc("r10c5"), Some((10, 5)));
-        assert!(upper_right("r3c8") && !upper_right("r4c8"));
     }
 }

@@ -12,7 +12,7 @@
 //! * **Runs** per set: Cases 1 and 2, and Case 3 at each μ, under the paper procedure
 //!   (gradient descent, step 0.01, 2000 iterations, exact gradient) and converged
 //!   (L-BFGS, exact gradient); at one count also the paper procedure with the paper's
-//!   gradient (Eq. 7). θ₀ = 0 and λ = 0 throughout (`reproduce::Procedure::options`).
+//!   gradient (Eq. 7). θ₀ = 0 and λ = 0 throughout (`study::Procedure::options`).
 //! * **Reported**: per (expert, count, case, procedure, μ) the quartiles over seeds of
 //!   min and mean ȳ over S_I and of J_mle; the fraction of seeds where Case 1 < Case 2 <
 //!   Case 3 (gaps above `TIE`); how often each cell is the worst; the paper's published θ
@@ -29,8 +29,7 @@
 mod plots;
 mod report;
 
-use crate::reproduce::compare;
-use crate::reproduce::{self, Paper, Procedure, Progress, RunRecord, Spec};
+use crate::study::{self, Budget, FitRecord, Paper, Procedure, Progress, Spec, compare};
 use anyhow::{Context, bail};
 use irl::{Case, FitOptions, Learner, Wanted};
 use rayon::prelude::*;
@@ -127,8 +126,8 @@ pub struct Config {
     pub mus: Vec<f64>,
     /// The count at which the paper procedure also runs with the paper's gradient.
     pub paper_gradient_count: usize,
-    /// The paper procedure's step and iterations (reproduce-paper's full configuration).
-    pub repro: reproduce::Config,
+    /// The paper procedure's step and iterations (reproduce-paper's full budget).
+    pub budget: Budget,
     /// Whether this is the quick subset.
     pub quick: bool,
 }
@@ -146,7 +145,7 @@ impl Config {
             counts: vec![1, 2, 4, 8, 16],
             mus: vec![0.01, 0.1, 1.0],
             paper_gradient_count: 4,
-            repro: reproduce::Config::full(),
+            budget: Budget::full(),
             quick: false,
         }
     }
@@ -185,36 +184,20 @@ pub(crate) struct StreamRecord {
     pub(crate) trajectories: Vec<mdp::TrajectoryRecord>,
 }
 
-/// One learning run as written to JSON: everything needed to rerun it.
+/// One learning run as written to JSON: everything needed to rerun it, the studies'
+/// record of the fit and the demonstration set it learned from.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct RunRow {
-    pub(crate) id: String,
+    #[serde(flatten)]
+    pub(crate) fit: FitRecord,
     pub(crate) expert: ExpertKind,
+    /// The seed of the demonstration stream.
     pub(crate) seed: u64,
     pub(crate) count: usize,
     /// The names of the demonstrations (the stream's first `count`).
     pub(crate) demonstrations: Vec<String>,
-    pub(crate) case: u8,
-    /// `paper` (GD, paper gradient), `exact` (GD, exact gradient), `converged` (L-BFGS).
-    pub(crate) procedure: String,
-    pub(crate) description: String,
-    pub(crate) optimizer: irl::Optimizer,
-    pub(crate) gradient: irl::GradientMode,
-    pub(crate) mu: f64,
     pub(crate) gamma: f64,
     pub(crate) theta0: String,
-    pub(crate) features: Vec<String>,
-    pub(crate) theta: Vec<f64>,
-    pub(crate) j_mle: f64,
-    pub(crate) j: f64,
-    pub(crate) grad_norm: f64,
-    pub(crate) exact_grad_norm: f64,
-    pub(crate) iterations: usize,
-    pub(crate) stop_reason: irl::StopReason,
-    pub(crate) min: f64,
-    pub(crate) mean: f64,
-    pub(crate) argmin: String,
-    pub(crate) seconds: f64,
 }
 
 /// The paper's published θ of one case on one set.
@@ -252,14 +235,8 @@ impl Study {
             .find(|(e, s, _)| *e == set.expert && *s == set.seed)
             .map(|(_, _, d)| d[..set.count.min(d.len())].to_vec())
             .unwrap_or_default();
-        with_demos(&self.paper, demos)
+        self.paper.with_demos(demos)
     }
-}
-
-fn with_demos(paper: &Paper, demos: Vec<mdp::Trajectory>) -> Paper {
-    let mut task = paper.task.clone();
-    task.demonstrations = demos;
-    Paper { task, grid: paper.grid.clone(), no_safe: paper.no_safe.clone() }
 }
 
 /// (case, μ) of the runs of one set: Cases 1 and 2 (μ unused), Case 3 at each μ.
@@ -281,7 +258,7 @@ pub(crate) fn run_id(set: &DemoSet, case: u8, procedure: &str, mu: f64) -> Strin
 /// Runs the study.
 pub(crate) fn study(fixtures: &Path, cfg: &Config, progress: Progress) -> anyhow::Result<Study> {
     let start = Instant::now();
-    let paper = reproduce::load(fixtures)?;
+    let paper = study::load(fixtures)?;
     let mut streams = Vec::new();
     for &e in &cfg.experts {
         for &seed in &cfg.seeds {
@@ -318,19 +295,16 @@ pub(crate) fn study(fixtures: &Path, cfg: &Config, progress: Progress) -> anyhow
     let partial =
         Study { paper, cfg: cfg.clone(), streams, runs: vec![], paper_theta: vec![], seconds: 0.0 };
     let papers: Vec<Paper> = sets.iter().map(|s| partial.paper_for(s)).collect();
-    let pb = reproduce::bar(jobs.len(), "runs", progress);
-    let runs: Vec<anyhow::Result<RunRow>> = jobs
-        .par_iter()
-        .map(|(k, spec)| {
-            let r = reproduce::fit(&papers[*k], spec, &cfg.repro)
-                .map(|r| row(&sets[*k], &papers[*k], r));
-            pb.set_message(spec.id.clone());
-            pb.inc(1);
-            r
-        })
-        .collect();
-    pb.finish_and_clear();
-    let runs: Vec<RunRow> = runs.into_iter().collect::<anyhow::Result<_>>()?;
+    let runs = study::fit_in_parallel(
+        &jobs,
+        "runs",
+        progress,
+        |(_, spec)| &spec.id,
+        |(k, spec)| {
+            let f = study::fit(&papers[*k], spec, &cfg.budget)?;
+            Ok(row(&sets[*k], &papers[*k], f.record))
+        },
+    )?;
     let paper_theta: Vec<PaperThetaRow> = sets
         .par_iter()
         .zip(&papers)
@@ -342,33 +316,16 @@ pub(crate) fn study(fixtures: &Path, cfg: &Config, progress: Progress) -> anyhow
     Ok(Study { seconds: start.elapsed().as_secs_f64(), runs, paper_theta, ..partial })
 }
 
-fn row(set: &DemoSet, paper: &Paper, r: RunRecord) -> RunRow {
+/// The row of the run `fit` on `set`.
+fn row(set: &DemoSet, paper: &Paper, fit: FitRecord) -> RunRow {
     RunRow {
-        id: r.id,
+        fit,
         expert: set.expert,
         seed: set.seed,
         count: set.count,
         demonstrations: paper.task.demonstrations.iter().map(|d| d.name.clone()).collect(),
-        case: r.case,
-        procedure: r.procedure,
-        description: r.description,
-        optimizer: r.optimizer,
-        gradient: r.gradient,
-        mu: r.mu,
         gamma: paper.task.settings.gamma,
         theta0: "zeros".into(),
-        features: r.features,
-        theta: r.theta,
-        j_mle: r.j_mle,
-        j: r.j,
-        grad_norm: r.grad_norm,
-        exact_grad_norm: r.exact_grad_norm,
-        iterations: r.iterations,
-        stop_reason: r.stop_reason,
-        min: r.min,
-        mean: r.mean,
-        argmin: r.argmin,
-        seconds: r.seconds,
     }
 }
 
@@ -380,11 +337,11 @@ fn published_theta(
     cfg: &Config,
 ) -> anyhow::Result<Vec<PaperThetaRow>> {
     let mut out = Vec::new();
-    for (case_n, _, _, theta) in reproduce::PAPER {
+    for (case_n, _, _, theta) in study::PAPER {
         let case = Case::from_number(case_n)?;
         let learner = Learner::new(&paper.task, case, None, None, None)
             .with_context(|| format!("{}: the published θ of Case {case_n}", set.id()))?;
-        let opts: FitOptions = Procedure::Converged.options(&paper.task, &cfg.repro);
+        let opts: FitOptions = Procedure::Converged.options(&paper.task, &cfg.budget);
         let e = learner.problem(&opts)?.evaluate(&theta, Wanted::J)?;
         let pi = learner.policy(&theta, &opts)?;
         let (_, s) = learner.satisfaction(&pi, &opts)?;
@@ -429,7 +386,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         s.runs.len(),
         cfg.experts.len() * cfg.seeds.len() * cfg.counts.len(),
         t.elapsed().as_secs_f64(),
-        reproduce::cores()
+        study::cores()
     );
     match (args.check, args.quick) {
         (true, true) => {
@@ -443,15 +400,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (true, false) => {
             let tmp = tempfile::tempdir().context("creating a temporary folder")?;
             let files = write(&s, tmp.path())?;
-            for name in &files {
-                if let Err(e) = compare::compare_file(&committed, tmp.path(), name) {
-                    bail!(
-                        "{NOT_UP_TO_DATE} (numbers compared with |a − b| ≤ {:e}·max(1, |a|), \
-                         timings excluded; first difference: {e})",
-                        compare::REL_TOL
-                    );
-                }
-            }
+            compare::check_dir(&committed, tmp.path(), &files, NOT_UP_TO_DATE)?;
             eprintln!("{} is up to date ({} files)", committed.display(), files.len());
         }
         (false, quick) => {
@@ -503,7 +452,7 @@ fn from_json(fixtures: &Path, path: &Path, cfg: &Config) -> anyhow::Result<Study
             path.display()
         );
     }
-    let paper = reproduce::load(fixtures)?;
+    let paper = study::load(fixtures)?;
     let field =
         |k: &str| v.get(k).cloned().with_context(|| format!("{}: no `{k}`", path.display()));
     let streams: Vec<StreamRecord> = serde_json::from_value(field("demonstrations")?)?;
@@ -553,12 +502,12 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
             "counts": cfg.counts,
             "mus": cfg.mus,
             "paper_gradient_count": cfg.paper_gradient_count,
-            "paper_procedure": { "optimizer": "gd", "step": cfg.repro.gd_step, "max_iters": cfg.repro.gd_iters },
+            "paper_procedure": { "optimizer": "gd", "step": cfg.budget.gd_step, "max_iters": cfg.budget.gd_iters },
             "converged": { "optimizer": "lbfgs", "max_iters": s.paper.task.settings.max_iters,
                            "grad_tol": s.paper.task.settings.grad_tol, "rel_tol": s.paper.task.settings.rel_tol },
             "theta0": "zeros",
             "lambda": 0.0,
-            "ordering_tie": reproduce::readme::TIE,
+            "ordering_tie": study::TIE,
         },
         "experts": cfg.experts.iter().map(|e| serde_json::json!({"name": e.key(), "description": e.describe()})).collect::<Vec<_>>(),
         "demonstrations": streams,
@@ -628,7 +577,7 @@ mod tests {
         cfg.counts = vec![1, 2];
         cfg.mus = vec![0.01];
         cfg.paper_gradient_count = 2;
-        cfg.repro = reproduce::Config::quick();
+        cfg.budget = Budget::quick();
         cfg
     }
 

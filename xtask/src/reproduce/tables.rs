@@ -2,23 +2,7 @@
 //! a run, and the pages of Figures 3, 4 and 5.
 
 use super::*;
-
-/// `v` with `n` significant digits, in scientific notation outside [1e-3, 1e5).
-pub(crate) fn sig(v: f64, n: usize) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let a = v.abs();
-    if (1e-3..1e5).contains(&a) {
-        let d = (n as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
-        format!("{v:.d$}")
-    } else {
-        format!("{v:.*e}", n - 1)
-    }
-}
+pub(super) use crate::study::sig;
 
 /// A satisfaction value in a table cell.
 pub(super) fn cell(v: f64) -> String {
@@ -32,16 +16,17 @@ pub(super) fn cell(v: f64) -> String {
 }
 
 pub(super) fn theta_list(r: &RunRecord) -> String {
-    r.features
+    r.fit
+        .features
         .iter()
-        .zip(&r.theta)
+        .zip(&r.fit.theta)
         .map(|(n, t)| format!("{n} = {t:.4}"))
         .collect::<Vec<_>>()
         .join(", ")
 }
 
 pub(super) fn stop(r: &RunRecord) -> String {
-    serde_json::to_value(r.stop_reason)
+    serde_json::to_value(r.fit.stop_reason)
         .ok()
         .and_then(|v| v.as_str().map(str::to_string))
         .unwrap_or_default()
@@ -81,16 +66,16 @@ pub(super) fn run_block(r: &RunRecord, heading: &str, svg: &str) -> String {
         s,
         "min over S_I **{}** at {}, mean **{}**; J_mle = {}; {} iterations ({} evaluations), \
          stopped by {}; ‖∇J‖ = {} (exact gradient: {}); {:.2} s.\n",
-        sig(r.min, 4),
-        r.argmin,
-        sig(r.mean, 4),
-        sig(r.j_mle, 6),
-        r.iterations,
+        sig(r.fit.min, 4),
+        r.fit.argmin,
+        sig(r.fit.mean, 4),
+        sig(r.fit.j_mle, 6),
+        r.fit.iterations,
         r.evaluations,
         stop(r),
-        sig(r.grad_norm, 3),
-        sig(r.exact_grad_norm, 3),
-        r.seconds
+        sig(r.fit.grad_norm, 3),
+        sig(r.fit.exact_grad_norm, 3),
+        r.fit.seconds
     );
     let _ = writeln!(s, "θ: {}.\n", theta_list(r));
     s.push_str(&grid_table(r));
@@ -103,7 +88,7 @@ pub(super) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 }
 
 pub(super) fn find(runs: &[RunRecord], case: u8, p: Procedure) -> Option<&RunRecord> {
-    runs.iter().find(|r| r.case == case && r.procedure == p.key())
+    runs.iter().find(|r| r.fit.case == case && r.fit.procedure == p.key())
 }
 
 /// The paper-gradient vs exact-gradient comparison, one line per case.
@@ -114,21 +99,21 @@ pub(super) fn paper_vs_exact(runs: &[RunRecord], cases: &[u8]) -> String {
         else {
             continue;
         };
-        let dtheta = max_abs_diff(&p.theta, &e.theta);
-        let same = (p.min - e.min).abs() < 5e-4 && (p.mean - e.mean).abs() < 5e-4;
+        let dtheta = max_abs_diff(&p.fit.theta, &e.fit.theta);
+        let same = (p.fit.min - e.fit.min).abs() < 5e-4 && (p.fit.mean - e.fit.mean).abs() < 5e-4;
         let _ = writeln!(
             s,
             "- Case {c}: min {} (paper gradient) vs {} (exact), mean {} vs {}, J_mle {} vs {}, \
              |Δθ|∞ = {}, iterations {} vs {}{}.",
-            prob(p.min),
-            prob(e.min),
-            prob(p.mean),
-            prob(e.mean),
-            sig(p.j_mle, 5),
-            sig(e.j_mle, 5),
+            prob(p.fit.min),
+            prob(e.fit.min),
+            prob(p.fit.mean),
+            prob(e.fit.mean),
+            sig(p.fit.j_mle, 5),
+            sig(e.fit.j_mle, 5),
             sig(dtheta, 3),
-            p.iterations,
-            e.iterations,
+            p.fit.iterations,
+            e.fit.iterations,
             if same { "; min and mean agree to 5e-4" } else { "" }
         );
     }
@@ -162,19 +147,19 @@ pub(super) fn figure3_md(paper: &Paper, runs: &[RunRecord], cfg: &Config, second
          |---|---|---:|---|---:|---:|---:|---:|---:|---|---:|---:|\n",
     );
     for r in runs {
-        let (_, pmin, pmean, _) = PAPER[(r.case - 1) as usize];
+        let (_, pmin, pmean, _) = PAPER[(r.fit.case - 1) as usize];
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.case,
-            Procedure::of(&r.procedure).short(),
-            prob(r.min),
-            r.argmin,
-            prob(r.mean),
+            r.fit.case,
+            Procedure::of(&r.fit.procedure).short(),
+            prob(r.fit.min),
+            r.fit.argmin,
+            prob(r.fit.mean),
             prob(r.p_max_min),
             prob(r.worst_ratio),
-            sig(r.j_mle, 5),
-            r.iterations,
+            sig(r.fit.j_mle, 5),
+            r.fit.iterations,
             stop(r),
             sig(pmin, 3),
             sig(pmean, 3)
@@ -189,14 +174,14 @@ pub(super) fn figure3_md(paper: &Paper, runs: &[RunRecord], cfg: &Config, second
     s.push_str("\n## Learned θ, with the paper's\n\n");
     s.push_str("| case | configuration | θ₁ | θ₂ | θ₃ | θ₄ | θ₅ | features |\n|---|---|---:|---:|---:|---:|---:|---|\n");
     for case in 1..=3u8 {
-        for r in runs.iter().filter(|r| r.case == case) {
+        for r in runs.iter().filter(|r| r.fit.case == case) {
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} |",
                 case,
-                Procedure::of(&r.procedure).short(),
-                r.theta.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>().join(" | "),
-                r.features.join(", ")
+                Procedure::of(&r.fit.procedure).short(),
+                r.fit.theta.iter().map(|t| format!("{t:.4}")).collect::<Vec<_>>().join(" | "),
+                r.fit.features.join(", ")
             );
         }
         let (_, _, _, th) = PAPER[(case - 1) as usize];
@@ -216,8 +201,8 @@ pub(super) fn figure3_md(paper: &Paper, runs: &[RunRecord], cfg: &Config, second
          pictures the demonstrations are drawn as paths.\n\n",
     );
     for r in runs {
-        let heading = format!("Case {}, {}", r.case, r.description);
-        s.push_str(&run_block(r, &heading, &format!("figure3-{}.svg", r.id)));
+        let heading = format!("Case {}, {}", r.fit.case, r.fit.description);
+        s.push_str(&run_block(r, &heading, &format!("figure3-{}.svg", r.fit.id)));
     }
     s
 }
@@ -236,11 +221,11 @@ pub(super) fn configurations_md(paper: &Paper, cfg: &Config) -> String {
          - **converged**: the tool's default, L-BFGS with the exact gradient, run to the \
          task's tolerances (≤ {lit} iterations): a stationary point of J.\n\n",
         mu = t.mu,
-        step = cfg.gd_step,
-        it = cfg.gd_iters,
+        step = cfg.budget.gd_step,
+        it = cfg.budget.gd_iters,
         gt = t.grad_tol,
         rt = t.rel_tol,
-        lit = cfg.converged_iters.unwrap_or(t.max_iters),
+        lit = cfg.budget.converged_iters.unwrap_or(t.max_iters),
     )
 }
 
@@ -270,22 +255,22 @@ pub(super) fn figure4_md(
          |---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in runs {
-        let p = Procedure::of(&r.procedure);
+        let p = Procedure::of(&r.fit.procedure);
         let with = find(fig3, 3, p);
         let opt = |v: Option<f64>| v.map_or("–".to_string(), prob);
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             p.short(),
-            prob(r.min),
-            r.argmin,
-            prob(r.mean),
+            prob(r.fit.min),
+            r.fit.argmin,
+            prob(r.fit.mean),
             prob(r.p_max_min),
             opt(r.at(7, 5)),
-            sig(r.j_mle, 5),
-            r.iterations,
-            opt(with.map(|w| w.min)),
-            opt(with.map(|w| w.mean)),
+            sig(r.fit.j_mle, 5),
+            r.fit.iterations,
+            opt(with.map(|w| w.fit.min)),
+            opt(with.map(|w| w.fit.mean)),
             opt(with.and_then(|w| w.at(7, 5)))
         );
     }
@@ -300,8 +285,8 @@ pub(super) fn figure4_md(
     let _ = writeln!(s, "\nFigure 4's three runs took {seconds:.1} s.\n");
     s.push_str("## Tables and heatmaps\n\n");
     for r in runs {
-        let heading = format!("Case 3 without φ_safe, {}", r.description);
-        s.push_str(&run_block(r, &heading, &format!("figure4-{}.svg", r.procedure)));
+        let heading = format!("Case 3 without φ_safe, {}", r.fit.description);
+        s.push_str(&run_block(r, &heading, &format!("figure4-{}.svg", r.fit.procedure)));
     }
     s
 }
@@ -330,14 +315,14 @@ pub(super) fn figure5_md(runs: &[RunRecord], cfg: &Config, seconds: f64) -> Stri
         if f(lo) == f(hi) { f(lo) } else { format!("{} … {}", f(lo), f(hi)) }
     };
     for &mu in &cfg.mus {
-        let rs: Vec<&RunRecord> = runs.iter().filter(|r| r.mu == mu).collect();
+        let rs: Vec<&RunRecord> = runs.iter().filter(|r| r.fit.mu == mu).collect();
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} |",
             sig(mu, 3),
-            range(rs.iter().map(|r| r.min).collect(), &prob),
-            range(rs.iter().map(|r| r.mean).collect(), &prob),
-            range(rs.iter().map(|r| r.j_mle).collect(), &|v| sig(v, 5))
+            range(rs.iter().map(|r| r.fit.min).collect(), &prob),
+            range(rs.iter().map(|r| r.fit.mean).collect(), &prob),
+            range(rs.iter().map(|r| r.fit.j_mle).collect(), &|v| sig(v, 5))
         );
     }
     s.push_str("\n## Every run\n\n| μ | seed | min over S_I | (cell) | mean over S_I | J_mle | J_side | iterations | stop | θ |\n|---:|---:|---:|---|---:|---:|---:|---:|---|---|\n");
@@ -345,16 +330,16 @@ pub(super) fn figure5_md(runs: &[RunRecord], cfg: &Config, seconds: f64) -> Stri
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            sig(r.mu, 3),
+            sig(r.fit.mu, 3),
             r.seed.unwrap_or(0),
-            prob(r.min),
-            r.argmin,
-            prob(r.mean),
-            sig(r.j_mle, 5),
-            sig(r.j, 5),
-            r.iterations,
+            prob(r.fit.min),
+            r.fit.argmin,
+            prob(r.fit.mean),
+            sig(r.fit.j_mle, 5),
+            sig(r.fit.j, 5),
+            r.fit.iterations,
             stop(r),
-            r.theta.iter().map(|t| format!("{t:.3}")).collect::<Vec<_>>().join(", ")
+            r.fit.theta.iter().map(|t| format!("{t:.3}")).collect::<Vec<_>>().join(", ")
         );
     }
     let _ = writeln!(s, "\nFigure 5's {} runs took {seconds:.1} s.", runs.len());
@@ -376,7 +361,7 @@ pub(super) fn json(
         "task": "fixtures/paper/task.ron",
         "formula": paper.task.formula,
         "gamma": paper.task.settings.gamma,
-        "paper_procedure": { "optimizer": "gd", "step": cfg.gd_step, "max_iters": cfg.gd_iters },
+        "paper_procedure": { "optimizer": "gd", "step": cfg.budget.gd_step, "max_iters": cfg.budget.gd_iters },
         "paper_figure3": PAPER.iter().map(|(c, min, mean, th)| serde_json::json!({
             "case": c, "min": min, "mean": mean, "theta": th,
         })).collect::<Vec<_>>(),

@@ -62,19 +62,19 @@ pub(crate) fn all(s: &Study, sm: &Summary) -> anyhow::Result<Vec<(String, String
 
 /// The learned policy of the run `id`, per DFA layer, with its set's demonstrations.
 fn policy_of(s: &Study, id: &str) -> anyhow::Result<String> {
-    let r = s.runs.iter().find(|r| r.id == id).context("the lowest run is among the runs")?;
+    let r = s.runs.iter().find(|r| r.fit.id == id).context("the lowest run is among the runs")?;
     let set = DemoSet { expert: r.expert, seed: r.seed, count: r.count };
     let paper = s.paper_for(&set);
-    let case = Case::from_number(r.case)?;
+    let case = Case::from_number(r.fit.case)?;
     let learner = Learner::new(&paper.task, case, None, None, None)?;
-    let opts = Procedure::Converged.options(&paper.task, &s.cfg.repro);
-    let pi = learner.policy(&r.theta, &opts)?;
+    let opts = Procedure::Converged.options(&paper.task, &s.cfg.budget);
+    let pi = learner.policy(&r.fit.theta, &opts)?;
     let layers = app::render::policy_layers(&learner, &pi, &opts, &paper.grid)?;
     let title = format!(
         "{id}: min ȳ {} at {}, mean {}",
-        crate::reproduce::tables::sig(r.min, 3),
-        r.argmin,
-        crate::reproduce::tables::sig(r.mean, 3)
+        crate::study::sig(r.fit.min, 3),
+        r.fit.argmin,
+        crate::study::sig(r.fit.mean, 3)
     );
     Ok(app::render::policy_svg(&paper.grid, &layers, &title))
 }
@@ -246,11 +246,11 @@ fn box_svg(s: &Study, min: bool) -> anyhow::Result<String> {
                     .iter()
                     .filter(|r| {
                         r.expert == e
-                            && r.case == *case
-                            && r.procedure == p
-                            && (*case < 3 || r.mu == *mu)
+                            && r.fit.case == *case
+                            && r.fit.procedure == p
+                            && (*case < 3 || r.fit.mu == *mu)
                     })
-                    .map(|r| if min { r.min } else { r.mean })
+                    .map(|r| if min { r.fit.min } else { r.fit.mean })
                     .filter(|x| x.is_finite())
                     .collect();
                 if v.is_empty() {

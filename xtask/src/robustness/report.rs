@@ -2,8 +2,7 @@
 //! where the worst cells are) and its Markdown report with the claims.
 
 use super::*;
-use crate::reproduce::readme::TIE;
-use crate::reproduce::tables::sig;
+use crate::study::{TIE, sig};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -100,14 +99,14 @@ impl Summary {
 
 /// μ of a run's group: its μ for Case 3, 0 otherwise.
 fn group_mu(r: &RunRow) -> f64 {
-    if r.case == 3 { r.mu } else { 0.0 }
+    if r.fit.case == 3 { r.fit.mu } else { 0.0 }
 }
 
 /// The summary of a study.
 pub(crate) fn summarise(s: &Study) -> Summary {
     let mut keys: Vec<(ExpertKind, usize, u8, String, f64)> = Vec::new();
     for r in &s.runs {
-        let k = (r.expert, r.count, r.case, r.procedure.clone(), group_mu(r));
+        let k = (r.expert, r.count, r.fit.case, r.fit.procedure.clone(), group_mu(r));
         if !keys.contains(&k) {
             keys.push(k);
         }
@@ -121,8 +120,8 @@ pub(crate) fn summarise(s: &Study) -> Summary {
                 .filter(|r| {
                     r.expert == *e
                         && r.count == *n
-                        && r.case == *c
-                        && &r.procedure == p
+                        && r.fit.case == *c
+                        && &r.fit.procedure == p
                         && group_mu(r) == *mu
                 })
                 .collect();
@@ -135,9 +134,9 @@ pub(crate) fn summarise(s: &Study) -> Summary {
                 procedure: p.clone(),
                 mu: *mu,
                 seeds: g.len(),
-                min: q(|r| r.min),
-                mean: q(|r| r.mean),
-                j_mle: q(|r| r.j_mle),
+                min: q(|r| r.fit.min),
+                mean: q(|r| r.fit.mean),
+                j_mle: q(|r| r.fit.j_mle),
             }
         })
         .collect();
@@ -147,8 +146,8 @@ pub(crate) fn summarise(s: &Study) -> Summary {
             r.expert == e
                 && r.seed == seed
                 && r.count == n
-                && r.case == case
-                && r.procedure == p
+                && r.fit.case == case
+                && r.fit.procedure == p
                 && group_mu(r) == mu
         })
     };
@@ -165,8 +164,9 @@ pub(crate) fn summarise(s: &Study) -> Summary {
                     continue;
                 };
                 k += 1;
-                min_ok += usize::from(b.min - a.min > TIE && c.min - b.min > TIE);
-                mean_ok += usize::from(b.mean - a.mean > TIE && c.mean - b.mean > TIE);
+                min_ok += usize::from(b.fit.min - a.fit.min > TIE && c.fit.min - b.fit.min > TIE);
+                mean_ok +=
+                    usize::from(b.fit.mean - a.fit.mean > TIE && c.fit.mean - b.fit.mean > TIE);
             }
             let frac = |x: usize| if k == 0 { f64::NAN } else { x as f64 / k as f64 };
             ordering.push(OrderingRow {
@@ -183,7 +183,7 @@ pub(crate) fn summarise(s: &Study) -> Summary {
     let mut worst = Vec::new();
     let mut groups: Vec<(u8, String, f64)> = Vec::new();
     for r in &s.runs {
-        let k = (r.case, r.procedure.clone(), group_mu(r));
+        let k = (r.fit.case, r.fit.procedure.clone(), group_mu(r));
         if !groups.contains(&k) {
             groups.push(k);
         }
@@ -192,23 +192,23 @@ pub(crate) fn summarise(s: &Study) -> Summary {
         let g: Vec<&RunRow> = s
             .runs
             .iter()
-            .filter(|r| r.case == case && r.procedure == p && group_mu(r) == mu)
+            .filter(|r| r.fit.case == case && r.fit.procedure == p && group_mu(r) == mu)
             .collect();
         let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
         for r in &g {
-            *counts.entry(r.argmin.as_str()).or_default() += 1;
+            *counts.entry(r.fit.argmin.as_str()).or_default() += 1;
         }
         let mut cells: Vec<(String, usize)> =
             counts.into_iter().map(|(c, n)| (c.to_string(), n)).collect();
         cells.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
-        let lowest = g.iter().copied().reduce(|a, b| if b.min < a.min { b } else { a });
+        let lowest = g.iter().copied().reduce(|a, b| if b.fit.min < a.fit.min { b } else { a });
         worst.push(WorstRow {
             case,
             procedure: p,
             mu,
             runs: g.len(),
             cells,
-            lowest_run: lowest.map(|r| r.id.clone()).unwrap_or_default(),
+            lowest_run: lowest.map(|r| r.fit.id.clone()).unwrap_or_default(),
         });
     }
     Summary { rows, ordering, worst }
@@ -284,8 +284,8 @@ pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
         cfg.seeds.len(),
         cfg.counts,
         cfg.mus,
-        cfg.repro.gd_step,
-        cfg.repro.gd_iters,
+        cfg.budget.gd_step,
+        cfg.budget.gd_iters,
         cfg.paper_gradient_count,
         s.runs.len()
     );
@@ -293,7 +293,7 @@ pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
         o,
         "The study took {:.0} s on {} cores <!-- volatile: wall time of this run -->\n",
         s.seconds,
-        reproduce::cores()
+        study::cores()
     );
     o.push_str("## Experts\n\n");
     for e in &cfg.experts {
@@ -458,7 +458,7 @@ fn worst_cells(o: &mut String, s: &Study, sm: &Summary) {
 
 /// Whether `r{row}c{col}` is in the undemonstrated upper right (rows 1–3 × cols 8–10).
 pub(crate) fn upper_right(name: &str) -> bool {
-    crate::reproduce::readme::upper_right(name)
+    crate::study::upper_right(name)
 }
 
 fn published(o: &mut String, s: &Study, sm: &Summary) {
@@ -487,11 +487,11 @@ fn published(o: &mut String, s: &Study, sm: &Summary) {
                                 x.expert == *e
                                     && x.seed == r.seed
                                     && x.count == n
-                                    && x.case == case
-                                    && x.procedure == "converged"
-                                    && (case < 3 || x.mu == 0.01)
+                                    && x.fit.case == case
+                                    && x.fit.procedure == "converged"
+                                    && (case < 3 || x.fit.mu == 0.01)
                             })?;
-                            Some(r.j_mle - learned.j_mle)
+                            Some(r.j_mle - learned.fit.j_mle)
                         })
                         .collect();
                     format!("n={n}: {}", sig(Quartiles::of(&d).median, 3))
@@ -543,8 +543,8 @@ fn budget(o: &mut String, s: &Study) {
         let v: Vec<f64> = s
             .runs
             .iter()
-            .filter(|r| r.case == case && r.procedure == p)
-            .map(|r| r.seconds)
+            .filter(|r| r.fit.case == case && r.fit.procedure == p)
+            .map(|r| r.fit.seconds)
             .collect();
         Quartiles::of(&v).median
     };

@@ -1,4 +1,4 @@
-//! The tolerant comparison behind `reproduce-paper --check`.
+//! The tolerant comparison behind `reproduce-paper --check` and `robustness --check`.
 //!
 //! Two generated files agree when, after dropping volatile parts, their texts match
 //! token by token: numbers a (committed) and b (regenerated) agree when
@@ -184,6 +184,26 @@ pub fn compare_file(committed_dir: &Path, fresh_dir: &Path, name: &str) -> Resul
         compare_text(&committed, &fresh)
     };
     r.map_err(|e| format!("{}: {e}", committed_dir.join(name).display()))
+}
+
+/// Compares the files `names` of `committed` with those of `fresh`; the error starts
+/// with `not_up_to_date` (the command's "not up to date: run `cargo xtask …` and commit")
+/// and names the first difference.
+pub fn check_dir(
+    committed: &Path,
+    fresh: &Path,
+    names: &[String],
+    not_up_to_date: &str,
+) -> anyhow::Result<()> {
+    for name in names {
+        if let Err(e) = compare_file(committed, fresh, name) {
+            anyhow::bail!(
+                "{not_up_to_date} (numbers compared with |a − b| ≤ {REL_TOL:e}·max(1, |a|), \
+                 timings excluded; first difference: {e})"
+            );
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
