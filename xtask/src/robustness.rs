@@ -26,6 +26,7 @@
 //! of the committed numbers rather than a separate toy output. `--quick` without
 //! `--check` writes the quick study to `--out` (default `target/robustness-quick`).
 
+mod claims;
 mod plots;
 mod report;
 

@@ -215,7 +215,7 @@ pub(crate) fn summarise(s: &Study) -> Summary {
 }
 
 /// A probability for a table.
-fn p3(v: f64) -> String {
+pub(super) fn p3(v: f64) -> String {
     if !v.is_finite() {
         "–".into()
     } else if v == 0.0 {
@@ -227,11 +227,11 @@ fn p3(v: f64) -> String {
     }
 }
 
-fn quart(q: &Quartiles) -> String {
+pub(super) fn quart(q: &Quartiles) -> String {
     format!("{} [{}, {}]", p3(q.median), p3(q.q1), p3(q.q3))
 }
 
-fn pct(v: f64) -> String {
+pub(super) fn pct(v: f64) -> String {
     if v.is_finite() { format!("{:.0}%", 100.0 * v) } else { "–".into() }
 }
 
@@ -306,7 +306,7 @@ pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
          demonstrations, procedure, optimiser, gradient, μ, γ and θ₀.\n\n",
     );
     headline(&mut o, s, sm);
-    claims(&mut o, s, sm);
+    super::claims::claims(&mut o, s, sm);
     ordering_table(&mut o, s, sm);
     paper_gradient(&mut o, s, sm);
     worst_cells(&mut o, s, sm);
@@ -585,189 +585,4 @@ fn budget(o: &mut String, s: &Study) {
             s.cfg.paper_gradient_count
         );
     }
-}
-
-/// The claims, each with its number and the command that shows it.
-fn claims(o: &mut String, s: &Study, sm: &Summary) {
-    let cfg = &s.cfg;
-    let cmd = "`cargo xtask robustness` (docs/results/robustness.json)";
-    o.push_str("## Claims\n\n");
-    let _ = writeln!(
-        o,
-        "Each line: the paper's claim, what this study finds, the numbers, and where they \
-         come from ({cmd}). A claim *holds across sets* when it holds in at least 90% of the \
-         (expert, seed, count) sets under both procedures, *only under early stopping* when \
-         it does under the paper procedure but not converged, and *does not hold* otherwise.\n"
-    );
-    // 1. The ordering at μ = 0.01, in min and mean.
-    let frac = |p: &str, which: fn(&OrderingRow) -> f64| -> (f64, usize) {
-        let rows: Vec<&OrderingRow> =
-            sm.ordering.iter().filter(|r| r.procedure == p && r.mu == 0.01).collect();
-        let n: usize = rows.iter().map(|r| r.seeds).sum();
-        let ok: f64 = rows.iter().map(|r| which(r) * r.seeds as f64).sum();
-        (if n == 0 { f64::NAN } else { ok / n as f64 }, n)
-    };
-    let verdict = |gd: f64, conv: f64| {
-        if gd >= 0.9 && conv >= 0.9 {
-            "**holds across sets**"
-        } else if gd >= 0.9 {
-            "**holds only under early stopping**"
-        } else {
-            "**does not hold**"
-        }
-    };
-    for (what, f) in [
-        ("min", (|r: &OrderingRow| r.holds_in_min) as fn(&OrderingRow) -> f64),
-        ("mean", |r: &OrderingRow| r.holds_in_mean),
-    ] {
-        let (gd, n) = frac("exact", f);
-        let (cv, _) = frac("converged", f);
-        let _ = writeln!(
-            o,
-            "- *Case 1 < Case 2 < Case 3 in the {what} over S_I (Fig. 3, μ = 0.01)*: {} — in {} \
-             of {n} sets under the paper procedure, {} converged (table \"Case 1 < Case 2 < Case \
-             3\").",
-            verdict(gd, cv),
-            pct(gd),
-            pct(cv)
-        );
-    }
-    // 2. Side information matters most when examples are scarce: Case 3 − Case 2 gain in
-    // median min and mean at the smallest and the largest count.
-    let (lo, hi) =
-        (cfg.counts.first().copied().unwrap_or(1), cfg.counts.last().copied().unwrap_or(1));
-    for (p, pname) in PROCS {
-        let mut parts = Vec::new();
-        let mut scarce_more = 0;
-        let mut total = 0;
-        for e in &cfg.experts {
-            let gain = |n: usize| -> Option<(f64, f64)> {
-                let a = sm.get(*e, n, 2, p, 0.0)?;
-                let b = sm.get(*e, n, 3, p, 0.01)?;
-                Some((b.min.median - a.min.median, b.mean.median - a.mean.median))
-            };
-            if let (Some(g1), Some(g2)) = (gain(lo), gain(hi)) {
-                for (a, b) in [(g1.0, g2.0), (g1.1, g2.1)] {
-                    if a.abs().max(b.abs()) <= TIE {
-                        continue;
-                    }
-                    total += 1;
-                    scarce_more += usize::from(a > b + TIE);
-                }
-                parts.push(format!(
-                    "{}: min {} at n = {lo} vs {} at n = {hi}, mean {} vs {}",
-                    e.key(),
-                    sig(g1.0, 2),
-                    sig(g2.0, 2),
-                    sig(g1.1, 2),
-                    sig(g2.1, 2)
-                ));
-            }
-        }
-        let v = if total == 0 {
-            "not testable (no gain above the tie)"
-        } else if scarce_more == total {
-            "holds"
-        } else if scarce_more == 0 {
-            "does not hold"
-        } else {
-            "holds in part"
-        };
-        let _ = writeln!(
-            o,
-            "- *Side information matters most when the examples are scarce* ({pname}): **{v}** \
-             (in {scarce_more} of {total} comparisons the gain at n = {lo} exceeds the gain at \
-             n = {hi} by more than {TIE:e}; pairs where both gains are within {TIE:e} are not \
-             counted) — gain of Case 3 (μ = 0.01) over Case 2 in median ȳ, {} (table \
-             \"Headline\").",
-            parts.join("; ")
-        );
-    }
-    // 3. Case 3's level: the paper's 0.962 / 0.999 at four demonstrations.
-    for (p, pname) in PROCS {
-        let parts: Vec<String> = cfg
-            .experts
-            .iter()
-            .filter_map(|e| {
-                let r = sm.get(*e, 4, 3, p, 0.01)?;
-                let ok = r.min.median >= 0.9 && r.mean.median >= 0.99;
-                Some(format!(
-                    "{} **{}**: {} / {}",
-                    e.key(),
-                    if ok { "holds" } else { "does not hold" },
-                    quart(&r.min),
-                    quart(&r.mean)
-                ))
-            })
-            .collect();
-        let _ = writeln!(
-            o,
-            "- *Case 3 (μ = 0.01) reaches min 0.962 / mean 0.999 with four demonstrations* \
-             ({pname}; holds when the median min ≥ 0.9 and the median mean ≥ 0.99) — median \
-             [quartiles] min / mean at n = 4: {} (table \"Every group\").",
-            parts.join("; ")
-        );
-    }
-    // 4. Larger μ: Case 3 converged median min at each μ, n = 4.
-    let parts: Vec<String> = cfg
-        .experts
-        .iter()
-        .map(|e| {
-            let v: Vec<String> = cfg
-                .mus
-                .iter()
-                .map(|&mu| {
-                    sm.get(*e, 4, 3, "converged", mu)
-                        .map_or("–".into(), |r| format!("μ={mu}: {}", p3(r.min.median)))
-                })
-                .collect();
-            let low = sm.get(*e, 4, 3, "converged", 0.01).is_some_and(|r| r.min.median < 0.5);
-            let high = cfg
-                .mus
-                .last()
-                .and_then(|&mu| sm.get(*e, 4, 3, "converged", mu))
-                .is_some_and(|r| r.min.median >= 0.9);
-            let verdict = if low && high { "holds" } else { "does not hold" };
-            format!("{} **{verdict}** ({})", e.key(), v.join(", "))
-        })
-        .collect();
-    let _ = writeln!(
-        o,
-        "- *Run to convergence, the side term needs a larger μ than the paper's 0.01* (holds \
-         when the median min ȳ of Case 3 converged at n = 4 is below 0.5 at μ = 0.01 and at \
-         least 0.9 at the largest μ): {} (table \"Every group\").",
-        parts.join("; ")
-    );
-    // 5. Where Case 2 fails.
-    for w in sm.worst.iter().filter(|w| w.case == 2 && w.procedure != "paper") {
-        let corner: usize = w.cells.iter().filter(|(c, _)| upper_right(c)).map(|(_, n)| n).sum();
-        let top: Vec<String> = w.cells.iter().take(3).map(|(c, n)| format!("{c} ({n})")).collect();
-        let _ = writeln!(
-            o,
-            "- *Case 2's worst cells are in the undemonstrated upper right* ({}): **{}** — the \
-             worst cell is in rows 1–3 × columns 8–10 in {corner} of {} runs ({}); most often {} \
-             (table \"Where the worst cells are\", [policy]({})).",
-            w.procedure,
-            if corner * 2 > w.runs { "holds" } else { "does not hold" },
-            w.runs,
-            pct(corner as f64 / w.runs.max(1) as f64),
-            top.join(", "),
-            policy_svg_name(2, &w.procedure)
-        );
-    }
-    // 6. The published θ.
-    if let Some(r) = s.paper_theta.iter().find(|r| r.case == 2) {
-        let _ = writeln!(
-            o,
-            "- *The paper's published Case 2 θ leaves some cells unsatisfied (its min 0.430)*: \
-             **{}** (holds when its min ȳ on the fixture is below 0.9) — on every set it gives \
-             min {} at {} / mean {} (its ȳ does not depend on the demonstrations; table \"The \
-             paper's published θ\").",
-            if r.min < 0.9 { "holds" } else { "does not hold on this fixture" },
-            p3(r.min),
-            r.argmin,
-            p3(r.mean)
-        );
-    }
-    o.push('\n');
 }
