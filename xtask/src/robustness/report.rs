@@ -102,17 +102,37 @@ fn group_mu(r: &RunRow) -> f64 {
     if r.fit.case == 3 { r.fit.mu } else { 0.0 }
 }
 
-/// The summary of a study.
-pub(crate) fn summarise(s: &Study) -> Summary {
-    let mut keys: Vec<(ExpertKind, usize, u8, String, f64)> = Vec::new();
-    for r in &s.runs {
-        let k = (r.expert, r.count, r.fit.case, r.fit.procedure.clone(), group_mu(r));
-        if !keys.contains(&k) {
-            keys.push(k);
+/// (expert, count, case, procedure, μ of the group) of a summary row.
+type GroupKey = (ExpertKind, usize, u8, String, f64);
+
+/// The distinct values of `keys`, in the order they first come.
+fn distinct<K: PartialEq>(keys: impl Iterator<Item = K>) -> Vec<K> {
+    let mut out = Vec::new();
+    for k in keys {
+        if !out.contains(&k) {
+            out.push(k);
         }
     }
-    let rows = keys
-        .iter()
+    out
+}
+
+/// The summary of a study.
+pub(crate) fn summarise(s: &Study) -> Summary {
+    let keys: Vec<GroupKey> = distinct(
+        s.runs
+            .iter()
+            .map(|r| (r.expert, r.count, r.fit.case, r.fit.procedure.clone(), group_mu(r))),
+    );
+    Summary {
+        rows: summary_rows(s, &keys),
+        ordering: ordering_rows(s, &keys),
+        worst: worst_rows(s),
+    }
+}
+
+/// The quartiles over seeds of each group.
+fn summary_rows(s: &Study, keys: &[GroupKey]) -> Vec<SummaryRow> {
+    keys.iter()
         .map(|(e, n, c, p, mu)| {
             let g: Vec<&RunRow> = s
                 .runs
@@ -139,7 +159,12 @@ pub(crate) fn summarise(s: &Study) -> Summary {
                 j_mle: q(|r| r.fit.j_mle),
             }
         })
-        .collect();
+        .collect()
+}
+
+/// The fraction of seeds where Case 1 < Case 2 < Case 3 holds, per (expert, count,
+/// procedure) of a Case 1 group and Case 3's μ.
+fn ordering_rows(s: &Study, keys: &[GroupKey]) -> Vec<OrderingRow> {
     let mut ordering = Vec::new();
     let find = |e, seed, n, case, p: &str, mu: f64| {
         s.runs.iter().find(|r| {
@@ -151,8 +176,7 @@ pub(crate) fn summarise(s: &Study) -> Summary {
                 && group_mu(r) == mu
         })
     };
-    for (e, n, c, p, _) in keys.iter().filter(|k| k.2 == 1) {
-        let _ = c;
+    for (e, n, _, p, _) in keys.iter().filter(|k| k.2 == 1) {
         for &mu in &s.cfg.mus {
             let (mut k, mut min_ok, mut mean_ok) = (0, 0, 0);
             for &seed in &s.cfg.seeds {
@@ -180,38 +204,39 @@ pub(crate) fn summarise(s: &Study) -> Summary {
             });
         }
     }
-    let mut worst = Vec::new();
-    let mut groups: Vec<(u8, String, f64)> = Vec::new();
-    for r in &s.runs {
-        let k = (r.fit.case, r.fit.procedure.clone(), group_mu(r));
-        if !groups.contains(&k) {
-            groups.push(k);
-        }
-    }
-    for (case, p, mu) in groups {
-        let g: Vec<&RunRow> = s
-            .runs
-            .iter()
-            .filter(|r| r.fit.case == case && r.fit.procedure == p && group_mu(r) == mu)
-            .collect();
-        let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
-        for r in &g {
-            *counts.entry(r.fit.argmin.as_str()).or_default() += 1;
-        }
-        let mut cells: Vec<(String, usize)> =
-            counts.into_iter().map(|(c, n)| (c.to_string(), n)).collect();
-        cells.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
-        let lowest = g.iter().copied().reduce(|a, b| if b.fit.min < a.fit.min { b } else { a });
-        worst.push(WorstRow {
-            case,
-            procedure: p,
-            mu,
-            runs: g.len(),
-            cells,
-            lowest_run: lowest.map(|r| r.fit.id.clone()).unwrap_or_default(),
-        });
-    }
-    Summary { rows, ordering, worst }
+    ordering
+}
+
+/// How often each cell is the worst, per (case, procedure, μ) over every set.
+fn worst_rows(s: &Study) -> Vec<WorstRow> {
+    let groups: Vec<(u8, String, f64)> =
+        distinct(s.runs.iter().map(|r| (r.fit.case, r.fit.procedure.clone(), group_mu(r))));
+    groups
+        .into_iter()
+        .map(|(case, p, mu)| {
+            let g: Vec<&RunRow> = s
+                .runs
+                .iter()
+                .filter(|r| r.fit.case == case && r.fit.procedure == p && group_mu(r) == mu)
+                .collect();
+            let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+            for r in &g {
+                *counts.entry(r.fit.argmin.as_str()).or_default() += 1;
+            }
+            let mut cells: Vec<(String, usize)> =
+                counts.into_iter().map(|(c, n)| (c.to_string(), n)).collect();
+            cells.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+            let lowest = g.iter().copied().reduce(|a, b| if b.fit.min < a.fit.min { b } else { a });
+            WorstRow {
+                case,
+                procedure: p,
+                mu,
+                runs: g.len(),
+                cells,
+                lowest_run: lowest.map(|r| r.fit.id.clone()).unwrap_or_default(),
+            }
+        })
+        .collect()
 }
 
 /// A probability for a table.
