@@ -1,0 +1,283 @@
+//! What a child process measures ([`Phase`]): the timed phases (a)–(d) and the mat-vec
+//! baseline, one full evaluation alone for its peak, and the one-off ȳ query.
+
+use super::objective::BenchObjective;
+use super::setup::{bench_features, bench_product, measure};
+use super::*;
+use solvers::{DQ, Evaluator, Features, QSolution};
+use std::time::Instant;
+
+/// The baseline, z ← P_π x over the transient states of the ȳ system: its time, and the
+/// number of transient states.
+fn matvec_baseline(product: &mdp::Product, pi: &[f64]) -> anyhow::Result<(f64, usize)> {
+    let pm = product.mdp();
+    let transient: Vec<usize> = (0..pm.n_states())
+        .filter(|&s| {
+            product.can_reach_accepting(s) && !product.is_accepting(s) && !pm.is_terminal(s)
+        })
+        .collect();
+    let x: Vec<f64> = (0..pm.n_states()).map(|s| (s % 7) as f64 / 7.0).collect();
+    let mut z = vec![0.0; pm.n_states()];
+    let mat_reps = (20_000_000 / pm.n_transitions().max(1)).clamp(5, 2000);
+    let (matvec_s, _) = measure(mat_reps, || {
+        for &s in &transient {
+            let mut acc = 0.0;
+            for row in pm.rows(s) {
+                let (t, p) = pm.transitions(row);
+                let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * x[s2 as usize]).sum();
+                acc += pi[row] * ev;
+            }
+            z[s] = acc;
+        }
+        Ok(z[transient.first().copied().unwrap_or(0)])
+    })?;
+    Ok((matvec_s, transient.len()))
+}
+
+/// [`Phase::Query`]: the product, then ȳ under the uniform policy by a fresh
+/// [`solvers::YBarSolver`], three times; each phase's fastest, and the process's peak.
+pub(super) fn query(n: usize) -> anyhow::Result<Query> {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let mut best = Query {
+        product_s: f64::INFINITY,
+        setup_s: f64::INFINITY,
+        solve_s: f64::INFINITY,
+        mem: 0.0,
+        y: Vec::new(),
+    };
+    for _ in 0..3 {
+        let t = Instant::now();
+        let product = bench_product(n)?;
+        let product_s = t.elapsed().as_secs_f64();
+        let pi = mdp::drn::uniform_policy(&product);
+        let t = Instant::now();
+        let target = solvers::Target::new(product.accepting(), product.reach());
+        let mut y_solver =
+            solvers::YBarSolver::new(product.mdp(), target, &EvalOptions::default())?;
+        let setup_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let y = y_solver.y_bar(&pi)?;
+        let solve_s = t.elapsed().as_secs_f64();
+        best.product_s = best.product_s.min(product_s);
+        best.setup_s = best.setup_s.min(setup_s);
+        best.solve_s = best.solve_s.min(solve_s);
+        best.y = y.y;
+    }
+    best.mem = crate::peak_rss();
+    Ok(best)
+}
+
+/// [`Phase::Full`]: phase (c) in a process that holds only what it needs (product,
+/// features, one evaluator): the fastest of two evaluations after a first, and the peak
+/// while they ran, the memory of one full evaluation.
+pub(super) fn full_peak(
+    n: usize,
+    mode: GradientMode,
+    theta: [f64; 5],
+    variant: Variant,
+) -> anyhow::Result<(f64, f64)> {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let product = bench_product(n)?;
+    let features = bench_features(&product)?;
+    let pm = product.mdp();
+    let target = solvers::Target::new(product.accepting(), product.reach());
+    let mut ev = Evaluator::new(pm, GAMMA, Some(target), variant.options(false))?;
+    let objective = BenchObjective::new(pm, &features, mode, variant);
+    let mut step = 0.0;
+    measure(2, || {
+        step += 1e-9;
+        let mut th = theta;
+        th[4] += step;
+        objective.full(&mut ev, &th)
+    })
+}
+
+/// [`Phase::Main`]: phases (a)–(d) and the baseline of size `n`, one evaluator built
+/// once for (a)–(c) and another, warm-started, for (d).
+pub(super) fn one(
+    n: usize,
+    mode: GradientMode,
+    theta: [f64; 5],
+    variant: Variant,
+) -> anyhow::Result<Row> {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let t0 = Instant::now();
+    let product = bench_product(n)?;
+    let features = bench_features(&product)?;
+    let build_s = t0.elapsed().as_secs_f64();
+    let pm = product.mdp();
+    let t1 = Instant::now();
+    let mut ev = Evaluator::new(
+        pm,
+        GAMMA,
+        Some(solvers::Target::new(product.accepting(), product.reach())),
+        // Cold starts: every Q solve from V = 0, whatever was solved before.
+        variant.options(false),
+    )?;
+    let setup_s = t1.elapsed().as_secs_f64();
+    let reps = match n {
+        // 400: a slow phase of the shared machine can last longer than 50 evaluations
+        // of under a millisecond, and then spoiled a whole column of the paper's row.
+        0..=10 => 400,
+        11..=100 => 5,
+        // Four: the fastest of two was often a slow phase of the shared machine.
+        _ => 4,
+    };
+    let (a, sol, dq) = q_phase(&mut ev, &features, mode, theta, reps)?;
+    let b = y_phase(&mut ev, &sol, &dq, reps)?;
+    // (c) and (d) do not use dQ/dθ (k columns over the rows).
+    drop(dq);
+    let objective = BenchObjective::new(pm, &features, mode, variant);
+    let (full_s, full_seq_s) = full_phase(&mut ev, &objective, theta, reps)?;
+    let (matvec_s, n_transient) = matvec_baseline(&product, &sol.pi)?;
+    let (_, y_stats) = ev.stats();
+    let largest_block = y_stats.map_or(0, |s| s.largest_block);
+    // A fresh evaluator for (d), the first dropped.
+    drop(ev);
+    let warm_s = warm_phase(&product, &objective, theta, variant, reps)?;
+    Ok(Row {
+        n,
+        states: product.n_states(),
+        transitions: pm.n_transitions(),
+        transient: n_transient,
+        largest_block,
+        build_s,
+        setup_s,
+        q_s: a.seconds,
+        q_mem: a.peak,
+        y_only_s: b.y_only_s,
+        y_s: b.seconds,
+        y_mem: b.peak,
+        full_s,
+        full_seq_s,
+        full_mem: 0.0,
+        warm_s,
+        matvec_s,
+        q_iterations: a.iterations,
+        q_eliminations: a.eliminations,
+        query: None,
+        storm: None,
+    })
+}
+
+/// What phase (a) measured: the fastest time and the peak, and the steps and nonlinear
+/// eliminations of a cold Q solve.
+struct QPhase {
+    seconds: f64,
+    peak: f64,
+    iterations: usize,
+    eliminations: usize,
+}
+
+/// (a) Q and dQ/dθ at θ; with the solution and dQ/dθ for (b).
+fn q_phase(
+    ev: &mut Evaluator<'_>,
+    features: &Features,
+    mode: GradientMode,
+    theta: [f64; 5],
+    reps: usize,
+) -> anyhow::Result<(QPhase, QSolution, DQ)> {
+    let r = features.reward(&theta);
+    let (mut iterations, mut eliminations) = (0, 0);
+    let (seconds, peak) = measure(reps, || {
+        let sol = ev.solve_q(&r)?;
+        (iterations, eliminations) = (sol.iterations, sol.eliminations);
+        let dq = ev.dq_dtheta(&sol, features, mode)?;
+        Ok((sol, dq))
+    })?;
+    let sol = ev.solve_q(&r)?;
+    let dq = ev.dq_dtheta(&sol, features, mode)?;
+    Ok((QPhase { seconds, peak, iterations, eliminations }, sol, dq))
+}
+
+/// What phase (b) measured: ȳ with dȳ/dθ (fastest time and peak), and ȳ alone.
+struct YPhase {
+    seconds: f64,
+    peak: f64,
+    y_only_s: f64,
+}
+
+/// (b) ȳ and dȳ/dθ for the π and dQ/dθ of (a), then ȳ alone. A fresh copy of π every
+/// time, so the factorisation is redone (a new θ gives a new π).
+fn y_phase(
+    ev: &mut Evaluator<'_>,
+    sol: &QSolution,
+    dq: &DQ,
+    reps: usize,
+) -> anyhow::Result<YPhase> {
+    let pi_a = sol.pi.clone();
+    let mut pi_b = sol.pi.clone();
+    if let Some(p0) = pi_b.first_mut() {
+        *p0 = f64::from_bits(p0.to_bits() + 1);
+    }
+    let mut flip = false;
+    let mut next_pi = || {
+        flip = !flip;
+        if flip { pi_b.clone() } else { pi_a.clone() }
+    };
+    let (seconds, peak) = measure(reps, || {
+        let pi = next_pi();
+        let y = ev.y_bar(&pi)?;
+        let dy = ev.dy_dtheta(&pi, &y, dq)?;
+        Ok((y, dy))
+    })?;
+    let (y_only_s, _) = measure(reps, || Ok(ev.y_bar(&next_pi())?))?;
+    Ok(YPhase { seconds, peak, y_only_s })
+}
+
+/// (c) J and ∇J by the adjoint method, θ moving a little every call so that no
+/// factorisation is reused, cold Q starts; then again on one thread (rayon's join inside
+/// a one-thread pool runs ȳ and ψ one after the other, the same arithmetic). Its peak is
+/// measured apart ([`Phase::Full`]).
+fn full_phase(
+    ev: &mut Evaluator<'_>,
+    objective: &BenchObjective<'_>,
+    theta: [f64; 5],
+    reps: usize,
+) -> anyhow::Result<(f64, f64)> {
+    let mut step = 0.0;
+    let (full_s, _) = measure(reps, || {
+        step += 1e-9;
+        let mut th = theta;
+        th[4] += step;
+        objective.full(ev, &th)
+    })?;
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .context("making a one-thread pool")?;
+    let (full_seq_s, _) = one_thread.install(|| {
+        measure(reps, || {
+            step += 1e-9;
+            let mut th = theta;
+            th[4] += step;
+            objective.full(ev, &th)
+        })
+    })?;
+    Ok((full_s, full_seq_s))
+}
+
+/// (d) As in an optimiser: a fresh evaluator with warm Q starts (the default), θ moving by
+/// ±0.01 in every component between calls (a gradient step of 0.01 with gradient entries
+/// of order 1).
+fn warm_phase(
+    product: &mdp::Product,
+    objective: &BenchObjective<'_>,
+    theta: [f64; 5],
+    variant: Variant,
+    reps: usize,
+) -> anyhow::Result<f64> {
+    let mut ev_warm = Evaluator::new(
+        product.mdp(),
+        GAMMA,
+        Some(solvers::Target::new(product.accepting(), product.reach())),
+        variant.options(true),
+    )?;
+    let mut sign = 1.0;
+    let (warm_s, _) = measure(reps, || {
+        sign = -sign;
+        let th: Vec<f64> = theta.iter().map(|t| t + 0.005 * sign).collect();
+        objective.full(&mut ev_warm, &th)
+    })?;
+    Ok(warm_s)
+}

@@ -1,0 +1,242 @@
+//! The tables of `bench-solvers`: the timed phases, the one-off ȳ query beside Storm, the
+//! issues' targets checked against the rows, and the committed document around them.
+
+use super::*;
+use std::fmt::Write as _;
+
+pub(super) fn table(rows: &[Row]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| N | product states | transitions | largest ȳ block | (a) Q + dQ/dθ | (b) ȳ + dȳ/dθ | ȳ alone | (c) full J + ∇J | (c) on one thread | (d) full, warm start | mat-vec P_π x | (a) peak | (b) peak | (c) peak |"
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            name,
+            r.states,
+            r.transitions,
+            r.largest_block,
+            secs(r.q_s, r.matvec_s),
+            secs(r.y_s, r.matvec_s),
+            secs(r.y_only_s, r.matvec_s),
+            secs(r.full_s, r.matvec_s),
+            secs(r.full_seq_s, r.matvec_s),
+            secs(r.warm_s, r.matvec_s),
+            fmt_s(r.matvec_s),
+            mib(r.q_mem),
+            mib(r.y_mem),
+            mib(r.full_mem),
+        );
+    }
+    s
+}
+
+/// Issue 4's targets, checked against the rows: at the largest N, ȳ alone under 3.4 s,
+/// the full evaluation under 4 s, peak memory under 2 GB; on the paper's task one full
+/// evaluation well under a millisecond.
+pub(super) fn targets(rows: &[Row]) -> String {
+    let verdict = |ok: bool| if ok { "met" } else { "not met" };
+    let mut s = String::from("\nIssue 4 targets:\n\n");
+    // The grid targets are the issue's at N = 300; a run without it checks none.
+    if !rows.iter().any(|r| r.n == 300) {
+        s += "* N = 300 (the size the grid targets are set for) was not run.\n";
+    }
+    if let Some(r) = rows.iter().find(|r| r.n == 300) {
+        let peak = r.q_mem.max(r.y_mem).max(r.full_mem);
+        s += &format!(
+            "* N = {}: ȳ alone {} (< 3.4 s: {}); full evaluation {} from a cold start (< 4 s: {}; {} on one thread), {} warm-started as in an optimiser (< 4 s: {}); peak {} (< 2 GB: {}).\n",
+            r.n,
+            fmt_s(r.y_only_s),
+            verdict(r.y_only_s < 3.4),
+            fmt_s(r.full_s),
+            verdict(r.full_s < 4.0),
+            fmt_s(r.full_seq_s),
+            fmt_s(r.warm_s),
+            verdict(r.warm_s < 4.0),
+            mib(peak),
+            verdict(peak < 2e9),
+        );
+    }
+    if let Some(r) = rows.iter().find(|r| r.n == 0) {
+        s += &format!(
+            "* paper's task ({} product states): full evaluation {} from a cold start (< 1 ms: {}), {} warm-started (< 1 ms: {}).\n",
+            r.states,
+            fmt_s(r.full_s),
+            verdict(r.full_s < 1e-3),
+            fmt_s(r.warm_s),
+            verdict(r.warm_s < 1e-3)
+        );
+    }
+    s += "\nIssue 21 targets:\n\n";
+    for n in [200, 300] {
+        let Some(r) = rows.iter().find(|r| r.n == n) else {
+            s += &format!("* N = {n} was not run.\n");
+            continue;
+        };
+        let Some(q) = &r.query else { continue };
+        let ours = q.setup_s + q.solve_s;
+        s += &format!(
+            "* N = {n}: one-off ȳ set-up {} against solve {} (set-up ≤ solve: {});",
+            fmt_s(q.setup_s),
+            fmt_s(q.solve_s),
+            verdict(q.setup_s <= q.solve_s)
+        );
+        match &r.storm {
+            Some(st) => {
+                s += &format!(
+                    " set-up + solve {} = {:.2} × Storm's check {} (≤ 0.5: {}); {:.0} bytes per state against Storm's {:.0} (< 2×: {}).\n",
+                    fmt_s(ours),
+                    ours / st.check_s,
+                    fmt_s(st.check_s),
+                    verdict(ours <= 0.5 * st.check_s),
+                    q.mem / r.states as f64,
+                    st.mem / r.states as f64,
+                    verdict(q.mem < 2.0 * st.mem),
+                );
+            }
+            None => s += " Storm was not run, so the comparisons with it are not checked.\n",
+        }
+    }
+    match rows.iter().find(|r| r.n == 300) {
+        Some(r) => {
+            s += &format!(
+                "* N = 300: full evaluation (c) peak {} (< 600 MiB: {}).\n",
+                mib(r.full_mem),
+                verdict(r.full_mem < 600.0 * 1024.0 * 1024.0)
+            )
+        }
+        None => s += "* N = 300 was not run: the full evaluation's peak is not checked.\n",
+    }
+    match rows.iter().find(|r| r.n == 500) {
+        Some(r) => {
+            let q = r.query.as_ref();
+            s += &format!(
+                "* N = 500 ({} product states): ȳ alone {} (set-up + solve, peak {}), full evaluation {} cold and {} warm (peak {}).\n",
+                r.states,
+                q.map_or("–".into(), |q| fmt_s(q.setup_s + q.solve_s)),
+                q.map_or("–".into(), |q| mib(q.mem)),
+                fmt_s(r.full_s),
+                fmt_s(r.warm_s),
+                mib(r.full_mem),
+            )
+        }
+        None => {
+            s += "* N = 500 is not in this table: its ȳ query and one full evaluation, with their peaks, are in [bench-scale.md](bench-scale.md) (`--peaks-only`).\n"
+        }
+    }
+    s
+}
+
+/// The one-off query table: ȳ under the uniform policy from a task's product, as
+/// `ltl-irl evaluate --policy uniform` computes it, beside Storm on the same chain.
+pub(super) fn query_table(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "ȳ under the uniform policy as a one-off query (`ltl-irl evaluate --policy uniform`: only the ȳ system is built, `solvers::YBarSolver`), each phase the fastest of three fresh runs in one process; its peak is that process's (task, product and all). Storm on the same chain: loading the DRN, the model check (fastest of three), and the peak of its process, with in brackets the part above the interpreter and stormpy after import; bytes per state are whole-process peaks over product states; \"max |Δȳ|\" is the largest difference between the two ȳ over all states.\n\n",
+    );
+    let _ = writeln!(
+        s,
+        "| N | product states | product | ȳ set-up | ȳ solve | set-up + solve | peak | bytes / state | Storm load | Storm check | Storm peak | Storm bytes / state | (set-up + solve) / Storm check | max abs Δȳ |"
+    );
+    let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows.iter().filter(|r| r.n > 0) {
+        let Some(q) = &r.query else { continue };
+        let ours = q.setup_s + q.solve_s;
+        let per_state = |b: f64| format!("{:.0}", b / r.states as f64);
+        let (load, check, peak, bps, ratio, diff) = match &r.storm {
+            Some(st) => (
+                fmt_s(st.build_s),
+                fmt_s(st.check_s),
+                format!("{} ({})", mib(st.mem), mib(st.mem - st.base_mem)),
+                per_state(st.mem),
+                format!("{:.2}", ours / st.check_s),
+                format!("{:.1e}", st.max_diff),
+            ),
+            None => Default::default(),
+        };
+        let dash = |x: String| if x.is_empty() { "–".to_string() } else { x };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.n,
+            r.states,
+            fmt_s(q.product_s),
+            fmt_s(q.setup_s),
+            fmt_s(q.solve_s),
+            fmt_s(ours),
+            mib(q.mem),
+            per_state(q.mem),
+            dash(load),
+            dash(check),
+            dash(peak),
+            dash(bps),
+            dash(ratio),
+            dash(diff),
+        );
+    }
+    s
+}
+
+pub(super) fn fmt_s(t: f64) -> String {
+    if t < 1e-3 {
+        format!("{:.1} µs", t * 1e6)
+    } else if t < 1.0 {
+        format!("{:.2} ms", t * 1e3)
+    } else {
+        format!("{t:.2} s")
+    }
+}
+
+pub(super) fn secs(t: f64, base: f64) -> String {
+    format!("{} ({:.0}×)", fmt_s(t), t / base)
+}
+
+pub(super) fn mib(bytes: f64) -> String {
+    format!("{:.0} MiB", bytes / (1024.0 * 1024.0))
+}
+
+/// θ as the `--theta` argument spells it.
+pub(super) fn theta_flag(theta: [f64; 5]) -> String {
+    theta.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(",")
+}
+
+pub(super) fn document(
+    table: &str,
+    sizes: &str,
+    gradient: Gradient,
+    theta: [f64; 5],
+    variant: Variant,
+) -> String {
+    let flag = gradient.flag();
+    let mut flags =
+        if theta == THETA { String::new() } else { format!(" --theta {}", theta_flag(theta)) };
+    for f in variant.flags() {
+        flags += " ";
+        flags += f;
+    }
+    format!(
+        "# Solver benchmark\n\n\
+         Produced by `cargo xtask bench-solvers --sizes {sizes} --gradient {flag}{flags} --write` \
+         (derivatives in `{flag}` mode; release build, \
+         faer sequential; the solvers share the independent large blocks of a level, and \
+         in (c) and (d) ȳ and the adjoints ψ and φ (φ trailing ψ), between two threads, and the one-thread column \
+         repeats (c) in a one-thread pool, the same arithmetic; on the project's 2-core \
+         machine); see `xtask/src/bench_solvers/mod.rs` \
+         for what each column measures. Grids from `GridTaskGen {{ seed: {SEED}, \
+         obstacle_fraction: {OBSTACLES} }}`, product with the paper's φ_cs, γ = {GAMMA}, \
+         k = 5 features, θ = {theta:?}, μ = {MU}.\n\n\
+         Times are the fastest of several repetitions after a first call that makes the \
+         θ-independent structures; in brackets, the multiple of one sparse mat-vec \
+         P_π x over the transient states of the same chain. Peaks are the process's \
+         resident high-water mark while the phase ran (task and product included), one \
+         process per size and phase; (c)'s in a process that holds only the product, the \
+         features and one evaluator. The Q solve's cost depends much on θ (how often its \
+         quasi-Newton steps stall on a block); `--theta` measures at another, `--no-eliminate` \
+         without the Q solve's nonlinear elimination, `--no-trail` with φ solved after \
+         ψ instead of trailing it, and `--no-ilu-fill` with ILU(0) for the undiscounted \
+         systems.\n\n{table}"
+    )
+}
