@@ -594,6 +594,11 @@ mod tests {
         let files = write(&s, a.path()).unwrap();
         assert!(files.contains(&"robustness.json".to_string()));
         assert!(files.iter().any(|f| f.starts_with("robustness-policy-case2")));
+        // Every claim of the table is checked, each on at least one line.
+        let md = std::fs::read_to_string(a.path().join("robustness.md")).unwrap();
+        for claim in &claims::CLAIMS {
+            assert!(md.contains(&format!("- *{}*", claim.says)), "{}", claim.says);
+        }
         let again = study(&fixtures, &cfg, Progress::Hidden).unwrap();
         let files_b = write(&again, b.path()).unwrap();
         assert_eq!(files, files_b);

@@ -7,16 +7,16 @@ use crate::study::{TIE, sig};
 use std::fmt::Write as _;
 
 /// One of the paper's claims: what it says, and how the study checks it.
-struct Claim {
+pub(super) struct Claim {
     /// The claim, as the report states it (in italics).
-    says: &'static str,
+    pub(super) says: &'static str,
     /// What follows the statement in each of its lines (one per procedure or group it is
     /// checked on): the conditions, the verdict, the numbers and the table they are in.
     check: fn(&Study, &Summary) -> Vec<String>,
 }
 
 /// The claims, in the order of the report.
-const CLAIMS: [Claim; 7] = [
+pub(super) const CLAIMS: [Claim; 7] = [
     Claim {
         says: "Case 1 < Case 2 < Case 3 in the min over S_I (Fig. 3, μ = 0.01)",
         check: |_, sm| vec![ordering(sm, |r| r.holds_in_min)],
@@ -70,7 +70,7 @@ fn ordering_fraction(sm: &Summary, p: &str, which: fn(&OrderingRow) -> f64) -> (
     (if n == 0 { f64::NAN } else { ok / n as f64 }, n)
 }
 
-/// 1. The ordering at μ = 0.01, in the min or the mean (`which`).
+/// The ordering at μ = 0.01, in the min or the mean (`which`).
 fn ordering(sm: &Summary, which: fn(&OrderingRow) -> f64) -> String {
     let (gd, n) = ordering_fraction(sm, "exact", which);
     let (cv, _) = ordering_fraction(sm, "converged", which);
@@ -89,7 +89,7 @@ fn ordering(sm: &Summary, which: fn(&OrderingRow) -> f64) -> String {
     )
 }
 
-/// 2. Side information matters most when examples are scarce: the gain of Case 3 over
+/// Side information matters most when examples are scarce: the gain of Case 3 over
 /// Case 2 in median min and mean at the smallest and the largest count.
 fn scarce(s: &Study, sm: &Summary) -> Vec<String> {
     let cfg = &s.cfg;
@@ -145,7 +145,7 @@ fn scarce(s: &Study, sm: &Summary) -> Vec<String> {
     lines
 }
 
-/// 3. Case 3's level: the paper's 0.962 / 0.999 at four demonstrations.
+/// Case 3's level: the paper's 0.962 / 0.999 at four demonstrations.
 fn level(s: &Study, sm: &Summary) -> Vec<String> {
     PROCS
         .iter()
@@ -175,7 +175,7 @@ fn level(s: &Study, sm: &Summary) -> Vec<String> {
         .collect()
 }
 
-/// 4. Larger μ: Case 3 converged median min at each μ, n = 4.
+/// Larger μ: Case 3 converged median min at each μ, n = 4.
 fn larger_mu(s: &Study, sm: &Summary) -> Vec<String> {
     let cfg = &s.cfg;
     let parts: Vec<String> = cfg
@@ -207,7 +207,7 @@ fn larger_mu(s: &Study, sm: &Summary) -> Vec<String> {
     )]
 }
 
-/// 5. Where Case 2 fails.
+/// Where Case 2 fails.
 fn corner(_: &Study, sm: &Summary) -> Vec<String> {
     sm.worst
         .iter()
@@ -232,7 +232,7 @@ fn corner(_: &Study, sm: &Summary) -> Vec<String> {
         .collect()
 }
 
-/// 6. The published θ of Case 2.
+/// The published θ of Case 2.
 fn published(s: &Study, _: &Summary) -> Vec<String> {
     s.paper_theta
         .iter()
