@@ -257,34 +257,6 @@ fn grid(paper: &Paper, per_initial: &[(String, f64)]) -> Vec<Vec<CellValue>> {
         .collect()
 }
 
-/// Runs the specs in parallel, in order, with a progress bar; their runs and the seconds
-/// they took together.
-fn fit_all(
-    paper: &Paper,
-    specs: &[Spec],
-    cfg: &Config,
-    stage: &str,
-    progress: Progress,
-) -> anyhow::Result<(Vec<RunRecord>, f64)> {
-    let t = Instant::now();
-    let runs = study::fit_in_parallel(specs, stage, progress, |s| &s.id, |s| fit(paper, s, cfg))?;
-    Ok((runs, t.elapsed().as_secs_f64()))
-}
-
-/// Writes the generated files into one folder and lists them in the order written.
-struct Emit<'a> {
-    out: &'a Path,
-    files: Vec<String>,
-}
-
-impl Emit<'_> {
-    fn file(&mut self, name: String, text: String) -> anyhow::Result<()> {
-        write_atomic(&self.out.join(&name), &text)?;
-        self.files.push(name);
-        Ok(())
-    }
-}
-
 /// Generates every result file into `out` (which must exist) and returns their names.
 pub fn generate(
     fixtures: &Path,
@@ -294,134 +266,154 @@ pub fn generate(
 ) -> anyhow::Result<Vec<String>> {
     let start = Instant::now();
     let paper = study::load(fixtures)?;
-    let mut emit = Emit { out, files: Vec::new() };
-    let (fig3, fig3_seconds) = figure3(&paper, cfg, progress, &mut emit)?;
-    let (fig4, fig4_seconds) = figure4(&paper, &fig3, cfg, progress, &mut emit)?;
-    let (fig5, fig5_seconds) = figure5(&paper, cfg, progress, &mut emit)?;
+    let mut g = Generation { paper: &paper, cfg, progress, out, files: Vec::new() };
+    let (fig3, fig3_seconds) = g.figure3()?;
+    let (fig4, fig4_seconds) = g.figure4(&fig3)?;
+    let (fig5, fig5_seconds) = g.figure5()?;
     let total = start.elapsed().as_secs_f64();
     let mut names: Vec<String> = figure_names();
     names.push("README.md".into());
-    emit.file("README.md".into(), readme_md(&paper, &fig3, &fig4, &fig5, cfg, &names, total))?;
+    g.emit("README.md".into(), readme_md(&paper, &fig3, &fig4, &fig5, cfg, &names, total))?;
     eprintln!(
         "reproduce-paper: Figure 3 {fig3_seconds:.1} s, Figure 4 {fig4_seconds:.1} s, Figure 5 \
          {fig5_seconds:.1} s, total {total:.1} s on {} cores",
         study::cores()
     );
-    Ok(emit.files)
+    Ok(g.files)
 }
 
-/// The heat map of a run with the task's demonstrations.
-fn heatmap(paper: &Paper, r: &RunRecord, title: &str) -> String {
-    render::task_svg(&paper.grid, &paper.task.demonstrations, Some(&r.values()), title)
-}
-
-/// Figure 3: the three cases under the three procedures.
-fn figure3(
-    paper: &Paper,
-    cfg: &Config,
+/// One generation of the results: what every figure reads, and the files written so far
+/// (in the order written).
+struct Generation<'a> {
+    paper: &'a Paper,
+    cfg: &'a Config,
     progress: Progress,
-    emit: &mut Emit<'_>,
-) -> anyhow::Result<(Vec<RunRecord>, f64)> {
-    let specs: Vec<Spec> = [Case::One, Case::Two, Case::Three]
-        .into_iter()
-        .flat_map(|case| {
-            PROCEDURES.map(|p| Spec {
-                id: format!("case{}-{}", case.number(), p.key()),
-                case,
-                learn_formula: None,
+    out: &'a Path,
+    files: Vec<String>,
+}
+
+impl Generation<'_> {
+    /// Writes the file `name` into the folder.
+    fn emit(&mut self, name: String, text: String) -> anyhow::Result<()> {
+        write_atomic(&self.out.join(&name), &text)?;
+        self.files.push(name);
+        Ok(())
+    }
+
+    /// Runs the specs in parallel, in order, with a progress bar; their runs and the
+    /// seconds they took together.
+    fn fit_all(&self, specs: &[Spec], stage: &str) -> anyhow::Result<(Vec<RunRecord>, f64)> {
+        let t = Instant::now();
+        let (paper, cfg) = (self.paper, self.cfg);
+        let runs =
+            study::fit_in_parallel(specs, stage, self.progress, |s| &s.id, |s| fit(paper, s, cfg))?;
+        Ok((runs, t.elapsed().as_secs_f64()))
+    }
+
+    /// The heat map of a run with the task's demonstrations.
+    fn heatmap(&self, r: &RunRecord, title: &str) -> String {
+        let paper = self.paper;
+        render::task_svg(&paper.grid, &paper.task.demonstrations, Some(&r.values()), title)
+    }
+
+    /// Figure 3: the three cases under the three procedures.
+    fn figure3(&mut self) -> anyhow::Result<(Vec<RunRecord>, f64)> {
+        let (paper, cfg) = (self.paper, self.cfg);
+        let specs: Vec<Spec> = [Case::One, Case::Two, Case::Three]
+            .into_iter()
+            .flat_map(|case| {
+                PROCEDURES.map(|p| Spec {
+                    id: format!("case{}-{}", case.number(), p.key()),
+                    case,
+                    learn_formula: None,
+                    procedure: p,
+                    mu: None,
+                    seed: None,
+                })
+            })
+            .collect();
+        let (fig3, seconds) = self.fit_all(&specs, "Figure 3")?;
+        for r in &fig3 {
+            let title = format!(
+                "Figure 3 — Case {}, {}",
+                r.fit.case,
+                Procedure::of(&r.fit.procedure).short()
+            );
+            self.emit(format!("figure3-{}.svg", r.fit.id), self.heatmap(r, &title))?;
+        }
+        self.emit("figure3.md".into(), figure3_md(paper, &fig3, cfg, seconds))?;
+        self.emit("figure3.json".into(), json(paper, cfg, "figure3", &fig3, seconds)?)?;
+        Ok((fig3, seconds))
+    }
+
+    /// Figure 4: Case 3 learned without φ_safe, judged by φ_cs.
+    fn figure4(&mut self, fig3: &[RunRecord]) -> anyhow::Result<(Vec<RunRecord>, f64)> {
+        let (paper, cfg) = (self.paper, self.cfg);
+        let specs: Vec<Spec> = PROCEDURES
+            .map(|p| Spec {
+                id: format!("case3-{}", p.key()),
+                case: Case::Three,
+                learn_formula: Some(paper.no_safe.clone()),
                 procedure: p,
                 mu: None,
                 seed: None,
             })
-        })
-        .collect();
-    let (fig3, seconds) = fit_all(paper, &specs, cfg, "Figure 3", progress)?;
-    for r in &fig3 {
-        let title =
-            format!("Figure 3 — Case {}, {}", r.fit.case, Procedure::of(&r.fit.procedure).short());
-        emit.file(format!("figure3-{}.svg", r.fit.id), heatmap(paper, r, &title))?;
+            .into_iter()
+            .collect();
+        let (fig4, seconds) = self.fit_all(&specs, "Figure 4")?;
+        for r in &fig4 {
+            let title = format!(
+                "Figure 4 — Case 3 without φ_safe, judged by φ_cs, {}",
+                Procedure::of(&r.fit.procedure).short()
+            );
+            self.emit(format!("figure4-{}.svg", r.fit.procedure), self.heatmap(r, &title))?;
+        }
+        self.emit("figure4.md".into(), figure4_md(paper, &fig4, fig3, cfg, seconds))?;
+        self.emit("figure4.json".into(), json(paper, cfg, "figure4", &fig4, seconds)?)?;
+        Ok((fig4, seconds))
     }
-    emit.file("figure3.md".into(), figure3_md(paper, &fig3, cfg, seconds))?;
-    emit.file("figure3.json".into(), json(paper, cfg, "figure3", &fig3, seconds)?)?;
-    Ok((fig3, seconds))
-}
 
-/// Figure 4: Case 3 learned without φ_safe, judged by φ_cs.
-fn figure4(
-    paper: &Paper,
-    fig3: &[RunRecord],
-    cfg: &Config,
-    progress: Progress,
-    emit: &mut Emit<'_>,
-) -> anyhow::Result<(Vec<RunRecord>, f64)> {
-    let specs: Vec<Spec> = PROCEDURES
-        .map(|p| Spec {
-            id: format!("case3-{}", p.key()),
-            case: Case::Three,
-            learn_formula: Some(paper.no_safe.clone()),
-            procedure: p,
-            mu: None,
-            seed: None,
-        })
-        .into_iter()
-        .collect();
-    let (fig4, seconds) = fit_all(paper, &specs, cfg, "Figure 4", progress)?;
-    for r in &fig4 {
-        let title = format!(
-            "Figure 4 — Case 3 without φ_safe, judged by φ_cs, {}",
-            Procedure::of(&r.fit.procedure).short()
-        );
-        emit.file(format!("figure4-{}.svg", r.fit.procedure), heatmap(paper, r, &title))?;
-    }
-    emit.file("figure4.md".into(), figure4_md(paper, &fig4, fig3, cfg, seconds))?;
-    emit.file("figure4.json".into(), json(paper, cfg, "figure4", &fig4, seconds)?)?;
-    Ok((fig4, seconds))
-}
-
-/// Figure 5: Case 3 converged against μ, from seeded random θ₀.
-fn figure5(
-    paper: &Paper,
-    cfg: &Config,
-    progress: Progress,
-    emit: &mut Emit<'_>,
-) -> anyhow::Result<(Vec<RunRecord>, f64)> {
-    let specs: Vec<Spec> = cfg
-        .mus
-        .iter()
-        .flat_map(|&mu| {
-            cfg.seeds.iter().map(move |&seed| Spec {
-                id: format!("mu{mu:.3e}-seed{seed}"),
-                case: Case::Three,
-                learn_formula: None,
-                procedure: Procedure::Converged,
-                mu: Some(mu),
-                seed: Some(seed),
+    /// Figure 5: Case 3 converged against μ, from seeded random θ₀.
+    fn figure5(&mut self) -> anyhow::Result<(Vec<RunRecord>, f64)> {
+        let (paper, cfg) = (self.paper, self.cfg);
+        let specs: Vec<Spec> = cfg
+            .mus
+            .iter()
+            .flat_map(|&mu| {
+                cfg.seeds.iter().map(move |&seed| Spec {
+                    id: format!("mu{mu:.3e}-seed{seed}"),
+                    case: Case::Three,
+                    learn_formula: None,
+                    procedure: Procedure::Converged,
+                    mu: Some(mu),
+                    seed: Some(seed),
+                })
             })
-        })
-        .collect();
-    let (fig5, seconds) = fit_all(paper, &specs, cfg, "Figure 5", progress)?;
-    let points: Vec<SweepPoint> = cfg
-        .mus
-        .iter()
-        .map(|&mu| {
-            let runs: Vec<&FitRecord> =
-                fig5.iter().map(|r| &r.fit).filter(|r| r.mu == mu).collect();
-            SweepPoint {
-                mu,
-                min: runs.iter().map(|r| r.min).collect(),
-                mean: runs.iter().map(|r| r.mean).collect(),
-                j_mle: runs.iter().map(|r| r.j_mle).collect(),
-            }
-        })
-        .collect();
-    let title = format!(
-        "Figure 5 — Case 3 against μ, {} seeded runs each (L-BFGS, exact gradient)",
-        cfg.seeds.len()
-    );
-    emit.file("figure5.svg".into(), render::line_plot_svg(&points, &title))?;
-    emit.file("figure5.md".into(), figure5_md(&fig5, cfg, seconds))?;
-    emit.file("figure5.json".into(), json(paper, cfg, "figure5", &fig5, seconds)?)?;
-    Ok((fig5, seconds))
+            .collect();
+        let (fig5, seconds) = self.fit_all(&specs, "Figure 5")?;
+        let points: Vec<SweepPoint> = cfg
+            .mus
+            .iter()
+            .map(|&mu| {
+                let runs: Vec<&FitRecord> =
+                    fig5.iter().map(|r| &r.fit).filter(|r| r.mu == mu).collect();
+                SweepPoint {
+                    mu,
+                    min: runs.iter().map(|r| r.min).collect(),
+                    mean: runs.iter().map(|r| r.mean).collect(),
+                    j_mle: runs.iter().map(|r| r.j_mle).collect(),
+                }
+            })
+            .collect();
+        let title = format!(
+            "Figure 5 — Case 3 against μ, {} seeded runs each (L-BFGS, exact gradient)",
+            cfg.seeds.len()
+        );
+        self.emit("figure5.svg".into(), render::line_plot_svg(&points, &title))?;
+        self.emit("figure5.md".into(), figure5_md(&fig5, cfg, seconds))?;
+        self.emit("figure5.json".into(), json(paper, cfg, "figure5", &fig5, seconds)?)?;
+        Ok((fig5, seconds))
+    }
 }
 
 /// The names of the files generated, README.md excepted, in the order written.
