@@ -3,6 +3,7 @@
 //! π = softmax(Q)), and the rows of its Jacobian that Newton's method needs.
 
 use crate::PolicyModel;
+use crate::model::softmax_into;
 use mdp::Mdp;
 
 /// The Bellman map of one policy model on one MDP.
@@ -46,12 +47,16 @@ impl Bellman<'_> {
             return 0.0;
         }
         let (q, pi) = (&mut q[..rows.len()], &mut pi[..rows.len()]);
+        let mut max = f64::NEG_INFINITY;
         for (qk, row) in q.iter_mut().zip(rows) {
             let (t, p) = mdp.transitions(row);
             let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum();
-            *qk = r[row] + self.gamma * ev;
+            let qr = r[row] + self.gamma * ev;
+            *qk = qr;
+            max = max.max(qr);
         }
-        self.model.policy_and_value(q, pi)
+        let (z, mean_q) = softmax_into(q, max, pi);
+        self.model.value(max, z, mean_q)
     }
 
     /// Row s of the Jacobian I − γP_w of G(V) = V − Φ(V) off the diagonal, restricted to

@@ -66,11 +66,17 @@ impl<'a> Evaluator<'a> {
     /// This evaluator under policy model `model` (every later solve; the structures made
     /// by [`Evaluator::new`] do not depend on it).
     pub fn with_policy_model(mut self, model: PolicyModel) -> Self {
+        self.set_policy_model(model);
+        self
+    }
+
+    /// Every later solve under policy model `model` (the last solution, of another
+    /// model's fixed point, is then no start).
+    pub fn set_policy_model(&mut self, model: PolicyModel) {
         if model != self.model {
             self.last_v = None;
         }
         self.model = model;
-        self
     }
 
     /// The policy model.

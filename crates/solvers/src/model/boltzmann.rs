@@ -5,8 +5,6 @@
 //! below V, so I − γP_w need not be an M-matrix, and Eq. (3) may have several fixed
 //! points for large θ.
 
-use super::softmax_into;
-
 /// The front ends' name.
 pub(super) const NAME: &str = "boltzmann";
 
@@ -16,11 +14,10 @@ pub(super) const SIGNED_WEIGHTS: bool = true;
 /// λ of the quasi-Newton weights π·max(0, 1 + λ(Q − V)).
 pub(crate) const QUASI_LAMBDA: f64 = 0.5;
 
-/// π = softmax(Q) and V = Σ_a π Q.
+/// V = Σ_a π Q (π = softmax(Q)).
 #[inline]
-pub(super) fn policy_and_value(q: &[f64], pi: &mut [f64]) -> f64 {
-    softmax_into(q, pi);
-    pi.iter().zip(q).map(|(p, q)| p * q).fold(0.0, |acc, x| acc + x)
+pub(super) fn value(_max: f64, _z: f64, mean_q: f64) -> f64 {
+    mean_q
 }
 
 /// w(s, a) = π(s,a)·(1 + Q(s,a) − V(s)).

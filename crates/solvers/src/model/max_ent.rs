@@ -11,19 +11,16 @@
 //! start (the policy improvement theorem of the entropy-regularised MDP), and near the
 //! fixed point it converges quadratically.
 
-use super::softmax_into;
-
 /// The front ends' name.
 pub(super) const NAME: &str = "maxent";
 
 /// w = π is never negative.
 pub(super) const SIGNED_WEIGHTS: bool = false;
 
-/// π = softmax(Q) and V = log Σ_a exp Q = max Q + log Σ_a exp(Q − max Q).
+/// V = log Σ_a exp Q = max Q + log Σ_a exp(Q − max Q).
 #[inline]
-pub(super) fn policy_and_value(q: &[f64], pi: &mut [f64]) -> f64 {
-    let (m, z) = softmax_into(q, pi);
-    m + z.ln()
+pub(super) fn value(max: f64, z: f64, _mean_q: f64) -> f64 {
+    max + z.ln()
 }
 
 /// w(s, a) = ∂V(s)/∂Q(s,a) = π(s,a).

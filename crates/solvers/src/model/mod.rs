@@ -73,7 +73,17 @@ impl PolicyModel {
     /// under this model. `q` is not empty.
     #[inline]
     pub fn policy_and_value(self, q: &[f64], pi: &mut [f64]) -> f64 {
-        dispatch!(self, m => m::policy_and_value(q, pi))
+        let max = q.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+        let (z, mean_q) = softmax_into(q, max, pi);
+        self.value(max, z, mean_q)
+    }
+
+    /// A state's value from its softmax's pieces: the largest Q `max`, z = Σ_a exp(Q −
+    /// max) and Σ_a π Q (`mean_q`), as [`softmax_into`] gives them (the Bellman map's loop
+    /// computes them in one pass over the rows, which every model shares).
+    #[inline]
+    pub(crate) fn value(self, max: f64, z: f64, mean_q: f64) -> f64 {
+        dispatch!(self, m => m::value(max, z, mean_q))
     }
 
     /// The Newton weight of a row, w = ∂V(s)/∂Q(s,a), at policy `pi`, Q value `q` and
@@ -154,23 +164,27 @@ impl std::str::FromStr for PolicyModel {
     }
 }
 
-/// π = softmax(`q`) into `pi`, stably (the largest Q subtracted; exp(0) = 1 exactly, no
-/// call for the largest Q: a quarter of the calls on the grids, where exp was a fifth of
-/// the Q solve). Returns (max Q, Σ exp(Q − max)), from which a model's value follows.
+/// π = softmax(`q`) into `pi`, stably, given the largest Q `max` (subtracted; exp(0) = 1
+/// exactly, no call for the largest Q: a quarter of the calls on the grids, where exp was
+/// a fifth of the Q solve). Returns z = Σ exp(Q − max) and Σ π Q, from which every
+/// model's value follows ([`PolicyModel::value`]); both in one pass after the
+/// exponentials (Σ π Q costs a multiply-add a row, cheaper than a second pass for the
+/// models that do not read it).
 #[inline]
-pub(crate) fn softmax_into(q: &[f64], pi: &mut [f64]) -> (f64, f64) {
-    let m = q.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+pub(crate) fn softmax_into(q: &[f64], max: f64, pi: &mut [f64]) -> (f64, f64) {
     let mut z = 0.0;
     for (pk, &qk) in pi.iter_mut().zip(q) {
-        let d = qk - m;
+        let d = qk - max;
         let e = if d == 0.0 { 1.0 } else { d.exp() };
         *pk = e;
         z += e;
     }
-    for pk in pi.iter_mut() {
+    let mut mean_q = 0.0;
+    for (pk, &qk) in pi.iter_mut().zip(q) {
         *pk /= z;
+        mean_q += *pk * qk;
     }
-    (m, z)
+    (z, mean_q)
 }
 
 #[cfg(test)]
