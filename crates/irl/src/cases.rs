@@ -20,7 +20,9 @@ use mdp::{FieldError, LearningSection, Mdp, Product};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use solvers::reach::{Extremum, ReachOptions};
-use solvers::{EvalOptions, Evaluator, Features, GradientMode, SystemStats, softmax_policy};
+use solvers::{
+    EvalOptions, Evaluator, Features, GradientMode, PolicyModel, SystemStats, softmax_policy,
+};
 use std::collections::BTreeSet;
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -82,6 +84,9 @@ pub struct FitResult {
     pub case: u8,
     /// `paper` or `exact`.
     pub gradient: GradientMode,
+    /// `boltzmann` (paper Eq. 3) or `maxent`.
+    #[serde(default)]
+    pub policy_model: PolicyModel,
     /// The optimiser.
     pub optimizer: Optimizer,
     /// Feature names, in the order of θ.
@@ -378,6 +383,7 @@ impl<'t> Learner<'t> {
         problem.lambda = s.lambda;
         problem.mode = s.gradient;
         problem.assembly = opts.assembly;
+        problem.evaluator().set_policy_model(s.policy_model);
         Ok(problem)
     }
 
@@ -392,7 +398,8 @@ impl<'t> Learner<'t> {
             )));
         }
         let mdp = self.learning_mdp();
-        let mut ev = Evaluator::new(mdp, opts.settings.gamma, None, opts.eval.clone())?;
+        let mut ev = Evaluator::new(mdp, opts.settings.gamma, None, opts.eval.clone())?
+            .with_policy_model(opts.settings.policy_model);
         let q = ev.solve_q(&self.features.reward(theta))?;
         Ok(softmax_policy(mdp, &q.q))
     }
@@ -509,6 +516,7 @@ impl<'t> Learner<'t> {
         Ok(FitResult {
             case: self.case.number(),
             gradient: s.gradient,
+            policy_model: s.policy_model,
             optimizer: s.optimizer,
             features: self.features.names().to_vec(),
             theta: last.theta.clone(),

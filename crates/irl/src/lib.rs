@@ -30,11 +30,11 @@ pub use optim::{
 };
 pub use overrides::{
     AggregateName, OptimizerName, OverrideError, SettingsOverrides, Spelling, check_case_formula,
-    gradient_from_name,
+    gradient_from_name, policy_model_from_name,
 };
 pub use policy_spec::{ExtremumEvaluation, PolicySpec, evaluate_extremum};
 pub use settings::{InitTheta, LearningSettings, LoadedTask, Task};
-pub use solvers::GradientMode;
+pub use solvers::{GradientMode, PolicyModel};
 
 /// Errors of the `irl` crate; each names the setting, feature or input to fix.
 #[derive(Debug, thiserror::Error)]

@@ -11,7 +11,7 @@ use crate::objective::Aggregate;
 use crate::optim::Optimizer;
 use crate::settings::{InitTheta, LearningSettings};
 use mdp::{FieldError, LearningSection as _, Short};
-use solvers::GradientMode;
+use solvers::{GradientMode, PolicyModel};
 
 /// How a front end spells a setting in messages.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -171,6 +171,15 @@ pub fn gradient_from_name(name: &str, spelling: Spelling) -> Result<GradientMode
     by_name("gradient", name, &table, "a mode", "\"exact\" or \"paper\"", spelling)
 }
 
+/// The policy model named `boltzmann` or `maxent`.
+pub fn policy_model_from_name(
+    name: &str,
+    spelling: Spelling,
+) -> Result<PolicyModel, OverrideError> {
+    let table = [("boltzmann", PolicyModel::Boltzmann), ("maxent", PolicyModel::MaxEnt)];
+    by_name("policy_model", name, &table, "a policy model", "\"boltzmann\" or \"maxent\"", spelling)
+}
+
 /// The Case 1 check: a formula to learn with (over the task's) is for Cases 2 and 3, since
 /// Case 1 learns in M, without a formula.
 pub fn check_case_formula(
@@ -204,6 +213,8 @@ pub struct SettingsOverrides {
     pub tau: Option<f64>,
     /// The gradient.
     pub gradient: Option<GradientMode>,
+    /// The policy model.
+    pub policy_model: Option<PolicyModel>,
     /// The optimiser.
     pub optimizer: Option<OptimizerName>,
     /// The step of gradient descent (with `optimizer` gd, or over a task's gd).
@@ -236,6 +247,7 @@ impl SettingsOverrides {
         set(&mut s.mu, self.mu);
         s.g = self.aggregate(s.g, spelling)?;
         s.gradient = self.gradient.unwrap_or(s.gradient);
+        s.policy_model = self.policy_model.unwrap_or(s.policy_model);
         s.optimizer = self.optimizer(s.optimizer, spelling)?;
         if let Some(seed) = self.seed {
             s.init = InitTheta::Random { seed };
@@ -486,7 +498,13 @@ mod tests {
         );
         assert_eq!(AggregateName::from_name("soft-min", sp), Ok(AggregateName::SoftMin));
         assert_eq!(gradient_from_name("paper", sp), Ok(GradientMode::Paper));
+        assert_eq!(policy_model_from_name("maxent", sp), Ok(PolicyModel::MaxEnt));
+        assert_eq!(policy_model_from_name("boltzmann", sp), Ok(PolicyModel::Boltzmann));
         let errors = [
+            (
+                policy_model_from_name("soft", Spelling::Flags).err(),
+                "--policy-model: `soft` is not a policy model: use \"boltzmann\" or \"maxent\"",
+            ),
             (
                 OptimizerName::from_name("adam", sp).err(),
                 "optimizer: `adam` is not an optimizer: use \"lbfgs\", \"gd\" or \"gd-backtracking\"",

@@ -15,7 +15,7 @@ use crate::objective::Aggregate;
 use crate::optim::{Optimizer, StopRule};
 use mdp::{FieldError, LearningSection, Short};
 use serde::{Deserialize, Serialize};
-use solvers::GradientMode;
+use solvers::{GradientMode, PolicyModel};
 
 /// A task file with its learning settings.
 pub type Task = mdp::TaskFile<LearningSettings>;
@@ -47,9 +47,13 @@ pub struct LearningSettings {
     /// The aggregate g.
     #[serde(with = "AggregateInTask")]
     pub g: Aggregate,
-    /// Which derivative of Q.
+    /// Which derivative of Q (for [`PolicyModel::Boltzmann`]; the maximum-entropy model
+    /// has one exact derivative, and both modes give it).
     #[serde(with = "GradientModeInTask")]
     pub gradient: GradientMode,
+    /// The policy model: `Boltzmann` (paper Eq. 3) or `MaxEnt` (maximum causal entropy).
+    #[serde(with = "PolicyModelInTask")]
+    pub policy_model: PolicyModel,
     /// The optimiser.
     #[serde(with = "OptimizerInTask")]
     pub optimizer: Optimizer,
@@ -74,6 +78,7 @@ impl Default for LearningSettings {
             mu: 0.01,
             g: Aggregate::Sum,
             gradient: GradientMode::Exact,
+            policy_model: PolicyModel::Boltzmann,
             optimizer: Optimizer::Lbfgs,
             init: InitTheta::Zeros,
             max_iters: 500,
@@ -158,6 +163,15 @@ enum AggregateInTask {
 enum GradientModeInTask {
     Exact,
     Paper,
+}
+
+/// The task-file spelling of [`PolicyModel`]: `Boltzmann`, `MaxEnt`.
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "PolicyModel", rename = "PolicyModel")]
+#[non_exhaustive]
+enum PolicyModelInTask {
+    Boltzmann,
+    MaxEnt,
 }
 
 /// The task-file spelling of [`Optimizer`]: `Lbfgs`, `Gd(step: s)`, `GdBacktracking`.

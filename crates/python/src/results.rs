@@ -82,6 +82,12 @@ impl LearnResult {
         self.field("mu").as_f64().unwrap_or(f64::NAN)
     }
 
+    /// The policy model learned under: ``"boltzmann"`` (paper Eq. 3) or ``"maxent"``.
+    #[getter]
+    fn policy_model(&self) -> String {
+        self.field("policy_model").as_str().unwrap_or("boltzmann").to_string()
+    }
+
     /// The case, 1, 2 or 3.
     #[getter]
     fn case(&self) -> u64 {

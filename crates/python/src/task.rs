@@ -31,11 +31,12 @@ use std::path::PathBuf;
 ///     S_I (default: the MDP's initial states).
 /// name : str
 ///     The task's name, used in messages.
-/// gamma, mu, g, tau, gradient, optimizer, step, seed, max_iters, grad_tol, rel_tol, lam,
-/// features
+/// gamma, mu, g, tau, gradient, policy_model, optimizer, step, seed, max_iters, grad_tol,
+/// rel_tol, lam, features
 ///     The learning settings of a task file's ``learning`` section (defaults: γ 0.9,
 ///     μ 0.01, g ``"sum"`` (or ``"mean"``, ``"soft-min"`` with ``tau``), gradient
-///     ``"exact"`` (or ``"paper"``), optimizer ``"lbfgs"`` (or ``"gd"`` with ``step``,
+///     ``"exact"`` (or ``"paper"``), policy model ``"boltzmann"`` (paper Eq. 3; or
+///     ``"maxent"``, maximum causal entropy), optimizer ``"lbfgs"`` (or ``"gd"`` with ``step``,
 ///     ``"gd-backtracking"``), θ₀ = 0 (or random with ``seed``), 500 iterations,
 ///     grad_tol 1e-6, rel_tol 1e-12, λ (``lam``) 0, the case's features).
 ///
@@ -58,6 +59,7 @@ struct SettingsKw {
     g: Option<String>,
     tau: Option<f64>,
     gradient: Option<String>,
+    policy_model: Option<String>,
     optimizer: Option<String>,
     step: Option<f64>,
     seed: Option<u64>,
@@ -88,6 +90,12 @@ impl SettingsKw {
                 .gradient
                 .as_deref()
                 .map(|g| irl::gradient_from_name(g, sp))
+                .transpose()
+                .map_err(named)?,
+            policy_model: self
+                .policy_model
+                .as_deref()
+                .map(|m| irl::policy_model_from_name(m, sp))
                 .transpose()
                 .map_err(named)?,
             optimizer: self
@@ -150,8 +158,9 @@ impl PyTask {
 impl PyTask {
     #[new]
     #[pyo3(signature = (mdp, formula, demonstrations, initial = None, *, name = "ltl_irl.Task".to_string(),
-        gamma = None, mu = None, g = None, tau = None, gradient = None, optimizer = None, step = None,
-        seed = None, max_iters = None, grad_tol = None, rel_tol = None, lam = None, features = None))]
+        gamma = None, mu = None, g = None, tau = None, gradient = None, policy_model = None,
+        optimizer = None, step = None, seed = None, max_iters = None, grad_tol = None,
+        rel_tol = None, lam = None, features = None))]
     fn new(
         py: Python<'_>,
         mdp: &PyMdp,
@@ -164,6 +173,7 @@ impl PyTask {
         g: Option<String>,
         tau: Option<f64>,
         gradient: Option<String>,
+        policy_model: Option<String>,
         optimizer: Option<String>,
         step: Option<f64>,
         seed: Option<u64>,
@@ -179,6 +189,7 @@ impl PyTask {
             g,
             tau,
             gradient,
+            policy_model,
             optimizer,
             step,
             seed,
@@ -292,7 +303,7 @@ impl PyTask {
     /// ----------
     /// case : int
     ///     1 (MLIRL in M), 2 (MLIRL in the product), 3 (J_side in the product).
-    /// mu, optimizer, step, gradient, seed, max_iters
+    /// mu, optimizer, step, gradient, policy_model, seed, max_iters
     ///     Override the task's settings (see :class:`Task`).
     /// features : list of str, optional
     ///     Feature names (default: the task's, else the case's: Table 1, or Case 1's).
@@ -314,7 +325,8 @@ impl PyTask {
     /// SolverError
     ///     A solve that failed.
     #[pyo3(signature = (case = 3, *, mu = None, optimizer = None, step = None, gradient = None,
-        features = None, formula = None, seed = None, max_iters = None, callback = None))]
+        policy_model = None, features = None, formula = None, seed = None, max_iters = None,
+        callback = None))]
     fn learn(
         &self,
         py: Python<'_>,
@@ -323,14 +335,23 @@ impl PyTask {
         optimizer: Option<String>,
         step: Option<f64>,
         gradient: Option<String>,
+        policy_model: Option<String>,
         features: Option<Vec<String>>,
         formula: Option<String>,
         seed: Option<u64>,
         max_iters: Option<usize>,
         callback: Option<Py<PyAny>>,
     ) -> PyResult<LearnResult> {
-        let kw =
-            SettingsKw { mu, optimizer, step, gradient, seed, max_iters, ..Default::default() };
+        let kw = SettingsKw {
+            mu,
+            optimizer,
+            step,
+            gradient,
+            policy_model,
+            seed,
+            max_iters,
+            ..Default::default()
+        };
         let settings = kw.apply(&self.task.settings)?;
         let mut callback_error: Option<PyErr> = None;
         py.detach(|| -> PyResult<LearnResult> {
@@ -386,7 +407,9 @@ impl PyTask {
     /// -------
     /// (float, float, ndarray)
     ///     ``(j_mle, j_side, gradient)``; for Cases 1 and 2, μ = 0 and j_side = J_mle + λ‖θ‖².
-    #[pyo3(signature = (theta, case = 3, gradient = None, *, mu = None, features = None, formula = None))]
+    ///     ``policy_model`` overrides the task's (see :class:`Task`).
+    #[pyo3(signature = (theta, case = 3, gradient = None, *, mu = None, policy_model = None,
+        features = None, formula = None))]
     fn objective<'py>(
         &self,
         py: Python<'py>,
@@ -394,10 +417,11 @@ impl PyTask {
         case: u8,
         gradient: Option<String>,
         mu: Option<f64>,
+        policy_model: Option<String>,
         features: Option<Vec<String>>,
         formula: Option<String>,
     ) -> PyResult<(f64, f64, Bound<'py, PyArray1<f64>>)> {
-        let kw = SettingsKw { mu, gradient, ..Default::default() };
+        let kw = SettingsKw { mu, gradient, policy_model, ..Default::default() };
         let settings = kw.apply(&self.task.settings)?;
         let theta_v = theta;
         let (j_mle, j, grad) = py.detach(|| -> PyResult<(f64, f64, Vec<f64>)> {
@@ -425,11 +449,14 @@ impl PyTask {
     ///     ``"uniform"``, ``"optimal"`` (attains P_max), ``"pessimal"`` (P_min), or an
     ///     ``(S̄, A)`` array over the task's product (rows of :meth:`Task.product`'s
     ///     states; entries where an action is not enabled are ignored).
+    /// policy_model : str, optional
+    ///     The model ``theta`` was learned under (default: the task's; see :class:`Task`).
     ///
     /// Returns
     /// -------
     /// Evaluation
-    #[pyo3(signature = (theta = None, policy = None, case = 3, *, features = None, formula = None))]
+    #[pyo3(signature = (theta = None, policy = None, case = 3, *, features = None, formula = None,
+        policy_model = None))]
     fn evaluate(
         &self,
         py: Python<'_>,
@@ -438,7 +465,10 @@ impl PyTask {
         case: u8,
         features: Option<Vec<String>>,
         formula: Option<String>,
+        policy_model: Option<String>,
     ) -> PyResult<Evaluation> {
+        let settings =
+            SettingsKw { policy_model, ..Default::default() }.apply(&self.task.settings)?;
         let spec = match policy {
             _ if theta.is_some() => None,
             None => Some(irl::PolicySpec::Uniform),
@@ -452,7 +482,7 @@ impl PyTask {
                 (None, Some(t)) => {
                     learner = self.learner(case, features.as_deref(), formula.as_deref())?;
                     let t = check_theta(&t, &learner)?;
-                    let opts = irl::FitOptions::new(self.task.settings.clone());
+                    let opts = irl::FitOptions::new(settings);
                     let pi = learner
                         .judged_policy(&t, &opts)
                         .map_err(|e| irl_error("solving for the policy of θ (Eq. 3)", e))?;

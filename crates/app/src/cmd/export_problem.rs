@@ -37,6 +37,10 @@ pub struct Args {
     /// Weight μ ≥ 0 of the side objective to record (Case 3; default: the task's).
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub mu: Option<f64>,
+    /// The policy model to record (default: the task's `learning.policy_model`, else
+    /// `boltzmann`).
+    #[arg(long, value_enum)]
+    pub policy_model: Option<super::PolicyModelChoice>,
     /// Where to write the JSON (`-`: stdout).
     #[arg(long, value_name = "FILE.json")]
     pub output: PathBuf,
@@ -56,7 +60,12 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
             e,
         )
     })?;
-    let opts = fit_options(&task, &irl::SettingsOverrides { mu: args.mu, ..Default::default() })?;
+    let overrides = irl::SettingsOverrides {
+        mu: args.mu,
+        policy_model: args.policy_model.map(Into::into),
+        ..Default::default()
+    };
+    let opts = fit_options(&task, &overrides)?;
     let case = learner.case();
     let product = learner.learning_product();
     let problem = Problem {
@@ -71,6 +80,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         g: serde_json::to_value(opts.settings.g).context("serialising g")?,
         mu: opts.mu(case),
         lambda: opts.settings.lambda,
+        policy_model: opts.settings.policy_model,
     };
     super::write_output_with(&args.output, |out| {
         serde_json::to_writer_pretty(&mut *out, &problem)?;
@@ -105,6 +115,7 @@ struct Problem<'a> {
     g: serde_json::Value,
     mu: f64,
     lambda: f64,
+    policy_model: solvers::PolicyModel,
 }
 
 /// A JSON array of what `F` iterates, made while it is written (never collected).
@@ -302,6 +313,10 @@ impl Serialize for Problem<'_> {
         doc.serialize_field("initial", &Seq(|| self.m.initial()))?;
         doc.serialize_field("lambda", &self.lambda)?;
         doc.serialize_field("mu", &self.mu)?;
+        // Absent for the default model, so that Eq. (3)'s documents keep their bytes.
+        if self.policy_model != solvers::PolicyModel::Boltzmann {
+            doc.serialize_field("policy_model", &self.policy_model)?;
+        }
         doc.serialize_field("reach_accepting", &Seq(|| self.reach_accepting()))?;
         doc.serialize_field("rows", &Seq(|| self.rows()))?;
         doc.serialize_field("sizes", &self.sizes())?;

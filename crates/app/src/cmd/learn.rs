@@ -114,9 +114,10 @@ fn summary(task: &irl::LoadedTask, r: &irl::FitResult) -> String {
     let width = r.features.iter().map(|f| f.chars().count()).max().unwrap_or(0).max(12);
     let _ = writeln!(
         o,
-        "task {} · Case {} · gradient {} · optimizer {}",
+        "task {} · Case {} · policy model {} · gradient {} · optimizer {}",
         task.task.name,
         r.case,
+        r.policy_model,
         serde_plain(&r.gradient),
         serde_plain(&r.optimizer)
     );

@@ -181,6 +181,24 @@ impl From<GradientChoice> for irl::GradientMode {
     }
 }
 
+/// Which policy model links Q, V and π (`solvers::PolicyModel`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PolicyModelChoice {
+    /// Paper Eq. (3): V = Σ_a π Q, π = softmax(Q).
+    Boltzmann,
+    /// Maximum causal entropy: V = log Σ_a exp Q, π = exp(Q − V).
+    Maxent,
+}
+
+impl From<PolicyModelChoice> for solvers::PolicyModel {
+    fn from(m: PolicyModelChoice) -> Self {
+        match m {
+            PolicyModelChoice::Boltzmann => solvers::PolicyModel::Boltzmann,
+            PolicyModelChoice::Maxent => solvers::PolicyModel::MaxEnt,
+        }
+    }
+}
+
 /// The flags that prepare an `irl::Learner`: the case, the features and the formula
 /// learned with.
 #[derive(clap::Args, Debug, Clone)]
@@ -265,6 +283,9 @@ pub struct SettingsArgs {
     /// Weight μ ≥ 0 of the side objective (Case 3; default: the task's `learning.mu`).
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     pub mu: Option<f64>,
+    /// The policy model (default: the task's `learning.policy_model`, else `boltzmann`).
+    #[arg(long, value_enum)]
+    pub policy_model: Option<PolicyModelChoice>,
 }
 
 impl SettingsArgs {
@@ -273,6 +294,7 @@ impl SettingsArgs {
         irl::SettingsOverrides {
             gradient: self.gradient.map(Into::into),
             mu: self.mu,
+            policy_model: self.policy_model.map(Into::into),
             ..Default::default()
         }
     }

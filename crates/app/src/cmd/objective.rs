@@ -73,6 +73,7 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
         "task": task.task.name,
         "case": case.number(),
         "gradient_mode": opts.settings.gradient,
+        "policy_model": opts.settings.policy_model,
         "mu": problem.mu,
         "features": learner.features().names(),
         "theta": theta,

@@ -65,6 +65,10 @@ pub struct PolicyArgs {
     /// The formula the policy was learned with (Cases 2/3; default: the task's).
     #[arg(long, value_name = "F", requires = "case")]
     pub formula: Option<String>,
+    /// The policy model it was learned under (default: the task's
+    /// `learning.policy_model`, else `boltzmann`).
+    #[arg(long, value_enum, requires = "case")]
+    pub policy_model: Option<super::PolicyModelChoice>,
     #[command(flatten)]
     pub budget: super::budget::BudgetArgs,
 }
@@ -112,7 +116,11 @@ impl PolicyArgs {
                 };
                 let learner = la.learner(task)?;
                 let theta_v = parse_theta(theta, &learner)?;
-                let mut opts = fit_options(task, &Default::default())?;
+                let overrides = irl::SettingsOverrides {
+                    policy_model: self.policy_model.map(Into::into),
+                    ..Default::default()
+                };
+                let mut opts = fit_options(task, &overrides)?;
                 self.budget.apply(&mut opts.eval);
                 let pi = learned_policy(&learner, &theta_v, &opts)?;
                 Ok(PolicyOnProduct {
