@@ -325,6 +325,8 @@ impl SettingsOverrides {
             given.extend(gradient.map(|g| spelling.given("gradient", g)));
             given.extend(self.mu.map(|mu| spelling.given("mu", Short(mu))));
             given.extend(self.step.map(|step| spelling.given("step", Short(step))));
+            given.extend(self.grad_tol.map(|t| spelling.given("grad_tol", Short(t))));
+            given.extend(self.rel_tol.map(|t| spelling.given("rel_tol", Short(t))));
         }
         if given.is_empty() { "the learning settings".to_string() } else { given.join(" ") }
     }
@@ -434,6 +436,18 @@ mod tests {
                 SettingsOverrides { gradient: Some(GradientMode::Paper), step: Some(0.0), ..o() },
                 Flags,
                 Err("--gradient paper --step 0: setting optimizer.step: step = 0 is not > 0"),
+            ),
+            (
+                &task,
+                SettingsOverrides { grad_tol: Some(f64::INFINITY), ..o() },
+                Flags,
+                Err("--grad-tol inf: setting grad_tol: inf is not ≥ 0 (and finite)"),
+            ),
+            (
+                &task,
+                SettingsOverrides { rel_tol: Some(f64::NAN), ..o() },
+                Keywords,
+                Err("the learning settings: setting rel_tol: NaN is not ≥ 0 (and finite)"),
             ),
             (
                 &task,

@@ -138,11 +138,11 @@ impl LearningSection for LearningSettings {
                 return bad("optimizer.step", format!("step = {} is not > 0", Short(step)));
             }
         }
-        if self.grad_tol.is_nan() || self.grad_tol < 0.0 {
-            return bad("grad_tol", format!("{} is not ≥ 0", Short(self.grad_tol)));
-        }
-        if self.rel_tol.is_nan() || self.rel_tol < 0.0 {
-            return bad("rel_tol", format!("{} is not ≥ 0", Short(self.rel_tol)));
+        // An infinite tolerance would call θ₀ stationary, whatever ∇J.
+        for (field, tol) in [("grad_tol", self.grad_tol), ("rel_tol", self.rel_tol)] {
+            if !(tol >= 0.0 && tol.is_finite()) {
+                return bad(field, format!("{} is not ≥ 0 (and finite)", Short(tol)));
+            }
         }
         Ok(())
     }

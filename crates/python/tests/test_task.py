@@ -203,3 +203,25 @@ def test_a_formula_given_to_learn_is_checked_as_the_task_files_is(paper_task):
     # A formula no state can satisfy is bad input (it reported ȳ = 0.308 from the CLI).
     with pytest.raises(ltl_irl.FormulaError, match="zz"):
         paper_task.learn(case=3, formula="F zz")
+
+
+def test_the_maxent_model_equals_the_cli_and_is_named_in_the_result(paper_task):
+    cli = cli_json("learn", str(PAPER), "--case", "3", "--policy-model", "maxent", "--quiet",
+                   "--output", "-")
+    assert cli["policy_model"] == "maxent"
+    r = paper_task.learn(case=3, policy_model="maxent")
+    assert r.policy_model == "maxent" and paper_task.learn(case=3).policy_model == "boltzmann"
+    np.testing.assert_allclose(r.theta, cli["theta"], rtol=0, atol=1e-12)
+    assert abs(r.j - cli["j"]) <= 1e-12 and r.grad_norm <= 1e-6
+    theta = ",".join(repr(float(t)) for t in r.theta)
+    obj = cli_json("objective", str(PAPER), "--case", "3", "--policy-model", "maxent", "--theta",
+                   theta)
+    j_mle, j_side, grad = paper_task.objective(r.theta, case=3, policy_model="maxent")
+    assert abs(j_mle - obj["j_mle"]) <= 1e-12 and abs(j_side - obj["j_side"]) <= 1e-12
+    np.testing.assert_allclose(grad, obj["gradient"], rtol=0, atol=1e-12)
+    # The models differ: the same θ under Eq. (3) is another objective.
+    assert abs(paper_task.objective(r.theta, case=3)[0] - j_mle) > 1e-3
+    ev = paper_task.evaluate(theta=r.theta, case=3, policy_model="maxent")
+    np.testing.assert_allclose(ev.y_bar, obj["y_bar"], rtol=0, atol=1e-12)
+    with pytest.raises(ltl_irl.TaskError, match='policy_model: `soft` is not a policy model'):
+        paper_task.learn(case=2, policy_model="soft")

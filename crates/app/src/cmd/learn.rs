@@ -57,6 +57,14 @@ pub struct Args {
     /// Iteration limit (default: the task's `learning.max_iters`).
     #[arg(long, value_name = "N")]
     pub max_iters: Option<usize>,
+    /// Stop when ‖∇J‖₂ is at most this (default: the task's `learning.grad_tol`).
+    #[arg(long, value_name = "TOL")]
+    pub grad_tol: Option<f64>,
+    /// Stop when an iteration changes J by at most this times max(1, |J|) (default: the
+    /// task's `learning.rel_tol`; 0: never on the change alone, as on a flat ridge where
+    /// J creeps towards its infimum).
+    #[arg(long, value_name = "TOL")]
+    pub rel_tol: Option<f64>,
     /// Where to write the result as JSON (`-`: stdout, then no table).
     #[arg(long, value_name = "FILE.json")]
     pub output: Option<PathBuf>,
@@ -86,6 +94,8 @@ impl Args {
             step: self.step,
             seed: self.seed,
             max_iters: self.max_iters,
+            grad_tol: self.grad_tol,
+            rel_tol: self.rel_tol,
             ..self.settings.overrides()
         }
     }
