@@ -116,6 +116,8 @@ class LearnResult:
     @property
     def mu(self) -> float: ...
     @property
+    def policy_model(self) -> Literal["boltzmann", "maxent"]: ...
+    @property
     def case(self) -> int: ...
     @property
     def grad_norm(self) -> float: ...
@@ -195,6 +197,7 @@ class Task:
         g: Optional[Literal["sum", "mean", "soft-min"]] = None,
         tau: Optional[float] = None,
         gradient: Optional[Literal["exact", "paper"]] = None,
+        policy_model: Optional[Literal["boltzmann", "maxent"]] = None,
         optimizer: Optional[Literal["lbfgs", "gd", "gd-backtracking"]] = None,
         step: Optional[float] = None,
         seed: Optional[int] = None,
@@ -224,6 +227,7 @@ class Task:
         optimizer: Optional[Literal["lbfgs", "gd", "gd-backtracking"]] = None,
         step: Optional[float] = None,
         gradient: Optional[Literal["exact", "paper"]] = None,
+        policy_model: Optional[Literal["boltzmann", "maxent"]] = None,
         features: Optional[Sequence[str]] = None,
         formula: Optional[str] = None,
         seed: Optional[int] = None,
@@ -237,6 +241,7 @@ class Task:
         gradient: Optional[Literal["exact", "paper"]] = None,
         *,
         mu: Optional[float] = None,
+        policy_model: Optional[Literal["boltzmann", "maxent"]] = None,
         features: Optional[Sequence[str]] = None,
         formula: Optional[str] = None,
     ) -> tuple[float, float, npt.NDArray[np.float64]]: ...
@@ -248,5 +253,6 @@ class Task:
         *,
         features: Optional[Sequence[str]] = None,
         formula: Optional[str] = None,
+        policy_model: Optional[Literal["boltzmann", "maxent"]] = None,
     ) -> Evaluation: ...
     def product(self) -> ProductInfo: ...
