@@ -17,6 +17,7 @@ pub mod optim;
 pub mod overrides;
 pub mod policy_spec;
 pub mod settings;
+pub mod wire;
 
 pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction, SolverStats};
 pub use evaluate::{
@@ -82,6 +83,9 @@ pub enum IrlError {
         /// Why.
         error: solvers::reach::ReachError,
     },
+    /// A byte form ([`wire`]) that cannot be read: of another version, or corrupted.
+    #[error("{0}")]
+    Bytes(String),
 }
 
 impl IrlError {

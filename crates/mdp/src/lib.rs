@@ -24,6 +24,7 @@ pub mod product;
 mod ron_hint;
 mod short;
 pub mod task;
+mod wire;
 
 pub use builder::{MdpBuilder, NORMALISE_ABOVE, ROW_SUM_TOL};
 pub use demo::{Trajectory, TrajectoryRecord};

@@ -35,8 +35,10 @@ impl ActionId {
 }
 
 /// A labelled MDP ⟨S, S_I, A, T, L⟩ stored as compressed rows. Build one with
-/// [`crate::MdpBuilder`]; every row is a probability distribution (checked there).
-#[derive(Clone, Debug, PartialEq)]
+/// [`crate::MdpBuilder`]; every row is a probability distribution (checked there). Its
+/// serde form is its arrays, checked when read back (`wire.rs`): the same MDP bit for bit.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "crate::wire::MdpParts", try_from = "crate::wire::MdpParts")]
 pub struct Mdp {
     /// `rows(s) = state_row_ptr[s]..state_row_ptr[s+1]`; length |S| + 1.
     pub(crate) state_row_ptr: Vec<usize>,

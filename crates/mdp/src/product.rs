@@ -405,17 +405,21 @@ impl Product {
     }
 }
 
-/// The DFA of `formula` over the label sets that occur in `base` (`opts.alphabet` is
-/// replaced by them).
-pub fn build_dfa(base: &Mdp, formula: &str, opts: &ltl::BuildOptions) -> Result<Dfa, MdpError> {
+/// `opts` with the alphabet of `base`: its label sets, each as the names of its
+/// propositions (what [`build_dfa`] builds the DFA over).
+pub fn dfa_options(base: &Mdp, opts: &ltl::BuildOptions) -> ltl::BuildOptions {
     let (label_sets, _) = base.label_sets();
     let alphabet: Vec<Vec<String>> = label_sets
         .iter()
         .map(|set| set.iter().map(|&p| base.aps()[p as usize].clone()).collect())
         .collect();
-    let mut opts = opts.clone();
-    opts.alphabet = Some(alphabet);
-    Dfa::build(formula, &opts).map_err(|e| match e {
+    ltl::BuildOptions { alphabet: Some(alphabet), ..opts.clone() }
+}
+
+/// The DFA of `formula` over the label sets that occur in `base` (`opts.alphabet` is
+/// replaced by them).
+pub fn build_dfa(base: &Mdp, formula: &str, opts: &ltl::BuildOptions) -> Result<Dfa, MdpError> {
+    Dfa::build(formula, &dfa_options(base, opts)).map_err(|e| match e {
         e if e.is_budget() => MdpError::Budget { what: "formula".into(), message: e.to_string() },
         _ => MdpError::Formula { what: "formula".into(), message: e.render(formula) },
     })

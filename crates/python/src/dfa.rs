@@ -26,6 +26,51 @@ use pyo3::prelude::*;
 #[pyclass(frozen, name = "Dfa", module = "ltl_irl")]
 pub struct PyDfa {
     pub(crate) dfa: ltl::Dfa,
+    /// What it was built from, for its byte form (the construction is deterministic: the
+    /// same formula and options give the same DFA).
+    pub(crate) source: DfaSource,
+}
+
+/// A DFA's formula and construction options: its byte form.
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct DfaSource {
+    formula: String,
+    max_states: usize,
+    max_table_entries: usize,
+    alphabet: Option<Vec<Vec<String>>>,
+}
+
+/// The format of a DFA's byte form.
+const DFA_FORMAT: &str = "ltl-irl-dfa";
+
+impl DfaSource {
+    /// `formula` under `opts`.
+    pub(crate) fn new(formula: &str, opts: &ltl::BuildOptions) -> Self {
+        DfaSource {
+            formula: formula.to_string(),
+            max_states: opts.max_states,
+            max_table_entries: opts.max_table_entries,
+            alphabet: opts.alphabet.clone(),
+        }
+    }
+
+    fn options(&self) -> ltl::BuildOptions {
+        ltl::BuildOptions {
+            max_states: self.max_states,
+            max_table_entries: self.max_table_entries,
+            alphabet: self.alphabet.clone(),
+        }
+    }
+
+    /// The DFA.
+    fn build(self, py: Python<'_>) -> PyResult<PyDfa> {
+        let opts = self.options();
+        let formula = &self.formula;
+        let dfa =
+            py.detach(|| ltl::Dfa::build(formula, &opts)).map_err(|e| ltl_error(&e, formula))?;
+        Ok(PyDfa { dfa, source: self })
+    }
 }
 
 #[pymethods]
@@ -45,9 +90,19 @@ impl PyDfa {
             max_table_entries: max_table_entries.unwrap_or(d.max_table_entries),
             alphabet: aps,
         };
-        let dfa =
-            py.detach(|| ltl::Dfa::build(&formula, &opts)).map_err(|e| ltl_error(&e, &formula))?;
-        Ok(PyDfa { dfa })
+        DfaSource::new(&formula, &opts).build(py)
+    }
+
+    /// The versioned byte form (``pickle``, ``copy.deepcopy``): the formula and the
+    /// construction's options; unpickling builds the same DFA again.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::pickle::Reduced<'py>> {
+        crate::pickle::reduce(py, "dfa", &irl::wire::encode(DFA_FORMAT, &self.source))
+    }
+
+    /// The DFA of a byte form of :meth:`__reduce__`.
+    #[staticmethod]
+    fn _from_bytes(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        crate::pickle::decode::<DfaSource>(DFA_FORMAT, data)?.build(py)
     }
 
     /// The atomic propositions, in bit order (sorted by name).

@@ -11,7 +11,9 @@
 
 mod dfa;
 mod errors;
+mod experts;
 mod model;
+mod pickle;
 mod results;
 mod task;
 
@@ -31,5 +33,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<results::LearnResult>()?;
     m.add_class::<results::Evaluation>()?;
     m.add_class::<results::ProductInfo>()?;
+    m.add_function(wrap_pyfunction!(experts::_shortest_path, m)?)?;
+    m.add_function(wrap_pyfunction!(experts::_boltzmann, m)?)?;
     Ok(())
 }

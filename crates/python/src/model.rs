@@ -119,6 +119,18 @@ impl PyMdp {
 
 #[pymethods]
 impl PyMdp {
+    /// The versioned byte form (``pickle``, ``copy.deepcopy``): the MDP's arrays as they
+    /// are.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::pickle::Reduced<'py>> {
+        crate::pickle::reduce(py, "mdp", &irl::wire::encode(irl::wire::MDP_FORMAT, &self.mdp))
+    }
+
+    /// The MDP of a byte form of :meth:`__reduce__`.
+    #[staticmethod]
+    fn _from_bytes(data: &[u8]) -> PyResult<Self> {
+        Ok(PyMdp { mdp: crate::pickle::decode(irl::wire::MDP_FORMAT, data)? })
+    }
+
     /// An MDP from arrays.
     ///
     /// Parameters

@@ -36,6 +36,7 @@ pub fn policy_matrix(mdp: &mdp::Mdp, pi: &[f64]) -> Vec<f64> {
 /// What :meth:`Task.learn` returns: θ, J, the trace, the learned policy's satisfaction
 /// (per initial state, min, mean, and P_max, the best achievable), and the policy.
 #[pyclass(frozen, module = "ltl_irl")]
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct LearnResult {
     pub(crate) json: serde_json::Value,
     pub(crate) theta: Vec<f64>,
@@ -50,8 +51,22 @@ impl LearnResult {
     }
 }
 
+/// The format of a learning result's byte form.
+const LEARN_RESULT_FORMAT: &str = "ltl-irl-learn-result";
+
 #[pymethods]
 impl LearnResult {
+    /// The versioned byte form (``pickle``, ``copy.deepcopy``).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::pickle::Reduced<'py>> {
+        crate::pickle::reduce(py, "learn_result", &irl::wire::encode(LEARN_RESULT_FORMAT, self))
+    }
+
+    /// The result of a byte form of :meth:`__reduce__`.
+    #[staticmethod]
+    fn _from_bytes(data: &[u8]) -> PyResult<Self> {
+        crate::pickle::decode(LEARN_RESULT_FORMAT, data)
+    }
+
     /// The learned θ (float64, one weight per feature, in the order of ``features``).
     #[getter]
     fn theta<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {

@@ -24,9 +24,10 @@ use std::path::PathBuf;
 /// formula : str
 ///     The co-safe specification φ, over the MDP's labels.
 /// demonstrations : list
-///     Each demonstration is a list of ``(state, action)`` pairs or a pair
+///     Each demonstration is a list of ``(state, action)`` pairs, a pair
 ///     ``(states, actions)`` of sequences (``len(states)`` = ``len(actions)`` or one
-///     more); states and actions by index or by name.
+///     more) or a triple ``(name, states, actions)`` (as :attr:`Task.demonstrations` and
+///     :mod:`ltl_irl.experts` give them); states and actions by index or by name.
 /// initial : sequence of int or str, optional
 ///     S_I (default: the MDP's initial states).
 /// name : str
@@ -48,7 +49,7 @@ use std::path::PathBuf;
 ///     A demonstration that is not a run of the MDP, an empty S_I, a setting out of range.
 #[pyclass(frozen, name = "Task", module = "ltl_irl")]
 pub struct PyTask {
-    task: irl::LoadedTask,
+    pub(crate) task: irl::LoadedTask,
 }
 
 /// The learning settings a call may change.
@@ -252,6 +253,52 @@ impl PyTask {
         let task = py
             .detach(|| irl::Task::load(&path))
             .map_err(|e| mdp_error(&format!("loading task {}", path.display()), e))?;
+        Ok(PyTask { task })
+    }
+
+    /// The versioned byte form (``pickle``, ``copy.deepcopy``): the model's arrays, the
+    /// formula, S_I, the demonstrations and the settings; the file's path is not kept.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::pickle::Reduced<'py>> {
+        crate::pickle::reduce(py, "task", &irl::wire::task_to_bytes(&self.task))
+    }
+
+    /// The task of a byte form of :meth:`__reduce__`.
+    #[staticmethod]
+    fn _from_bytes(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
+        let task = py
+            .detach(|| irl::wire::task_from_bytes(data))
+            .map_err(|e| crate::errors::irl_error("unpickling a task", e))?;
+        Ok(PyTask { task })
+    }
+
+    /// This task with other demonstrations (each checked against the MDP), for instance
+    /// drawn by :mod:`ltl_irl.experts`.
+    ///
+    /// Parameters
+    /// ----------
+    /// demonstrations : sequence
+    ///     As :class:`Task` takes them: ``(name, states, actions)``, ``(states, actions)``
+    ///     or sequences of pairs, by index or by name.
+    fn with_demonstrations(
+        &self,
+        py: Python<'_>,
+        demonstrations: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let m = &self.task.mdp;
+        let demos: Vec<(String, Vec<i64>, Vec<i64>)> = py
+            .import("ltl_irl._convert")?
+            .call_method1(
+                "demonstrations",
+                (demonstrations, m.state_names().to_vec(), m.action_names().to_vec()),
+            )?
+            .extract()?;
+        let demos =
+            demos.into_iter().map(|(n, s, a)| trajectory(n, s, a)).collect::<PyResult<Vec<_>>>()?;
+        for d in &demos {
+            d.validate(m).map_err(|e| mdp_error("with_demonstrations", e))?;
+        }
+        let mut task = self.task.clone();
+        task.demonstrations = demos;
         Ok(PyTask { task })
     }
 
@@ -529,10 +576,9 @@ impl PyTask {
     /// The product M × A_φ of the task's MDP with the DFA of its formula (``ltl-irl
     /// product``), with its sizes, state names and DFA.
     fn product(&self, py: Python<'_>) -> PyResult<ProductInfo> {
-        let product =
-            py.detach(|| self.task.product(&ltl::BuildOptions::default())).map_err(|e| {
-                mdp_error(&format!("building the product of {}", self.task.path.display()), e)
-            })?;
+        let product = py.detach(|| self.task.product(&self.task.dfa_budget)).map_err(|e| {
+            mdp_error(&format!("building the product of {}", self.task.path.display()), e)
+        })?;
         let dfa = product.dfa();
         let mut per_q = vec![0usize; dfa.n_states()];
         let origin: Vec<(usize, usize)> = (0..product.n_states())
@@ -555,7 +601,16 @@ impl PyTask {
             accepting: product.accepting().to_vec(),
             reach: product.reach().to_vec(),
             initial: pm.initial().collect(),
-            dfa: Py::new(py, PyDfa { dfa: dfa.clone() })?,
+            dfa: Py::new(
+                py,
+                PyDfa {
+                    dfa: dfa.clone(),
+                    source: crate::dfa::DfaSource::new(
+                        &self.task.formula,
+                        &mdp::product::dfa_options(&self.task.mdp, &self.task.dfa_budget),
+                    ),
+                },
+            )?,
         })
     }
 

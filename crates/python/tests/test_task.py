@@ -225,3 +225,21 @@ def test_the_maxent_model_equals_the_cli_and_is_named_in_the_result(paper_task):
     np.testing.assert_allclose(ev.y_bar, obj["y_bar"], rtol=0, atol=1e-12)
     with pytest.raises(ltl_irl.TaskError, match='policy_model: `soft` is not a policy model'):
         paper_task.learn(case=2, policy_model="soft")
+
+
+def test_experts_draw_seeded_nested_demonstrations_a_task_takes(paper_task):
+    sp = ltl_irl.experts.shortest_path(paper_task, n=4, seed=3)
+    assert [d[0] for d in sp] == ["s3-1", "s3-2", "s3-3", "s3-4"]
+    assert ltl_irl.experts.shortest_path(paper_task, n=3, seed=3) == sp[:3]
+    assert ltl_irl.experts.shortest_path(paper_task, n=4, seed=4) != sp
+    bz = ltl_irl.experts.boltzmann(paper_task, n=2, seed=1)
+    assert [d[0] for d in bz] == ["b1-1", "b1-2"] and bz == ltl_irl.experts.boltzmann(paper_task, n=2, seed=1)
+    task4 = paper_task.with_demonstrations(sp)
+    assert task4.demonstrations == [(n, list(s), list(a)) for n, s, a in sp]
+    assert paper_task.demonstrations != task4.demonstrations
+    r = task4.learn(case=2, max_iters=5)
+    assert r.iterations <= 5 and math.isfinite(r.j)
+    with pytest.raises(ltl_irl.TaskError, match="with_demonstrations"):
+        paper_task.with_demonstrations([("bad", [0, 55], [2])])
+    with pytest.raises(ltl_irl.TaskError, match="the shortest-path expert"):
+        ltl_irl.experts.shortest_path(paper_task, n=1, seed=0, start="nowhere")

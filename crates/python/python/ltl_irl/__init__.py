@@ -13,6 +13,7 @@ Example
 >>> result.theta, result.satisfaction["mean"]
 """
 
+from ltl_irl import experts
 from ltl_irl._native import (
     Dfa,
     Evaluation,

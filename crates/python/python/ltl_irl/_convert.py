@@ -86,8 +86,10 @@ def indices(spec, names, what):
 
 
 def demonstrations(demos, state_names, action_names):
-    """``(name, states, actions)`` with indices, from lists of ``(state, action)`` pairs or
-    ``(states, actions)`` pairs of sequences, by index or by name."""
+    """``(name, states, actions)`` with indices, from lists of ``(state, action)`` pairs,
+    ``(states, actions)`` pairs of sequences, ``(name, states, actions)`` triples (as
+    ``Task.demonstrations`` and ``ltl_irl.experts`` give them) or dicts, by index or by
+    name."""
     states_by = {n: i for i, n in enumerate(state_names)}
     actions_by = {n: i for i, n in enumerate(action_names)}
 
@@ -108,6 +110,8 @@ def demonstrations(demos, state_names, action_names):
             states, actions = list(d["states"]), list(d["actions"])
         elif isinstance(d, tuple) and len(d) == 2:
             states, actions = list(d[0]), list(d[1])
+        elif isinstance(d, tuple) and len(d) == 3 and isinstance(d[0], str):
+            name, states, actions = d[0], list(d[1]), list(d[2])
         else:
             try:
                 pairs = [tuple(p) for p in d]

@@ -22,6 +22,7 @@ Index = Union[int, str]
 Demonstration = Union[
     Sequence[Tuple[Index, Index]],
     Tuple[Sequence[Index], Sequence[Index]],
+    Tuple[str, Sequence[Index], Sequence[Index]],
     Mapping[str, Any],
 ]
 
@@ -219,6 +220,7 @@ class Task:
     def demonstrations(self) -> list[tuple[str, list[int], list[int]]]: ...
     @property
     def settings(self) -> dict[str, Any]: ...
+    def with_demonstrations(self, demonstrations: Sequence[Demonstration]) -> Task: ...
     def learn(
         self,
         case: int = 3,
