@@ -6,8 +6,7 @@
 //! the same results bit for bit (the solvers see the same arrays, in the same order).
 //!
 //! What is not kept: the task file's path and directory (messages name the task by its
-//! `name` instead), a grid map's layout (for rendering only) and a DFA budget other than
-//! the default.
+//! `name` instead) and a DFA budget other than the default.
 
 use crate::{IrlError, LearningSettings, LoadedTask};
 use mdp::{Mdp, StateId, Trajectory};
@@ -74,6 +73,8 @@ pub const MDP_FORMAT: &str = "ltl-irl-mdp";
 struct TaskParts {
     name: String,
     mdp: Mdp,
+    /// A grid task's map (the shortest-path expert walks it).
+    grid: Option<mdp::Grid>,
     formula: String,
     initial: Vec<StateId>,
     demonstrations: Vec<Trajectory>,
@@ -85,6 +86,7 @@ pub fn task_to_bytes(task: &LoadedTask) -> Vec<u8> {
     let parts = TaskParts {
         name: task.task.name.clone(),
         mdp: task.mdp.clone(),
+        grid: task.grid.clone(),
         formula: task.formula.clone(),
         initial: task.initial.clone(),
         demonstrations: task.demonstrations.clone(),
@@ -97,14 +99,26 @@ pub fn task_to_bytes(task: &LoadedTask) -> Vec<u8> {
 /// of [`mdp::LoadedTask::from_parts`] for parts that do not make a task).
 pub fn task_from_bytes(bytes: &[u8]) -> Result<LoadedTask, IrlError> {
     let b: TaskParts = decode(TASK_FORMAT, bytes)?;
-    Ok(LoadedTask::from_parts(
+    if let Some(g) = &b.grid {
+        if g.n_rows() * g.n_cols() != b.mdp.n_states() || g.cells().len() != b.mdp.n_states() {
+            return Err(IrlError::Bytes(format!(
+                "a task's byte form whose {}×{} grid does not fit its MDP of {} states",
+                g.n_rows(),
+                g.n_cols(),
+                b.mdp.n_states()
+            )));
+        }
+    }
+    let mut task = LoadedTask::from_parts(
         &b.name,
         b.mdp,
         &b.formula,
         Some(b.initial),
         b.demonstrations,
         b.settings,
-    )?)
+    )?;
+    task.grid = b.grid;
+    Ok(task)
 }
 
 #[cfg(test)]
@@ -124,6 +138,7 @@ mod tests {
         let task = paper();
         let back = task_from_bytes(&task_to_bytes(&task)).unwrap();
         assert_eq!(back.mdp, task.mdp);
+        assert_eq!(back.grid, task.grid);
         assert_eq!(back.demonstrations, task.demonstrations);
         assert_eq!(back.settings, task.settings);
         let fit = |t: &LoadedTask| {

@@ -22,7 +22,8 @@ pub const GRID_ACTIONS: [&str; 4] = ["up", "right", "down", "left"];
 const MOVES: [(i64, i64); 4] = [(-1, 0), (0, 1), (1, 0), (0, -1)];
 
 /// A rectangular grid world: the cells of the map and what they mean.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Grid {
     n_rows: usize,
     n_cols: usize,
