@@ -10,6 +10,7 @@
 //! ([`crate::study::compare`]: numbers with |a − b| ≤ 1e-6·max(1, |a|), timings excluded). Every file
 //! is written to a temporary name and renamed.
 
+pub(crate) mod maxent;
 pub(crate) mod readme;
 pub(crate) mod tables;
 
@@ -270,13 +271,16 @@ pub fn generate(
     let (fig3, fig3_seconds) = g.figure3()?;
     let (fig4, fig4_seconds) = g.figure4(&fig3)?;
     let (fig5, fig5_seconds) = g.figure5()?;
+    let maxent_seconds = g.maxent()?;
     let total = start.elapsed().as_secs_f64();
     let mut names: Vec<String> = figure_names();
+    names.extend(maxent::names(&paper));
     names.push("README.md".into());
     g.emit("README.md".into(), readme_md(&paper, &fig3, &fig4, &fig5, cfg, &names, total))?;
     eprintln!(
         "reproduce-paper: Figure 3 {fig3_seconds:.1} s, Figure 4 {fig4_seconds:.1} s, Figure 5 \
-         {fig5_seconds:.1} s, total {total:.1} s on {} cores",
+         {fig5_seconds:.1} s, MaxEnt (not in the paper) {maxent_seconds:.1} s, total {total:.1} s \
+         on {} cores",
         study::cores()
     );
     Ok(g.files)
@@ -329,6 +333,7 @@ impl Generation<'_> {
                     procedure: p,
                     mu: None,
                     seed: None,
+                    policy_model: None,
                 })
             })
             .collect();
@@ -357,6 +362,7 @@ impl Generation<'_> {
                 procedure: p,
                 mu: None,
                 seed: None,
+                policy_model: None,
             })
             .into_iter()
             .collect();
@@ -387,6 +393,7 @@ impl Generation<'_> {
                     procedure: Procedure::Converged,
                     mu: Some(mu),
                     seed: Some(seed),
+                    policy_model: None,
                 })
             })
             .collect();
@@ -413,6 +420,25 @@ impl Generation<'_> {
         self.emit("figure5.md".into(), figure5_md(&fig5, cfg, seconds))?;
         self.emit("figure5.json".into(), json(paper, cfg, "figure5", &fig5, seconds)?)?;
         Ok((fig5, seconds))
+    }
+
+    /// Not in the paper: Figure 3's converged runs and Case 3 at several μ under the
+    /// maximum causal entropy model, beside the same runs under the paper's model
+    /// (`maxent.{md,json}` and a heat map per run); the seconds they took.
+    fn maxent(&mut self) -> anyhow::Result<f64> {
+        let paper = self.paper;
+        let (runs, seconds) = self.fit_all(&maxent::specs(paper, true), "MaxEnt")?;
+        let (boltzmann, _) = self.fit_all(&maxent::specs(paper, false), "Boltzmann")?;
+        for r in &runs {
+            let title = format!("Not in the paper: {}", maxent::title(r));
+            self.emit(format!("{}.svg", r.fit.id), self.heatmap(r, &title))?;
+        }
+        self.emit("maxent.md".into(), maxent::markdown(paper, &runs, &boltzmann, self.cfg))?;
+        self.emit(
+            "maxent.json".into(),
+            maxent::json(paper, self.cfg, &runs, &boltzmann, seconds)?,
+        )?;
+        Ok(seconds)
     }
 }
 
@@ -447,11 +473,27 @@ mod tests {
         assert!(files.contains(&"figure3.json".to_string()));
         assert!(files.contains(&"figure3-case2-exact.svg".to_string()));
         assert!(files.contains(&"figure5.svg".to_string()));
-        // 9 + 3 heatmaps, figure5.svg, three .md, three .json, README.md.
-        assert_eq!(files.len(), 9 + 3 + 1 + 3 + 3 + 1);
+        // 9 + 3 heatmaps, figure5.svg, three .md, three .json, then MaxEnt's five heat
+        // maps, .md and .json, README.md.
+        assert_eq!(files.len(), 9 + 3 + 1 + 3 + 3 + 5 + 2 + 1);
         let mut listed = figure_names();
+        listed.extend(maxent::names(&study::load(&fixtures()).unwrap()));
         listed.push("README.md".into());
         assert_eq!(files, listed, "the README's index lists what is written");
+        // The paper's model is not named in its records (their bytes as before the
+        // second model); the MaxEnt records name theirs.
+        let runs = |f: &str, key: &str| -> Vec<serde_json::Value> {
+            let text = std::fs::read_to_string(a.path().join(f)).unwrap();
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            v[key].as_array().unwrap().clone()
+        };
+        assert!(runs("figure3.json", "runs").iter().all(|r| r.get("policy_model").is_none()));
+        assert!(
+            runs("maxent.json", "boltzmann_runs").iter().all(|r| r.get("policy_model").is_none())
+        );
+        let maxent = runs("maxent.json", "runs");
+        assert_eq!(maxent.len(), 5);
+        assert!(maxent.iter().all(|r| r["policy_model"] == "maxent"));
         let again = generate(&fixtures(), b.path(), &cfg, Progress::Hidden).unwrap();
         assert_eq!(files, again);
         compare::check_dir(a.path(), b.path(), &files, NOT_UP_TO_DATE).unwrap();

@@ -27,12 +27,13 @@
 //! `--check` writes the quick study to `--out` (default `target/robustness-quick`).
 
 mod claims;
+mod maxent;
 mod plots;
 mod report;
 
 use crate::study::{self, Budget, FitRecord, Paper, Procedure, Progress, Spec, compare};
 use anyhow::{Context, bail};
-use irl::{Case, FitOptions, Learner, Wanted};
+use irl::{Case, FitOptions, Learner, PolicyModel, Wanted};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -129,6 +130,9 @@ pub struct Config {
     pub paper_gradient_count: usize,
     /// The paper procedure's step and iterations (reproduce-paper's full budget).
     pub budget: Budget,
+    /// Whether every set also learns Cases 2 and 3 (at each μ), converged, under the
+    /// maximum causal entropy model (not the paper's; [`maxent`]).
+    pub maxent: bool,
     /// Whether this is the quick subset.
     pub quick: bool,
 }
@@ -147,6 +151,7 @@ impl Config {
             mus: vec![0.01, 0.1, 1.0],
             paper_gradient_count: 4,
             budget: Budget::full(),
+            maxent: true,
             quick: false,
         }
     }
@@ -222,7 +227,11 @@ pub(crate) struct Study {
     pub(crate) paper: Paper,
     pub(crate) cfg: Config,
     pub(crate) streams: Vec<(ExpertKind, u64, Vec<mdp::Trajectory>)>,
+    /// The runs under the paper's model (Eq. 3), which every section but MaxEnt's reads.
     pub(crate) runs: Vec<RunRow>,
+    /// The runs under the maximum causal entropy model ([`maxent`]); in the JSON after
+    /// `runs` in the same array, told apart by their `policy_model`.
+    pub(crate) maxent_runs: Vec<RunRow>,
     pub(crate) paper_theta: Vec<PaperThetaRow>,
     pub(crate) seconds: f64,
 }
@@ -245,6 +254,22 @@ fn cases(cfg: &Config) -> Vec<(Case, Option<f64>)> {
     let mut v = vec![(Case::One, None), (Case::Two, None)];
     v.extend(cfg.mus.iter().map(|&mu| (Case::Three, Some(mu))));
     v
+}
+
+/// (case, μ) of the MaxEnt runs of one set: Case 2, and Case 3 at each μ (none without
+/// `cfg.maxent`).
+fn maxent_cases(cfg: &Config) -> Vec<(Case, Option<f64>)> {
+    if !cfg.maxent {
+        return Vec::new();
+    }
+    let mut v = vec![(Case::Two, None)];
+    v.extend(cfg.mus.iter().map(|&mu| (Case::Three, Some(mu))));
+    v
+}
+
+/// The id of a run under the MaxEnt model: [`run_id`]'s with `-maxent`.
+pub(crate) fn maxent_run_id(set: &DemoSet, case: u8, procedure: &str, mu: f64) -> String {
+    format!("{}-maxent", run_id(set, case, procedure, mu))
 }
 
 /// The id of a run.
@@ -288,15 +313,42 @@ pub(crate) fn study(fixtures: &Path, cfg: &Config, progress: Progress) -> anyhow
                 let id = run_id(set, case.number(), p.key(), mu.unwrap_or(0.0));
                 jobs.push((
                     k,
-                    Spec { id, case, learn_formula: None, procedure: p, mu, seed: None },
+                    Spec {
+                        id,
+                        case,
+                        learn_formula: None,
+                        procedure: p,
+                        mu,
+                        seed: None,
+                        policy_model: None,
+                    },
                 ));
             }
         }
     }
-    let partial =
-        Study { paper, cfg: cfg.clone(), streams, runs: vec![], paper_theta: vec![], seconds: 0.0 };
+    // The MaxEnt runs after all of the paper's model, so that those keep their order.
+    let n_boltzmann = jobs.len();
+    for (k, set) in sets.iter().enumerate() {
+        for (case, mu) in maxent_cases(cfg) {
+            let p = Procedure::Converged;
+            let id = maxent_run_id(set, case.number(), p.key(), mu.unwrap_or(0.0));
+            let policy_model = Some(PolicyModel::MaxEnt);
+            let spec =
+                Spec { id, case, learn_formula: None, procedure: p, mu, seed: None, policy_model };
+            jobs.push((k, spec));
+        }
+    }
+    let partial = Study {
+        paper,
+        cfg: cfg.clone(),
+        streams,
+        runs: vec![],
+        maxent_runs: vec![],
+        paper_theta: vec![],
+        seconds: 0.0,
+    };
     let papers: Vec<Paper> = sets.iter().map(|s| partial.paper_for(s)).collect();
-    let runs = study::fit_in_parallel(
+    let mut runs = study::fit_in_parallel(
         &jobs,
         "runs",
         progress,
@@ -314,7 +366,8 @@ pub(crate) fn study(fixtures: &Path, cfg: &Config, progress: Progress) -> anyhow
         .into_iter()
         .flatten()
         .collect();
-    Ok(Study { seconds: start.elapsed().as_secs_f64(), runs, paper_theta, ..partial })
+    let maxent_runs = runs.split_off(n_boltzmann);
+    Ok(Study { seconds: start.elapsed().as_secs_f64(), runs, maxent_runs, paper_theta, ..partial })
 }
 
 /// The row of the run `fit` on `set`.
@@ -383,8 +436,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let t = Instant::now();
     let s = study(&fixtures, &cfg, Progress::Shown)?;
     eprintln!(
-        "robustness: {} runs on {} sets in {:.1} s on {} cores",
+        "robustness: {} runs (and {} under MaxEnt) on {} sets in {:.1} s on {} cores",
         s.runs.len(),
+        s.maxent_runs.len(),
         cfg.experts.len() * cfg.seeds.len() * cfg.counts.len(),
         t.elapsed().as_secs_f64(),
         study::cores()
@@ -396,7 +450,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .with_context(|| format!("reading {}", path.display()))?;
             check_subset(&text, &s)
                 .map_err(|e| anyhow::anyhow!("{} {NOT_UP_TO_DATE} ({e})", path.display()))?;
-            eprintln!("{}: the quick subset's {} runs agree", path.display(), s.runs.len());
+            eprintln!(
+                "{}: the quick subset's {} runs ({} under MaxEnt) agree",
+                path.display(),
+                s.runs.len() + s.maxent_runs.len(),
+                s.maxent_runs.len()
+            );
         }
         (true, false) => {
             let tmp = tempfile::tempdir().context("creating a temporary folder")?;
@@ -446,7 +505,8 @@ fn from_json(fixtures: &Path, path: &Path, cfg: &Config) -> anyhow::Result<Study
     let same = c["seeds"] == serde_json::json!(cfg.seeds)
         && c["counts"] == serde_json::json!(cfg.counts)
         && c["mus"] == serde_json::json!(cfg.mus)
-        && c["experts"] == serde_json::to_value(&cfg.experts)?;
+        && c["experts"] == serde_json::to_value(&cfg.experts)?
+        && c["maxent"] == maxent::config_json(cfg);
     if !same {
         bail!(
             "{}: written with another configuration; run `cargo xtask robustness`",
@@ -468,11 +528,15 @@ fn from_json(fixtures: &Path, path: &Path, cfg: &Config) -> anyhow::Result<Study
             Ok((st.expert, st.seed, d))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let all: Vec<RunRow> = serde_json::from_value(field("runs")?)?;
+    let (maxent_runs, runs): (Vec<RunRow>, Vec<RunRow>) =
+        all.into_iter().partition(|r| r.fit.policy_model == PolicyModel::MaxEnt);
     Ok(Study {
         paper,
         cfg: cfg.clone(),
         streams,
-        runs: serde_json::from_value(field("runs")?)?,
+        runs,
+        maxent_runs,
         paper_theta: serde_json::from_value(field("paper_theta")?)?,
         seconds: v["total_seconds"].as_f64().unwrap_or(f64::NAN),
     })
@@ -509,6 +573,7 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
             "theta0": "zeros",
             "lambda": 0.0,
             "ordering_tie": study::TIE,
+            "maxent": maxent::config_json(cfg),
         },
         "experts": cfg.experts.iter().map(|e| serde_json::json!({"name": e.key(), "description": e.describe()})).collect::<Vec<_>>(),
         "demonstrations": streams,
@@ -517,7 +582,9 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
         "ordering": summary.ordering,
         "worst_cells": summary.worst,
         "paper_theta": s.paper_theta,
-        "runs": s.runs,
+        "maxent_summary": summary.maxent.rows,
+        "side_information": summary.maxent.side,
+        "runs": s.runs.iter().chain(&s.maxent_runs).collect::<Vec<_>>(),
     });
     let mut text = serde_json::to_string_pretty(&v)?;
     text.push('\n');
@@ -529,7 +596,8 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
 fn check_subset(text: &str, s: &Study) -> Result<(), String> {
     let committed: serde_json::Value = serde_json::from_str(text)
         .map_err(|e| format!("the committed JSON does not parse: {e}"))?;
-    let fresh_runs = serde_json::to_value(&s.runs).map_err(|e| e.to_string())?;
+    let all: Vec<&RunRow> = s.runs.iter().chain(&s.maxent_runs).collect();
+    let fresh_runs = serde_json::to_value(&all).map_err(|e| e.to_string())?;
     let fresh_theta = serde_json::to_value(&s.paper_theta).map_err(|e| e.to_string())?;
     let mut compared = 0;
     for (key, fresh) in [("runs", &fresh_runs), ("paper_theta", &fresh_theta)] {
@@ -589,6 +657,9 @@ mod tests {
         let s = study(&fixtures, &cfg, Progress::Hidden).unwrap();
         // 2 experts × 2 counts × (2 + 1) (case, μ) × 2 procedures, + 2 × 3 paper-gradient.
         assert_eq!(s.runs.len(), 2 * 2 * 3 * 2 + 2 * 3);
+        // MaxEnt: 2 experts × 2 counts × (Case 2 + Case 3 at one μ), converged.
+        assert_eq!(s.maxent_runs.len(), 2 * 2 * 2);
+        assert!(s.maxent_runs.iter().all(|r| r.fit.id.ends_with("-maxent")));
         assert_eq!(s.paper_theta.len(), 2 * 2 * 3);
         let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
         let files = write(&s, a.path()).unwrap();
@@ -638,6 +709,8 @@ mod tests {
         assert!(q.seeds.iter().all(|s| f.seeds.contains(s)));
         assert!(q.counts.iter().all(|c| f.counts.contains(c)));
         assert!(q.counts.contains(&f.paper_gradient_count));
+        // The MaxEnt rows are recomputed by --check --quick too.
+        assert!(q.maxent && f.maxent);
         assert_eq!((q.mus.clone(), q.experts.clone()), (f.mus.clone(), f.experts.clone()));
         assert_eq!(f.counts, [1, 2, 4, 8, 16]);
     }

@@ -70,10 +70,23 @@ pub(super) fn readme_md(
          robustness`; `robustness*.svg` and `robustness.json` are written by that command, \
          not by this one).\n\n",
     );
+    s.push_str(
+        "**Not in the paper:** [maxent.md](maxent.md) learns Figure 3's converged runs, and \
+         Case 3 at μ = 0.01, 0.1 and 1, under the maximum causal entropy policy model \
+         (V = log Σ exp Q) instead of the paper's Boltzmann model (Eq. 3), beside the same \
+         runs under Eq. 3 (`maxent.json`, `maxent-*.svg`).\n\n",
+    );
     s.push_str("## Files\n\n| file | what |\n|---|---|\n");
     for n in names {
         let what = if n == "README.md" {
             "this index and the summary".to_string()
+        } else if n == "maxent.md" {
+            "not in the paper: Figure 3's table under the MaxEnt policy model".to_string()
+        } else if n.starts_with("maxent") && n.ends_with(".svg") {
+            format!(
+                "not in the paper: heatmap of run `{}` (MaxEnt policy model)",
+                n.trim_end_matches(".svg")
+            )
         } else if n.ends_with(".md") {
             format!("Figure {} tables (satisfaction per cell, θ, J_mle, iterations)", &n[6..7])
         } else if n.ends_with(".json") {

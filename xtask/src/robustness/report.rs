@@ -75,6 +75,8 @@ pub(crate) struct Summary {
     pub(crate) rows: Vec<SummaryRow>,
     pub(crate) ordering: Vec<OrderingRow>,
     pub(crate) worst: Vec<WorstRow>,
+    /// The MaxEnt runs' groups and Case 3 against Case 2 under both models.
+    pub(crate) maxent: super::maxent::MaxEntSummary,
 }
 
 impl Summary {
@@ -116,26 +118,34 @@ fn distinct<K: PartialEq>(keys: impl Iterator<Item = K>) -> Vec<K> {
     out
 }
 
+/// The (expert, count, case, procedure, μ) groups of `runs`, in the order they first come.
+fn group_keys(runs: &[RunRow]) -> Vec<GroupKey> {
+    distinct(
+        runs.iter().map(|r| (r.expert, r.count, r.fit.case, r.fit.procedure.clone(), group_mu(r))),
+    )
+}
+
 /// The summary of a study.
 pub(crate) fn summarise(s: &Study) -> Summary {
-    let keys: Vec<GroupKey> = distinct(
-        s.runs
-            .iter()
-            .map(|r| (r.expert, r.count, r.fit.case, r.fit.procedure.clone(), group_mu(r))),
-    );
+    let keys = group_keys(&s.runs);
     Summary {
-        rows: summary_rows(s, &keys),
+        rows: summary_rows(&s.runs, &keys),
         ordering: ordering_rows(s, &keys),
         worst: worst_rows(s),
+        maxent: super::maxent::summarise(s),
     }
 }
 
+/// The quartiles over seeds of every group of `runs`.
+pub(crate) fn groups(runs: &[RunRow]) -> Vec<SummaryRow> {
+    summary_rows(runs, &group_keys(runs))
+}
+
 /// The quartiles over seeds of each group.
-fn summary_rows(s: &Study, keys: &[GroupKey]) -> Vec<SummaryRow> {
+fn summary_rows(runs: &[RunRow], keys: &[GroupKey]) -> Vec<SummaryRow> {
     keys.iter()
         .map(|(e, n, c, p, mu)| {
-            let g: Vec<&RunRow> = s
-                .runs
+            let g: Vec<&RunRow> = runs
                 .iter()
                 .filter(|r| {
                     r.expert == *e
@@ -303,7 +313,7 @@ pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
          demonstration sets; per set Cases 1 and 2 and Case 3 at μ ∈ {:?}, each under the paper \
          procedure (gradient descent, step {}, {} iterations, exact gradient) and converged \
          (L-BFGS, exact gradient, the task's tolerances); at count {} also the paper procedure \
-         with the paper's gradient (Eq. 7). θ₀ = 0, λ = 0. {} runs in all.\n",
+         with the paper's gradient (Eq. 7). θ₀ = 0, λ = 0. {} runs in all{}.\n",
         s.paper.task.settings.gamma,
         cfg.experts.len(),
         cfg.seeds.len(),
@@ -312,7 +322,17 @@ pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
         cfg.budget.gd_step,
         cfg.budget.gd_iters,
         cfg.paper_gradient_count,
-        s.runs.len()
+        s.runs.len(),
+        if s.maxent_runs.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " under the paper's Boltzmann policy model (Eq. 3), and {} converged runs of \
+                 Cases 2 and 3 under the maximum causal entropy model, which is not the \
+                 paper's (section \"Not the paper's model: MaxEnt\")",
+                s.maxent_runs.len()
+            )
+        }
     );
     let _ = writeln!(
         o,
@@ -336,6 +356,7 @@ pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
     paper_gradient(&mut o, s, sm);
     worst_cells(&mut o, s, sm);
     published(&mut o, s, sm);
+    super::maxent::section(&mut o, s, sm);
     full_table(&mut o, s, sm);
     budget(&mut o, s);
     o

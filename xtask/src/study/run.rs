@@ -3,7 +3,7 @@
 
 use super::{Budget, Paper, Procedure};
 use anyhow::Context;
-use irl::{Case, FitResult, GradientMode, InitTheta, Learner, Optimizer, StopReason};
+use irl::{Case, FitResult, GradientMode, InitTheta, Learner, Optimizer, PolicyModel, StopReason};
 use serde::{Deserialize, Serialize};
 
 /// What to learn in one run.
@@ -18,6 +18,8 @@ pub(crate) struct Spec {
     pub(crate) mu: Option<f64>,
     /// A seeded random θ₀ instead of θ₀ = 0.
     pub(crate) seed: Option<u64>,
+    /// The policy model instead of the task's (the paper's Boltzmann model, Eq. 3).
+    pub(crate) policy_model: Option<PolicyModel>,
 }
 
 /// One run as both studies write it: its id and procedure, what it keeps of the
@@ -34,6 +36,10 @@ pub(crate) struct FitRecord {
     pub(crate) case: u8,
     pub(crate) optimizer: Optimizer,
     pub(crate) gradient: GradientMode,
+    /// `maxent` for the maximum causal entropy model; absent for the paper's Boltzmann
+    /// model (Eq. 3), so that the records of the paper's model keep their bytes.
+    #[serde(default, skip_serializing_if = "is_boltzmann")]
+    pub(crate) policy_model: PolicyModel,
     pub(crate) mu: f64,
     pub(crate) features: Vec<String>,
     pub(crate) theta: Vec<f64>,
@@ -53,16 +59,27 @@ pub(crate) struct FitRecord {
     pub(crate) seconds: f64,
 }
 
+/// Whether `m` is the paper's model (whose records do not name it).
+fn is_boltzmann(m: &PolicyModel) -> bool {
+    *m == PolicyModel::Boltzmann
+}
+
 impl FitRecord {
     /// The record of `spec` learned for `budget` with the result `r`.
     pub(crate) fn new(spec: &Spec, budget: &Budget, r: &FitResult, exact_grad_norm: f64) -> Self {
+        let mut description = spec.procedure.describe(budget);
+        if !is_boltzmann(&r.policy_model) {
+            description +=
+                &format!(", policy model {} (not the paper's Eq. 3)", r.policy_model.name());
+        }
         Self {
             id: spec.id.clone(),
             procedure: spec.procedure.key().into(),
-            description: spec.procedure.describe(budget),
+            description,
             case: r.case,
             optimizer: r.optimizer,
             gradient: r.gradient,
+            policy_model: r.policy_model,
             mu: r.mu,
             features: r.features.clone(),
             theta: r.theta.clone(),
@@ -103,6 +120,9 @@ pub(crate) fn fit<'t>(
     }
     if let Some(seed) = spec.seed {
         opts.settings.init = InitTheta::Random { seed };
+    }
+    if let Some(model) = spec.policy_model {
+        opts.settings.policy_model = model;
     }
     let result: FitResult =
         learner.fit(&opts, &mut |_| {}).with_context(|| format!("{}: learning", spec.id))?;
