@@ -2,7 +2,13 @@
 //! building (constants, flattening, sorting and deduplication of `&` and `|`,
 //! complementary literals, `F F φ = F φ`, …), the translation of a parsed tree into it
 //! ([`Nnf`]), and the syntactic co-safety check.
+//!
+//! The arena knows which [`Semantics`] its formula is read in, for the two places where
+//! they differ: `X true` is `true` on infinite words but "there is a next position" on
+//! finite traces, and `WX φ` (weak next) is `X φ` on infinite words but its own operator
+//! on finite traces, the dual of `X` (`!X φ = WX !φ`).
 
+use crate::dfa::Semantics;
 use crate::error::LtlError;
 use crate::formula::write_ap;
 use crate::parse::{Kind, Spanned};
@@ -25,6 +31,8 @@ pub(crate) enum Node {
     And(Vec<Id>),
     Or(Vec<Id>),
     X(Id),
+    /// Weak next, only in an arena of [`Semantics::Finite`].
+    WX(Id),
     F(Id),
     G(Id),
     U(Id, Id),
@@ -36,20 +44,28 @@ pub(crate) enum Node {
 /// Hash-consed subformulas in negation normal form.
 pub(crate) struct Arena {
     pub aps: Vec<String>,
+    /// Whether formulas are read on finite traces ([`Semantics::Finite`]).
+    pub finite: bool,
     pub nodes: Vec<Node>,
     index: FxMap<Node, Id>,
     spans: Vec<Option<Range<usize>>>,
 }
 
 impl Arena {
-    pub fn new(aps: Vec<String>) -> Arena {
-        let mut a = Arena { aps, nodes: Vec::new(), index: FxMap::default(), spans: Vec::new() };
+    pub fn new(aps: Vec<String>, semantics: Semantics) -> Arena {
+        let finite = semantics == Semantics::Finite;
+        let mut a =
+            Arena { aps, finite, nodes: Vec::new(), index: FxMap::default(), spans: Vec::new() };
         a.mk(Node::True, None);
         a.mk(Node::False, None);
+        if finite {
+            crate::finite::add_end_atoms(&mut a);
+        }
         a
     }
 
-    fn mk(&mut self, n: Node, span: Option<Range<usize>>) -> Id {
+    /// The node `n` as it is, without simplification.
+    pub(crate) fn mk(&mut self, n: Node, span: Option<Range<usize>>) -> Id {
         if let Some(&id) = self.index.get(&n) {
             return id;
         }
@@ -109,8 +125,20 @@ impl Arena {
 
     fn x(&mut self, a: Id, s: Option<Range<usize>>) -> Id {
         match a {
+            // On finite traces `X true` says that there is a next position.
+            TRUE if self.finite => self.mk(Node::X(a), s),
             TRUE | FALSE => a,
             _ => self.mk(Node::X(a), s),
+        }
+    }
+
+    /// Weak next: `X` on infinite words; on finite traces `WX false` says that this is
+    /// the last position.
+    fn wx(&mut self, a: Id, s: Option<Range<usize>>) -> Id {
+        match a {
+            _ if !self.finite => self.x(a, s),
+            TRUE => TRUE,
+            _ => self.mk(Node::WX(a), s),
         }
     }
 
@@ -177,7 +205,13 @@ impl Arena {
         let sub = |me: &Arena, k: Id, out: &mut String| {
             let atomic = matches!(
                 me.nodes[k as usize],
-                Node::True | Node::False | Node::Lit(..) | Node::X(_) | Node::F(_) | Node::G(_)
+                Node::True
+                    | Node::False
+                    | Node::Lit(..)
+                    | Node::X(_)
+                    | Node::WX(_)
+                    | Node::F(_)
+                    | Node::G(_)
             );
             if atomic {
                 me.write(k, out);
@@ -206,9 +240,10 @@ impl Arena {
                     sub(self, k, out);
                 }
             }
-            Node::X(a) | Node::F(a) | Node::G(a) => {
+            Node::X(a) | Node::WX(a) | Node::F(a) | Node::G(a) => {
                 out.push_str(match self.nodes[id as usize] {
                     Node::X(_) => "X ",
+                    Node::WX(_) => "WX ",
                     Node::F(_) => "F ",
                     _ => "G ",
                 });
@@ -297,9 +332,10 @@ impl Nnf<'_> {
                 };
                 self.arena.or2(l, r, s)
             }
-            Kind::Next => {
+            // !X a = WX !a and !WX a = X !a (both X on infinite words)
+            Kind::Next | Kind::WeakNext => {
                 let a = self.go(&t.kids[0], neg, None);
-                self.arena.x(a, s)
+                if (t.kind == Kind::Next) != neg { self.arena.x(a, s) } else { self.arena.wx(a, s) }
             }
             Kind::Finally | Kind::Globally => {
                 let a = self.go(&t.kids[0], neg, None);
@@ -350,7 +386,7 @@ pub(crate) fn check_co_safe(arena: &Arena, root: Id) -> Result<(), LtlError> {
                 stack.extend(ks.iter().rev());
                 continue;
             }
-            Node::X(a) | Node::F(a) => {
+            Node::X(a) | Node::WX(a) | Node::F(a) => {
                 stack.push(*a);
                 continue;
             }

@@ -1,7 +1,9 @@
 //! From a formula to its minimal complete DFA: negation normal form over hash-consed
 //! subformulas ([`crate::arena`]), the syntactic co-safety check, exploration of the
 //! states reachable by progression ([`crate::progress`]), then the attractor, Moore
-//! minimisation and the quotient ([`crate::minimise`]).
+//! minimisation and the quotient ([`crate::minimise`]). On finite traces
+//! ([`Semantics::Finite`]) there is no co-safety check and no attractor: a state is
+//! accepting when its obligation holds at the end of the trace ([`crate::finite`]).
 //!
 //! Over the full alphabet 2^AP the exploration is symbolic: each state's transitions are
 //! one decision diagram ([`crate::diagram`]) whose leaves are its distinct successors,
@@ -20,7 +22,7 @@
 //! stops once a budget is spent, and the error names it.
 
 use crate::arena::{Arena, Nnf, check_co_safe};
-use crate::dfa::{BuildOptions, Dfa, Letter};
+use crate::dfa::{BuildOptions, Dfa, Letter, Semantics};
 use crate::diagram::Marks;
 use crate::error::LtlError;
 use crate::minimise::{DenseRows, DiagramRows, Quotient, Rows, minimise};
@@ -60,7 +62,11 @@ fn check_table(states: usize, letters: u128, opts: &BuildOptions) -> Result<(), 
 }
 
 /// The whole construction from a spanned tree.
-pub(crate) fn build_spanned(t: &Spanned, opts: &BuildOptions) -> Result<Dfa, LtlError> {
+pub(crate) fn build_spanned(
+    t: &Spanned,
+    semantics: Semantics,
+    opts: &BuildOptions,
+) -> Result<Dfa, LtlError> {
     let mut set = BTreeSet::new();
     collect_aps(t, &mut set);
     let aps: Vec<String> = set.into_iter().collect();
@@ -100,9 +106,11 @@ pub(crate) fn build_spanned(t: &Spanned, opts: &BuildOptions) -> Result<Dfa, Ltl
         }
     };
 
-    let mut arena = Arena::new(aps.clone());
+    let mut arena = Arena::new(aps.clone(), semantics);
     let root = Nnf { arena: &mut arena, memo: FxMap::default() }.go(t, false, None);
-    check_co_safe(&arena, root)?;
+    if semantics == Semantics::CoSafe {
+        check_co_safe(&arena, root)?;
+    }
     let mut pg = Progression::new(arena);
     // The successor formulas get STORE_BYTES_PER_STATE bytes per state of the budget: one
     // state's diagram can have 2^|AP| leaves (`F p1 & … & F p20` from its initial state),
@@ -116,9 +124,24 @@ pub(crate) fn build_spanned(t: &Spanned, opts: &BuildOptions) -> Result<Dfa, Ltl
         return Err(exceeded(e, 0, &pg, opts));
     }
     match letters {
-        None => build_symbolic(pg, aps, init, opts),
-        Some(ls) => build_per_letter(pg, aps, ls, init, opts),
+        None => build_symbolic(pg, aps, init, semantics, opts),
+        Some(ls) => build_per_letter(pg, aps, ls, init, semantics, opts),
     }
+}
+
+/// Whether the raw state `d` is accepting: it is `true` (co-safe; the attractor adds the
+/// states that cannot avoid acceptance), or it holds at the end of the trace (finite).
+fn accepts(pg: &Progression, d: &Dnf, semantics: Semantics) -> bool {
+    match semantics {
+        Semantics::CoSafe => is_true(d),
+        Semantics::Finite => crate::finite::dnf_holds_at_end(&pg.arena, d),
+    }
+}
+
+/// The name of a state of the minimal automaton whose representative is the raw state
+/// `d`: its obligation, or `true` for a co-safe accepting state.
+fn state_name(pg: &Progression, d: &Dnf, accepting: bool, semantics: Semantics) -> String {
+    if accepting && semantics == Semantics::CoSafe { "true".to_string() } else { pg.name(d) }
 }
 
 /// The error for the `max_states + 1`-th raw state.
@@ -142,6 +165,7 @@ fn build_symbolic(
     mut pg: Progression,
     aps: Vec<String>,
     init: Dnf,
+    semantics: Semantics,
     opts: &BuildOptions,
 ) -> Result<Dfa, LtlError> {
     let n_aps = aps.len() as u32;
@@ -186,27 +210,23 @@ fn build_symbolic(
         q += 1;
     }
     let accepting: Vec<bool> =
-        leaf_of_state.iter().map(|&v| is_true(&pg.dnfs[v as usize])).collect();
+        leaf_of_state.iter().map(|&v| accepts(&pg, &pg.dnfs[v as usize], semantics)).collect();
     pg.drop_caches();
     let diagrams = std::mem::take(&mut pg.diagrams);
     let names_of = |quot: &Quotient| -> Vec<String> {
         quot.reps
             .iter()
             .map(|&q| {
-                if quot.accepting[q] {
-                    "true".to_string()
-                } else {
-                    pg.name(&pg.dnfs[leaf_of_state[q] as usize])
-                }
+                state_name(&pg, &pg.dnfs[leaf_of_state[q] as usize], quot.accepting[q], semantics)
             })
             .collect()
     };
     let mut rows =
         DiagramRows::new(&diagrams, n_aps, roots, state_of_leaf, leaf_of_state.clone(), succ);
-    let quot = minimise(&mut rows, accepting);
+    let quot = minimise(&mut rows, accepting, semantics);
     let names = names_of(&quot);
     drop(pg);
-    finish(aps, None, &rows, quot, names, opts)
+    finish(aps, None, &rows, quot, names, semantics, opts)
 }
 
 /// Explicit alphabet: each state progressed once per distinct letter on its support.
@@ -215,6 +235,7 @@ fn build_per_letter(
     aps: Vec<String>,
     ls: Vec<Letter>,
     init: Dnf,
+    semantics: Semantics,
     opts: &BuildOptions,
 ) -> Result<Dfa, LtlError> {
     let m = ls.len();
@@ -262,15 +283,15 @@ fn build_per_letter(
         }
         q += 1;
     }
-    let accepting: Vec<bool> = states.iter().map(is_true).collect();
+    let accepting: Vec<bool> = states.iter().map(|d| accepts(&pg, d, semantics)).collect();
     let mut rows = DenseRows::new(delta, m);
-    let quot = minimise(&mut rows, accepting);
+    let quot = minimise(&mut rows, accepting, semantics);
     let names = quot
         .reps
         .iter()
-        .map(|&q| if quot.accepting[q] { "true".to_string() } else { pg.name(&states[q]) })
+        .map(|&q| state_name(&pg, &states[q], quot.accepting[q], semantics))
         .collect();
-    finish(aps, Some(ls), &rows, quot, names, opts)
+    finish(aps, Some(ls), &rows, quot, names, semantics, opts)
 }
 
 fn is_true(d: &Dnf) -> bool {
@@ -284,11 +305,14 @@ fn finish(
     rows: &impl Rows,
     quot: Quotient,
     names: Vec<String>,
+    semantics: Semantics,
     opts: &BuildOptions,
 ) -> Result<Dfa, LtlError> {
     check_table(quot.reps.len(), rows.n_letters() as u128, opts)?;
     let succ = quot.successors(rows);
     let delta = quot.table(rows);
     let accepting: Vec<bool> = quot.reps.iter().map(|&q| quot.accepting[q]).collect();
-    Ok(Dfa::assemble_with(aps, letters, delta, 0, accepting, names, &succ))
+    let mut dfa = Dfa::assemble_with(aps, letters, delta, 0, accepting, names, &succ);
+    dfa.semantics = semantics;
+    Ok(dfa)
 }

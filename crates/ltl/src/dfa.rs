@@ -40,7 +40,41 @@ impl Letter {
     }
 }
 
-/// A complete DFA whose accepting states are absorbing (paper Sec. 2.2).
+/// Which words a formula is read on, and so which DFA [`Dfa::build_as`] makes.
+///
+/// Both DFAs read the label of every visited state, the first state's included: a run
+/// starts at [`Dfa::initial`] before anything is read, and the state after reading the
+/// labels `L(s₀) L(s₁) … L(sₙ)` is δ*(q_I, L(s₀)…L(sₙ)) (the product of `mdp` starts at
+/// (s₀, δ(q_I, L(s₀)))).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Semantics {
+    /// Infinite words and their good prefixes (paper Sec. 2.2): the formula must be
+    /// syntactically co-safe, a state is accepting once every continuation satisfies
+    /// the formula, and accepting states are absorbing.
+    #[default]
+    CoSafe,
+    /// LTLf, finite non-empty traces (De Giacomo and Vardi 2013): every operator, `X`
+    /// strong next (false at the last position), `WX` weak next (true there), and a
+    /// trace satisfies the formula when the state reached after reading all of it is
+    /// accepting. Accepting states are not absorbing in general, and the acceptance of the
+    /// initial state, which only the empty word (not a trace) ends in, is a don't-care.
+    Finite,
+}
+
+impl Semantics {
+    /// The name the command line and the JSON export give it: `co-safe` or `ltlf`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Semantics::CoSafe => "co-safe",
+            Semantics::Finite => "ltlf",
+        }
+    }
+}
+
+/// A complete DFA: under [`Semantics::CoSafe`] (every automaton but those of
+/// [`Dfa::build_as`] with [`Semantics::Finite`]) its accepting states are absorbing
+/// (paper Sec. 2.2); under [`Semantics::Finite`] a trace is accepted when it ends in an
+/// accepting state.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dfa {
     /// Atomic propositions, in the order of the bits of a [`Letter`].
@@ -61,6 +95,8 @@ pub struct Dfa {
     /// `dist[q]`: length of the shortest word from q to an accepting state, `u32::MAX`
     /// when there is none.
     pub(crate) dist: Vec<u32>,
+    /// How acceptance is read.
+    pub(crate) semantics: Semantics,
 }
 
 /// Options of [`Dfa::build`], with its budget.
@@ -135,6 +171,12 @@ impl Dfa {
     /// propositions sorted by name.
     pub fn aps(&self) -> &[String] {
         &self.aps
+    }
+
+    /// How the automaton's acceptance is read: [`Semantics::CoSafe`] (good prefixes,
+    /// accepting states absorbing) or [`Semantics::Finite`] (end of the trace).
+    pub fn semantics(&self) -> Semantics {
+        self.semantics
     }
 
     /// Number of states |Q|.
@@ -244,16 +286,58 @@ impl Dfa {
     /// assert!(dfa.is_accepting(q));
     /// ```
     pub fn build(formula: &str, opts: &BuildOptions) -> Result<Dfa, LtlError> {
+        Dfa::build_as(formula, Semantics::CoSafe, opts)
+    }
+
+    /// [`Dfa::build`] under either [`Semantics`], with the same budget and errors.
+    ///
+    /// Under [`Semantics::Finite`] every formula is accepted (no co-safety check), and
+    /// the result is the minimal complete DFA of the formula's finite non-empty traces:
+    /// progression as in co-safe mode, with `G`, `R`, `W` and `WX` progressed too, and a
+    /// state accepting when its obligation holds on the empty remainder of the trace
+    /// (`X φ`, `F φ`, `φ U ψ`, `φ M ψ` and propositions false there, `WX φ`, `G φ`,
+    /// `φ R ψ`, `φ W ψ` true). States are numbered breadth-first as in co-safe mode and
+    /// named by their obligations; the trap, if any, is named `false`. Since no trace is
+    /// empty, the initial state's acceptance is chosen to make the automaton smallest
+    /// (that of a state it is merged with, else whether the formula holds on the empty
+    /// remainder): it says nothing about the formula. See `docs/ltlf.md`.
+    ///
+    /// ```
+    /// use ltl::{BuildOptions, Dfa, Semantics};
+    /// let dfa = Dfa::build_as("G a", Semantics::Finite, &BuildOptions::default())?;
+    /// assert_eq!(dfa.n_states(), 2);
+    /// let a = dfa.letter_of(["a"]);
+    /// let q = dfa.delta(dfa.initial(), a).unwrap();
+    /// assert!(dfa.is_accepting(q)); // the trace `a` satisfies `G a`
+    /// // `X a` needs a next position: the one-letter trace `a` does not satisfy it.
+    /// let x = Dfa::build_as("X a", Semantics::Finite, &BuildOptions::default())?;
+    /// assert!(!x.is_accepting(x.delta(x.initial(), a).unwrap()));
+    /// # Ok::<(), ltl::LtlError>(())
+    /// ```
+    pub fn build_as(
+        formula: &str,
+        semantics: Semantics,
+        opts: &BuildOptions,
+    ) -> Result<Dfa, LtlError> {
         let t = parse_spanned(formula)?;
-        crate::build::build_spanned(&t, opts)
+        crate::build::build_spanned(&t, semantics, opts)
     }
 
     /// [`Dfa::build`] from a parsed formula (errors then carry no spans).
     pub fn from_formula(f: &Formula, opts: &BuildOptions) -> Result<Dfa, LtlError> {
-        crate::build::build_spanned(&Spanned::from_formula(f), opts)
+        Dfa::from_formula_as(f, Semantics::CoSafe, opts)
     }
 
-    /// A hand-built automaton, for tests of other crates. `delta` is the row-major table
+    /// [`Dfa::build_as`] from a parsed formula (errors then carry no spans).
+    pub fn from_formula_as(
+        f: &Formula,
+        semantics: Semantics,
+        opts: &BuildOptions,
+    ) -> Result<Dfa, LtlError> {
+        crate::build::build_spanned(&Spanned::from_formula(f), semantics, opts)
+    }
+
+    /// A hand-built automaton of [`Semantics::CoSafe`], for tests of other crates. `delta` is the row-major table
     /// `n_states × n_letters` (with `letters == None`, `n_letters = 2^aps.len()` and a
     /// letter's index is its bit pattern; otherwise `letters` must be sorted and distinct,
     /// over bits of `aps`). Checks the sizes, that every entry and `initial` is a state, and
@@ -389,7 +473,17 @@ impl Dfa {
         if let Some(t) = trap {
             state_names[t as usize] = "false".to_string();
         }
-        Dfa { aps, letters, delta, initial, accepting, trap, state_names, dist }
+        Dfa {
+            aps,
+            letters,
+            delta,
+            initial,
+            accepting,
+            trap,
+            state_names,
+            dist,
+            semantics: Semantics::CoSafe,
+        }
     }
 }
 

@@ -6,8 +6,14 @@
 //! given letters, and may overlap elsewhere); HOA output uses exact guards instead (each
 //! edge holds exactly its letters), so it stays deterministic, and it does not claim
 //! `complete`.
+//!
+//! A DFA of finite traces ([`Semantics::Finite`]) says so in each format: JSON has
+//! `"semantics": "ltlf"` (co-safe automata have no such field, so their bytes are as
+//! before), HOA a header `ltl-irl-semantics: ltlf` and a comment (its `{0}` marks are
+//! the final states of a finite-word automaton, not Büchi acceptance; HOA has no
+//! acceptance condition for finite words), DOT a comment.
 
-use crate::dfa::{Dfa, DfaState};
+use crate::dfa::{Dfa, DfaState, Semantics};
 use crate::guard::{Cube, MAX_ISOP_VARS, cover, show, show_hoa};
 use std::collections::HashMap;
 use std::fmt::Write;
@@ -114,7 +120,9 @@ impl Dfa {
     /// The automaton as JSON:
     /// `{"aps": [...], "states": n, "initial": 0, "accepting": [...], "rejecting": [...],
     /// "edges": [{"from": q, "to": q', "guard": "a & !b"}, ...]}`; `rejecting` lists the
-    /// trap (empty when there is none).
+    /// trap (empty when there is none). A DFA of [`Semantics::Finite`] also has
+    /// `"semantics": "ltlf"` (a trace is accepted when it ends in an accepting state);
+    /// without the field the automaton is co-safe (accepting states absorbing).
     pub fn to_json(&self) -> serde_json::Value {
         let edges: Vec<serde_json::Value> = self
             .edges()
@@ -123,20 +131,31 @@ impl Dfa {
             .collect();
         let accepting: Vec<usize> = (0..self.n_states()).filter(|&q| self.accepting[q]).collect();
         let rejecting: Vec<u32> = self.trap.into_iter().collect();
-        serde_json::json!({
+        let mut j = serde_json::json!({
             "aps": self.aps,
             "states": self.n_states(),
             "initial": self.initial,
             "accepting": accepting,
             "rejecting": rejecting,
             "edges": edges,
-        })
+        });
+        if self.semantics == Semantics::Finite {
+            j["semantics"] = self.semantics.name().into();
+        }
+        j
     }
 
     /// The automaton in HOA v1 with state-based Büchi acceptance: accepting states carry
     /// `{0}` and a `[t]` self-loop, labels use AP indices (`[0&!1]`), states are named by
     /// their obligations. Properties `deterministic complete terminal` (without `complete`
     /// for a restricted alphabet, whose exact guards leave the other valuations undefined).
+    ///
+    /// A DFA of [`Semantics::Finite`] is written the same way but read as an automaton of
+    /// finite words: its `{0}` states are final (a
+    /// non-empty word is accepted when its run ends in one), not Büchi states. It says so
+    /// in the header `ltl-irl-semantics: ltlf` (a lowercase header, which HOA lets a tool
+    /// that does not know it ignore) and a comment; it has no `[t]` self-loop on accepting
+    /// states and no `terminal` property.
     pub fn to_hoa(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(s, "HOA: v1");
@@ -150,10 +169,20 @@ impl Dfa {
         let _ = writeln!(s, "acc-name: Buchi");
         let _ = writeln!(s, "Acceptance: 1 Inf(0)");
         let complete = if self.letters.is_none() { " complete" } else { "" };
+        let finite = self.semantics == Semantics::Finite;
+        let terminal = if finite { "" } else { " terminal" };
         let _ = writeln!(
             s,
-            "properties: trans-labels explicit-labels state-acc deterministic{complete} terminal"
+            "properties: trans-labels explicit-labels state-acc deterministic{complete}{terminal}"
         );
+        if finite {
+            let _ = writeln!(s, "ltl-irl-semantics: ltlf");
+            let _ = writeln!(
+                s,
+                "/* finite words (LTLf): a non-empty word is accepted when its run ends in a \
+                 state marked {{0}}; the marks are final states, not Buchi acceptance */"
+            );
+        }
         if let Some(ls) = &self.letters {
             let _ = writeln!(
                 s,
@@ -179,6 +208,12 @@ impl Dfa {
     pub fn to_dot(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(s, "digraph dfa {{");
+        if self.semantics == Semantics::Finite {
+            let _ = writeln!(
+                s,
+                "  // finite traces (LTLf): a trace is accepted when it ends in a double circle"
+            );
+        }
         let _ = writeln!(s, "  rankdir=LR;");
         let _ = writeln!(s, "  node [shape=circle];");
         let _ = writeln!(s, "  init [shape=point, label=\"\"];");

@@ -29,7 +29,8 @@ pub enum Formula {
     Implies(Box<Formula>, Box<Formula>),
     /// `φ <-> ψ` (also `<=>`).
     Equiv(Box<Formula>, Box<Formula>),
-    /// `X φ`: φ holds at the next position.
+    /// `X φ`: there is a next position and φ holds there (strong next; weak next `WX φ`
+    /// is written `!X !φ` in the tree).
     Next(Box<Formula>),
     /// `F φ` (also `<>`): φ holds eventually.
     Finally(Box<Formula>),
@@ -175,7 +176,7 @@ pub(crate) fn is_plain_ap(name: &str) -> bool {
 
 /// Words that are operators or constants, never propositions.
 pub(crate) fn is_keyword(word: &str) -> bool {
-    matches!(word, "true" | "false" | "xor" | "X" | "F" | "G" | "U" | "R" | "W" | "M")
+    matches!(word, "true" | "false" | "xor" | "X" | "WX" | "F" | "G" | "U" | "R" | "W" | "M")
 }
 
 /// Writes an AP name, quoted with `"` when it is not a plain identifier. Names containing

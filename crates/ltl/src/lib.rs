@@ -1,6 +1,7 @@
 //! Co-safe LTL for `ltl-irl`: a parser for Spot's syntax, the syntactic co-safety check,
 //! the construction of the minimal complete DFA of a formula's good prefixes by
-//! progression, and its export as HOA v1, DOT and JSON.
+//! progression, and its export as HOA v1, DOT and JSON; and LTLf, the same formulas on
+//! finite traces ([`Semantics::Finite`], [`Dfa::build_as`], `docs/ltlf.md`).
 //!
 //! ```
 //! use ltl::{BuildOptions, Dfa};
@@ -24,13 +25,16 @@ mod dfa;
 mod diagram;
 mod error;
 mod export;
+mod finite;
 mod formula;
 mod guard;
 mod minimise;
 mod parse;
 mod progress;
 
-pub use dfa::{BuildOptions, Dfa, DfaState, Letter, STEPS_PER_STATE, STORE_BYTES_PER_STATE};
+pub use dfa::{
+    BuildOptions, Dfa, DfaState, Letter, STEPS_PER_STATE, STORE_BYTES_PER_STATE, Semantics,
+};
 pub use error::{ErrorKind, LtlError, MAX_ECHO};
 pub use formula::{Formula, operator_lookalikes};
 pub use parse::{MAX_DEPTH, parse};

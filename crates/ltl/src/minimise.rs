@@ -1,6 +1,9 @@
 //! From the raw progression automaton to the minimal one: the acceptance attractor (a
 //! state from which every path meets acceptance becomes accepting, and accepting states
 //! become absorbing), Moore partition refinement, and the quotient numbered breadth-first.
+//! On finite traces ([`Semantics::Finite`]) acceptance is read at the end of the trace:
+//! no attractor, no absorbing states, and the initial state, which only the empty word
+//! (no trace) ends in, may take the acceptance of a state it is then merged with.
 //!
 //! The raw transitions come in one of two forms behind [`Rows`]: dense rows over an
 //! explicit letter list ([`DenseRows`], the restricted alphabets) or one decision diagram
@@ -12,6 +15,7 @@
 //! ## Reference
 //! E. F. Moore, "Gedanken-experiments on sequential machines", Automata Studies (1956).
 
+use crate::dfa::Semantics;
 use crate::diagram::{Diagrams, Ref, leaf};
 use rustc_hash::FxHashMap as FxMap;
 use std::collections::VecDeque;
@@ -83,10 +87,44 @@ impl Quotient {
     }
 }
 
-/// Attractor, absorbing acceptance and Moore refinement; raw state 0 is initial.
-pub(crate) fn minimise(rows: &mut impl Rows, mut accepting: Vec<bool>) -> Quotient {
+/// Attractor and absorbing acceptance (co-safe only), Moore refinement, the initial
+/// state's don't-care (finite only) and the quotient; raw state 0 is initial.
+pub(crate) fn minimise(
+    rows: &mut impl Rows,
+    mut accepting: Vec<bool>,
+    semantics: Semantics,
+) -> Quotient {
     let n = rows.n_states();
-    // Attractor: q joins when every successor is in.
+    if semantics == Semantics::CoSafe {
+        attract(rows, &mut accepting);
+    }
+    let (mut class, n_classes) = refine(rows, &accepting);
+    if semantics == Semantics::Finite {
+        merge_initial(rows, &mut class, &mut accepting);
+    }
+    // Quotient, numbered breadth-first from the initial state over letters in order.
+    let mut new_of_class = vec![u32::MAX; n_classes];
+    let mut reps: Vec<usize> = vec![0];
+    new_of_class[class[0] as usize] = 0;
+    let mut i = 0;
+    while i < reps.len() {
+        for &s in rows.successors(reps[i]) {
+            let c = class[s as usize] as usize;
+            if new_of_class[c] == u32::MAX {
+                new_of_class[c] = reps.len() as u32;
+                reps.push(s as usize);
+            }
+        }
+        i += 1;
+    }
+    debug_assert!(n == 0 || reps[0] == 0);
+    Quotient { class, new_of_class, reps, accepting }
+}
+
+/// The attractor of acceptance: q joins when every successor is in; then every accepting
+/// state is made absorbing.
+fn attract(rows: &mut impl Rows, accepting: &mut [bool]) {
+    let n = rows.n_states();
     let mut preds: Vec<Vec<u32>> = vec![Vec::new(); n];
     let mut out_deg = vec![0usize; n];
     for q in 0..n {
@@ -115,7 +153,12 @@ pub(crate) fn minimise(rows: &mut impl Rows, mut accepting: Vec<bool>) -> Quotie
             rows.make_absorbing(q);
         }
     }
-    // Moore refinement: the class of q in the next round is (class[q], key of its row).
+}
+
+/// Moore refinement from the partition by acceptance: the class of q in the next round
+/// is (class[q], key of its row). Returns the classes and their number.
+fn refine(rows: &mut impl Rows, accepting: &[bool]) -> (Vec<u32>, usize) {
+    let n = rows.n_states();
     let mut class: Vec<u32> = accepting.iter().map(|&a| u32::from(!a)).collect();
     let mut n_classes =
         usize::from(accepting.iter().any(|&a| a)) + usize::from(accepting.iter().any(|&a| !a));
@@ -134,22 +177,26 @@ pub(crate) fn minimise(rows: &mut impl Rows, mut accepting: Vec<bool>) -> Quotie
         }
         n_classes = index.len();
     }
-    // Quotient, numbered breadth-first from the initial state over letters in order.
-    let mut new_of_class = vec![u32::MAX; n_classes];
-    let mut reps: Vec<usize> = vec![0];
-    new_of_class[class[0] as usize] = 0;
-    let mut i = 0;
-    while i < reps.len() {
-        for &s in rows.successors(reps[i]) {
-            let c = class[s as usize] as usize;
-            if new_of_class[c] == u32::MAX {
-                new_of_class[c] = reps.len() as u32;
-                reps.push(s as usize);
-            }
-        }
-        i += 1;
+    (class, n_classes)
+}
+
+/// On finite traces, the acceptance of the initial state is read only on the empty word,
+/// which is no trace: when no state leads back to it and it is alone in its class, it
+/// joins the class of a state with the same successors (necessarily of the other
+/// acceptance, the classes being Moore's), and takes that state's acceptance. The
+/// automaton then has one state fewer and accepts the same non-empty traces; without such
+/// a state it is already the smallest (every other state is reached by a trace).
+fn merge_initial(rows: &mut impl Rows, class: &mut [u32], accepting: &mut [bool]) {
+    let n = class.len();
+    let reentered = (0..n).any(|q| rows.successors(q).contains(&0));
+    if reentered || (1..n).any(|q| class[q] == class[0]) {
+        return;
     }
-    Quotient { class, new_of_class, reps, accepting }
+    let keys = rows.keys(class);
+    if let Some(q) = (1..n).find(|&q| keys[q] == keys[0]) {
+        class[0] = class[q];
+        accepting[0] = accepting[q];
+    }
 }
 
 /// Raw transitions as a dense table over an explicit letter list.

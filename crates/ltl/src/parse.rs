@@ -1,14 +1,18 @@
 //! The parser for Spot's LTL syntax: a lexer and a precedence-climbing parser producing a
 //! spanned tree (spans feed error messages of later stages) that converts to [`Formula`].
 //!
-//! Syntax: constants `true`, `false`, `1`, `0`; unary `!`, `X`, `F` (`<>`), `G` (`[]`);
+//! Syntax: constants `true`, `false`, `1`, `0`; unary `!`, `X`, `WX`, `F` (`<>`), `G` (`[]`);
 //! binary, loosest first: `->` (`=>`) and `<->` (`<=>`), right-associative; `|` (`||`);
 //! `xor` (`^`); `&` (`&&`); `U`, `R`, `W`, `M`, right-associative; parentheses. Atomic
 //! propositions are identifiers (`[A-Za-z_][A-Za-z0-9_]*`, not a keyword) or
 //! double-quoted strings without escapes.
 //!
 //! Departure from Spot: a word is one token, so `Fa` and `GFa` are propositions named
-//! `Fa` and `GFa`, not `F a` and `G F a`; write the operators as separate words.
+//! `Fa` and `GFa`, not `F a` and `G F a`; write the operators as separate words. And
+//! `WX`, weak next, is this project's keyword (Spot has none; on finite traces Spot's `X`
+//! is weak and `X[!]` strong, where here `X` is always strong next, as in co-safe mode):
+//! `WX φ` is read as its definition `!X !φ`, which is `X φ` on infinite words, so a
+//! proposition named `WX` must be quoted.
 
 use crate::error::LtlError;
 use crate::formula::{Formula, PREC_AND, PREC_IMP, PREC_OR, PREC_TEMPORAL, PREC_XOR};
@@ -31,6 +35,8 @@ pub(crate) enum Kind {
     Implies,
     Equiv,
     Next,
+    /// `WX`: read as `!X !φ` by [`Spanned::to_formula`].
+    WeakNext,
     Finally,
     Globally,
     Until,
@@ -88,6 +94,7 @@ impl Spanned {
             Kind::Ap(a) => Formula::Ap(a.clone()),
             Kind::Not => Formula::Not(k(0)),
             Kind::Next => Formula::Next(k(0)),
+            Kind::WeakNext => Formula::Not(Box::new(Formula::Next(Box::new(Formula::Not(k(0)))))),
             Kind::Finally => Formula::Finally(k(0)),
             Kind::Globally => Formula::Globally(k(0)),
             Kind::And => Formula::And(k(0), k(1)),
@@ -179,6 +186,7 @@ fn lex(input: &str) -> Result<Vec<Token>, LtlError> {
                 "false" => Tok::Atom(Kind::False),
                 "xor" => Tok::Binary(Kind::Xor),
                 "X" => Tok::Unary(Kind::Next),
+                "WX" => Tok::Unary(Kind::WeakNext),
                 "F" => Tok::Unary(Kind::Finally),
                 "G" => Tok::Unary(Kind::Globally),
                 "U" => Tok::Binary(Kind::Until),
@@ -387,15 +395,17 @@ pub(crate) fn parse_spanned(input: &str) -> Result<Spanned, LtlError> {
 
 /// Parses a formula in Spot's syntax.
 ///
-/// Constants `true`, `false`, `1`, `0`; unary `!`, `X`, `F` (also `<>`), `G` (also `[]`),
+/// Constants `true`, `false`, `1`, `0`; unary `!`, `X`, `WX`, `F` (also `<>`), `G` (also `[]`),
 /// binding tightest; binary operators from loosest to tightest: `->` (`=>`, `-->`) and
 /// `<->` (`<=>`, `<-->`), right-associative; `|` (`||`); `xor` (`^`); `&` (`&&`); `U`,
 /// `R`, `W`, `M`, right-associative. Atomic propositions are identifiers
-/// (`[A-Za-z_][A-Za-z0-9_]*` other than the keywords `true false xor X F G U R W M`) or
+/// (`[A-Za-z_][A-Za-z0-9_]*` other than the keywords `true false xor X WX F G U R W M`) or
 /// double-quoted strings without escapes. Nesting is limited to [`MAX_DEPTH`] levels.
 ///
 /// Departure from Spot: a word is one token, so `Fa` and `GFa` are propositions named
-/// `Fa` and `GFa`, not `F a` and `G F a`; write operators as separate words.
+/// `Fa` and `GFa`, not `F a` and `G F a`; write operators as separate words. `WX φ`,
+/// weak next (true at the last position of a finite trace, where the strong `X φ` is
+/// false), is not Spot's: it is parsed as its definition `!X !φ`.
 ///
 /// ```
 /// let f = ltl::parse("a & b U c").unwrap();
@@ -403,6 +413,7 @@ pub(crate) fn parse_spanned(input: &str) -> Result<Spanned, LtlError> {
 /// assert_eq!(f, ltl::parse("a & (b U c)").unwrap());
 /// let err = ltl::parse("a U").unwrap_err();
 /// assert_eq!(err.to_string(), "expected a formula after 'U' at 3");
+/// assert_eq!(ltl::parse("WX a").unwrap(), ltl::parse("!X !a").unwrap());
 /// ```
 pub fn parse(input: &str) -> Result<Formula, LtlError> {
     Ok(parse_spanned(input)?.to_formula())

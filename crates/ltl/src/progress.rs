@@ -28,6 +28,11 @@
 //! many cubes in the formula's size (`F(X a) & … & F(X^k a)`: 2^k), made and minimised
 //! before it is a state, so neither the state nor the entry budget would see it in time.
 //!
+//! On finite traces ([`crate::Semantics::Finite`]) the same progression reads every
+//! operator: `G`, `R` and `W` by their fixed points (`prog(G φ) = prog(φ) ∧ G φ`, …),
+//! and `X φ` and `WX φ` leave `φ ∧ NOT_EMPTY` and `φ ∨ EMPTY`, which ask whether the
+//! trace goes on ([`crate::finite`]).
+//!
 //! ## Reference
 //! F. Bacchus and F. Kabanza, "Using temporal logics to express search control knowledge
 //! for planning", Artificial Intelligence 116 (2000): the progression rules.
@@ -220,7 +225,7 @@ impl Progression {
         let mut support = vec![0u64; arena.nodes.len()];
         for (i, node) in arena.nodes.iter().enumerate() {
             support[i] = match node {
-                Node::True | Node::False | Node::X(_) => 0,
+                Node::True | Node::False | Node::X(_) | Node::WX(_) => 0,
                 Node::Lit(p, _) => 1u64 << p,
                 Node::And(ks) | Node::Or(ks) => ks.iter().fold(0, |m, &k| m | support[k as usize]),
                 Node::F(a) | Node::G(a) => support[*a as usize],
@@ -345,7 +350,8 @@ impl Progression {
         r
     }
 
-    /// The diagram of prog(id) for any co-safe subformula: letter ↦ the obligation left.
+    /// The diagram of prog(id) for any subformula (with `G`, `R`, `W` and `WX` on finite
+    /// traces only): letter ↦ the obligation left.
     pub fn prog_diagram(&mut self, id: Id) -> Ref {
         let memo = self.prog_diagrams[id as usize];
         if memo != u32::MAX {
@@ -373,9 +379,10 @@ impl Progression {
                 }
                 acc
             }
-            // prog(X φ) = φ
-            Node::X(a) => {
-                let d = self.dnf_of(a);
+            // prog(X φ) = φ, and on finite traces there must be a next position;
+            // prog(WX φ) = φ, or the trace ends here (crate::finite).
+            Node::X(a) | Node::WX(a) => {
+                let d = self.next_obligation(id, a);
                 leaf(self.intern(d))
             }
             // prog(F φ) = prog(φ) ∨ F φ
@@ -401,8 +408,29 @@ impl Progression {
                 let keep = self.apply(true, pb, m);
                 self.apply(false, now, keep)
             }
-            // Not reachable after the co-safety check; a conservative answer anyway.
-            Node::G(_) | Node::R(..) | Node::W(..) => FALSE_LEAF,
+            // Finite traces only (the co-safety check refuses them otherwise):
+            // prog(G φ) = prog(φ) ∧ G φ
+            Node::G(a) => {
+                let pa = self.prog_diagram(a);
+                let m = me(self);
+                self.apply(true, pa, m)
+            }
+            // prog(φ R ψ) = prog(ψ) ∧ (prog(φ) ∨ φ R ψ)
+            Node::R(a, b) => {
+                let pb = self.prog_diagram(b);
+                let pa = self.prog_diagram(a);
+                let m = me(self);
+                let keep = self.apply(false, pa, m);
+                self.apply(true, pb, keep)
+            }
+            // prog(φ W ψ) = prog(ψ) ∨ (prog(φ) ∧ φ W ψ)
+            Node::W(a, b) => {
+                let pb = self.prog_diagram(b);
+                let pa = self.prog_diagram(a);
+                let m = me(self);
+                let keep = self.apply(true, pa, m);
+                self.apply(false, pb, keep)
+            }
         };
         self.prog_diagrams[id as usize] = r;
         r
@@ -554,11 +582,26 @@ impl Progression {
         d
     }
 
+    /// The obligation that `X φ` or `WX φ` (the atom `id`, `φ` its operand `a`) leaves
+    /// the rest of the trace: `φ` on infinite words; on finite traces `φ ∧ NOT_EMPTY`
+    /// for `X` (strong: the next position must exist) and `φ ∨ EMPTY` for `WX`
+    /// ([`crate::finite`]).
+    fn next_obligation(&mut self, id: Id, a: Id) -> Dnf {
+        let d = self.dnf_of(a);
+        if !self.arena.finite {
+            return d;
+        }
+        match self.arena.nodes[id as usize] {
+            Node::X(_) => self.and(&d, &vec![vec![crate::finite::NOT_EMPTY]]),
+            _ => self.or(d, vec![vec![crate::finite::EMPTY]]),
+        }
+    }
+
     fn support(&self, id: Id) -> u64 {
         self.support[id as usize]
     }
 
-    /// prog(id, letter) for any co-safe subformula.
+    /// prog(id, letter) for any subformula (see [`Progression::prog_diagram`]).
     fn prog(&mut self, id: Id, letter: u64) -> Dnf {
         match self.arena.nodes[id as usize].clone() {
             Node::True => dnf_true(),
@@ -604,8 +647,8 @@ impl Progression {
                     Vec::new()
                 }
             }
-            // prog(X φ) = φ
-            Node::X(a) => self.dnf_of(a),
+            // prog(X φ) = φ (∧ NOT_EMPTY on finite traces), prog(WX φ) = φ ∨ EMPTY
+            Node::X(a) | Node::WX(a) => self.next_obligation(id, a),
             // prog(F φ) = prog(φ) ∨ F φ
             Node::F(a) => {
                 let pa = self.prog(a, letter);
@@ -626,8 +669,27 @@ impl Progression {
                 let keep = self.and(&pb, &me);
                 self.or(now, keep)
             }
-            // Not reachable after the co-safety check; a conservative answer anyway.
-            _ => Vec::new(),
+            // Finite traces only: prog(G φ) = prog(φ) ∧ G φ
+            Node::G(a) => {
+                let pa = self.prog(a, letter);
+                self.and(&pa, &me)
+            }
+            // prog(φ R ψ) = prog(ψ) ∧ (prog(φ) ∨ φ R ψ)
+            Node::R(a, b) => {
+                let pb = self.prog(b, letter);
+                let pa = self.prog(a, letter);
+                let keep = self.or(pa, me);
+                self.and(&pb, &keep)
+            }
+            // prog(φ W ψ) = prog(ψ) ∨ (prog(φ) ∧ φ W ψ)
+            Node::W(a, b) => {
+                let pb = self.prog(b, letter);
+                let pa = self.prog(a, letter);
+                let keep = self.and(&pa, &me);
+                self.or(pb, keep)
+            }
+            // Not atoms: handled by `prog`.
+            Node::True | Node::False | Node::And(_) | Node::Or(_) => Vec::new(),
         };
         self.prog_memo.insert(key, d.clone());
         d
