@@ -1,5 +1,6 @@
-//! `ltl-irl dfa`: build the minimal complete DFA of a co-safe formula and print it as DOT,
-//! HOA v1 or JSON.
+//! `ltl-irl dfa`: build the minimal complete DFA of a co-safe formula (or, with
+//! `--semantics ltlf`, of any formula on finite traces) and print it as DOT, HOA v1 or
+//! JSON.
 
 use crate::cmd::BadInput;
 use anyhow::Context;
@@ -16,6 +17,27 @@ pub enum Format {
     Json,
 }
 
+/// How `ltl-irl dfa` reads the formula (`--semantics`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SemanticsArg {
+    /// Infinite words: the DFA of the good prefixes of a co-safe formula (accepting states
+    /// absorbing).
+    CoSafe,
+    /// LTLf, finite non-empty traces: any formula; a trace is accepted when it ends in an
+    /// accepting state (`X` strong next, `WX` weak next).
+    Ltlf,
+}
+
+impl SemanticsArg {
+    /// The library's semantics.
+    fn semantics(self) -> ltl::Semantics {
+        match self {
+            SemanticsArg::CoSafe => ltl::Semantics::CoSafe,
+            SemanticsArg::Ltlf => ltl::Semantics::Finite,
+        }
+    }
+}
+
 /// Arguments of `ltl-irl dfa`.
 #[derive(clap::Args, Debug)]
 #[command(
@@ -25,14 +47,20 @@ pub enum Format {
     Example:\n  \
     ltl-irl dfa '(r | y) | ((!r U y) & (!y U g1) & (!y U g2))'\n  \
     ltl-irl dfa 'F a & F b' --format hoa\n  \
-    ltl-irl dfa 'a U (b & X c)' --format json | jq .edges"
+    ltl-irl dfa 'a U (b & X c)' --format json | jq .edges\n  \
+    ltl-irl dfa 'G (a -> WX b)' --semantics ltlf"
 )]
 pub struct Args {
-    /// The co-safe LTL formula, in Spot's syntax (quote it for the shell).
+    /// The co-safe LTL formula (any LTLf formula with `--semantics ltlf`), in Spot's
+    /// syntax (quote it for the shell).
     pub formula: String,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Dot)]
     pub format: Format,
+    /// Infinite words and good prefixes of a co-safe formula, or finite traces (LTLf:
+    /// every operator, acceptance at the end of the trace, `docs/ltlf.md`).
+    #[arg(long, value_enum, default_value_t = SemanticsArg::CoSafe)]
+    pub semantics: SemanticsArg,
     #[command(flatten)]
     pub budget: super::budget::DfaBudgetArgs,
 }
@@ -41,14 +69,21 @@ pub struct Args {
 /// [`BadInput`] marker is the source, since [`crate::cmd::exit_code`] walks the chain),
 /// message: `invalid formula:`, the error, then the formula with a caret line. A formula
 /// over the construction's budget is a failed run instead (exit code 1), and its message
-/// names the budget and the option that raises it.
+/// names the budget and the option that raises it. A formula that is not co-safe gets a
+/// last line saying that `--semantics ltlf` reads it (on finite traces).
 fn bad_formula(e: &ltl::LtlError, formula: &str) -> anyhow::Error {
     match e.kind() {
         ltl::ErrorKind::FailedRun => {
             anyhow::anyhow!("the DFA construction stopped at its budget: {e}")
         }
         _ => {
-            anyhow::Error::new(BadInput).context(format!("invalid formula: {}", e.render(formula)))
+            let mut msg = format!("invalid formula: {}", e.render(formula));
+            if matches!(e, ltl::LtlError::NotCoSafe { .. }) {
+                msg.push_str(
+                    "\n`--semantics ltlf` accepts it: the formula read on finite traces (LTLf)",
+                );
+            }
+            anyhow::Error::new(BadInput).context(msg)
         }
     }
 }
@@ -57,7 +92,8 @@ fn bad_formula(e: &ltl::LtlError, formula: &str) -> anyhow::Error {
 /// whose message shows the formula with a caret under the problem.
 pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let opts = args.budget.options();
-    let dfa = Dfa::build(&args.formula, &opts).map_err(|e| bad_formula(&e, &args.formula))?;
+    let dfa = Dfa::build_as(&args.formula, args.semantics.semantics(), &opts)
+        .map_err(|e| bad_formula(&e, &args.formula))?;
     let text = match args.format {
         Format::Dot => dfa.to_dot(),
         Format::Hoa => dfa.to_hoa(),
@@ -114,5 +150,17 @@ mod tests {
         let err = bad_formula(&Dfa::build(f, &opts).unwrap_err(), f);
         assert_eq!(crate::cmd::exit_code(&err), 1);
         assert!(crate::cmd::message(&err).contains("--max-states"));
+    }
+
+    #[test]
+    fn a_formula_that_is_not_co_safe_is_pointed_to_ltlf() {
+        let f = "G a";
+        let err = bad_formula(&Dfa::build(f, &BuildOptions::default()).unwrap_err(), f);
+        assert_eq!(crate::cmd::exit_code(&err), 2);
+        let msg = crate::cmd::message(&err);
+        assert!(msg.contains("is not co-safe") && msg.contains("\n  G a\n  ^"), "{msg}");
+        assert!(msg.ends_with(
+            "\n`--semantics ltlf` accepts it: the formula read on finite traces (LTLf)"
+        ));
     }
 }
