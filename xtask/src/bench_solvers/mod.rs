@@ -25,7 +25,11 @@
 //!   pseudo-random set D of pairs, and the paper's g = sum, μ = 0.01);
 //! * (d) the same evaluation as an optimiser makes it: each Q solve warm-started from the
 //!   last (`EvalOptions::warm_start`, the default), θ moving by 0.01 in every component
-//!   between calls (a gradient step of 0.01 with gradient entries of order 1).
+//!   between calls (a gradient step of 0.01 with gradient entries of order 1);
+//! * (c) and (d) again under the maximum causal entropy model (not the paper's;
+//!   `Evaluator::with_policy_model(PolicyModel::MaxEnt)`, V = log Σ exp Q), each on a
+//!   fresh evaluator, in the same process as the paper model's (c) and (d), for their
+//!   ratio (`--no-maxent` skips them).
 //!
 //! The baseline column is one plain sparse product z ← P_π x over the transient states of
 //! the ȳ system (the same chain), so the other columns can be read as multiples of it.
@@ -43,7 +47,7 @@ mod setup;
 mod storm;
 
 use anyhow::{Context, bail};
-use report::{document, fmt_s, mib, query_table, table, targets, theta_flag};
+use report::{document, fmt_s, maxent_table, mib, query_table, table, targets, theta_flag};
 use solvers::{EvalOptions, GradientMode};
 use std::path::PathBuf;
 
@@ -95,6 +99,10 @@ pub struct Args {
     /// (`SolverOptions::ilu_fill_undiscounted` = 0), to compare in one build.
     #[arg(long)]
     pub no_ilu_fill: bool,
+    /// Skip (c) and (d) under the maximum causal entropy policy model (measured by
+    /// default beside the paper model's, in the same child).
+    #[arg(long)]
+    pub no_maxent: bool,
 }
 
 /// What a child process measures.
@@ -224,6 +232,18 @@ struct Row {
     /// Storm on the same chain, where stormpy is installed.
     #[serde(default)]
     storm: Option<Storm>,
+    /// (c) and (d) under the maximum causal entropy model, unless `--no-maxent`.
+    #[serde(default)]
+    maxent: Option<ModelTimes>,
+}
+
+/// (c) and (d) under one policy model, each on a fresh evaluator, and the steps of a
+/// cold Q solve at θ.
+#[derive(serde::Serialize, serde::Deserialize, Debug, Clone)]
+struct ModelTimes {
+    full_s: f64,
+    warm_s: f64,
+    q_iterations: usize,
 }
 
 /// The one-off ȳ query of a [`Phase::Query`] child: product, set-up and solve (each the
@@ -266,7 +286,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(n) = args.one {
         let (mode, variant) = (args.gradient.mode(), Variant::of(&args));
         let json = match args.phase {
-            Phase::Main => serde_json::to_string(&phases::one(n, mode, theta, variant)?)?,
+            Phase::Main => {
+                serde_json::to_string(&phases::one(n, mode, theta, variant, !args.no_maxent)?)?
+            }
             Phase::Full => serde_json::to_string(&phases::full_peak(n, mode, theta, variant)?)?,
             Phase::Query => serde_json::to_string(&phases::query(n)?)?,
         };
@@ -279,6 +301,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .args(["bench-solvers", "--one", &n.to_string(), "--gradient", args.gradient.flag()])
             .args(["--phase", phase.flag(), "--theta", &theta_flag])
             .args(Variant::of(&args).flags())
+            .args(args.no_maxent.then_some("--no-maxent"))
             .output()
             .with_context(|| format!("running {} for N = {n}", exe.display()))?;
         if !out.status.success() {
@@ -331,11 +354,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
         Err(why) => format!("Storm was not run: {why}.\n"),
     };
-    let table = table(&rows) + "\n" + &query_table(&rows) + "\n" + &storm_line + &targets(&rows);
+    let table = table(&rows)
+        + "\n"
+        + &maxent_table(&rows)
+        + &query_table(&rows)
+        + "\n"
+        + &storm_line
+        + &targets(&rows);
     print!("{table}");
     if args.write {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
-        let doc = document(&table, &sizes.join(","), args.gradient, theta, Variant::of(&args));
+        let mut flags = Variant::of(&args).flags();
+        if args.no_maxent {
+            flags.push("--no-maxent");
+        }
+        let doc = document(&table, &sizes.join(","), args.gradient, theta, &flags);
         let path: PathBuf = crate::workspace_root().join("docs/results/bench-solvers.md");
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

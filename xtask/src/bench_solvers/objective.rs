@@ -33,6 +33,11 @@ impl<'a> BenchObjective<'a> {
         Self { features, mode, variant, demo_rows: demonstrated_rows(pm), initial, dj_dy }
     }
 
+    /// The features J is differentiated along.
+    pub(super) fn features(&self) -> &'a Features {
+        self.features
+    }
+
     /// One J and ∇J at θ: Q, then ȳ beside its adjoint ψ, and the adjoint φ of Q trailing
     /// ψ (as `irl` evaluates J_mle + μ·sum ȳ).
     pub(super) fn full(

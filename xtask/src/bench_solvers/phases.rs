@@ -4,7 +4,7 @@
 use super::objective::BenchObjective;
 use super::setup::{bench_features, bench_product, measure};
 use super::*;
-use solvers::{DQ, Evaluator, Features, QSolution};
+use solvers::{DQ, Evaluator, Features, PolicyModel, QSolution};
 use std::time::Instant;
 
 /// The baseline, z ← P_π x over the transient states of the ȳ system: its time, and the
@@ -99,6 +99,7 @@ pub(super) fn one(
     mode: GradientMode,
     theta: [f64; 5],
     variant: Variant,
+    maxent: bool,
 ) -> anyhow::Result<Row> {
     faer::set_global_parallelism(faer::Par::Seq);
     let t0 = Instant::now();
@@ -134,7 +135,12 @@ pub(super) fn one(
     let largest_block = y_stats.map_or(0, |s| s.largest_block);
     // A fresh evaluator for (d), the first dropped.
     drop(ev);
-    let warm_s = warm_phase(&product, &objective, theta, variant, reps)?;
+    let warm_s = warm_phase(&product, &objective, theta, variant, reps, PolicyModel::Boltzmann)?;
+    let maxent = if maxent {
+        Some(model_phases(&product, &objective, theta, variant, reps, PolicyModel::MaxEnt)?)
+    } else {
+        None
+    };
     Ok(Row {
         n,
         states: product.n_states(),
@@ -157,7 +163,48 @@ pub(super) fn one(
         q_eliminations: a.eliminations,
         query: None,
         storm: None,
+        maxent,
     })
+}
+
+/// (c) and (d) under `model`, each on a fresh evaluator, and the steps of a cold Q solve
+/// at θ.
+fn model_phases(
+    product: &mdp::Product,
+    objective: &BenchObjective<'_>,
+    theta: [f64; 5],
+    variant: Variant,
+    reps: usize,
+    model: PolicyModel,
+) -> anyhow::Result<ModelTimes> {
+    let mut ev = evaluator(product, variant, false, model)?;
+    let q_iterations = ev.solve_q(&objective.features().reward(&theta))?.iterations;
+    let mut step = 0.0;
+    let (full_s, _) = measure(reps, || {
+        step += 1e-9;
+        let mut th = theta;
+        th[4] += step;
+        objective.full(&mut ev, &th)
+    })?;
+    drop(ev);
+    let warm_s = warm_phase(product, objective, theta, variant, reps, model)?;
+    Ok(ModelTimes { full_s, warm_s, q_iterations })
+}
+
+/// An evaluator of the product's J under `model`, warm-started or cold.
+fn evaluator(
+    product: &mdp::Product,
+    variant: Variant,
+    warm_start: bool,
+    model: PolicyModel,
+) -> anyhow::Result<Evaluator<'_>> {
+    Ok(Evaluator::new(
+        product.mdp(),
+        GAMMA,
+        Some(solvers::Target::new(product.accepting(), product.reach())),
+        variant.options(warm_start),
+    )?
+    .with_policy_model(model))
 }
 
 /// What phase (a) measured: the fastest time and the peak, and the steps and nonlinear
@@ -257,22 +304,18 @@ fn full_phase(
     Ok((full_s, full_seq_s))
 }
 
-/// (d) As in an optimiser: a fresh evaluator with warm Q starts (the default), θ moving by
-/// ±0.01 in every component between calls (a gradient step of 0.01 with gradient entries
-/// of order 1).
+/// (d) As in an optimiser: a fresh evaluator under `model` with warm Q starts (the
+/// default), θ moving by ±0.01 in every component between calls (a gradient step of 0.01
+/// with gradient entries of order 1).
 fn warm_phase(
     product: &mdp::Product,
     objective: &BenchObjective<'_>,
     theta: [f64; 5],
     variant: Variant,
     reps: usize,
+    model: PolicyModel,
 ) -> anyhow::Result<f64> {
-    let mut ev_warm = Evaluator::new(
-        product.mdp(),
-        GAMMA,
-        Some(solvers::Target::new(product.accepting(), product.reach())),
-        variant.options(true),
-    )?;
+    let mut ev_warm = evaluator(product, variant, true, model)?;
     let mut sign = 1.0;
     let (warm_s, _) = measure(reps, || {
         sign = -sign;

@@ -203,17 +203,52 @@ pub(super) fn theta_flag(theta: [f64; 5]) -> String {
     theta.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(",")
 }
 
+/// (c) and (d) under the maximum causal entropy model beside the paper model's (empty
+/// when no row has them, `--no-maxent`).
+pub(super) fn maxent_table(rows: &[Row]) -> String {
+    if rows.iter().all(|r| r.maxent.is_none()) {
+        return String::new();
+    }
+    let mut s = String::from(
+        "(c) and (d) under the maximum causal entropy policy model (not the paper's: V = \
+         log Σ exp Q, `Evaluator::with_policy_model(PolicyModel::MaxEnt)`), the same J, θ and \
+         repetitions, each on a fresh evaluator in the same process as the paper model's \
+         columns above, with the ratio MaxEnt / Eq. 3 and the steps of a cold Q solve at θ.\n\n\
+         | N | product states | (c) full, Eq. 3 | (c) full, MaxEnt | MaxEnt / Eq. 3 | (d) warm, Eq. 3 | (d) warm, MaxEnt | MaxEnt / Eq. 3 | Q steps, Eq. 3 / MaxEnt |\n\
+         |---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let Some(m) = &r.maxent else { continue };
+        let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} | {} | {:.2} | {} | {} | {:.2} | {} / {} |",
+            r.states,
+            fmt_s(r.full_s),
+            fmt_s(m.full_s),
+            m.full_s / r.full_s,
+            fmt_s(r.warm_s),
+            fmt_s(m.warm_s),
+            m.warm_s / r.warm_s,
+            r.q_iterations,
+            m.q_iterations,
+        );
+    }
+    s.push('\n');
+    s
+}
+
 pub(super) fn document(
     table: &str,
     sizes: &str,
     gradient: Gradient,
     theta: [f64; 5],
-    variant: Variant,
+    extra_flags: &[&str],
 ) -> String {
     let flag = gradient.flag();
     let mut flags =
         if theta == THETA { String::new() } else { format!(" --theta {}", theta_flag(theta)) };
-    for f in variant.flags() {
+    for f in extra_flags {
         flags += " ";
         flags += f;
     }
