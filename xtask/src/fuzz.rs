@@ -386,8 +386,11 @@ fn execute(target: Target, input: &Input, fx: &Fixtures, scratch: &Path) -> Resu
     let main = &input.files[0].1;
     Ok(match target {
         Target::Formula => {
-            let opts =
-                ltl::BuildOptions { max_states: 2_000, max_table_entries: 1 << 22, alphabet: None };
+            let opts = ltl::BuildOptions {
+                max_states: 2_000,
+                max_table_entries: 1 << 22,
+                ..Default::default()
+            };
             match ltl::Dfa::build(main, &opts) {
                 Ok(dfa) => {
                     assert!(dfa.n_states() >= 1 && dfa.initial().0 < dfa.n_states() as u32);

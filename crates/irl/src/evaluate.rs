@@ -60,6 +60,11 @@ pub struct PolicyEvaluation {
     pub system: SystemStats,
     /// Seconds per phase.
     pub timings: Timings,
+    /// Under finite-trace semantics, the probability of never ending (never entering a
+    /// terminal state, so never accepted), per product state and over S̄_I; `None` for a
+    /// co-safe product.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub never_ends: Option<(Vec<f64>, OverInitial)>,
 }
 
 /// ȳ of Eq. (5) for the policy `pi` (one probability per product row) on `product`:
@@ -107,6 +112,14 @@ pub fn evaluate_policy(
     }
     let system = ev.stats().clone();
     let initial: Vec<usize> = pm.initial().collect();
+    let never_ends = match product.dfa().semantics() {
+        ltl::Semantics::CoSafe => None,
+        ltl::Semantics::Finite => {
+            let never = never_ends(pm, pi, opts)?;
+            let over = OverInitial::of(&never, &initial);
+            Some((never, over))
+        }
+    };
     Ok(PolicyEvaluation {
         over_initial: OverInitial::of(&y.y, &initial),
         y_bar: y.y,
@@ -114,7 +127,18 @@ pub fn evaluate_policy(
         residual: y.residual,
         system,
         timings: Timings { setup_s, solve_s },
+        never_ends,
     })
+}
+
+/// 1 − P(entering a terminal state) under `pi`, per state of `pm`: the probability that
+/// an episode never ends (solved as ȳ with the terminal states as the target, checked).
+fn never_ends(pm: &mdp::Mdp, pi: &[f64], opts: &EvalOptions) -> Result<Vec<f64>, IrlError> {
+    let terminal: Vec<bool> = (0..pm.n_states()).map(|s| pm.is_terminal(s)).collect();
+    let reach = mdp::product::reach_accepting(pm, &terminal);
+    let ends =
+        YBarSolver::new(pm, solvers::Target::new(&terminal, &reach), opts)?.y_bar_checked(pi)?;
+    Ok(ends.y.iter().map(|e| (1.0 - e).clamp(0.0, 1.0)).collect())
 }
 
 /// A learned policy's ȳ against P_max, the best achievable satisfaction, over the initial

@@ -76,6 +76,7 @@ struct TaskParts {
     /// A grid task's map (the shortest-path expert walks it).
     grid: Option<mdp::Grid>,
     formula: String,
+    semantics: ltl::Semantics,
     initial: Vec<StateId>,
     demonstrations: Vec<Trajectory>,
     settings: LearningSettings,
@@ -88,6 +89,7 @@ pub fn task_to_bytes(task: &LoadedTask) -> Vec<u8> {
         mdp: task.mdp.clone(),
         grid: task.grid.clone(),
         formula: task.formula.clone(),
+        semantics: task.semantics(),
         initial: task.initial.clone(),
         demonstrations: task.demonstrations.clone(),
         settings: task.settings.clone(),
@@ -113,6 +115,7 @@ pub fn task_from_bytes(bytes: &[u8]) -> Result<LoadedTask, IrlError> {
         &b.name,
         b.mdp,
         &b.formula,
+        b.semantics,
         Some(b.initial),
         b.demonstrations,
         b.settings,

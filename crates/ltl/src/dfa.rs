@@ -46,18 +46,20 @@ impl Letter {
 /// starts at [`Dfa::initial`] before anything is read, and the state after reading the
 /// labels `L(s₀) L(s₁) … L(sₙ)` is δ*(q_I, L(s₀)…L(sₙ)) (the product of `mdp` starts at
 /// (s₀, δ(q_I, L(s₀)))).
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Semantics {
     /// Infinite words and their good prefixes (paper Sec. 2.2): the formula must be
     /// syntactically co-safe, a state is accepting once every continuation satisfies
     /// the formula, and accepting states are absorbing.
     #[default]
+    #[serde(rename = "co-safe")]
     CoSafe,
     /// LTLf, finite non-empty traces (De Giacomo and Vardi 2013): every operator, `X`
     /// strong next (false at the last position), `WX` weak next (true there), and a
     /// trace satisfies the formula when the state reached after reading all of it is
     /// accepting. Accepting states are not absorbing in general, and the acceptance of the
     /// initial state, which only the empty word (not a trace) ends in, is a don't-care.
+    #[serde(rename = "ltlf")]
     Finite,
 }
 
@@ -68,6 +70,11 @@ impl Semantics {
             Semantics::CoSafe => "co-safe",
             Semantics::Finite => "ltlf",
         }
+    }
+
+    /// The semantics named `co-safe` or `ltlf` ([`Semantics::name`]).
+    pub fn from_name(name: &str) -> Option<Semantics> {
+        [Semantics::CoSafe, Semantics::Finite].into_iter().find(|s| s.name() == name)
     }
 }
 
@@ -140,6 +147,10 @@ pub struct BuildOptions {
     /// satisfy the formula is unchanged, and so is every probability computed on a
     /// product whose labels are among the letters; the trap of the full DFA stays a trap.
     pub alphabet: Option<Vec<Vec<String>>>,
+    /// How the formula is read: [`Semantics::CoSafe`] (the default; infinite words, the
+    /// formula syntactically co-safe) or [`Semantics::Finite`] (LTLf). [`Dfa::build`]
+    /// builds under it; [`Dfa::build_as`] names it instead.
+    pub semantics: Semantics,
 }
 
 /// Bytes of successor formulas the symbolic construction may hold per state of the
@@ -162,7 +173,12 @@ pub const STEPS_PER_STATE: u64 = 10_000;
 
 impl Default for BuildOptions {
     fn default() -> Self {
-        BuildOptions { max_states: 100_000, max_table_entries: 1 << 27, alphabet: None }
+        BuildOptions {
+            max_states: 100_000,
+            max_table_entries: 1 << 27,
+            alphabet: None,
+            semantics: Semantics::CoSafe,
+        }
     }
 }
 
@@ -286,7 +302,7 @@ impl Dfa {
     /// assert!(dfa.is_accepting(q));
     /// ```
     pub fn build(formula: &str, opts: &BuildOptions) -> Result<Dfa, LtlError> {
-        Dfa::build_as(formula, Semantics::CoSafe, opts)
+        Dfa::build_as(formula, opts.semantics, opts)
     }
 
     /// [`Dfa::build`] under either [`Semantics`], with the same budget and errors.
@@ -325,7 +341,7 @@ impl Dfa {
 
     /// [`Dfa::build`] from a parsed formula (errors then carry no spans).
     pub fn from_formula(f: &Formula, opts: &BuildOptions) -> Result<Dfa, LtlError> {
-        Dfa::from_formula_as(f, Semantics::CoSafe, opts)
+        Dfa::from_formula_as(f, opts.semantics, opts)
     }
 
     /// [`Dfa::build_as`] from a parsed formula (errors then carry no spans).

@@ -8,7 +8,7 @@ use ltl::{BuildOptions, Dfa, LtlError, parse};
 use proptest::prelude::*;
 
 fn small() -> BuildOptions {
-    BuildOptions { max_states: 500, max_table_entries: 1 << 20, alphabet: None }
+    BuildOptions { max_states: 500, max_table_entries: 1 << 20, ..BuildOptions::default() }
 }
 
 const VALID: &[&str] = &[

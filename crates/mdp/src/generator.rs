@@ -163,6 +163,7 @@ impl GridTaskGen {
                     initial: Some(PAPER_INITIAL.into()),
                     terminal: None,
                     formula: PAPER_FORMULA.into(),
+                    semantics: ltl::Semantics::CoSafe,
                     demonstrations: None,
                     learning: Default::default(),
                 };

@@ -8,6 +8,11 @@
 //! * Terminal product states (no rows, value 0): the accepting ones (q ∈ Q_F) and those
 //!   whose base state is terminal (paper notes, "Terminal states"). The DFA's rejecting
 //!   trap is *not* terminal: the agent keeps moving there, and ȳ = 0.
+//! * Under finite-trace semantics (a DFA of [`ltl::Semantics::Finite`], docs/ltlf.md) an
+//!   episode ends exactly at a terminal state of M, and S̄_F is the terminal product
+//!   states (s, q) whose q ∈ Q_F (the DFA having read L(s)): ȳ is the probability of
+//!   ending accepted. An accepting q at a non-terminal s ends nothing (a longer trace may
+//!   leave acceptance again).
 //! * A terminal state of M is absorbing (the paper's yellow cell): its label repeats
 //!   forever, so (s, q) with s terminal is accepting when reading L(s) again and again
 //!   from q reaches Q_F (for the paper's formula this never changes anything, since
@@ -176,10 +181,16 @@ impl Product {
         while i < origin.len() {
             let (s, q) = origin[i];
             state_row_ptr.push(row_state.len());
-            let acc = dfa.is_accepting(q)
-                || (base.is_terminal(s.idx()) && absorbing_accepts(&dfa, q, letter(s.idx())));
+            let ends = base.is_terminal(s.idx());
+            let acc = match dfa.semantics() {
+                ltl::Semantics::CoSafe => {
+                    dfa.is_accepting(q) || (ends && absorbing_accepts(&dfa, q, letter(s.idx())))
+                }
+                // The episode ends here, and the DFA has read this state's label.
+                ltl::Semantics::Finite => ends && dfa.is_accepting(q),
+            };
             accepting.push(acc);
-            let term = acc || base.is_terminal(s.idx());
+            let term = acc || ends;
             terminal.push(term);
             if !term {
                 for r in base.rows(s.idx()) {
@@ -421,6 +432,15 @@ pub fn dfa_options(base: &Mdp, opts: &ltl::BuildOptions) -> ltl::BuildOptions {
 pub fn build_dfa(base: &Mdp, formula: &str, opts: &ltl::BuildOptions) -> Result<Dfa, MdpError> {
     Dfa::build(formula, &dfa_options(base, opts)).map_err(|e| match e {
         e if e.is_budget() => MdpError::Budget { what: "formula".into(), message: e.to_string() },
+        // A task file may read it on finite traces instead.
+        ltl::LtlError::NotCoSafe { .. } => MdpError::Formula {
+            what: "formula".into(),
+            message: format!(
+                "{}\n`semantics: Ltlf` (a task file's) reads it on finite traces (LTLf; \
+                 docs/ltlf.md), where an episode ends at a terminal state",
+                e.render(formula)
+            ),
+        },
         _ => MdpError::Formula { what: "formula".into(), message: e.render(formula) },
     })
 }
@@ -443,7 +463,7 @@ fn absorbing_accepts(dfa: &Dfa, mut q: DfaState, li: usize) -> bool {
 
 /// Reach(S̄_F): breadth-first search from the accepting states on the reversed transition
 /// graph (petgraph's [`Bfs`] over [`Reversed`]); iterative, so it handles any size.
-fn reach_accepting(mdp: &Mdp, accepting: &[bool]) -> Vec<bool> {
+pub fn reach_accepting(mdp: &Mdp, accepting: &[bool]) -> Vec<bool> {
     let n = mdp.n_states();
     let mut g: DiGraph<(), (), u32> = DiGraph::with_capacity(n, mdp.n_transitions());
     for _ in 0..n {

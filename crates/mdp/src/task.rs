@@ -149,14 +149,32 @@ pub struct TaskFile<L> {
     /// (Drn, PrismExplicit), which have no terminal states of their own (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub terminal: Option<String>,
-    /// The co-safe specification φ.
+    /// The specification φ: co-safe, or any LTLf formula with `semantics: Ltlf`.
     pub formula: String,
+    /// How φ is read: `CoSafe` (the default; infinite words, φ syntactically co-safe) or
+    /// `Ltlf` (finite traces: an episode ends at a terminal state, and it satisfies φ when
+    /// the DFA accepts there; docs/ltlf.md).
+    #[serde(default, with = "SemanticsInTask", skip_serializing_if = "is_co_safe")]
+    pub semantics: ltl::Semantics,
     /// Demonstrations file, relative to the task file (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub demonstrations: Option<String>,
     /// The learning settings.
     #[serde(default)]
     pub learning: L,
+}
+
+/// The task-file spelling of [`ltl::Semantics`]: `CoSafe`, `Ltlf`.
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "ltl::Semantics", rename = "Semantics")]
+enum SemanticsInTask {
+    CoSafe,
+    #[serde(rename = "Ltlf")]
+    Finite,
+}
+
+fn is_co_safe(s: &ltl::Semantics) -> bool {
+    *s == ltl::Semantics::CoSafe
 }
 
 /// A task with its files read and checked.
@@ -233,6 +251,7 @@ impl<L: LearningSection> TaskFile<L> {
             initial: self.initial,
             terminal: self.terminal,
             formula: self.formula,
+            semantics: self.semantics,
             demonstrations: self.demonstrations,
             learning,
         }
@@ -292,6 +311,8 @@ impl<L: LearningSection> TaskFile<L> {
         demos: Demonstrations,
         budget: &ltl::BuildOptions,
     ) -> Result<LoadedTask<L>, MdpError> {
+        // Every construction on the task reads φ as the task says.
+        let budget = &ltl::BuildOptions { semantics: self.semantics, ..budget.clone() };
         let invalid = |field: &str, message: String| MdpError::Invalid {
             path: path.to_path_buf(),
             line: field_line(text, field),
@@ -332,6 +353,9 @@ impl<L: LearningSection> TaskFile<L> {
                  terminal labels in `model.terminal`, a RON MDP marks states `terminal: true`"
                     .into(),
             ));
+        }
+        if let Err(message) = check_episodes_end(&mdp, self.semantics) {
+            return Err(invalid("semantics", message));
         }
         // The formula must parse, be co-safe, and speak of propositions the model has.
         let formula_what = format!(
@@ -453,6 +477,7 @@ impl<L: LearningSection> LoadedTask<L> {
         origin: &str,
         mdp: Mdp,
         formula: &str,
+        semantics: ltl::Semantics,
         initial: Option<Vec<StateId>>,
         demonstrations: Vec<Trajectory>,
         settings: L,
@@ -467,7 +492,9 @@ impl<L: LearningSection> LoadedTask<L> {
         if let Err(FieldError { field, message }) = settings.check() {
             return Err(invalid(&format!("learning.{field}"), message));
         }
-        check_formula(&mdp, formula, &format!("{origin}: formula"))?;
+        check_episodes_end(&mdp, semantics).map_err(|m| invalid("semantics", m))?;
+        let dfa_budget = ltl::BuildOptions { semantics, ..Default::default() };
+        check_formula_within(&mdp, formula, &format!("{origin}: formula"), &dfa_budget)?;
         let initial = initial.unwrap_or_else(|| mdp.initial_ids());
         if initial.is_empty() {
             return Err(invalid("initial", "no initial state; give at least one".into()));
@@ -482,6 +509,7 @@ impl<L: LearningSection> LoadedTask<L> {
             initial: None,
             terminal: None,
             formula: formula.to_string(),
+            semantics,
             demonstrations: None,
             learning: settings.clone(),
         };
@@ -495,15 +523,34 @@ impl<L: LearningSection> LoadedTask<L> {
             settings,
             dir: PathBuf::new(),
             path,
-            dfa_budget: ltl::BuildOptions::default(),
+            dfa_budget,
         })
     }
 }
 
+/// Under finite-trace semantics an episode ends at a terminal state, so a model without
+/// one has no episode that satisfies φ: the message says what to give.
+fn check_episodes_end(mdp: &Mdp, semantics: ltl::Semantics) -> Result<(), String> {
+    if semantics != ltl::Semantics::Finite || (0..mdp.n_states()).any(|s| mdp.is_terminal(s)) {
+        return Ok(());
+    }
+    Err("`Ltlf` reads φ on episodes that end, and no state of the model is terminal: mark the \
+         states where an episode ends (a grid's `model.terminal` labels, an imported model's \
+         `terminal` formula, `terminal: true` in a RON MDP), or use `semantics: CoSafe`"
+        .into())
+}
+
 impl<L> LoadedTask<L> {
-    /// The product of the task's MDP with the DFA of its formula.
+    /// The product of the task's MDP with the DFA of its formula, read under the task's
+    /// semantics (`task.semantics`) within `opts`' budget and alphabet.
     pub fn product(&self, opts: &ltl::BuildOptions) -> Result<crate::Product, MdpError> {
-        crate::Product::build(&self.mdp, &self.formula, opts)
+        let opts = ltl::BuildOptions { semantics: self.task.semantics, ..opts.clone() };
+        crate::Product::build(&self.mdp, &self.formula, &opts)
+    }
+
+    /// How the task reads its formula.
+    pub fn semantics(&self) -> ltl::Semantics {
+        self.task.semantics
     }
 
     /// Every file the task reads: the task file, then the map or model files and the

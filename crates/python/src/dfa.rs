@@ -1,26 +1,32 @@
-//! `ltl_irl.Dfa`: the minimal complete DFA of a co-safe formula (`ltl::Dfa::build`, paper
+//! `ltl_irl.Dfa`: the minimal complete DFA of a co-safe or LTLf formula (`ltl::Dfa::build`, paper
 //! Sec. 2.2), with `ltl-irl dfa`'s exports.
 
 use crate::errors::{bad_input, ltl_error};
 use pyo3::prelude::*;
 
-/// The minimal complete DFA of a co-safe LTL formula (Spot's syntax); its accepting
-/// states are absorbing and it has at most one rejecting trap.
+/// The minimal complete DFA of an LTL formula (Spot's syntax): of a co-safe formula (its
+/// accepting states absorbing), or with ``semantics="ltlf"`` of any formula over finite
+/// non-empty traces (acceptance read at the end of the trace; docs/ltlf.md); it has at
+/// most one rejecting trap.
 ///
 /// Parameters
 /// ----------
 /// formula : str
-///     The co-safe formula, e.g. ``"!h U g"``.
+///     The formula, e.g. ``"!h U g"`` (co-safe), or ``"G !h & F g"`` with
+///     ``semantics="ltlf"``.
 /// aps : list of iterables of str, optional
 ///     The alphabet: label sets (each the propositions true in one letter) to build over,
 ///     as a product with an MDP does; ``None`` builds over all 2^AP letters.
 /// max_states, max_table_entries : int
 ///     The construction's budget (``ltl-irl dfa --max-states``, ``--max-table-entries``).
+/// semantics : str
+///     ``"co-safe"`` (default) or ``"ltlf"`` (``ltl-irl dfa --semantics``).
 ///
 /// Raises
 /// ------
 /// FormulaError
-///     The formula does not parse or is not co-safe (the message shows a caret).
+///     The formula does not parse or, in co-safe mode, is not co-safe (the message shows
+///     a caret).
 /// SolverError
 ///     The construction reached its budget.
 #[pyclass(frozen, name = "Dfa", module = "ltl_irl")]
@@ -39,6 +45,15 @@ pub(crate) struct DfaSource {
     max_states: usize,
     max_table_entries: usize,
     alphabet: Option<Vec<Vec<String>>>,
+    /// `co-safe` or `ltlf`.
+    semantics: String,
+}
+
+/// The semantics named `co-safe` or `ltlf`, or a [`TaskError`](crate::errors::TaskError).
+pub(crate) fn semantics_named(name: &str) -> PyResult<ltl::Semantics> {
+    ltl::Semantics::from_name(name).ok_or_else(|| {
+        bad_input("semantics", format!("`{name}` is not a semantics: use \"co-safe\" or \"ltlf\""))
+    })
 }
 
 /// The format of a DFA's byte form.
@@ -52,20 +67,22 @@ impl DfaSource {
             max_states: opts.max_states,
             max_table_entries: opts.max_table_entries,
             alphabet: opts.alphabet.clone(),
+            semantics: opts.semantics.name().to_string(),
         }
     }
 
-    fn options(&self) -> ltl::BuildOptions {
-        ltl::BuildOptions {
+    fn options(&self) -> PyResult<ltl::BuildOptions> {
+        Ok(ltl::BuildOptions {
             max_states: self.max_states,
             max_table_entries: self.max_table_entries,
             alphabet: self.alphabet.clone(),
-        }
+            semantics: semantics_named(&self.semantics)?,
+        })
     }
 
     /// The DFA.
     fn build(self, py: Python<'_>) -> PyResult<PyDfa> {
-        let opts = self.options();
+        let opts = self.options()?;
         let formula = &self.formula;
         let dfa =
             py.detach(|| ltl::Dfa::build(formula, &opts)).map_err(|e| ltl_error(&e, formula))?;
@@ -76,19 +93,23 @@ impl DfaSource {
 #[pymethods]
 impl PyDfa {
     #[new]
-    #[pyo3(signature = (formula, aps = None, max_states = None, max_table_entries = None))]
+    #[pyo3(signature = (formula, aps = None, max_states = None, max_table_entries = None,
+        semantics = "co-safe".to_string()))]
     fn new(
         py: Python<'_>,
         formula: String,
         aps: Option<Vec<Vec<String>>>,
         max_states: Option<usize>,
         max_table_entries: Option<usize>,
+        semantics: String,
     ) -> PyResult<Self> {
+        let semantics_name = semantics;
         let d = ltl::BuildOptions::default();
         let opts = ltl::BuildOptions {
             max_states: max_states.unwrap_or(d.max_states),
             max_table_entries: max_table_entries.unwrap_or(d.max_table_entries),
             alphabet: aps,
+            semantics: semantics_named(&semantics_name)?,
         };
         DfaSource::new(&formula, &opts).build(py)
     }

@@ -32,6 +32,10 @@ use std::path::PathBuf;
 ///     S_I (default: the MDP's initial states).
 /// name : str
 ///     The task's name, used in messages.
+/// semantics : str
+///     How ``formula`` is read: ``"co-safe"`` (default) or ``"ltlf"`` (finite traces: an
+///     episode ends at a terminal state and satisfies φ when the DFA accepts there; the
+///     MDP needs a terminal state).
 /// gamma, mu, g, tau, gradient, policy_model, optimizer, step, seed, max_iters, grad_tol,
 /// rel_tol, lam, features
 ///     The learning settings of a task file's ``learning`` section (defaults: γ 0.9,
@@ -159,6 +163,7 @@ impl PyTask {
 impl PyTask {
     #[new]
     #[pyo3(signature = (mdp, formula, demonstrations, initial = None, *, name = "ltl_irl.Task".to_string(),
+        semantics = "co-safe".to_string(),
         gamma = None, mu = None, g = None, tau = None, gradient = None, policy_model = None,
         optimizer = None, step = None, seed = None, max_iters = None, grad_tol = None,
         rel_tol = None, lam = None, features = None))]
@@ -169,6 +174,7 @@ impl PyTask {
         demonstrations: &Bound<'_, PyAny>,
         initial: Option<&Bound<'_, PyAny>>,
         name: String,
+        semantics: String,
         gamma: Option<f64>,
         mu: Option<f64>,
         g: Option<String>,
@@ -201,6 +207,7 @@ impl PyTask {
             features,
         };
         let settings = kw.apply(&irl::LearningSettings::default())?;
+        let semantics = crate::dfa::semantics_named(&semantics)?;
         let conv = py.import("ltl_irl._convert")?;
         let m = &mdp.mdp;
         let (state_names, action_names) = (m.state_names().to_vec(), m.action_names().to_vec());
@@ -235,7 +242,11 @@ impl PyTask {
         };
         let mdp = m.clone();
         let task = py
-            .detach(|| irl::LoadedTask::from_parts(&name, mdp, &formula, initial, demos, settings))
+            .detach(|| {
+                irl::LoadedTask::from_parts(
+                    &name, mdp, &formula, semantics, initial, demos, settings,
+                )
+            })
             .map_err(|e| mdp_error("assembling the task", e))?;
         Ok(PyTask { task })
     }
@@ -306,6 +317,12 @@ impl PyTask {
     #[getter]
     fn name(&self) -> String {
         self.task.task.name.clone()
+    }
+
+    /// How the formula is read: ``"co-safe"`` or ``"ltlf"``.
+    #[getter]
+    fn semantics(&self) -> &'static str {
+        self.task.semantics().name()
     }
 
     /// The formula φ.

@@ -68,3 +68,16 @@ def test_budget_is_a_solver_error_naming_the_option():
         ltl_irl.Dfa("F a & F b & F c", max_table_entries=31)
     assert isinstance(e.value, RuntimeError)
     assert "budget" in str(e.value)
+
+
+def test_an_ltlf_dfa_reads_any_formula_on_finite_traces_and_pickles():
+    import json
+    import pickle
+
+    d = ltl_irl.Dfa("G !r & F g", semantics="ltlf")
+    assert json.loads(d.to_json())["semantics"] == "ltlf"
+    assert pickle.loads(pickle.dumps(d)).to_json() == d.to_json()
+    with pytest.raises(ltl_irl.FormulaError, match="not co-safe"):
+        ltl_irl.Dfa("G !r & F g")
+    with pytest.raises(ltl_irl.TaskError, match="is not a semantics"):
+        ltl_irl.Dfa("F g", semantics="infinite")

@@ -243,3 +243,20 @@ def test_experts_draw_seeded_nested_demonstrations_a_task_takes(paper_task):
         paper_task.with_demonstrations([("bad", [0, 55], [2])])
     with pytest.raises(ltl_irl.TaskError, match="the shortest-path expert"):
         ltl_irl.experts.shortest_path(paper_task, n=1, seed=0, start="nowhere")
+
+
+def test_an_ltlf_task_in_memory_equals_the_ltlf_task_file():
+    import pickle
+
+    from_file = ltl_irl.Task.load(FIXTURES / "paper" / "task-ltlf.ron")
+    assert from_file.semantics == "ltlf"
+    m = from_file.mdp
+    demos = from_file.demonstrations
+    initial = [s for s, l in enumerate(m.labels) if "r" not in l and "y" not in l]
+    mem = ltl_irl.Task(m, "G !r & F g1 & F g2", demos, initial=initial, semantics="ltlf")
+    a, b = from_file.learn(case=3), mem.learn(case=3)
+    assert a.theta.tobytes() == b.theta.tobytes() and a.satisfaction["min"] == b.satisfaction["min"]
+    back = pickle.loads(pickle.dumps(mem))
+    assert back.semantics == "ltlf" and back.learn(case=3).theta.tobytes() == b.theta.tobytes()
+    with pytest.raises(ltl_irl.FormulaError, match="semantics: Ltlf"):
+        ltl_irl.Task(m, "G !r & F g1", demos, initial=initial)

@@ -96,6 +96,7 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
                 "y_bar": eval.y_bar,
                 "min_initial": over.min,
                 "mean_initial": over.mean,
+
                 "stats": {
                     "method": method,
                     "unknowns": s.n,
@@ -115,6 +116,14 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
                     },
                 },
             });
+            let mut json = json;
+            // Only under LTLf, so that the co-safe documents keep their keys.
+            if let (Some((never, _)), Some(obj)) = (&eval.never_ends, json.as_object_mut()) {
+                let max = eval.initial.iter().map(|&s| never[s]).fold(0.0, f64::max);
+                obj.insert("semantics".into(), "ltlf".into());
+                obj.insert("never_ends".into(), serde_json::json!(never));
+                obj.insert("never_ends_max_initial".into(), max.into());
+            }
             serde_json::to_string_pretty(&json).context("serialising")?
         }
         Format::Text => {
@@ -128,6 +137,14 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
                 over.min,
                 over.mean
             );
+            if let Some((never, over_never)) = &eval.never_ends {
+                let max = eval.initial.iter().map(|&s| never[s]).fold(0.0, f64::max);
+                let _ = writeln!(
+                    o,
+                    "never ending (LTLf: not accepted): max {max:.6}, mean {:.6} over the initial states",
+                    over_never.mean
+                );
+            }
             let _ = writeln!(
                 o,
                 "solver: {:?}, {} unknowns, {} blocks (largest {}, {} direct, {} iterative), {} iterations, residual {:.2e}",

@@ -35,6 +35,7 @@ class Dfa:
         aps: Optional[LabelSets] = None,
         max_states: Optional[int] = None,
         max_table_entries: Optional[int] = None,
+        semantics: Literal["co-safe", "ltlf"] = "co-safe",
     ) -> None: ...
     @property
     def aps(self) -> list[str]: ...
@@ -193,6 +194,7 @@ class Task:
         initial: Optional[Sequence[Index]] = None,
         *,
         name: str = "ltl_irl.Task",
+        semantics: Literal["co-safe", "ltlf"] = "co-safe",
         gamma: Optional[float] = None,
         mu: Optional[float] = None,
         g: Optional[Literal["sum", "mean", "soft-min"]] = None,
@@ -212,6 +214,8 @@ class Task:
     def load(path: Union[str, os.PathLike[str]]) -> Task: ...
     @property
     def name(self) -> str: ...
+    @property
+    def semantics(self) -> Literal["co-safe", "ltlf"]: ...
     @property
     def formula(self) -> str: ...
     @property
