@@ -30,6 +30,13 @@ pub enum Aggregate {
         /// Temperature τ > 0.
         tau: f64,
     },
+    /// Σ_{s̄ ∈ S̄_I} log(ε + ȳ(s̄)), a worst-case side term (not in the paper): its
+    /// gradient 1/(ε + ȳ) is largest where ȳ is smallest, where Σ ȳ's, ∂ȳ/∂θ, vanishes
+    /// with ȳ (a cell at 10⁻²⁰ adds nothing to ∇Σ ȳ).
+    LogSum {
+        /// ε > 0: the floor that keeps log(ε + ȳ) finite at ȳ = 0.
+        eps: f64,
+    },
 }
 
 impl Aggregate {
@@ -39,7 +46,7 @@ impl Aggregate {
         match *self {
             Aggregate::Sum => Some(vec![1.0; n]),
             Aggregate::Mean => Some(vec![1.0 / n.max(1) as f64; n]),
-            Aggregate::SoftMin { .. } => None,
+            Aggregate::SoftMin { .. } | Aggregate::LogSum { .. } => None,
         }
     }
 
@@ -55,6 +62,10 @@ impl Aggregate {
                 let z: f64 = e.iter().sum();
                 (m - tau * z.ln(), e.iter().map(|x| x / z).collect())
             }
+            Aggregate::LogSum { eps } => (
+                y_init.iter().map(|y| (eps + y).ln()).sum(),
+                y_init.iter().map(|y| 1.0 / (eps + y)).collect(),
+            ),
         }
     }
 }

@@ -73,6 +73,14 @@ pub enum OverrideError {
         /// The optimiser that takes one, as spelt.
         gd: String,
     },
+    /// A floor ε for an aggregate other than the log-sum.
+    #[error("{eps}: only {log_sum} takes a floor ε")]
+    EpsWithoutLogSum {
+        /// The floor setting, as spelt.
+        eps: String,
+        /// The aggregate that takes one, as spelt.
+        log_sum: String,
+    },
     /// A temperature for an aggregate other than the soft minimum.
     #[error("{tau}: only {soft_min} takes a temperature")]
     TauWithoutSoftMin {
@@ -124,6 +132,8 @@ pub enum AggregateName {
     Mean,
     /// [`Aggregate::SoftMin`], with the given τ, the task's, or 0.1.
     SoftMin,
+    /// [`Aggregate::LogSum`], with the given ε, the task's, or 10⁻³.
+    LogSum,
 }
 
 /// `name` among `table`, or [`OverrideError::UnknownName`].
@@ -159,8 +169,8 @@ impl AggregateName {
     /// From `sum`, `mean` or `soft-min`.
     pub fn from_name(name: &str, spelling: Spelling) -> Result<Self, OverrideError> {
         use AggregateName::*;
-        let table = [("sum", Sum), ("mean", Mean), ("soft-min", SoftMin)];
-        let allowed = "\"sum\", \"mean\" or \"soft-min\"";
+        let table = [("sum", Sum), ("mean", Mean), ("soft-min", SoftMin), ("log-sum", LogSum)];
+        let allowed = "\"sum\", \"mean\", \"soft-min\" or \"log-sum\"";
         by_name("g", name, &table, "an aggregate", allowed, spelling)
     }
 }
@@ -211,6 +221,8 @@ pub struct SettingsOverrides {
     pub g: Option<AggregateName>,
     /// τ of the soft minimum (with `g` soft-min, or over a task's soft minimum).
     pub tau: Option<f64>,
+    /// ε of the log-sum (with `g` log-sum, or over a task's log-sum).
+    pub eps: Option<f64>,
     /// The gradient.
     pub gradient: Option<GradientMode>,
     /// The policy model.
@@ -264,8 +276,29 @@ impl SettingsOverrides {
         Ok(s)
     }
 
-    /// The aggregate from `g` and `tau` over the task's `old`.
+    /// The aggregate from `g`, `tau` and `eps` over the task's `old`.
     fn aggregate(&self, old: Aggregate, spelling: Spelling) -> Result<Aggregate, OverrideError> {
+        let old_eps = match old {
+            Aggregate::LogSum { eps } => Some(eps),
+            _ => None,
+        };
+        let log_sum = matches!(self.g, Some(AggregateName::LogSum))
+            || (self.g.is_none() && old_eps.is_some());
+        if let (Some(_), false) = (self.eps, log_sum) {
+            return Err(OverrideError::EpsWithoutLogSum {
+                eps: spelling.name("eps"),
+                log_sum: spelling.choice("g", "log-sum"),
+            });
+        }
+        if log_sum {
+            if self.tau.is_some() {
+                return Err(OverrideError::TauWithoutSoftMin {
+                    tau: spelling.name("tau"),
+                    soft_min: spelling.choice("g", "soft-min"),
+                });
+            }
+            return Ok(Aggregate::LogSum { eps: self.eps.or(old_eps).unwrap_or(1e-3) });
+        }
         let tau_error = || OverrideError::TauWithoutSoftMin {
             tau: spelling.name("tau"),
             soft_min: spelling.choice("g", "soft-min"),
@@ -282,6 +315,10 @@ impl SettingsOverrides {
             (None, Some(_)) if old_tau.is_none() => return Err(tau_error()),
             (Some(AggregateName::SoftMin) | None, tau) => {
                 Aggregate::SoftMin { tau: tau.or(old_tau).unwrap_or(0.1) }
+            }
+            // Returned above; spelt out so that the match needs no wildcard.
+            (Some(AggregateName::LogSum), _) => {
+                Aggregate::LogSum { eps: self.eps.or(old_eps).unwrap_or(1e-3) }
             }
         })
     }
@@ -439,6 +476,36 @@ mod tests {
             ),
             (
                 &task,
+                SettingsOverrides { g: Some(AggregateName::LogSum), ..o() },
+                Flags,
+                Ok("Lbfgs LogSum { eps: 0.001 } mu 0.01 init Zeros"),
+            ),
+            (
+                &task,
+                SettingsOverrides { g: Some(AggregateName::LogSum), eps: Some(0.1), ..o() },
+                Keywords,
+                Ok("Lbfgs LogSum { eps: 0.1 } mu 0.01 init Zeros"),
+            ),
+            (
+                &task,
+                SettingsOverrides { eps: Some(0.1), ..o() },
+                Keywords,
+                Err("eps: only g=\"log-sum\" takes a floor ε"),
+            ),
+            (
+                &task,
+                SettingsOverrides { g: Some(AggregateName::LogSum), tau: Some(0.1), ..o() },
+                Keywords,
+                Err("tau: only g=\"soft-min\" takes a temperature"),
+            ),
+            (
+                &task,
+                SettingsOverrides { g: Some(AggregateName::LogSum), eps: Some(0.0), ..o() },
+                Keywords,
+                Err("the learning settings: setting g.eps: ε = 0 is not > 0 (and finite)"),
+            ),
+            (
+                &task,
                 SettingsOverrides { grad_tol: Some(f64::INFINITY), ..o() },
                 Flags,
                 Err("--grad-tol inf: setting grad_tol: inf is not ≥ 0 (and finite)"),
@@ -525,7 +592,7 @@ mod tests {
             ),
             (
                 AggregateName::from_name("max", sp).err(),
-                "g: `max` is not an aggregate: use \"sum\", \"mean\" or \"soft-min\"",
+                "g: `max` is not an aggregate: use \"sum\", \"mean\", \"soft-min\" or \"log-sum\"",
             ),
             (
                 gradient_from_name("fd", sp).err(),

@@ -133,6 +133,11 @@ impl LearningSection for LearningSettings {
                 return bad("g.tau", format!("τ = {} is not > 0", Short(tau)));
             }
         }
+        if let Aggregate::LogSum { eps } = self.g {
+            if !(eps > 0.0 && eps.is_finite()) {
+                return bad("g.eps", format!("ε = {} is not > 0 (and finite)", Short(eps)));
+            }
+        }
         if let Optimizer::Gd { step } = self.optimizer {
             if !(step > 0.0 && step.is_finite()) {
                 return bad("optimizer.step", format!("step = {} is not > 0", Short(step)));
@@ -148,13 +153,15 @@ impl LearningSection for LearningSettings {
     }
 }
 
-/// The task-file spelling of [`Aggregate`]: `Sum`, `Mean`, `SoftMin(tau: τ)`.
+/// The task-file spelling of [`Aggregate`]: `Sum`, `Mean`, `SoftMin(tau: τ)`,
+/// `LogSum(eps: ε)`.
 #[derive(Serialize, Deserialize)]
 #[serde(remote = "Aggregate", rename = "Aggregate", deny_unknown_fields)]
 enum AggregateInTask {
     Sum,
     Mean,
     SoftMin { tau: f64 },
+    LogSum { eps: f64 },
 }
 
 /// The task-file spelling of [`GradientMode`]: `Exact`, `Paper`.

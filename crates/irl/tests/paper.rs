@@ -174,7 +174,13 @@ fn adjoint_gradient_matches_forward_and_differences_for_every_aggregate() {
     let mut problem = learner.problem(&opts).unwrap();
     problem.mode = GradientMode::Exact;
     let theta = [0.4, -0.3, 0.8, -0.6, 0.2];
-    for g in [Aggregate::Sum, Aggregate::Mean, Aggregate::SoftMin { tau: 0.05 }] {
+    let aggregates = [
+        Aggregate::Sum,
+        Aggregate::Mean,
+        Aggregate::SoftMin { tau: 0.05 },
+        Aggregate::LogSum { eps: 1e-3 },
+    ];
+    for g in aggregates {
         problem.g = g;
         problem.assembly = GradientAssembly::Adjoint;
         let adjoint = problem.evaluate(&theta, Wanted::ALL).unwrap().gradient.unwrap();

@@ -36,10 +36,11 @@ use std::path::PathBuf;
 ///     How ``formula`` is read: ``"co-safe"`` (default) or ``"ltlf"`` (finite traces: an
 ///     episode ends at a terminal state and satisfies φ when the DFA accepts there; the
 ///     MDP needs a terminal state).
-/// gamma, mu, g, tau, gradient, policy_model, optimizer, step, seed, max_iters, grad_tol,
-/// rel_tol, lam, features
+/// gamma, mu, g, tau, eps, gradient, policy_model, optimizer, step, seed, max_iters,
+/// grad_tol, rel_tol, lam, features
 ///     The learning settings of a task file's ``learning`` section (defaults: γ 0.9,
-///     μ 0.01, g ``"sum"`` (or ``"mean"``, ``"soft-min"`` with ``tau``), gradient
+///     μ 0.01, g ``"sum"`` (or ``"mean"``, ``"soft-min"`` with ``tau``, ``"log-sum"``
+///     Σ log(ε + ȳ) with ``eps``, default 1e-3), gradient
 ///     ``"exact"`` (or ``"paper"``), policy model ``"boltzmann"`` (paper Eq. 3; or
 ///     ``"maxent"``, maximum causal entropy), optimizer ``"lbfgs"`` (or ``"gd"`` with ``step``,
 ///     ``"gd-backtracking"``), θ₀ = 0 (or random with ``seed``), 500 iterations,
@@ -63,6 +64,7 @@ struct SettingsKw {
     mu: Option<f64>,
     g: Option<String>,
     tau: Option<f64>,
+    eps: Option<f64>,
     gradient: Option<String>,
     policy_model: Option<String>,
     optimizer: Option<String>,
@@ -91,6 +93,7 @@ impl SettingsKw {
                 .transpose()
                 .map_err(named)?,
             tau: self.tau,
+            eps: self.eps,
             gradient: self
                 .gradient
                 .as_deref()
@@ -164,7 +167,7 @@ impl PyTask {
     #[new]
     #[pyo3(signature = (mdp, formula, demonstrations, initial = None, *, name = "ltl_irl.Task".to_string(),
         semantics = "co-safe".to_string(),
-        gamma = None, mu = None, g = None, tau = None, gradient = None, policy_model = None,
+        gamma = None, mu = None, g = None, tau = None, eps = None, gradient = None, policy_model = None,
         optimizer = None, step = None, seed = None, max_iters = None, grad_tol = None,
         rel_tol = None, lam = None, features = None))]
     fn new(
@@ -179,6 +182,7 @@ impl PyTask {
         mu: Option<f64>,
         g: Option<String>,
         tau: Option<f64>,
+        eps: Option<f64>,
         gradient: Option<String>,
         policy_model: Option<String>,
         optimizer: Option<String>,
@@ -195,6 +199,7 @@ impl PyTask {
             mu,
             g,
             tau,
+            eps,
             gradient,
             policy_model,
             optimizer,

@@ -260,3 +260,24 @@ def test_an_ltlf_task_in_memory_equals_the_ltlf_task_file():
     assert back.semantics == "ltlf" and back.learn(case=3).theta.tobytes() == b.theta.tobytes()
     with pytest.raises(ltl_irl.FormulaError, match="semantics: Ltlf"):
         ltl_irl.Task(m, "G !r & F g1", demos, initial=initial)
+
+
+def test_the_log_sum_side_term_and_its_gradient(paper_task):
+    m = paper_task.mdp
+    initial = [s for s, l in enumerate(m.labels) if "r" not in l and "y" not in l]
+    task = ltl_irl.Task(m, paper_task.formula, paper_task.demonstrations, initial=initial,
+                        mu=0.01, g="log-sum", eps=0.01)
+    assert task.settings["g"] == {"LogSum": {"eps": 0.01}}  # the task file's spelling
+    theta = np.array([0.5, -0.2, 0.3, 0.1, 0.4])
+    j_mle, j, grad = task.objective(theta, case=3)
+    y = task.evaluate(theta=theta, case=3).y_bar
+    init = task.product().initial
+    assert abs(j - (j_mle - 0.01 * np.sum(np.log(0.01 + y[init])))) <= 1e-9 * abs(j)
+    h = 1e-6
+    for k in range(5):
+        e = np.zeros(5)
+        e[k] = h
+        fd = (task.objective(theta + e)[1] - task.objective(theta - e)[1]) / (2 * h)
+        assert abs(fd - grad[k]) <= 1e-5 * max(1.0, abs(fd))
+    with pytest.raises(ltl_irl.TaskError, match='only g="log-sum" takes a floor'):
+        ltl_irl.Task(m, paper_task.formula, paper_task.demonstrations, initial=initial, eps=0.1)
