@@ -10,6 +10,7 @@
 //! ([`crate::study::compare`]: numbers with |a − b| ≤ 1e-6·max(1, |a|), timings excluded). Every file
 //! is written to a temporary name and renamed.
 
+pub(crate) mod ltlf;
 pub(crate) mod maxent;
 pub(crate) mod readme;
 pub(crate) mod tables;
@@ -173,6 +174,11 @@ pub(crate) struct RunRecord {
     pub(crate) p_max_min: f64,
     pub(crate) p_max_mean: f64,
     pub(crate) worst_ratio: f64,
+    /// Under finite-trace semantics, the largest probability over S_I that the episode
+    /// never ends (never enters a terminal state) under the learned policy; absent for a
+    /// co-safe task, so that its records keep their bytes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) never_ends_max: Option<f64>,
     /// Rows of the grid, top first: ȳ per cell, `R`/`Y` for cells outside S_I.
     pub(crate) grid: Vec<Vec<CellValue>>,
 }
@@ -220,6 +226,15 @@ fn fit(paper: &Paper, spec: &Spec, cfg: &Config) -> anyhow::Result<RunRecord> {
         .filter(|(_, p)| **p > 0.0)
         .map(|((_, y), p)| y / p)
         .fold(1.0, f64::min);
+    // Under LTLf only (a co-safe product has no such number): the probability of never
+    // ending, from `ltl-irl evaluate`'s evaluation of the learned policy.
+    let never_ends_max = match ep.dfa().semantics() {
+        ltl::Semantics::CoSafe => None,
+        ltl::Semantics::Finite => irl::evaluate_policy(ep, &r.policy, &Default::default())
+            .with_context(|| format!("{}: evaluating the learned policy", spec.id))?
+            .never_ends
+            .map(|(never, _)| ep.mdp().initial().map(|i| never[i]).fold(0.0, f64::max)),
+    };
     Ok(RunRecord {
         fit: record,
         seed: spec.seed,
@@ -229,6 +244,7 @@ fn fit(paper: &Paper, spec: &Spec, cfg: &Config) -> anyhow::Result<RunRecord> {
         p_max_min,
         p_max_mean,
         worst_ratio,
+        never_ends_max,
         grid: grid(paper, &r.satisfaction.per_initial),
     })
 }
@@ -267,20 +283,23 @@ pub fn generate(
 ) -> anyhow::Result<Vec<String>> {
     let start = Instant::now();
     let paper = study::load(fixtures)?;
+    let ltlf_tasks = ltlf::load(fixtures)?;
     let mut g = Generation { paper: &paper, cfg, progress, out, files: Vec::new() };
     let (fig3, fig3_seconds) = g.figure3()?;
     let (fig4, fig4_seconds) = g.figure4(&fig3)?;
     let (fig5, fig5_seconds) = g.figure5()?;
     let maxent_seconds = g.maxent()?;
+    let ltlf_seconds = g.ltlf(&ltlf_tasks)?;
     let total = start.elapsed().as_secs_f64();
     let mut names: Vec<String> = figure_names();
     names.extend(maxent::names(&paper));
+    names.extend(ltlf::names(&ltlf_tasks));
     names.push("README.md".into());
     g.emit("README.md".into(), readme_md(&paper, &fig3, &fig4, &fig5, cfg, &names, total))?;
     eprintln!(
         "reproduce-paper: Figure 3 {fig3_seconds:.1} s, Figure 4 {fig4_seconds:.1} s, Figure 5 \
-         {fig5_seconds:.1} s, MaxEnt (not in the paper) {maxent_seconds:.1} s, total {total:.1} s \
-         on {} cores",
+         {fig5_seconds:.1} s, MaxEnt (not in the paper) {maxent_seconds:.1} s, LTLf (not in the \
+         paper) {ltlf_seconds:.1} s, total {total:.1} s on {} cores",
         study::cores()
     );
     Ok(g.files)
@@ -307,8 +326,18 @@ impl Generation<'_> {
     /// Runs the specs in parallel, in order, with a progress bar; their runs and the
     /// seconds they took together.
     fn fit_all(&self, specs: &[Spec], stage: &str) -> anyhow::Result<(Vec<RunRecord>, f64)> {
+        self.fit_all_on(self.paper, specs, stage)
+    }
+
+    /// [`Generation::fit_all`] on another task than the paper's.
+    fn fit_all_on(
+        &self,
+        paper: &Paper,
+        specs: &[Spec],
+        stage: &str,
+    ) -> anyhow::Result<(Vec<RunRecord>, f64)> {
         let t = Instant::now();
-        let (paper, cfg) = (self.paper, self.cfg);
+        let cfg = self.cfg;
         let runs =
             study::fit_in_parallel(specs, stage, self.progress, |s| &s.id, |s| fit(paper, s, cfg))?;
         Ok((runs, t.elapsed().as_secs_f64()))
@@ -316,8 +345,7 @@ impl Generation<'_> {
 
     /// The heat map of a run with the task's demonstrations.
     fn heatmap(&self, r: &RunRecord, title: &str) -> String {
-        let paper = self.paper;
-        render::task_svg(&paper.grid, &paper.task.demonstrations, Some(&r.values()), title)
+        heatmap_of(self.paper, r, title)
     }
 
     /// Figure 3: the three cases under the three procedures.
@@ -440,6 +468,35 @@ impl Generation<'_> {
         )?;
         Ok(seconds)
     }
+
+    /// Not in the paper: Cases 2 and 3 converged under finite-trace semantics on the
+    /// paper's map (Case 3 at several μ) beside the same runs of the co-safe task, and the
+    /// response task's (`ltlf.{md,json}` and a heat map per LTLf run); the seconds they took.
+    fn ltlf(&mut self, tasks: &ltlf::Tasks) -> anyhow::Result<f64> {
+        let (paper, cfg) = (self.paper, self.cfg);
+        let (runs, s1) = self.fit_all_on(&tasks.ltlf, &ltlf::ltlf_specs(tasks), "LTLf")?;
+        let (co_safe, _) = self.fit_all(&ltlf::co_safe_specs(tasks), "co-safe")?;
+        let (response, s2) =
+            self.fit_all_on(&tasks.response, &ltlf::response_specs(), "response")?;
+        for r in &runs {
+            let title = format!("Not in the paper: {}", ltlf::title(r, "paper's map"));
+            self.emit(format!("{}.svg", r.fit.id), heatmap_of(&tasks.ltlf, r, &title))?;
+        }
+        for r in &response {
+            let title = format!("Not in the paper: {}", ltlf::title(r, "response task"));
+            self.emit(format!("{}.svg", r.fit.id), heatmap_of(&tasks.response, r, &title))?;
+        }
+        let md = ltlf::markdown(paper, tasks, &runs, &co_safe, &response, cfg);
+        self.emit("ltlf.md".into(), md)?;
+        let json = ltlf::json(tasks, cfg, &runs, &co_safe, &response, s1 + s2)?;
+        self.emit("ltlf.json".into(), json)?;
+        Ok(s1 + s2)
+    }
+}
+
+/// The heat map of a run on `paper`'s grid with its demonstrations.
+fn heatmap_of(paper: &Paper, r: &RunRecord, title: &str) -> String {
+    render::task_svg(&paper.grid, &paper.task.demonstrations, Some(&r.values()), title)
 }
 
 /// The names of the files generated, README.md excepted, in the order written.
@@ -474,10 +531,11 @@ mod tests {
         assert!(files.contains(&"figure3-case2-exact.svg".to_string()));
         assert!(files.contains(&"figure5.svg".to_string()));
         // 9 + 3 heatmaps, figure5.svg, three .md, three .json, then MaxEnt's five heat
-        // maps, .md and .json, README.md.
-        assert_eq!(files.len(), 9 + 3 + 1 + 3 + 3 + 5 + 2 + 1);
+        // maps, .md and .json, LTLf's four + two heat maps, .md and .json, README.md.
+        assert_eq!(files.len(), 9 + 3 + 1 + 3 + 3 + 5 + 2 + 6 + 2 + 1);
         let mut listed = figure_names();
         listed.extend(maxent::names(&study::load(&fixtures()).unwrap()));
+        listed.extend(ltlf::names(&ltlf::load(&fixtures()).unwrap()));
         listed.push("README.md".into());
         assert_eq!(files, listed, "the README's index lists what is written");
         // The paper's model is not named in its records (their bytes as before the
@@ -494,6 +552,20 @@ mod tests {
         let maxent = runs("maxent.json", "runs");
         assert_eq!(maxent.len(), 5);
         assert!(maxent.iter().all(|r| r["policy_model"] == "maxent"));
+        // Co-safe records do not name their semantics (their bytes as before LTLf); the
+        // LTLf records name theirs and give the probability of never ending.
+        assert!(runs("figure3.json", "runs").iter().all(|r| r.get("semantics").is_none()));
+        assert!(runs("figure3.json", "runs").iter().all(|r| r.get("never_ends_max").is_none()));
+        let co_safe = runs("ltlf.json", "co_safe_runs");
+        assert!(co_safe.iter().all(|r| r.get("semantics").is_none()));
+        for key in ["runs", "response_runs"] {
+            let ltlf = runs("ltlf.json", key);
+            assert!(ltlf.iter().all(|r| r["semantics"] == "ltlf"), "{key}");
+            assert!(ltlf.iter().all(|r| r["never_ends_max"].is_f64()), "{key}");
+        }
+        assert_eq!(runs("ltlf.json", "runs").len(), 4);
+        assert_eq!(co_safe.len(), 4);
+        assert_eq!(runs("ltlf.json", "response_runs").len(), 2);
         let again = generate(&fixtures(), b.path(), &cfg, Progress::Hidden).unwrap();
         assert_eq!(files, again);
         compare::check_dir(a.path(), b.path(), &files, NOT_UP_TO_DATE).unwrap();

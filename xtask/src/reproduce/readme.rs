@@ -76,6 +76,15 @@ pub(super) fn readme_md(
          (V = log Σ exp Q) instead of the paper's Boltzmann model (Eq. 3), beside the same \
          runs under Eq. 3 (`maxent.json`, `maxent-*.svg`).\n\n",
     );
+    s.push_str(
+        "**Not in the paper:** [ltlf.md](ltlf.md) learns Cases 2 and 3 converged under \
+         finite-trace semantics (LTLf, [docs/ltlf.md](../ltlf.md)) on the paper's map \
+         (`fixtures/paper/task-ltlf.ron`, `G !r & F g1 & F g2`, the episode ending at \
+         yellow; Case 3 at μ = 0.01, 0.1 and 1) beside the same runs of the co-safe task, \
+         and on a response task that no co-safe formula says \
+         (`fixtures/small/response-task.ron`, `G (key -> F door)`) (`ltlf.json`, \
+         `ltlf-*.svg`).\n\n",
+    );
     s.push_str("## Files\n\n| file | what |\n|---|---|\n");
     for n in names {
         let what = if n == "README.md" {
@@ -85,6 +94,15 @@ pub(super) fn readme_md(
         } else if n.starts_with("maxent") && n.ends_with(".svg") {
             format!(
                 "not in the paper: heatmap of run `{}` (MaxEnt policy model)",
+                n.trim_end_matches(".svg")
+            )
+        } else if n == "ltlf.md" {
+            "not in the paper: Cases 2 and 3 under finite-trace semantics (LTLf), beside \
+             the co-safe runs, and the response task"
+                .to_string()
+        } else if n.starts_with("ltlf") && n.ends_with(".svg") {
+            format!(
+                "not in the paper: heatmap of run `{}` (LTLf) with the demonstrations",
                 n.trim_end_matches(".svg")
             )
         } else if n.ends_with(".md") {

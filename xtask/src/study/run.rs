@@ -40,6 +40,10 @@ pub(crate) struct FitRecord {
     /// model (Eq. 3), so that the records of the paper's model keep their bytes.
     #[serde(default, skip_serializing_if = "is_boltzmann")]
     pub(crate) policy_model: PolicyModel,
+    /// `ltlf` for a task read on finite traces (`semantics: Ltlf`, docs/ltlf.md); absent for
+    /// the paper's co-safe reading, so that the records of co-safe tasks keep their bytes.
+    #[serde(default, skip_serializing_if = "is_co_safe")]
+    pub(crate) semantics: ltl::Semantics,
     pub(crate) mu: f64,
     pub(crate) features: Vec<String>,
     pub(crate) theta: Vec<f64>,
@@ -59,18 +63,33 @@ pub(crate) struct FitRecord {
     pub(crate) seconds: f64,
 }
 
+/// Whether `s` is the paper's co-safe reading (whose records do not name it).
+fn is_co_safe(s: &ltl::Semantics) -> bool {
+    *s == ltl::Semantics::CoSafe
+}
+
 /// Whether `m` is the paper's model (whose records do not name it).
 fn is_boltzmann(m: &PolicyModel) -> bool {
     *m == PolicyModel::Boltzmann
 }
 
 impl FitRecord {
-    /// The record of `spec` learned for `budget` with the result `r`.
-    pub(crate) fn new(spec: &Spec, budget: &Budget, r: &FitResult, exact_grad_norm: f64) -> Self {
+    /// The record of `spec` learned for `budget` with the result `r` on a task read under
+    /// `semantics`.
+    pub(crate) fn new(
+        spec: &Spec,
+        budget: &Budget,
+        r: &FitResult,
+        semantics: ltl::Semantics,
+        exact_grad_norm: f64,
+    ) -> Self {
         let mut description = spec.procedure.describe(budget);
         if !is_boltzmann(&r.policy_model) {
             description +=
                 &format!(", policy model {} (not the paper's Eq. 3)", r.policy_model.name());
+        }
+        if !is_co_safe(&semantics) {
+            description += ", finite-trace semantics (LTLf; the paper reads φ co-safe)";
         }
         Self {
             id: spec.id.clone(),
@@ -80,6 +99,7 @@ impl FitRecord {
             optimizer: r.optimizer,
             gradient: r.gradient,
             policy_model: r.policy_model,
+            semantics,
             mu: r.mu,
             features: r.features.clone(),
             theta: r.theta.clone(),
@@ -133,6 +153,6 @@ pub(crate) fn fit<'t>(
     let e = learner.problem(&exact)?.evaluate(&result.theta, irl::Wanted::GRADIENT)?;
     let exact_grad_norm =
         e.gradient.as_deref().map_or(f64::NAN, |g| g.iter().map(|x| x * x).sum::<f64>().sqrt());
-    let record = FitRecord::new(spec, budget, &result, exact_grad_norm);
+    let record = FitRecord::new(spec, budget, &result, task.semantics(), exact_grad_norm);
     Ok(Fitted { record, result, learner })
 }
