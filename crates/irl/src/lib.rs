@@ -27,7 +27,8 @@ pub use expert::{Boltzmann, SoftPolicy};
 pub use mdp::ErrorKind;
 pub use objective::{Aggregate, Evaluation, GradientAssembly, Problem, Wanted};
 pub use optim::{
-    OptimResult, Optimizer, StopReason, StopRule, TraceEntry, minimize, minimize_until,
+    OptimResult, Optimizer, SMALL_CHANGES, StopReason, StopRule, TraceEntry, minimize,
+    minimize_until,
 };
 pub use overrides::{
     AggregateName, OptimizerName, OverrideError, SettingsOverrides, Spelling, check_case_formula,

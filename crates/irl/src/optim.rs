@@ -37,12 +37,17 @@ pub enum Optimizer {
     GdBacktracking,
 }
 
+/// Iterations in a row whose |ΔJ| is within `rel_tol` before the relative-change stop: one
+/// short step of a line search (a Wolfe step of 4·10⁻² on a flat ridge, where ∇J was still
+/// 1.9·10⁻⁵) is not convergence; two in a row is the usual safeguard.
+pub const SMALL_CHANGES: usize = 2;
+
 /// Stopping rules.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StopRule {
     /// Stop when ‖∇J‖₂ ≤ grad_tol.
     pub grad_tol: f64,
-    /// Stop when |ΔJ| ≤ rel_tol · max(1, |J|).
+    /// Stop when |ΔJ| ≤ rel_tol · max(1, |J|) in [`SMALL_CHANGES`] iterations in a row.
     pub rel_tol: f64,
     /// Iteration limit.
     pub max_iters: usize,
@@ -83,7 +88,7 @@ impl StopReason {
 /// NaN norm is not), and if it is not, the warning that says so, whatever the stop
 /// reason: the reason, ‖∇J‖, grad_tol and what to change, e.g. `stopped by
 /// relative-change with ‖∇J‖ = 5.123e1 above grad_tol = 1.0e-6: θ is not a stationary
-/// point (|ΔJ| of the last iteration was at most rel_tol·max(1, |J|) ≈ 4.5e4 …)`. `j` is
+/// point (|ΔJ| of the last two iterations was at most rel_tol·max(1, |J|) ≈ 4.5e4 …)`. `j` is
 /// J at that point.
 pub fn stationarity(
     reason: StopReason,
@@ -100,7 +105,7 @@ pub fn stationarity(
     };
     let advice = match reason {
         StopReason::RelativeChange => format!(
-            " (|ΔJ| of the last iteration was at most rel_tol·max(1, |J|) ≈ {:.1e}, J = \
+            " (|ΔJ| of the last two iterations was at most rel_tol·max(1, |J|) ≈ {:.1e}, J = \
              {:.3e}: lower rel_tol, or make |J| smaller; a large μ·g(ȳ), such as a SoftMin's \
              with a large τ, makes the test loose)",
             stop.rel_tol * j.abs().max(1.0),
@@ -416,6 +421,8 @@ pub fn minimize_until(
         _ => 1.0,
     };
     let mut reason = StopReason::IterationLimit;
+    // Iterations in a row whose change of J was within rel_tol.
+    let mut small_changes = 0;
     for iter in 1..=stop.max_iters {
         if run.stop_requested {
             reason = StopReason::Stopped;
@@ -480,7 +487,9 @@ pub fn minimize_until(
             reason = StopReason::Stopped;
             break;
         }
-        if (f_old - cur.j).abs() <= stop.rel_tol * f_old.abs().max(1.0) {
+        let small = (f_old - cur.j).abs() <= stop.rel_tol * f_old.abs().max(1.0);
+        small_changes = if small { small_changes + 1 } else { 0 };
+        if small_changes >= SMALL_CHANGES {
             reason = if norm(cur.gradient.as_deref().unwrap_or(&[])) <= stop.grad_tol {
                 StopReason::GradientNorm
             } else {

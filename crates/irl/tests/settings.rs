@@ -111,7 +111,7 @@ fn spelling_errors_name_file_line_column_and_the_choices() {
         (
             "g: Max",
             "t.ron:6:19: Unexpected variant named `Max` in enum `Aggregate`, expected one of \
-             `Sum`, `Mean`, or `SoftMin` instead",
+             `Sum`, `Mean`, `SoftMin`, or `LogSum` instead",
         ),
         (
             "gradient: Approx",

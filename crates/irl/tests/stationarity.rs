@@ -32,10 +32,11 @@ fn quadratic(t: &[f64]) -> Result<Evaluation, IrlError> {
     Ok(point(t, t[0] * t[0] + 3.0 * t[1] * t[1], vec![2.0 * t[0], 6.0 * t[1]]))
 }
 
-/// 10⁸ + x² + y²: the offset makes rel_tol·|J| larger than any decrease, as μ·g(ȳ) of a
-/// SoftMin with a large τ does on the paper's task.
+/// 10⁸ + x² + 3y²: the offset makes rel_tol·|J| larger than any decrease, as μ·g(ȳ) of a
+/// SoftMin with a large τ does on the paper's task (and no gradient step lands on the
+/// minimum, so two small changes in a row come before it).
 fn offset_quadratic(t: &[f64]) -> Result<Evaluation, IrlError> {
-    Ok(point(t, 1e8 + t[0] * t[0] + t[1] * t[1], vec![2.0 * t[0], 2.0 * t[1]]))
+    Ok(point(t, 1e8 + t[0] * t[0] + 3.0 * t[1] * t[1], vec![2.0 * t[0], 6.0 * t[1]]))
 }
 
 /// Rosenbrock's function.
@@ -86,7 +87,7 @@ fn every_stop_reason_says_whether_theta_is_stationary_and_warns_when_not() {
             name: "relative change above the tolerance",
             f: offset_quadratic,
             theta0: [3.0, 4.0],
-            optimizer: Optimizer::Lbfgs,
+            optimizer: Optimizer::GdBacktracking,
             stop: rule(1e-6, 1e-6, 500),
             break_at: None,
             reason: StopReason::RelativeChange,
@@ -214,9 +215,9 @@ fn paper_task() -> LoadedTask {
 }
 
 /// The hostile run of issue 27: the SoftMin's −τ·log Σ exp(−ȳ/τ) ≈ −τ·log 86 puts J near
-/// 4.5e18, so rel_tol·|J| ≈ 4.5e4 and the first step passes the relative-change test far
-/// from a stationary point. The numbers are unchanged (the same stop, after one
-/// iteration); the result now says that θ is not stationary.
+/// 4.5e18, so rel_tol·|J| ≈ 4.5e4 and the first steps pass the relative-change test far
+/// from a stationary point: the run stops after `SMALL_CHANGES` of them, and the result
+/// says that θ is not stationary.
 #[test]
 fn the_paper_task_with_a_huge_softmin_tau_is_flagged_as_not_stationary() {
     let task = paper_task();
@@ -224,7 +225,7 @@ fn the_paper_task_with_a_huge_softmin_tau_is_flagged_as_not_stationary() {
     settings.g = Aggregate::SoftMin { tau: 1e20 };
     let learner = Learner::new(&task, Case::Three, None, None, None).unwrap();
     let fit = learner.fit(&FitOptions::new(settings.clone()), &mut |_| {}).unwrap();
-    assert_eq!((fit.reason, fit.iterations), (StopReason::RelativeChange, 1));
+    assert_eq!((fit.reason, fit.iterations), (StopReason::RelativeChange, irl::SMALL_CHANGES));
     assert!(fit.grad_norm > settings.grad_tol, "‖∇J‖ = {}", fit.grad_norm);
     assert!(!fit.stationary);
     let w = fit.warning.as_deref().expect("a warning");
