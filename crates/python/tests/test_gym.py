@@ -75,3 +75,17 @@ def test_cliff_walking_with_a_label_function():
 def test_an_environment_without_a_model_is_a_task_error():
     with pytest.raises(ltl_irl.TaskError, match="no tabular model"):
         ltl_irl.Mdp.from_gymnasium(object())
+
+
+def test_a_pickled_frozen_lake_task_learns_the_same_numbers():
+    import pickle
+
+    env = gym.make("FrozenLake-v1", map_name="8x8", is_slippery=True)
+    m = ltl_irl.Mdp.from_gymnasium(env)
+    path = [0, 1, 2, 3, 4, 5, 6, 7, 15, 23, 31, 39, 47, 55, 63]
+    acts = ["right"] * 7 + ["down"] * 7
+    task = ltl_irl.Task(m, "!h U g", [(path, acts)], features=["f1_demo", "auto_accept", "auto_trap", "f5_step"])
+    back = pickle.loads(pickle.dumps(task))
+    a, b = task.learn(case=3), back.learn(case=3)
+    assert a.theta.tobytes() == b.theta.tobytes() and a.j == b.j
+    assert a.satisfaction == b.satisfaction and a.policy.tobytes() == b.policy.tobytes()

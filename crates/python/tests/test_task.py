@@ -281,3 +281,15 @@ def test_the_log_sum_side_term_and_its_gradient(paper_task):
         assert abs(fd - grad[k]) <= 1e-5 * max(1.0, abs(fd))
     with pytest.raises(ltl_irl.TaskError, match='only g="log-sum" takes a floor'):
         ltl_irl.Task(m, paper_task.formula, paper_task.demonstrations, initial=initial, eps=0.1)
+
+
+def test_a_task_built_in_code_pickles_to_the_same_fit():
+    import pickle
+
+    file_task = ltl_irl.Task.load(FIXTURES / "small" / "chain-task.ron")
+    demos = [(states, actions) for _, states, actions in file_task.demonstrations]
+    mem = ltl_irl.Task(chain_mdp(), "F b", demos, gamma=0.5, mu=0.1, g="soft-min", tau=0.1)
+    features = ["f1_demo", "auto_accept", "f5_step"]
+    back = pickle.loads(pickle.dumps(mem))
+    a, b = mem.learn(case=3, features=features), back.learn(case=3, features=features)
+    assert a.theta.tobytes() == b.theta.tobytes() and a.j == b.j and a.satisfaction == b.satisfaction
