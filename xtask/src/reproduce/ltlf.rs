@@ -59,14 +59,6 @@ fn runs_of(task_mu: f64) -> Vec<(Case, Option<f64>)> {
     v
 }
 
-/// The id of a run: `ltlf-case2`, `ltlf-case3-mu0.1`, `cosafe-case3`, ….
-fn id(prefix: &str, case: Case, mu: Option<f64>) -> String {
-    match mu {
-        None => format!("{prefix}-case{}", case.number()),
-        Some(m) => format!("{prefix}-case{}-mu{m}", case.number()),
-    }
-}
-
 /// A converged run.
 fn spec(id: String, case: Case, mu: Option<f64>) -> Spec {
     Spec {
@@ -84,7 +76,7 @@ fn spec(id: String, case: Case, mu: Option<f64>) -> Spec {
 pub(super) fn ltlf_specs(tasks: &Tasks) -> Vec<Spec> {
     runs_of(tasks.ltlf.task.settings.mu)
         .into_iter()
-        .map(|(case, mu)| spec(id("ltlf", case, mu), case, mu))
+        .map(|(case, mu)| spec(run_id("ltlf", case, mu), case, mu))
         .collect()
 }
 
@@ -95,7 +87,7 @@ pub(super) fn co_safe_specs(tasks: &Tasks) -> Vec<Spec> {
         .into_iter()
         .map(|(case, mu)| {
             let at = (case == Case::Three).then_some(mu.unwrap_or(task_mu));
-            spec(id("cosafe", case, mu), case, at)
+            spec(run_id("cosafe", case, mu), case, at)
         })
         .collect()
 }
@@ -104,7 +96,7 @@ pub(super) fn co_safe_specs(tasks: &Tasks) -> Vec<Spec> {
 pub(super) fn response_specs() -> Vec<Spec> {
     [Case::Two, Case::Three]
         .into_iter()
-        .map(|case| spec(id("ltlf-response", case, None), case, None))
+        .map(|case| spec(run_id("ltlf-response", case, None), case, None))
         .collect()
 }
 
@@ -124,11 +116,6 @@ pub(crate) fn names(tasks: &Tasks) -> Vec<String> {
 pub(super) fn title(r: &RunRecord, task: &str) -> String {
     let mu = if r.fit.case == 3 { format!(" μ = {}", r.fit.mu) } else { String::new() };
     format!("{task}, Case {}{mu}, L-BFGS converged, LTLf", r.fit.case)
-}
-
-/// The co-safe run of the same case and μ as `r`.
-fn partner<'a>(r: &RunRecord, co_safe: &'a [RunRecord]) -> Option<&'a RunRecord> {
-    co_safe.iter().find(|b| b.fit.case == r.fit.case && (r.fit.case < 3 || b.fit.mu == r.fit.mu))
 }
 
 /// What every page and JSON says the runs are.
@@ -250,27 +237,11 @@ fn summary_table(s: &mut String, runs: &[RunRecord], co_safe: &[RunRecord], resp
     let rows = runs.iter().map(|r| ("paper's map", r)).chain(resp.iter().map(|r| ("response", r)));
     for (task, r) in rows {
         let b = if task == "response" { None } else { partner(r, co_safe) };
-        let opt = |f: fn(&RunRecord) -> String| b.map_or("–".to_string(), f);
-        let _ = writeln!(
-            s,
-            "| {task} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.fit.case,
-            if r.fit.case == 3 { r.fit.mu.to_string() } else { "–".into() },
-            prob(r.fit.min),
-            r.fit.argmin,
-            prob(r.fit.mean),
-            prob(r.p_max_min),
-            prob(r.worst_ratio),
-            sig(r.fit.j_mle, 5),
-            sig(r.fit.j, 5),
-            sig(r.fit.grad_norm, 3),
-            r.fit.iterations,
-            stop(r),
-            r.never_ends_max.map_or("–".to_string(), never),
-            opt(|b| prob(b.fit.min)),
-            opt(|b| prob(b.fit.mean)),
-            opt(|b| sig(b.fit.j_mle, 5)),
-        );
+        let mut cells = vec![task.to_string()];
+        cells.extend(summary_cells(r));
+        cells.push(r.never_ends_max.map_or("–".to_string(), never));
+        cells.extend(partner_cells(b));
+        let _ = writeln!(s, "{}", row(&cells));
     }
     s.push_str(
         "\nJ is the objective minimised: J_mle for Case 2, J_side = J_mle − μ·Σ_{S_I} ȳ for \

@@ -20,22 +20,13 @@ fn runs_of(paper: &Paper) -> Vec<(Case, Option<f64>)> {
     v
 }
 
-/// The id of a run: `maxent-case2`, `maxent-case3-mu0.1`, … (`boltzmann-…` for the
-/// paper's model).
-fn id(prefix: &str, case: Case, mu: Option<f64>) -> String {
-    match mu {
-        None => format!("{prefix}-case{}", case.number()),
-        Some(m) => format!("{prefix}-case{}-mu{m}", case.number()),
-    }
-}
-
 /// The runs under MaxEnt (`maxent`) or under the paper's model, all converged.
 pub(super) fn specs(paper: &Paper, maxent: bool) -> Vec<Spec> {
     let prefix = if maxent { "maxent" } else { "boltzmann" };
     runs_of(paper)
         .into_iter()
         .map(|(case, mu)| Spec {
-            id: id(prefix, case, mu),
+            id: run_id(prefix, case, mu),
             case,
             learn_formula: None,
             procedure: Procedure::Converged,
@@ -49,8 +40,10 @@ pub(super) fn specs(paper: &Paper, maxent: bool) -> Vec<Spec> {
 /// The files written, in the order written: a heat map per MaxEnt run, the Markdown, the
 /// JSON.
 pub(super) fn names(paper: &Paper) -> Vec<String> {
-    let mut v: Vec<String> =
-        runs_of(paper).into_iter().map(|(c, mu)| format!("{}.svg", id("maxent", c, mu))).collect();
+    let mut v: Vec<String> = runs_of(paper)
+        .into_iter()
+        .map(|(c, mu)| format!("{}.svg", run_id("maxent", c, mu)))
+        .collect();
     v.extend(["maxent.md".to_string(), "maxent.json".to_string()]);
     v
 }
@@ -59,11 +52,6 @@ pub(super) fn names(paper: &Paper) -> Vec<String> {
 pub(super) fn title(r: &RunRecord) -> String {
     let mu = if r.fit.case == 3 { format!(" μ = {}", r.fit.mu) } else { String::new() };
     format!("Case {}{mu}, L-BFGS converged, MaxEnt policy model", r.fit.case)
-}
-
-/// The Boltzmann run of the same case and μ as `r`.
-fn partner<'a>(r: &RunRecord, boltzmann: &'a [RunRecord]) -> Option<&'a RunRecord> {
-    boltzmann.iter().find(|b| b.fit.case == r.fit.case && (r.fit.case < 3 || b.fit.mu == r.fit.mu))
 }
 
 /// The page `maxent.md`.
@@ -132,27 +120,9 @@ fn summary_table(s: &mut String, runs: &[RunRecord], boltzmann: &[RunRecord]) {
          |---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
     );
     for r in runs {
-        let b = partner(r, boltzmann);
-        let opt = |f: fn(&RunRecord) -> String| b.map_or("–".to_string(), f);
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.fit.case,
-            if r.fit.case == 3 { r.fit.mu.to_string() } else { "–".into() },
-            prob(r.fit.min),
-            r.fit.argmin,
-            prob(r.fit.mean),
-            prob(r.p_max_min),
-            prob(r.worst_ratio),
-            sig(r.fit.j_mle, 5),
-            sig(r.fit.j, 5),
-            sig(r.fit.grad_norm, 3),
-            r.fit.iterations,
-            stop(r),
-            opt(|b| prob(b.fit.min)),
-            opt(|b| prob(b.fit.mean)),
-            opt(|b| sig(b.fit.j_mle, 5)),
-        );
+        let mut cells = summary_cells(r);
+        cells.extend(partner_cells(partner(r, boltzmann)));
+        let _ = writeln!(s, "{}", row(&cells));
     }
     s.push_str(
         "\nJ is the objective minimised: J_mle for Cases 1 and 2, J_side = J_mle − μ·Σ_{S_I} ȳ \

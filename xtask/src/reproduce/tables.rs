@@ -83,6 +83,52 @@ pub(super) fn run_block(r: &RunRecord, heading: &str, svg: &str) -> String {
     s
 }
 
+/// The id of a converged run of a table beside Figure 3: `{prefix}-case2`,
+/// `{prefix}-case3-mu0.1`, ….
+pub(super) fn run_id(prefix: &str, case: irl::Case, mu: Option<f64>) -> String {
+    match mu {
+        None => format!("{prefix}-case{}", case.number()),
+        Some(m) => format!("{prefix}-case{}-mu{m}", case.number()),
+    }
+}
+
+/// The run among `others` with `r`'s case and, for Case 3, its μ.
+pub(super) fn partner<'a>(r: &RunRecord, others: &'a [RunRecord]) -> Option<&'a RunRecord> {
+    others.iter().find(|b| b.fit.case == r.fit.case && (r.fit.case < 3 || b.fit.mu == r.fit.mu))
+}
+
+/// The cells of a converged run in a table beside Figure 3's: case, μ, min over S_I, its
+/// cell, mean, P_max's min, worst ȳ/P_max, J_mle, J, ‖∇J‖, iterations, stop.
+pub(super) fn summary_cells(r: &RunRecord) -> Vec<String> {
+    vec![
+        r.fit.case.to_string(),
+        if r.fit.case == 3 { r.fit.mu.to_string() } else { "–".into() },
+        prob(r.fit.min),
+        r.fit.argmin.clone(),
+        prob(r.fit.mean),
+        prob(r.p_max_min),
+        prob(r.worst_ratio),
+        sig(r.fit.j_mle, 5),
+        sig(r.fit.j, 5),
+        sig(r.fit.grad_norm, 3),
+        r.fit.iterations.to_string(),
+        stop(r),
+    ]
+}
+
+/// The min, mean and J_mle of the run a row is compared with, or `–` without one.
+pub(super) fn partner_cells(b: Option<&RunRecord>) -> [String; 3] {
+    match b {
+        Some(b) => [prob(b.fit.min), prob(b.fit.mean), sig(b.fit.j_mle, 5)],
+        None => ["–".into(), "–".into(), "–".into()],
+    }
+}
+
+/// `| a | b | … |`.
+pub(super) fn row(cells: &[String]) -> String {
+    format!("| {} |", cells.join(" | "))
+}
+
 pub(super) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
