@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{POOL, co_safe, equivalent_pair, isomorphic};
+use common::{POOL, co_safe, equivalent_pair, isomorphic, letter};
 use ltl::{BuildOptions, Dfa, DfaState, Formula, LtlError, Semantics};
 use proptest::prelude::*;
 
@@ -53,14 +53,7 @@ fn any_formula(n_aps: usize) -> impl Strategy<Value = Formula> {
 
 /// Random non-empty traces of up to 8 letters over the first `n_aps` propositions.
 fn trace(n_aps: usize) -> impl Strategy<Value = Trace> {
-    let letter = proptest::collection::vec(any::<bool>(), n_aps).prop_map(|bits| {
-        bits.iter()
-            .enumerate()
-            .filter(|(_, b)| **b)
-            .map(|(i, _)| POOL[i].to_string())
-            .collect::<Vec<_>>()
-    });
-    proptest::collection::vec(letter, 1..9)
+    proptest::collection::vec(letter(n_aps), 1..9)
 }
 
 /// Whether the trace `w` satisfies `f` at position `i` (`i < w.len()`), by the

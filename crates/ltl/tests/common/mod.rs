@@ -65,15 +65,20 @@ impl Lasso {
     }
 }
 
-/// Random lassos over the first `n_aps` propositions of [`POOL`].
-pub fn lasso(n_aps: usize) -> impl Strategy<Value = Lasso> {
-    let letter = proptest::collection::vec(any::<bool>(), n_aps).prop_map(|bits| {
+/// A random letter over the first `n_aps` propositions of [`POOL`]: the names true in it.
+pub fn letter(n_aps: usize) -> impl Strategy<Value = Vec<String>> + Clone {
+    proptest::collection::vec(any::<bool>(), n_aps).prop_map(|bits| {
         bits.iter()
             .enumerate()
             .filter(|(_, b)| **b)
             .map(|(i, _)| POOL[i].to_string())
             .collect::<Vec<_>>()
-    });
+    })
+}
+
+/// Random lassos over the first `n_aps` propositions of [`POOL`].
+pub fn lasso(n_aps: usize) -> impl Strategy<Value = Lasso> {
+    let letter = letter(n_aps);
     (proptest::collection::vec(letter.clone(), 0..6), proptest::collection::vec(letter, 1..5))
         .prop_map(|(u, v)| Lasso { u, v })
 }
