@@ -4,7 +4,7 @@
 //! paper's Boltzmann model (Eq. 3). Its groups' quartiles over seeds, Case 3 against
 //! Case 2 under both models, and the report's section.
 
-use super::report::{Quartiles, Summary, SummaryRow, groups, p3, pct, quart};
+use super::report::{Quartiles, Summary, SummaryRow, groups, median_cell, pct, quart};
 use super::*;
 use crate::study::{TIE, sig};
 use std::fmt::Write as _;
@@ -242,12 +242,7 @@ fn medians(o: &mut String, s: &Study, sm: &Summary) {
                     } else {
                         sm.get(*e, n, *case, Procedure::Converged.key(), *mu)
                     };
-                    match row {
-                        Some(r) => {
-                            let _ = write!(o, " {} / {} |", p3(r.mean.median), p3(r.min.median));
-                        }
-                        None => o.push_str(" – |"),
-                    }
+                    o.push_str(&median_cell(row));
                 }
                 o.push('\n');
             }

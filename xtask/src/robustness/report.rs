@@ -383,18 +383,22 @@ fn headline(o: &mut String, s: &Study, sm: &Summary) {
             for (case, mu, cname) in case_columns(cfg) {
                 let _ = write!(o, "| {} | {pname} | {cname} |", e.key());
                 for &n in &cfg.counts {
-                    match sm.get(*e, n, case, p, mu) {
-                        Some(r) => {
-                            let _ = write!(o, " {} / {} |", p3(r.mean.median), p3(r.min.median));
-                        }
-                        None => o.push_str(" – |"),
-                    }
+                    o.push_str(&median_cell(sm.get(*e, n, case, p, mu)));
                 }
                 o.push('\n');
             }
         }
     }
     o.push_str("\n(cells: median mean ȳ / median min ȳ)\n\n");
+}
+
+/// A table cell ` mean / min |` of a group's median mean ȳ and median min ȳ, or ` – |`
+/// for a group that was not run.
+pub(crate) fn median_cell(row: Option<&SummaryRow>) -> String {
+    match row {
+        Some(r) => format!(" {} / {} |", p3(r.mean.median), p3(r.min.median)),
+        None => " – |".to_string(),
+    }
 }
 
 fn ordering_table(o: &mut String, s: &Study, sm: &Summary) {
