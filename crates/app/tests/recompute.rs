@@ -272,8 +272,13 @@ fn close(a: f64, b: f64) -> bool {
 
 /// One task, case and θ: the program's numbers against the recomputed ones.
 fn check(task: &str, case: &str, theta: &[f64]) {
+    check_with(task, case, theta, &[]);
+}
+
+/// [`check`] with more flags for both commands; returns the printed J_mle.
+fn check_with(task: &str, case: &str, theta: &[f64], flags: &[&str]) -> f64 {
     let theta_s = theta.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(",");
-    let model = ["--policy-model", "maxent"];
+    let model = [&["--policy-model", "maxent"][..], flags].concat();
     let exported =
         json(&[&["export-problem", task, "--case", case, "--output", "-"][..], &model].concat());
     assert_eq!(exported["policy_model"], "maxent");
@@ -295,6 +300,29 @@ fn check(task: &str, case: &str, theta: &[f64]) {
     assert_eq!(yb.len(), y.len(), "{what}: ȳ on the learning product");
     for (s, (a, b)) in yb.iter().zip(&y).enumerate() {
         assert!((a - b).abs() <= 1e-9, "{what}: ȳ({s}) {a} vs {b}");
+    }
+    got("j_mle")
+}
+
+#[test]
+fn absorbing_failed_ends_recompute_and_change_j_mle() {
+    let task = paper_task();
+    let rows = |flags: &[&str]| {
+        let e =
+            json(&[&["export-problem", &task, "--case", "3", "--output", "-"][..], flags].concat());
+        (e["sizes"]["rows"].as_u64().unwrap(), e)
+    };
+    let (stop_rows, _) = rows(&[]);
+    let (absorb_rows, exported) = rows(&["--terminal", "absorb"]);
+    assert_eq!(exported["terminal_model"], "absorb");
+    // (yellow, trap) and the other failed ends gain one self-loop row each.
+    assert!(absorb_rows > stop_rows, "{absorb_rows} rows vs {stop_rows}");
+    let theta = [0.3, 0.2, 0.1, 0.4, 0.1];
+    for case in ["2", "3"] {
+        let stop = check_with(&task, case, &theta, &[]);
+        let absorb = check_with(&task, case, &theta, &["--terminal", "absorb"]);
+        // The step cost keeps being paid in the failed ends: another likelihood.
+        assert!((stop - absorb).abs() > 1e-6, "case {case}: J_mle {stop} vs {absorb}");
     }
 }
 

@@ -16,7 +16,8 @@ use crate::features::{self, CASE1, FeatureContext, TABLE1};
 use crate::objective::{Evaluation, GradientAssembly, Problem, Wanted};
 use crate::optim::{self, Optimizer, StopReason, TraceEntry};
 use crate::settings::{InitTheta, LearningSettings, LoadedTask};
-use mdp::{FieldError, LearningSection, Mdp, Product};
+use ltl::Semantics;
+use mdp::{FieldError, LearningSection, Mdp, Product, Terminal};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use solvers::reach::{Extremum, ReachOptions};
@@ -87,6 +88,10 @@ pub struct FitResult {
     /// `boltzmann` (paper Eq. 3) or `maxent`.
     #[serde(default)]
     pub policy_model: PolicyModel,
+    /// What the failed ends of the learning product were: `stop` (value 0) or `absorb`
+    /// ([`Terminal`]); always `stop` for Case 1. Left out of the JSON when `stop`.
+    #[serde(default, skip_serializing_if = "is_stop")]
+    pub terminal: Terminal,
     /// The optimiser.
     pub optimizer: Optimizer,
     /// Feature names, in the order of θ.
@@ -135,6 +140,12 @@ pub struct FitResult {
     /// [`FitOptions::reach`]).
     #[serde(default)]
     pub p_max: AgainstBest,
+}
+
+/// Whether `t` is the default [`Terminal::Stop`] (left out of the JSON, so that results
+/// of the default read as before).
+fn is_stop(t: &Terminal) -> bool {
+    *t == Terminal::Stop
 }
 
 /// Statistics of the two systems of an evaluator.
@@ -196,6 +207,8 @@ enum EvalKind {
 pub struct Learner<'t> {
     task: &'t LoadedTask,
     case: Case,
+    /// The failed ends of the learning product (always `Stop` for Case 1).
+    terminal: Terminal,
     learn_product: Option<Product>,
     learn_formula: Option<String>,
     eval: EvalKind,
@@ -216,6 +229,22 @@ impl<'t> Learner<'t> {
         features: Option<&[String]>,
         learn_formula: Option<&str>,
         eval_formula: Option<&str>,
+    ) -> Result<Self, IrlError> {
+        let terminal = task.settings.terminal;
+        Self::new_as(task, case, features, learn_formula, eval_formula, terminal)
+    }
+
+    /// [`Learner::new`] with the failed ends of the learning product `terminal` instead of
+    /// the task's `learning.terminal` ([`Terminal`]; Case 1 learns in M, where it changes
+    /// nothing). A fit's settings must then say the same `terminal`
+    /// ([`Learner::problem`]).
+    pub fn new_as(
+        task: &'t LoadedTask,
+        case: Case,
+        features: Option<&[String]>,
+        learn_formula: Option<&str>,
+        eval_formula: Option<&str>,
+        terminal: Terminal,
     ) -> Result<Self, IrlError> {
         let opts = task.dfa_budget.clone();
         // A formula given over the task's is checked as the task file's is (it parses, is
@@ -267,6 +296,7 @@ impl<'t> Learner<'t> {
                 Ok(Self {
                     task,
                     case,
+                    terminal: Terminal::Stop,
                     learn_product: None,
                     learn_formula: None,
                     eval: EvalKind::Lifted(Box::new(eval)),
@@ -277,7 +307,7 @@ impl<'t> Learner<'t> {
             }
             Case::Two | Case::Three => {
                 let lf = learn_formula.unwrap_or(&task.formula);
-                let product = Product::build(&task.mdp, lf, &opts)?;
+                let product = Product::build(&task.mdp, lf, &opts)?.with_terminal(terminal);
                 let lifted = product.lift(&task.demonstrations)?;
                 let mut counts = vec![0.0; product.mdp().n_rows()];
                 for tau in &lifted {
@@ -295,12 +325,27 @@ impl<'t> Learner<'t> {
                 let features = features::build(&names, &ctx)?;
                 let eval = if lf == eval_formula {
                     EvalKind::Same
+                } else if terminal == Terminal::Absorb
+                    && product.dfa().semantics() == Semantics::Finite
+                {
+                    // The judging product would read the self-loops as a trace that goes
+                    // on (under co-safe semantics they are the label repeating forever,
+                    // which is what an absorbing end means).
+                    return Err(IrlError::Setting(FieldError {
+                        field: "terminal".into(),
+                        message: "`Absorb` with a judging formula other than the learning \
+                                  formula is not supported under LTLf semantics, where the \
+                                  self-loop would extend the trace; use `Stop`, or judge by the \
+                                  learning formula"
+                            .into(),
+                    }));
                 } else {
                     EvalKind::Lifted(Box::new(Product::build(product.mdp(), &eval_formula, &opts)?))
                 };
                 Ok(Self {
                     task,
                     case,
+                    terminal,
                     learn_product: Some(product),
                     learn_formula: Some(lf.to_string()),
                     eval,
@@ -361,12 +406,29 @@ impl<'t> Learner<'t> {
         self.case
     }
 
+    /// What the failed ends of the learning product are (`Stop` for Case 1, which learns
+    /// in M).
+    pub fn terminal(&self) -> Terminal {
+        self.terminal
+    }
+
     /// The objective of this case at the given options (checked first: the command line
     /// may have changed the task's settings).
     pub fn problem(&self, opts: &FitOptions) -> Result<Problem<'_>, IrlError> {
         let s = &opts.settings;
         s.check()?;
         self.check_demonstrations()?;
+        if self.case != Case::One && s.terminal != self.terminal {
+            return Err(IrlError::Setting(FieldError {
+                field: "terminal".into(),
+                message: format!(
+                    "the learner was prepared with terminal `{}` and the fit asks for `{}`; \
+                     prepare it with `Learner::new_as(…, terminal)`",
+                    self.terminal.name(),
+                    s.terminal.name()
+                ),
+            }));
+        }
         let mdp = self.learning_mdp();
         let target =
             self.learn_product.as_ref().map(|p| solvers::Target::new(p.accepting(), p.reach()));
@@ -416,7 +478,10 @@ impl<'t> Learner<'t> {
     pub fn lift_policy(&self, pi: &[f64]) -> Vec<f64> {
         match &self.eval {
             EvalKind::Same => pi.to_vec(),
-            EvalKind::Lifted(p) => (0..p.mdp().n_rows()).map(|r| pi[p.row_base(r)]).collect(),
+            // A self-loop of an absorbing state is its state's only row: π = 1.
+            EvalKind::Lifted(p) => {
+                (0..p.mdp().n_rows()).map(|r| p.row_base(r).map_or(1.0, |b| pi[b])).collect()
+            }
         }
     }
 
@@ -517,6 +582,7 @@ impl<'t> Learner<'t> {
             case: self.case.number(),
             gradient: s.gradient,
             policy_model: s.policy_model,
+            terminal: self.terminal,
             optimizer: s.optimizer,
             features: self.features.names().to_vec(),
             theta: last.theta.clone(),

@@ -115,7 +115,7 @@ pub fn evaluate_policy(
     let never_ends = match product.dfa().semantics() {
         ltl::Semantics::CoSafe => None,
         ltl::Semantics::Finite => {
-            let never = never_ends(pm, pi, opts)?;
+            let never = never_ends(product, pi, opts)?;
             let over = OverInitial::of(&never, &initial);
             Some((never, over))
         }
@@ -131,10 +131,16 @@ pub fn evaluate_policy(
     })
 }
 
-/// 1 − P(entering a terminal state) under `pi`, per state of `pm`: the probability that
-/// an episode never ends (solved as ȳ with the terminal states as the target, checked).
-fn never_ends(pm: &mdp::Mdp, pi: &[f64], opts: &EvalOptions) -> Result<Vec<f64>, IrlError> {
-    let terminal: Vec<bool> = (0..pm.n_states()).map(|s| pm.is_terminal(s)).collect();
+/// 1 − P(entering an end) under `pi`, per state of the product: the probability that an
+/// episode never ends (solved as ȳ with the terminal and absorbing states as the target,
+/// checked).
+fn never_ends(
+    product: &mdp::Product,
+    pi: &[f64],
+    opts: &EvalOptions,
+) -> Result<Vec<f64>, IrlError> {
+    let pm = product.mdp();
+    let terminal: Vec<bool> = (0..pm.n_states()).map(|s| product.has_ended(s)).collect();
     let reach = mdp::product::reach_accepting(pm, &terminal);
     let ends =
         YBarSolver::new(pm, solvers::Target::new(&terminal, &reach), opts)?.y_bar_checked(pi)?;

@@ -25,6 +25,7 @@ pub use evaluate::{
 };
 pub use expert::{Boltzmann, SoftPolicy};
 pub use mdp::ErrorKind;
+pub use mdp::Terminal;
 pub use objective::{Aggregate, Evaluation, GradientAssembly, Problem, Wanted};
 pub use optim::{
     OptimResult, Optimizer, SMALL_CHANGES, StopReason, StopRule, TraceEntry, minimize,
@@ -32,7 +33,7 @@ pub use optim::{
 };
 pub use overrides::{
     AggregateName, OptimizerName, OverrideError, SettingsOverrides, Spelling, check_case_formula,
-    gradient_from_name, policy_model_from_name,
+    gradient_from_name, policy_model_from_name, terminal_from_name,
 };
 pub use policy_spec::{ExtremumEvaluation, PolicySpec, evaluate_extremum};
 pub use settings::{InitTheta, LearningSettings, LoadedTask, Task};

@@ -10,7 +10,7 @@ use crate::cases::Case;
 use crate::objective::Aggregate;
 use crate::optim::Optimizer;
 use crate::settings::{InitTheta, LearningSettings};
-use mdp::{FieldError, LearningSection as _, Short};
+use mdp::{FieldError, LearningSection as _, Short, Terminal};
 use solvers::{GradientMode, PolicyModel};
 
 /// How a front end spells a setting in messages.
@@ -190,6 +190,12 @@ pub fn policy_model_from_name(
     by_name("policy_model", name, &table, "a policy model", "\"boltzmann\" or \"maxent\"", spelling)
 }
 
+/// The choice of failed ends named `stop` or `absorb`.
+pub fn terminal_from_name(name: &str, spelling: Spelling) -> Result<Terminal, OverrideError> {
+    let table = [("stop", Terminal::Stop), ("absorb", Terminal::Absorb)];
+    by_name("terminal", name, &table, "a terminal model", "\"stop\" or \"absorb\"", spelling)
+}
+
 /// The Case 1 check: a formula to learn with (over the task's) is for Cases 2 and 3, since
 /// Case 1 learns in M, without a formula.
 pub fn check_case_formula(
@@ -227,6 +233,8 @@ pub struct SettingsOverrides {
     pub gradient: Option<GradientMode>,
     /// The policy model.
     pub policy_model: Option<PolicyModel>,
+    /// What a failed terminal state is.
+    pub terminal: Option<Terminal>,
     /// The optimiser.
     pub optimizer: Option<OptimizerName>,
     /// The step of gradient descent (with `optimizer` gd, or over a task's gd).
@@ -260,6 +268,7 @@ impl SettingsOverrides {
         s.g = self.aggregate(s.g, spelling)?;
         s.gradient = self.gradient.unwrap_or(s.gradient);
         s.policy_model = self.policy_model.unwrap_or(s.policy_model);
+        s.terminal = self.terminal.unwrap_or(s.terminal);
         s.optimizer = self.optimizer(s.optimizer, spelling)?;
         if let Some(seed) = self.seed {
             s.init = InitTheta::Random { seed };

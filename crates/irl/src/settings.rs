@@ -13,7 +13,7 @@
 
 use crate::objective::Aggregate;
 use crate::optim::{Optimizer, StopRule};
-use mdp::{FieldError, LearningSection, Short};
+use mdp::{FieldError, LearningSection, Short, Terminal};
 use serde::{Deserialize, Serialize};
 use solvers::{GradientMode, PolicyModel};
 
@@ -54,6 +54,12 @@ pub struct LearningSettings {
     /// The policy model: `Boltzmann` (paper Eq. 3) or `MaxEnt` (maximum causal entropy).
     #[serde(with = "PolicyModelInTask")]
     pub policy_model: PolicyModel,
+    /// What a failed terminal state of the learning product is: `Stop` (value 0, the
+    /// default) or `Absorb` (a self-loop whose features keep counting; the paper's word
+    /// "absorbing", [`mdp::product::Terminal`]). Cases 2 and 3; Case 1 learns in M,
+    /// where no end is known to fail.
+    #[serde(with = "TerminalInTask")]
+    pub terminal: Terminal,
     /// The optimiser.
     #[serde(with = "OptimizerInTask")]
     pub optimizer: Optimizer,
@@ -79,6 +85,7 @@ impl Default for LearningSettings {
             g: Aggregate::Sum,
             gradient: GradientMode::Exact,
             policy_model: PolicyModel::Boltzmann,
+            terminal: Terminal::Stop,
             optimizer: Optimizer::Lbfgs,
             init: InitTheta::Zeros,
             max_iters: 500,
@@ -179,6 +186,14 @@ enum GradientModeInTask {
 enum PolicyModelInTask {
     Boltzmann,
     MaxEnt,
+}
+
+/// The task-file spelling of [`Terminal`]: `Stop`, `Absorb`.
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "Terminal", rename = "Terminal")]
+enum TerminalInTask {
+    Stop,
+    Absorb,
 }
 
 /// The task-file spelling of [`Optimizer`]: `Lbfgs`, `Gd(step: s)`, `GdBacktracking`.

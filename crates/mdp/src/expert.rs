@@ -204,6 +204,56 @@ impl Expert {
     }
 }
 
+impl Expert {
+    /// Every path the randomised expert ([`Expert::randomised`]) may walk from `start`:
+    /// one per order of the waypoints × tie-break preference (every permutation of each,
+    /// in lexicographic order), `None` where that choice has no path (a start inside a
+    /// blocked region, which the randomised expert never draws). On a grid whose moves
+    /// are deterministic the expert's satisfaction from `start` is the fraction of these
+    /// paths the product accepts, each choice having the same probability.
+    pub fn paths_from<L>(
+        &self,
+        task: &LoadedTask<L>,
+        start: usize,
+    ) -> Result<Vec<Option<Trajectory>>, MdpError> {
+        let mut waypoints: Vec<String> =
+            self.variants.first().map(|(o, _)| o.clone()).unwrap_or_default();
+        waypoints.sort();
+        // What every path needs (the grid, the cells of the labels): an error here is the
+        // task's, not one choice's.
+        self.blocked(task)?;
+        for l in waypoints.iter().chain([&self.goal]) {
+            Self::cell_with(&task.mdp, l)?;
+        }
+        let mut out = Vec::new();
+        for order in permutations(&waypoints) {
+            for pref in permutations(&[0u32, 1, 2, 3]) {
+                let pref = [pref[0], pref[1], pref[2], pref[3]];
+                let name = format!("from-{}", task.mdp.state_name(start));
+                out.push(self.path_through(task, start, &order, &pref, name).ok());
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Every permutation of `v`, in lexicographic order of positions.
+fn permutations<T: Clone>(v: &[T]) -> Vec<Vec<T>> {
+    if v.len() <= 1 {
+        return vec![v.to_vec()];
+    }
+    let mut out = Vec::new();
+    for i in 0..v.len() {
+        let mut rest = v.to_vec();
+        let first = rest.remove(i);
+        for mut tail in permutations(&rest) {
+            tail.insert(0, first.clone());
+            out.push(tail);
+        }
+    }
+    out
+}
+
 /// Shortest path (actions and the states they lead to) from `from` to `to` over the
 /// support of deterministic rows, avoiding `blocked` cells; ties broken by `pref`.
 fn shortest_path(

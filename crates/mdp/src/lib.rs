@@ -33,7 +33,7 @@ pub use generator::{GeneratedTask, GridTaskGen};
 pub use grid::{GRID_ACTIONS, Grid};
 pub use ltl::ErrorKind;
 pub use model::{ActionId, Mdp, POLICY_SUM_TOL, StateId};
-pub use product::{Product, ProductTrajectory};
+pub use product::{Product, ProductTrajectory, Terminal};
 pub use short::{Fixed, Short};
 pub use task::{
     Demonstrations, FieldError, LearningSection, LoadedTask, ModelSpec, Task, TaskFile, Unread,

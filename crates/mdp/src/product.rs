@@ -17,6 +17,9 @@
 //!   forever, so (s, q) with s terminal is accepting when reading L(s) again and again
 //!   from q reaches Q_F (for the paper's formula this never changes anything, since
 //!   δ(q, L(yellow)) is already accepting or the trap; for `F (y & X y)` it does).
+//! * What a failed end is, [`Terminal`] ([`Product::with_terminal`], `absorb.rs`): a
+//!   terminal state outside S̄_F either stops (value 0, the default) or absorbs, keeping
+//!   a self-loop whose features count.
 //! * Only states reachable from the initial ones are kept, numbered by breadth-first
 //!   search from the initial states, successors in row order then transition order.
 //!   That numbering is the product's state order in every export of the project.
@@ -28,6 +31,10 @@
 //!
 //! Reach(S̄_F), the states from which acceptance is reachable with positive probability,
 //! comes from a backward breadth-first search on the transition graph (petgraph).
+
+mod absorb;
+
+pub use absorb::{ABSORB_ACTION, Terminal};
 
 use crate::{ActionId, Mdp, MdpError, StateId, Trajectory};
 use ltl::{Dfa, DfaState};
@@ -117,8 +124,12 @@ pub struct Product {
     mdp: Mdp,
     /// (s, q) of each product state.
     origin: Vec<(StateId, DfaState)>,
-    /// Product row → base row.
+    /// Product row → base row ([`absorb::NO_BASE_ROW`] for the self-loop of an
+    /// absorbing state).
     row_base: Vec<u32>,
+    /// The failed terminal states made absorbing ([`Terminal::Absorb`]); empty under
+    /// [`Terminal::Stop`].
+    absorbing: Vec<bool>,
     /// q ∈ Q_F for each product state.
     accepting: Vec<bool>,
     /// Reach(S̄_F).
@@ -254,6 +265,7 @@ impl Product {
             mdp,
             origin,
             row_base,
+            absorbing: Vec::new(),
             accepting,
             reach,
             dfa,
@@ -284,9 +296,11 @@ impl Product {
         self.origin[i]
     }
 
-    /// The base row of product row `r` (same state of M, same action).
-    pub fn row_base(&self, r: usize) -> usize {
-        self.row_base[r] as usize
+    /// The base row of product row `r` (same state of M, same action); `None` for the
+    /// self-loop of an absorbing state ([`Terminal::Absorb`]), which M does not have.
+    pub fn row_base(&self, r: usize) -> Option<usize> {
+        let b = *self.row_base.get(r)?;
+        (b != absorb::NO_BASE_ROW).then_some(b as usize)
     }
 
     /// Whether product state `i` is accepting (q ∈ Q_F).

@@ -56,7 +56,7 @@ fn product_of_chain_with_eventually_b_by_hand() {
     assert_eq!(p.accepting(), &[false, true, false, false]);
     assert!(m.is_terminal(1) && m.is_terminal(3) && !m.is_terminal(2));
     assert_eq!(p.reach(), &[true, true, false, false]);
-    assert_eq!((0..3).map(|r| p.row_base(r)).collect::<Vec<_>>(), [0, 2, 3]);
+    assert_eq!((0..3).map(|r| p.row_base(r)).collect::<Vec<_>>(), [Some(0), Some(2), Some(3)]);
     assert_eq!(m.transitions(0), (&[1u32, 2][..], &[0.5, 0.5][..]));
     assert_eq!(p.state_of(StateId(2), DfaState(0)), Some(2));
     assert_eq!(p.state_of(StateId(2), DfaState(1)), None);

@@ -48,7 +48,7 @@ proptest! {
             }
             prop_assert_eq!(m.rows(i).len(), base.rows(s.idx()).len());
             for r in m.rows(i) {
-                let b = p.row_base(r);
+                let b = p.row_base(r).unwrap();
                 prop_assert_eq!(base.row_state(b), s.idx());
                 prop_assert_eq!(base.row_action(b), m.row_action(r));
                 let (cols, probs) = m.transitions(r);

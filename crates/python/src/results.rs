@@ -103,6 +103,13 @@ impl LearnResult {
         self.field("policy_model").as_str().unwrap_or("boltzmann").to_string()
     }
 
+    /// What the failed ends of the learning product were: ``"stop"`` (value 0) or
+    /// ``"absorb"`` (a self-loop whose features keep counting); ``"stop"`` for Case 1.
+    #[getter]
+    fn terminal(&self) -> String {
+        self.field("terminal").as_str().unwrap_or("stop").to_string()
+    }
+
     /// The case, 1, 2 or 3.
     #[getter]
     fn case(&self) -> u64 {

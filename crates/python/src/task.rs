@@ -36,13 +36,15 @@ use std::path::PathBuf;
 ///     How ``formula`` is read: ``"co-safe"`` (default) or ``"ltlf"`` (finite traces: an
 ///     episode ends at a terminal state and satisfies φ when the DFA accepts there; the
 ///     MDP needs a terminal state).
-/// gamma, mu, g, tau, eps, gradient, policy_model, optimizer, step, seed, max_iters,
-/// grad_tol, rel_tol, lam, features
+/// gamma, mu, g, tau, eps, gradient, policy_model, terminal, optimizer, step, seed,
+/// max_iters, grad_tol, rel_tol, lam, features
 ///     The learning settings of a task file's ``learning`` section (defaults: γ 0.9,
 ///     μ 0.01, g ``"sum"`` (or ``"mean"``, ``"soft-min"`` with ``tau``, ``"log-sum"``
 ///     Σ log(ε + ȳ) with ``eps``, default 1e-3), gradient
 ///     ``"exact"`` (or ``"paper"``), policy model ``"boltzmann"`` (paper Eq. 3; or
-///     ``"maxent"``, maximum causal entropy), optimizer ``"lbfgs"`` (or ``"gd"`` with ``step``,
+///     ``"maxent"``, maximum causal entropy), terminal ``"stop"`` (a failed terminal
+///     state ends the episode with value 0; or ``"absorb"``, it keeps a self-loop whose
+///     features, such as the step cost, keep counting), optimizer ``"lbfgs"`` (or ``"gd"`` with ``step``,
 ///     ``"gd-backtracking"``), θ₀ = 0 (or random with ``seed``), 500 iterations,
 ///     grad_tol 1e-6, rel_tol 1e-12, λ (``lam``) 0, the case's features).
 ///
@@ -67,6 +69,7 @@ struct SettingsKw {
     eps: Option<f64>,
     gradient: Option<String>,
     policy_model: Option<String>,
+    terminal: Option<String>,
     optimizer: Option<String>,
     step: Option<f64>,
     seed: Option<u64>,
@@ -104,6 +107,12 @@ impl SettingsKw {
                 .policy_model
                 .as_deref()
                 .map(|m| irl::policy_model_from_name(m, sp))
+                .transpose()
+                .map_err(named)?,
+            terminal: self
+                .terminal
+                .as_deref()
+                .map(|t| irl::terminal_from_name(t, sp))
                 .transpose()
                 .map_err(named)?,
             optimizer: self
@@ -145,18 +154,19 @@ fn trajectory(name: String, states: Vec<i64>, actions: Vec<i64>) -> PyResult<mdp
 }
 
 impl PyTask {
-    /// The learner of `case` (with `features` and `formula` over the task's), as
-    /// `app::cmd::LearnerArgs::learner` prepares it.
+    /// The learner of `case` (with `features` and `formula` over the task's, the failed
+    /// ends `terminal`), as `app::cmd::LearnerArgs::learner` prepares it.
     fn learner(
         &self,
         case: u8,
         features: Option<&[String]>,
         formula: Option<&str>,
+        terminal: irl::Terminal,
     ) -> PyResult<irl::Learner<'_>> {
         let c = irl::Case::from_number(case).map_err(|e| irl_error(&format!("case {case}"), e))?;
         irl::check_case_formula(c, formula, irl::Spelling::Keywords)
             .map_err(|e| TaskError::new_err(e.to_string()))?;
-        irl::Learner::new(&self.task, c, features, formula, None).map_err(|e| {
+        irl::Learner::new_as(&self.task, c, features, formula, None, terminal).map_err(|e| {
             irl_error(&format!("preparing Case {case} of {}", self.task.path.display()), e)
         })
     }
@@ -168,8 +178,8 @@ impl PyTask {
     #[pyo3(signature = (mdp, formula, demonstrations, initial = None, *, name = "ltl_irl.Task".to_string(),
         semantics = "co-safe".to_string(),
         gamma = None, mu = None, g = None, tau = None, eps = None, gradient = None, policy_model = None,
-        optimizer = None, step = None, seed = None, max_iters = None, grad_tol = None,
-        rel_tol = None, lam = None, features = None))]
+        terminal = None, optimizer = None, step = None, seed = None, max_iters = None,
+        grad_tol = None, rel_tol = None, lam = None, features = None))]
     fn new(
         py: Python<'_>,
         mdp: &PyMdp,
@@ -185,6 +195,7 @@ impl PyTask {
         eps: Option<f64>,
         gradient: Option<String>,
         policy_model: Option<String>,
+        terminal: Option<String>,
         optimizer: Option<String>,
         step: Option<f64>,
         seed: Option<u64>,
@@ -202,6 +213,7 @@ impl PyTask {
             eps,
             gradient,
             policy_model,
+            terminal,
             optimizer,
             step,
             seed,
@@ -372,7 +384,7 @@ impl PyTask {
     /// ----------
     /// case : int
     ///     1 (MLIRL in M), 2 (MLIRL in the product), 3 (J_side in the product).
-    /// mu, optimizer, step, gradient, policy_model, seed, max_iters
+    /// mu, optimizer, step, gradient, policy_model, terminal, seed, max_iters
     ///     Override the task's settings (see :class:`Task`).
     /// features : list of str, optional
     ///     Feature names (default: the task's, else the case's: Table 1, or Case 1's).
@@ -394,8 +406,8 @@ impl PyTask {
     /// SolverError
     ///     A solve that failed.
     #[pyo3(signature = (case = 3, *, mu = None, optimizer = None, step = None, gradient = None,
-        policy_model = None, features = None, formula = None, seed = None, max_iters = None,
-        callback = None))]
+        policy_model = None, terminal = None, features = None, formula = None, seed = None,
+        max_iters = None, callback = None))]
     fn learn(
         &self,
         py: Python<'_>,
@@ -405,6 +417,7 @@ impl PyTask {
         step: Option<f64>,
         gradient: Option<String>,
         policy_model: Option<String>,
+        terminal: Option<String>,
         features: Option<Vec<String>>,
         formula: Option<String>,
         seed: Option<u64>,
@@ -417,6 +430,7 @@ impl PyTask {
             step,
             gradient,
             policy_model,
+            terminal,
             seed,
             max_iters,
             ..Default::default()
@@ -424,7 +438,8 @@ impl PyTask {
         let settings = kw.apply(&self.task.settings)?;
         let mut callback_error: Option<PyErr> = None;
         py.detach(|| -> PyResult<LearnResult> {
-            let learner = self.learner(case, features.as_deref(), formula.as_deref())?;
+            let learner =
+                self.learner(case, features.as_deref(), formula.as_deref(), settings.terminal)?;
             let opts = irl::FitOptions::new(settings);
             // The GIL is taken back for the callback, and without one at most every 0.1 s
             // to look for Ctrl-C: two fits on two threads then rarely wait for each other.
@@ -476,9 +491,9 @@ impl PyTask {
     /// -------
     /// (float, float, ndarray)
     ///     ``(j_mle, j_side, gradient)``; for Cases 1 and 2, μ = 0 and j_side = J_mle + λ‖θ‖².
-    ///     ``policy_model`` overrides the task's (see :class:`Task`).
+    ///     ``policy_model`` and ``terminal`` override the task's (see :class:`Task`).
     #[pyo3(signature = (theta, case = 3, gradient = None, *, mu = None, policy_model = None,
-        features = None, formula = None))]
+        terminal = None, features = None, formula = None))]
     fn objective<'py>(
         &self,
         py: Python<'py>,
@@ -487,14 +502,16 @@ impl PyTask {
         gradient: Option<String>,
         mu: Option<f64>,
         policy_model: Option<String>,
+        terminal: Option<String>,
         features: Option<Vec<String>>,
         formula: Option<String>,
     ) -> PyResult<(f64, f64, Bound<'py, PyArray1<f64>>)> {
-        let kw = SettingsKw { mu, gradient, policy_model, ..Default::default() };
+        let kw = SettingsKw { mu, gradient, policy_model, terminal, ..Default::default() };
         let settings = kw.apply(&self.task.settings)?;
         let theta_v = theta;
         let (j_mle, j, grad) = py.detach(|| -> PyResult<(f64, f64, Vec<f64>)> {
-            let learner = self.learner(case, features.as_deref(), formula.as_deref())?;
+            let terminal = settings.terminal;
+            let learner = self.learner(case, features.as_deref(), formula.as_deref(), terminal)?;
             let ro = check_theta(&theta_v, &learner)?;
             let opts = irl::FitOptions::new(settings);
             let mut problem =
@@ -520,12 +537,15 @@ impl PyTask {
     ///     states; entries where an action is not enabled are ignored).
     /// policy_model : str, optional
     ///     The model ``theta`` was learned under (default: the task's; see :class:`Task`).
+    /// terminal : str, optional
+    ///     The failed ends ``theta`` was learned with, ``"stop"`` or ``"absorb"``
+    ///     (default: the task's; see :class:`Task`).
     ///
     /// Returns
     /// -------
     /// Evaluation
     #[pyo3(signature = (theta = None, policy = None, case = 3, *, features = None, formula = None,
-        policy_model = None))]
+        policy_model = None, terminal = None))]
     fn evaluate(
         &self,
         py: Python<'_>,
@@ -535,9 +555,10 @@ impl PyTask {
         features: Option<Vec<String>>,
         formula: Option<String>,
         policy_model: Option<String>,
+        terminal: Option<String>,
     ) -> PyResult<Evaluation> {
-        let settings =
-            SettingsKw { policy_model, ..Default::default() }.apply(&self.task.settings)?;
+        let settings = SettingsKw { policy_model, terminal, ..Default::default() }
+            .apply(&self.task.settings)?;
         let spec = match policy {
             _ if theta.is_some() => None,
             None => Some(irl::PolicySpec::Uniform),
@@ -549,7 +570,8 @@ impl PyTask {
             let fixed;
             let (product, pi, description) = match (spec, theta) {
                 (None, Some(t)) => {
-                    learner = self.learner(case, features.as_deref(), formula.as_deref())?;
+                    let (f, terminal) = (formula.as_deref(), settings.terminal);
+                    learner = self.learner(case, features.as_deref(), f, terminal)?;
                     let t = check_theta(&t, &learner)?;
                     let opts = irl::FitOptions::new(settings);
                     let pi = learner

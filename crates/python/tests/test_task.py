@@ -227,6 +227,29 @@ def test_the_maxent_model_equals_the_cli_and_is_named_in_the_result(paper_task):
         paper_task.learn(case=2, policy_model="soft")
 
 
+def test_absorbing_failed_ends_equal_the_cli_and_are_named_in_the_result(paper_task):
+    cli = cli_json("learn", str(PAPER), "--case", "2", "--terminal", "absorb", "--quiet",
+                   "--output", "-")
+    assert cli["terminal"] == "absorb"
+    r = paper_task.learn(case=2, terminal="absorb")
+    assert r.terminal == "absorb" and paper_task.learn(case=2).terminal == "stop"
+    np.testing.assert_allclose(r.theta, cli["theta"], rtol=0, atol=1e-12)
+    theta = ",".join(repr(float(t)) for t in r.theta)
+    obj = cli_json("objective", str(PAPER), "--case", "2", "--terminal", "absorb", "--theta",
+                   theta)
+    assert obj["terminal"] == "absorb"
+    j_mle, _, _ = paper_task.objective(r.theta, case=2, terminal="absorb")
+    assert abs(j_mle - obj["j_mle"]) <= 1e-12
+    # The failed ends keep paying the step cost: the same θ has another likelihood.
+    assert abs(paper_task.objective(r.theta, case=2)[0] - j_mle) > 1e-6
+    ev = paper_task.evaluate(theta=r.theta, case=2, terminal="absorb")
+    np.testing.assert_allclose(ev.y_bar, obj["y_bar"], rtol=0, atol=1e-12)
+    # Case 1 learns in M, where no end is known to fail.
+    assert paper_task.learn(case=1, terminal="absorb", max_iters=3).terminal == "stop"
+    with pytest.raises(ltl_irl.TaskError, match='terminal: `halt` is not a terminal model'):
+        paper_task.learn(case=2, terminal="halt")
+
+
 def test_experts_draw_seeded_nested_demonstrations_a_task_takes(paper_task):
     sp = ltl_irl.experts.shortest_path(paper_task, n=4, seed=3)
     assert [d[0] for d in sp] == ["s3-1", "s3-2", "s3-3", "s3-4"]

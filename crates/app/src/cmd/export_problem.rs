@@ -41,6 +41,10 @@ pub struct Args {
     /// `boltzmann`).
     #[arg(long, value_enum)]
     pub policy_model: Option<super::PolicyModelChoice>,
+    /// What a failed terminal state of the exported product is (default: the task's
+    /// `learning.terminal`, else `stop`; `absorb` adds a self-loop row to each).
+    #[arg(long, value_enum)]
+    pub terminal: Option<super::TerminalChoice>,
     /// Where to write the JSON (`-`: stdout).
     #[arg(long, value_name = "FILE.json")]
     pub output: PathBuf,
@@ -53,19 +57,20 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     check_output(&args.output, "--output")?;
     let task = super::load_task(&args.task, &args.dfa)?;
     super::check_not_input(&args.output, "--output", &task.input_files())?;
-    let learner = args.learner.learner(&task)?;
+    let overrides = irl::SettingsOverrides {
+        mu: args.mu,
+        policy_model: args.policy_model.map(Into::into),
+        terminal: args.terminal.map(Into::into),
+        ..Default::default()
+    };
+    let opts = fit_options(&task, &overrides)?;
+    let learner = args.learner.learner(&task, opts.settings.terminal)?;
     learner.check_demonstrations().map_err(|e| {
         super::irl_error(
             format!("preparing Case {} of {}", args.learner.case, task.path.display()),
             e,
         )
     })?;
-    let overrides = irl::SettingsOverrides {
-        mu: args.mu,
-        policy_model: args.policy_model.map(Into::into),
-        ..Default::default()
-    };
-    let opts = fit_options(&task, &overrides)?;
     let case = learner.case();
     let product = learner.learning_product();
     let problem = Problem {
@@ -81,6 +86,7 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
         mu: opts.mu(case),
         lambda: opts.settings.lambda,
         policy_model: opts.settings.policy_model,
+        terminal_model: learner.terminal(),
     };
     super::write_output_with(&args.output, |out| {
         serde_json::to_writer_pretty(&mut *out, &problem)?;
@@ -116,6 +122,7 @@ struct Problem<'a> {
     mu: f64,
     lambda: f64,
     policy_model: solvers::PolicyModel,
+    terminal_model: mdp::Terminal,
 }
 
 /// A JSON array of what `F` iterates, made while it is written (never collected).
@@ -323,6 +330,10 @@ impl Serialize for Problem<'_> {
         doc.serialize_field("states", &Seq(|| self.states()))?;
         doc.serialize_field("task", &self.task.task.name)?;
         doc.serialize_field("terminal", &Seq(|| self.terminal()))?;
+        // Absent under `stop`, as `policy_model` under Eq. (3).
+        if self.terminal_model != mdp::Terminal::Stop {
+            doc.serialize_field("terminal_model", &self.terminal_model)?;
+        }
         doc.serialize_field("transitions", &Seq(|| self.transitions()))?;
         doc.serialize_field("version", &FORMAT_VERSION)?;
         doc.end()

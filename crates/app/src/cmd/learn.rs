@@ -199,8 +199,8 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     if let Some(out) = &args.output {
         super::check_not_input(out, "--output", &task.input_files())?;
     }
-    let learner = args.learner.learner(&task)?;
     let mut opts = fit_options(&task, &args.overrides())?;
+    let learner = args.learner.learner(&task, opts.settings.terminal)?;
     args.budget.apply(&mut opts.eval);
     opts.reach = args.reach.options(&args.budget);
     let pb = progress(verbosity, opts.settings.max_iters);

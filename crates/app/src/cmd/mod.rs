@@ -190,6 +190,24 @@ pub enum PolicyModelChoice {
     Maxent,
 }
 
+/// What a failed terminal state of the learning product is (`mdp::Terminal`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TerminalChoice {
+    /// The episode ends there: no actions, value 0.
+    Stop,
+    /// Absorbing: a self-loop whose features keep counting (a step cost keeps being paid).
+    Absorb,
+}
+
+impl From<TerminalChoice> for mdp::Terminal {
+    fn from(t: TerminalChoice) -> Self {
+        match t {
+            TerminalChoice::Stop => mdp::Terminal::Stop,
+            TerminalChoice::Absorb => mdp::Terminal::Absorb,
+        }
+    }
+}
+
 impl From<PolicyModelChoice> for solvers::PolicyModel {
     fn from(m: PolicyModelChoice) -> Self {
         match m {
@@ -223,8 +241,13 @@ impl LearnerArgs {
         irl::Case::from_number(self.case).map_err(|e| bad_input(format!("--case {}", self.case), e))
     }
 
-    /// The learner for `task`.
-    pub fn learner<'t>(&self, task: &'t irl::LoadedTask) -> anyhow::Result<irl::Learner<'t>> {
+    /// The learner for `task`, the failed ends of its product `terminal` (the fit's
+    /// settings' `terminal`, which the command line may have changed).
+    pub fn learner<'t>(
+        &self,
+        task: &'t irl::LoadedTask,
+        terminal: mdp::Terminal,
+    ) -> anyhow::Result<irl::Learner<'t>> {
         let case = self.case()?;
         irl::check_case_formula(case, self.formula.as_deref(), irl::Spelling::Flags)
             .map_err(|e| anyhow::Error::new(BadInput).context(e))?;
@@ -236,7 +259,8 @@ impl LearnerArgs {
         let features: Vec<String> =
             self.features.iter().map(|f| f.trim().to_string()).filter(|f| !f.is_empty()).collect();
         let features = (!features.is_empty()).then_some(features);
-        irl::Learner::new(task, case, features.as_deref(), self.formula.as_deref(), None).map_err(
+        let formula = self.formula.as_deref();
+        irl::Learner::new_as(task, case, features.as_deref(), formula, None, terminal).map_err(
             |e| irl_error(format!("preparing Case {} of {}", self.case, task.path.display()), e),
         )
     }
@@ -286,6 +310,10 @@ pub struct SettingsArgs {
     /// The policy model (default: the task's `learning.policy_model`, else `boltzmann`).
     #[arg(long, value_enum)]
     pub policy_model: Option<PolicyModelChoice>,
+    /// What a failed terminal state is (Cases 2/3; default: the task's
+    /// `learning.terminal`, else `stop`).
+    #[arg(long, value_enum)]
+    pub terminal: Option<TerminalChoice>,
 }
 
 impl SettingsArgs {
@@ -295,6 +323,7 @@ impl SettingsArgs {
             gradient: self.gradient.map(Into::into),
             mu: self.mu,
             policy_model: self.policy_model.map(Into::into),
+            terminal: self.terminal.map(Into::into),
             ..Default::default()
         }
     }

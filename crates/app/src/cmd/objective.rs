@@ -43,9 +43,9 @@ pub struct Args {
 /// Run `ltl-irl objective`.
 pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
     let task = super::load_task(&args.task, &args.dfa)?;
-    let learner = args.learner.learner(&task)?;
-    let theta = parse_theta(&args.theta, &learner)?;
     let mut opts = fit_options(&task, &args.settings.overrides())?;
+    let learner = args.learner.learner(&task, opts.settings.terminal)?;
+    let theta = parse_theta(&args.theta, &learner)?;
     args.budget.apply(&mut opts.eval);
     let case = learner.case();
     let mut problem =
@@ -74,6 +74,7 @@ pub fn run(args: Args, _verbosity: super::Verbosity) -> anyhow::Result<()> {
         "case": case.number(),
         "gradient_mode": opts.settings.gradient,
         "policy_model": opts.settings.policy_model,
+        "terminal": learner.terminal(),
         "mu": problem.mu,
         "features": learner.features().names(),
         "theta": theta,

@@ -69,6 +69,10 @@ pub struct PolicyArgs {
     /// `learning.policy_model`, else `boltzmann`).
     #[arg(long, value_enum, requires = "case")]
     pub policy_model: Option<super::PolicyModelChoice>,
+    /// With --case: what a failed terminal state of the learning product is (default: the
+    /// task's `learning.terminal`, else `stop`).
+    #[arg(long, value_enum, requires = "case")]
+    pub terminal: Option<super::TerminalChoice>,
     #[command(flatten)]
     pub budget: super::budget::BudgetArgs,
 }
@@ -114,13 +118,14 @@ impl PolicyArgs {
                     features: self.features.clone(),
                     formula: self.formula.clone(),
                 };
-                let learner = la.learner(task)?;
-                let theta_v = parse_theta(theta, &learner)?;
                 let overrides = irl::SettingsOverrides {
                     policy_model: self.policy_model.map(Into::into),
+                    terminal: self.terminal.map(Into::into),
                     ..Default::default()
                 };
                 let mut opts = fit_options(task, &overrides)?;
+                let learner = la.learner(task, opts.settings.terminal)?;
+                let theta_v = parse_theta(theta, &learner)?;
                 self.budget.apply(&mut opts.eval);
                 let pi = learned_policy(&learner, &theta_v, &opts)?;
                 Ok(PolicyOnProduct {

@@ -120,6 +120,8 @@ class LearnResult:
     @property
     def policy_model(self) -> Literal["boltzmann", "maxent"]: ...
     @property
+    def terminal(self) -> Literal["stop", "absorb"]: ...
+    @property
     def case(self) -> int: ...
     @property
     def grad_norm(self) -> float: ...
@@ -202,6 +204,7 @@ class Task:
         eps: Optional[float] = None,
         gradient: Optional[Literal["exact", "paper"]] = None,
         policy_model: Optional[Literal["boltzmann", "maxent"]] = None,
+        terminal: Optional[Literal["stop", "absorb"]] = None,
         optimizer: Optional[Literal["lbfgs", "gd", "gd-backtracking"]] = None,
         step: Optional[float] = None,
         seed: Optional[int] = None,
@@ -235,6 +238,7 @@ class Task:
         step: Optional[float] = None,
         gradient: Optional[Literal["exact", "paper"]] = None,
         policy_model: Optional[Literal["boltzmann", "maxent"]] = None,
+        terminal: Optional[Literal["stop", "absorb"]] = None,
         features: Optional[Sequence[str]] = None,
         formula: Optional[str] = None,
         seed: Optional[int] = None,
@@ -249,6 +253,7 @@ class Task:
         *,
         mu: Optional[float] = None,
         policy_model: Optional[Literal["boltzmann", "maxent"]] = None,
+        terminal: Optional[Literal["stop", "absorb"]] = None,
         features: Optional[Sequence[str]] = None,
         formula: Optional[str] = None,
     ) -> tuple[float, float, npt.NDArray[np.float64]]: ...
@@ -261,5 +266,6 @@ class Task:
         features: Optional[Sequence[str]] = None,
         formula: Optional[str] = None,
         policy_model: Optional[Literal["boltzmann", "maxent"]] = None,
+        terminal: Optional[Literal["stop", "absorb"]] = None,
     ) -> Evaluation: ...
     def product(self) -> ProductInfo: ...
