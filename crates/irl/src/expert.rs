@@ -25,17 +25,19 @@
 //! of 1000 draws on the paper's task). Its fixed point (unique: a γ-contraction in the max
 //! norm) is solved by the learner's own solver, on the product with every final state's
 //! rows replaced by |A| self-loops of reward 0 (whose value is then log|A| / (1 − γ)); the
-//! expert's policy is π(s̄, a) = exp(Q(s̄, a) − V(s̄)). A demonstration starts in a cell drawn uniformly from
-//! S_I, takes at most [`Boltzmann::max_steps`] actions drawn from π (and next cells from
-//! T), and is kept when it ends in an accepting product state (it satisfies φ); the others
-//! are drawn again.
+//! expert's policy is π(s̄, a) = exp(Q(s̄, a) − V(s̄)). A demonstration starts in a cell
+//! drawn uniformly from S_I, takes at most [`Boltzmann::max_steps`] actions drawn from π
+//! (and next cells from T), and is kept when it ends in an accepting product state (it
+//! satisfies φ); the others are drawn again from the same start cell, so that the kept
+//! starts stay uniform over S_I ([`crate::draws`]; [`Boltzmann::draws`] counts the draws).
 //!
 //! One implementation of the soft Bellman equation in the codebase: the expert's Q is the
 //! learner's MaxEnt Q on that absorbing product.
 
 use crate::IrlError;
+use crate::draws::{Draws, Limits, draw_conditioned, is_final};
 use mdp::{ActionId, LoadedTask, MdpBuilder, Product, StateId, Trajectory};
-use rand::{Rng, SeedableRng};
+use std::rc::Rc;
 
 /// The Boltzmann expert's parameters.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,9 +55,11 @@ pub struct Boltzmann {
 }
 
 impl Default for Boltzmann {
-    /// ±8, γ = 0.9, at most 40 steps, 1000 draws per kept demonstration.
+    /// ±8, γ = 0.9, at most 200 steps, 1000 draws per kept demonstration. 200 steps
+    /// keep more than half of the draws on the paper's task (40 kept none of 1000 from
+    /// some cells once the starts were no longer redrawn).
     fn default() -> Self {
-        Self { r_progress: 8.0, r_trap: 8.0, gamma: 0.9, max_steps: 40, max_draws: 1000 }
+        Self { r_progress: 8.0, r_trap: 8.0, gamma: 0.9, max_steps: 200, max_draws: 1000 }
     }
 }
 
@@ -73,13 +77,6 @@ pub struct SoftPolicy {
 }
 
 impl Boltzmann {
-    /// Whether product state `i` ends an episode: accepting, trap, or without rows.
-    fn is_final(product: &Product, i: usize) -> bool {
-        product.is_accepting(i)
-            || product.dfa().is_trap(product.origin(i).1)
-            || product.mdp().rows(i).is_empty()
-    }
-
     /// R(q → q') of the transition from product state `i` to `j` (module docs).
     pub fn reward(&self, product: &Product, i: usize, j: usize) -> f64 {
         let dfa = product.dfa();
@@ -109,7 +106,7 @@ impl Boltzmann {
         }
         let m = product.mdp();
         let n = m.n_states();
-        let is_final: Vec<bool> = (0..n).map(|i| Self::is_final(product, i)).collect();
+        let ends: Vec<bool> = (0..n).map(|i| is_final(product, i)).collect();
         // The expected immediate reward of each row does not depend on V.
         let r: Vec<f64> = (0..m.n_rows())
             .map(|row| {
@@ -128,7 +125,7 @@ impl Boltzmann {
         m.initial().for_each(|i| b.set_initial(StateId(i as u32)));
         for i in 0..n {
             let s = StateId(i as u32);
-            if is_final[i] {
+            if ends[i] {
                 for a in 0..m.n_actions().max(1) {
                     b.add_row(s, ActionId(a as u32), &[(s, 1.0)]);
                     r_abs.push(0.0);
@@ -152,7 +149,7 @@ impl Boltzmann {
         // Q and π on the product's own rows (none at a final state).
         let mut q = vec![0.0; m.n_rows()];
         let mut pi = vec![0.0; m.n_rows()];
-        for i in (0..n).filter(|&i| !is_final[i]) {
+        for i in (0..n).filter(|&i| !ends[i]) {
             for row in m.rows(i) {
                 let (t, p) = m.transitions(row);
                 let ev: f64 = t.iter().zip(p).map(|(&j, &pr)| pr * v[j as usize]).sum();
@@ -164,69 +161,30 @@ impl Boltzmann {
     }
 
     /// `n` demonstrations of the expert on `task`'s product with its formula, drawn with
-    /// ChaCha8 from `seed` and named `b{seed}-{k}` (module docs). The first `m` of the `n`
-    /// are the draws with `n = m`. An error when a kept demonstration takes more than
-    /// [`Boltzmann::max_draws`] draws.
+    /// ChaCha8 from `seed` and named `b{seed}-{k}`: [`Boltzmann::draws`] without the
+    /// count of draws.
     pub fn demonstrations<L>(
         &self,
         task: &LoadedTask<L>,
         n: usize,
         seed: u64,
     ) -> Result<Vec<Trajectory>, IrlError> {
-        let product = task.product(&ltl::BuildOptions::default())?;
-        let soft = self.policy(&product)?;
-        let m = product.mdp();
-        if task.initial.is_empty() {
-            return Err(IrlError::Demonstrations("the task has no initial state".into()));
-        }
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let mut out = Vec::with_capacity(n);
-        let mut draws = 0;
-        while out.len() < n {
-            draws += 1;
-            if draws > self.max_draws * (out.len() + 1) {
-                return Err(IrlError::Demonstrations(format!(
-                    "the Boltzmann expert kept {} of {n} demonstrations in {} draws: too few \
-                     satisfy the formula within {} steps",
-                    out.len(),
-                    draws - 1,
-                    self.max_steps
-                )));
-            }
-            let s0 = task.initial[rng.random_range(0..task.initial.len())];
-            let Some(mut i) = product.initial_of(s0) else { continue };
-            let mut states = vec![s0];
-            let mut actions = Vec::new();
-            while !Self::is_final(&product, i) && actions.len() < self.max_steps {
-                let row = pick(&mut rng, m.rows(i), |row| soft.pi[row]);
-                let (t, p) = m.transitions(row);
-                let k = pick(&mut rng, 0..t.len(), |k| p[k]);
-                i = t[k] as usize;
-                actions.push(m.row_action(row));
-                states.push(StateId(product.origin(i).0.0));
-            }
-            if product.is_accepting(i) {
-                let name = format!("b{seed}-{}", out.len() + 1);
-                out.push(Trajectory { name, states, actions });
-            }
-        }
-        Ok(out)
+        Ok(self.draws(task, n, seed)?.demonstrations)
     }
-}
 
-/// An index of `range` drawn with probability `weight(index)` (the weights sum to 1; the
-/// last index takes what rounding leaves).
-fn pick(rng: &mut impl Rng, range: std::ops::Range<usize>, weight: impl Fn(usize) -> f64) -> usize {
-    let u: f64 = rng.random();
-    let mut acc = 0.0;
-    let last = range.end.saturating_sub(1);
-    for k in range {
-        acc += weight(k);
-        if u < acc {
-            return k;
-        }
+    /// `n` demonstrations with the number of trajectories drawn (module docs,
+    /// [`crate::draws`]): each starts in a cell drawn uniformly from S_I, and its
+    /// trajectory (at most [`Boltzmann::max_steps`] actions from π, next cells from T)
+    /// is redrawn from that same cell until it satisfies φ, so the kept starts stay
+    /// uniform. The first `m` of the `n` are the draws with `n = m`. An error when a
+    /// start gives no satisfying trajectory in [`Boltzmann::max_draws`] draws.
+    pub fn draws<L>(&self, task: &LoadedTask<L>, n: usize, seed: u64) -> Result<Draws, IrlError> {
+        let product = task.product(&ltl::BuildOptions::default())?;
+        let pi = Rc::new(self.policy(&product)?.pi);
+        let limits = Limits { max_steps: self.max_steps, max_attempts: self.max_draws };
+        let who = ("the Boltzmann expert", "b");
+        draw_conditioned(task, &product, n, seed, limits, who, |_| (), |_| Ok(pi.clone()))
     }
-    last
 }
 
 #[cfg(test)]
@@ -247,7 +205,7 @@ mod tests {
         let soft = e.policy(&product).unwrap();
         let m = product.mdp();
         for i in 0..m.n_states() {
-            if Boltzmann::is_final(&product, i) {
+            if is_final(&product, i) {
                 let v_final = 4f64.ln() / (1.0 - 0.9);
                 assert!((soft.v[i] - v_final).abs() < 1e-12 * v_final, "V({i}) = {}", soft.v[i]);
                 continue;
@@ -281,7 +239,7 @@ mod tests {
     }
 
     #[test]
-    fn demonstrations_satisfy_the_formula_within_40_steps_and_are_seeded_and_nested() {
+    fn demonstrations_satisfy_the_formula_within_200_steps_and_are_seeded_and_nested() {
         let task = paper();
         let e = Boltzmann::default();
         let demos = e.demonstrations(&task, 8, 3).unwrap();
@@ -289,7 +247,7 @@ mod tests {
         let lifted = product.lift(&demos).unwrap();
         let mut starts = std::collections::BTreeSet::new();
         for (d, h) in demos.iter().zip(&lifted) {
-            assert!(d.actions.len() <= 40 && !d.actions.is_empty(), "{}", d.name);
+            assert!(d.actions.len() <= 200 && !d.actions.is_empty(), "{}", d.name);
             assert!(product.is_accepting(*h.states.last().unwrap()), "{} satisfies φ", d.name);
             assert!(task.initial.contains(&d.states[0]));
             d.validate(&task.mdp).unwrap();
