@@ -9,6 +9,7 @@
 //! names of its features next to their weights.
 
 pub mod cases;
+pub mod draws;
 pub mod evaluate;
 pub mod expert;
 pub mod features;
@@ -17,9 +18,11 @@ pub mod optim;
 pub mod overrides;
 pub mod policy_spec;
 pub mod settings;
+pub mod shortest_path;
 pub mod wire;
 
 pub use cases::{Case, FitOptions, FitResult, Learner, Satisfaction, SolverStats};
+pub use draws::Draws;
 pub use evaluate::{
     AgainstBest, OverInitial, PolicyEvaluation, against_best, evaluate_policy, reachability,
 };
@@ -36,6 +39,7 @@ pub use overrides::{
 };
 pub use policy_spec::{ExtremumEvaluation, PolicySpec, evaluate_extremum};
 pub use settings::{InitTheta, LearningSettings, LoadedTask, Task};
+pub use shortest_path::ShortestPath;
 pub use solvers::{GradientMode, PolicyModel};
 
 /// Errors of the `irl` crate; each names the setting, feature or input to fix.
