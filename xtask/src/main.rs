@@ -1,4 +1,4 @@
-//! Project chores: `cargo xtask gen-demos`, `reproduce-paper`, `bench-solvers`,
+//! Project chores: `cargo xtask gen-demos`, `gen-sequence-grid`, `reproduce-paper`, `bench-solvers`,
 //! `bench-ltl`, `bench-pmax`, `bench-exports`, `robustness`.
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
@@ -11,6 +11,7 @@ mod bench_pmax;
 mod bench_solvers;
 mod fuzz;
 mod gen_demos;
+mod gen_sequence_grid;
 mod reproduce;
 mod robustness;
 mod study;
@@ -28,6 +29,8 @@ enum Command {
     /// Generate the paper task's demonstrations (fixtures/paper/demos.ron) with the
     /// documented expert.
     GenDemos(gen_demos::Args),
+    /// Generate fixtures/grid20/ (a 20×20 map with three goals in sequence, and its task).
+    GenSequenceGrid(gen_sequence_grid::Args),
     /// Time the solvers on generated grid tasks and print (or write) the table of
     /// docs/results/bench-solvers.md.
     BenchSolvers(bench_solvers::Args),
@@ -58,6 +61,7 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::GenDemos(args) => gen_demos::run(args),
+        Command::GenSequenceGrid(args) => gen_sequence_grid::run(args),
         Command::BenchSolvers(args) => bench_solvers::run(args),
         Command::BenchLtl(args) => bench_ltl::run(args),
         Command::BenchPmax(args) => bench_pmax::run(args),

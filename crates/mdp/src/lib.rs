@@ -22,6 +22,7 @@ pub mod limits;
 mod model;
 pub mod product;
 mod ron_hint;
+pub mod sequence_grid;
 mod short;
 pub mod task;
 mod wire;
