@@ -7,14 +7,16 @@
 //!
 //! Over the full alphabet 2^AP the exploration is symbolic: each state's transitions are
 //! one decision diagram ([`crate::diagram`]) whose leaves are its distinct successors,
-//! and nothing is stored per letter until the minimal automaton's table is written.
+//! and nothing is ever stored per letter: the minimal automaton keeps one relabelled
+//! diagram per state.
 //! Over an explicit alphabet (the label sets of an MDP) each state is progressed once per
 //! distinct letter projected on the state's support, and only those letters are read.
 //!
 //! The budget ([`BuildOptions`]): at most `max_states` raw states (checked as each is
 //! found, before its transitions are computed), and at most `max_table_entries` entries
-//! of 4 bytes for the transition table and for the symbolic construction's diagram
-//! nodes (checked before the table is allocated and as nodes are made). `max_states`
+//! of 4 bytes for an explicit alphabet's transition table and for the symbolic
+//! construction's diagram nodes (checked before the table is allocated and as nodes are
+//! made). `max_states`
 //! also bounds the bytes of the states' formulas ([`crate::STORE_BYTES_PER_STATE`] per
 //! state) and the steps of work on them ([`crate::STEPS_PER_STATE`] per state), both
 //! counted inside the progression as the formulas are made (from the initial state's
@@ -22,7 +24,7 @@
 //! stops once a budget is spent, and the error names it.
 
 use crate::arena::{Arena, Nnf, check_co_safe};
-use crate::dfa::{BuildOptions, Dfa, Letter, Semantics};
+use crate::dfa::{BuildOptions, Dfa, Letter, Semantics, Table};
 use crate::diagram::Marks;
 use crate::error::LtlError;
 use crate::minimise::{DenseRows, DiagramRows, Quotient, Rows, minimise};
@@ -79,11 +81,8 @@ pub(crate) fn build_spanned(
         });
     }
     let letters: Option<Vec<Letter>> = match &opts.alphabet {
-        None => {
-            // One row of the full alphabet must fit before anything is built.
-            check_table(1, 1u128 << aps.len(), opts)?;
-            None
-        }
+        // No table over the full alphabet: its transitions stay diagrams.
+        None => None,
         Some(sets) => {
             let mut ls: Vec<Letter> = sets
                 .iter()
@@ -168,7 +167,6 @@ fn build_symbolic(
     semantics: Semantics,
     opts: &BuildOptions,
 ) -> Result<Dfa, LtlError> {
-    let n_aps = aps.len() as u32;
     // Raw states are the DNFs (leaf values) reached; `state_of_leaf` is their inverse.
     let mut leaf_of_state: Vec<u32> = vec![pg.intern(init)];
     let mut state_of_leaf: Vec<u32> = Vec::new();
@@ -221,12 +219,13 @@ fn build_symbolic(
             })
             .collect()
     };
-    let mut rows =
-        DiagramRows::new(&diagrams, n_aps, roots, state_of_leaf, leaf_of_state.clone(), succ);
+    let mut rows = DiagramRows::new(&diagrams, roots, state_of_leaf, leaf_of_state.clone(), succ);
     let quot = minimise(&mut rows, accepting, semantics);
     let names = names_of(&quot);
     drop(pg);
-    finish(aps, None, &rows, quot, names, semantics, opts)
+    let (nodes, roots) = rows.table(&quot);
+    let table = Table::Diagrams { nodes, roots };
+    Ok(finish(aps, None, &rows, table, quot, names, semantics))
 }
 
 /// Explicit alphabet: each state progressed once per distinct letter on its support.
@@ -291,28 +290,28 @@ fn build_per_letter(
         .iter()
         .map(|&q| state_name(&pg, &states[q], quot.accepting[q], semantics))
         .collect();
-    finish(aps, Some(ls), &rows, quot, names, semantics, opts)
+    check_table(quot.reps.len(), rows.n_letters() as u128, opts)?;
+    let table = Table::Dense(rows.table(&quot));
+    Ok(finish(aps, Some(ls), &rows, table, quot, names, semantics))
 }
 
 fn is_true(d: &Dnf) -> bool {
     d.len() == 1 && d[0].is_empty()
 }
 
-/// Checks the minimal automaton's table against the budget, writes it and assembles.
+/// Assembles the minimal automaton from its transitions `table`.
 fn finish(
     aps: Vec<String>,
     letters: Option<Vec<Letter>>,
     rows: &impl Rows,
+    table: Table,
     quot: Quotient,
     names: Vec<String>,
     semantics: Semantics,
-    opts: &BuildOptions,
-) -> Result<Dfa, LtlError> {
-    check_table(quot.reps.len(), rows.n_letters() as u128, opts)?;
+) -> Dfa {
     let succ = quot.successors(rows);
-    let delta = quot.table(rows);
     let accepting: Vec<bool> = quot.reps.iter().map(|&q| quot.accepting[q]).collect();
-    let mut dfa = Dfa::assemble_with(aps, letters, delta, 0, accepting, names, &succ);
+    let mut dfa = Dfa::assemble_with(aps, letters, table, 0, accepting, names, &succ);
     dfa.semantics = semantics;
-    Ok(dfa)
+    dfa
 }

@@ -1,16 +1,23 @@
 //! The deterministic finite automaton of a co-safe formula's good prefixes.
 //!
-//! Storage: a dense transition table `delta[q * n_letters + letter_idx]`. The alphabet is
-//! either every valuation of the formula's atomic propositions (`letters == None`, and a
-//! letter's index is its bit pattern) or an explicit sorted list of letters (the label sets
-//! an MDP actually has), which keeps the table small when the formula has many APs.
+//! Storage ([`Table`]): over an explicit sorted list of letters (the label sets an MDP
+//! actually has, `letters == Some`), a dense transition table `delta[q * n_letters +
+//! letter_idx]`; over every valuation of the formula's atomic propositions (`letters ==
+//! None`, a letter's index is its bit pattern), one decision diagram per state whose
+//! leaves are its successors ([`crate::diagram`]), so that memory follows the distinct
+//! edges and not the 2^|AP| letters, and the guards of the exports are read from the
+//! diagrams ([`crate::export`]). A hand-built automaton ([`Dfa::from_parts`]) keeps the
+//! dense table it was given.
 //!
 //! ```text
 //!             letter 0   letter 1   ...   letter m-1
-//!   state 0 [  q'        q'               q'        ]
+//!   state 0 [  q'        q'               q'        ]      dense
 //!   state 1 [  ...                                  ]
+//!
+//!   state 0 ─▶ root ─▶ p1 ─▶ p0 ─▶ leaves q', q'', …       diagrams
 //! ```
 
+use crate::diagram::{Diagrams, Ref};
 use crate::error::LtlError;
 use crate::formula::Formula;
 use crate::parse::{Spanned, parse_spanned};
@@ -78,6 +85,28 @@ impl Semantics {
     }
 }
 
+/// The transition function of a [`Dfa`].
+#[derive(Clone, Debug)]
+pub(crate) enum Table {
+    /// Row-major, `n_states × n_letters`.
+    Dense(Vec<u32>),
+    /// Full alphabet: `roots[q]` is δ(q, ·), its leaves the successor states, in `nodes`
+    /// (frozen: no node is made after the construction).
+    Diagrams { nodes: Diagrams, roots: Vec<Ref> },
+}
+
+impl PartialEq for Table {
+    fn eq(&self, other: &Table) -> bool {
+        match (self, other) {
+            (Table::Dense(a), Table::Dense(b)) => a == b,
+            (Table::Diagrams { nodes: a, roots: ra }, Table::Diagrams { nodes: b, roots: rb }) => {
+                ra.len() == rb.len() && ra.iter().zip(rb).all(|(&x, &y)| a.same_function(x, b, y))
+            }
+            _ => false,
+        }
+    }
+}
+
 /// A complete DFA: under [`Semantics::CoSafe`] (every automaton but those of
 /// [`Dfa::build_as`] with [`Semantics::Finite`]) its accepting states are absorbing
 /// (paper Sec. 2.2); under [`Semantics::Finite`] a trace is accepted when it ends in an
@@ -89,8 +118,9 @@ pub struct Dfa {
     /// `None`: the full alphabet 2^AP, letter index = bit pattern. `Some`: the sorted letters
     /// the automaton was restricted to.
     pub(crate) letters: Option<Vec<Letter>>,
-    /// Row-major transition table, `n_states × n_letters`.
-    pub(crate) delta: Vec<u32>,
+    /// The transitions: a dense table over a restricted alphabet (or a hand-built
+    /// automaton's), diagrams over the full one.
+    pub(crate) table: Table,
     /// The initial state q_I.
     pub(crate) initial: u32,
     /// `accepting[q]`: q ∈ Q_F.
@@ -111,11 +141,11 @@ pub struct Dfa {
 /// The budget bounds the construction's work and memory before they are spent: at most
 /// `max_states` states of the raw (unminimised) automaton, each counted when first
 /// reached and before its transitions are computed, and at most `max_table_entries`
-/// entries (4 bytes each) for the transition table (states × letters of the minimal
-/// automaton, checked before it is allocated; with an explicit alphabet, also of the
-/// raw automaton as it grows) and for the nodes of the symbolic construction's decision
-/// diagrams. Over the full alphabet 2^AP the table has 2^|AP| letters per state, so the
-/// entry budget is also what limits the number of APs. `max_states` also gives the
+/// entries (4 bytes each) for the dense transition table of an explicit alphabet
+/// (states × letters, of the raw automaton as it grows and of the minimal one before it
+/// is allocated) and for the nodes of the symbolic construction's decision diagrams
+/// (the full alphabet 2^AP, where no table of letters is ever made, so the number of APs
+/// is limited only by the 64 bits of a [`Letter`]). `max_states` also gives the
 /// states' formulas their memory ([`STORE_BYTES_PER_STATE`]) and the work on them
 /// ([`STEPS_PER_STATE`]), counted as the formulas are made, so that a state whose
 /// formula is huge stops the construction before it is a state; there is no other
@@ -130,9 +160,9 @@ pub struct BuildOptions {
     /// [`LtlError::TooManySuccessors`]) and the work on them ([`STEPS_PER_STATE`] steps
     /// per state, else [`LtlError::TooMuchWork`]). Default 100 000.
     pub max_states: usize,
-    /// Most entries of the transition table (states × letters) and of the symbolic
-    /// construction's diagram nodes before the construction stops with
-    /// [`LtlError::TooManyEntries`]. Default 2^27 (512 MiB of table).
+    /// Most entries of the transition table of an explicit alphabet (states × letters)
+    /// and of the symbolic construction's diagram nodes before the construction stops
+    /// with [`LtlError::TooManyEntries`]. Default 2^27 (512 MiB of table).
     pub max_table_entries: usize,
     /// `None`: build over the full alphabet 2^AP. `Some(label sets)`:
     /// each entry is the set of AP names true in one letter; names the formula does not
@@ -200,10 +230,11 @@ impl Dfa {
         self.accepting.len()
     }
 
-    /// Number of letters the transition table is defined on.
+    /// Number of letters the automaton is defined on: 2^|AP| over the full alphabet
+    /// (`usize::MAX` at 64 APs, where 2^64 does not fit), else the restricted letters.
     pub fn n_letters(&self) -> usize {
         match &self.letters {
-            None => 1usize << self.aps.len(),
+            None => 1usize.checked_shl(self.aps.len() as u32).unwrap_or(usize::MAX),
             Some(ls) => ls.len(),
         }
     }
@@ -269,9 +300,16 @@ impl Dfa {
         Some(self.delta_idx(q, li))
     }
 
-    /// δ(q, ·) by letter index (see [`Dfa::letter_index`]): the fast path of the product.
+    /// δ(q, ·) by letter index (see [`Dfa::letter_index`]): the fast path of the product
+    /// (a table look-up over a restricted alphabet, a walk of at most |AP| diagram nodes
+    /// over the full one).
     pub fn delta_idx(&self, q: DfaState, letter_idx: usize) -> DfaState {
-        DfaState(self.delta[q.idx() * self.n_letters() + letter_idx])
+        match &self.table {
+            Table::Dense(delta) => DfaState(delta[q.idx() * self.n_letters() + letter_idx]),
+            Table::Diagrams { nodes, roots } => {
+                DfaState(nodes.eval(roots[q.idx()], letter_idx as u64))
+            }
+        }
     }
 
     /// Length of the shortest word leading from `q` to an accepting state (0 for an
@@ -430,7 +468,7 @@ impl Dfa {
                 ));
             }
         }
-        Ok(Dfa::assemble(aps, letters, delta, initial, accepting, state_names))
+        Ok(Dfa::assemble(aps, letters, Table::Dense(delta), initial, accepting, state_names))
     }
 
     /// Computes the distances to acceptance and the trap of valid parts, and names the
@@ -438,15 +476,25 @@ impl Dfa {
     pub(crate) fn assemble(
         aps: Vec<String>,
         letters: Option<Vec<Letter>>,
-        delta: Vec<u32>,
+        table: Table,
         initial: u32,
         accepting: Vec<bool>,
         state_names: Vec<String>,
     ) -> Dfa {
         let n = accepting.len();
-        let m = delta.len() / n.max(1);
-        let succ = distinct_successors(&delta, n, m);
-        Dfa::assemble_with(aps, letters, delta, initial, accepting, state_names, &succ)
+        let succ = match &table {
+            Table::Dense(delta) => distinct_successors(delta, n, delta.len() / n.max(1)),
+            Table::Diagrams { nodes, roots } => {
+                let (mut marks, mut out) = (crate::diagram::Marks::default(), Vec::new());
+                (0..n)
+                    .map(|q| {
+                        nodes.leaves(roots[q], &mut marks, q as u32, &mut out);
+                        out.clone()
+                    })
+                    .collect()
+            }
+        };
+        Dfa::assemble_with(aps, letters, table, initial, accepting, state_names, &succ)
     }
 
     /// [`Dfa::assemble`] given the distinct successors of each state (`succ[q]`), which
@@ -454,7 +502,7 @@ impl Dfa {
     pub(crate) fn assemble_with(
         aps: Vec<String>,
         letters: Option<Vec<Letter>>,
-        delta: Vec<u32>,
+        table: Table,
         initial: u32,
         accepting: Vec<bool>,
         mut state_names: Vec<String>,
@@ -492,7 +540,7 @@ impl Dfa {
         Dfa {
             aps,
             letters,
-            delta,
+            table,
             initial,
             accepting,
             trap,

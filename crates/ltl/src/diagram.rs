@@ -18,8 +18,8 @@
 //!
 //! Testing the highest AP first makes a depth-first walk that takes the 0-branch first
 //! visit letters in increasing index order (the letter's bit pattern), so leaves come out
-//! in order of the first letter that reaches them, and a full row of the dense table is
-//! filled by halves ([`Diagrams::fill_row`]).
+//! in order of the first letter that reaches them: the order of a state's edges in every
+//! export.
 //!
 //! ## Reference
 //! R. E. Bryant, "Graph-based algorithms for Boolean function manipulation", IEEE Trans.
@@ -60,7 +60,7 @@ pub(crate) struct Marks {
 }
 
 /// Hash-consed diagram nodes.
-#[derive(Default)]
+#[derive(Clone, Debug, Default)]
 pub(crate) struct Diagrams {
     nodes: Vec<Node>,
     unique: FxMap<Node, Ref>,
@@ -151,8 +151,9 @@ impl Diagrams {
         }
     }
 
-    /// Writes δ(letter) for every letter of `row` (indices 0..2^level, bit `i` of the
+    /// Writes δ(letter) for every letter of `row` (the tests' dense reference) (indices 0..2^level, bit `i` of the
     /// index is AP `i`; `root` reads only APs below `level`), leaf values through `map`.
+    #[cfg(test)]
     pub fn fill_row(&self, root: Ref, row: &mut [u32], level: u32, map: &dyn Fn(u32) -> u32) {
         debug_assert_eq!(row.len(), 1usize << level);
         if let Some(v) = leaf_value(root) {
@@ -172,8 +173,36 @@ impl Diagrams {
         }
     }
 
+    /// The internal node `r` (not a leaf).
+    pub fn node(&self, r: Ref) -> Node {
+        self.nodes[r as usize]
+    }
+
+    /// Whether `a` (in this arena) and `b` (in `other`) are the same function: the
+    /// diagrams are canonical, so the same function is the same shape in any arena.
+    pub fn same_function(&self, a: Ref, other: &Diagrams, b: Ref) -> bool {
+        let mut seen: FxMap<(Ref, Ref), ()> = FxMap::default();
+        let mut stack = vec![(a, b)];
+        while let Some((x, y)) = stack.pop() {
+            match (leaf_value(x), leaf_value(y)) {
+                (Some(u), Some(v)) if u == v => {}
+                (None, None) => {
+                    if seen.insert((x, y), ()).is_none() {
+                        let (m, n) = (self.nodes[x as usize], other.nodes[y as usize]);
+                        if m.var != n.var {
+                            return false;
+                        }
+                        stack.push((m.lo, n.lo));
+                        stack.push((m.hi, n.hi));
+                    }
+                }
+                _ => return false,
+            }
+        }
+        true
+    }
+
     /// The leaf value `root` gives the letter with bit pattern `letter`.
-    #[cfg(test)]
     pub fn eval(&self, mut root: Ref, letter: u64) -> u32 {
         loop {
             match leaf_value(root) {

@@ -168,6 +168,17 @@ pub enum LtlError {
         /// The budget.
         limit: usize,
     },
+    /// An export ([`crate::Dfa::write_to`]) with more edges and guard literals than the
+    /// budget of [`crate::Dfa::check_export`] allows; nothing was written.
+    #[error("the DFA's output has {edges} edges with {literals} guard literals, {} entries, more than the budget max_output = {limit}: raise it (`--max-output`) or simplify the formula", edges.saturating_add(*literals))]
+    OutputTooLarge {
+        /// Merged edges of the export.
+        edges: u64,
+        /// Literals of their guards.
+        literals: u64,
+        /// The budget of entries (edges plus literals).
+        limit: u64,
+    },
     /// Too many atomic propositions for the requested alphabet.
     #[error("the formula has {n_aps} atomic propositions, more than {limit} for {what}: {fix}")]
     TooManyAps {
@@ -241,6 +252,7 @@ impl LtlError {
             | LtlError::TooManySuccessors { .. }
             | LtlError::TooMuchWork { .. }
             | LtlError::TooManyEntries { .. }
+            | LtlError::OutputTooLarge { .. }
             | LtlError::TooManyAps { .. }
             | LtlError::EmptyAlphabet
             | LtlError::InvalidDfa { .. } => None,
@@ -253,8 +265,9 @@ impl LtlError {
         if self.is_budget() { ErrorKind::FailedRun } else { ErrorKind::BadFormula }
     }
 
-    /// Whether the construction stopped at its budget ([`crate::BuildOptions`]): a run
-    /// that needs a larger budget, not a wrong formula.
+    /// Whether the construction stopped at its budget ([`crate::BuildOptions`]), or an
+    /// export at its own ([`crate::Dfa::check_export`]): a run that needs a larger
+    /// budget, not a wrong formula.
     pub fn is_budget(&self) -> bool {
         matches!(
             self,
@@ -262,6 +275,7 @@ impl LtlError {
                 | LtlError::TooManySuccessors { .. }
                 | LtlError::TooMuchWork { .. }
                 | LtlError::TooManyEntries { .. }
+                | LtlError::OutputTooLarge { .. }
         )
     }
 

@@ -1,5 +1,13 @@
 //! Export of a [`Dfa`]: merged edges with simplified guards, HOA v1, DOT and JSON.
 //!
+//! Guards are read from the automaton's own representation, one state at a time: over
+//! the full alphabet from the state's decision diagram (ISOP on BDDs, [`crate::guard`]),
+//! so the cost follows the diagram and the edges, never the 2^|AP| letters; over a
+//! restricted alphabet from its dense row. Every format is written as it is made
+//! ([`Dfa::write_to`], through any `io::Write`), and [`Dfa::export_size`] measures an
+//! export (edges and guard literals) before a byte of it is written, for a budget
+//! ([`Dfa::check_export`], [`LtlError::OutputTooLarge`]).
+//!
 //! With the full alphabet, the guards out of one state are disjoint and cover every
 //! valuation of the APs. With a restricted alphabet, valuations outside it are
 //! don't-cares for [`Dfa::edges`], DOT and JSON (guards are disjoint and complete on the
@@ -13,13 +21,66 @@
 //! the final states of a finite-word automaton, not Büchi acceptance; HOA has no
 //! acceptance condition for finite words), DOT a comment.
 
-use crate::dfa::{Dfa, DfaState, Semantics};
-use crate::guard::{Cube, MAX_ISOP_VARS, cover, show, show_hoa};
+use crate::dfa::{Dfa, DfaState, Semantics, Table};
+use crate::diagram::Marks;
+use crate::error::LtlError;
+use crate::guard::{Cube, Guards, MAX_ISOP_VARS, cover, show, show_hoa};
+use serde::ser::{Serialize, SerializeMap, SerializeSeq, Serializer};
 use std::collections::HashMap;
-use std::fmt::Write;
+use std::io::{self, Write};
 
 /// The outgoing edges of one state: (target, cover).
 type Row = Vec<(u32, Vec<Cube>)>;
+
+/// An output format of [`Dfa::write_to`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum ExportFormat {
+    /// HOA v1 ([`Dfa::to_hoa`]).
+    Hoa,
+    /// Graphviz DOT ([`Dfa::to_dot`]).
+    Dot,
+    /// JSON ([`Dfa::to_json`]), pretty-printed, with a final newline.
+    Json,
+}
+
+impl ExportFormat {
+    /// Whether guards are exact (HOA) rather than using the letters outside a restricted
+    /// alphabet as don't-cares (DOT, JSON).
+    fn exact(self) -> bool {
+        self == ExportFormat::Hoa
+    }
+}
+
+/// The size of an export ([`Dfa::export_size`]): its merged edges and the literals of
+/// their guards (`true` and `false` have none).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct ExportSize {
+    /// Merged edges, one per (source, target) pair.
+    pub edges: u64,
+    /// Literals of all guards.
+    pub literals: u64,
+}
+
+impl ExportSize {
+    /// What the budget of [`Dfa::check_export`] counts: an edge and each of its literals
+    /// are one entry each.
+    pub fn entries(self) -> u64 {
+        self.edges.saturating_add(self.literals)
+    }
+}
+
+/// The default budget of [`Dfa::check_export`]: 2^26 entries (edges plus guard
+/// literals), about 0.5 GB of HOA or JSON at most (a literal is at most a few bytes, an
+/// edge a line of JSON).
+pub const DEFAULT_MAX_OUTPUT: u64 = 1 << 26;
+
+/// Per-export scratch: the diagram walk's marks and the Boolean arena of the guards.
+#[derive(Default)]
+struct Scratch {
+    marks: Marks,
+    leaves: Vec<u32>,
+    guards: Guards,
+}
 
 impl Dfa {
     fn letter_bits(&self, l: usize) -> u64 {
@@ -31,9 +92,21 @@ impl Dfa {
 
     /// Targets of `q` in order of first letter, with their covers; `exact` disables
     /// don't-cares outside a restricted alphabet.
-    fn row_covers(&self, q: usize, exact: bool) -> Row {
+    fn row_covers(&self, q: usize, exact: bool, scratch: &mut Scratch) -> Row {
+        match &self.table {
+            Table::Diagrams { nodes, roots } => {
+                nodes.leaves(roots[q], &mut scratch.marks, q as u32, &mut scratch.leaves);
+                scratch.guards.covers(nodes, roots[q], &scratch.leaves)
+            }
+            Table::Dense(delta) => self.dense_row_covers(delta, q, exact),
+        }
+    }
+
+    /// [`Dfa::row_covers`] of a dense row, by ISOP on its truth table over the APs it
+    /// reads.
+    fn dense_row_covers(&self, delta: &[u32], q: usize, exact: bool) -> Row {
         let m = self.n_letters();
-        let row = &self.delta[q * m..(q + 1) * m];
+        let row = &delta[q * m..(q + 1) * m];
         let mut targets: Vec<u32> = Vec::new();
         for &s in row {
             if !targets.contains(&s) {
@@ -109,12 +182,63 @@ impl Dfa {
     /// source state and then by the first letter leading to the target.
     pub fn edges(&self) -> Vec<(DfaState, DfaState, String)> {
         let mut out = Vec::new();
+        let mut scratch = Scratch::default();
         for q in 0..self.n_states() {
-            for (t, cubes) in self.row_covers(q, false) {
+            for (t, cubes) in self.row_covers(q, false, &mut scratch) {
                 out.push((DfaState(q as u32), DfaState(t), show(&cubes, &self.aps)));
             }
         }
         out
+    }
+
+    /// The size of the export in `format`: its edges and guard literals, from the same
+    /// guards [`Dfa::write_to`] writes (computed state by state and dropped, so the
+    /// memory is one state's).
+    pub fn export_size(&self, format: ExportFormat) -> ExportSize {
+        let mut size = ExportSize::default();
+        let mut scratch = Scratch::default();
+        for q in 0..self.n_states() {
+            for (_, cubes) in self.row_covers(q, format.exact(), &mut scratch) {
+                size.edges += 1;
+                size.literals += cubes.iter().map(|c| c.len() as u64).sum::<u64>();
+            }
+        }
+        size
+    }
+
+    /// [`Dfa::export_size`], refused with [`LtlError::OutputTooLarge`] (naming the size
+    /// and the budget) when its [`ExportSize::entries`] are more than `max_entries`:
+    /// the check before an export is written.
+    pub fn check_export(
+        &self,
+        format: ExportFormat,
+        max_entries: u64,
+    ) -> Result<ExportSize, LtlError> {
+        let size = self.export_size(format);
+        if size.entries() > max_entries {
+            return Err(LtlError::OutputTooLarge {
+                edges: size.edges,
+                literals: size.literals,
+                limit: max_entries,
+            });
+        }
+        Ok(size)
+    }
+
+    /// Writes the automaton in `format` to `out` as it is made, a state at a time (no
+    /// whole document in memory): the bytes of [`Dfa::to_hoa`], [`Dfa::to_dot`], and of
+    /// [`Dfa::to_json`] pretty-printed with a final newline. Wrap a file in a
+    /// `BufWriter`.
+    pub fn write_to(&self, format: ExportFormat, out: &mut dyn Write) -> io::Result<()> {
+        match format {
+            ExportFormat::Hoa => self.write_hoa(out),
+            ExportFormat::Dot => self.write_dot(out),
+            ExportFormat::Json => {
+                serde_json::to_writer_pretty(&mut *out, &JsonView(self))
+                    .map_err(io::Error::from)?;
+                out.write_all(b"\n")
+            }
+        }
     }
 
     /// The automaton as JSON:
@@ -122,27 +246,11 @@ impl Dfa {
     /// "edges": [{"from": q, "to": q', "guard": "a & !b"}, ...]}`; `rejecting` lists the
     /// trap (empty when there is none). A DFA of [`Semantics::Finite`] also has
     /// `"semantics": "ltlf"` (a trace is accepted when it ends in an accepting state);
-    /// without the field the automaton is co-safe (accepting states absorbing).
+    /// without the field the automaton is co-safe (accepting states absorbing). Keys are
+    /// written in alphabetical order; for a large automaton, [`Dfa::write_to`] streams
+    /// the same text instead of building the value.
     pub fn to_json(&self) -> serde_json::Value {
-        let edges: Vec<serde_json::Value> = self
-            .edges()
-            .into_iter()
-            .map(|(f, t, g)| serde_json::json!({"from": f.0, "to": t.0, "guard": g}))
-            .collect();
-        let accepting: Vec<usize> = (0..self.n_states()).filter(|&q| self.accepting[q]).collect();
-        let rejecting: Vec<u32> = self.trap.into_iter().collect();
-        let mut j = serde_json::json!({
-            "aps": self.aps,
-            "states": self.n_states(),
-            "initial": self.initial,
-            "accepting": accepting,
-            "rejecting": rejecting,
-            "edges": edges,
-        });
-        if self.semantics == Semantics::Finite {
-            j["semantics"] = self.semantics.name().into();
-        }
-        j
+        serde_json::to_value(JsonView(self)).unwrap_or(serde_json::Value::Null)
     }
 
     /// The automaton in HOA v1 with state-based Büchi acceptance: accepting states carry
@@ -155,69 +263,82 @@ impl Dfa {
     /// non-empty word is accepted when its run ends in one), not Büchi states. It says so
     /// in the header `ltl-irl-semantics: ltlf` (a lowercase header, which HOA lets a tool
     /// that does not know it ignore) and a comment; it has no `[t]` self-loop on accepting
-    /// states and no `terminal` property.
+    /// states and no `terminal` property. [`Dfa::write_to`] streams the same text.
     pub fn to_hoa(&self) -> String {
-        let mut s = String::new();
-        let _ = writeln!(s, "HOA: v1");
-        let _ = writeln!(s, "States: {}", self.n_states());
-        let _ = writeln!(s, "Start: {}", self.initial);
-        let _ = write!(s, "AP: {}", self.aps.len());
-        for a in &self.aps {
-            let _ = write!(s, " \"{}\"", escape(a));
-        }
-        s.push('\n');
-        let _ = writeln!(s, "acc-name: Buchi");
-        let _ = writeln!(s, "Acceptance: 1 Inf(0)");
-        let complete = if self.letters.is_none() { " complete" } else { "" };
-        let finite = self.semantics == Semantics::Finite;
-        let terminal = if finite { "" } else { " terminal" };
-        let _ = writeln!(
-            s,
-            "properties: trans-labels explicit-labels state-acc deterministic{complete}{terminal}"
-        );
-        if finite {
-            let _ = writeln!(s, "ltl-irl-semantics: ltlf");
-            let _ = writeln!(
-                s,
-                "/* finite words (LTLf): a non-empty word is accepted when its run ends in a \
-                 state marked {{0}}; the marks are final states, not Buchi acceptance */"
-            );
-        }
-        if let Some(ls) = &self.letters {
-            let _ = writeln!(
-                s,
-                "/* restricted to {} letters; other valuations have no transition */",
-                ls.len()
-            );
-        }
-        let _ = writeln!(s, "--BODY--");
-        for q in 0..self.n_states() {
-            let acc = if self.accepting[q] { " {0}" } else { "" };
-            let _ = writeln!(s, "State: {q} \"{}\"{acc}", escape(&self.state_names[q]));
-            for (t, cubes) in self.row_covers(q, true) {
-                let _ = writeln!(s, "[{}] {t}", show_hoa(&cubes));
-            }
-        }
-        let _ = writeln!(s, "--END--");
-        s
+        self.to_text(ExportFormat::Hoa)
     }
 
     /// The automaton in Graphviz DOT: circles labelled with the state number and its
     /// obligation, accepting states double circles, the trap grey, edges labelled with
-    /// their guards.
+    /// their guards. [`Dfa::write_to`] streams the same text.
     pub fn to_dot(&self) -> String {
-        let mut s = String::new();
-        let _ = writeln!(s, "digraph dfa {{");
+        self.to_text(ExportFormat::Dot)
+    }
+
+    fn to_text(&self, format: ExportFormat) -> String {
+        let mut bytes = Vec::new();
+        // Writing to a vector fails only when out of memory; the text is UTF-8.
+        let _ = self.write_to(format, &mut bytes);
+        String::from_utf8(bytes).unwrap_or_default()
+    }
+
+    fn write_hoa(&self, s: &mut dyn Write) -> io::Result<()> {
+        writeln!(s, "HOA: v1")?;
+        writeln!(s, "States: {}", self.n_states())?;
+        writeln!(s, "Start: {}", self.initial)?;
+        write!(s, "AP: {}", self.aps.len())?;
+        for a in &self.aps {
+            write!(s, " \"{}\"", escape(a))?;
+        }
+        writeln!(s)?;
+        writeln!(s, "acc-name: Buchi")?;
+        writeln!(s, "Acceptance: 1 Inf(0)")?;
+        let complete = if self.letters.is_none() { " complete" } else { "" };
+        let finite = self.semantics == Semantics::Finite;
+        let terminal = if finite { "" } else { " terminal" };
+        writeln!(
+            s,
+            "properties: trans-labels explicit-labels state-acc deterministic{complete}{terminal}"
+        )?;
+        if finite {
+            writeln!(s, "ltl-irl-semantics: ltlf")?;
+            writeln!(
+                s,
+                "/* finite words (LTLf): a non-empty word is accepted when its run ends in a \
+                 state marked {{0}}; the marks are final states, not Buchi acceptance */"
+            )?;
+        }
+        if let Some(ls) = &self.letters {
+            writeln!(
+                s,
+                "/* restricted to {} letters; other valuations have no transition */",
+                ls.len()
+            )?;
+        }
+        writeln!(s, "--BODY--")?;
+        let mut scratch = Scratch::default();
+        for q in 0..self.n_states() {
+            let acc = if self.accepting[q] { " {0}" } else { "" };
+            writeln!(s, "State: {q} \"{}\"{acc}", escape(&self.state_names[q]))?;
+            for (t, cubes) in self.row_covers(q, true, &mut scratch) {
+                writeln!(s, "[{}] {t}", show_hoa(&cubes))?;
+            }
+        }
+        writeln!(s, "--END--")
+    }
+
+    fn write_dot(&self, s: &mut dyn Write) -> io::Result<()> {
+        writeln!(s, "digraph dfa {{")?;
         if self.semantics == Semantics::Finite {
-            let _ = writeln!(
+            writeln!(
                 s,
                 "  // finite traces (LTLf): a trace is accepted when it ends in a double circle"
-            );
+            )?;
         }
-        let _ = writeln!(s, "  rankdir=LR;");
-        let _ = writeln!(s, "  node [shape=circle];");
-        let _ = writeln!(s, "  init [shape=point, label=\"\"];");
-        let _ = writeln!(s, "  init -> {};", self.initial);
+        writeln!(s, "  rankdir=LR;")?;
+        writeln!(s, "  node [shape=circle];")?;
+        writeln!(s, "  init [shape=point, label=\"\"];")?;
+        writeln!(s, "  init -> {};", self.initial)?;
         for q in 0..self.n_states() {
             let extra = if self.accepting[q] {
                 ", shape=doublecircle"
@@ -226,13 +347,75 @@ impl Dfa {
             } else {
                 ""
             };
-            let _ = writeln!(s, "  {q} [label=\"{q}\\n{}\"{extra}];", escape(&self.state_names[q]));
+            writeln!(s, "  {q} [label=\"{q}\\n{}\"{extra}];", escape(&self.state_names[q]))?;
         }
-        for (f, t, g) in self.edges() {
-            let _ = writeln!(s, "  {} -> {} [label=\"{}\"];", f.0, t.0, escape(&g));
+        let mut scratch = Scratch::default();
+        for q in 0..self.n_states() {
+            for (t, cubes) in self.row_covers(q, false, &mut scratch) {
+                let g = show(&cubes, &self.aps);
+                writeln!(s, "  {q} -> {t} [label=\"{}\"];", escape(&g))?;
+            }
         }
-        let _ = writeln!(s, "}}");
-        s
+        writeln!(s, "}}")
+    }
+}
+
+/// The JSON form of a [`Dfa`], serialised as it is read: keys in alphabetical order
+/// (the order of a `serde_json::Value`'s map), the edges made a state at a time.
+struct JsonView<'a>(&'a Dfa);
+
+/// The edges of a [`JsonView`].
+struct JsonEdges<'a>(&'a Dfa);
+
+/// One edge of [`JsonEdges`].
+struct JsonEdge<'a> {
+    from: usize,
+    to: u32,
+    guard: &'a str,
+}
+
+impl Serialize for JsonView<'_> {
+    fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        let dfa = self.0;
+        let accepting: Vec<usize> = (0..dfa.n_states()).filter(|&q| dfa.accepting[q]).collect();
+        let rejecting: Vec<u32> = dfa.trap.into_iter().collect();
+        let mut m = ser.serialize_map(None)?;
+        m.serialize_entry("accepting", &accepting)?;
+        m.serialize_entry("aps", &dfa.aps)?;
+        m.serialize_entry("edges", &JsonEdges(dfa))?;
+        m.serialize_entry("initial", &dfa.initial)?;
+        m.serialize_entry("rejecting", &rejecting)?;
+        if dfa.semantics == Semantics::Finite {
+            m.serialize_entry("semantics", dfa.semantics.name())?;
+        }
+        m.serialize_entry("states", &dfa.n_states())?;
+        m.end()
+    }
+}
+
+impl Serialize for JsonEdges<'_> {
+    fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        let dfa = self.0;
+        let mut scratch = Scratch::default();
+        let mut seq = ser.serialize_seq(None)?;
+        for q in 0..dfa.n_states() {
+            let row = dfa.row_covers(q, false, &mut scratch);
+            for (t, cubes) in row {
+                let guard = show(&cubes, &dfa.aps);
+                seq.serialize_element(&JsonEdge { from: q, to: t, guard: &guard })?;
+            }
+        }
+        seq.end()
+    }
+}
+
+impl Serialize for JsonEdge<'_> {
+    fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        let mut m = ser.serialize_map(Some(3))?;
+        m.serialize_entry("from", &self.from)?;
+        m.serialize_entry("guard", self.guard)?;
+        m.serialize_entry("to", &self.to)?;
+        m.end()
     }
 }
 

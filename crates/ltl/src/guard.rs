@@ -1,5 +1,8 @@
 //! Guards: the set of letters of one edge as a small sum of products over APs, by the
-//! Minato–Morreale irredundant sum-of-products (ISOP) on truth tables with don't-cares.
+//! Minato–Morreale irredundant sum-of-products (ISOP): on truth tables with don't-cares
+//! (the dense rows of a restricted alphabet, [`cover`]), and on binary decision diagrams
+//! ([`Guards`], the full alphabet, whose transitions are diagrams): the same recursion
+//! on the highest variable either bound depends on, so both give the same cubes.
 //!
 //! ## Reference
 //! S. Minato, "Fast generation of prime-irredundant covers from binary decision
@@ -7,7 +10,9 @@
 //! for prime implicant and irredundant normal form determination", IEEE Trans. Computers
 //! C-19 (1970).
 
+use crate::diagram::{Diagrams, Ref, leaf, leaf_value};
 use crate::formula::write_ap;
+use rustc_hash::FxHashMap as FxMap;
 
 /// A product term: (AP index, polarity) pairs sorted by AP index; empty means `true`.
 pub(crate) type Cube = Vec<(usize, bool)>;
@@ -33,7 +38,7 @@ pub(crate) fn cover(vars: &[usize], on: &[bool], upper: &[bool]) -> Vec<Cube> {
             c
         })
         .collect();
-    cubes.sort_unstable_by(|a, b| a.len().cmp(&b.len()).then_with(|| a.cmp(b)));
+    sort_cover(&mut cubes);
     cubes
 }
 
@@ -72,6 +77,171 @@ fn isop(on: &[bool], upper: &[bool], n: usize) -> (Vec<Cube>, Vec<bool>) {
     tt.extend((0..h).map(|i| t0[i] || ts[i]));
     tt.extend((0..h).map(|i| t1[i] || ts[i]));
     (cubes, tt)
+}
+
+/// Sorts a cover's cubes as [`cover`] returns them: by length, then lexicographically.
+fn sort_cover(cubes: &mut [Cube]) {
+    cubes.sort_unstable_by(|a, b| a.len().cmp(&b.len()).then_with(|| a.cmp(b)));
+}
+
+/// The Boolean function `false` in a [`Guards`] arena.
+const FALSE: Ref = 1 << 31;
+/// The Boolean function `true`.
+const TRUE: Ref = (1 << 31) | 1;
+
+/// A Boolean operation of [`Guards::apply`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+enum Op {
+    And,
+    AndNot,
+    Or,
+}
+
+/// The guards of one state's edges from its multi-terminal diagram, by ISOP on binary
+/// decision diagrams; a scratch arena of Boolean functions (leaves 0 and 1) reused from
+/// state to state, so its size follows one state's diagram.
+#[derive(Default)]
+pub(crate) struct Guards {
+    bdd: Diagrams,
+    ops: FxMap<(Op, Ref, Ref), Ref>,
+    /// Per node of the state's diagram: (target, the BDD of the letters leading from the
+    /// node to it), sorted by target.
+    below: FxMap<Ref, Vec<(u32, Ref)>>,
+}
+
+impl Guards {
+    /// The targets of `root` (a state's diagram in `nodes`) in order of first letter
+    /// (`order`), each with its irredundant cover (cubes sorted as [`cover`] sorts them).
+    pub fn covers(&mut self, nodes: &Diagrams, root: Ref, order: &[u32]) -> Vec<(u32, Vec<Cube>)> {
+        self.bdd.clear();
+        self.ops.clear();
+        self.below.clear();
+        let all = self.targets_below(nodes, root);
+        order
+            .iter()
+            .map(|&t| {
+                let f = all.binary_search_by_key(&t, |e| e.0).map_or(FALSE, |i| all[i].1);
+                let (mut cubes, _) = self.isop(f, f);
+                for c in &mut cubes {
+                    c.sort_unstable();
+                }
+                sort_cover(&mut cubes);
+                (t, cubes)
+            })
+            .collect()
+    }
+
+    /// For each leaf value under `r`, the BDD of the letters leading to it.
+    fn targets_below(&mut self, nodes: &Diagrams, r: Ref) -> Vec<(u32, Ref)> {
+        if let Some(t) = leaf_value(r) {
+            return vec![(t, TRUE)];
+        }
+        if let Some(v) = self.below.get(&r) {
+            return v.clone();
+        }
+        let n = nodes.node(r);
+        let lo = self.targets_below(nodes, n.lo);
+        let hi = self.targets_below(nodes, n.hi);
+        let mut out = Vec::with_capacity(lo.len().max(hi.len()));
+        let (mut i, mut j) = (0, 0);
+        while i < lo.len() || j < hi.len() {
+            let t = match (lo.get(i), hi.get(j)) {
+                (Some(a), Some(b)) => a.0.min(b.0),
+                (Some(a), None) => a.0,
+                (None, Some(b)) => b.0,
+                (None, None) => break,
+            };
+            let l = if lo.get(i).is_some_and(|a| a.0 == t) {
+                i += 1;
+                lo[i - 1].1
+            } else {
+                FALSE
+            };
+            let h = if hi.get(j).is_some_and(|b| b.0 == t) {
+                j += 1;
+                hi[j - 1].1
+            } else {
+                FALSE
+            };
+            out.push((t, self.bdd.mk(n.var, l, h)));
+        }
+        self.below.insert(r, out.clone());
+        out
+    }
+
+    /// `a op b` on Boolean diagrams.
+    fn apply(&mut self, op: Op, a: Ref, b: Ref) -> Ref {
+        match (op, leaf_value(a), leaf_value(b)) {
+            (_, Some(x), Some(y)) => {
+                let (x, y) = (x == 1, y == 1);
+                let z = match op {
+                    Op::And => x && y,
+                    Op::AndNot => x && !y,
+                    Op::Or => x || y,
+                };
+                return leaf(u32::from(z));
+            }
+            (Op::And, _, _) if a == FALSE || b == FALSE => return FALSE,
+            (Op::And, _, _) if a == TRUE || a == b => return b,
+            (Op::And, _, _) if b == TRUE => return a,
+            (Op::Or, _, _) if a == TRUE || b == TRUE => return TRUE,
+            (Op::Or, _, _) if a == FALSE || a == b => return b,
+            (Op::Or, _, _) if b == FALSE => return a,
+            (Op::AndNot, _, _) if a == FALSE || b == TRUE || a == b => return FALSE,
+            (Op::AndNot, _, _) if b == FALSE => return a,
+            _ => {}
+        }
+        if let Some(&r) = self.ops.get(&(op, a, b)) {
+            return r;
+        }
+        let v = self.bdd.top(a, b).unwrap_or(0);
+        let (a0, a1) = self.bdd.cofactors(a, v);
+        let (b0, b1) = self.bdd.cofactors(b, v);
+        let lo = self.apply(op, a0, b0);
+        let hi = self.apply(op, a1, b1);
+        let r = self.bdd.mk(v, lo, hi);
+        self.ops.insert((op, a, b), r);
+        r
+    }
+
+    /// ISOP of the interval [lower, upper] (Minato): its cubes and their function; the
+    /// recursion of [`isop`] on diagrams, skipping the variables neither bound reads
+    /// (there [`isop`] only recurses on equal halves).
+    fn isop(&mut self, lower: Ref, upper: Ref) -> (Vec<Cube>, Ref) {
+        if lower == FALSE {
+            return (Vec::new(), FALSE);
+        }
+        if upper == TRUE {
+            return (vec![Vec::new()], TRUE);
+        }
+        // Neither is a leaf now: lower ≠ false, upper ≠ true and lower ⊆ upper.
+        let v = self.bdd.top(lower, upper).unwrap_or(0);
+        let (l0, l1) = self.bdd.cofactors(lower, v);
+        let (u0, u1) = self.bdd.cofactors(upper, v);
+        let a0 = self.apply(Op::AndNot, l0, u1);
+        let (c0, t0) = self.isop(a0, u0);
+        let a1 = self.apply(Op::AndNot, l1, u0);
+        let (c1, t1) = self.isop(a1, u1);
+        let r0 = self.apply(Op::AndNot, l0, t0);
+        let r1 = self.apply(Op::AndNot, l1, t1);
+        let rest = self.apply(Op::Or, r0, r1);
+        let both = self.apply(Op::And, u0, u1);
+        let (cs, ts) = self.isop(rest, both);
+        let mut cubes = Vec::with_capacity(c0.len() + c1.len() + cs.len());
+        let v = v as usize;
+        cubes.extend(c0.into_iter().map(|mut c| {
+            c.push((v, false));
+            c
+        }));
+        cubes.extend(c1.into_iter().map(|mut c| {
+            c.push((v, true));
+            c
+        }));
+        cubes.extend(cs);
+        let lo = self.apply(Op::Or, t0, ts);
+        let hi = self.apply(Op::Or, t1, ts);
+        (cubes, self.bdd.mk(v as u32, lo, hi))
+    }
 }
 
 /// A cover in the crate's guard syntax: `!`, `&`, `|`, parentheses, AP names (quoted

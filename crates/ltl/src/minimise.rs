@@ -31,10 +31,6 @@ pub(crate) trait Rows {
     /// One key per state such that `keys[q] == keys[r]` iff every letter leads from `q`
     /// and from `r` to states of the same `class`.
     fn keys(&mut self, class: &[u32]) -> Vec<u32>;
-    /// Number of letters of a row of the result.
-    fn n_letters(&self) -> usize;
-    /// The row of raw state `q` in the result's table, successors through `new_state`.
-    fn write_row(&self, q: usize, row: &mut [u32], new_state: &dyn Fn(u32) -> u32);
 }
 
 /// The minimal automaton as a partition of the raw states.
@@ -53,18 +49,6 @@ impl Quotient {
     /// The new state of raw state `q`.
     pub fn state_of(&self, q: u32) -> u32 {
         self.new_of_class[self.class[q as usize] as usize]
-    }
-
-    /// The dense table of the minimal automaton, `reps.len() × n_letters`; the caller has
-    /// checked its size against the budget.
-    pub fn table(&self, rows: &impl Rows) -> Vec<u32> {
-        let m = rows.n_letters();
-        let mut delta = vec![0u32; self.reps.len() * m];
-        let map = |s: u32| self.state_of(s);
-        for (i, &q) in self.reps.iter().enumerate() {
-            rows.write_row(q, &mut delta[i * m..(i + 1) * m], &map);
-        }
-        delta
     }
 
     /// The distinct successors of each new state, in order of first letter.
@@ -239,23 +223,32 @@ impl Rows for DenseRows {
             })
             .collect()
     }
+}
 
-    fn n_letters(&self) -> usize {
+impl DenseRows {
+    /// Number of letters of a row.
+    pub fn n_letters(&self) -> usize {
         self.m
     }
 
-    fn write_row(&self, q: usize, row: &mut [u32], new_state: &dyn Fn(u32) -> u32) {
-        for (out, &s) in row.iter_mut().zip(&self.delta[q * self.m..(q + 1) * self.m]) {
-            *out = new_state(s);
+    /// The dense table of the minimal automaton, `reps.len() × n_letters`; the caller has
+    /// checked its size against the budget.
+    pub fn table(&self, quot: &Quotient) -> Vec<u32> {
+        let m = self.m;
+        let mut delta = vec![0u32; quot.reps.len() * m];
+        for (i, &q) in quot.reps.iter().enumerate() {
+            let row = &self.delta[q * m..(q + 1) * m];
+            for (out, &s) in delta[i * m..(i + 1) * m].iter_mut().zip(row) {
+                *out = quot.state_of(s);
+            }
         }
+        delta
     }
 }
 
-/// Raw transitions as one decision diagram per state over the full alphabet of `n_aps`
-/// APs; leaves hold leaf values that `state_of_leaf` maps to raw states.
+/// Raw transitions as one decision diagram per state over the full alphabet; leaves hold leaf values that `state_of_leaf` maps to raw states.
 pub(crate) struct DiagramRows<'a> {
     diagrams: &'a Diagrams,
-    n_aps: u32,
     roots: Vec<Ref>,
     state_of_leaf: Vec<u32>,
     leaf_of_state: Vec<u32>,
@@ -270,7 +263,6 @@ impl<'a> DiagramRows<'a> {
     /// successors in order of first letter.
     pub fn new(
         diagrams: &'a Diagrams,
-        n_aps: u32,
         roots: Vec<Ref>,
         state_of_leaf: Vec<u32>,
         leaf_of_state: Vec<u32>,
@@ -278,7 +270,6 @@ impl<'a> DiagramRows<'a> {
     ) -> DiagramRows<'a> {
         DiagramRows {
             diagrams,
-            n_aps,
             roots,
             state_of_leaf,
             leaf_of_state,
@@ -314,13 +305,22 @@ impl Rows for DiagramRows<'_> {
         }
         keys
     }
+}
 
-    fn n_letters(&self) -> usize {
-        1usize << self.n_aps
-    }
-
-    fn write_row(&self, q: usize, row: &mut [u32], new_state: &dyn Fn(u32) -> u32) {
-        let map = |v: u32| new_state(self.state_of_leaf[v as usize]);
-        self.diagrams.fill_row(self.roots[q], row, self.n_aps, &map);
+impl DiagramRows<'_> {
+    /// The diagrams of the minimal automaton, one root per new state, their leaves the
+    /// new states: each representative's diagram relabelled (and so reduced) in a fresh
+    /// arena, which has at most the nodes of the raw one.
+    pub fn table(&self, quot: &Quotient) -> (Diagrams, Vec<Ref>) {
+        let mut nodes = Diagrams::default();
+        let mut memo = Vec::new();
+        let map = |v: u32| quot.state_of(self.state_of_leaf[v as usize]);
+        let roots = quot
+            .reps
+            .iter()
+            .map(|&q| self.diagrams.relabel(self.roots[q], &map, &mut nodes, &mut memo))
+            .collect();
+        nodes.freeze();
+        (nodes, roots)
     }
 }

@@ -1,8 +1,14 @@
 //! Exported guards: out of every state, the guards (read back with the crate's parser as
 //! propositional formulas) are disjoint, cover every valuation and agree with δ; the HOA,
-//! DOT and JSON texts carry the automaton.
+//! DOT and JSON texts carry the automaton. The guards read from a built automaton's
+//! decision diagrams are byte for byte those of ISOP on its dense table (the same
+//! automaton handed to `Dfa::from_parts`, whose table is kept and exported by truth
+//! table); streamed exports are the texts; the export budget counts edges and literals.
 
-use ltl::{BuildOptions, Dfa, DfaState, Letter, parse};
+mod common;
+
+use ltl::{BuildOptions, Dfa, DfaState, ExportFormat, Letter, LtlError, parse};
+use proptest::prelude::*;
 
 fn build(f: &str, opts: &BuildOptions) -> Dfa {
     Dfa::build(f, opts).unwrap_or_else(|e| panic!("{}", e.render(f)))
@@ -167,4 +173,125 @@ fn restricted_alphabet_exports_agree_on_the_given_letters() {
     let hoa = dfa.to_hoa();
     assert!(!hoa.contains("complete"));
     check_edges(&dfa, &hoa_edges(&dfa, &hoa));
+}
+
+/// The same automaton as `dfa`, hand-built from its dense table over the full alphabet.
+fn dense_copy(dfa: &Dfa) -> Dfa {
+    let n = dfa.n_states();
+    let m = dfa.n_letters();
+    let delta: Vec<u32> = (0..n)
+        .flat_map(|q| (0..m).map(move |l| (q, l)))
+        .map(|(q, l)| dfa.delta_idx(DfaState(q as u32), l).0)
+        .collect();
+    let accepting = (0..n).map(|q| dfa.is_accepting(DfaState(q as u32))).collect();
+    let names = (0..n).map(|q| dfa.state_name(DfaState(q as u32)).to_string()).collect();
+    Dfa::from_parts(dfa.aps().to_vec(), None, delta, dfa.initial().0, accepting, names).unwrap()
+}
+
+/// `format` streamed through `Dfa::write_to`.
+fn streamed(dfa: &Dfa, format: ExportFormat) -> String {
+    let mut out = Vec::new();
+    dfa.write_to(format, &mut out).unwrap();
+    String::from_utf8(out).unwrap()
+}
+
+fn assert_same_exports(dfa: &Dfa, reference: &Dfa, what: &str) {
+    assert_eq!(dfa.edges(), reference.edges(), "{what}: edges");
+    assert_eq!(dfa.to_hoa(), reference.to_hoa(), "{what}: HOA");
+    assert_eq!(dfa.to_dot(), reference.to_dot(), "{what}: DOT");
+    assert_eq!(dfa.to_json(), reference.to_json(), "{what}: JSON");
+    let json = serde_json::to_string_pretty(&reference.to_json()).unwrap() + "\n";
+    assert_eq!(streamed(dfa, ExportFormat::Json), json, "{what}: streamed JSON");
+    assert_eq!(streamed(dfa, ExportFormat::Hoa), reference.to_hoa(), "{what}: streamed HOA");
+    assert_eq!(streamed(dfa, ExportFormat::Dot), reference.to_dot(), "{what}: streamed DOT");
+    for format in [ExportFormat::Hoa, ExportFormat::Dot, ExportFormat::Json] {
+        assert_eq!(dfa.export_size(format), reference.export_size(format), "{what}: size");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn guards_from_the_diagrams_are_those_of_the_dense_table(
+        f in (1usize..=4).prop_flat_map(common::co_safe)
+    ) {
+        let dfa = Dfa::from_formula(&f, &BuildOptions::default()).unwrap();
+        assert_same_exports(&dfa, &dense_copy(&dfa), &f.to_string());
+    }
+}
+
+#[test]
+fn guards_from_the_diagrams_are_those_of_the_dense_table_on_the_fixed_formulas() {
+    for f in FORMULAS
+        .iter()
+        .copied()
+        .chain(["F p1 & F p2 & F p3 & F p4 & F p5 & F p6", "(a U b) | (c U (d & X e))"])
+    {
+        let dfa = build(f, &BuildOptions::default());
+        assert_same_exports(&dfa, &dense_copy(&dfa), f);
+    }
+}
+
+#[test]
+fn streamed_exports_of_restricted_and_finite_automata_are_the_texts() {
+    let sets = vec![vec![], vec!["a".to_string()], vec!["a".to_string(), "b".to_string()]];
+    let restricted =
+        build("a U (b & X c)", &BuildOptions { alphabet: Some(sets), ..Default::default() });
+    let finite =
+        Dfa::build_as("G (a -> X b)", ltl::Semantics::Finite, &BuildOptions::default()).unwrap();
+    for dfa in [restricted, finite] {
+        let json = serde_json::to_string_pretty(&dfa.to_json()).unwrap() + "\n";
+        assert_eq!(streamed(&dfa, ExportFormat::Json), json);
+        assert_eq!(streamed(&dfa, ExportFormat::Hoa), dfa.to_hoa());
+        assert_eq!(streamed(&dfa, ExportFormat::Dot), dfa.to_dot());
+    }
+}
+
+#[test]
+fn the_export_budget_counts_edges_and_guard_literals() {
+    // F p1 & … & F p10: a state with k of the propositions still to see has 2^k edges,
+    // each guard a cube of those k literals: 3^10 edges, Σ C(10, k) k 2^k = 20 · 3^9
+    // literals.
+    let dfa = build(
+        &(1..=10).map(|i| format!("F p{i}")).collect::<Vec<_>>().join(" & "),
+        &BuildOptions::default(),
+    );
+    let (edges, literals) = (3u64.pow(10), 20 * 3u64.pow(9));
+    for format in [ExportFormat::Hoa, ExportFormat::Dot, ExportFormat::Json] {
+        let size = dfa.export_size(format);
+        assert_eq!((size.edges, size.literals), (edges, literals), "{format:?}");
+    }
+    assert_eq!(
+        dfa.check_export(ExportFormat::Hoa, edges + literals).unwrap().entries(),
+        edges + literals
+    );
+    let err = dfa.check_export(ExportFormat::Json, edges + literals - 1).unwrap_err();
+    assert_eq!(err, LtlError::OutputTooLarge { edges, literals, limit: edges + literals - 1 });
+    assert!(err.is_budget());
+    let msg = err.to_string();
+    assert!(
+        msg.contains("59049 edges with 393660 guard literals") && msg.contains("--max-output"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn sixty_four_propositions_build_and_export_without_enumerating_letters() {
+    // 2^64 letters: no table of them could exist; the diagrams have 64 nodes.
+    let f = (0..64).map(|i| format!("p{i}")).collect::<Vec<_>>().join(" | ");
+    let dfa = build(&f, &BuildOptions::default());
+    assert_eq!(dfa.n_states(), 3);
+    assert_eq!(dfa.n_letters(), usize::MAX);
+    let q = dfa.delta(dfa.initial(), dfa.letter_of(["p63"])).unwrap();
+    assert!(dfa.is_accepting(q));
+    assert_eq!(dfa.delta(dfa.initial(), Letter(0)), dfa.trap());
+    let edges = dfa.edges();
+    assert_eq!(edges.len(), 4, "{edges:?}");
+    let none: Vec<String> = (0..64).map(|i| format!("!p{i}")).collect();
+    let mut sorted: Vec<&str> = none.iter().map(String::as_str).collect();
+    sorted.sort_unstable_by_key(|l| dfa.aps().iter().position(|a| *a == l[1..]).unwrap());
+    assert_eq!(edges[0].2, sorted.join(" & "), "to the trap");
+    assert_eq!(edges[1].2.matches(" | ").count(), 63, "to acceptance");
+    assert_eq!(dfa.export_size(ExportFormat::Hoa).literals, 128);
 }

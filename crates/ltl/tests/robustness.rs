@@ -113,13 +113,10 @@ fn the_state_limit_is_an_error() {
     let f = (1..=10).map(|i| format!("F p{i}")).collect::<Vec<_>>().join(" & ");
     let err = Dfa::build(&f, &small()).unwrap_err();
     assert_eq!(err, LtlError::TooManyStates { limit: 500 });
-    // 2^21 letters: one row is over the budget of 2^20 entries, refused before building.
+    // 2^21 letters: no row of them is stored (the transitions are diagrams), so a budget
+    // of 2^20 entries builds its three states.
     let many = (0..21).map(|i| format!("p{i}")).collect::<Vec<_>>().join(" | ");
-    let err = Dfa::build(&many, &small()).unwrap_err();
-    assert!(
-        matches!(&err, LtlError::TooManyEntries { needed, limit: 1_048_576, .. } if *needed == 1 << 21),
-        "{err}"
-    );
+    assert_eq!(Dfa::build(&many, &small()).map(|d| d.n_states()), Ok(3));
     let many = (0..65).map(|i| format!("p{i}")).collect::<Vec<_>>().join(" | ");
     assert!(matches!(Dfa::build(&many, &small()), Err(LtlError::TooManyAps { .. })));
 }

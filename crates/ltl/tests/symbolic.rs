@@ -83,23 +83,44 @@ fn families_of_the_benchmark_equal_the_per_letter_construction() {
 
 #[test]
 fn the_table_budget_is_checked_before_the_table_is_allocated() {
-    // F p1 & … & F p12: 4096 states × 4096 letters = 2^24 entries. A budget one entry
-    // short is refused with the size it would need, without building the table.
-    let opts = BuildOptions { max_table_entries: (1 << 24) - 1, ..BuildOptions::default() };
-    let err = Dfa::build(&conj(12), &opts).unwrap_err();
+    // Over an explicit alphabet the table is dense: F p1 & … & F p8 over all 256 letters
+    // has 256 states × 256 letters = 2^16 entries. A budget one entry short is refused
+    // with the size it would need, before the row that passes it is allocated.
+    let aps: Vec<String> = (1..=8).map(|i| format!("p{i}")).collect();
+    let sets: Vec<Vec<String>> = (0..256u32)
+        .map(|l| (0..8).filter(|&i| l >> i & 1 == 1).map(|i| aps[i].clone()).collect())
+        .collect();
+    let opts = |max_table_entries| BuildOptions {
+        max_table_entries,
+        alphabet: Some(sets.clone()),
+        ..BuildOptions::default()
+    };
+    let err = Dfa::build(&conj(8), &opts((1 << 16) - 1)).unwrap_err();
     assert_eq!(
         err,
         LtlError::TooManyEntries {
-            what: "the transition table of 4096 states × 4096 letters".to_string(),
-            needed: 1 << 24,
-            limit: (1 << 24) - 1,
+            what: "the transition table of 256 states × 256 letters".to_string(),
+            needed: 1 << 16,
+            limit: (1 << 16) - 1,
         }
     );
     assert!(err.to_string().contains("--max-table-entries"), "{err}");
-    assert!(err.to_string().contains("(64 MiB)"), "{err}");
+    assert!(err.to_string().contains("(256 KiB)"), "{err}");
     // Exactly the budget builds.
-    let opts = BuildOptions { max_table_entries: 1 << 24, ..BuildOptions::default() };
-    assert_eq!(Dfa::build(&conj(12), &opts).unwrap().n_states(), 4096);
+    assert_eq!(Dfa::build(&conj(8), &opts(1 << 16)).unwrap().n_states(), 256);
+}
+
+#[test]
+fn over_the_full_alphabet_no_table_of_letters_is_stored() {
+    // F p1 & … & F p12: its table would be 4096 states × 4096 letters = 2^24 entries; its
+    // diagrams need far fewer, and the budget counts those.
+    let opts = BuildOptions { max_table_entries: 1 << 21, ..BuildOptions::default() };
+    let dfa = Dfa::build(&conj(12), &opts).unwrap();
+    assert_eq!(dfa.n_states(), 4096);
+    let all = dfa.letter_of(
+        (1..=12).map(|i| format!("p{i}")).collect::<Vec<_>>().iter().map(String::as_str),
+    );
+    assert!(dfa.is_accepting(dfa.delta(dfa.initial(), all).unwrap()));
 }
 
 #[test]
@@ -111,15 +132,14 @@ fn the_state_budget_is_the_only_limit_on_states_and_says_how_to_raise_it() {
     let err = Dfa::build(&f, &opts).unwrap_err();
     assert_eq!(err, LtlError::TooManyStates { limit: (1 << 14) - 1 });
     assert!(err.to_string().contains("--max-states"), "{err}");
-    // With the states allowed, the table budget is what stops it, before allocation:
-    // 2^28 entries (1 GiB) against the default 2^27.
+    // With the states allowed it builds within the default entry budget: its table of
+    // 2^28 entries (1 GiB), which stopped it before, is not stored.
     let opts = BuildOptions { max_states: 1 << 14, ..BuildOptions::default() };
-    match Dfa::build(&f, &opts).unwrap_err() {
-        LtlError::TooManyEntries { needed, limit, .. } => {
-            assert_eq!((needed, limit), (1 << 28, 1 << 27));
-        }
-        e => panic!("{e}"),
-    }
+    let dfa = Dfa::build(&f, &opts).unwrap();
+    assert_eq!(dfa.n_states(), 1 << 14);
+    let p7 = dfa.delta(dfa.initial(), dfa.letter_of(["p7"])).unwrap();
+    assert!(!dfa.is_accepting(p7) && dfa.distance_to_accepting(p7) == Some(1));
+    assert_ne!(p7, dfa.initial());
 }
 
 #[test]
