@@ -155,16 +155,37 @@ fn export_drn_of_the_uniform_policy_has_one_distribution_per_product_state() {
 
 #[test]
 fn dfa_over_its_budget_fails_with_code_1_naming_the_option_and_prints_nothing() {
-    // 1024 states × 1024 letters = 1,048,576 entries, one budget of 1,000,000.
+    // Over the full alphabet the construction's entries are its diagram nodes (no table
+    // of 1024 states × 1024 letters is made): far more than 1,000 for F p1 & … & F p10.
     let f = (1..=10).map(|i| format!("F p{i}")).collect::<Vec<_>>().join(" & ");
-    let out = run(&["dfa", &f, "--max-table-entries", "1000000"]);
+    let out = run(&["dfa", &f, "--max-table-entries", "1000"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("1048576 entries") && err.contains("--max-table-entries"), "{err}");
+    assert!(err.contains("decision-diagram nodes") && err.contains("--max-table-entries"), "{err}");
     assert!(out.stdout.is_empty());
-    let out = run(&["dfa", &f, "--max-table-entries", "1048576", "--format", "hoa"]);
+    // Its output: 3^10 edges, a cube of the k propositions left on each edge out of a
+    // state with k left, 20 · 3^9 literals; one entry short of both is refused before a
+    // byte is written, to stdout or to a file.
+    let dir = scratch("dfa-output-budget");
+    let file = dir.join("dfa.hoa");
+    for output in ["-", file.to_str().unwrap()] {
+        let out =
+            run(&["dfa", &f, "--max-output", "452708", "--format", "json", "--output", output]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains("59049 edges with 393660 guard literals, 452709 entries"), "{err}");
+        assert!(err.contains("max_output = 452708") && err.contains("--max-output"), "{err}");
+        assert!(out.stdout.is_empty());
+        assert!(!file.exists());
+    }
+    let out = run(&["dfa", &f, "--max-output", "452709", "--format", "hoa"]);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("States: 1024"));
+    let hoa = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(hoa.contains("States: 1024"));
+    let out = run(&["dfa", &f, "--format", "hoa", "--output", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.stdout.is_empty());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), hoa, "the file is what stdout gets");
 }
 
 #[test]

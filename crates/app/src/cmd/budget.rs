@@ -77,10 +77,10 @@ pub struct DfaBudgetArgs {
         allow_hyphen_values = true
     )]
     pub max_states: usize,
-    /// Budget: most entries (4 bytes each) of the transition table, states × letters
-    /// (2^APs letters, or a task model's label sets), and of the construction's
-    /// decision-diagram nodes; checked before the memory is spent (exit code 1). The
-    /// default is 512 MiB. At least 1.
+    /// Budget: most entries (4 bytes each) of the transition table over a task model's
+    /// label sets (states × letters) and of the construction's decision-diagram nodes
+    /// (over all 2^APs letters no table is made); checked before the memory is spent
+    /// (exit code 1). The default is 512 MiB. At least 1.
     #[arg(
         long,
         value_name = "N",

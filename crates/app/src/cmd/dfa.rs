@@ -1,10 +1,11 @@
 //! `ltl-irl dfa`: build the minimal complete DFA of a co-safe formula (or, with
-//! `--semantics ltlf`, of any formula on finite traces) and print it as DOT, HOA v1 or
-//! JSON.
+//! `--semantics ltlf`, of any formula on finite traces) and write it as DOT, HOA v1 or
+//! JSON, streamed to stdout or to a file (whole or not at all), after its size (edges
+//! and guard literals) has been checked against `--max-output`.
 
 use crate::cmd::BadInput;
-use anyhow::Context;
-use ltl::Dfa;
+use ltl::{Dfa, ExportFormat};
+use std::path::PathBuf;
 
 /// Output format of `ltl-irl dfa`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,6 +27,17 @@ pub enum SemanticsArg {
     /// LTLf, finite non-empty traces: any formula; a trace is accepted when it ends in an
     /// accepting state (`X` strong next, `WX` weak next).
     Ltlf,
+}
+
+impl Format {
+    /// The library's export format.
+    fn export(self) -> ExportFormat {
+        match self {
+            Format::Dot => ExportFormat::Dot,
+            Format::Hoa => ExportFormat::Hoa,
+            Format::Json => ExportFormat::Json,
+        }
+    }
 }
 
 impl SemanticsArg {
@@ -61,6 +73,20 @@ pub struct Args {
     /// every operator, acceptance at the end of the trace, `docs/ltlf.md`).
     #[arg(long, value_enum, default_value_t = SemanticsArg::CoSafe)]
     pub semantics: SemanticsArg,
+    /// Where to write the automaton (`-`: stdout); a file is written whole or not at all.
+    #[arg(long, value_name = "FILE", default_value = "-")]
+    pub output: PathBuf,
+    /// Budget: most entries of the output, its edges plus the literals of their guards,
+    /// checked before anything is written (exit code 1). The default (2^26) is about
+    /// 0.5 GB of HOA or JSON. At least 1.
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = ltl::DEFAULT_MAX_OUTPUT as usize,
+        value_parser = super::budget::parse_limit,
+        allow_hyphen_values = true
+    )]
+    pub max_output: usize,
     #[command(flatten)]
     pub budget: super::budget::DfaBudgetArgs,
 }
@@ -88,21 +114,23 @@ fn bad_formula(e: &ltl::LtlError, formula: &str) -> anyhow::Error {
     }
 }
 
-/// Run `ltl-irl dfa`: print the DFA on stdout; a bad formula is a [`BadInput`] error
-/// whose message shows the formula with a caret under the problem.
+/// The error for an export over `--max-output`: a failed run (exit code 1), like a
+/// construction over its budget, whose message names the size and the flag.
+fn too_large(e: &ltl::LtlError) -> anyhow::Error {
+    anyhow::anyhow!("the DFA was built but not written: {e}")
+}
+
+/// Run `ltl-irl dfa`: write the DFA to `--output` (stdout by default), streamed; a bad
+/// formula is a [`BadInput`] error whose message shows the formula with a caret under
+/// the problem, and an output over `--max-output` is refused before a byte is written.
 pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
+    super::output::check_output(&args.output, "--output")?;
     let opts = args.budget.options();
     let dfa = Dfa::build_as(&args.formula, args.semantics.semantics(), &opts)
         .map_err(|e| bad_formula(&e, &args.formula))?;
-    let text = match args.format {
-        Format::Dot => dfa.to_dot(),
-        Format::Hoa => dfa.to_hoa(),
-        Format::Json => {
-            serde_json::to_string_pretty(&dfa.to_json()).context("serialising the DFA as JSON")?
-                + "\n"
-        }
-    };
-    super::print_stdout(&text)?;
+    let format = args.format.export();
+    dfa.check_export(format, args.max_output as u64).map_err(|e| too_large(&e))?;
+    super::output::write_output_with(&args.output, |out| dfa.write_to(format, out))?;
     if !verbosity.is_quiet() {
         let aps = dfa.aps();
         for (name, meant) in ltl::operator_lookalikes(aps, &|s| aps.iter().any(|a| a == s)) {
@@ -140,16 +168,34 @@ mod tests {
     #[test]
     fn a_formula_over_the_budget_is_a_failed_run_naming_the_option() {
         let f = "F a & F b & F c";
-        let opts = BuildOptions { max_table_entries: 31, ..BuildOptions::default() };
+        // Its diagrams have more than 5 nodes.
+        let opts = BuildOptions { max_table_entries: 5, ..BuildOptions::default() };
         let err = bad_formula(&Dfa::build(f, &opts).unwrap_err(), f);
         assert_eq!(crate::cmd::exit_code(&err), 1);
         let msg = crate::cmd::message(&err);
         assert!(msg.starts_with("the DFA construction stopped at its budget: "), "{msg}");
-        assert!(msg.contains("max_table_entries = 31") && msg.contains("--max-table-entries"));
+        assert!(msg.contains("decision-diagram nodes"), "{msg}");
+        assert!(msg.contains("max_table_entries = 5") && msg.contains("--max-table-entries"));
         let opts = BuildOptions { max_states: 7, ..BuildOptions::default() };
         let err = bad_formula(&Dfa::build(f, &opts).unwrap_err(), f);
         assert_eq!(crate::cmd::exit_code(&err), 1);
         assert!(crate::cmd::message(&err).contains("--max-states"));
+    }
+
+    #[test]
+    fn an_output_over_its_budget_is_a_failed_run_naming_the_size_and_the_flag() {
+        let dfa = Dfa::build("F a & F b", &BuildOptions::default()).unwrap();
+        // 9 edges: 4 from the initial state (2 literals each), 2 + 2 from the states
+        // with one proposition left (1 literal each), the accepting loop (`true`).
+        let size = dfa.export_size(ExportFormat::Hoa);
+        assert_eq!((size.edges, size.literals), (9, 12));
+        let err = too_large(&dfa.check_export(ExportFormat::Hoa, 20).unwrap_err());
+        assert_eq!(crate::cmd::exit_code(&err), 1);
+        let msg = crate::cmd::message(&err);
+        assert!(msg.starts_with("the DFA was built but not written: "), "{msg}");
+        assert!(msg.contains("9 edges with 12 guard literals, 21 entries"), "{msg}");
+        assert!(msg.contains("max_output = 20") && msg.contains("--max-output"), "{msg}");
+        assert!(dfa.check_export(ExportFormat::Hoa, 21).is_ok());
     }
 
     #[test]
