@@ -113,6 +113,9 @@ impl Guards {
     /// The targets of `root` (a state's diagram in `nodes`) in order of first letter
     /// (`order`), each with its irredundant cover (cubes sorted as [`cover`] sorts them).
     pub fn covers(&mut self, nodes: &Diagrams, root: Ref, order: &[u32]) -> Vec<(u32, Vec<Cube>)> {
+        if let Some(row) = single_paths(nodes, root, order) {
+            return row;
+        }
         self.bdd.clear();
         self.ops.clear();
         self.below.clear();
@@ -242,6 +245,44 @@ impl Guards {
         let hi = self.apply(Op::Or, t1, ts);
         (cubes, self.bdd.mk(v as u32, lo, hi))
     }
+}
+
+/// The covers of a state whose targets are each reached by one path of its diagram
+/// (the common case: then a target's letters are that path's cube, its own ISOP), by
+/// walking the paths; `None` when a target has two paths or the paths are more than a
+/// few times the targets (a shared diagram), for [`Guards::covers`]' general ISOP.
+fn single_paths(nodes: &Diagrams, root: Ref, order: &[u32]) -> Option<Vec<(u32, Vec<Cube>)>> {
+    let budget = 4 * order.len() + 64;
+    let mut found: FxMap<u32, Cube> = FxMap::default();
+    let mut path: Cube = Vec::new();
+    let mut stack: Vec<(Ref, usize, Option<(usize, bool)>)> = vec![(root, 0, None)];
+    let mut walked = 0;
+    while let Some((r, depth, lit)) = stack.pop() {
+        path.truncate(depth);
+        if let Some(l) = lit {
+            path.push(l);
+        }
+        match leaf_value(r) {
+            Some(t) => {
+                walked += 1;
+                if walked > budget {
+                    return None;
+                }
+                let mut cube = path.clone();
+                cube.reverse();
+                if found.insert(t, cube).is_some() {
+                    return None;
+                }
+            }
+            None => {
+                let n = nodes.node(r);
+                let d = path.len();
+                stack.push((n.hi, d, Some((n.var as usize, true))));
+                stack.push((n.lo, d, Some((n.var as usize, false))));
+            }
+        }
+    }
+    order.iter().map(|t| found.remove(t).map(|c| (*t, vec![c]))).collect()
 }
 
 /// A cover in the crate's guard syntax: `!`, `&`, `|`, parentheses, AP names (quoted
