@@ -206,7 +206,7 @@ impl RunRecord {
 }
 /// Learns one run of a figure and judges it: P_max over S_I and ȳ over the grid.
 fn fit(paper: &Paper, spec: &Spec, cfg: &Config) -> anyhow::Result<RunRecord> {
-    let Fitted { record, result: r, learner } = study::fit(paper, spec, &cfg.budget)?;
+    let Fitted { record, result: r, learner } = study::fit(&paper.task, spec, &cfg.budget)?;
     let ep = learner.eval_product();
     let best = solvers::reach::reach_probability(
         ep.mdp(),
@@ -362,6 +362,7 @@ impl Generation<'_> {
                     mu: None,
                     seed: None,
                     policy_model: None,
+                    variant: Default::default(),
                 })
             })
             .collect();
@@ -391,6 +392,7 @@ impl Generation<'_> {
                 mu: None,
                 seed: None,
                 policy_model: None,
+                variant: Default::default(),
             })
             .into_iter()
             .collect();
@@ -422,6 +424,7 @@ impl Generation<'_> {
                     mu: Some(mu),
                     seed: Some(seed),
                     policy_model: None,
+                    variant: Default::default(),
                 })
             })
             .collect();

@@ -26,16 +26,26 @@
 //! of the committed numbers rather than a separate toy output. `--quick` without
 //! `--check` writes the quick study to `--out` (default `target/robustness-quick`).
 
+mod baselines;
 mod claims;
 mod maxent;
 mod plots;
 mod report;
+mod specs;
+mod stats;
+mod variants;
+mod world;
+
+pub(crate) use specs::{base_specs, maxent_specs, run_id};
+pub use world::World;
+pub(crate) use world::{Stream, load_worlds};
 
 use crate::study::{self, Budget, FitRecord, Paper, Procedure, Progress, Spec, compare};
 use anyhow::{Context, bail};
 use irl::{Case, FitOptions, Learner, PolicyModel, Wanted};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -95,22 +105,37 @@ impl ExpertKind {
                 "irl::expert::Boltzmann::default().demonstrations(task, n, seed): softmax policy \
                  of soft value iteration on the product with reward +8 entering an accepting or \
                  progress DFA state and -8 entering the trap, gamma 0.9 (final states absorbing \
-                 at log|A|/(1-gamma)); draws of at most 40 steps from uniform cells of S_I, \
-                 kept when they satisfy phi (ChaCha8 from the seed)"
+                 at log|A|/(1-gamma)); per demonstration a start cell uniform over S_I, then \
+                 draws of at most 200 steps from it until one satisfies phi, so that starts stay \
+                 uniform (irl::draws; ChaCha8 from the seed). In the other worlds the same \
+                 soft expert; the shortest-path expert there is irl::ShortestPath (shortest \
+                 paths on the most likely transitions of the product, a tie-break preference \
+                 drawn per demonstration)"
             }
         }
     }
 
-    /// `n` demonstrations from `seed`.
+    /// `n` demonstrations from `seed` in `world`, and how many trajectories were drawn to
+    /// keep them (the paper's planner draws no trajectory it rejects).
     fn draw(
         self,
+        world: World,
         task: &irl::LoadedTask,
         n: usize,
         seed: u64,
-    ) -> anyhow::Result<Vec<mdp::Trajectory>> {
-        Ok(match self {
-            ExpertKind::ShortestPath => mdp::expert::Expert::paper().randomised(task, n, seed)?,
-            ExpertKind::Boltzmann => irl::Boltzmann::default().demonstrations(task, n, seed)?,
+    ) -> anyhow::Result<(Vec<mdp::Trajectory>, usize)> {
+        Ok(match (self, world) {
+            (ExpertKind::ShortestPath, World::Paper) => {
+                (mdp::expert::Expert::paper().randomised(task, n, seed)?, n)
+            }
+            (ExpertKind::ShortestPath, _) => {
+                let d = irl::ShortestPath::default().draws(task, n, seed)?;
+                (d.demonstrations, d.drawn)
+            }
+            (ExpertKind::Boltzmann, _) => {
+                let d = irl::Boltzmann::default().draws(task, n, seed)?;
+                (d.demonstrations, d.drawn)
+            }
         })
     }
 }
@@ -118,6 +143,9 @@ impl ExpertKind {
 /// How much to run.
 #[derive(Clone, Debug)]
 pub struct Config {
+    /// The worlds: the paper's first, with every section of the report; the others with
+    /// the variants' section ([`variants`]).
+    pub worlds: Vec<World>,
     /// The experts.
     pub experts: Vec<ExpertKind>,
     /// The seeds of each expert.
@@ -133,6 +161,15 @@ pub struct Config {
     /// Whether every set also learns Cases 2 and 3 (at each μ), converged, under the
     /// maximum causal entropy model (not the paper's; [`maxent`]).
     pub maxent: bool,
+    /// Whether every set also learns the modelling variants of issue 31 ([`variants`]):
+    /// Case 2 with absorbing failed ends, Case 3 at each μ with each of (Stop, Absorb) ×
+    /// (Σ ȳ, Σ log(ε + ȳ)) but the paper's (Stop, Σ ȳ), under the paper procedure (exact
+    /// gradient) and converged; Case 2 with λ > 0; Figure 4's task at one count.
+    pub variants: bool,
+    /// The λ of the Case 2 baselines (converged).
+    pub lambdas: Vec<f64>,
+    /// ε of the worst-case side term Σ log(ε + ȳ).
+    pub eps: f64,
     /// Whether this is the quick subset.
     pub quick: bool,
 }
@@ -145,6 +182,7 @@ impl Config {
     /// The committed study.
     pub fn full() -> Self {
         Self {
+            worlds: vec![World::Paper, World::Frozenlake, World::Grid20],
             experts: vec![ExpertKind::ShortestPath, ExpertKind::Boltzmann],
             seeds: (1..=FULL_SEEDS).collect(),
             counts: vec![1, 2, 4, 8, 16],
@@ -152,6 +190,9 @@ impl Config {
             paper_gradient_count: 4,
             budget: Budget::full(),
             maxent: true,
+            variants: true,
+            lambdas: vec![0.01, 0.1, 1.0],
+            eps: 1e-3,
             quick: false,
         }
     }
@@ -162,7 +203,7 @@ impl Config {
     }
 
     /// The largest count (the length of each stream).
-    fn max_count(&self) -> usize {
+    pub(crate) fn max_count(&self) -> usize {
         self.counts.iter().copied().max().unwrap_or(0)
     }
 }
@@ -170,14 +211,21 @@ impl Config {
 /// One demonstration set: the first `count` of an (expert, seed) stream.
 #[derive(Clone, Debug)]
 pub(crate) struct DemoSet {
+    pub(crate) world: World,
     pub(crate) expert: ExpertKind,
     pub(crate) seed: u64,
     pub(crate) count: usize,
 }
 
 impl DemoSet {
-    fn id(&self) -> String {
-        format!("{}-s{}-n{}", self.expert.key(), self.seed, self.count)
+    /// `shortest-path-s1-n4` in the paper's world (the first version's ids),
+    /// `frozenlake-shortest-path-s1-n4` in the others.
+    pub(crate) fn id(&self) -> String {
+        let world = match self.world {
+            World::Paper => String::new(),
+            w => format!("{}-", w.key()),
+        };
+        format!("{world}{}-s{}-n{}", self.expert.key(), self.seed, self.count)
     }
 }
 
@@ -185,6 +233,9 @@ impl DemoSet {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct StreamRecord {
     pub(crate) id: String,
+    pub(crate) world: World,
+    /// Trajectories drawn to keep these (the Boltzmann expert rejects those that fail φ).
+    pub(crate) drawn: usize,
     pub(crate) expert: ExpertKind,
     pub(crate) seed: u64,
     pub(crate) trajectories: Vec<mdp::TrajectoryRecord>,
@@ -204,6 +255,25 @@ pub(crate) struct RunRow {
     pub(crate) demonstrations: Vec<String>,
     pub(crate) gamma: f64,
     pub(crate) theta0: String,
+    /// The world (`paper`: fixtures/paper).
+    pub(crate) world: World,
+    /// min over S_I of ȳ / P_max (the primary metric's quantity: min ȳ where P_max is 1).
+    #[serde(deserialize_with = "crate::study::nan_if_null")]
+    pub(crate) worst_ratio: f64,
+    /// What a failed end of the learning product was (`stop` for Case 1).
+    pub(crate) terminal: irl::Terminal,
+    /// The aggregate g of the side term (`sum`, `log-sum`; used by Case 3 only).
+    pub(crate) g: String,
+    /// ε of `log-sum`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) eps: Option<f64>,
+    pub(crate) lambda: f64,
+    /// `fig4` for the runs learned without φ_safe (judged with it), else absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) task: Option<String>,
+    /// Initial cells with ȳ < 0.5 under the learned policy, per region
+    /// ([`baselines::regions`]).
+    pub(crate) below_half: BTreeMap<String, usize>,
 }
 
 /// The paper's published θ of one case on one set.
@@ -226,58 +296,52 @@ pub(crate) struct PaperThetaRow {
 pub(crate) struct Study {
     pub(crate) paper: Paper,
     pub(crate) cfg: Config,
-    pub(crate) streams: Vec<(ExpertKind, u64, Vec<mdp::Trajectory>)>,
+    /// The tasks of the worlds but the paper's (without demonstrations).
+    pub(crate) worlds: Vec<(World, irl::LoadedTask)>,
+    pub(crate) streams: Vec<Stream>,
     /// The runs under the paper's model (Eq. 3), which every section but MaxEnt's reads.
     pub(crate) runs: Vec<RunRow>,
     /// The runs under the maximum causal entropy model ([`maxent`]); in the JSON after
     /// `runs` in the same array, told apart by their `policy_model`.
     pub(crate) maxent_runs: Vec<RunRow>,
+    /// The runs of the modelling variants, the λ baselines and Figure 4's task
+    /// ([`variants`]); in the JSON after the MaxEnt runs.
+    pub(crate) variant_runs: Vec<RunRow>,
+    /// Behavioural cloning on every set and each expert's own satisfaction
+    /// ([`baselines`]).
+    pub(crate) baselines: Vec<baselines::BaselineRow>,
     pub(crate) paper_theta: Vec<PaperThetaRow>,
     pub(crate) seconds: f64,
 }
 
 impl Study {
-    /// The task with the demonstrations of `set`.
-    pub(crate) fn paper_for(&self, set: &DemoSet) -> Paper {
-        let demos = self
-            .streams
+    /// The demonstrations of `set`.
+    fn demos_of(&self, set: &DemoSet) -> Vec<mdp::Trajectory> {
+        self.streams
             .iter()
-            .find(|(e, s, _)| *e == set.expert && *s == set.seed)
-            .map(|(_, _, d)| d[..set.count.min(d.len())].to_vec())
-            .unwrap_or_default();
-        self.paper.with_demos(demos)
+            .find(|st| st.world == set.world && st.expert == set.expert && st.seed == set.seed)
+            .map(|st| st.demos[..set.count.min(st.demos.len())].to_vec())
+            .unwrap_or_default()
     }
-}
 
-/// (case, μ) of the runs of one set: Cases 1 and 2 (μ unused), Case 3 at each μ.
-fn cases(cfg: &Config) -> Vec<(Case, Option<f64>)> {
-    let mut v = vec![(Case::One, None), (Case::Two, None)];
-    v.extend(cfg.mus.iter().map(|&mu| (Case::Three, Some(mu))));
-    v
-}
-
-/// (case, μ) of the MaxEnt runs of one set: Case 2, and Case 3 at each μ (none without
-/// `cfg.maxent`).
-fn maxent_cases(cfg: &Config) -> Vec<(Case, Option<f64>)> {
-    if !cfg.maxent {
-        return Vec::new();
+    /// The paper's task with the demonstrations of `set` (a set of the paper's world).
+    pub(crate) fn paper_for(&self, set: &DemoSet) -> Paper {
+        self.paper.with_demos(self.demos_of(set))
     }
-    let mut v = vec![(Case::Two, None)];
-    v.extend(cfg.mus.iter().map(|&mu| (Case::Three, Some(mu))));
-    v
-}
 
-/// The id of a run under the MaxEnt model: [`run_id`]'s with `-maxent`.
-pub(crate) fn maxent_run_id(set: &DemoSet, case: u8, procedure: &str, mu: f64) -> String {
-    format!("{}-maxent", run_id(set, case, procedure, mu))
-}
+    /// The task of `world` (without demonstrations).
+    pub(crate) fn world_task(&self, world: World) -> &irl::LoadedTask {
+        match world {
+            World::Paper => &self.paper.task,
+            w => self.worlds.iter().find(|(x, _)| *x == w).map_or(&self.paper.task, |(_, t)| t),
+        }
+    }
 
-/// The id of a run.
-pub(crate) fn run_id(set: &DemoSet, case: u8, procedure: &str, mu: f64) -> String {
-    if case == 3 {
-        format!("{}-case3-{procedure}-mu{mu}", set.id())
-    } else {
-        format!("{}-case{case}-{procedure}", set.id())
+    /// The task of `set`'s world with its demonstrations.
+    pub(crate) fn task_for(&self, set: &DemoSet) -> irl::LoadedTask {
+        let mut task = self.world_task(set.world).clone();
+        task.demonstrations = self.demos_of(set);
+        task
     }
 }
 
@@ -285,101 +349,136 @@ pub(crate) fn run_id(set: &DemoSet, case: u8, procedure: &str, mu: f64) -> Strin
 pub(crate) fn study(fixtures: &Path, cfg: &Config, progress: Progress) -> anyhow::Result<Study> {
     let start = Instant::now();
     let paper = study::load(fixtures)?;
-    let mut streams = Vec::new();
-    for &e in &cfg.experts {
-        for &seed in &cfg.seeds {
-            let d = e
-                .draw(&paper.task, cfg.max_count(), seed)
-                .with_context(|| format!("{} seed {seed}: drawing demonstrations", e.key()))?;
-            streams.push((e, seed, d));
-        }
-    }
-    let mut sets = Vec::new();
-    for &expert in &cfg.experts {
-        for &seed in &cfg.seeds {
-            for &count in &cfg.counts {
-                sets.push(DemoSet { expert, seed, count });
-            }
-        }
-    }
-    let mut jobs: Vec<(usize, Spec)> = Vec::new();
-    for (k, set) in sets.iter().enumerate() {
-        for (case, mu) in cases(cfg) {
-            let mut procedures = vec![Procedure::Exact, Procedure::Converged];
-            if set.count == cfg.paper_gradient_count {
-                procedures.insert(0, Procedure::Paper);
-            }
-            for p in procedures {
-                let id = run_id(set, case.number(), p.key(), mu.unwrap_or(0.0));
-                jobs.push((
-                    k,
-                    Spec {
-                        id,
-                        case,
-                        learn_formula: None,
-                        procedure: p,
-                        mu,
-                        seed: None,
-                        policy_model: None,
-                    },
-                ));
-            }
-        }
-    }
-    // The MaxEnt runs after all of the paper's model, so that those keep their order.
-    let n_boltzmann = jobs.len();
-    for (k, set) in sets.iter().enumerate() {
-        for (case, mu) in maxent_cases(cfg) {
-            let p = Procedure::Converged;
-            let id = maxent_run_id(set, case.number(), p.key(), mu.unwrap_or(0.0));
-            let policy_model = Some(PolicyModel::MaxEnt);
-            let spec =
-                Spec { id, case, learn_formula: None, procedure: p, mu, seed: None, policy_model };
-            jobs.push((k, spec));
-        }
-    }
-    let partial = Study {
+    let worlds = load_worlds(fixtures, cfg)?;
+    let mut partial = Study {
         paper,
         cfg: cfg.clone(),
-        streams,
+        worlds,
+        streams: vec![],
         runs: vec![],
         maxent_runs: vec![],
+        variant_runs: vec![],
+        baselines: vec![],
         paper_theta: vec![],
         seconds: 0.0,
     };
-    let papers: Vec<Paper> = sets.iter().map(|s| partial.paper_for(s)).collect();
+    let mut streams = Vec::new();
+    for &world in &cfg.worlds {
+        for expert in world.experts(cfg) {
+            for &seed in &cfg.seeds {
+                let n = world.counts(cfg).into_iter().max().unwrap_or(0);
+                let task = partial.world_task(world);
+                let (demos, drawn) = expert.draw(world, task, n, seed).with_context(|| {
+                    format!("{} {} seed {seed}: drawing demonstrations", world.key(), expert.key())
+                })?;
+                streams.push(Stream { world, expert, seed, demos, drawn });
+            }
+        }
+    }
+    partial.streams = streams;
+    let mut sets = Vec::new();
+    for &world in &cfg.worlds {
+        for expert in world.experts(cfg) {
+            for &seed in &cfg.seeds {
+                for count in world.counts(cfg) {
+                    sets.push(DemoSet { world, expert, seed, count });
+                }
+            }
+        }
+    }
+    let paper_sets = || sets.iter().enumerate().filter(|(_, s)| s.world == World::Paper);
+    // The paper's world's first-version runs, then its MaxEnt runs, then everything else,
+    // so that the first two keep their order.
+    let mut jobs: Vec<(usize, Spec)> = Vec::new();
+    for (k, set) in paper_sets() {
+        jobs.extend(base_specs(set, cfg).into_iter().map(|s| (k, s)));
+    }
+    let n_boltzmann = jobs.len();
+    for (k, set) in paper_sets() {
+        jobs.extend(maxent_specs(set, cfg).into_iter().map(|s| (k, s)));
+    }
+    let n_maxent = jobs.len();
+    for (k, set) in sets.iter().enumerate() {
+        if set.world != World::Paper {
+            jobs.extend(base_specs(set, cfg).into_iter().map(|s| (k, s)));
+            jobs.extend(maxent_specs(set, cfg).into_iter().map(|s| (k, s)));
+        }
+        jobs.extend(variants::specs(set, cfg, &partial.paper.no_safe).into_iter().map(|s| (k, s)));
+    }
+    let tasks: Vec<irl::LoadedTask> = sets.iter().map(|s| partial.task_for(s)).collect();
     let mut runs = study::fit_in_parallel(
         &jobs,
         "runs",
         progress,
         |(_, spec)| &spec.id,
         |(k, spec)| {
-            let f = study::fit(&papers[*k], spec, &cfg.budget)?;
-            Ok(row(&sets[*k], &papers[*k], f.record))
+            Ok(match study::fit_or_failure(&tasks[*k], spec, &cfg.budget)? {
+                Ok(f) => row(&sets[*k], &tasks[*k], spec, Ok(&f)),
+                Err(failed) => row(&sets[*k], &tasks[*k], spec, Err(failed)),
+            })
         },
     )?;
-    let paper_theta: Vec<PaperThetaRow> = sets
+    let paper_theta: Vec<PaperThetaRow> = paper_sets()
+        .collect::<Vec<_>>()
         .par_iter()
-        .zip(&papers)
-        .map(|(set, p)| published_theta(set, p, cfg))
+        .map(|(k, set)| published_theta(set, &tasks[*k], cfg))
         .collect::<anyhow::Result<Vec<Vec<_>>>>()?
         .into_iter()
         .flatten()
         .collect();
+    let mut baselines = baselines::experts(&partial)?;
+    baselines.extend(
+        sets.par_iter()
+            .zip(&tasks)
+            .map(|(set, t)| baselines::cloning(set, t))
+            .collect::<anyhow::Result<Vec<_>>>()?,
+    );
+    let variant_runs = runs.split_off(n_maxent);
     let maxent_runs = runs.split_off(n_boltzmann);
-    Ok(Study { seconds: start.elapsed().as_secs_f64(), runs, maxent_runs, paper_theta, ..partial })
+    Ok(Study {
+        seconds: start.elapsed().as_secs_f64(),
+        runs,
+        maxent_runs,
+        variant_runs,
+        baselines,
+        paper_theta,
+        ..partial
+    })
 }
 
-/// The row of the run `fit` on `set`.
-fn row(set: &DemoSet, paper: &Paper, fit: FitRecord) -> RunRow {
+/// The row of the run `spec` on `set`: learned as `f`, or the record of its failure.
+fn row(
+    set: &DemoSet,
+    task: &irl::LoadedTask,
+    spec: &Spec,
+    f: Result<&study::Fitted<'_>, FitRecord>,
+) -> RunRow {
+    let (g, eps) = variants::g_name(spec.variant.g.unwrap_or(task.settings.g));
+    let (fit, terminal, below_half, worst_ratio) = match f {
+        Ok(f) => (
+            f.record.clone(),
+            f.result.terminal,
+            baselines::below_half(set.world, &f.result.satisfaction.per_initial),
+            f.result.p_max.worst_ratio,
+        ),
+        Err(record) => (record, spec.variant.terminal, BTreeMap::new(), f64::NAN),
+    };
     RunRow {
         fit,
         expert: set.expert,
         seed: set.seed,
         count: set.count,
-        demonstrations: paper.task.demonstrations.iter().map(|d| d.name.clone()).collect(),
-        gamma: paper.task.settings.gamma,
+        demonstrations: task.demonstrations.iter().map(|d| d.name.clone()).collect(),
+        gamma: task.settings.gamma,
         theta0: "zeros".into(),
+        world: set.world,
+        worst_ratio,
+        terminal,
+        g,
+        eps,
+        lambda: spec.variant.lambda.unwrap_or(0.0),
+        task: spec.learn_formula.as_ref().map(|_| "fig4".to_string()),
+        below_half,
     }
 }
 
@@ -387,15 +486,15 @@ fn row(set: &DemoSet, paper: &Paper, fit: FitRecord) -> RunRow {
 /// one set: its J_mle there and its satisfaction.
 fn published_theta(
     set: &DemoSet,
-    paper: &Paper,
+    task: &irl::LoadedTask,
     cfg: &Config,
 ) -> anyhow::Result<Vec<PaperThetaRow>> {
     let mut out = Vec::new();
     for (case_n, _, _, theta) in study::PAPER {
         let case = Case::from_number(case_n)?;
-        let learner = Learner::new(&paper.task, case, None, None, None)
+        let learner = Learner::new(task, case, None, None, None)
             .with_context(|| format!("{}: the published θ of Case {case_n}", set.id()))?;
-        let opts: FitOptions = Procedure::Converged.options(&paper.task, &cfg.budget);
+        let opts: FitOptions = Procedure::Converged.options(task, &cfg.budget);
         let e = learner.problem(&opts)?.evaluate(&theta, Wanted::J)?;
         let pi = learner.policy(&theta, &opts)?;
         let (_, s) = learner.satisfaction(&pi, &opts)?;
@@ -436,10 +535,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let t = Instant::now();
     let s = study(&fixtures, &cfg, Progress::Shown)?;
     eprintln!(
-        "robustness: {} runs (and {} under MaxEnt) on {} sets in {:.1} s on {} cores",
+        "robustness: {} runs (and {} under MaxEnt, {} of the variants) on {} sets in {:.1} s on \
+         {} cores",
         s.runs.len(),
         s.maxent_runs.len(),
-        cfg.experts.len() * cfg.seeds.len() * cfg.counts.len(),
+        s.variant_runs.len(),
+        cfg.worlds
+            .iter()
+            .map(|w| w.experts(&cfg).len() * cfg.seeds.len() * w.counts(&cfg).len())
+            .sum::<usize>(),
         t.elapsed().as_secs_f64(),
         study::cores()
     );
@@ -451,10 +555,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             check_subset(&text, &s)
                 .map_err(|e| anyhow::anyhow!("{} {NOT_UP_TO_DATE} ({e})", path.display()))?;
             eprintln!(
-                "{}: the quick subset's {} runs ({} under MaxEnt) agree",
+                "{}: the quick subset's {} runs ({} under MaxEnt, {} of the variants) and {} \
+                 baselines agree",
                 path.display(),
-                s.runs.len() + s.maxent_runs.len(),
-                s.maxent_runs.len()
+                s.runs.len() + s.maxent_runs.len() + s.variant_runs.len(),
+                s.maxent_runs.len(),
+                s.variant_runs.len(),
+                s.baselines.len()
             );
         }
         (true, false) => {
@@ -506,7 +613,9 @@ fn from_json(fixtures: &Path, path: &Path, cfg: &Config) -> anyhow::Result<Study
         && c["counts"] == serde_json::json!(cfg.counts)
         && c["mus"] == serde_json::json!(cfg.mus)
         && c["experts"] == serde_json::to_value(&cfg.experts)?
-        && c["maxent"] == maxent::config_json(cfg);
+        && c["worlds"] == serde_json::to_value(&cfg.worlds)?
+        && c["maxent"] == maxent::config_json(cfg)
+        && c["variants"] == variants::config_json(cfg);
     if !same {
         bail!(
             "{}: written with another configuration; run `cargo xtask robustness`",
@@ -514,29 +623,39 @@ fn from_json(fixtures: &Path, path: &Path, cfg: &Config) -> anyhow::Result<Study
         );
     }
     let paper = study::load(fixtures)?;
+    let worlds = load_worlds(fixtures, cfg)?;
     let field =
         |k: &str| v.get(k).cloned().with_context(|| format!("{}: no `{k}`", path.display()));
-    let streams: Vec<StreamRecord> = serde_json::from_value(field("demonstrations")?)?;
-    let streams = streams
+    let records: Vec<StreamRecord> = serde_json::from_value(field("demonstrations")?)?;
+    let mdp_of = |w: World| match w {
+        World::Paper => &paper.task.mdp,
+        w => worlds.iter().find(|(x, _)| *x == w).map_or(&paper.task.mdp, |(_, t)| &t.mdp),
+    };
+    let streams = records
         .iter()
         .map(|st| {
-            let d = st
+            let demos = st
                 .trajectories
                 .iter()
-                .map(|t| mdp::Trajectory::from_record(t, &paper.task.mdp))
+                .map(|t| mdp::Trajectory::from_record(t, mdp_of(st.world)))
                 .collect::<Result<Vec<_>, _>>()?;
-            Ok((st.expert, st.seed, d))
+            Ok(Stream { world: st.world, expert: st.expert, seed: st.seed, demos, drawn: st.drawn })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let all: Vec<RunRow> = serde_json::from_value(field("runs")?)?;
+    let (variant_runs, all): (Vec<RunRow>, Vec<RunRow>) =
+        all.into_iter().partition(variants::is_variant);
     let (maxent_runs, runs): (Vec<RunRow>, Vec<RunRow>) =
         all.into_iter().partition(|r| r.fit.policy_model == PolicyModel::MaxEnt);
     Ok(Study {
         paper,
         cfg: cfg.clone(),
+        worlds,
         streams,
         runs,
         maxent_runs,
+        variant_runs,
+        baselines: serde_json::from_value(field("baselines")?)?,
         paper_theta: serde_json::from_value(field("paper_theta")?)?,
         seconds: v["total_seconds"].as_f64().unwrap_or(f64::NAN),
     })
@@ -548,11 +667,17 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
     let streams: Vec<StreamRecord> = s
         .streams
         .iter()
-        .map(|(e, seed, d)| StreamRecord {
-            id: format!("{}-s{seed}", e.key()),
-            expert: *e,
-            seed: *seed,
-            trajectories: d.iter().map(|t| t.to_record(&s.paper.task.mdp)).collect(),
+        .map(|st| StreamRecord {
+            id: st.id(),
+            world: st.world,
+            drawn: st.drawn,
+            expert: st.expert,
+            seed: st.seed,
+            trajectories: st
+                .demos
+                .iter()
+                .map(|t| t.to_record(&s.world_task(st.world).mdp))
+                .collect(),
         })
         .collect();
     let v = serde_json::json!({
@@ -562,6 +687,9 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
         "formula": s.paper.task.formula,
         "gamma": s.paper.task.settings.gamma,
         "config": {
+            "worlds": cfg.worlds,
+            "world_counts": cfg.worlds.iter().map(|w| (w.key(), w.counts(cfg))).collect::<BTreeMap<_, _>>(),
+            "world_procedures": cfg.worlds.iter().map(|w| (w.key(), w.procedures(cfg).iter().map(|p| p.key()).collect::<Vec<_>>())).collect::<BTreeMap<_, _>>(),
             "experts": cfg.experts,
             "seeds": cfg.seeds,
             "counts": cfg.counts,
@@ -574,9 +702,10 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
             "lambda": 0.0,
             "ordering_tie": study::TIE,
             "maxent": maxent::config_json(cfg),
+            "variants": variants::config_json(cfg),
         },
         "experts": cfg.experts.iter().map(|e| serde_json::json!({"name": e.key(), "description": e.describe()})).collect::<Vec<_>>(),
-        "demonstrations": streams,
+        "demonstrations": LINES_OF_STREAMS,
         "total_seconds": s.seconds,
         "summary": summary.rows,
         "ordering": summary.ordering,
@@ -584,11 +713,32 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
         "paper_theta": s.paper_theta,
         "maxent_summary": summary.maxent.rows,
         "side_information": summary.maxent.side,
-        "runs": s.runs.iter().chain(&s.maxent_runs).collect::<Vec<_>>(),
+        "verdicts": summary.variants.groups,
+        "paired": summary.variants.paired,
+        "baselines": s.baselines,
+        "runs": LINES_OF_RUNS,
     });
-    let mut text = serde_json::to_string_pretty(&v)?;
-    text.push('\n');
-    Ok(text)
+    // The two long arrays one element per line, the rest indented: a row is a line of
+    // the file (16,000 runs pretty-printed were 29 MB, one field or number per line).
+    let text = serde_json::to_string_pretty(&v)?;
+    let runs: Vec<&RunRow> = s.runs.iter().chain(&s.maxent_runs).chain(&s.variant_runs).collect();
+    let text = text
+        .replacen(&format!("\"{LINES_OF_STREAMS}\""), &one_per_line(&streams)?, 1)
+        .replacen(&format!("\"{LINES_OF_RUNS}\""), &one_per_line(&runs)?, 1);
+    Ok(text + "\n")
+}
+
+/// Placeholders of [`json`]'s long arrays in the indented document.
+const LINES_OF_STREAMS: &str = "@streams@";
+const LINES_OF_RUNS: &str = "@runs@";
+
+/// A JSON array at the document's second level with one compact element per line.
+fn one_per_line<T: Serialize>(items: &[T]) -> anyhow::Result<String> {
+    let lines = items
+        .iter()
+        .map(|x| Ok(format!("    {}", serde_json::to_string(x)?)))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(if lines.is_empty() { "[]".into() } else { format!("[\n{}\n  ]", lines.join(",\n")) })
 }
 
 /// Compares the quick study's runs, published-θ rows and demonstration streams with the
@@ -596,11 +746,14 @@ fn json(s: &Study, summary: &report::Summary) -> anyhow::Result<String> {
 fn check_subset(text: &str, s: &Study) -> Result<(), String> {
     let committed: serde_json::Value = serde_json::from_str(text)
         .map_err(|e| format!("the committed JSON does not parse: {e}"))?;
-    let all: Vec<&RunRow> = s.runs.iter().chain(&s.maxent_runs).collect();
+    let all: Vec<&RunRow> = s.runs.iter().chain(&s.maxent_runs).chain(&s.variant_runs).collect();
     let fresh_runs = serde_json::to_value(&all).map_err(|e| e.to_string())?;
     let fresh_theta = serde_json::to_value(&s.paper_theta).map_err(|e| e.to_string())?;
+    let fresh_baselines = serde_json::to_value(&s.baselines).map_err(|e| e.to_string())?;
     let mut compared = 0;
-    for (key, fresh) in [("runs", &fresh_runs), ("paper_theta", &fresh_theta)] {
+    let keyed =
+        [("runs", &fresh_runs), ("paper_theta", &fresh_theta), ("baselines", &fresh_baselines)];
+    for (key, fresh) in keyed {
         let old = committed[key].as_array().ok_or(format!("no `{key}` in the committed JSON"))?;
         for row in fresh.as_array().into_iter().flatten() {
             let id = row["id"].as_str().unwrap_or_default();
@@ -614,14 +767,14 @@ fn check_subset(text: &str, s: &Study) -> Result<(), String> {
         }
     }
     let old = committed["demonstrations"].as_array().ok_or("no `demonstrations`")?;
-    for (e, seed, d) in &s.streams {
-        let id = format!("{}-s{seed}", e.key());
+    for st in &s.streams {
+        let (id, d) = (st.id(), &st.demos);
         let old_stream = old
             .iter()
             .find(|r| r["id"].as_str() == Some(id.as_str()))
             .ok_or(format!("demonstrations: no stream `{id}`"))?;
         let fresh: Vec<mdp::TrajectoryRecord> =
-            d.iter().map(|t| t.to_record(&s.paper.task.mdp)).collect();
+            d.iter().map(|t| t.to_record(&s.world_task(st.world).mdp)).collect();
         let fresh = serde_json::to_value(&fresh).map_err(|e| e.to_string())?;
         let old_prefix: Vec<&serde_json::Value> =
             old_stream["trajectories"].as_array().into_iter().flatten().take(d.len()).collect();
@@ -641,7 +794,10 @@ mod tests {
 
     /// A tiny study: one seed of each expert, counts 1 and 2, one μ, a few iterations.
     fn tiny() -> Config {
+        // Not the quick subset's reductions: the full study's runs on fewer sets.
         let mut cfg = Config::quick();
+        cfg.quick = false;
+        cfg.worlds = vec![World::Paper, World::Frozenlake];
         cfg.seeds = vec![1];
         cfg.counts = vec![1, 2];
         cfg.mus = vec![0.01];
@@ -659,6 +815,20 @@ mod tests {
         assert_eq!(s.runs.len(), 2 * 2 * 3 * 2 + 2 * 3);
         // MaxEnt: 2 experts × 2 counts × (Case 2 + Case 3 at one μ), converged.
         assert_eq!(s.maxent_runs.len(), 2 * 2 * 2);
+        // Variants on the paper's sets: 2 procedures × (Case 2 absorbing + Case 3 at one μ
+        // in 3 variants) + 3 λ, and Figure 4's task (2 procedures) at count 2; FrozenLake's
+        // 2 sets per expert: its base runs (Cases 2, 3 × 2 procedures), MaxEnt's 2 and the
+        // same 11 variants.
+        let paper_variants = 2 * (11 + 13);
+        assert_eq!(s.variant_runs.len(), paper_variants + 4 * (4 + 2 + 11));
+        assert!(
+            s.variant_runs
+                .iter()
+                .filter(|r| r.world == World::Frozenlake)
+                .all(|r| r.fit.id.starts_with("frozenlake-"))
+        );
+        // Baselines: each expert in each world, cloning on each of the 8 sets.
+        assert_eq!(s.baselines.len(), 2 * 2 + 8);
         assert!(s.maxent_runs.iter().all(|r| r.fit.id.ends_with("-maxent")));
         assert_eq!(s.paper_theta.len(), 2 * 2 * 3);
         let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
@@ -713,5 +883,12 @@ mod tests {
         assert!(q.maxent && f.maxent);
         assert_eq!((q.mus.clone(), q.experts.clone()), (f.mus.clone(), f.experts.clone()));
         assert_eq!(f.counts, [1, 2, 4, 8, 16]);
+        // Every world's quick sets and procedures are among the full study's.
+        assert_eq!(q.worlds, f.worlds);
+        for w in &f.worlds {
+            assert!(w.counts(&q).iter().all(|n| w.counts(&f).contains(n)), "{w:?}");
+            assert!(w.procedures(&q).iter().all(|p| w.procedures(&f).contains(p)), "{w:?}");
+            assert!(!w.counts(&q).is_empty());
+        }
     }
 }

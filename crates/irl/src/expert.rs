@@ -70,7 +70,8 @@ pub struct SoftPolicy {
     pub q: Vec<f64>,
     /// V(s̄) per product state.
     pub v: Vec<f64>,
-    /// π(s̄, a) = exp(Q − V) per product row (0 rows at a final state).
+    /// π(s̄, a) = exp(Q − V) per product row; uniform at a final state with rows (the
+    /// trap), Q = 0 there.
     pub pi: Vec<f64>,
     /// Iterations of the solve (Newton steps and sweeps).
     pub iterations: usize,
@@ -146,9 +147,18 @@ impl Boltzmann {
                 .with_policy_model(solvers::PolicyModel::MaxEnt);
         let sol = ev.solve_q(&r_abs)?;
         let v = sol.v;
-        // Q and π on the product's own rows (none at a final state).
+        // Q and π on the product's own rows. A final state with rows (the rejecting trap,
+        // where the episode of a demonstration ends but the product goes on) acts
+        // uniformly, so that π is a distribution at every state with rows (its ȳ is 0
+        // whatever it does).
         let mut q = vec![0.0; m.n_rows()];
         let mut pi = vec![0.0; m.n_rows()];
+        for i in (0..n).filter(|&i| ends[i]) {
+            let k = m.rows(i).len() as f64;
+            for row in m.rows(i) {
+                pi[row] = 1.0 / k;
+            }
+        }
         for i in (0..n).filter(|&i| !ends[i]) {
             for row in m.rows(i) {
                 let (t, p) = m.transitions(row);
@@ -205,14 +215,17 @@ mod tests {
         let soft = e.policy(&product).unwrap();
         let m = product.mdp();
         for i in 0..m.n_states() {
+            let rows = m.rows(i);
+            let sum: f64 = soft.pi[rows.clone()].iter().sum();
+            if !rows.is_empty() {
+                // A distribution at every state with rows, the trap's uniform.
+                assert!((sum - 1.0).abs() < 1e-12, "π at {i} sums to {sum}");
+            }
             if is_final(&product, i) {
                 let v_final = 4f64.ln() / (1.0 - 0.9);
                 assert!((soft.v[i] - v_final).abs() < 1e-12 * v_final, "V({i}) = {}", soft.v[i]);
                 continue;
             }
-            let rows = m.rows(i);
-            let sum: f64 = soft.pi[rows.clone()].iter().sum();
-            assert!((sum - 1.0).abs() < 1e-12, "π at {i} sums to {sum}");
             // The Bellman equation holds at the returned V (independently recomputed).
             let lse = rows
                 .clone()

@@ -70,9 +70,8 @@ fn frozenlake_fixture_has_gymnasiums_sizes_and_transitions() {
     assert_eq!((count("s"), count("f"), count("h"), count("g")), (1, 52, 10, 1));
     let terminal: Vec<usize> = (0..64).filter(|&s| m.is_terminal(s)).collect();
     assert_eq!(terminal, [19, 29, 35, 41, 42, 46, 49, 52, 54, 59, 63]);
-    // S_I: every frozen cell, the start included; 4 rows at each.
-    assert_eq!(task.initial.len(), 53);
-    assert!(task.initial.contains(&StateId(0)) && !task.initial.contains(&StateId(63)));
+    // S_I: gymnasium's start cell; 4 rows at each frozen cell.
+    assert_eq!(task.initial, [StateId(0)]);
     assert_eq!(m.n_rows(), 53 * 4);
     assert_eq!(m.state_name(10), "row=1,col=2");
     for (s, a, want) in GYM_ROWS {
@@ -198,7 +197,8 @@ fn shortest_path_expert_on_frozenlake_is_safe_by_holes_and_below_p_max() {
     }
     let draws = e.draws(&task, 20, 1).unwrap();
     assert_eq!(draws.kept(), 20);
-    assert!(draws.drawn >= 20 && draws.acceptance_rate() > 0.2, "{}", draws.acceptance_rate());
+    // From the start its ȳ is 0.09 to 0.69 by preference: 20 of 138 draws kept (seed 1).
+    assert!(draws.drawn >= 20 && draws.acceptance_rate() > 0.1, "{}", draws.acceptance_rate());
     for d in &draws.demonstrations {
         d.validate(&task.mdp).unwrap();
         assert_eq!(d.states.last(), Some(&StateId(63)), "{} ends at the goal", d.name);
@@ -272,8 +272,8 @@ fn boltzmann_starts_are_uniform_over_s_i_and_its_acceptance_rate_is_reported() {
 }
 
 #[test]
-fn shortest_path_starts_are_uniform_over_s_i_on_frozenlake() {
-    let task = load("frozenlake/task.ron");
-    let draws = ShortestPath::default().draws(&task, 265, 2).unwrap();
+fn shortest_path_starts_are_uniform_over_s_i_on_grid20() {
+    let task = load("grid20/task.ron");
+    let draws = ShortestPath::default().draws(&task, 5 * task.initial.len(), 2).unwrap();
     assert_uniform_starts(&task, &draws.demonstrations);
 }

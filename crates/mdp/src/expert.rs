@@ -237,8 +237,8 @@ impl Expert {
     }
 }
 
-/// Every permutation of `v`, in lexicographic order of positions.
-fn permutations<T: Clone>(v: &[T]) -> Vec<Vec<T>> {
+/// Every permutation of `v`, in lexicographic order of positions (|v|! of them).
+pub fn permutations<T: Clone>(v: &[T]) -> Vec<Vec<T>> {
     if v.len() <= 1 {
         return vec![v.to_vec()];
     }

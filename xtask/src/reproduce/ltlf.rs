@@ -69,6 +69,7 @@ fn spec(id: String, case: Case, mu: Option<f64>) -> Spec {
         mu,
         seed: None,
         policy_model: None,
+        variant: Default::default(),
     }
 }
 

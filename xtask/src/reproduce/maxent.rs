@@ -33,6 +33,7 @@ pub(super) fn specs(paper: &Paper, maxent: bool) -> Vec<Spec> {
             mu,
             seed: None,
             policy_model: maxent.then_some(PolicyModel::MaxEnt),
+            variant: Default::default(),
         })
         .collect()
 }

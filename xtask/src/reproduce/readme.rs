@@ -65,10 +65,12 @@ pub(super) fn readme_md(
         "**Beyond the fixture's four demonstrations:** [robustness.md](robustness.md) runs the \
          three cases on seeded demonstration sets of two experts (shortest paths with random \
          choices, a Boltzmann expert), 1 to 16 demonstrations each, under the paper procedure \
-         and converged, and states which of the paper's claims hold across sets, which only \
-         under early stopping and which do not, each with its number (`cargo xtask \
-         robustness`; `robustness*.svg` and `robustness.json` are written by that command, \
-         not by this one).\n\n",
+         and converged, in the paper's world, FrozenLake 8×8 and a 20×20 grid of three goals \
+         in sequence; beside the paper's model it learns with absorbing failed ends, the \
+         worst-case side term Σ log(ε + ȳ), λ > 0 and MaxEnt, judges behavioural cloning and \
+         each expert's own policy, and gives each verdict with bootstrap intervals over seeds \
+         and paired sign tests (`cargo xtask robustness`; `robustness*.svg` and \
+         `robustness.json` are written by that command, not by this one).\n\n",
     );
     s.push_str(
         "**Not in the paper:** [maxent.md](maxent.md) learns Figure 3's converged runs, and \

@@ -1,7 +1,7 @@
 //! The claims section of the robustness report: the paper's claims as a table
 //! ([`CLAIMS`]), each checked on the study by its own function, written by one loop.
 
-use super::report::{OrderingRow, PROCS, Summary, p3, pct, policy_svg_name, quart, upper_right};
+use super::report::{OrderingRow, PROCS, Summary, p3, pct, policy_svg_name, quart};
 use super::*;
 use crate::study::{TIE, sig};
 use std::fmt::Write as _;
@@ -34,7 +34,10 @@ pub(super) const CLAIMS: [Claim; 7] = [
         says: "Run to convergence, the side term needs a larger μ than the paper's 0.01",
         check: larger_mu,
     },
-    Claim { says: "Case 2's worst cells are in the undemonstrated upper right", check: corner },
+    Claim {
+        says: "Case 2's unsatisfied cells are in the undemonstrated upper right",
+        check: corner,
+    },
     Claim {
         says: "The paper's published Case 2 θ leaves some cells unsatisfied (its min 0.430)",
         check: published,
@@ -207,29 +210,39 @@ fn larger_mu(s: &Study, sm: &Summary) -> Vec<String> {
     )]
 }
 
-/// Where Case 2 fails.
-fn corner(_: &Study, sm: &Summary) -> Vec<String> {
-    sm.worst
-        .iter()
-        .filter(|w| w.case == 2 && w.procedure != "paper")
-        .map(|w| {
-            let corner: usize =
-                w.cells.iter().filter(|(c, _)| upper_right(c)).map(|(_, n)| n).sum();
-            let top: Vec<String> =
-                w.cells.iter().take(3).map(|(c, n)| format!("{c} ({n})")).collect();
-            format!(
-                " ({}): **{}** — the \
-                 worst cell is in rows 1–3 × columns 8–10 in {corner} of {} runs ({}); most often \
-                 {} (table \"Where the worst cells are\", [policy]({})).",
-                w.procedure,
-                if corner * 2 > w.runs { "holds" } else { "does not hold" },
-                w.runs,
-                pct(corner as f64 / w.runs.max(1) as f64),
-                top.join(", "),
-                policy_svg_name(2, &w.procedure)
-            )
-        })
-        .collect()
+/// Where Case 2 fails: the regions of its cells below 0.5, counted over every run (not
+/// the argmin alone, which names one cell per run).
+fn corner(s: &Study, _: &Summary) -> Vec<String> {
+    let mut out = Vec::new();
+    for p in ["exact", "converged"] {
+        let runs: Vec<&RunRow> =
+            s.runs.iter().filter(|r| r.fit.case == 2 && r.fit.procedure == p).collect();
+        if runs.is_empty() {
+            continue;
+        }
+        let with = |region: &str| {
+            runs.iter().filter(|r| r.below_half.get(region).copied().unwrap_or(0) > 0).count()
+        };
+        let cells = |region: &str| -> usize {
+            runs.iter().map(|r| r.below_half.get(region).copied().unwrap_or(0)).sum()
+        };
+        let (ur, ul, el) = (with("upper-right"), with("upper-left"), with("elsewhere"));
+        let failing = runs.iter().filter(|r| r.below_half.values().any(|&n| n > 0)).count();
+        let holds = ur * 2 > failing && ur >= ul && ur >= el;
+        out.push(format!(
+            " ({p}): **{}** — of {} runs, {failing} leave a cell below 0.5; {ur} of them in rows \
+             1–3 × columns 8–10 ({} cells in all), {ul} in rows 1–4 × columns 1–6 ({} cells), \
+             {el} elsewhere ({} cells) (holds when most failing runs fail in the upper right and \
+             no region fails more often; table \"Where the cells below 0.5 are\", [policy]({})).",
+            if holds { "holds" } else { "does not hold" },
+            runs.len(),
+            cells("upper-right"),
+            cells("upper-left"),
+            cells("elsewhere"),
+            policy_svg_name(2, p)
+        ));
+    }
+    out
 }
 
 /// The published θ of Case 2.

@@ -24,6 +24,11 @@ const COLOURS: [RGBColor; 5] = [
 /// Every picture of the study: (file name, SVG).
 pub(crate) fn all(s: &Study, sm: &Summary) -> anyhow::Result<Vec<(String, String)>> {
     let mut out = vec![("robustness-counts.svg".to_string(), counts_svg(s, sm)?)];
+    if s.cfg.variants {
+        for &e in &s.cfg.experts {
+            out.push((primary_svg_name(e), primary_svg(s, sm, e)?));
+        }
+    }
     for (which, name) in [(true, "min"), (false, "mean")] {
         out.push((format!("robustness-box-{name}.svg"), box_svg(s, which)?));
     }
@@ -63,7 +68,7 @@ pub(crate) fn all(s: &Study, sm: &Summary) -> anyhow::Result<Vec<(String, String
 /// The learned policy of the run `id`, per DFA layer, with its set's demonstrations.
 fn policy_of(s: &Study, id: &str) -> anyhow::Result<String> {
     let r = s.runs.iter().find(|r| r.fit.id == id).context("the lowest run is among the runs")?;
-    let set = DemoSet { expert: r.expert, seed: r.seed, count: r.count };
+    let set = DemoSet { world: World::Paper, expert: r.expert, seed: r.seed, count: r.count };
     let paper = s.paper_for(&set);
     let case = Case::from_number(r.fit.case)?;
     let learner = Learner::new(&paper.task, case, None, None, None)?;
@@ -287,6 +292,139 @@ fn box_svg(s: &Study, min: bool) -> anyhow::Result<String> {
                             colour.stroke_width(1),
                         ),
                     ])
+                    .map_err(err)?;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// The file of [`primary_svg`] for expert `e`.
+pub(crate) fn primary_svg_name(e: ExpertKind) -> String {
+    format!("robustness-v2-{}.svg", e.key())
+}
+
+/// The variants drawn by [`primary_svg`], at the first μ.
+fn primary_variants(mu: f64) -> Vec<String> {
+    let m = crate::study::sig(mu, 2);
+    vec![
+        "Case 2 · stop".into(),
+        "Case 2 · absorb".into(),
+        format!("Case 3 · Σ ȳ · stop · μ {m}"),
+        format!("Case 3 · Σ ȳ · absorb · μ {m}"),
+        format!("Case 3 · Σ log(ε+ȳ) · stop · μ {m}"),
+        format!("Case 3 · Σ log(ε+ȳ) · absorb · μ {m}"),
+        format!("MaxEnt Case 3 · μ {m}"),
+        super::variants::BC.into(),
+    ]
+}
+
+/// The primary metric (fraction of seeds with min ȳ ≥ 0.9) against log₂ of the count,
+/// with its 95% bootstrap interval, one series per variant at the first μ, one panel per
+/// procedure.
+fn primary_svg(s: &Study, sm: &Summary, e: ExpertKind) -> anyhow::Result<String> {
+    let cfg = &s.cfg;
+    let hi = cfg.max_count().max(2) as f64;
+    let mu = cfg.mus.first().copied().unwrap_or(0.01);
+    let colours: [RGBColor; 8] = [
+        RGBColor(31, 119, 180),
+        RGBColor(23, 190, 207),
+        RGBColor(214, 39, 40),
+        RGBColor(255, 127, 14),
+        RGBColor(148, 103, 189),
+        RGBColor(227, 119, 194),
+        RGBColor(44, 160, 44),
+        RGBColor(127, 127, 127),
+    ];
+    let procs = [Procedure::Converged, Procedure::Exact];
+    with_svg((1100, 460), |root| {
+        let (title, body) = root.split_vertically(40);
+        title
+            .draw(&Text::new(
+                format!(
+                    "{} expert: fraction of seeds with min ȳ ≥ 0.9 against the number of \
+                     demonstrations, 95% bootstrap intervals (μ = {mu})",
+                    e.key()
+                ),
+                (12, 12),
+                ("sans-serif", 15).into_font(),
+            ))
+            .map_err(err)?;
+        let panels = body.split_evenly((1, procs.len()));
+        for (k, panel) in panels.iter().enumerate() {
+            let p = procs[k];
+            let mut chart = ChartBuilder::on(panel)
+                .margin(12)
+                .caption(p.short(), ("sans-serif", 14))
+                .x_label_area_size(36)
+                .y_label_area_size(48)
+                .build_cartesian_2d(-0.3..hi.log2() + 0.3, -0.02..1.02)
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_labels(cfg.counts.len() + 1)
+                .x_label_formatter(&|x: &f64| {
+                    if (x - x.round()).abs() < 1e-6 {
+                        format!("{}", 2f64.powf(x.round()) as u64)
+                    } else {
+                        String::new()
+                    }
+                })
+                .x_desc("demonstrations (log scale)")
+                .y_desc("fraction of seeds")
+                .draw()
+                .map_err(err)?;
+            let variants = primary_variants(mu);
+            let width = variants.len() as f64;
+            for (j, v) in variants.iter().enumerate() {
+                let colour = colours[j % colours.len()];
+                let dx = (j as f64 - (width - 1.0) / 2.0) * 0.03;
+                let pts: Vec<(f64, super::stats::Fraction)> = cfg
+                    .counts
+                    .iter()
+                    .filter_map(|&n| {
+                        let g = sm.variants.groups.iter().find(|g| {
+                            g.expert == e
+                                && g.count == n
+                                && &g.variant == v
+                                && (g.procedure == p.key() || g.procedure == "none")
+                        })?;
+                        Some(((n as f64).log2() + dx, g.min_at_least_09))
+                    })
+                    .filter(|(_, f)| f.n > 0)
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                let series = chart
+                    .draw_series(LineSeries::new(
+                        pts.iter().map(|(x, f)| (*x, f.value)),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(err)?;
+                if k == 0 {
+                    series.label(v.clone()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                    });
+                }
+                chart
+                    .draw_series(pts.iter().map(|(x, f)| {
+                        PathElement::new(vec![(*x, f.low), (*x, f.high)], colour.stroke_width(1))
+                    }))
+                    .map_err(err)?;
+                chart
+                    .draw_series(
+                        pts.iter().map(|(x, f)| Circle::new((*x, f.value), 3, colour.filled())),
+                    )
+                    .map_err(err)?;
+            }
+            if k == 0 {
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperLeft)
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .draw()
                     .map_err(err)?;
             }
         }

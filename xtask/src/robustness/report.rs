@@ -77,6 +77,8 @@ pub(crate) struct Summary {
     pub(crate) worst: Vec<WorstRow>,
     /// The MaxEnt runs' groups and Case 3 against Case 2 under both models.
     pub(crate) maxent: super::maxent::MaxEntSummary,
+    /// The verdicts of issue 31: fractions of seeds at a level, paired tests.
+    pub(crate) variants: super::variants::VariantSummary,
 }
 
 impl Summary {
@@ -133,6 +135,7 @@ pub(crate) fn summarise(s: &Study) -> Summary {
         ordering: ordering_rows(s, &keys),
         worst: worst_rows(s),
         maxent: super::maxent::summarise(s),
+        variants: super::variants::summarise(s),
     }
 }
 
@@ -334,6 +337,15 @@ pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
             )
         }
     );
+    if !s.variant_runs.is_empty() {
+        let _ = writeln!(
+            o,
+            "Beyond these, {} runs of the modelling variants, the λ baselines and Figure 4's \
+             task (section \"Which model, side term and specification?\"), and behavioural \
+             cloning on every set.\n",
+            s.variant_runs.len()
+        );
+    }
     let _ = writeln!(
         o,
         "The study took {:.0} s on {} cores <!-- volatile: wall time of this run -->\n",
@@ -350,6 +362,7 @@ pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
          (`demonstrations`), and every run's row names its expert, seed, count, \
          demonstrations, procedure, optimiser, gradient, μ, γ and θ₀.\n\n",
     );
+    super::variants::section(&mut o, s, &sm.variants);
     headline(&mut o, s, sm);
     super::claims::claims(&mut o, s, sm);
     ordering_table(&mut o, s, sm);

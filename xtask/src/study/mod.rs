@@ -18,7 +18,7 @@ use std::path::Path;
 pub(crate) use procedure::{Budget, PROCEDURES, Procedure};
 pub use progress::Progress;
 pub(crate) use progress::{cores, fit_in_parallel};
-pub(crate) use run::{FitRecord, Fitted, Spec, fit};
+pub(crate) use run::{FitRecord, Fitted, Spec, Variant, fit, fit_or_failure, nan_if_null};
 
 /// The paper's Figure 3 numbers (paper notes, "What the paper reports"): case, min and
 /// mean over S_I, θ.

@@ -1,9 +1,12 @@
 //! One learning run: what to learn ([`Spec`]), the fit ([`fit`]) and the record of it that
 //! both studies write ([`FitRecord`]).
 
-use super::{Budget, Paper, Procedure};
+use super::{Budget, Procedure};
 use anyhow::Context;
-use irl::{Case, FitResult, GradientMode, InitTheta, Learner, Optimizer, PolicyModel, StopReason};
+use irl::{
+    Aggregate, Case, FitResult, GradientMode, InitTheta, Learner, Optimizer, PolicyModel,
+    StopReason, Terminal,
+};
 use serde::{Deserialize, Serialize};
 
 /// What to learn in one run.
@@ -20,6 +23,21 @@ pub(crate) struct Spec {
     pub(crate) seed: Option<u64>,
     /// The policy model instead of the task's (the paper's Boltzmann model, Eq. 3).
     pub(crate) policy_model: Option<PolicyModel>,
+    /// Modelling choices beyond the paper's (issue 31).
+    pub(crate) variant: Variant,
+}
+
+/// The modelling choices a run may make beyond the paper's: what a failed end is, the
+/// aggregate g of the side term and λ. The default is the paper's (Stop, the task's g,
+/// λ = 0 as every procedure sets it).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Variant {
+    /// What a failed terminal state of the learning product is.
+    pub(crate) terminal: Terminal,
+    /// g instead of the task's.
+    pub(crate) g: Option<Aggregate>,
+    /// λ instead of 0.
+    pub(crate) lambda: Option<f64>,
 }
 
 /// One run as both studies write it: its id and procedure, what it keeps of the
@@ -47,20 +65,48 @@ pub(crate) struct FitRecord {
     pub(crate) mu: f64,
     pub(crate) features: Vec<String>,
     pub(crate) theta: Vec<f64>,
+    #[serde(deserialize_with = "nan_if_null")]
     pub(crate) j_mle: f64,
     /// The objective minimised (J_side for Case 3).
+    #[serde(deserialize_with = "nan_if_null")]
     pub(crate) j: f64,
     /// ‖∇J‖₂ of the gradient the optimiser used.
+    #[serde(deserialize_with = "nan_if_null")]
     pub(crate) grad_norm: f64,
     /// ‖∇J‖₂ of the exact gradient at the final θ.
+    #[serde(deserialize_with = "nan_if_null")]
     pub(crate) exact_grad_norm: f64,
     pub(crate) iterations: usize,
-    pub(crate) stop_reason: StopReason,
+    /// Why the optimiser stopped; null for a failed run.
+    pub(crate) stop_reason: Option<StopReason>,
     /// min, mean and argmin of ȳ over S_I under the learned policy.
+    #[serde(deserialize_with = "nan_if_null")]
     pub(crate) min: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub(crate) mean: f64,
     pub(crate) argmin: String,
     pub(crate) seconds: f64,
+    /// Why the run failed (its numbers are then null), absent for a run that ended.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) failure: Option<String>,
+}
+
+/// A number of the JSON, where `null` (what serde_json writes for NaN: a failed run's
+/// numbers) reads back as NaN.
+pub(crate) fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// What a run learned: its procedure, and the model and semantics where not the paper's.
+fn describe(spec: &Spec, budget: &Budget, model: PolicyModel, semantics: ltl::Semantics) -> String {
+    let mut description = spec.procedure.describe(budget);
+    if !is_boltzmann(&model) {
+        description += &format!(", policy model {} (not the paper's Eq. 3)", model.name());
+    }
+    if !is_co_safe(&semantics) {
+        description += ", finite-trace semantics (LTLf; the paper reads φ co-safe)";
+    }
+    description
 }
 
 /// Whether `s` is the paper's co-safe reading (whose records do not name it).
@@ -83,14 +129,7 @@ impl FitRecord {
         semantics: ltl::Semantics,
         exact_grad_norm: f64,
     ) -> Self {
-        let mut description = spec.procedure.describe(budget);
-        if !is_boltzmann(&r.policy_model) {
-            description +=
-                &format!(", policy model {} (not the paper's Eq. 3)", r.policy_model.name());
-        }
-        if !is_co_safe(&semantics) {
-            description += ", finite-trace semantics (LTLf; the paper reads φ co-safe)";
-        }
+        let description = describe(spec, budget, r.policy_model, semantics);
         Self {
             id: spec.id.clone(),
             procedure: spec.procedure.key().into(),
@@ -108,11 +147,49 @@ impl FitRecord {
             grad_norm: r.grad_norm,
             exact_grad_norm,
             iterations: r.iterations,
-            stop_reason: r.reason,
+            stop_reason: Some(r.reason),
             min: r.satisfaction.min,
             mean: r.satisfaction.mean,
             argmin: r.satisfaction.argmin.clone(),
             seconds: r.seconds,
+            failure: None,
+        }
+    }
+
+    /// The record of a run that failed with `e` (module docs of `robustness::variants`):
+    /// its settings, θ and every number null (NaN), the message in `failure`.
+    pub(crate) fn failed(
+        spec: &Spec,
+        budget: &Budget,
+        opts: &irl::FitOptions,
+        learner: &Learner<'_>,
+        semantics: ltl::Semantics,
+        e: &irl::IrlError,
+    ) -> Self {
+        let s = &opts.settings;
+        Self {
+            id: spec.id.clone(),
+            procedure: spec.procedure.key().into(),
+            description: describe(spec, budget, s.policy_model, semantics),
+            case: spec.case.number(),
+            optimizer: s.optimizer,
+            gradient: s.gradient,
+            policy_model: s.policy_model,
+            semantics,
+            mu: opts.mu(spec.case),
+            features: learner.features().names().to_vec(),
+            theta: Vec::new(),
+            j_mle: f64::NAN,
+            j: f64::NAN,
+            grad_norm: f64::NAN,
+            exact_grad_norm: f64::NAN,
+            iterations: 0,
+            stop_reason: None,
+            min: f64::NAN,
+            mean: f64::NAN,
+            argmin: String::new(),
+            seconds: 0.0,
+            failure: Some(e.to_string()),
         }
     }
 }
@@ -125,16 +202,37 @@ pub(crate) struct Fitted<'t> {
     pub(crate) learner: Learner<'t>,
 }
 
-/// Learns `spec` on `paper` for `budget`.
+/// Learns `spec` on `task` for `budget`; a run that fails (`irl::ErrorKind::FailedRun`:
+/// the optimiser left the region where Q can be solved, a solve did not converge) is an
+/// error naming it.
 pub(crate) fn fit<'t>(
-    paper: &'t Paper,
+    task: &'t irl::LoadedTask,
     spec: &Spec,
     budget: &Budget,
 ) -> anyhow::Result<Fitted<'t>> {
-    let task = &paper.task;
-    let learner = Learner::new(task, spec.case, None, spec.learn_formula.as_deref(), None)
+    fit_or_failure(task, spec, budget)?
+        .map_err(|r| anyhow::anyhow!("{}: learning: {}", spec.id, r.failure.unwrap_or_default()))
+}
+
+/// [`fit`], where a failed run is its record ([`FitRecord::failed`]) instead of an error
+/// (bad input still is one): what a study that counts failures needs.
+pub(crate) fn fit_or_failure<'t>(
+    task: &'t irl::LoadedTask,
+    spec: &Spec,
+    budget: &Budget,
+) -> anyhow::Result<Result<Fitted<'t>, FitRecord>> {
+    let terminal = spec.variant.terminal;
+    let formula = spec.learn_formula.as_deref();
+    let learner = Learner::new_as(task, spec.case, None, formula, None, terminal)
         .with_context(|| format!("{}: preparing the learner", spec.id))?;
     let mut opts = spec.procedure.options(task, budget);
+    opts.settings.terminal = terminal;
+    if let Some(g) = spec.variant.g {
+        opts.settings.g = g;
+    }
+    if let Some(lambda) = spec.variant.lambda {
+        opts.settings.lambda = lambda;
+    }
     if let Some(mu) = spec.mu {
         opts.settings.mu = mu;
     }
@@ -144,8 +242,14 @@ pub(crate) fn fit<'t>(
     if let Some(model) = spec.policy_model {
         opts.settings.policy_model = model;
     }
-    let result: FitResult =
-        learner.fit(&opts, &mut |_| {}).with_context(|| format!("{}: learning", spec.id))?;
+    let result: FitResult = match learner.fit(&opts, &mut |_| {}) {
+        Ok(r) => r,
+        Err(e) if e.kind().is_failed_run() => {
+            let record = FitRecord::failed(spec, budget, &opts, &learner, task.semantics(), &e);
+            return Ok(Err(record));
+        }
+        Err(e) => return Err(anyhow::Error::new(e).context(format!("{}: learning", spec.id))),
+    };
     // The exact gradient's norm at the final θ (for the paper-gradient runs it differs
     // from the norm the optimiser saw).
     let mut exact = opts.clone();
@@ -154,5 +258,5 @@ pub(crate) fn fit<'t>(
     let exact_grad_norm =
         e.gradient.as_deref().map_or(f64::NAN, |g| g.iter().map(|x| x * x).sum::<f64>().sqrt());
     let record = FitRecord::new(spec, budget, &result, task.semantics(), exact_grad_norm);
-    Ok(Fitted { record, result, learner })
+    Ok(Ok(Fitted { record, result, learner }))
 }

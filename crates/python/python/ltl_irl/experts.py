@@ -50,13 +50,14 @@ def boltzmann(
     r_progress: float = 8.0,
     r_trap: float = 8.0,
     gamma: float = 0.9,
-    max_steps: int = 40,
+    max_steps: int = 200,
     max_draws: int = 1000,
 ) -> list[tuple[str, list[int], list[int]]]:
     """``n`` demonstrations of the Boltzmann expert: the maximum-entropy policy of a
     reward on the DFA's transitions (``r_progress`` for entering an accepting state or
-    one closer to acceptance, ``-r_trap`` for entering the trap), sampled from a uniform
-    cell of S_I for at most ``max_steps`` actions and kept when it satisfies the formula
-    (at most ``max_draws`` draws per kept demonstration). Named ``b{seed}-{k}``.
+    one closer to acceptance, ``-r_trap`` for entering the trap). Each demonstration
+    starts at a uniform cell of S_I and is drawn from it, at most ``max_steps`` actions,
+    until a draw satisfies the formula (at most ``max_draws`` draws), so that the kept
+    starts stay uniform over S_I. The defaults are the study's. Named ``b{seed}-{k}``.
     """
     return _native._boltzmann(task, n, seed, r_progress, r_trap, gamma, max_steps, max_draws)
