@@ -42,6 +42,7 @@ pub(crate) enum Node {
 }
 
 /// Hash-consed subformulas in negation normal form.
+#[derive(Clone)]
 pub(crate) struct Arena {
     pub aps: Vec<String>,
     /// Whether formulas are read on finite traces ([`Semantics::Finite`]).

@@ -23,11 +23,11 @@
 //! DNF on) and checked after each state's successors: every loop of the progression
 //! stops once a budget is spent, and the error names it.
 
-use crate::arena::{Arena, Nnf, check_co_safe};
+use crate::arena::{Arena, Nnf, Node, check_co_safe};
 use crate::dfa::{BuildOptions, Dfa, Letter, Semantics, Table};
 use crate::diagram::Marks;
 use crate::error::LtlError;
-use crate::minimise::{DenseRows, DiagramRows, Quotient, Rows, minimise};
+use crate::minimise::{DenseRows, DiagramRows, Quotient, Rows, minimise, minimise_as};
 use crate::parse::{Kind, Spanned};
 use crate::progress::{Dnf, Exceeded, Progression};
 use rustc_hash::FxHashMap as FxMap;
@@ -46,7 +46,7 @@ fn collect_aps(t: &Spanned, set: &mut BTreeSet<String>) {
 }
 
 /// The error for a transition table (or construction) over the entry budget.
-fn over_budget(what: String, needed: u128, opts: &BuildOptions) -> LtlError {
+pub(crate) fn over_budget(what: String, needed: u128, opts: &BuildOptions) -> LtlError {
     LtlError::TooManyEntries { what, needed, limit: opts.max_table_entries }
 }
 
@@ -110,22 +110,40 @@ pub(crate) fn build_spanned(
     if semantics == Semantics::CoSafe {
         check_co_safe(&arena, root)?;
     }
+    if letters.is_none() {
+        if let Node::And(kids) = &arena.nodes[root as usize] {
+            let kids = kids.clone();
+            return crate::compose::build_conjunction(arena, &kids, aps, semantics, opts);
+        }
+    }
     let mut pg = Progression::new(arena);
     // The successor formulas get STORE_BYTES_PER_STATE bytes per state of the budget: one
     // state's diagram can have 2^|AP| leaves (`F p1 & … & F p20` from its initial state),
     // and the leaves are counted as states only once it is built. The work on the states'
     // formulas gets STEPS_PER_STATE steps per state: a state can be a DNF of 2^k cubes
     // (`F(X a) & … & F(X^k a)`), made (and minimised) before it is a state.
-    pg.store_limit = opts.max_states.saturating_mul(crate::STORE_BYTES_PER_STATE);
-    pg.steps.limit = (opts.max_states as u64).saturating_mul(crate::STEPS_PER_STATE);
+    pg.store_limit = store_limit(opts);
+    pg.steps.limit = steps_limit(opts);
     let init = pg.dnf_of(root);
     if let Some(e) = pg.exceeded() {
         return Err(exceeded(e, 0, &pg, opts));
     }
     match letters {
-        None => build_symbolic(pg, aps, init, semantics, opts),
+        None => build_symbolic(&mut pg, aps, init, semantics, opts, true),
         Some(ls) => build_per_letter(pg, aps, ls, init, semantics, opts),
     }
+}
+
+/// The bytes of successor formulas the budget allows ([`crate::STORE_BYTES_PER_STATE`]
+/// per state of `max_states`).
+pub(crate) fn store_limit(opts: &BuildOptions) -> usize {
+    opts.max_states.saturating_mul(crate::STORE_BYTES_PER_STATE)
+}
+
+/// The steps of work the budget allows ([`crate::STEPS_PER_STATE`] per state of
+/// `max_states`).
+pub(crate) fn steps_limit(opts: &BuildOptions) -> u64 {
+    (opts.max_states as u64).saturating_mul(crate::STEPS_PER_STATE)
 }
 
 /// Whether the raw state `d` is accepting: it is `true` (co-safe; the attractor adds the
@@ -139,18 +157,28 @@ fn accepts(pg: &Progression, d: &Dnf, semantics: Semantics) -> bool {
 
 /// The name of a state of the minimal automaton whose representative is the raw state
 /// `d`: its obligation, or `true` for a co-safe accepting state.
-fn state_name(pg: &Progression, d: &Dnf, accepting: bool, semantics: Semantics) -> String {
+pub(crate) fn state_name(
+    pg: &Progression,
+    d: &Dnf,
+    accepting: bool,
+    semantics: Semantics,
+) -> String {
     if accepting && semantics == Semantics::CoSafe { "true".to_string() } else { pg.name(d) }
 }
 
 /// The error for the `max_states + 1`-th raw state.
-fn too_many_states(opts: &BuildOptions) -> LtlError {
+pub(crate) fn too_many_states(opts: &BuildOptions) -> LtlError {
     LtlError::TooManyStates { limit: opts.max_states }
 }
 
 /// The error for a budget of the progression exceeded while state `state`'s successors
 /// (or the initial state, 0) were computed.
-fn exceeded(e: Exceeded, state: usize, pg: &Progression, opts: &BuildOptions) -> LtlError {
+pub(crate) fn exceeded(
+    e: Exceeded,
+    state: usize,
+    pg: &Progression,
+    opts: &BuildOptions,
+) -> LtlError {
     match e {
         Exceeded::Store => LtlError::TooManySuccessors { state, limit: opts.max_states },
         Exceeded::Steps => {
@@ -159,13 +187,15 @@ fn exceeded(e: Exceeded, state: usize, pg: &Progression, opts: &BuildOptions) ->
     }
 }
 
-/// Full alphabet: one decision diagram of successors per raw state.
-fn build_symbolic(
-    mut pg: Progression,
+/// Full alphabet: one decision diagram of successors per raw state; on finite traces
+/// the initial state's don't-care is taken only if `merge_initial` ([`minimise_as`]).
+pub(crate) fn build_symbolic(
+    pg: &mut Progression,
     aps: Vec<String>,
     init: Dnf,
     semantics: Semantics,
     opts: &BuildOptions,
+    merge_initial: bool,
 ) -> Result<Dfa, LtlError> {
     // Raw states are the DNFs (leaf values) reached; `state_of_leaf` is their inverse.
     let mut leaf_of_state: Vec<u32> = vec![pg.intern(init)];
@@ -178,7 +208,7 @@ fn build_symbolic(
         let d = pg.dnfs[leaf_of_state[q] as usize].clone();
         let root = pg.state_diagram(&d);
         if let Some(e) = pg.exceeded() {
-            return Err(exceeded(e, q, &pg, opts));
+            return Err(exceeded(e, q, pg, opts));
         }
         if pg.diagrams.len() > opts.max_table_entries {
             return Err(over_budget(
@@ -208,21 +238,20 @@ fn build_symbolic(
         q += 1;
     }
     let accepting: Vec<bool> =
-        leaf_of_state.iter().map(|&v| accepts(&pg, &pg.dnfs[v as usize], semantics)).collect();
+        leaf_of_state.iter().map(|&v| accepts(pg, &pg.dnfs[v as usize], semantics)).collect();
     pg.drop_caches();
     let diagrams = std::mem::take(&mut pg.diagrams);
     let names_of = |quot: &Quotient| -> Vec<String> {
         quot.reps
             .iter()
             .map(|&q| {
-                state_name(&pg, &pg.dnfs[leaf_of_state[q] as usize], quot.accepting[q], semantics)
+                state_name(pg, &pg.dnfs[leaf_of_state[q] as usize], quot.accepting[q], semantics)
             })
             .collect()
     };
     let mut rows = DiagramRows::new(&diagrams, roots, state_of_leaf, leaf_of_state.clone(), succ);
-    let quot = minimise(&mut rows, accepting, semantics);
+    let quot = minimise_as(&mut rows, accepting, semantics, merge_initial);
     let names = names_of(&quot);
-    drop(pg);
     let (nodes, roots) = rows.table(&quot);
     let table = Table::Diagrams { nodes, roots };
     Ok(finish(aps, None, &rows, table, quot, names, semantics))

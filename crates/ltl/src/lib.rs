@@ -23,6 +23,7 @@
 
 mod arena;
 mod build;
+mod compose;
 mod dfa;
 mod diagram;
 mod error;

@@ -75,15 +75,28 @@ impl Quotient {
 /// state's don't-care (finite only) and the quotient; raw state 0 is initial.
 pub(crate) fn minimise(
     rows: &mut impl Rows,
+    accepting: Vec<bool>,
+    semantics: Semantics,
+) -> Quotient {
+    minimise_as(rows, accepting, semantics, true)
+}
+
+/// [`minimise`], with the initial state's don't-care taken only if `merge_initial`: an
+/// automaton that is to be composed further keeps the acceptance of the empty word
+/// exact, so that its products have the exact acceptance of theirs
+/// ([`crate::compose`]).
+pub(crate) fn minimise_as(
+    rows: &mut impl Rows,
     mut accepting: Vec<bool>,
     semantics: Semantics,
+    merge_initial_state: bool,
 ) -> Quotient {
     let n = rows.n_states();
     if semantics == Semantics::CoSafe {
         attract(rows, &mut accepting);
     }
     let (mut class, n_classes) = refine(rows, &accepting);
-    if semantics == Semantics::Finite {
+    if semantics == Semantics::Finite && merge_initial_state {
         merge_initial(rows, &mut class, &mut accepting);
     }
     // Quotient, numbered breadth-first from the initial state over letters in order.

@@ -88,11 +88,21 @@ pub(crate) struct Steps {
 impl Steps {
     /// No limit.
     pub fn unlimited() -> Steps {
-        Steps { used: Cell::new(0), limit: u64::MAX }
+        Steps::with_limit(u64::MAX)
+    }
+
+    /// At most `limit` steps.
+    pub fn with_limit(limit: u64) -> Steps {
+        Steps { used: Cell::new(0), limit }
+    }
+
+    /// Steps spent so far.
+    pub fn used(&self) -> u64 {
+        self.used.get()
     }
 
     /// Spends `n` steps; `false` when that goes past the limit (and from then on).
-    fn spend(&self, n: u64) -> bool {
+    pub fn spend(&self, n: u64) -> bool {
         let used = self.used.get().saturating_add(n);
         self.used.set(used);
         used <= self.limit
@@ -106,7 +116,7 @@ impl Steps {
 
 /// Steps of a cube made, copied or sorted, beside one per atom: an allocation and its
 /// release cost about as much as reading 16 atoms.
-const CUBE_STEPS: u64 = 16;
+pub(crate) const CUBE_STEPS: u64 = 16;
 
 /// The size of a DNF in steps: its cubes and their atoms.
 fn size(d: &Dnf) -> u64 {
@@ -765,6 +775,52 @@ impl Progression {
         &self.prog_memo[&key]
     }
 
+    /// The conjunction of `parts` in canonical minimal DNF, if it takes at most `limit`
+    /// steps (counted apart from [`Progression::steps`]); `None` otherwise.
+    pub fn and_within(&mut self, parts: &[Dnf], limit: u64) -> Option<Dnf> {
+        let outer = std::mem::replace(&mut self.steps, Steps::with_limit(limit));
+        let mut acc = dnf_true();
+        for d in parts {
+            acc = self.and(&acc, d);
+            if acc.is_empty() {
+                break;
+            }
+        }
+        let within = !self.steps.exhausted();
+        self.steps = outer;
+        within.then_some(acc)
+    }
+
+    /// The conjunction of the obligations `parts` in Spot syntax without multiplying it
+    /// out: the parts other than `true`, each parenthesised when it has several cubes,
+    /// joined by `&`, cut after [`MAX_NAME`] bytes like [`Progression::name`].
+    pub fn name_of_parts(&self, parts: &[Dnf]) -> String {
+        if parts.iter().any(|d| d.is_empty()) {
+            return "false".to_string();
+        }
+        let mut s = String::new();
+        for d in parts.iter().filter(|d| !(d.len() == 1 && d[0].is_empty())) {
+            if s.len() > MAX_NAME {
+                break;
+            }
+            if !s.is_empty() {
+                s.push_str(" & ");
+            }
+            if d.len() > 1 {
+                s.push('(');
+                s.push_str(&self.name(d));
+                s.push(')');
+            } else {
+                s.push_str(&self.name(d));
+            }
+        }
+        if s.is_empty() {
+            return "true".to_string();
+        }
+        cut_name(&mut s);
+        s
+    }
+
     /// The obligation `d` in Spot syntax, cut after [`MAX_NAME`] bytes (with `…`), so
     /// that naming the states of a large formula costs at most its size per state.
     pub fn name(&self, d: &Dnf) -> String {
@@ -807,14 +863,19 @@ impl Progression {
                 s.push(')');
             }
         }
-        if s.len() > MAX_NAME {
-            let mut cut = MAX_NAME;
-            while !s.is_char_boundary(cut) {
-                cut -= 1;
-            }
-            s.truncate(cut);
-            s.push('…');
-        }
+        cut_name(&mut s);
         s
+    }
+}
+
+/// Cuts a name after [`MAX_NAME`] bytes (on a character boundary), marking the cut `…`.
+fn cut_name(s: &mut String) {
+    if s.len() > MAX_NAME {
+        let mut cut = MAX_NAME;
+        while !s.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        s.truncate(cut);
+        s.push('…');
     }
 }

@@ -4,12 +4,18 @@
 
 mod common;
 
-use common::{Lasso, accepts_some_prefix, co_safe, equivalent_pair, lasso, satisfies};
+use common::{
+    Lasso, accepts_some_prefix, co_safe, conjunction, equivalent_pair, lasso, satisfies, x_chain,
+};
 use ltl::{BuildOptions, Dfa, Formula};
 use proptest::prelude::*;
 
 fn case(n_aps: usize) -> impl Strategy<Value = (Formula, Vec<Lasso>)> {
     (co_safe(n_aps), proptest::collection::vec(lasso(n_aps), 8))
+}
+
+fn conjunction_case(n_aps: usize) -> impl Strategy<Value = (Formula, Vec<Lasso>)> {
+    (conjunction(co_safe(n_aps)), proptest::collection::vec(lasso(n_aps), 8))
 }
 
 proptest! {
@@ -38,5 +44,29 @@ proptest! {
             .collect();
         prop_assert!(dead.len() <= 1);
         prop_assert_eq!(dead.first().copied(), dfa.trap().map(|t| t.idx()));
+    }
+
+    #[test]
+    fn conjunctions_accept_a_prefix_iff_the_lasso_satisfies_them(
+        (f, words) in (2usize..=4).prop_flat_map(conjunction_case)
+    ) {
+        let dfa = Dfa::from_formula(&f, &BuildOptions::default()).unwrap();
+        for w in &words {
+            prop_assert_eq!(accepts_some_prefix(&dfa, w), satisfies(&f, w), "{} on {:?}", f, w);
+        }
+        prop_assert_eq!(equivalent_pair(&dfa), None, "{}", f);
+    }
+
+    #[test]
+    fn x_chains_accept_a_prefix_iff_the_lasso_satisfies_them(
+        n in 1usize..=7,
+        words in proptest::collection::vec(lasso(2), 16),
+    ) {
+        let f = ltl::parse(&x_chain(n)).unwrap();
+        let dfa = Dfa::from_formula(&f, &BuildOptions::default()).unwrap();
+        prop_assert_eq!(dfa.n_states(), 3 * n + 2);
+        for w in &words {
+            prop_assert_eq!(accepts_some_prefix(&dfa, w), satisfies(&f, w), "{} on {:?}", f, w);
+        }
     }
 }

@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{POOL, co_safe, equivalent_pair, isomorphic, letter};
+use common::{POOL, co_safe, conjunction, equivalent_pair, isomorphic, letter, x_chain};
 use ltl::{BuildOptions, Dfa, DfaState, Formula, LtlError, Semantics};
 use proptest::prelude::*;
 
@@ -159,6 +159,10 @@ fn case(n_aps: usize) -> impl Strategy<Value = (Formula, Vec<Trace>)> {
     (any_formula(n_aps), proptest::collection::vec(trace(n_aps), 16))
 }
 
+fn conjunction_case(n_aps: usize) -> impl Strategy<Value = (Formula, Vec<Trace>)> {
+    (conjunction(any_formula(n_aps)), proptest::collection::vec(trace(n_aps), 16))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 
@@ -174,6 +178,42 @@ proptest! {
         // The text route (which reads `!X !x` back) gives the same automaton.
         let text = f.to_string();
         prop_assert_eq!(&build(&text), &dfa, "{}", text);
+    }
+
+    #[test]
+    fn finite_dfas_of_conjunctions_accept_exactly_the_traces_that_satisfy_them(
+        (f, traces) in (2usize..=3).prop_flat_map(conjunction_case)
+    ) {
+        let dfa = finite(&f);
+        for w in &traces {
+            prop_assert_eq!(dfa.is_accepting(run(&dfa, w)), holds(&f, w, 0), "{} on {:?}", f, w);
+        }
+        prop_assert_eq!(equivalent_pair(&dfa), None, "{}", f);
+        prop_assert_eq!(initial_mergeable(&dfa), None, "{}", f);
+        // The per-letter construction (progression of the whole conjunction) agrees,
+        // names included.
+        let aps = dfa.aps();
+        let sets: Vec<Vec<String>> = (0..1u64 << aps.len())
+            .map(|l| (0..aps.len()).filter(|&i| l >> i & 1 == 1).map(|i| aps[i].clone()).collect())
+            .collect();
+        let opts = BuildOptions { alphabet: Some(sets), ..BuildOptions::default() };
+        let per_letter = Dfa::from_formula_as(&f, Semantics::Finite, &opts).unwrap();
+        prop_assert!(isomorphic(&dfa, &per_letter), "{}", f);
+        for q in (0..dfa.n_states() as u32).map(DfaState) {
+            prop_assert_eq!(dfa.state_name(q), per_letter.state_name(q), "{}", f);
+        }
+    }
+
+    #[test]
+    fn finite_x_chains_accept_exactly_the_traces_that_satisfy_them(
+        n in 1usize..=6,
+        traces in proptest::collection::vec(proptest::collection::vec(letter(2), 1..16), 16),
+    ) {
+        let f = ltl::parse(&x_chain(n)).unwrap();
+        let dfa = finite(&f);
+        for w in &traces {
+            prop_assert_eq!(dfa.is_accepting(run(&dfa, w)), holds(&f, w, 0), "{} on {:?}", f, w);
+        }
     }
 
     #[test]

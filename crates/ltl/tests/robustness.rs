@@ -121,18 +121,20 @@ fn the_state_limit_is_an_error() {
     assert!(matches!(Dfa::build(&many, &small()), Err(LtlError::TooManyAps { .. })));
 }
 
-/// One state's successors can be 2^|AP| (`F p0 & … & F p19` from its initial state):
-/// the successor formulas count against the state budget (4 KiB per state) while that
-/// state's diagram is built, not only once its successors are states (the fuzzer found
-/// this: 2^20 successor formulas and 370 MB before the budget of 2 000 states was
-/// checked; 2^24 would have been gigabytes).
+/// One state's successors can be 2^|AP| (`(F p0 & … & F p19) | q` from its initial
+/// state): the successor formulas count against the state budget (4 KiB per state) while
+/// that state's diagram is built, not only once its successors are states (the fuzzer
+/// found this: 2^20 successor formulas and 370 MB before the budget of 2 000 states was
+/// checked; 2^24 would have been gigabytes). The bare conjunction is built by
+/// composition, whose product counts each pair of states as it is met.
 #[test]
 fn a_state_with_too_many_successors_stops_at_the_entry_budget() {
     let f = (0..20).map(|i| format!("F p{i}")).collect::<Vec<_>>().join(" & ");
-    let e = Dfa::build(&f, &small()).unwrap_err();
+    let e = Dfa::build(&format!("({f}) | q"), &small()).unwrap_err();
     assert!(matches!(&e, LtlError::TooManySuccessors { state: 0, limit: 500 }), "{e}");
     assert!(e.to_string().contains("--max-states"), "{e}");
     assert!(e.is_budget());
+    assert_eq!(Dfa::build(&f, &small()).unwrap_err(), LtlError::TooManyStates { limit: 500 });
 }
 
 #[test]

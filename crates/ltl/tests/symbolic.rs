@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::co_safe;
+use common::{co_safe, conjunction, x_chain};
 use ltl::{BuildOptions, Dfa, DfaState, Formula, LtlError};
 use proptest::prelude::*;
 
@@ -50,6 +50,33 @@ proptest! {
         let reference = per_letter_reference(&f, symbolic.aps());
         assert_same(&symbolic, &reference, &f.to_string());
     }
+
+    /// A top-level conjunction is built by composition over the full alphabet and by
+    /// progression over an explicit one: the same automaton, names included.
+    #[test]
+    fn the_composed_construction_equals_the_per_letter_one(
+        f in (1usize..=4).prop_flat_map(|n| conjunction(co_safe(n)))
+    ) {
+        let symbolic = Dfa::from_formula(&f, &BuildOptions::default()).unwrap();
+        let reference = per_letter_reference(&f, symbolic.aps());
+        assert_same(&symbolic, &reference, &f.to_string());
+    }
+}
+
+/// Up to n = 4 every state's obligation multiplies out within its naming budget; beyond,
+/// the first states are named by the conjunction of their conjuncts' obligations.
+#[test]
+fn x_chains_equal_the_per_letter_construction() {
+    for n in 1..=4 {
+        let f = x_chain(n);
+        let symbolic = Dfa::build(&f, &BuildOptions::default()).unwrap();
+        assert_eq!(symbolic.n_states(), 3 * n + 2, "{f}");
+        let reference = per_letter_reference(&ltl::parse(&f).unwrap(), symbolic.aps());
+        assert_same(&symbolic, &reference, &f);
+    }
+    let f = x_chain(6);
+    let dfa = Dfa::build(&f, &BuildOptions::default()).unwrap();
+    assert_eq!(dfa.state_name(DfaState(0)), f, "the conjunction as written");
 }
 
 fn conj(n: usize) -> String {

@@ -36,23 +36,27 @@ fn over(alphabet: bool, max_states: usize) -> BuildOptions {
 fn formulas_of_huge_dnf_states_stop_at_the_work_budget_naming_it() {
     let default = BuildOptions::default().max_states;
     // (formula, restricted alphabet, max_states, the raw state being computed)
+    // Over the full alphabet a top-level conjunction is built by composition (its
+    // conjuncts' automata and their product), which these families no longer defeat
+    // (below); under an `X` it is one obligation, progressed as a whole.
+    let next = |f: String| format!("X({f})");
     let cases = [
         // The reproducer of issue 27, with the default budget: stopped while the initial
         // state's successor is made.
-        (eventually_next(19), false, default, 0),
+        (next(eventually_next(19)), false, default, 1),
         (eventually_next(19), true, default, 0),
         // Smaller budgets stop smaller cases of the family.
-        (eventually_next(12), false, 2_000, 1),
+        (next(eventually_next(12)), false, 2_000, 2),
         (eventually_next(12), true, 2_000, 1),
         // Over the label sets fx8 has 38 raw states, fewer than the 1 000 allowed: the
         // work stops it, not the states.
         (eventually_next(8), true, 1_000, 22),
         // The initial state's own DNF, before any state is explored.
-        (product_of_choices(30), false, 2_000, 0),
+        (next(product_of_choices(30)), false, 2_000, 0),
         (product_of_choices(30), true, 2_000, 0),
     ];
     for (f, alphabet, max_states, state) in cases {
-        let what = format!("{}… alphabet {alphabet}, max_states {max_states}", &f[..30]);
+        let what = format!("{}… alphabet {alphabet}, max_states {max_states}", &f[..32]);
         let e = Dfa::build(&f, &over(alphabet, max_states)).unwrap_err();
         let steps = max_states as u64 * STEPS_PER_STATE;
         assert_eq!(e, LtlError::TooMuchWork { state, steps, limit: max_states }, "{what}");
@@ -117,4 +121,20 @@ fn the_formulas_of_the_tests_and_benchmarks_build_within_the_default_work_budget
             .unwrap_or_else(|e| panic!("{}…: {e}", &f[..f.len().min(30)]));
         assert_eq!(dfa.n_states(), n, "{}…", &f[..f.len().min(30)]);
     }
+}
+
+#[test]
+fn top_level_conjunctions_of_huge_dnf_states_build_by_composition() {
+    // (formula, states of its minimal DFA): `F X^19 a`'s 21, and 3n + 2 for the choices
+    // (the trap, and the three states of each factor).
+    let cases =
+        [(eventually_next(19), 21), (eventually_next(12), 14), (product_of_choices(30), 92)];
+    for (f, n) in cases {
+        let dfa =
+            Dfa::build(&f, &over(false, 2_000)).unwrap_or_else(|e| panic!("{}…: {e}", &f[..30]));
+        assert_eq!(dfa.n_states(), n, "{}…", &f[..30]);
+    }
+    let plain = Dfa::build(&format!("F {}a", "X ".repeat(19)), &BuildOptions::default()).unwrap();
+    let dfa = Dfa::build(&eventually_next(19), &BuildOptions::default()).unwrap();
+    assert!(isomorphic(&dfa, &plain), "not the DFA of F X^19 a");
 }

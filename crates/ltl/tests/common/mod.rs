@@ -42,6 +42,21 @@ pub fn co_safe(n_aps: usize) -> impl Strategy<Value = Formula> {
     })
 }
 
+/// Conjunctions of 2 to 4 formulas drawn from `inner`: the shape that the construction
+/// builds by composition (each conjunct's automaton, then their product).
+pub fn conjunction(inner: impl Strategy<Value = Formula>) -> impl Strategy<Value = Formula> {
+    proptest::collection::vec(inner, 2..=4)
+        .prop_map(|fs| fs.into_iter().reduce(|x, y| Formula::And(b(x), b(y))).unwrap())
+}
+
+/// The X-chain `(X a | X X b) & (X³ a | X⁴ b) & …` of `n` conjuncts (conjunct k is
+/// `X^(2k-1) a | X^(2k) b`): a minimal DFA of 3n + 2 states, progressed states of up to
+/// 2^n cubes.
+pub fn x_chain(n: usize) -> String {
+    let x = |k: usize| "X ".repeat(k);
+    (1..=n).map(|i| format!("({}a | {}b)", x(2 * i - 1), x(2 * i))).collect::<Vec<_>>().join(" & ")
+}
+
 /// A lasso word u·v^ω, each letter the set of propositions that hold.
 #[derive(Clone, Debug)]
 pub struct Lasso {
