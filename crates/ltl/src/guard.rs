@@ -247,6 +247,10 @@ impl Guards {
     }
 }
 
+/// A node of [`single_paths`]' walk: the diagram, the length of the path to it, and the
+/// literal of the path's cube that led to it (none at the root).
+type PathStep = (Ref, usize, Option<(usize, bool)>);
+
 /// The covers of a state whose targets are each reached by one path of its diagram
 /// (the common case: then a target's letters are that path's cube, its own ISOP), by
 /// walking the paths; `None` when a target has two paths or the paths are more than a
@@ -255,7 +259,7 @@ fn single_paths(nodes: &Diagrams, root: Ref, order: &[u32]) -> Option<Vec<(u32, 
     let budget = 4 * order.len() + 64;
     let mut found: FxMap<u32, Cube> = FxMap::default();
     let mut path: Cube = Vec::new();
-    let mut stack: Vec<(Ref, usize, Option<(usize, bool)>)> = vec![(root, 0, None)];
+    let mut stack: Vec<PathStep> = vec![(root, 0, None)];
     let mut walked = 0;
     while let Some((r, depth, lit)) = stack.pop() {
         path.truncate(depth);
