@@ -130,11 +130,12 @@ fn every_advice_names_what_the_command_accepts() {
         let raised = run(&[cmd, raise].concat());
         assert!(raised.status.success(), "{cmd:?}: {}", String::from_utf8_lossy(&raised.stderr));
     }
-    // Bytes in their unit: 6 entries of 4 bytes are 24 bytes, not 1 MiB.
+    // Bytes in their unit: 5 entries of 4 bytes (the diagram nodes of the product of
+    // `F a`'s and `F b`'s automata and of the two) are 20 bytes, not 1 MiB.
     let out = run(&["dfa", "F a & F b", "--max-table-entries", "4"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("entries of 4 bytes (24 bytes)") && !err.contains("MiB"), "{err}");
+    assert!(err.contains("entries of 4 bytes (20 bytes)") && !err.contains("MiB"), "{err}");
     // auto_edges: the advice lists the features to give instead, and they are accepted.
     let out = run(&["learn", &task, "--case", "3", "--features", "auto_edges"]);
     let err = String::from_utf8_lossy(&out.stderr);

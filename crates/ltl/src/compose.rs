@@ -42,6 +42,9 @@ use rustc_hash::FxHashMap as FxMap;
 /// budget's share of a state, so that the names take at most the budget again.
 const NAME_STEPS: u64 = crate::STEPS_PER_STATE;
 
+/// Most pairs of states whose numbers a product keeps in a dense table (4 MiB).
+const DENSE_PAIRS: usize = 1 << 20;
+
 /// A minimal automaton over the full alphabet: `roots[q]` is δ(q, ·) in `nodes`, its
 /// leaves the states; state 0 is initial; `succ[q]` the distinct successors in order of
 /// first letter.
@@ -143,6 +146,9 @@ struct Pairs<'a> {
     b: &'a Automaton,
     nodes: Diagrams,
     pairs: Vec<(u32, u32)>,
+    /// The number of each pair reached: dense (`u32::MAX` for none, row `u` of `b`'s
+    /// states) when `a`'s and `b`'s states make at most [`DENSE_PAIRS`] pairs.
+    dense: Vec<u32>,
     index: FxMap<(u32, u32), u32>,
     memo: FxMap<(Ref, Ref), Ref>,
     steps: Steps,
@@ -159,7 +165,12 @@ impl Pairs<'_> {
             return leaf(0);
         }
         if let (Some(u), Some(v)) = (leaf_value(x), leaf_value(y)) {
-            if let Some(&s) = self.index.get(&(u, v)) {
+            let slot = u as usize * self.b.roots.len() + v as usize;
+            let known = match self.dense.get(slot) {
+                Some(&s) => (s != u32::MAX).then_some(s),
+                None => self.index.get(&(u, v)).copied(),
+            };
+            if let Some(s) = known {
                 return leaf(s);
             }
             if self.pairs.len() >= self.opts.max_states {
@@ -168,7 +179,12 @@ impl Pairs<'_> {
             }
             let s = self.pairs.len() as u32;
             self.pairs.push((u, v));
-            self.index.insert((u, v), s);
+            match self.dense.get_mut(slot) {
+                Some(d) => *d = s,
+                None => {
+                    self.index.insert((u, v), s);
+                }
+            }
             return leaf(s);
         }
         if let Some(&r) = self.memo.get(&(x, y)) {
@@ -208,13 +224,20 @@ fn product(
         b,
         nodes: Diagrams::default(),
         pairs: vec![(0, 0)],
+        dense: Vec::new(),
         index: FxMap::default(),
         memo: FxMap::default(),
         steps: Steps::with_limit(budget.steps_left),
         error: None,
         opts,
     };
-    pp.index.insert((0, 0), 0);
+    let n_pairs = a.roots.len().saturating_mul(b.roots.len());
+    if n_pairs <= DENSE_PAIRS {
+        pp.dense = vec![u32::MAX; n_pairs];
+        pp.dense[0] = 0;
+    } else {
+        pp.index.insert((0, 0), 0);
+    }
     let (mut roots, mut succ) = (Vec::new(), Vec::new());
     let (mut marks, mut leaves) = (Marks::default(), Vec::new());
     let mut q = 0;
@@ -227,10 +250,12 @@ fn product(
         if pp.steps.exhausted() {
             return Err(budget.too_much_work(q));
         }
-        if pp.nodes.len() > opts.max_table_entries {
+        // The nodes held: the product's and its two operands'.
+        let held = pp.nodes.len() + a.nodes.len() + b.nodes.len();
+        if held > opts.max_table_entries {
             return Err(over_budget(
                 "the symbolic construction's store of decision-diagram nodes".to_string(),
-                pp.nodes.len() as u128,
+                held as u128,
                 opts,
             ));
         }
@@ -246,6 +271,7 @@ fn product(
     let identity: Vec<u32> = (0..n).collect();
     drop(pp.memo);
     drop(pp.index);
+    drop(pp.dense);
     let mut rows = DiagramRows::new(&pp.nodes, roots, identity.clone(), identity, succ);
     let quot = minimise_as(&mut rows, accepting, semantics, last);
     let succ = quot.successors(&rows);
@@ -257,23 +283,43 @@ fn product(
 /// The first letter from each state to each of its successors, in letter order: a walk of
 /// the diagram taking the 0-branch first (the highest AP is tested first, so the walk
 /// meets letters in increasing order, and a node met again has only later letters).
-fn first_letters(nodes: &Diagrams, root: Ref, out: &mut Vec<(u32, u64)>) {
-    type Seen = FxMap<Ref, ()>;
-    fn go(nodes: &Diagrams, r: Ref, bits: u64, seen: &mut Seen, out: &mut Vec<(u32, u64)>) {
-        if seen.insert(r, ()).is_some() {
-            return;
+/// `marks` (one per node, then one per leaf value) must hold no `epoch` yet.
+fn first_letters(
+    nodes: &Diagrams,
+    root: Ref,
+    epoch: u32,
+    marks: &mut LetterMarks,
+    out: &mut Vec<(u32, u64)>,
+) {
+    out.clear();
+    let mut stack = vec![(root, 0u64)];
+    while let Some((r, bits)) = stack.pop() {
+        let (slot, is_leaf) = match leaf_value(r) {
+            Some(v) => (v as usize, true),
+            None => (r as usize, false),
+        };
+        let seen = if is_leaf { &mut marks.leaves } else { &mut marks.nodes };
+        if seen.len() <= slot {
+            seen.resize(slot + 1, u32::MAX);
         }
-        match leaf_value(r) {
-            Some(v) => out.push((v, bits)),
-            None => {
-                let n = nodes.node(r);
-                go(nodes, n.lo, bits, seen, out);
-                go(nodes, n.hi, bits | 1 << n.var, seen, out);
-            }
+        if std::mem::replace(&mut seen[slot], epoch) == epoch {
+            continue;
+        }
+        if is_leaf {
+            out.push((slot as u32, bits));
+        } else {
+            let n = nodes.node(r);
+            stack.push((n.hi, bits | 1 << n.var));
+            stack.push((n.lo, bits));
         }
     }
-    out.clear();
-    go(nodes, root, 0, &mut Seen::default(), out);
+}
+
+/// Visit marks of [`first_letters`].
+#[derive(Default)]
+struct LetterMarks {
+    nodes: Vec<u32>,
+    leaves: Vec<u32>,
 }
 
 /// The names of the states of `auto`: each state's conjunction of the conjuncts' DNFs
@@ -292,12 +338,12 @@ fn names(
     // parts[q]: the conjuncts' obligations at q, for the states found so far.
     let mut parts: Vec<Vec<Dnf>> = Vec::with_capacity(n);
     parts.push(kids.iter().map(|&k| pg.dnf_of(k)).collect());
-    let mut firsts = Vec::new();
+    let (mut firsts, mut marks) = (Vec::new(), LetterMarks::default());
     for p in 0..n {
         if pg.steps.exhausted() {
             return Err(budget.too_much_work(p));
         }
-        first_letters(&auto.nodes, auto.roots[p], &mut firsts);
+        first_letters(&auto.nodes, auto.roots[p], p as u32, &mut marks, &mut firsts);
         for &(t, letter) in &firsts {
             if t as usize == parts.len() {
                 let next = parts[p].iter().map(|d| pg.progress_state(d, letter)).collect();
