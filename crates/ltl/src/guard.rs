@@ -247,9 +247,9 @@ impl Guards {
     }
 }
 
-/// A node to visit in [`single_paths`]: the node, the depth of the path to it, and the
-/// literal (AP index, polarity) its edge adds.
-type Visit = (Ref, usize, Option<(usize, bool)>);
+/// A node of [`single_paths`]' walk: the diagram, the length of the path to it, and the
+/// literal of the path's cube that led to it (none at the root).
+type PathStep = (Ref, usize, Option<(usize, bool)>);
 
 /// The covers of a state whose targets are each reached by one path of its diagram
 /// (the common case: then a target's letters are that path's cube, its own ISOP), by
@@ -259,7 +259,7 @@ fn single_paths(nodes: &Diagrams, root: Ref, order: &[u32]) -> Option<Vec<(u32, 
     let budget = 4 * order.len() + 64;
     let mut found: FxMap<u32, Cube> = FxMap::default();
     let mut path: Cube = Vec::new();
-    let mut stack: Vec<Visit> = vec![(root, 0, None)];
+    let mut stack: Vec<PathStep> = vec![(root, 0, None)];
     let mut walked = 0;
     while let Some((r, depth, lit)) = stack.pop() {
         path.truncate(depth);
