@@ -64,8 +64,10 @@ def test_not_co_safe_is_a_formula_error():
 
 
 def test_budget_is_a_solver_error_naming_the_option():
-    with pytest.raises(ltl_irl.SolverError, match="max_table_entries = 31") as e:
-        ltl_irl.Dfa("F a & F b & F c", max_table_entries=31)
+    # Over the full alphabet the budget bounds the construction's decision-diagram nodes
+    # (17 for this formula; the states × letters table it used to bound is gone).
+    with pytest.raises(ltl_irl.SolverError, match="max_table_entries = 16") as e:
+        ltl_irl.Dfa("F a & F b & F c", max_table_entries=16)
     assert isinstance(e.value, RuntimeError)
     assert "budget" in str(e.value)
 

@@ -240,8 +240,11 @@ def test_absorbing_failed_ends_equal_the_cli_and_are_named_in_the_result(paper_t
     assert obj["terminal"] == "absorb"
     j_mle, _, _ = paper_task.objective(r.theta, case=2, terminal="absorb")
     assert abs(j_mle - obj["j_mle"]) <= 1e-12
-    # The failed ends keep paying the step cost: the same θ has another likelihood.
-    assert abs(paper_task.objective(r.theta, case=2)[0] - j_mle) > 1e-6
+    # The failed ends keep paying the step cost: the same θ has another likelihood (at a
+    # θ where moves into them are likely; at the learned θ they have π ~ 1e-15).
+    generic = [0.3, 0.2, 0.1, 0.4, 0.1]
+    stop_j, absorb_j = (paper_task.objective(generic, case=2, terminal=t)[0] for t in ("stop", "absorb"))
+    assert abs(stop_j - absorb_j) > 1e-6
     ev = paper_task.evaluate(theta=r.theta, case=2, terminal="absorb")
     np.testing.assert_allclose(ev.y_bar, obj["y_bar"], rtol=0, atol=1e-12)
     # Case 1 learns in M, where no end is known to fail.
