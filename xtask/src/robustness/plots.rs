@@ -25,8 +25,10 @@ const COLOURS: [RGBColor; 5] = [
 pub(crate) fn all(s: &Study, sm: &Summary) -> anyhow::Result<Vec<(String, String)>> {
     let mut out = vec![("robustness-counts.svg".to_string(), counts_svg(s, sm)?)];
     if s.cfg.variants {
-        for &e in &s.cfg.experts {
-            out.push((primary_svg_name(e), primary_svg(s, sm, e)?));
+        for &w in &s.cfg.worlds {
+            for e in w.experts(&s.cfg) {
+                out.push((primary_svg_name(w, e), primary_svg(s, sm, w, e)?));
+            }
         }
     }
     for (which, name) in [(true, "min"), (false, "mean")] {
@@ -299,9 +301,9 @@ fn box_svg(s: &Study, min: bool) -> anyhow::Result<String> {
     })
 }
 
-/// The file of [`primary_svg`] for expert `e`.
-pub(crate) fn primary_svg_name(e: ExpertKind) -> String {
-    format!("robustness-v2-{}.svg", e.key())
+/// The file of [`primary_svg`] for world `w` and expert `e`.
+pub(crate) fn primary_svg_name(w: World, e: ExpertKind) -> String {
+    format!("robustness-v2-{}-{}.svg", w.key(), e.key())
 }
 
 /// The variants drawn by [`primary_svg`], at the first μ.
@@ -322,9 +324,10 @@ fn primary_variants(mu: f64) -> Vec<String> {
 /// The primary metric (fraction of seeds with min ȳ ≥ 0.9) against log₂ of the count,
 /// with its 95% bootstrap interval, one series per variant at the first μ, one panel per
 /// procedure.
-fn primary_svg(s: &Study, sm: &Summary, e: ExpertKind) -> anyhow::Result<String> {
+fn primary_svg(s: &Study, sm: &Summary, w: World, e: ExpertKind) -> anyhow::Result<String> {
     let cfg = &s.cfg;
-    let hi = cfg.max_count().max(2) as f64;
+    let counts = w.counts(cfg);
+    let hi = counts.iter().copied().max().unwrap_or(2).max(2) as f64;
     let mu = cfg.mus.first().copied().unwrap_or(0.01);
     let colours: [RGBColor; 8] = [
         RGBColor(31, 119, 180),
@@ -336,14 +339,15 @@ fn primary_svg(s: &Study, sm: &Summary, e: ExpertKind) -> anyhow::Result<String>
         RGBColor(44, 160, 44),
         RGBColor(127, 127, 127),
     ];
-    let procs = [Procedure::Converged, Procedure::Exact];
+    let procs = w.procedures(cfg);
     with_svg((1100, 460), |root| {
         let (title, body) = root.split_vertically(40);
         title
             .draw(&Text::new(
                 format!(
-                    "{} expert: fraction of seeds with min ȳ ≥ 0.9 against the number of \
-                     demonstrations, 95% bootstrap intervals (μ = {mu})",
+                    "{}, {} expert: fraction of seeds with min ȳ / P_max ≥ 0.9 against the \
+                     number of demonstrations, 95% bootstrap intervals (μ = {mu})",
+                    w.key(),
                     e.key()
                 ),
                 (12, 12),
@@ -362,7 +366,7 @@ fn primary_svg(s: &Study, sm: &Summary, e: ExpertKind) -> anyhow::Result<String>
                 .map_err(err)?;
             chart
                 .configure_mesh()
-                .x_labels(cfg.counts.len() + 1)
+                .x_labels(hi.log2() as usize + 1)
                 .x_label_formatter(&|x: &f64| {
                     if (x - x.round()).abs() < 1e-6 {
                         format!("{}", 2f64.powf(x.round()) as u64)
@@ -379,12 +383,12 @@ fn primary_svg(s: &Study, sm: &Summary, e: ExpertKind) -> anyhow::Result<String>
             for (j, v) in variants.iter().enumerate() {
                 let colour = colours[j % colours.len()];
                 let dx = (j as f64 - (width - 1.0) / 2.0) * 0.03;
-                let pts: Vec<(f64, super::stats::Fraction)> = cfg
-                    .counts
+                let pts: Vec<(f64, super::stats::Fraction)> = counts
                     .iter()
                     .filter_map(|&n| {
                         let g = sm.variants.groups.iter().find(|g| {
-                            g.expert == e
+                            g.world == w
+                                && g.expert == e
                                 && g.count == n
                                 && &g.variant == v
                                 && (g.procedure == p.key() || g.procedure == "none")

@@ -567,6 +567,13 @@ pub(crate) fn section(o: &mut String, s: &Study, sm: &VariantSummary) {
     headline(o, s, sm);
     for &w in &cfg.worlds {
         for e in w.experts(cfg) {
+            let _ = writeln!(
+                o,
+                "Plot: [{} — {}]({}).\n",
+                w.key(),
+                e.key(),
+                super::plots::primary_svg_name(w, e)
+            );
             for p in [Procedure::Converged, Procedure::Exact] {
                 if w.procedures(cfg).contains(&p) {
                     primary_table(o, s, sm, w, e, p);
