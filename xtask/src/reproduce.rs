@@ -375,7 +375,8 @@ impl Generation<'_> {
             );
             self.emit(format!("figure3-{}.svg", r.fit.id), self.heatmap(r, &title))?;
         }
-        self.emit("figure3.md".into(), figure3_md(paper, &fig3, cfg, seconds))?;
+        let experts = tables::expert_rows(&paper.task)?;
+        self.emit("figure3.md".into(), figure3_md(paper, &fig3, &experts, cfg, seconds))?;
         self.emit("figure3.json".into(), json(paper, cfg, "figure3", &fig3, seconds)?)?;
         Ok((fig3, seconds))
     }

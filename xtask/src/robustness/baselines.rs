@@ -1,22 +1,18 @@
 //! What the learners are measured against (issue 31): each expert's own satisfaction
 //! over S_I, and behavioural cloning on every demonstration set.
 //!
-//! * **The shortest-path expert** ([`mdp::expert::Expert::randomised`]) is a planner, not
-//!   a stationary policy: each demonstration draws an order of the greens and a tie-break
-//!   preference. On the paper's grid, whose moves are deterministic, its satisfaction from
-//!   a start cell is the fraction of its 2 × 24 (order, preference) choices whose path the
-//!   product accepts ([`mdp::expert::Expert::paths_from`]); cells it never starts from
-//!   (the forbidden upper-right corner, where it has no path) are left out and counted.
+//! * **The experts** on the paper's grid: [`crate::study::experts`] (the planner's
+//!   plans, the Boltzmann soft policy), shared with reproduce-paper's Figure 3.
 //!   In the other worlds the shortest-path expert is [`irl::ShortestPath`], a stationary
 //!   policy for each tie-break preference drawn per demonstration: its satisfaction is the
 //!   mean over the |A|! preferences of each policy's ȳ.
-//! * **The Boltzmann expert** ([`irl::Boltzmann`]) is its soft policy on the product:
-//!   ȳ of that policy (Eq. 5).
+//!   The Boltzmann expert is its soft policy in every world.
 //! * **Behavioural cloning** on the product: π(a | s̄) = (n(s̄, a) + 1) / (n(s̄) + |A(s̄)|)
 //!   from the lifted demonstrations' counts (a Laplace prior; unvisited states uniform),
 //!   judged like a learned policy.
 
 use super::*;
+use crate::study::experts;
 use irl::{Case, FitOptions, Learner};
 
 /// The regions of a world whose cells below 0.5 are counted. The paper's grid: the upper
@@ -87,25 +83,10 @@ pub(crate) struct BaselineRow {
     pub(crate) p_max: Option<(f64, f64)>,
 }
 
-/// min, mean and argmin of `per` (NaN and "" when empty).
-fn over(per: &[(String, f64)]) -> (f64, f64, String) {
-    let mut best: Option<&(String, f64)> = None;
-    for p in per {
-        if best.is_none_or(|b| p.1 < b.1) {
-            best = Some(p);
-        }
-    }
-    let mean = per.iter().map(|p| p.1).sum::<f64>() / per.len() as f64;
-    best.map_or((f64::NAN, f64::NAN, String::new()), |b| (b.1, mean, b.0.clone()))
-}
-
 /// The Case 2 learner of `task`: its product is the task's, with the demonstrations'
-/// counts. `judge_only`: with the one feature that needs no demonstrations (an expert's
-/// satisfaction is judged on a task without any).
-fn case2(task: &irl::LoadedTask, judge_only: bool) -> anyhow::Result<Learner<'_>> {
-    let step = ["f5_step".to_string()];
-    let features = judge_only.then_some(&step[..]);
-    Learner::new_as(task, Case::Two, features, None, None, irl::Terminal::Stop)
+/// counts.
+fn case2(task: &irl::LoadedTask) -> anyhow::Result<Learner<'_>> {
+    Learner::new_as(task, Case::Two, None, None, None, irl::Terminal::Stop)
         .context("preparing the product")
 }
 
@@ -132,7 +113,7 @@ pub(crate) fn experts(s: &Study) -> anyhow::Result<Vec<BaselineRow>> {
     let mut out = Vec::new();
     for &world in &s.cfg.worlds {
         let task = s.world_task(world);
-        let learner = case2(task, true)?;
+        let learner = experts::judge(task)?;
         let opts = FitOptions::new(task.settings.clone());
         let product = learner.learning_product().context("Case 2 has a product")?;
         let p_max = p_max_by_cell(task)?;
@@ -143,17 +124,14 @@ pub(crate) fn experts(s: &Study) -> anyhow::Result<Vec<BaselineRow>> {
         );
         for e in world.experts(&s.cfg) {
             let (per, left_out) = match (e, world) {
-                (ExpertKind::ShortestPath, World::Paper) => paper_planner_satisfaction(task)?,
+                (ExpertKind::ShortestPath, World::Paper) => experts::planner(task)?,
                 (ExpertKind::ShortestPath, _) => {
                     (mixture_satisfaction(&learner, product, &opts)?, Vec::new())
                 }
-                (ExpertKind::Boltzmann, _) => {
-                    let soft = irl::Boltzmann::default().policy(product)?;
-                    (learner.satisfaction(&soft.pi, &opts)?.1.per_initial, Vec::new())
-                }
+                (ExpertKind::Boltzmann, _) => (experts::boltzmann(task)?, Vec::new()),
             };
             let acceptance = acceptance(world, e, task)?;
-            let (min, mean, argmin) = over(&per);
+            let (min, mean, argmin) = experts::over(&per);
             out.push(BaselineRow {
                 id: format!("{}-{}-expert", world.key(), e.key()),
                 world,
@@ -220,38 +198,9 @@ fn mixture_satisfaction(
     Ok(sum)
 }
 
-/// ȳ per initial cell, and the cells left out (no plan from them).
-type PerCell = (Vec<(String, f64)>, Vec<String>);
-
-/// The paper's planner's ȳ from every initial cell it plans from, and the cells it has
-/// no plan from.
-fn paper_planner_satisfaction(task: &irl::LoadedTask) -> anyhow::Result<PerCell> {
-    let deterministic = (0..task.mdp.n_rows()).all(|r| task.mdp.deterministic_target(r).is_some());
-    if !deterministic {
-        bail!("the shortest-path expert's satisfaction needs deterministic moves (slip 0)");
-    }
-    let product = task.product(&task.dfa_budget)?;
-    let expert = mdp::expert::Expert::paper();
-    let (mut per, mut left) = (Vec::new(), Vec::new());
-    for s0 in task.initial.iter().map(|s| s.idx()) {
-        let name = task.mdp.state_name(s0).to_string();
-        let paths: Vec<mdp::Trajectory> =
-            expert.paths_from(task, s0)?.into_iter().flatten().collect();
-        if paths.is_empty() {
-            left.push(name);
-            continue;
-        }
-        let lifted = product.lift(&paths)?;
-        let accepted =
-            lifted.iter().filter(|h| h.states.last().is_some_and(|&i| product.is_accepting(i)));
-        per.push((name, accepted.count() as f64 / paths.len() as f64));
-    }
-    Ok((per, left))
-}
-
 /// Behavioural cloning on `set` (the demonstrations of `task`), judged on the product.
 pub(crate) fn cloning(set: &DemoSet, task: &irl::LoadedTask) -> anyhow::Result<BaselineRow> {
-    let learner = case2(task, false)?;
+    let learner = case2(task)?;
     let m = learner.learning_mdp();
     let counts = learner.counts();
     let mut pi = vec![0.0; m.n_rows()];
@@ -298,15 +247,5 @@ mod tests {
         let per = [("r1c1".to_string(), 0.1), ("r1c3".into(), 0.49), ("r9c9".into(), 0.5)];
         let b = below_half(World::Paper, &per);
         assert_eq!((b["upper-left"], b["upper-right"], b["elsewhere"]), (2, 0, 0));
-    }
-
-    #[test]
-    fn the_shortest_path_expert_satisfies_phi_from_every_cell_it_plans_from() {
-        let paper = crate::study::load(&crate::workspace_root().join("fixtures/paper")).unwrap();
-        let (per, left) = paper_planner_satisfaction(&paper.task).unwrap();
-        assert!(per.iter().all(|(_, y)| *y == 1.0), "{per:?}");
-        // It has no path out of the forbidden corner's inner cells only.
-        assert!(left.iter().all(|c| crate::study::upper_right(c)), "{left:?}");
-        assert_eq!(per.len() + left.len(), paper.task.initial.len());
     }
 }

@@ -8,6 +8,7 @@
 //! Neither command reaches into the other: what both need is here.
 
 pub(crate) mod compare;
+pub(crate) mod experts;
 mod procedure;
 mod progress;
 mod run;
