@@ -249,7 +249,10 @@ fn run_limited(cmd: &mut Command, limit: Duration) -> Result<(f64, bool, String,
                 return Ok((wall, status.success(), out, err));
             }
             None if t.elapsed() > limit => {
-                let _ = Command::new("kill").args(["-KILL", &format!("-{}", child.id())]).status();
+                // `--`: procps' kill reads `-PID` without it as a signal name, kills nothing,
+                // and the wait below then never returns.
+                let group = format!("-{}", child.id());
+                let _ = Command::new("kill").args(["-KILL", "--", &group]).status();
                 let _ = child.wait();
                 return Err(format!("over {} s", limit.as_secs()));
             }
