@@ -34,6 +34,7 @@ mod report;
 mod specs;
 mod stats;
 mod variants;
+mod verdicts;
 mod world;
 
 pub(crate) use specs::{base_specs, maxent_specs, run_id};
@@ -426,11 +427,21 @@ pub(crate) fn study(fixtures: &Path, cfg: &Config, progress: Progress) -> anyhow
         .into_iter()
         .flatten()
         .collect();
-    let mut baselines = baselines::experts(&partial)?;
+    // P_max depends on the world alone: once per world, not once per set.
+    let p_max: Vec<(World, baselines::PMax)> = cfg
+        .worlds
+        .iter()
+        .map(|&w| Ok((w, baselines::p_max_by_cell(partial.world_task(w))?)))
+        .collect::<anyhow::Result<_>>()?;
+    let p_max_of = |w: World| p_max.iter().find(|(x, _)| *x == w).map(|(_, p)| p);
+    let mut baselines = baselines::experts(&partial, &p_max)?;
     baselines.extend(
         sets.par_iter()
             .zip(&tasks)
-            .map(|(set, t)| baselines::cloning(set, t))
+            .map(|(set, t)| {
+                let p = p_max_of(set.world).context("every world's P_max is computed")?;
+                baselines::cloning(set, t, p)
+            })
             .collect::<anyhow::Result<Vec<_>>>()?,
     );
     let variant_runs = runs.split_off(n_maxent);

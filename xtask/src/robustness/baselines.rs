@@ -90,8 +90,12 @@ fn case2(task: &irl::LoadedTask) -> anyhow::Result<Learner<'_>> {
         .context("preparing the product")
 }
 
-/// P_max at each initial cell of `task`'s product, by the cell's name.
-fn p_max_by_cell(task: &irl::LoadedTask) -> anyhow::Result<BTreeMap<String, f64>> {
+/// P_max at each initial cell of a world's product, by the cell's name.
+pub(crate) type PMax = BTreeMap<String, f64>;
+
+/// [`PMax`] of `task` (one interval iteration on its product): what every baseline row of
+/// the world divides by.
+pub(crate) fn p_max_by_cell(task: &irl::LoadedTask) -> anyhow::Result<BTreeMap<String, f64>> {
     let product = task.product(&task.dfa_budget)?;
     let best = irl::reachability(&product, solvers::reach::Extremum::Max, &Default::default())?;
     Ok(product
@@ -101,6 +105,11 @@ fn p_max_by_cell(task: &irl::LoadedTask) -> anyhow::Result<BTreeMap<String, f64>
         .collect())
 }
 
+/// The row of `e`'s own satisfaction in `world`, if the study has one.
+pub(crate) fn expert_row(s: &Study, world: World, e: ExpertKind) -> Option<&BaselineRow> {
+    s.baselines.iter().find(|b| b.method == "expert" && b.world == world && b.expert == e)
+}
+
 /// min over `per` of ȳ / P_max (cells with P_max = 0 left out; 1 when all are).
 fn worst_ratio(per: &[(String, f64)], p_max: &BTreeMap<String, f64>) -> f64 {
     per.iter()
@@ -108,15 +117,15 @@ fn worst_ratio(per: &[(String, f64)], p_max: &BTreeMap<String, f64>) -> f64 {
         .fold(1.0, f64::min)
 }
 
-/// Each expert's own satisfaction in each world.
-pub(crate) fn experts(s: &Study) -> anyhow::Result<Vec<BaselineRow>> {
+/// Each expert's own satisfaction in each world (`p_max`: each world's [`PMax`]).
+pub(crate) fn experts(s: &Study, p_max: &[(World, PMax)]) -> anyhow::Result<Vec<BaselineRow>> {
     let mut out = Vec::new();
-    for &world in &s.cfg.worlds {
+    for (world, p_max) in p_max {
+        let world = *world;
         let task = s.world_task(world);
         let learner = experts::judge(task)?;
         let opts = FitOptions::new(task.settings.clone());
         let product = learner.learning_product().context("Case 2 has a product")?;
-        let p_max = p_max_by_cell(task)?;
         let n = p_max.len().max(1) as f64;
         let p_max_over = (
             p_max.values().copied().fold(f64::INFINITY, f64::min),
@@ -142,7 +151,7 @@ pub(crate) fn experts(s: &Study) -> anyhow::Result<Vec<BaselineRow>> {
                 min,
                 mean,
                 argmin,
-                worst_ratio: worst_ratio(&per, &p_max),
+                worst_ratio: worst_ratio(&per, p_max),
                 cells: per.len(),
                 left_out,
                 below_half: below_half(world, &per),
@@ -198,8 +207,13 @@ fn mixture_satisfaction(
     Ok(sum)
 }
 
-/// Behavioural cloning on `set` (the demonstrations of `task`), judged on the product.
-pub(crate) fn cloning(set: &DemoSet, task: &irl::LoadedTask) -> anyhow::Result<BaselineRow> {
+/// Behavioural cloning on `set` (the demonstrations of `task`), judged on the product
+/// against its world's `p_max`.
+pub(crate) fn cloning(
+    set: &DemoSet,
+    task: &irl::LoadedTask,
+    p_max: &PMax,
+) -> anyhow::Result<BaselineRow> {
     let learner = case2(task)?;
     let m = learner.learning_mdp();
     let counts = learner.counts();
@@ -214,7 +228,6 @@ pub(crate) fn cloning(set: &DemoSet, task: &irl::LoadedTask) -> anyhow::Result<B
     }
     let opts = FitOptions::new(task.settings.clone());
     let (_, sat) = learner.satisfaction(&pi, &opts)?;
-    let p_max = p_max_by_cell(task)?;
     Ok(BaselineRow {
         id: format!("{}-bc", set.id()),
         world: set.world,
@@ -225,7 +238,7 @@ pub(crate) fn cloning(set: &DemoSet, task: &irl::LoadedTask) -> anyhow::Result<B
         min: sat.min,
         mean: sat.mean,
         argmin: sat.argmin,
-        worst_ratio: worst_ratio(&sat.per_initial, &p_max),
+        worst_ratio: worst_ratio(&sat.per_initial, p_max),
         cells: sat.per_initial.len(),
         left_out: Vec::new(),
         below_half: below_half(set.world, &sat.per_initial),

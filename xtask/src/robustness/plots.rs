@@ -86,6 +86,15 @@ fn policy_of(s: &Study, id: &str) -> anyhow::Result<String> {
     Ok(app::render::policy_svg(&paper.grid, &layers, &title))
 }
 
+/// The label of a log₂-count axis at `x`: the count at whole powers of two, else none.
+fn count_label(x: &f64) -> String {
+    if (x - x.round()).abs() < 1e-6 {
+        format!("{}", 2f64.powf(x.round()) as u64)
+    } else {
+        String::new()
+    }
+}
+
 fn with_svg(
     size: (u32, u32),
     draw: impl FnOnce(&Area<'_>) -> anyhow::Result<()>,
@@ -132,13 +141,7 @@ fn counts_svg(s: &Study, sm: &Summary) -> anyhow::Result<String> {
             chart
                 .configure_mesh()
                 .x_labels(cfg.counts.len() + 1)
-                .x_label_formatter(&|x: &f64| {
-                    if (x - x.round()).abs() < 1e-6 {
-                        format!("{}", 2f64.powf(x.round()) as u64)
-                    } else {
-                        String::new()
-                    }
-                })
+                .x_label_formatter(&count_label)
                 .x_desc("demonstrations (log scale)")
                 .y_desc("ȳ")
                 .draw()
@@ -367,13 +370,7 @@ fn primary_svg(s: &Study, sm: &Summary, w: World, e: ExpertKind) -> anyhow::Resu
             chart
                 .configure_mesh()
                 .x_labels(hi.log2() as usize + 1)
-                .x_label_formatter(&|x: &f64| {
-                    if (x - x.round()).abs() < 1e-6 {
-                        format!("{}", 2f64.powf(x.round()) as u64)
-                    } else {
-                        String::new()
-                    }
-                })
+                .x_label_formatter(&count_label)
                 .x_desc("demonstrations (log scale)")
                 .y_desc("fraction of seeds")
                 .draw()

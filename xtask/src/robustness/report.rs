@@ -362,7 +362,7 @@ pub(crate) fn markdown(s: &Study, sm: &Summary) -> String {
          (`demonstrations`), and every run's row names its expert, seed, count, \
          demonstrations, procedure, optimiser, gradient, μ, γ and θ₀.\n\n",
     );
-    super::variants::section(&mut o, s, &sm.variants);
+    super::verdicts::section(&mut o, s, &sm.variants);
     headline(&mut o, s, sm);
     super::claims::claims(&mut o, s, sm);
     ordering_table(&mut o, s, sm);
