@@ -18,9 +18,12 @@
 //! the child times the fastest of up to three builds. `ltl-irl dfa` is run under
 //! `/usr/bin/time` for its peak resident memory, its wall time measured here. MONA gets the formula's standard
 //! first-order translation over finite words (LTLf → WS1S in `m2l-str` mode, De Giacomo
-//! and Vardi, IJCAI 2013), and its column is the wall time of `mona -s` on that file
-//! (parsing, code generation, automaton construction and analysis) and, in brackets,
-//! the "Total automaton construction time" it prints (`-s`, centisecond resolution).
+//! and Vardi, IJCAI 2013). MONA's whole run is `mona -q -u -w` on that file with its
+//! automaton written to a file, as ltlf2dfa invokes it (parsing, code generation,
+//! construction and the automaton written out: the same job as `ltl-irl dfa`), and the
+//! targets compare with it; beside it, `mona -s` (statistics only, no automaton
+//! printed) with, in brackets, the "Total automaton construction time" it prints
+//! (centisecond resolution).
 //! MONA builds the automaton of the formula's satisfying finite words, which for these
 //! families has the states of our good-prefix automaton plus MONA's initial state.
 
@@ -365,12 +368,12 @@ fn run_mona(f: &str, dir: &std::path::Path, limit: Duration) -> Result<(f64, Opt
     Ok((wall, construction_time(&text)))
 }
 
-/// `mona -w` on the translation of `f`, its automaton written to a file (stdout
-/// redirected by a shell): wall seconds.
+/// `mona -q -u -w` (ltlf2dfa's invocation) on the translation of `f`, its automaton
+/// written to a file (stdout redirected by a shell): wall seconds.
 fn run_mona_writing(f: &str, dir: &std::path::Path, limit: Duration) -> Result<f64, String> {
     let path = mona_file(f, dir)?;
     let out = dir.join("mona.out");
-    let script = format!("exec mona -w '{}' > '{}'", path.display(), out.display());
+    let script = format!("exec mona -q -u -w '{}' > '{}'", path.display(), out.display());
     let (wall, ok, _, _) = run_limited(Command::new("sh").args(["-c", &script]), limit)?;
     let _ = std::fs::remove_file(&out);
     if !ok {
@@ -481,12 +484,12 @@ fn table(rows: &[Row], mona: Option<&str>) -> String {
     let other = rows.iter().any(|r| r.other_seconds.is_some());
     let _ = writeln!(
         s,
-        "| family | N | length | states | construction | µs per length × state | peak RSS | `dfa --format hoa` | peak RSS | `dfa --format json` | peak RSS | MONA -s (construction) | MONA -w to a file | hoa / MONA -s | json / MONA -s |{}",
+        "| family | N | length | states | construction | µs per length × state | peak RSS | `dfa --format hoa` | peak RSS | `dfa --format json` | peak RSS | MONA -q -u -w to a file | MONA -s (construction) | hoa / MONA -w | json / MONA -w | hoa / MONA -s |{}",
         if other { " other build | other / ours |" } else { "" }
     );
     let _ = writeln!(
         s,
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|{}",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|{}",
         if other { "---:|---:|" } else { "" }
     );
     let mb = |b: f64| format!("{:.1} MB", b / 1e6);
@@ -517,18 +520,21 @@ fn table(rows: &[Row], mona: Option<&str>) -> String {
             Ok(w) => secs(*w),
             Err(why) => why.clone(),
         };
-        let ratio = |x: &Result<(f64, f64), String>| match (x, &r.mona) {
-            (Ok((w, _)), Ok((m, _))) => format!("{:.2}", w / m),
+        let ratio = |x: &Result<(f64, f64), String>, m: Result<f64, &String>| match (x, m) {
+            (Ok((w, _)), Ok(m)) => format!("{:.2}", w / m),
             _ => "–".to_string(),
         };
+        let (by_w, by_s) = (r.mona_w.as_ref().copied(), r.mona.as_ref().map(|m| m.0));
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {states} | {cons} | {per} | {peak} | {hoa} | {hoa_rss} | {json} | {json_rss} | {mona_col} | {mona_w} | {} | {} |",
-            r.family,
+            "| {} | {} | {} | {states} | {cons} | {per} | {peak} | {hoa} | {hoa_rss} | {json} | {json_rss} | {mona_w} | {mona_col} | {} | {} | {} |",
+            // A family's name may hold `|`, which would end a cell.
+            r.family.replace('|', "\\|"),
             r.size,
             r.len,
-            ratio(&r.hoa),
-            ratio(&r.json),
+            ratio(&r.hoa, by_w),
+            ratio(&r.json, by_w),
+            ratio(&r.hoa, by_s),
         );
         if let (Some(o), Ok(c)) = (r.other_seconds, &r.ours) {
             s.pop();
@@ -540,7 +546,7 @@ fn table(rows: &[Row], mona: Option<&str>) -> String {
         Some(v) => {
             let _ = writeln!(
                 s,
-                "MONA: {v}, run as `mona -s` (statistics, no automaton printed) and as `mona -w` (the whole automaton, written to a file) on the WS1S translation."
+                "MONA: {v}, run as `mona -q -u -w` (its whole run: the automaton built and written to a file, as ltlf2dfa runs it) and as `mona -s` (statistics, no automaton printed) on the WS1S translation. The targets compare with the whole run."
             );
         }
         None => {
@@ -560,15 +566,15 @@ fn targets(rows: &[Row]) -> String {
     let find =
         |family: &str, n: usize| rows.iter().find(|r| r.family.starts_with(family) && r.size == n);
     let within = |x: &Result<(f64, f64), String>, r: &Row, rss: f64| -> String {
-        match (x, &r.mona, &r.mona_w) {
-            (Ok((w, p)), Ok((m, _)), mw) => {
-                let mw = mw.as_ref().map_or(f64::NAN, |v| *v);
-                let ok = *w <= *m && *p < rss;
+        match (x, &r.mona_w, &r.mona) {
+            (Ok((w, p)), Ok(mw), ms) => {
+                let ms = ms.as_ref().map_or(f64::NAN, |v| v.0);
+                let ok = *w <= *mw && *p < rss;
                 format!(
-                    "{} ({:.2} × MONA -s, {:.2} × MONA -w), {:.1} MB: {}",
+                    "{} ({:.2} × MONA's whole run `mona -q -u -w`, {:.2} × `mona -s`), {:.1} MB: {}",
                     secs(*w),
-                    w / m,
                     w / mw,
+                    w / ms,
                     p / 1e6,
                     if ok { "met" } else { "missed" }
                 )
@@ -635,10 +641,12 @@ fn document(table: &str, command: &str, other: Option<&str>) -> String {
          and \"`dfa --format json`\" are the wall time and peak RSS (`/usr/bin/time`) of the \
          release binary `ltl-irl dfa FORMULA --format … --output FILE` run as a process \
          with its default budget: parsing, construction, the output budget's check and \
-         the streamed file. MONA's columns are the wall times of `mona -s` (statistics \
-         only; with the automaton construction time MONA prints in brackets) and of \
-         `mona -w` writing its whole automaton to a file, on the formula's first-order \
-         translation (LTLf → WS1S, `m2l-str`); the ratios divide by `mona -s`. MONA builds \
+         the streamed file. MONA's columns are the wall times of its whole run, `mona -q \
+         -u -w` writing its automaton to a file as ltlf2dfa invokes it (the same job as \
+         `ltl-irl dfa`; the targets compare with it), and of `mona -s` (statistics only, \
+         no automaton printed; with the automaton construction time MONA prints in \
+         brackets), on the formula's first-order translation (LTLf → WS1S, `m2l-str`); \
+         the ratios divide by each. MONA builds \
          the automaton of the formula's satisfying finite words, which for the co-safe \
          families has the states of our good-prefix automaton plus MONA's initial state. \
          \"other build\", when present, is the construction of the binary given to \

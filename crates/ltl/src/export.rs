@@ -24,13 +24,11 @@
 use crate::dfa::{Dfa, DfaState, Semantics, Table};
 use crate::diagram::Marks;
 use crate::error::LtlError;
-use crate::guard::{Cube, Guards, MAX_ISOP_VARS, cover, show, show_hoa};
+use crate::guard::{Cube, Guards, MAX_ISOP_VARS, Row, cover, rendered_aps, show, show_hoa};
 use serde::ser::{Serialize, SerializeMap, SerializeSeq, Serializer};
 use std::collections::HashMap;
 use std::io::{self, Write};
-
-/// The outgoing edges of one state: (target, cover).
-type Row = Vec<(u32, Vec<Cube>)>;
+use std::ops::Range;
 
 /// An output format of [`Dfa::write_to`].
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
@@ -74,12 +72,66 @@ impl ExportSize {
 /// edge a line of JSON).
 pub const DEFAULT_MAX_OUTPUT: u64 = 1 << 26;
 
-/// Per-export scratch: the diagram walk's marks and the Boolean arena of the guards.
+/// Per-export scratch: the diagram walk's marks, the Boolean arena of the guards and
+/// the row they are written to.
 #[derive(Default)]
 struct Scratch {
     marks: Marks,
     leaves: Vec<u32>,
     guards: Guards,
+    row: Row,
+}
+
+/// Most guard literals an [`Export`] keeps from its measurement for the writing (about
+/// 16 MB), so that guards made by the general ISOP are made once; a larger export makes
+/// them again as it writes, in the memory of one state.
+const KEEP_MAX_LITERALS: usize = 1 << 20;
+
+/// An export measured against its budget and ready to be written
+/// ([`Dfa::prepare_export`]); where it is small it holds the rows it measured, which
+/// [`Export::write_to`] then writes without making them again.
+pub struct Export<'a> {
+    dfa: &'a Dfa,
+    format: ExportFormat,
+    size: ExportSize,
+    /// All states' rows one after another, and the end of each state's edges.
+    kept: Option<(Row, Vec<usize>)>,
+}
+
+impl Export<'_> {
+    /// The size measured.
+    pub fn size(&self) -> ExportSize {
+        self.size
+    }
+
+    /// Writes the export, the bytes of [`Dfa::write_to`].
+    pub fn write_to(&self, out: &mut dyn Write) -> io::Result<()> {
+        let mut rows = match &self.kept {
+            Some((row, ends)) => Rows::Kept { row, ends },
+            None => Rows::Made(Box::default()),
+        };
+        self.dfa.write_with(self.format, out, &mut rows)
+    }
+}
+
+/// Where a writer reads a state's row from: made as it is needed, or kept by
+/// [`Dfa::prepare_export`].
+enum Rows<'c> {
+    Made(Box<Scratch>),
+    Kept { row: &'c Row, ends: &'c [usize] },
+}
+
+impl Rows<'_> {
+    /// The row holding `q`'s edges, and their range in it.
+    fn edges(&mut self, dfa: &Dfa, q: usize, exact: bool) -> (&Row, Range<usize>) {
+        match self {
+            Rows::Made(scratch) => {
+                dfa.row_covers(q, exact, scratch);
+                (&scratch.row, 0..scratch.row.n_edges())
+            }
+            Rows::Kept { row, ends } => (row, if q == 0 { 0 } else { ends[q - 1] }..ends[q]),
+        }
+    }
 }
 
 impl Dfa {
@@ -90,21 +142,26 @@ impl Dfa {
         }
     }
 
-    /// Targets of `q` in order of first letter, with their covers; `exact` disables
-    /// don't-cares outside a restricted alphabet.
-    fn row_covers(&self, q: usize, exact: bool, scratch: &mut Scratch) -> Row {
+    /// Targets of `q` in order of first letter, with their covers, in `scratch.row`;
+    /// `exact` disables don't-cares outside a restricted alphabet.
+    fn row_covers(&self, q: usize, exact: bool, scratch: &mut Scratch) {
         match &self.table {
             Table::Diagrams { nodes, roots } => {
                 nodes.leaves(roots[q], &mut scratch.marks, q as u32, &mut scratch.leaves);
-                scratch.guards.covers(nodes, roots[q], &scratch.leaves)
+                scratch.guards.covers(nodes, roots[q], &scratch.leaves, &mut scratch.row);
             }
-            Table::Dense(delta) => self.dense_row_covers(delta, q, exact),
+            Table::Dense(delta) => {
+                scratch.row.clear();
+                for (t, cubes) in self.dense_row_covers(delta, q, exact) {
+                    scratch.row.push(t, &cubes);
+                }
+            }
         }
     }
 
     /// [`Dfa::row_covers`] of a dense row, by ISOP on its truth table over the APs it
     /// reads.
-    fn dense_row_covers(&self, delta: &[u32], q: usize, exact: bool) -> Row {
+    fn dense_row_covers(&self, delta: &[u32], q: usize, exact: bool) -> Vec<(u32, Vec<Cube>)> {
         let m = self.n_letters();
         let row = &delta[q * m..(q + 1) * m];
         let mut targets: Vec<u32> = Vec::new();
@@ -183,9 +240,13 @@ impl Dfa {
     pub fn edges(&self) -> Vec<(DfaState, DfaState, String)> {
         let mut out = Vec::new();
         let mut scratch = Scratch::default();
+        let aps = rendered_aps(&self.aps);
         for q in 0..self.n_states() {
-            for (t, cubes) in self.row_covers(q, false, &mut scratch) {
-                out.push((DfaState(q as u32), DfaState(t), show(&cubes, &self.aps)));
+            self.row_covers(q, false, &mut scratch);
+            for (t, cover) in scratch.row.iter() {
+                let mut g = String::new();
+                show(&mut g, &cover, &aps);
+                out.push((DfaState(q as u32), DfaState(t), g));
             }
         }
         out
@@ -198,9 +259,10 @@ impl Dfa {
         let mut size = ExportSize::default();
         let mut scratch = Scratch::default();
         for q in 0..self.n_states() {
-            for (_, cubes) in self.row_covers(q, format.exact(), &mut scratch) {
+            self.row_covers(q, format.exact(), &mut scratch);
+            for (_, cover) in scratch.row.iter() {
                 size.edges += 1;
-                size.literals += cubes.iter().map(|c| c.len() as u64).sum::<u64>();
+                size.literals += cover.literals() as u64;
             }
         }
         size
@@ -214,7 +276,44 @@ impl Dfa {
         format: ExportFormat,
         max_entries: u64,
     ) -> Result<ExportSize, LtlError> {
-        let size = self.export_size(format);
+        self.prepare_export(format, max_entries).map(|e| e.size())
+    }
+
+    /// [`Dfa::check_export`], and the export ready to write: the rows it measured are
+    /// kept where they have at most about a million guard literals, so that
+    /// [`Export::write_to`] does not make them again.
+    pub fn prepare_export(
+        &self,
+        format: ExportFormat,
+        max_entries: u64,
+    ) -> Result<Export<'_>, LtlError> {
+        self.prepare_export_keeping(format, max_entries, KEEP_MAX_LITERALS)
+    }
+
+    /// [`Dfa::prepare_export`], keeping the rows while they have at most `keep`
+    /// literals.
+    fn prepare_export_keeping(
+        &self,
+        format: ExportFormat,
+        max_entries: u64,
+        keep: usize,
+    ) -> Result<Export<'_>, LtlError> {
+        let mut size = ExportSize::default();
+        let mut scratch = Scratch::default();
+        let mut kept = Some((Row::default(), Vec::with_capacity(self.n_states())));
+        for q in 0..self.n_states() {
+            self.row_covers(q, format.exact(), &mut scratch);
+            size.edges += scratch.row.n_edges() as u64;
+            size.literals += scratch.row.n_literals() as u64;
+            if let Some((row, ends)) = &mut kept {
+                if row.n_literals() + scratch.row.n_literals() > keep {
+                    kept = None;
+                } else {
+                    row.append(&scratch.row);
+                    ends.push(row.n_edges());
+                }
+            }
+        }
         if size.entries() > max_entries {
             return Err(LtlError::OutputTooLarge {
                 edges: size.edges,
@@ -222,7 +321,7 @@ impl Dfa {
                 limit: max_entries,
             });
         }
-        Ok(size)
+        Ok(Export { dfa: self, format, size, kept })
     }
 
     /// Writes the automaton in `format` to `out` as it is made, a state at a time (no
@@ -230,14 +329,19 @@ impl Dfa {
     /// [`Dfa::to_json`] pretty-printed with a final newline. Wrap a file in a
     /// `BufWriter`.
     pub fn write_to(&self, format: ExportFormat, out: &mut dyn Write) -> io::Result<()> {
+        self.write_with(format, out, &mut Rows::Made(Box::default()))
+    }
+
+    fn write_with(
+        &self,
+        format: ExportFormat,
+        out: &mut dyn Write,
+        rows: &mut Rows,
+    ) -> io::Result<()> {
         match format {
-            ExportFormat::Hoa => self.write_hoa(out),
-            ExportFormat::Dot => self.write_dot(out),
-            ExportFormat::Json => {
-                serde_json::to_writer_pretty(&mut *out, &JsonView(self))
-                    .map_err(io::Error::from)?;
-                out.write_all(b"\n")
-            }
+            ExportFormat::Hoa => self.write_hoa(out, rows),
+            ExportFormat::Dot => self.write_dot(out, rows),
+            ExportFormat::Json => self.write_json(out, rows),
         }
     }
 
@@ -282,7 +386,7 @@ impl Dfa {
         String::from_utf8(bytes).unwrap_or_default()
     }
 
-    fn write_hoa(&self, s: &mut dyn Write) -> io::Result<()> {
+    fn write_hoa(&self, s: &mut dyn Write, rows: &mut Rows) -> io::Result<()> {
         writeln!(s, "HOA: v1")?;
         writeln!(s, "States: {}", self.n_states())?;
         writeln!(s, "Start: {}", self.initial)?;
@@ -316,18 +420,31 @@ impl Dfa {
             )?;
         }
         writeln!(s, "--BODY--")?;
-        let mut scratch = Scratch::default();
+        let mut text = String::new();
         for q in 0..self.n_states() {
             let acc = if self.accepting[q] { " {0}" } else { "" };
-            writeln!(s, "State: {q} \"{}\"{acc}", escape(&self.state_names[q]))?;
-            for (t, cubes) in self.row_covers(q, true, &mut scratch) {
-                writeln!(s, "[{}] {t}", show_hoa(&cubes))?;
+            text.push_str("State: ");
+            push_int(&mut text, q as u64);
+            text.push_str(" \"");
+            escape_into(&mut text, &self.state_names[q]);
+            text.push('"');
+            text.push_str(acc);
+            text.push('\n');
+            let (row, edges) = rows.edges(self, q, true);
+            for (t, cover) in row.iter_edges(edges) {
+                text.push('[');
+                show_hoa(&mut text, &cover);
+                text.push_str("] ");
+                push_int(&mut text, u64::from(t));
+                text.push('\n');
             }
+            flush_if_large(s, &mut text)?;
         }
-        writeln!(s, "--END--")
+        text.push_str("--END--\n");
+        s.write_all(text.as_bytes())
     }
 
-    fn write_dot(&self, s: &mut dyn Write) -> io::Result<()> {
+    fn write_dot(&self, s: &mut dyn Write, rows: &mut Rows) -> io::Result<()> {
         writeln!(s, "digraph dfa {{")?;
         if self.semantics == Semantics::Finite {
             writeln!(
@@ -349,14 +466,84 @@ impl Dfa {
             };
             writeln!(s, "  {q} [label=\"{q}\\n{}\"{extra}];", escape(&self.state_names[q]))?;
         }
-        let mut scratch = Scratch::default();
+        let aps = rendered_aps(&self.aps);
+        let (mut text, mut g) = (String::new(), String::new());
         for q in 0..self.n_states() {
-            for (t, cubes) in self.row_covers(q, false, &mut scratch) {
-                let g = show(&cubes, &self.aps);
-                writeln!(s, "  {q} -> {t} [label=\"{}\"];", escape(&g))?;
+            let (row, edges) = rows.edges(self, q, false);
+            for (t, cover) in row.iter_edges(edges) {
+                g.clear();
+                show(&mut g, &cover, &aps);
+                text.push_str("  ");
+                push_int(&mut text, q as u64);
+                text.push_str(" -> ");
+                push_int(&mut text, u64::from(t));
+                text.push_str(" [label=\"");
+                escape_into(&mut text, &g);
+                text.push_str("\"];\n");
             }
+            flush_if_large(s, &mut text)?;
         }
-        writeln!(s, "}}")
+        text.push_str("}\n");
+        s.write_all(text.as_bytes())
+    }
+
+    /// The bytes of [`Dfa::to_json`] pretty-printed by `serde_json` (two-space indent)
+    /// with a final newline, written by hand a state at a time: serde's pretty
+    /// printer spent most of a large export formatting and escaping. A test compares
+    /// both on every automaton of the export tests.
+    fn write_json(&self, s: &mut dyn Write, rows: &mut Rows) -> io::Result<()> {
+        let mut text = String::from("{\n");
+        let accepting = (0..self.n_states()).filter(|&q| self.accepting[q]).map(|q| q as u64);
+        json_ints(&mut text, "accepting", accepting);
+        text.push_str("  \"aps\": ");
+        if self.aps.is_empty() {
+            text.push_str("[]");
+        } else {
+            text.push('[');
+            for (k, a) in self.aps.iter().enumerate() {
+                text.push_str(if k == 0 { "\n    " } else { ",\n    " });
+                json_str(&mut text, a);
+            }
+            text.push_str("\n  ]");
+        }
+        text.push_str(",\n  \"edges\": [");
+        let aps = rendered_aps(&self.aps);
+        let mut g = String::new();
+        let mut first = true;
+        for q in 0..self.n_states() {
+            let (row, edges) = rows.edges(self, q, false);
+            for (t, cover) in row.iter_edges(edges) {
+                g.clear();
+                show(&mut g, &cover, &aps);
+                text.push_str(if first {
+                    "\n    {\n      \"from\": "
+                } else {
+                    ",\n    {\n      \"from\": "
+                });
+                first = false;
+                push_int(&mut text, q as u64);
+                text.push_str(",\n      \"guard\": ");
+                json_str(&mut text, &g);
+                text.push_str(",\n      \"to\": ");
+                push_int(&mut text, u64::from(t));
+                text.push_str("\n    }");
+            }
+            flush_if_large(s, &mut text)?;
+        }
+        text.push_str(if first { "],\n" } else { "\n  ],\n" });
+        text.push_str("  \"initial\": ");
+        push_int(&mut text, u64::from(self.initial));
+        text.push_str(",\n");
+        json_ints(&mut text, "rejecting", self.trap.iter().map(|&t| u64::from(t)));
+        if self.semantics == Semantics::Finite {
+            text.push_str("  \"semantics\": ");
+            json_str(&mut text, self.semantics.name());
+            text.push_str(",\n");
+        }
+        text.push_str("  \"states\": ");
+        push_int(&mut text, self.n_states() as u64);
+        text.push_str("\n}\n");
+        s.write_all(text.as_bytes())
     }
 }
 
@@ -397,11 +584,14 @@ impl Serialize for JsonEdges<'_> {
     fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
         let dfa = self.0;
         let mut scratch = Scratch::default();
+        let aps = rendered_aps(&dfa.aps);
+        let mut guard = String::new();
         let mut seq = ser.serialize_seq(None)?;
         for q in 0..dfa.n_states() {
-            let row = dfa.row_covers(q, false, &mut scratch);
-            for (t, cubes) in row {
-                let guard = show(&cubes, &dfa.aps);
+            dfa.row_covers(q, false, &mut scratch);
+            for (t, cover) in scratch.row.iter() {
+                guard.clear();
+                show(&mut guard, &cover, &aps);
                 seq.serialize_element(&JsonEdge { from: q, to: t, guard: &guard })?;
             }
         }
@@ -421,5 +611,111 @@ impl Serialize for JsonEdge<'_> {
 
 /// Escapes `\` and `"` for a double-quoted HOA or DOT string.
 fn escape(x: &str) -> String {
-    x.replace('\\', "\\\\").replace('"', "\\\"")
+    let mut out = String::with_capacity(x.len());
+    escape_into(&mut out, x);
+    out
+}
+
+/// Appends `x` to `out` with `\` and `"` escaped, as [`escape`].
+fn escape_into(out: &mut String, x: &str) {
+    for c in x.chars() {
+        if c == '\\' || c == '"' {
+            out.push('\\');
+        }
+        out.push(c);
+    }
+}
+
+/// Appends the decimal digits of `x`.
+fn push_int(out: &mut String, x: u64) {
+    let mut buf = [0u8; 20];
+    let mut i = buf.len();
+    let mut x = x;
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (x % 10) as u8;
+        x /= 10;
+        if x == 0 {
+            break;
+        }
+    }
+    // The digits are ASCII, so always UTF-8.
+    out.push_str(std::str::from_utf8(&buf[i..]).unwrap_or_default());
+}
+
+/// Appends `x` as a JSON string, escaped as `serde_json` escapes it (quotes,
+/// backslashes and control characters; other text as it is).
+fn json_str(out: &mut String, x: &str) {
+    if x.bytes().all(|b| b >= 0x20 && b != b'"' && b != b'\\') {
+        out.push('"');
+        out.push_str(x);
+        out.push('"');
+    } else {
+        // serde_json's own escaping for the rare string that needs it.
+        out.push_str(&serde_json::to_string(x).unwrap_or_default());
+    }
+}
+
+/// Appends a pretty-printed `"key": [ints],` line group at the top level of the JSON
+/// export (`[]` when empty, as serde_json prints it).
+fn json_ints(out: &mut String, key: &str, xs: impl Iterator<Item = u64>) {
+    out.push_str("  \"");
+    out.push_str(key);
+    out.push_str("\": [");
+    let mut any = false;
+    for x in xs {
+        out.push_str(if any { ",\n    " } else { "\n    " });
+        any = true;
+        push_int(out, x);
+    }
+    out.push_str(if any { "\n  ],\n" } else { "],\n" });
+}
+
+/// Writes `text` to `s` and clears it once it holds more than 64 KiB, so that an export
+/// streams in large writes and its memory stays bounded.
+fn flush_if_large(s: &mut dyn Write, text: &mut String) -> io::Result<()> {
+    if text.len() > 1 << 16 {
+        s.write_all(text.as_bytes())?;
+        text.clear();
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BuildOptions, Semantics};
+
+    /// An export written from kept rows, from rows kept for part of the states and then
+    /// dropped, and from rows made as it writes, has the bytes of [`Dfa::write_to`].
+    #[test]
+    fn kept_and_remade_rows_write_the_same_bytes() {
+        let cases = [
+            ("F a & F b & F c & F d", Semantics::CoSafe),
+            ("(a U b) | (c U (d & X e))", Semantics::CoSafe),
+            ("G(p1 -> F q1) & G(p2 -> F q2) & G(p3 -> F q3)", Semantics::Finite),
+            // A quoted name: JSON escapes the quotes of its guards.
+            ("F \"a b\" & (c U \"d\\\\e\")", Semantics::CoSafe),
+        ];
+        for (f, semantics) in cases {
+            let dfa = Dfa::build_as(f, semantics, &BuildOptions::default()).unwrap();
+            for format in [ExportFormat::Hoa, ExportFormat::Dot, ExportFormat::Json] {
+                let mut direct = Vec::new();
+                dfa.write_to(format, &mut direct).unwrap();
+                if format == ExportFormat::Json {
+                    let serde = serde_json::to_string_pretty(&dfa.to_json()).unwrap() + "\n";
+                    assert_eq!(String::from_utf8(direct.clone()).unwrap(), serde, "{f}");
+                }
+                let all = dfa.export_size(format).literals as usize;
+                for keep in [0, all / 2, all, usize::MAX] {
+                    let export = dfa.prepare_export_keeping(format, u64::MAX, keep).unwrap();
+                    assert_eq!(export.kept.is_some(), keep >= all, "{f} {format:?} keep {keep}");
+                    assert_eq!(export.size(), dfa.export_size(format));
+                    let mut out = Vec::new();
+                    export.write_to(&mut out).unwrap();
+                    assert_eq!(out, direct, "{f} {format:?} keep {keep}");
+                }
+            }
+        }
+    }
 }

@@ -13,6 +13,7 @@
 use crate::diagram::{Diagrams, Ref, leaf, leaf_value};
 use crate::formula::write_ap;
 use rustc_hash::FxHashMap as FxMap;
+use std::ops::Range;
 
 /// A product term: (AP index, polarity) pairs sorted by AP index; empty means `true`.
 pub(crate) type Cube = Vec<(usize, bool)>;
@@ -111,27 +112,25 @@ pub(crate) struct Guards {
 
 impl Guards {
     /// The targets of `root` (a state's diagram in `nodes`) in order of first letter
-    /// (`order`), each with its irredundant cover (cubes sorted as [`cover`] sorts them).
-    pub fn covers(&mut self, nodes: &Diagrams, root: Ref, order: &[u32]) -> Vec<(u32, Vec<Cube>)> {
-        if let Some(row) = single_paths(nodes, root, order) {
-            return row;
+    /// (`order`), each with its irredundant cover (cubes sorted as [`cover`] sorts them),
+    /// written to `row`.
+    pub fn covers(&mut self, nodes: &Diagrams, root: Ref, order: &[u32], row: &mut Row) {
+        if single_paths(nodes, root, order, row) {
+            return;
         }
         self.bdd.clear();
         self.ops.clear();
         self.below.clear();
         let all = self.targets_below(nodes, root);
-        order
-            .iter()
-            .map(|&t| {
-                let f = all.binary_search_by_key(&t, |e| e.0).map_or(FALSE, |i| all[i].1);
-                let (mut cubes, _) = self.isop(f, f);
-                for c in &mut cubes {
-                    c.sort_unstable();
-                }
-                sort_cover(&mut cubes);
-                (t, cubes)
-            })
-            .collect()
+        for &t in order {
+            let f = all.binary_search_by_key(&t, |e| e.0).map_or(FALSE, |i| all[i].1);
+            let (mut cubes, _) = self.isop(f, f);
+            for c in &mut cubes {
+                c.sort_unstable();
+            }
+            sort_cover(&mut cubes);
+            row.push(t, &cubes);
+        }
     }
 
     /// For each leaf value under `r`, the BDD of the letters leading to it.
@@ -247,20 +246,21 @@ impl Guards {
     }
 }
 
-/// A node of [`single_paths`]' walk: the diagram, the length of the path to it, and the
-/// literal of the path's cube that led to it (none at the root).
-type PathStep = (Ref, usize, Option<(usize, bool)>);
-
 /// The covers of a state whose targets are each reached by one path of its diagram
 /// (the common case: then a target's letters are that path's cube, its own ISOP), by
-/// walking the paths; `None` when a target has two paths or the paths are more than a
-/// few times the targets (a shared diagram), for [`Guards::covers`]' general ISOP.
-fn single_paths(nodes: &Diagrams, root: Ref, order: &[u32]) -> Option<Vec<(u32, Vec<Cube>)>> {
-    let budget = 4 * order.len() + 64;
-    let mut found: FxMap<u32, Cube> = FxMap::default();
-    let mut path: Cube = Vec::new();
-    let mut stack: Vec<PathStep> = vec![(root, 0, None)];
-    let mut walked = 0;
+/// walking the paths into `row`; `false` when a target has two paths, for
+/// [`Guards::covers`]' general ISOP (`row` is then cleared). The walk visits the leaves
+/// in order of first letter, as [`Diagrams::leaves`] lists them in `order`, so a
+/// target's cover is written as its path ends and the walk stops at the first leaf
+/// that is not the next of `order` (a target met twice): its cost is the paths'.
+fn single_paths(nodes: &Diagrams, root: Ref, order: &[u32], row: &mut Row) -> bool {
+    row.clear();
+    let path = &mut row.path;
+    path.clear();
+    let stack = &mut row.stack;
+    stack.clear();
+    stack.push((root, 0, None));
+    let mut k = 0;
     while let Some((r, depth, lit)) = stack.pop() {
         path.truncate(depth);
         if let Some(l) = lit {
@@ -268,15 +268,16 @@ fn single_paths(nodes: &Diagrams, root: Ref, order: &[u32]) -> Option<Vec<(u32, 
         }
         match leaf_value(r) {
             Some(t) => {
-                walked += 1;
-                if walked > budget {
-                    return None;
+                if order.get(k) != Some(&t) {
+                    row.clear();
+                    return false;
                 }
-                let mut cube = path.clone();
-                cube.reverse();
-                if found.insert(t, cube).is_some() {
-                    return None;
-                }
+                k += 1;
+                // The path runs from the highest variable down: reversed, the cube is
+                // sorted by AP index.
+                row.lits.extend(path.iter().rev());
+                row.cubes.push(row.lits.len() as u32);
+                row.edges.push((t, row.cubes.len() as u32));
             }
             None => {
                 let n = nodes.node(r);
@@ -286,37 +287,150 @@ fn single_paths(nodes: &Diagrams, root: Ref, order: &[u32]) -> Option<Vec<(u32, 
             }
         }
     }
-    order.iter().map(|t| found.remove(t).map(|c| (*t, vec![c]))).collect()
+    if k != order.len() {
+        row.clear();
+        return false;
+    }
+    true
 }
 
-/// A cover in the crate's guard syntax: `!`, `&`, `|`, parentheses, AP names (quoted
-/// where not identifiers), `true` (and `false` for an empty cover).
-pub(crate) fn show(cubes: &[Cube], aps: &[String]) -> String {
-    show_with(cubes, " | ", " & ", "true", "false", |out, i| {
-        let _ = write_ap(out, &aps[i]);
-    })
+/// A node of [`single_paths`]' walk: the diagram, the length of the path to it, and the
+/// literal of the path's cube that led to it (none at the root).
+type PathStep = (Ref, usize, Option<(usize, bool)>);
+
+/// One state's edges with their covers, flat (targets, cubes and literals in three
+/// vectors) so that a row is made and written without an allocation per edge; reused
+/// from state to state.
+#[derive(Default)]
+pub(crate) struct Row {
+    /// (target, end of its cubes in `cubes`).
+    edges: Vec<(u32, u32)>,
+    /// Per cube, the end of its literals in `lits`.
+    cubes: Vec<u32>,
+    /// (AP index, polarity), each cube's sorted by AP index.
+    lits: Vec<(usize, bool)>,
+    /// [`single_paths`]' scratch.
+    path: Vec<(usize, bool)>,
+    stack: Vec<PathStep>,
 }
 
-/// A cover as an HOA label: AP indices, `!`, `&`, `|`, `t`, `f`.
-pub(crate) fn show_hoa(cubes: &[Cube]) -> String {
-    show_with(cubes, " | ", "&", "t", "f", |out, i| {
-        out.push_str(&i.to_string());
-    })
+impl Row {
+    pub fn clear(&mut self) {
+        self.edges.clear();
+        self.cubes.clear();
+        self.lits.clear();
+    }
+
+    /// Appends an edge to `t` with `cubes` as its cover.
+    pub fn push(&mut self, t: u32, cubes: &[Cube]) {
+        for c in cubes {
+            self.lits.extend_from_slice(c);
+            self.cubes.push(self.lits.len() as u32);
+        }
+        self.edges.push((t, self.cubes.len() as u32));
+    }
+
+    /// The edges in order: (target, its cover).
+    pub fn iter(&self) -> impl Iterator<Item = (u32, Cover<'_>)> + '_ {
+        self.iter_edges(0..self.edges.len())
+    }
+
+    /// The edges `range` of [`Row::edges`] (a state's, in a [`Row`] that holds several
+    /// states' rows one after another, [`Row::append`]).
+    pub fn iter_edges(&self, range: Range<usize>) -> impl Iterator<Item = (u32, Cover<'_>)> + '_ {
+        range.map(move |i| {
+            let (t, end) = self.edges[i];
+            let start = if i == 0 { 0 } else { self.edges[i - 1].1 as usize };
+            (t, Cover { row: self, cubes: start..end as usize })
+        })
+    }
+
+    /// Number of edges.
+    pub fn n_edges(&self) -> usize {
+        self.edges.len()
+    }
+
+    /// Number of literals over all edges.
+    pub fn n_literals(&self) -> usize {
+        self.lits.len()
+    }
+
+    /// Appends `other`'s edges after this row's.
+    pub fn append(&mut self, other: &Row) {
+        let (cubes, lits) = (self.cubes.len() as u32, self.lits.len() as u32);
+        self.lits.extend_from_slice(&other.lits);
+        self.cubes.extend(other.cubes.iter().map(|&e| e + lits));
+        self.edges.extend(other.edges.iter().map(|&(t, e)| (t, e + cubes)));
+    }
+}
+
+/// The cover of one edge of a [`Row`].
+#[derive(Clone)]
+pub(crate) struct Cover<'a> {
+    row: &'a Row,
+    cubes: Range<usize>,
+}
+
+impl<'a> Cover<'a> {
+    /// Number of cubes (0 for `false`).
+    pub fn len(&self) -> usize {
+        self.cubes.len()
+    }
+
+    /// The `i`-th cube's literals (empty for `true`).
+    pub fn cube(&self, i: usize) -> &'a [(usize, bool)] {
+        let c = self.cubes.start + i;
+        let start = if c == 0 { 0 } else { self.row.cubes[c - 1] as usize };
+        &self.row.lits[start..self.row.cubes[c] as usize]
+    }
+
+    /// Number of literals over all cubes.
+    pub fn literals(&self) -> usize {
+        (0..self.len()).map(|i| self.cube(i).len()).sum()
+    }
+}
+
+/// AP names as guards write them (quoted where not identifiers), rendered once per
+/// export rather than once per literal.
+pub(crate) fn rendered_aps(aps: &[String]) -> Vec<String> {
+    aps.iter()
+        .map(|a| {
+            let mut s = String::new();
+            let _ = write_ap(&mut s, a);
+            s
+        })
+        .collect()
+}
+
+/// Appends a cover in the crate's guard syntax to `out`: `!`, `&`, `|`, parentheses, AP
+/// names from [`rendered_aps`], `true` (and `false` for an empty cover).
+pub(crate) fn show(out: &mut String, cover: &Cover<'_>, aps: &[String]) {
+    show_with(out, cover, " | ", " & ", "true", "false", |out, i| out.push_str(&aps[i]));
+}
+
+/// Appends a cover as an HOA label to `out`: AP indices, `!`, `&`, `|`, `t`, `f`.
+pub(crate) fn show_hoa(out: &mut String, cover: &Cover<'_>) {
+    show_with(out, cover, " | ", "&", "t", "f", |out, i| {
+        use std::fmt::Write;
+        let _ = write!(out, "{i}");
+    });
 }
 
 fn show_with(
-    cubes: &[Cube],
+    out: &mut String,
+    cover: &Cover<'_>,
     or: &str,
     and: &str,
     t: &str,
     f: &str,
     ap: impl Fn(&mut String, usize),
-) -> String {
-    if cubes.is_empty() {
-        return f.to_string();
+) {
+    if cover.len() == 0 {
+        out.push_str(f);
+        return;
     }
-    let mut out = String::new();
-    for (k, c) in cubes.iter().enumerate() {
+    for k in 0..cover.len() {
+        let c = cover.cube(k);
         if k > 0 {
             out.push_str(or);
         }
@@ -324,7 +438,7 @@ fn show_with(
             out.push_str(t);
             continue;
         }
-        let paren = cubes.len() > 1 && c.len() > 1;
+        let paren = cover.len() > 1 && c.len() > 1;
         if paren {
             out.push('(');
         }
@@ -335,13 +449,12 @@ fn show_with(
             if !pol {
                 out.push('!');
             }
-            ap(&mut out, i);
+            ap(out, i);
         }
         if paren {
             out.push(')');
         }
     }
-    out
 }
 
 #[cfg(test)]
@@ -360,7 +473,11 @@ mod tests {
         for &i in dc {
             up_t[i] = true;
         }
-        assert_eq!(show(&cover(&vars, &on_t, &up_t), &aps), expect);
+        let mut row = Row::default();
+        row.push(0, &cover(&vars, &on_t, &up_t));
+        let mut out = String::new();
+        show(&mut out, &row.iter().next().unwrap().1, &aps);
+        assert_eq!(out, expect);
     }
 
     #[test]

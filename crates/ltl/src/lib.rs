@@ -16,8 +16,9 @@
 //! full alphabet (one decision diagram of distinct successors per state) → acceptance
 //! made absorbing where unavoidable → Moore minimisation → [`Dfa`], exported with
 //! [`Dfa::to_hoa`], [`Dfa::to_dot`], [`Dfa::to_json`] and [`Dfa::edges`], or streamed
-//! ([`Dfa::write_to`]) after [`Dfa::check_export`] measured it against a budget; guards
-//! come from the diagrams, not from the letters.
+//! ([`Dfa::write_to`], or [`Export::write_to`] after [`Dfa::prepare_export`] measured it
+//! against a budget and kept its rows where they are small); guards come from the
+//! diagrams, not from the letters.
 //!
 //! Architecture invariant: this crate knows nothing of probabilities, MDPs or numerics.
 
@@ -39,6 +40,6 @@ pub use dfa::{
     BuildOptions, Dfa, DfaState, Letter, STEPS_PER_STATE, STORE_BYTES_PER_STATE, Semantics,
 };
 pub use error::{ErrorKind, LtlError, MAX_ECHO};
-pub use export::{DEFAULT_MAX_OUTPUT, ExportFormat, ExportSize};
+pub use export::{DEFAULT_MAX_OUTPUT, Export, ExportFormat, ExportSize};
 pub use formula::{Formula, operator_lookalikes};
 pub use parse::{MAX_DEPTH, parse};

@@ -129,8 +129,8 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let dfa = Dfa::build_as(&args.formula, args.semantics.semantics(), &opts)
         .map_err(|e| bad_formula(&e, &args.formula))?;
     let format = args.format.export();
-    dfa.check_export(format, args.max_output as u64).map_err(|e| too_large(&e))?;
-    super::output::write_output_with(&args.output, |out| dfa.write_to(format, out))?;
+    let export = dfa.prepare_export(format, args.max_output as u64).map_err(|e| too_large(&e))?;
+    super::output::write_output_with(&args.output, |out| export.write_to(out))?;
     if !verbosity.is_quiet() {
         let aps = dfa.aps();
         for (name, meant) in ltl::operator_lookalikes(aps, &|s| aps.iter().any(|a| a == s)) {
