@@ -652,6 +652,22 @@ fn paper_task_q_and_y_bar_agree_across_methods_with_small_residuals() {
     }
 }
 
+/// The product of a generated n×n grid task (seed 1, a tenth obstacles) with the paper's
+/// formula.
+fn grid_product(n: usize) -> mdp::Product {
+    let generated = mdp::GridTaskGen { n, seed: 1, obstacle_fraction: 0.1 }.generate().unwrap();
+    let grid = generated.grid.to_mdp().unwrap();
+    mdp::Product::build(&grid, mdp::generator::PAPER_FORMULA, &ltl::BuildOptions::default())
+        .unwrap()
+}
+
+/// Cold Q solves with nonlinear elimination (the default) and without.
+fn elimination_on_and_off() -> (EvalOptions, EvalOptions) {
+    let on = EvalOptions { warm_start: false, ..Default::default() };
+    let off = EvalOptions { eliminate: false, ..on.clone() };
+    (on, off)
+}
+
 /// Nonlinear elimination on a generated 15×15 grid task (the paper's formula, random
 /// features): on these draws a full Newton step on a block is rejected now and then, and
 /// the states it moves most are solved for alone before the solve goes on. With and
@@ -661,14 +677,9 @@ fn paper_task_q_and_y_bar_agree_across_methods_with_small_residuals() {
 /// (16 of these 48 draws; 3 of the first 12, where the LU steps had made 6).
 #[test]
 fn nonlinear_elimination_reaches_the_same_fixed_point_in_no_more_steps() {
-    let generated = mdp::GridTaskGen { n: 15, seed: 1, obstacle_fraction: 0.1 }.generate().unwrap();
-    let grid = generated.grid.to_mdp().unwrap();
-    let product =
-        mdp::Product::build(&grid, mdp::generator::PAPER_FORMULA, &ltl::BuildOptions::default())
-            .unwrap();
+    let product = grid_product(15);
     let m = product.mdp();
-    let on = EvalOptions { warm_start: false, ..Default::default() };
-    let off = EvalOptions { eliminate: false, ..on.clone() };
+    let (on, off) = elimination_on_and_off();
     let (mut draws_with, mut fewer) = (0, 0);
     for seed in 0..48u64 {
         let f = random_features(seed, m, 5);
@@ -728,4 +739,50 @@ fn a_passed_time_limit_stops_each_solve_with_an_error_naming_the_option() {
     over(ev.solve_q(&r).unwrap_err());
     over(ev.y_bar(&sol.pi).unwrap_err());
     over(ev.dq_dtheta(&sol, &f, GradientMode::Exact).unwrap_err());
+}
+
+/// Nonlinear elimination whose local Newton steps stall (a ghost of a fixed point of the
+/// eliminated states' equations, the rest held: a positive local minimum of their
+/// residual where the local Jacobian is singular) solves the set by the probability-one
+/// homotopy instead, from the set's current V. On 20×20 generated grids (the paper's
+/// formula, random features) that happens on 16 of these 24 draws, and each of them
+/// converges in fewer steps than without elimination (870 against 1210 in all), to the
+/// same fixed point. (On 576 draws over 20×20 to 60×60 grids, 40,991 steps against
+/// 67,766, none more, and on 2 draws another fixed point: Eq. 3 may have several.)
+#[test]
+fn stalled_eliminations_are_finished_by_the_homotopy_in_fewer_steps() {
+    let product = grid_product(20);
+    let m = product.mdp();
+    let (on, off) = elimination_on_and_off();
+    let (mut draws, mut steps_on, mut steps_off) = (0, 0, 0);
+    for seed in 0..12u64 {
+        let f = random_features(seed, m, 5);
+        for scale in [2.0, 3.0] {
+            let r = f.reward(&random_theta(seed, 5, scale));
+            let a = Evaluator::new(m, 0.9, None, on.clone()).unwrap().solve_q(&r).unwrap();
+            let b = Evaluator::new(m, 0.9, None, off.clone()).unwrap().solve_q(&r).unwrap();
+            let what = format!("seed {seed}, scale {scale}");
+            assert!(a.homotopy_eliminations <= a.eliminations, "{what}");
+            assert!(PolicyModel::Boltzmann.bellman_residual(m, &r, 0.9, &a.q) < 1e-9, "{what}");
+            if a.homotopy_eliminations > 0 {
+                // The fixed point the solve without elimination finds (on one draw of
+                // these, seed 1 at scale 2, elimination by local Newton steps alone ends
+                // at another one, 2.5% away: Eq. 3 has several there).
+                let v_scale = a.v.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+                for (x, y) in a.v.iter().zip(&b.v) {
+                    assert!((x - y).abs() < 1e-9 * v_scale, "{what}: V {x} vs {y}");
+                }
+                draws += 1;
+                assert!(
+                    a.iterations < b.iterations,
+                    "{what}: {} against {}",
+                    a.iterations,
+                    b.iterations
+                );
+                (steps_on, steps_off) = (steps_on + a.iterations, steps_off + b.iterations);
+            }
+        }
+    }
+    assert!(draws >= 12, "only {draws} of 24 draws solved an elimination by the homotopy");
+    assert!(10 * steps_on <= 8 * steps_off, "{steps_on} steps against {steps_off}");
 }

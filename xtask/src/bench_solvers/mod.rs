@@ -388,6 +388,7 @@ fn peaks_only(
     let mut t = String::from(
         "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J | full peak | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
+    let mut full = Vec::new();
     for &n in &args.sizes {
         eprintln!("bench-solvers: N = {n} (peaks only)");
         let line = child(n, Phase::Query)?;
@@ -397,6 +398,7 @@ fn peaks_only(
         let line = child(n, Phase::Full)?;
         let (full_s, full_mem): (f64, f64) = serde_json::from_str(&line)
             .with_context(|| format!("reading the (c) peak of N = {n}"))?;
+        full.push((n, states, full_s, full_mem));
         let per = |b: f64| format!("{:.0}", b / states as f64);
         let _ = writeln!(
             t,
@@ -409,6 +411,7 @@ fn peaks_only(
             per(full_mem),
         );
     }
+    t += &report::scale_targets(&full);
     print!("{t}");
     if args.write {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();

@@ -128,6 +128,58 @@ pub(super) fn targets(rows: &[Row]) -> String {
             s += "* N = 500 is not in this table: its ȳ query and one full evaluation, with their peaks, are in [bench-scale.md](bench-scale.md) (`--peaks-only`).\n"
         }
     }
+    s += "\nIssue 32 targets:\n\n";
+    match rows.iter().find(|r| r.n == 300) {
+        Some(r) => {
+            let (cold, warm) = (r.full_s / r.matvec_s, r.warm_s / r.matvec_s);
+            s += &format!(
+                "* N = 300: one full evaluation {} = {cold:.0} mat-vecs from a cold start (≤ 350: {}), {} = {warm:.0} warm-started (≤ 200: {}).\n",
+                fmt_s(r.full_s),
+                verdict(cold <= 350.0),
+                fmt_s(r.warm_s),
+                verdict(warm <= 200.0),
+            )
+        }
+        None => s += "* N = 300 was not run: the mat-vec targets are not checked.\n",
+    }
+    s += "* N = 500 and N = 1000 (the per-state cost, seconds and bytes per state of one full evaluation): [bench-scale.md](bench-scale.md).\n";
+    s
+}
+
+/// Issue 32's targets on the `--peaks-only` sizes, from (N, product states, seconds and
+/// peak bytes of one full evaluation): at N = 500 the cost per product state within 1.5×
+/// that at N = 300, at N = 1000 under 30 s and under 1 kB a product state.
+pub(super) fn scale_targets(full: &[(usize, usize, f64, f64)]) -> String {
+    let verdict = |ok: bool| if ok { "met" } else { "not met" };
+    let find = |n: usize| full.iter().find(|f| f.0 == n);
+    let mut s = String::from("\nIssue 32 targets:\n\n");
+    match (find(300), find(500)) {
+        (Some(a), Some(b)) => {
+            let ratio = (b.2 / b.1 as f64) / (a.2 / a.1 as f64);
+            s += &format!(
+                "* N = 500: one full evaluation {} for {} product states, {:.2} µs a state, {ratio:.2} × N = 300's {:.2} µs (≤ 1.5×: {}).\n",
+                fmt_s(b.2),
+                b.1,
+                1e6 * b.2 / b.1 as f64,
+                1e6 * a.2 / a.1 as f64,
+                verdict(ratio <= 1.5),
+            );
+        }
+        _ => s += "* N = 300 and N = 500 were not both run: the per-state cost is not compared.\n",
+    }
+    match find(1000) {
+        Some(c) => {
+            let per = c.3 / c.1 as f64;
+            s += &format!(
+                "* N = 1000: one full evaluation {} (< 30 s: {}), peak {} = {per:.0} bytes a product state (< 1 kB: {}).\n",
+                fmt_s(c.2),
+                verdict(c.2 < 30.0),
+                mib(c.3),
+                verdict(per < 1000.0),
+            );
+        }
+        None => s += "* N = 1000 was not run.\n",
+    }
     s
 }
 

@@ -8,11 +8,21 @@
 //! "Nonlinearly preconditioned inexact Newton algorithms", SIAM J. Sci. Comput. 24(1),
 //! 2002.
 
+use super::homotopy::Start;
 use super::line_search::{halvings, sufficient_decrease};
 use super::newton::Newton;
 use super::tuning::*;
 use crate::linalg::band::{BandLu, rcm_order};
 use crate::system::StateSystem;
+
+/// How a nonlinear elimination solved its set ([`Newton::eliminate`]).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub(crate) enum LocalSolve {
+    /// By its local Newton steps.
+    Newton,
+    /// By the homotopy, where those stalled.
+    Homotopy,
+}
 
 impl Newton<'_, '_> {
     /// Nonlinear elimination (Lanzkron, Rose and Wilkes 1996; Cai and Keyes 2002) after a
@@ -23,8 +33,13 @@ impl Newton<'_, '_> {
     /// (I − γP_w) restricted to B (a band LU after reverse Cuthill–McKee) and
     /// backtracking on max_B |G|, until max_B |G| ≤ `target`. V, Q and π change on B
     /// only; Q and π are those of the block's rows (`rows`: the rows of its i-th state at
-    /// `row_off[i]..row_off[i + 1]` of `q` and `pi`). Returns whether B was solved: to
-    /// `target`, or to [`ELIM_ACCEPT`] times its starting residual.
+    /// `row_off[i]..row_off[i + 1]` of `q` and `pi`). Where those Newton steps stall
+    /// short of that on a B of at most [`HOMOTOPY_MAX_STATES`] states, in a block larger
+    /// than that (a smaller block has the homotopy of the whole block as its last
+    /// resort), B's equations are solved by the probability-one homotopy instead
+    /// ([`Newton::homotopy_on`]). Returns
+    /// how B was solved (to `target`, or to [`ELIM_ACCEPT`] times its starting
+    /// residual), `None` where it was not.
     ///
     /// Why: on the generated grids a rejected Newton step is local. At N = 300 the step
     /// that failed at ‖G‖∞ ≈ 6.7·10⁻⁴·‖V‖∞ moved about a hundred neighbouring states by
@@ -35,6 +50,15 @@ impl Newton<'_, '_> {
     /// Newton step or two and undamped Newton steps finish it (30 → 15 steps on the
     /// first such block). The ring matters: without it the local solves of two of the
     /// three blocks stalled.
+    ///
+    /// Why the homotopy: a stalled local solve is a ghost of a fixed point of B's
+    /// equations, a positive local minimum of max_B |G| where the Jacobian is singular,
+    /// and the block's Newton steps pointed into it. At N = 500 the last 225 000-state
+    /// block met one on 15 states (local Newton 2.0·10⁻³ → 1.96·10⁻³); its Newton steps
+    /// were damped from 10⁻⁴ on, its quasi-Newton steps circled between 2·10⁻⁵ and
+    /// 7·10⁻⁵ without converging, and the Q solve needed 68 steps on the whole system
+    /// (17 s). The homotopy on those 15 states (89 steps) solves the block in 19 steps
+    /// (docs/results/solver-notes.md).
     pub(crate) fn eliminate(
         &self,
         bi: usize,
@@ -43,15 +67,13 @@ impl Newton<'_, '_> {
         target: f64,
         v: &mut [f64],
         (row_off, q, pi): (&[usize], &mut [f64], &mut [f64]),
-    ) -> bool {
+    ) -> Option<LocalSolve> {
         const OUT: u32 = u32::MAX;
         let (mdp, sys) = (self.bell.mdp, &*self.sys);
         let trans_ptr = mdp.row_ptr();
         let range = sys.block_range(bi);
         let (start, n_block) = (range.start, range.len());
-        let Some(members) = elimination_set(sys, bi, delta) else {
-            return false;
-        };
+        let members = elimination_set(sys, bi, delta)?;
         let nb = members.len();
         let in_block = |c: usize| c.checked_sub(start).filter(|&i| i < n_block);
         let mut local = vec![OUT; n_block];
@@ -80,7 +102,7 @@ impl Newton<'_, '_> {
         }
         let order = rcm_order(nb, &row_ptr, &col);
         if BandLu::cost(nb, &row_ptr, &col, &order) > ELIM_MAX_FLOPS {
-            return false;
+            return None;
         }
         let mut lu = BandLu::new(nb, &row_ptr, &col, &order);
         // G = Φ − V on B at the current V (Q and π of B's rows updated); max |G|.
@@ -99,6 +121,9 @@ impl Newton<'_, '_> {
         let first = local_residual(v, q, pi, &mut g);
         let mut res = first;
         let (mut x, mut vb, mut vals) = (vec![0.0; nb], vec![0.0; nb], vec![0.0; col.len()]);
+        // Whether the local Newton steps stopped for want of a direction (the Jacobian
+        // singular, or no step length decreasing max_B |G|) rather than at the limit.
+        let mut stalled = false;
         for _ in 0..ELIM_MAX_ITERS {
             if res <= target || !res.is_finite() {
                 break;
@@ -121,6 +146,7 @@ impl Newton<'_, '_> {
                 lu.add(e, a);
             }
             if lu.factorize().is_err() {
+                stalled = true;
                 break;
             }
             for (k, &gk) in g.iter().enumerate() {
@@ -147,12 +173,44 @@ impl Newton<'_, '_> {
                     v[sys.state(start + i)] = vb[k];
                 }
                 local_residual(v, q, pi, &mut g);
+                stalled = true;
                 break;
             }
         }
         // Only a solved B helps: a local solve that stalled leaves B's neighbours with
         // the residual and nothing gained (seen at larger θ, where it made things worse).
-        res <= target.max(ELIM_ACCEPT * first)
+        let solved = |res: f64| res <= target.max(ELIM_ACCEPT * first);
+        // A block of at most HOMOTOPY_MAX_STATES states has the homotopy of the whole
+        // block as its last resort (`Newton::run_block`), and keeps the path it had.
+        let large = n_block > HOMOTOPY_MAX_STATES;
+        if stalled && large && !solved(res) && res.is_finite() && nb <= HOMOTOPY_MAX_STATES {
+            // The local Newton steps stalled at a positive minimum of max_B |G|: a ghost
+            // of a fixed point of B's equations, the rest held. The probability-one
+            // homotopy passes it, to a zero of G_B in the box Φ maps into itself.
+            let states: Vec<usize> = members.iter().map(|&i| sys.state(start + i)).collect();
+            let in_b = |k: usize, t: usize| target_in_b(start + members[k], t);
+            let rows = |k: usize| row_off[members[k]]..row_off[members[k] + 1];
+            let before: Vec<f64> = states.iter().map(|&s| v[s]).collect();
+            let (zero, _) =
+                self.homotopy_on(r, &states, in_b, (rows, q, pi), v, target, Start::Current);
+            if let Some(x) = &zero {
+                for (k, &s) in states.iter().enumerate() {
+                    v[s] = x[k];
+                }
+            }
+            // Q and π of B's rows at V again (the curve left them at its last point).
+            res = local_residual(v, q, pi, &mut g);
+            if zero.is_some() {
+                if solved(res) {
+                    return Some(LocalSolve::Homotopy);
+                }
+                for (k, &s) in states.iter().enumerate() {
+                    v[s] = before[k];
+                }
+                res = local_residual(v, q, pi, &mut g);
+            }
+        }
+        solved(res).then_some(LocalSolve::Newton)
     }
 }
 

@@ -6,7 +6,7 @@
 //! | `newton.rs` | the one Newton stepper, for a block or the whole system |
 //! | `eliminate.rs` | nonlinear elimination after a rejected Newton step |
 //! | `line_search.rs` | backtracking on the residual |
-//! | `homotopy.rs`, `continuation.rs` | the probability-one homotopy for small stalled blocks |
+//! | `homotopy.rs`, `continuation.rs` | the probability-one homotopy for small stalled blocks and stalled eliminations |
 //! | `anderson.rs` | Anderson-accelerated sweeps |
 //! | `tuning.rs` | the constants of all of the above |
 
@@ -24,7 +24,7 @@ use crate::evaluator::{check_finite, remember};
 use crate::system::StateSystem;
 use crate::{Evaluator, QMethod, SolverError};
 use anderson::Anderson;
-use newton::{Buffers, Newton, Scope};
+use newton::{Buffers, Eliminations, Newton, Scope};
 use serde::{Deserialize, Serialize};
 use tuning::{ANDERSON_DEPTH, ANDERSON_WARMUP};
 
@@ -47,6 +47,10 @@ pub struct QSolution {
     /// [`EvalOptions::eliminate`]: crate::EvalOptions::eliminate
     #[serde(default)]
     pub eliminations: usize,
+    /// Of those, the eliminations whose set was solved by the probability-one homotopy,
+    /// where its local Newton steps stalled at a ghost of a fixed point.
+    #[serde(default)]
+    pub homotopy_eliminations: usize,
 }
 
 /// The iterate of a Q solve: V over states, Q and π over rows, Φ(V) over states.
@@ -63,7 +67,7 @@ struct Iterate {
 struct Work {
     iterations: usize,
     sweeps: usize,
-    eliminations: usize,
+    eliminations: Eliminations,
     deadline: Deadline,
 }
 
@@ -187,7 +191,8 @@ impl Evaluator<'_> {
             pi,
             iterations: work.iterations,
             residual: res,
-            eliminations: work.eliminations,
+            eliminations: work.eliminations.made,
+            homotopy_eliminations: work.eliminations.by_homotopy,
         })
     }
 
@@ -281,7 +286,8 @@ impl Evaluator<'_> {
             // (steps, max of the blocks' scales, eliminations).
             let run_all =
                 |blocks: &[usize], sys: &mut StateSystem, it: &mut Iterate, b: &mut Buffers| {
-                    let mut newton = Newton { bell, opts, sys, eliminations: 0, deadline };
+                    let eliminations = Eliminations::default();
+                    let mut newton = Newton { bell, opts, sys, eliminations, deadline };
                     let (mut total, mut scale) = (0, floor);
                     for &bi in blocks {
                         let (st, sc) = newton.run_block(bi, r, floor, &mut it.v, b);
@@ -306,7 +312,7 @@ impl Evaluator<'_> {
                 bufs.reserve(&self.q_sys, self.mdp, &here);
                 bufs2.reserve(&copy, self.mdp, &there);
                 let sys = &mut self.q_sys;
-                let ((st_a, sc_a, el_a), (st_b, sc_b, el_b)) = rayon::join(
+                let ((st_a, sc_a, mut el_a), (st_b, sc_b, el_b)) = rayon::join(
                     || run_all(&here, sys, it, bufs),
                     || run_all(&there, &mut copy, &mut it2, &mut bufs2),
                 );
@@ -319,10 +325,11 @@ impl Evaluator<'_> {
                     }
                 }
                 self.q_sys.attach(copy, &there);
-                (st_a + st_b, sc_a.max(sc_b), el_a + el_b)
+                el_a.add(el_b);
+                (st_a + st_b, sc_a.max(sc_b), el_a)
             };
             work.iterations += steps;
-            work.eliminations += eliminations;
+            work.eliminations.add(eliminations);
             floor = scale;
         }
     }
@@ -335,7 +342,7 @@ impl Evaluator<'_> {
             bell,
             opts: &self.opts,
             sys: &mut self.q_sys,
-            eliminations: 0,
+            eliminations: Eliminations::default(),
             deadline: work.deadline,
         };
         let (steps, _, _) = newton.solve(Scope::Whole, r, 1.0, &mut it.v, bufs);

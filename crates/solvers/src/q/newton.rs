@@ -13,6 +13,7 @@
 //! thread's copies of vectors over all rows had been a seventh of a full evaluation's
 //! peak at N = 300). Q and π over all states are recomputed from V after the solves.
 
+use super::eliminate::LocalSolve;
 use super::line_search::{halvings, sufficient_decrease};
 use super::tuning::*;
 use crate::bellman::Bellman;
@@ -106,7 +107,7 @@ pub(crate) struct Newton<'e, 'a> {
     pub opts: &'e EvalOptions,
     pub sys: &'e mut StateSystem,
     /// Nonlinear eliminations made, summed over the scopes solved.
-    pub eliminations: usize,
+    pub eliminations: Eliminations,
     /// When the Q solve must stop.
     pub deadline: Deadline,
 }
@@ -273,7 +274,7 @@ impl Newton<'_, '_> {
             steps: 0,
             switch,
             undamped: None,
-            eliminations: 0,
+            eliminations: Eliminations::default(),
         };
         let mut converged = false;
         loop {
@@ -328,7 +329,7 @@ impl Newton<'_, '_> {
         for (i, &s) in frame.states.iter().enumerate() {
             v[s] = phi[i];
         }
-        self.eliminations += p.eliminations;
+        self.eliminations.add(p.eliminations);
         (p.steps, converged, p.scale)
     }
 
@@ -499,15 +500,16 @@ impl Newton<'_, '_> {
                 break;
             }
             let Scope::Block(bi) = f.scope else { continue };
-            if attempt == 0 && self.opts.eliminate && p.eliminations < MAX_ELIMINATIONS {
+            if attempt == 0 && self.opts.eliminate && p.eliminations.made < MAX_ELIMINATIONS {
                 // The full step failed: solve for the states it moves most first.
                 for (i, &s) in f.states.iter().enumerate() {
                     v[s] = v_old[i];
                 }
                 let target = (ELIM_TARGET * p.res).max(f.tol * p.scale);
                 let rows = (f.row_off, &mut *q, &mut *pi);
-                if self.eliminate(bi, f.r, delta, target, &mut *v, rows) {
-                    p.eliminations += 1;
+                if let Some(how) = self.eliminate(bi, f.r, delta, target, &mut *v, rows) {
+                    p.eliminations.made += 1;
+                    p.eliminations.by_homotopy += usize::from(how == LocalSolve::Homotopy);
                     let (res3, sc3) = self.eval(f, v, q, pi, phi);
                     if res3.is_finite() {
                         // Accepted even where the block's residual rose (it does, on the
@@ -563,5 +565,20 @@ struct Progress {
     /// After an undamped Newton step, its contraction ‖G‖ after / before (for a chord
     /// step to finish, and to keep the preconditioner); `None` after any other step.
     undamped: Option<f64>,
-    eliminations: usize,
+    eliminations: Eliminations,
+}
+
+/// Nonlinear eliminations made ([`Newton::eliminate`]), and how many of them solved
+/// their set by the homotopy.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Eliminations {
+    pub made: usize,
+    pub by_homotopy: usize,
+}
+
+impl Eliminations {
+    pub(crate) fn add(&mut self, other: Eliminations) {
+        self.made += other.made;
+        self.by_homotopy += other.by_homotopy;
+    }
 }

@@ -48,7 +48,8 @@ pub(crate) const DAMPED_OK: f64 = 0.25;
 pub(crate) const CHORD_MARGIN: f64 = 0.1;
 
 /// Largest strongly connected block of the Q system on which a stalled Newton solve is
-/// finished by the homotopy of [`crate::continuation`]: a dense LU of n + 1 unknowns per
+/// finished by the homotopy of [`crate::continuation`], and largest set of a nonlinear
+/// elimination whose stalled local Newton steps it replaces: a dense LU of n + 1 unknowns per
 /// corrector iteration, about 1.2·10⁶ flops at 120. The curves seen took 26–80 steps of
 /// a few iterations each; the step limit bounds the worst case near 10¹⁰ flops.
 pub(crate) const HOMOTOPY_MAX_STATES: usize = 120;
@@ -99,7 +100,9 @@ pub(crate) fn newton_went_wrong(bad_newton: &mut usize, switch: &mut f64, rel: f
 /// leaving the Q solve to Anderson's sweeps: at N = 300 no block does, at N = 500 with
 /// the bench's θ the last block did (best 2.2·10⁻⁵ against a switch of 1.1·10⁻⁵), and
 /// 1,315 sweeps of the whole system took 108 s of a 132 s Q solve, where the whole
-/// system's Newton steps now finish it (39 s in all).
+/// system's Newton steps then finished it (39 s in all). That block's stall was a ghost on
+/// fifteen states, which the homotopy of a stalled elimination now passes
+/// ([`super::newton::Newton::eliminate`]; docs/results/solver-notes.md).
 pub(crate) fn newton_after_stall(bad_newton: usize, switch: &mut f64, best: f64, rel: f64) -> bool {
     let go = bad_newton > 0 && bad_newton < MAX_BAD_NEWTON_STEPS && best > *switch;
     if go {
