@@ -37,9 +37,8 @@ impl Newton<'_, '_> {
     /// short of that on a B of at most [`HOMOTOPY_MAX_STATES`] states, in a block larger
     /// than that (a smaller block has the homotopy of the whole block as its last
     /// resort), B's equations are solved by the probability-one homotopy instead
-    /// ([`Newton::homotopy_on`]). Returns
-    /// how B was solved (to `target`, or to [`ELIM_ACCEPT`] times its starting
-    /// residual), `None` where it was not.
+    /// ([`Newton::homotopy_on`]). Returns how B was solved (to `target`, or to
+    /// [`ELIM_ACCEPT`] times its starting residual), `None` where it was not.
     ///
     /// Why: on the generated grids a rejected Newton step is local. At N = 300 the step
     /// that failed at ‖G‖∞ ≈ 6.7·10⁻⁴·‖V‖∞ moved about a hundred neighbouring states by

@@ -24,9 +24,9 @@ impl Newton<'_, '_> {
     /// [`super::continuation`] on G(x) = x − Φ(x) over the block (V below it final),
     /// started at V = 0 and, failing that, at the block's current V ([`Start::Zero`]: a
     /// stalled iterate tends to sit next to the ghost that stalled it, where the curve
-    /// makes hairpin turns), with the dense
-    /// Jacobian I − γP_w of the block. On success the block's V is the zero found, to
-    /// ‖G‖∞ ≤ `tol_abs`; otherwise V is left as it was. Returns the steps made.
+    /// makes hairpin turns), with the dense Jacobian I − γP_w of the block. On success
+    /// the block's V is the zero found, to ‖G‖∞ ≤ `tol_abs`; otherwise V is left as it
+    /// was. Returns the steps made.
     pub(crate) fn homotopy(&self, bi: usize, r: &[f64], tol_abs: f64, v: &mut [f64]) -> usize {
         let mdp = self.bell.mdp;
         let cols = mdp.cols();
