@@ -14,6 +14,8 @@ use super::newton::Newton;
 use super::tuning::*;
 use crate::linalg::band::{BandLu, rcm_order};
 use crate::system::StateSystem;
+use mdp::Mdp;
+use std::ops::Range;
 
 /// How a nonlinear elimination solved its set ([`Newton::eliminate`]).
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -67,77 +69,92 @@ impl Newton<'_, '_> {
         v: &mut [f64],
         (row_off, q, pi): (&[usize], &mut [f64], &mut [f64]),
     ) -> Option<LocalSolve> {
-        const OUT: u32 = u32::MAX;
-        let (mdp, sys) = (self.bell.mdp, &*self.sys);
-        let trans_ptr = mdp.row_ptr();
-        let range = sys.block_range(bi);
-        let (start, n_block) = (range.start, range.len());
-        let members = elimination_set(sys, bi, delta)?;
-        let nb = members.len();
-        let in_block = |c: usize| c.checked_sub(start).filter(|&i| i < n_block);
-        let mut local = vec![OUT; n_block];
-        for (k, &i) in members.iter().enumerate() {
-            local[i] = k as u32;
-        }
-        // The local index of the target of MDP transition t from active index p, where
-        // it is in B.
-        let target_in_b = |p: usize, t: usize| {
-            sys.transition_target(p, t).and_then(in_block).map(|j| local[j]).filter(|&l| l != OUT)
-        };
-        // The pattern of (I − γP)_BB, each row sorted, with its diagonal.
-        let (mut row_ptr, mut col, mut cols) = (vec![0usize], Vec::<u32>::new(), Vec::new());
-        for (k, &i) in members.iter().enumerate() {
-            cols.clear();
-            cols.push(k as u32);
-            for row in mdp.rows(sys.state(start + i)) {
-                cols.extend(
-                    (trans_ptr[row]..trans_ptr[row + 1]).filter_map(|t| target_in_b(start + i, t)),
-                );
-            }
-            cols.sort_unstable();
-            cols.dedup();
-            col.extend_from_slice(&cols);
-            row_ptr.push(col.len());
-        }
+        let set = Set::new(self.sys, bi, elimination_set(self.sys, bi, delta)?, row_off);
+        let nb = set.len();
+        let (row_ptr, col) = set.pattern(self.bell.mdp);
         let order = rcm_order(nb, &row_ptr, &col);
         if BandLu::cost(nb, &row_ptr, &col, &order) > ELIM_MAX_FLOPS {
             return None;
         }
         let mut lu = BandLu::new(nb, &row_ptr, &col, &order);
-        // G = Φ − V on B at the current V (Q and π of B's rows updated); max |G|.
-        let local_residual = |v: &[f64], q: &mut [f64], pi: &mut [f64], g: &mut [f64]| {
-            let mut m: f64 = 0.0;
-            for (k, &i) in members.iter().enumerate() {
-                let s = sys.state(start + i);
-                let rows = row_off[i]..row_off[i + 1];
-                g[k] = self.bell.state_update_rows(r, v, s, &mut q[rows.clone()], &mut pi[rows])
-                    - v[s];
-                m = m.max(g[k].abs());
-            }
-            m
-        };
         let mut g = vec![0.0; nb];
-        let first = local_residual(v, q, pi, &mut g);
+        let first = self.set_residual(&set, r, v, (q, pi), &mut g);
+        let pattern = (&row_ptr[..], &col[..]);
+        let (res, stalled) =
+            self.local_newton(&set, pattern, &mut lu, r, target, first, v, (q, pi), &mut g);
+        // Only a solved B helps: a local solve that stalled leaves B's neighbours with
+        // the residual and nothing gained (seen at larger θ, where it made things worse).
+        let solved = |res: f64| res <= target.max(ELIM_ACCEPT * first);
+        if solved(res) {
+            return Some(LocalSolve::Newton);
+        }
+        // A block of at most HOMOTOPY_MAX_STATES states has the homotopy of the whole
+        // block as its last resort (`Newton::run_block`), and keeps the path it had.
+        let large = set.n_block > HOMOTOPY_MAX_STATES;
+        let by_homotopy = stalled
+            && large
+            && res.is_finite()
+            && nb <= HOMOTOPY_MAX_STATES
+            && self.set_by_homotopy(&set, r, target, v, (q, pi), &mut g, solved);
+        by_homotopy.then_some(LocalSolve::Homotopy)
+    }
+
+    /// G = Φ − V on B at `v` into `g` (Q and π of B's rows updated); max |G|.
+    fn set_residual(
+        &self,
+        set: &Set<'_>,
+        r: &[f64],
+        v: &[f64],
+        (q, pi): (&mut [f64], &mut [f64]),
+        g: &mut [f64],
+    ) -> f64 {
+        let mut m: f64 = 0.0;
+        for (k, gk) in g.iter_mut().enumerate() {
+            let s = set.state(k);
+            let rows = set.rows(k);
+            *gk = self.bell.state_update_rows(r, v, s, &mut q[rows.clone()], &mut pi[rows]) - v[s];
+            m = m.max(gk.abs());
+        }
+        m
+    }
+
+    /// The local Newton steps of [`Newton::eliminate`] on B, from max_B |G| = `first`
+    /// (G in `g`): the exact Jacobian (I − γP_w)_BB of the `pattern` (rows sorted, with
+    /// their diagonals) factorised by `lu`, backtracking on max_B |G|, until it is at most
+    /// `target` or [`ELIM_MAX_ITERS`] steps. Returns the residual reached and whether the
+    /// steps stopped for want of a direction (the Jacobian singular, or no step length
+    /// decreasing max_B |G|) rather than at the target or the limit.
+    #[allow(clippy::too_many_arguments)]
+    fn local_newton(
+        &self,
+        set: &Set<'_>,
+        (row_ptr, col): (&[usize], &[u32]),
+        lu: &mut BandLu,
+        r: &[f64],
+        target: f64,
+        first: f64,
+        v: &mut [f64],
+        (q, pi): (&mut [f64], &mut [f64]),
+        g: &mut [f64],
+    ) -> (f64, bool) {
+        let nb = set.len();
         let mut res = first;
         let (mut x, mut vb, mut vals) = (vec![0.0; nb], vec![0.0; nb], vec![0.0; col.len()]);
-        // Whether the local Newton steps stopped for want of a direction (the Jacobian
-        // singular, or no step length decreasing max_B |G|) rather than at the limit.
-        let mut stalled = false;
         for _ in 0..ELIM_MAX_ITERS {
             if res <= target || !res.is_finite() {
                 break;
             }
             // (I − γP_w)_BB with w = π(1 + Q − Φ), Φ = G + V.
             vals.iter_mut().for_each(|e| *e = 0.0);
-            for (k, &i) in members.iter().enumerate() {
-                let s = sys.state(start + i);
+            for k in 0..nb {
+                let s = set.state(k);
                 let cols = &col[row_ptr[k]..row_ptr[k + 1]];
                 let at = |l: u32| row_ptr[k] + cols.binary_search(&l).unwrap_or(0);
                 vals[at(k as u32)] += 1.0;
                 let phi = g[k] + v[s];
-                let target = |t| target_in_b(start + i, t);
-                let rows = row_off[i]..row_off[i + 1];
+                let rows = set.rows(k);
                 let (q, pi) = (&q[rows.clone()], &pi[rows]);
+                let target = |t| set.target(k, t);
                 self.bell.jacobian_row(s, (q, pi), phi, target, |l, a| vals[at(l)] -= a);
             }
             lu.clear();
@@ -145,22 +162,21 @@ impl Newton<'_, '_> {
                 lu.add(e, a);
             }
             if lu.factorize().is_err() {
-                stalled = true;
-                break;
+                return (res, true);
             }
             for (k, &gk) in g.iter().enumerate() {
                 x[lu.pos[k] as usize] = gk;
             }
             lu.solve(&mut x, false);
-            for (k, &i) in members.iter().enumerate() {
-                vb[k] = v[sys.state(start + i)];
+            for (k, b) in vb.iter_mut().enumerate() {
+                *b = v[set.state(k)];
             }
             let mut moved = false;
             for t in halvings() {
-                for (k, &i) in members.iter().enumerate() {
-                    v[sys.state(start + i)] = vb[k] + t * x[lu.pos[k] as usize];
+                for (k, &b) in vb.iter().enumerate() {
+                    v[set.state(k)] = b + t * x[lu.pos[k] as usize];
                 }
-                let res2 = local_residual(v, q, pi, &mut g);
+                let res2 = self.set_residual(set, r, v, (q, pi), g);
                 if sufficient_decrease(res, res2, t) {
                     res = res2;
                     moved = true;
@@ -168,48 +184,133 @@ impl Newton<'_, '_> {
                 }
             }
             if !moved {
-                for (k, &i) in members.iter().enumerate() {
-                    v[sys.state(start + i)] = vb[k];
+                for (k, &b) in vb.iter().enumerate() {
+                    v[set.state(k)] = b;
                 }
-                local_residual(v, q, pi, &mut g);
-                stalled = true;
-                break;
+                self.set_residual(set, r, v, (q, pi), g);
+                return (res, true);
             }
         }
-        // Only a solved B helps: a local solve that stalled leaves B's neighbours with
-        // the residual and nothing gained (seen at larger θ, where it made things worse).
-        let solved = |res: f64| res <= target.max(ELIM_ACCEPT * first);
-        // A block of at most HOMOTOPY_MAX_STATES states has the homotopy of the whole
-        // block as its last resort (`Newton::run_block`), and keeps the path it had.
-        let large = n_block > HOMOTOPY_MAX_STATES;
-        if stalled && large && !solved(res) && res.is_finite() && nb <= HOMOTOPY_MAX_STATES {
-            // The local Newton steps stalled at a positive minimum of max_B |G|: a ghost
-            // of a fixed point of B's equations, the rest held. The probability-one
-            // homotopy passes it, to a zero of G_B in the box Φ maps into itself.
-            let states: Vec<usize> = members.iter().map(|&i| sys.state(start + i)).collect();
-            let in_b = |k: usize, t: usize| target_in_b(start + members[k], t);
-            let rows = |k: usize| row_off[members[k]]..row_off[members[k] + 1];
-            let before: Vec<f64> = states.iter().map(|&s| v[s]).collect();
-            let (zero, _) =
-                self.homotopy_on(r, &states, in_b, (rows, q, pi), v, target, Start::Current);
-            if let Some(x) = &zero {
-                for (k, &s) in states.iter().enumerate() {
-                    v[s] = x[k];
-                }
-            }
-            // Q and π of B's rows at V again (the curve left them at its last point).
-            res = local_residual(v, q, pi, &mut g);
-            if zero.is_some() {
-                if solved(res) {
-                    return Some(LocalSolve::Homotopy);
-                }
-                for (k, &s) in states.iter().enumerate() {
-                    v[s] = before[k];
-                }
-                res = local_residual(v, q, pi, &mut g);
+        (res, false)
+    }
+
+    /// B's equations solved by the probability-one homotopy, from B's current V
+    /// ([`Newton::homotopy_on`]), where the local Newton steps stalled at a positive
+    /// minimum of max_B |G|: a ghost of a fixed point of B's equations, the rest held.
+    /// The curve passes it, to a zero of G_B in the box Φ maps into itself. Whether that
+    /// zero counts as `solved`; otherwise V on B is as it was. Q and π of B's rows are
+    /// those at V either way (the curve leaves them at its last point).
+    #[allow(clippy::too_many_arguments)]
+    fn set_by_homotopy(
+        &self,
+        set: &Set<'_>,
+        r: &[f64],
+        target: f64,
+        v: &mut [f64],
+        (q, pi): (&mut [f64], &mut [f64]),
+        g: &mut [f64],
+        solved: impl Fn(f64) -> bool,
+    ) -> bool {
+        let states: Vec<usize> = (0..set.len()).map(|k| set.state(k)).collect();
+        let before: Vec<f64> = states.iter().map(|&s| v[s]).collect();
+        let in_b = |k: usize, t: usize| set.target(k, t);
+        let rows = |k: usize| set.rows(k);
+        let (zero, _) = self.homotopy_on(
+            r,
+            &states,
+            in_b,
+            (rows, &mut *q, &mut *pi),
+            v,
+            target,
+            Start::Current,
+        );
+        if let Some(x) = &zero {
+            for (k, &s) in states.iter().enumerate() {
+                v[s] = x[k];
             }
         }
-        solved(res).then_some(LocalSolve::Newton)
+        let res = self.set_residual(set, r, v, (&mut *q, &mut *pi), g);
+        if zero.is_none() {
+            return false;
+        }
+        if solved(res) {
+            return true;
+        }
+        for (k, &s) in states.iter().enumerate() {
+            v[s] = before[k];
+        }
+        self.set_residual(set, r, v, (q, pi), g);
+        false
+    }
+}
+
+/// The set B of an elimination on one block: its states (block-local, sorted), the index
+/// in B of each of the block's states, and where the rows' Q and π of each block state
+/// are (`row_off`: the i-th state's at `row_off[i]..row_off[i + 1]`).
+struct Set<'s> {
+    sys: &'s StateSystem,
+    start: usize,
+    n_block: usize,
+    members: Vec<usize>,
+    /// Per block-local state, its index in B, or [`Set::OUT`].
+    local: Vec<u32>,
+    row_off: &'s [usize],
+}
+
+impl<'s> Set<'s> {
+    const OUT: u32 = u32::MAX;
+
+    fn new(sys: &'s StateSystem, bi: usize, members: Vec<usize>, row_off: &'s [usize]) -> Self {
+        let range = sys.block_range(bi);
+        let mut local = vec![Self::OUT; range.len()];
+        for (k, &i) in members.iter().enumerate() {
+            local[i] = k as u32;
+        }
+        Set { sys, start: range.start, n_block: range.len(), members, local, row_off }
+    }
+
+    fn len(&self) -> usize {
+        self.members.len()
+    }
+
+    /// The MDP state of B's k-th member.
+    fn state(&self, k: usize) -> usize {
+        self.sys.state(self.start + self.members[k])
+    }
+
+    /// The rows of B's k-th member in the block's Q and π.
+    fn rows(&self, k: usize) -> Range<usize> {
+        let i = self.members[k];
+        self.row_off[i]..self.row_off[i + 1]
+    }
+
+    /// B's index of the target of MDP transition `t` out of the k-th member's rows, where
+    /// it is in B.
+    fn target(&self, k: usize, t: usize) -> Option<u32> {
+        let in_block = |c: usize| c.checked_sub(self.start).filter(|&i| i < self.n_block);
+        self.sys
+            .transition_target(self.start + self.members[k], t)
+            .and_then(in_block)
+            .map(|j| self.local[j])
+            .filter(|&l| l != Self::OUT)
+    }
+
+    /// The pattern of (I − γP)_BB: compressed rows, each sorted, with its diagonal.
+    fn pattern(&self, mdp: &Mdp) -> (Vec<usize>, Vec<u32>) {
+        let trans_ptr = mdp.row_ptr();
+        let (mut row_ptr, mut col, mut cols) = (vec![0usize], Vec::<u32>::new(), Vec::new());
+        for k in 0..self.len() {
+            cols.clear();
+            cols.push(k as u32);
+            for row in mdp.rows(self.state(k)) {
+                cols.extend((trans_ptr[row]..trans_ptr[row + 1]).filter_map(|t| self.target(k, t)));
+            }
+            cols.sort_unstable();
+            cols.dedup();
+            col.extend_from_slice(&cols);
+            row_ptr.push(col.len());
+        }
+        (row_ptr, col)
     }
 }
 
