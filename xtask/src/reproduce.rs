@@ -354,16 +354,7 @@ impl Generation<'_> {
         let specs: Vec<Spec> = [Case::One, Case::Two, Case::Three]
             .into_iter()
             .flat_map(|case| {
-                PROCEDURES.map(|p| Spec {
-                    id: format!("case{}-{}", case.number(), p.key()),
-                    case,
-                    learn_formula: None,
-                    procedure: p,
-                    mu: None,
-                    seed: None,
-                    policy_model: None,
-                    variant: Default::default(),
-                })
+                PROCEDURES.map(|p| Spec::new(format!("case{}-{}", case.number(), p.key()), case, p))
             })
             .collect();
         let (fig3, seconds) = self.fit_all(&specs, "Figure 3")?;
@@ -386,14 +377,8 @@ impl Generation<'_> {
         let (paper, cfg) = (self.paper, self.cfg);
         let specs: Vec<Spec> = PROCEDURES
             .map(|p| Spec {
-                id: format!("case3-{}", p.key()),
-                case: Case::Three,
                 learn_formula: Some(paper.no_safe.clone()),
-                procedure: p,
-                mu: None,
-                seed: None,
-                policy_model: None,
-                variant: Default::default(),
+                ..Spec::new(format!("case3-{}", p.key()), Case::Three, p)
             })
             .into_iter()
             .collect();
@@ -418,14 +403,9 @@ impl Generation<'_> {
             .iter()
             .flat_map(|&mu| {
                 cfg.seeds.iter().map(move |&seed| Spec {
-                    id: format!("mu{mu:.3e}-seed{seed}"),
-                    case: Case::Three,
-                    learn_formula: None,
-                    procedure: Procedure::Converged,
                     mu: Some(mu),
                     seed: Some(seed),
-                    policy_model: None,
-                    variant: Default::default(),
+                    ..Spec::new(format!("mu{mu:.3e}-seed{seed}"), Case::Three, Procedure::Converged)
                 })
             })
             .collect();

@@ -61,16 +61,7 @@ fn runs_of(task_mu: f64) -> Vec<(Case, Option<f64>)> {
 
 /// A converged run.
 fn spec(id: String, case: Case, mu: Option<f64>) -> Spec {
-    Spec {
-        id,
-        case,
-        learn_formula: None,
-        procedure: Procedure::Converged,
-        mu,
-        seed: None,
-        policy_model: None,
-        variant: Default::default(),
-    }
+    Spec { mu, ..Spec::new(id, case, Procedure::Converged) }
 }
 
 /// The runs on the LTLf task (`ltlf-…`).

@@ -26,14 +26,9 @@ pub(super) fn specs(paper: &Paper, maxent: bool) -> Vec<Spec> {
     runs_of(paper)
         .into_iter()
         .map(|(case, mu)| Spec {
-            id: run_id(prefix, case, mu),
-            case,
-            learn_formula: None,
-            procedure: Procedure::Converged,
             mu,
-            seed: None,
             policy_model: maxent.then_some(PolicyModel::MaxEnt),
-            variant: Default::default(),
+            ..Spec::new(run_id(prefix, case, mu), case, Procedure::Converged)
         })
         .collect()
 }

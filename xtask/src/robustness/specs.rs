@@ -55,16 +55,8 @@ pub(crate) fn base_specs(set: &DemoSet, cfg: &Config) -> Vec<Spec> {
             w => w.procedures(cfg),
         };
         for p in procedures {
-            out.push(Spec {
-                id: run_id(set, case.number(), p.key(), mu.unwrap_or(0.0)),
-                case,
-                learn_formula: None,
-                procedure: p,
-                mu,
-                seed: None,
-                policy_model: None,
-                variant: Default::default(),
-            });
+            let id = run_id(set, case.number(), p.key(), mu.unwrap_or(0.0));
+            out.push(Spec { mu, ..Spec::new(id, case, p) });
         }
     }
     out
@@ -76,16 +68,8 @@ pub(crate) fn maxent_specs(set: &DemoSet, cfg: &Config) -> Vec<Spec> {
         .into_iter()
         .map(|(case, mu)| {
             let p = Procedure::Converged;
-            Spec {
-                id: maxent_run_id(set, case.number(), p.key(), mu.unwrap_or(0.0)),
-                case,
-                learn_formula: None,
-                procedure: p,
-                mu,
-                seed: None,
-                policy_model: Some(PolicyModel::MaxEnt),
-                variant: Default::default(),
-            }
+            let id = maxent_run_id(set, case.number(), p.key(), mu.unwrap_or(0.0));
+            Spec { mu, policy_model: Some(PolicyModel::MaxEnt), ..Spec::new(id, case, p) }
         })
         .collect()
 }

@@ -78,14 +78,9 @@ pub(crate) fn specs(set: &DemoSet, cfg: &Config, no_safe: &str) -> Vec<Spec> {
     let log_sum = Aggregate::LogSum { eps: cfg.eps };
     let mut out = Vec::new();
     let spec = |id: String, case: Case, p: Procedure, mu: Option<f64>, variant: Variant| Spec {
-        id,
-        case,
-        learn_formula: None,
-        procedure: p,
         mu,
-        seed: None,
-        policy_model: None,
         variant,
+        ..Spec::new(id, case, p)
     };
     // The quick subset learns the variants converged only (the paper procedure's 2,000
     // steps are most of a run's time); its rows are still rows of the full study.
@@ -125,15 +120,11 @@ pub(crate) fn specs(set: &DemoSet, cfg: &Config, no_safe: &str) -> Vec<Spec> {
     // Figure 4's task (φ_cs without φ_safe) is the paper's.
     if set.world == World::Paper && set.count == cfg.paper_gradient_count {
         for &p in &procedures {
-            let mut s = spec(
-                format!("{}-fig4-case3-{}", set.id(), p.key()),
-                Case::Three,
-                p,
-                None,
-                Variant::default(),
-            );
-            s.learn_formula = Some(no_safe.to_string());
-            out.push(s);
+            let id = format!("{}-fig4-case3-{}", set.id(), p.key());
+            out.push(Spec {
+                learn_formula: Some(no_safe.to_string()),
+                ..Spec::new(id, Case::Three, p)
+            });
         }
     }
     out

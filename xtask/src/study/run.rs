@@ -27,6 +27,24 @@ pub(crate) struct Spec {
     pub(crate) variant: Variant,
 }
 
+impl Spec {
+    /// A run of `case` under `procedure` that otherwise learns as the task says: its
+    /// formula, μ and policy model, from θ₀ = 0, under the paper's modelling. The other
+    /// fields are set by struct update (`Spec { mu, ..Spec::new(id, case, p) }`).
+    pub(crate) fn new(id: String, case: Case, procedure: Procedure) -> Self {
+        Spec {
+            id,
+            case,
+            learn_formula: None,
+            procedure,
+            mu: None,
+            seed: None,
+            policy_model: None,
+            variant: Variant::default(),
+        }
+    }
+}
+
 /// The modelling choices a run may make beyond the paper's: what a failed end is, the
 /// aggregate g of the side term and λ. The default is the paper's (Stop, the task's g,
 /// λ = 0 as every procedure sets it).
