@@ -87,6 +87,9 @@ struct Scratch {
 /// them again as it writes, in the memory of one state.
 const KEEP_MAX_LITERALS: usize = 1 << 20;
 
+/// All states' rows one after another, and the end of each state's edges in them.
+type Kept = (Row, Vec<usize>);
+
 /// An export measured against its budget and ready to be written
 /// ([`Dfa::prepare_export`]); where it is small it holds the rows it measured, which
 /// [`Export::write_to`] then writes without making them again.
@@ -95,7 +98,7 @@ pub struct Export<'a> {
     format: ExportFormat,
     size: ExportSize,
     /// All states' rows one after another, and the end of each state's edges.
-    kept: Option<(Row, Vec<usize>)>,
+    kept: Option<Kept>,
 }
 
 impl Export<'_> {
@@ -256,16 +259,29 @@ impl Dfa {
     /// guards [`Dfa::write_to`] writes (computed state by state and dropped, so the
     /// memory is one state's).
     pub fn export_size(&self, format: ExportFormat) -> ExportSize {
+        self.measure(format, None).0
+    }
+
+    /// The export's size, with all states' rows one after another and the end of each
+    /// state's edges while they have at most `keep` literals (none kept for `None`).
+    fn measure(&self, format: ExportFormat, keep: Option<usize>) -> (ExportSize, Option<Kept>) {
         let mut size = ExportSize::default();
         let mut scratch = Scratch::default();
+        let mut kept = keep.map(|_| (Row::default(), Vec::with_capacity(self.n_states())));
         for q in 0..self.n_states() {
             self.row_covers(q, format.exact(), &mut scratch);
-            for (_, cover) in scratch.row.iter() {
-                size.edges += 1;
-                size.literals += cover.literals() as u64;
+            size.edges += scratch.row.n_edges() as u64;
+            size.literals += scratch.row.n_literals() as u64;
+            if let (Some((row, ends)), Some(keep)) = (&mut kept, keep) {
+                if row.n_literals() + scratch.row.n_literals() > keep {
+                    kept = None;
+                } else {
+                    row.append(&scratch.row);
+                    ends.push(row.n_edges());
+                }
             }
         }
-        size
+        (size, kept)
     }
 
     /// [`Dfa::export_size`], refused with [`LtlError::OutputTooLarge`] (naming the size
@@ -298,22 +314,7 @@ impl Dfa {
         max_entries: u64,
         keep: usize,
     ) -> Result<Export<'_>, LtlError> {
-        let mut size = ExportSize::default();
-        let mut scratch = Scratch::default();
-        let mut kept = Some((Row::default(), Vec::with_capacity(self.n_states())));
-        for q in 0..self.n_states() {
-            self.row_covers(q, format.exact(), &mut scratch);
-            size.edges += scratch.row.n_edges() as u64;
-            size.literals += scratch.row.n_literals() as u64;
-            if let Some((row, ends)) = &mut kept {
-                if row.n_literals() + scratch.row.n_literals() > keep {
-                    kept = None;
-                } else {
-                    row.append(&scratch.row);
-                    ends.push(row.n_edges());
-                }
-            }
-        }
+        let (size, kept) = self.measure(format, Some(keep));
         if size.entries() > max_entries {
             return Err(LtlError::OutputTooLarge {
                 edges: size.edges,

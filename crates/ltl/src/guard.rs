@@ -383,11 +383,6 @@ impl<'a> Cover<'a> {
         let start = if c == 0 { 0 } else { self.row.cubes[c - 1] as usize };
         &self.row.lits[start..self.row.cubes[c] as usize]
     }
-
-    /// Number of literals over all cubes.
-    pub fn literals(&self) -> usize {
-        (0..self.len()).map(|i| self.cube(i).len()).sum()
-    }
 }
 
 /// AP names as guards write them (quoted where not identifiers), rendered once per
