@@ -317,7 +317,7 @@ impl MdpBuilder {
             col,
             prob,
             action_names: self.action_names,
-            state_names: self.state_names,
+            state_names: self.state_names.into(),
             aps,
             label_sets,
             state_label,

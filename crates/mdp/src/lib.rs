@@ -20,6 +20,7 @@ pub mod import;
 pub mod input;
 pub mod limits;
 mod model;
+mod names;
 pub mod product;
 mod ron_hint;
 pub mod sequence_grid;
@@ -34,6 +35,7 @@ pub use generator::{GeneratedTask, GridTaskGen};
 pub use grid::{GRID_ACTIONS, Grid};
 pub use ltl::ErrorKind;
 pub use model::{ActionId, Mdp, POLICY_SUM_TOL, StateId};
+pub use names::Names;
 pub use product::{Product, ProductTrajectory, Terminal};
 pub use short::{Fixed, Short};
 pub use task::{

@@ -55,7 +55,7 @@ pub struct Mdp {
     /// Names of the actions, indexed by [`ActionId`].
     pub(crate) action_names: Vec<String>,
     /// Names of the states (for messages and exports).
-    pub(crate) state_names: Vec<String>,
+    pub(crate) state_names: crate::Names,
     /// Atomic propositions, indexed by the entries of `label_sets`.
     pub(crate) aps: Vec<String>,
     /// Distinct label sets (sorted AP indices), indexed by `state_label`.
@@ -202,13 +202,13 @@ impl Mdp {
     }
 
     /// Names of all states, indexed by [`StateId`].
-    pub fn state_names(&self) -> &[String] {
+    pub fn state_names(&self) -> &crate::Names {
         &self.state_names
     }
 
     /// A map from state name to state (build once when looking up many names).
     pub fn state_index(&self) -> std::collections::HashMap<&str, StateId> {
-        self.state_names.iter().enumerate().map(|(s, n)| (n.as_str(), StateId(s as u32))).collect()
+        self.state_names.iter().enumerate().map(|(s, n)| (n, StateId(s as u32))).collect()
     }
 
     /// Initial states S_I as [`StateId`]s.

@@ -143,7 +143,7 @@ pub struct Product {
     /// L(s) of every base state (index into the base's label-set table).
     base_state_label: Vec<u32>,
     /// Names of the base states (for messages).
-    base_state_names: Vec<String>,
+    base_state_names: crate::Names,
 }
 
 impl Product {
@@ -242,8 +242,11 @@ impl Product {
         }
 
         let (new_sets, new_state_label) = product_labels(&origin, label_sets, state_label);
-        let state_names: Vec<String> =
-            origin.iter().map(|&(s, q)| format!("{},q{}", base.state_name(s.idx()), q.0)).collect();
+        let mut state_names = crate::Names::with_capacity(n_states, 0);
+        for &(s, q) in &origin {
+            state_names.push_fmt(format_args!("{},q{}", base.state_name(s.idx()), q.0));
+        }
+        state_names.shrink_to_fit();
 
         let mdp = Mdp {
             state_row_ptr,
@@ -272,7 +275,7 @@ impl Product {
             letter_of_label,
             index,
             base_state_label: state_label.to_vec(),
-            base_state_names: base.state_names().to_vec(),
+            base_state_names: base.state_names().clone(),
         })
     }
 
@@ -367,7 +370,7 @@ impl Product {
         d.check_lengths()?;
         let n_base = self.base_state_label.len();
         let base_name = |s: StateId| -> String {
-            self.base_state_names.get(s.idx()).cloned().unwrap_or_else(|| format!("#{}", s.0))
+            self.base_state_names.get(s.idx()).map_or_else(|| format!("#{}", s.0), str::to_owned)
         };
         let action_name = |a: ActionId| -> String {
             self.mdp.action_names.get(a.idx()).cloned().unwrap_or_else(|| format!("#{}", a.0))
