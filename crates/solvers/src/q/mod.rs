@@ -180,6 +180,9 @@ impl Evaluator<'_> {
                 advice: Q_ADVICE,
             });
         }
+        // The Newton steps' preconditioner values are not read again before the next
+        // solve sets them (the derivative systems set their own weights).
+        self.q_sys.release_preconditioner_values();
         // Report the consistent triple: V = Σ π Q at the returned Q.
         if self.opts.warm_start {
             remember(&mut self.last_v, &it.phi);

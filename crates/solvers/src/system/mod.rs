@@ -277,6 +277,20 @@ impl StateSystem {
         }
     }
 
+    /// Gives back P_x' (the preconditioners' values set apart from P_x), when the system
+    /// has at least [`KEEP_SCRATCH`] entries: at the end of a Q solve, whose Newton steps
+    /// set them. Every later setting of the weights sets P_x' again or reads none (the
+    /// derivative systems of Eq. 7 have π, an M-matrix already), so nothing reads the
+    /// values given back; at N = 1000 they were 184 MB of the gradient's peak. Between
+    /// the steps of one solve the vector stays (made and freed step by step, it had
+    /// fragmented the heap).
+    pub(crate) fn release_preconditioner_values(&mut self) {
+        if self.col.len() >= KEEP_SCRATCH {
+            self.p_prec = Vec::new();
+            self.prec_set = false;
+        }
+    }
+
     /// Statistics so far.
     pub(crate) fn stats(&self) -> &SystemStats {
         &self.stats
