@@ -28,13 +28,14 @@ impl DQ {
 
 /// c(s,a) = Σ_{s'} T(s,a,s') ȳ(s') − ȳ(s) for every row, from ȳ per state.
 pub(crate) fn contrast(mdp: &Mdp, y: &[f64]) -> Vec<f64> {
-    (0..mdp.n_rows())
-        .map(|r| {
-            let (t, pr) = mdp.transitions(r);
-            let ty: f64 = t.iter().zip(pr).map(|(&s2, &p)| p * y[s2 as usize]).sum();
-            ty - y[mdp.row_state(r)]
-        })
-        .collect()
+    (0..mdp.n_rows()).map(|r| contrast_row(mdp, y, r)).collect()
+}
+
+/// c(r) of [`contrast`] for one row, where a vector over rows is not to be held.
+pub(crate) fn contrast_row(mdp: &Mdp, y: &[f64], r: usize) -> f64 {
+    let (t, pr) = mdp.transitions(r);
+    let ty: f64 = t.iter().zip(pr).map(|(&s2, &p)| p * y[s2 as usize]).sum();
+    ty - y[mdp.row_state(r)]
 }
 
 impl Evaluator<'_> {

@@ -111,11 +111,11 @@ pub(crate) fn add_gamma_t_alpha(
     mdp: &Mdp,
     gamma: f64,
     rows: Range<usize>,
-    alpha: &[f64],
+    alpha: impl Fn(usize) -> f64,
     beta: &mut [f64],
 ) {
     for r in rows {
-        let a = alpha[r];
+        let a = alpha(r);
         let (t, pr) = mdp.transitions(r);
         for (&s2, &p) in t.iter().zip(pr) {
             beta[s2 as usize] += gamma * a * p;
@@ -129,12 +129,12 @@ pub(crate) fn adjoint_total(
     mdp: &Mdp,
     q_sys: &StateSystem,
     features: &Features,
-    alpha: &[f64],
+    alpha: impl Fn(usize) -> f64,
     x: &[f64],
     phi: &[f64],
 ) -> Vec<f64> {
     let phi_state = q_sys.scatter(phi, 1, mdp.n_states());
-    features.transpose_times_by(|r| alpha[r] + x[r] * phi_state[mdp.row_state(r)])
+    features.transpose_times_by(|r| alpha(r) + x[r] * phi_state[mdp.row_state(r)])
 }
 
 impl Evaluator<'_> {
@@ -319,9 +319,9 @@ impl Evaluator<'_> {
         self.q_sys.set_weights_preconditioned(mdp, &x, prec.as_deref())?;
         let n = self.q_sys.n();
         let mut beta = vec![0.0; mdp.n_states()];
-        add_gamma_t_alpha(mdp, self.gamma, 0..nr, &alpha, &mut beta);
+        add_gamma_t_alpha(mdp, self.gamma, 0..nr, |r| alpha[r], &mut beta);
         let mut phi: Vec<f64> = (0..n).map(|p| beta[self.q_sys.state(p)]).collect();
         self.q_sys.solve_transpose(&mut phi, Solve::ONE, &mut NoHooks)?;
-        Ok(adjoint_total(mdp, &self.q_sys, features, &alpha, &x, &phi))
+        Ok(adjoint_total(mdp, &self.q_sys, features, |r| alpha[r], &x, &phi))
     }
 }

@@ -3,7 +3,7 @@
 //! large), [`Evaluator::y_bar_adjoint_and_gradient`].
 
 use super::{YAdjoint, add_gamma_t_alpha, adjoint_total, check_dj_dq};
-use crate::derivative::contrast;
+use crate::derivative::contrast_row;
 use crate::evaluator::remember;
 use crate::system::{LevelHooks, Solve, StateSystem};
 use crate::y_bar::{YBar, YPart, y_on_states};
@@ -59,27 +59,48 @@ impl TrailPlan {
 
 /// The hooks of φ's transposed sweep in [`Evaluator::y_bar_adjoint_and_gradient`]:
 /// before each level of the Q system, the ψ levels it needs (received from ψ's thread)
-/// are taken into α, and α's rows into β, group by group in a fixed order; then β is
-/// added to the level's right-hand sides.
+/// are taken in, and the rows of their states' α into β, group by group in a fixed
+/// order; then β is added to the level's right-hand sides.
+///
+/// α = ∂J/∂Q + ψ π c is not held over rows, nor c: each row's is made from ψ and ȳ on
+/// states when it is read ([`PhiAfterPsi::alpha`]), the same arithmetic. Two vectors over
+/// rows were 294 MB of the gradient's peak at N = 1000 (18.4 M rows), the two over
+/// states that replace them 41 MB.
 struct PhiAfterPsi<'e> {
     mdp: &'e Mdp,
     gamma: f64,
     pi: &'e [f64],
-    c: &'e [f64],
+    /// ȳ over states, whose contrast c(s, a) = Σ T ȳ − ȳ(s) enters α.
+    y: &'e [f64],
+    dj_dq: &'e [f64],
     plan: &'e TrailPlan,
     y_sys: &'e StateSystem,
     psi_levels: Arc<Vec<Vec<usize>>>,
     rx: std::sync::mpsc::Receiver<Vec<f64>>,
     /// ψ levels taken in so far.
     done: u32,
-    alpha: Vec<f64>,
+    /// ψ over states, where `has_psi` (elsewhere α = ∂J/∂Q).
+    psi: Vec<f64>,
+    has_psi: Vec<bool>,
     beta: Vec<f64>,
 }
 
 impl PhiAfterPsi<'_> {
+    /// α(r) = ∂J/∂Q(r) + ψ(s) π(r) c(r) for row r of state s, with the ψ taken in so far.
+    fn alpha(&self, r: usize) -> f64 {
+        let s = self.mdp.row_state(r);
+        if self.has_psi[s] {
+            self.dj_dq[r] + self.psi[s] * self.pi[r] * contrast_row(self.mdp, self.y, r)
+        } else {
+            self.dj_dq[r]
+        }
+    }
+
     /// β += γ Tᵀα over the rows of state `s`.
     fn feed(&mut self, s: usize) {
-        add_gamma_t_alpha(self.mdp, self.gamma, self.mdp.rows(s), &self.alpha, &mut self.beta);
+        let mut beta = std::mem::take(&mut self.beta);
+        add_gamma_t_alpha(self.mdp, self.gamma, self.mdp.rows(s), |r| self.alpha(r), &mut beta);
+        self.beta = beta;
     }
 }
 
@@ -100,11 +121,9 @@ impl LevelHooks for PhiAfterPsi<'_> {
             let mut at = 0;
             for &bi in level_psi {
                 for p in self.y_sys.block_range(bi) {
-                    let (s, ps) = (self.y_sys.state(p), vals[at]);
+                    let s = self.y_sys.state(p);
+                    (self.psi[s], self.has_psi[s]) = (vals[at], true);
                     at += 1;
-                    for r in self.mdp.rows(s) {
-                        self.alpha[r] += ps * self.pi[r] * self.c[r];
-                    }
                     self.feed(s);
                 }
             }
@@ -176,19 +195,21 @@ impl Evaluator<'_> {
         };
         // ȳ's thread, once ȳ is solved: φ after ψ, and the gradient.
         let phi_and_gradient = |ys: &StateSystem, z: &[f64]| -> Result<Vec<f64>, SolverError> {
-            let c = contrast(mdp, &y_on_states(accepting, ys, z));
+            let y = y_on_states(accepting, ys, z);
             q_sys.set_weights_preconditioned(mdp, &x, prec.as_deref())?;
             let mut hooks = PhiAfterPsi {
                 mdp,
                 gamma,
                 pi: &sol.pi,
-                c: &c,
+                y: &y,
+                dj_dq,
                 plan: &plan,
                 y_sys: ys,
                 psi_levels: ys.levels(),
                 rx,
                 done: 0,
-                alpha: dj_dq.to_vec(),
+                psi: vec![0.0; mdp.n_states()],
+                has_psi: vec![false; mdp.n_states()],
                 beta: vec![0.0; mdp.n_states()],
             };
             // The rows whose α does not involve ψ first.
@@ -199,7 +220,7 @@ impl Evaluator<'_> {
             }
             let mut phi = vec![0.0; q_sys.n()];
             q_sys.solve_transpose(&mut phi, Solve::ONE, &mut hooks)?;
-            Ok(adjoint_total(mdp, q_sys, features, &hooks.alpha, &x, &phi))
+            Ok(adjoint_total(mdp, q_sys, features, |r| hooks.alpha(r), &x, &phi))
         };
         let mut z = b.clone();
         let (fwd, tr, grad) = y_sys.solve_both_then(
