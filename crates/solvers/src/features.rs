@@ -4,14 +4,21 @@
 //! ```text
 //!  row r ──row_ptr──▶ entries e0..e1: (feature[e], value[e]), features ascending
 //! ```
+//!
+//! The row pointers are `u32` (at most [`MAX_FEATURE_ENTRIES`] entries): at N = 1000 a product
+//! has 18.4 M rows, whose `usize` pointers were 147 MB of one full evaluation's peak.
 
 use crate::SolverError;
+
+/// The most entries (nonzero feature values) a feature matrix holds: its row pointers are
+/// `u32`.
+pub const MAX_FEATURE_ENTRIES: usize = u32::MAX as usize;
 
 /// A sparse feature matrix F with named columns; r = Fθ is the reward of each row.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Features {
     names: Vec<String>,
-    row_ptr: Vec<usize>,
+    row_ptr: Vec<u32>,
     feature: Vec<u32>,
     value: Vec<f64>,
 }
@@ -52,7 +59,7 @@ impl Features {
                     value.push(x);
                 }
             }
-            row_ptr.push(feature.len());
+            row_ptr.push(entry_count(feature.len())?);
         }
         // Grown row by row: give back what the doublings left over.
         row_ptr.shrink_to_fit();
@@ -78,7 +85,7 @@ impl Features {
 
     /// The nonzero entries of row `r`: feature indices and values.
     pub fn row(&self, r: usize) -> (&[u32], &[f64]) {
-        let e = self.row_ptr[r]..self.row_ptr[r + 1];
+        let e = self.row_ptr[r] as usize..self.row_ptr[r + 1] as usize;
         (&self.feature[e.clone()], &self.value[e])
     }
 
@@ -122,8 +129,9 @@ impl Features {
     }
 
     /// A copy with rows re-indexed: row `r` of the result is row `map[r]` of `self`.
-    /// Lifts features of a base MDP to a product whose rows map back to base rows.
-    pub fn gather_rows(&self, map: impl IntoIterator<Item = usize>) -> Self {
+    /// Lifts features of a base MDP to a product whose rows map back to base rows. An
+    /// error where the copy would hold more than [`MAX_FEATURE_ENTRIES`] entries.
+    pub fn gather_rows(&self, map: impl IntoIterator<Item = usize>) -> Result<Self, SolverError> {
         let mut row_ptr = vec![0];
         let mut feature = Vec::new();
         let mut value = Vec::new();
@@ -131,8 +139,41 @@ impl Features {
             let (f, v) = self.row(src);
             feature.extend_from_slice(f);
             value.extend_from_slice(v);
-            row_ptr.push(feature.len());
+            row_ptr.push(entry_count(feature.len())?);
         }
-        Self { names: self.names.clone(), row_ptr, feature, value }
+        Ok(Self { names: self.names.clone(), row_ptr, feature, value })
+    }
+}
+
+/// `entries` as a row pointer, or the error of a matrix over [`MAX_FEATURE_ENTRIES`].
+fn entry_count(entries: usize) -> Result<u32, SolverError> {
+    u32::try_from(entries).map_err(|_| {
+        SolverError::Dimension(format!(
+            "the feature matrix has more than {MAX_FEATURE_ENTRIES} nonzero entries: use fewer \
+             features per row or a smaller model"
+        ))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Features, MAX_FEATURE_ENTRIES, entry_count};
+
+    #[test]
+    fn row_pointers_past_u32_are_an_error_not_a_wrap() {
+        assert_eq!(entry_count(MAX_FEATURE_ENTRIES).ok(), Some(u32::MAX));
+        let err = entry_count(MAX_FEATURE_ENTRIES + 1).expect_err("past u32");
+        assert!(err.to_string().contains("nonzero entries"), "{err}");
+    }
+
+    #[test]
+    fn rows_read_back_through_u32_pointers() {
+        let names = vec!["a".to_string(), "b".to_string()];
+        let f = Features::from_rows(names, [vec![(1, 2.0), (0, 1.0)], vec![], vec![(1, 3.0)]])
+            .expect("valid rows");
+        assert_eq!(f.row(0), (&[0, 1][..], &[1.0, 2.0][..]));
+        assert_eq!(f.row(1), (&[][..], &[][..]));
+        let g = f.gather_rows([2, 0]).expect("small");
+        assert_eq!((g.n_rows(), g.get(0, 1), g.get(1, 0)), (2, 3.0, 1.0));
     }
 }

@@ -34,7 +34,7 @@ pub use adjoint::{Assembly, DjDy, GradientRequest};
 pub use budget::{DEFAULT_TIME_LIMIT, TIME_LIMIT_OPTION, check_time_limit};
 pub use derivative::DQ;
 pub use evaluator::Evaluator;
-pub use features::Features;
+pub use features::{Features, MAX_FEATURE_ENTRIES};
 pub use model::PolicyModel;
 pub use options::{
     EvalOptions, GradientMode, LU_FALLBACK_KRYLOV_ITERS, LinearMethod, QMethod, SolverOptions,

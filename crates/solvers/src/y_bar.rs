@@ -27,7 +27,8 @@ const Y_BAR_ADVICE: &str = "lower |θ| (or rescale the features) so that the pol
 pub(crate) struct YPart {
     pub(crate) accepting: Vec<bool>,
     pub(crate) sys: StateSystem,
-    /// The π of the current factorisation.
+    /// The π of the current factorisation, kept by a small system only (a large one,
+    /// [`StateSystem::is_large`], refactorises on every call).
     pub(crate) pi: Vec<f64>,
     /// The last ȳ and adjoint ψ over the transient states, starts for the next
     /// ([`EvalOptions::warm_start`]).
@@ -112,7 +113,14 @@ impl YPart {
                 e => e,
             })?;
             self.pi.clear();
-            self.pi.extend_from_slice(pi);
+            if self.sys.is_large() {
+                // A copy over rows to recognise the same π next time would be 147 MB at
+                // N = 1000, a third of what the factorisation holds; a large system
+                // refactorises instead (one θ, one π: the optimisers ask once).
+                self.pi = Vec::new();
+            } else {
+                self.pi.extend_from_slice(pi);
+            }
         }
         Ok(())
     }

@@ -285,10 +285,16 @@ impl StateSystem {
     /// the steps of one solve the vector stays (made and freed step by step, it had
     /// fragmented the heap).
     pub(crate) fn release_preconditioner_values(&mut self) {
-        if self.col.len() >= KEEP_SCRATCH {
+        if self.is_large() {
             self.p_prec = Vec::new();
             self.prec_set = false;
         }
+    }
+
+    /// Whether the system has at least [`KEEP_SCRATCH`] entries: one whose values and
+    /// scratch are given back between uses ([`StateSystem::release_values`]).
+    pub(crate) fn is_large(&self) -> bool {
+        self.col.len() >= KEEP_SCRATCH
     }
 
     /// Statistics so far.
