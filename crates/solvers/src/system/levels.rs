@@ -69,10 +69,18 @@ impl StateSystem {
     }
 
     /// A copy of the system for solving the diagonal blocks `blocks` (of one level) on
-    /// another thread while this one solves others: the pattern is shared, the values of
-    /// P_x and P_x' copied, the blocks' factors moved into the copy (this system keeps
-    /// placeholders for them until [`StateSystem::attach`]), the statistics zero, and the
-    /// copy works in the scratch vectors kept for it.
+    /// another thread while this one solves others: the pattern is shared, the blocks'
+    /// factors moved into the copy (this system keeps placeholders for them until
+    /// [`StateSystem::attach`]), the statistics zero, and the copy works in the scratch
+    /// vectors kept for it.
+    ///
+    /// The copy's values of P_x and P_x' and its diagonals are zero: every solve of a
+    /// block sets the weights of its rows before it reads them (the Q solve's steps do,
+    /// at every step), and the copy solves its own blocks only. Made zero, those arrays
+    /// take memory only where the copy writes (its blocks' rows: untouched zero pages of
+    /// a large allocation are not resident), where copies of the whole arrays were 441 MB
+    /// of one full evaluation's peak at N = 1000. [`StateSystem::attach`] takes back the
+    /// values of the copy's blocks.
     pub(crate) fn detach(&mut self, blocks: &[usize]) -> StateSystem {
         let mut moved: Vec<Block> = self.blocks.iter().map(Block::placeholder).collect();
         for &b in blocks {
@@ -84,16 +92,16 @@ impl StateSystem {
             state_of: Arc::clone(&self.state_of),
             row_ptr: Arc::clone(&self.row_ptr),
             col: Arc::clone(&self.col),
-            p: self.p.clone(),
-            a_diag: self.a_diag.clone(),
-            a_out: self.a_out.clone(),
+            p: vec![0.0; self.p.len()],
+            a_diag: vec![0.0; self.a_diag.len()],
+            a_out: vec![0.0; self.a_out.len()],
             // Made here, on the calling thread, where the copy would make it (the memory
             // a thread frees stays with its own arena of the allocator, which the other
             // threads do not reuse).
-            p_prec: if self.p_prec.is_empty() && !self.exact {
-                vec![0.0; self.p.len()]
+            p_prec: if self.p_prec.is_empty() && self.exact {
+                Vec::new()
             } else {
-                self.p_prec.clone()
+                vec![0.0; self.p.len()]
             },
             prec_set: self.prec_set,
             diag: Arc::clone(&self.diag),
