@@ -115,8 +115,8 @@ impl YPart {
             self.pi.clear();
             if self.sys.is_large() {
                 // A copy over rows to recognise the same π next time would be 147 MB at
-                // N = 1000, a third of what the factorisation holds; a large system
-                // refactorises instead (one θ, one π: the optimisers ask once).
+                // N = 1000, as large as P_x itself; a large system refactorises instead
+                // (one θ, one π: the optimisers ask once).
                 self.pi = Vec::new();
             } else {
                 self.pi.extend_from_slice(pi);
