@@ -242,7 +242,16 @@ impl Product {
         }
 
         let (new_sets, new_state_label) = product_labels(&origin, label_sets, state_label);
-        let mut state_names = crate::Names::with_capacity(n_states, 0);
+        // "<base name>,q<k>", its length counted first: the text is made once, at its size.
+        let bytes: usize = origin
+            .iter()
+            .map(|&(s, q)| {
+                base.state_name(s.idx()).len()
+                    + 2
+                    + q.0.checked_ilog10().map_or(1, |d| d as usize + 1)
+            })
+            .sum();
+        let mut state_names = crate::Names::with_capacity(n_states, bytes);
         for &(s, q) in &origin {
             state_names.push_fmt(format_args!("{},q{}", base.state_name(s.idx()), q.0));
         }
