@@ -50,9 +50,7 @@ impl Names {
 
     /// Name `i`, if there are more than `i`.
     pub fn get(&self, i: usize) -> Option<&str> {
-        let end = *self.end.get(i)?;
-        let start = if i == 0 { 0 } else { self.end[i - 1] };
-        Some(&self.text[start..end])
+        (i < self.len()).then(|| &self[i])
     }
 
     /// The names in order.

@@ -242,21 +242,7 @@ impl Product {
         }
 
         let (new_sets, new_state_label) = product_labels(&origin, label_sets, state_label);
-        // "<base name>,q<k>", its length counted first: the text is made once, at its size.
-        let bytes: usize = origin
-            .iter()
-            .map(|&(s, q)| {
-                base.state_name(s.idx()).len()
-                    + 2
-                    + q.0.checked_ilog10().map_or(1, |d| d as usize + 1)
-            })
-            .sum();
-        let mut state_names = crate::Names::with_capacity(n_states, bytes);
-        for &(s, q) in &origin {
-            state_names.push_fmt(format_args!("{},q{}", base.state_name(s.idx()), q.0));
-        }
-        state_names.shrink_to_fit();
-
+        let state_names = product_state_names(base, &origin);
         let mdp = Mdp {
             state_row_ptr,
             row_state,
@@ -518,6 +504,23 @@ pub fn reach_accepting(mdp: &Mdp, accepting: &[bool]) -> Vec<bool> {
     reach
 }
 
+/// The names of the product states, "<base name>,q<k>" for (s, q), packed; their length
+/// is counted first, so that the text is made once at its size (not grown by doubling
+/// and shrunk: 64 MB of text at N = 1000).
+fn product_state_names(base: &Mdp, origin: &[(StateId, DfaState)]) -> crate::Names {
+    let bytes: usize = origin
+        .iter()
+        .map(|&(s, q)| {
+            base.state_name(s.idx()).len() + 2 + q.0.checked_ilog10().map_or(1, |d| d as usize + 1)
+        })
+        .sum();
+    let mut names = crate::Names::with_capacity(origin.len(), bytes);
+    for &(s, q) in origin {
+        names.push_fmt(format_args!("{},q{}", base.state_name(s.idx()), q.0));
+    }
+    names
+}
+
 /// The DFA's letter index of each label set of `base`; a label set that is not a letter
 /// of the DFA's alphabet is an error.
 fn letters_of_label_sets(base: &Mdp, dfa: &Dfa) -> Result<Vec<usize>, MdpError> {
@@ -539,6 +542,7 @@ fn letters_of_label_sets(base: &Mdp, dfa: &Dfa) -> Result<Vec<usize>, MdpError> 
     }
     Ok(letter_of_label)
 }
+
 /// The labels of the product's states, L̄(s, q) = L(s), keeping only the label sets that
 /// occur (in the order they first occur): the sets and each state's index into them.
 fn product_labels(
