@@ -112,6 +112,21 @@ pub struct SolverOptions {
     /// `--no-ilu-fill`; measurements: docs/results/solver-notes.md).
     #[serde(default = "default_ilu_fill_undiscounted")]
     pub ilu_fill_undiscounted: usize,
+    /// Size from which a transposed block of an undiscounted system (the adjoint ψ of ȳ)
+    /// tries BiCGSTAB before GMRES, for at most `adjoint_bicgstab_iters` iterations,
+    /// GMRES going on from its iterate where it stops short: 2¹⁹ states. Below it GMRES
+    /// first, which converged in fewer iterations on the N = 300 grid's 81 000-state
+    /// blocks; above it GMRES(30)'s 34 vectors of the block (245 MB on the 0.9 M-state
+    /// blocks of N = 1000, on each of two threads at the gradient's peak) and its
+    /// orthogonalisation (up to 30 passes over the basis per iteration) cost more than
+    /// BiCGSTAB's extra products (measurements: docs/results/solver-notes.md).
+    #[serde(default = "default_adjoint_bicgstab_min")]
+    pub adjoint_bicgstab_min: usize,
+    /// The iterations BiCGSTAB has there: 200, about twice what the slowest of the
+    /// N = 1000 grid's blocks took (98–100), so that a block where it stalls costs at most
+    /// that much more than GMRES alone.
+    #[serde(default = "default_adjoint_bicgstab_iters")]
+    pub adjoint_bicgstab_iters: usize,
 }
 
 fn default_time_limit() -> f64 {
@@ -120,6 +135,14 @@ fn default_time_limit() -> f64 {
 
 fn default_ilu_fill_undiscounted() -> usize {
     1
+}
+
+fn default_adjoint_bicgstab_min() -> usize {
+    1 << 19
+}
+
+fn default_adjoint_bicgstab_iters() -> usize {
+    200
 }
 
 /// 20 000 states: handing work to a pool thread is slow on a 2-core virtual machine (the
@@ -156,6 +179,8 @@ impl Default for SolverOptions {
             parallel_min_states: default_parallel_min_states(),
             ilu_fill: 0,
             ilu_fill_undiscounted: default_ilu_fill_undiscounted(),
+            adjoint_bicgstab_min: default_adjoint_bicgstab_min(),
+            adjoint_bicgstab_iters: default_adjoint_bicgstab_iters(),
         }
     }
 }

@@ -99,6 +99,10 @@ pub struct Args {
     /// (`SolverOptions::ilu_fill_undiscounted` = 0), to compare in one build.
     #[arg(long)]
     pub no_ilu_fill: bool,
+    /// The size from which the transposed ȳ blocks (ψ) try BiCGSTAB before GMRES
+    /// (`SolverOptions::adjoint_bicgstab_min`, default 2¹⁹), to compare in one build.
+    #[arg(long)]
+    pub adjoint_bicgstab_min: Option<usize>,
     /// Skip (c) and (d) under the maximum causal entropy policy model (measured by
     /// default beside the paper model's, in the same child).
     #[arg(long)]
@@ -133,24 +137,33 @@ struct Variant {
     eliminate: bool,
     trail: bool,
     ilu_fill: bool,
+    adjoint_bicgstab_min: Option<usize>,
 }
 
 impl Variant {
     fn of(args: &Args) -> Self {
-        Self { eliminate: !args.no_eliminate, trail: !args.no_trail, ilu_fill: !args.no_ilu_fill }
+        Self {
+            eliminate: !args.no_eliminate,
+            trail: !args.no_trail,
+            ilu_fill: !args.no_ilu_fill,
+            adjoint_bicgstab_min: args.adjoint_bicgstab_min,
+        }
     }
 
     /// The flags that give this variant.
-    fn flags(self) -> Vec<&'static str> {
+    fn flags(self) -> Vec<String> {
         let mut f = Vec::new();
         if !self.eliminate {
-            f.push("--no-eliminate");
+            f.push("--no-eliminate".to_string());
         }
         if !self.trail {
-            f.push("--no-trail");
+            f.push("--no-trail".to_string());
         }
         if !self.ilu_fill {
-            f.push("--no-ilu-fill");
+            f.push("--no-ilu-fill".to_string());
+        }
+        if let Some(n) = self.adjoint_bicgstab_min {
+            f.push(format!("--adjoint-bicgstab-min={n}"));
         }
         f
     }
@@ -160,6 +173,9 @@ impl Variant {
         let mut opts = EvalOptions { warm_start, eliminate: self.eliminate, ..Default::default() };
         if !self.ilu_fill {
             opts.linear.ilu_fill_undiscounted = 0;
+        }
+        if let Some(n) = self.adjoint_bicgstab_min {
+            opts.linear.adjoint_bicgstab_min = n;
         }
         opts
     }
@@ -366,7 +382,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
         let mut flags = Variant::of(&args).flags();
         if args.no_maxent {
-            flags.push("--no-maxent");
+            flags.push("--no-maxent".to_string());
         }
         let doc = document(&table, &sizes.join(","), args.gradient, theta, &flags);
         let path: PathBuf = crate::workspace_root().join("docs/results/bench-solvers.md");

@@ -295,7 +295,7 @@ pub(super) fn document(
     sizes: &str,
     gradient: Gradient,
     theta: [f64; 5],
-    extra_flags: &[&str],
+    extra_flags: &[String],
 ) -> String {
     let flag = gradient.flag();
     let mut flags =

@@ -44,6 +44,9 @@ pub(crate) struct BlockContext<'s> {
     pub deadline: Deadline,
     /// Largest iterative block that falls back to a sparse LU.
     pub lu_fallback_max: usize,
+    /// [`crate::SolverOptions::adjoint_bicgstab_min`] and `adjoint_bicgstab_iters`.
+    pub adjoint_bicgstab_min: usize,
+    pub adjoint_bicgstab_iters: usize,
 }
 
 impl BlockContext<'_> {
@@ -382,6 +385,8 @@ impl StateSystem {
             stop: self.stop,
             deadline: self.deadline,
             lu_fallback_max: self.opts.lu_fallback_max,
+            adjoint_bicgstab_min: self.opts.adjoint_bicgstab_min,
+            adjoint_bicgstab_iters: self.opts.adjoint_bicgstab_iters,
         }
     }
 }

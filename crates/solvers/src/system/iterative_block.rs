@@ -38,6 +38,9 @@ struct Fallback {
 struct Chain {
     methods: &'static [krylov::Solver],
     max_iters: usize,
+    /// A lower limit for the first method, whose iterate the next one starts from where
+    /// its residual is the smaller (`SolverOptions::adjoint_bicgstab_iters`).
+    first_iters: Option<usize>,
     /// Whether the sparse LU follows where they all fail.
     lu_fallback: bool,
 }
@@ -49,7 +52,10 @@ impl IterativeBlock {
     }
 
     /// GMRES first for signed weights, where BiCGSTAB was seen to diverge, and for the
-    /// transposed ȳ blocks (α = 1), where it converges in fewer iterations. Where the
+    /// transposed ȳ blocks (α = 1), where it converges in fewer iterations, up to
+    /// [`crate::SolverOptions::adjoint_bicgstab_min`] states: from there, where solves may
+    /// fall back, BiCGSTAB for at most `adjoint_bicgstab_iters` iterations, then GMRES
+    /// from its iterate where that has the smaller residual. Where the
     /// first method fails (BiCGSTAB may break down for good), GMRES, which does not, then
     /// Jacobi, which converges wherever the softmax fixed point is stable; each from the
     /// right-hand side. Inside an inexact Newton step (stop rule [`Stop::Rhs`]) the first
@@ -57,24 +63,31 @@ impl IterativeBlock {
     /// pay. Where the block may fall back to an LU, that replaces Jacobi, and the Krylov
     /// attempts stop at [`LU_FALLBACK_KRYLOV_ITERS`], about the LU's cost.
     fn chain(ctx: &BlockContext, transpose: bool) -> Chain {
-        let gmres_first = !ctx.nonneg || (transpose && ctx.alpha == 1.0);
+        // Testing the iteration limit instead of the stop rule would take a user's
+        // max_iters equal to the Newton steps' own limit for a Newton step.
+        let fallbacks = ctx.stop == Stop::Backward;
+        let psi = transpose && ctx.alpha == 1.0;
+        let large_psi =
+            psi && fallbacks && ctx.nonneg && ctx.range.len() >= ctx.adjoint_bicgstab_min;
+        let gmres_first = !ctx.nonneg || (psi && !large_psi);
         let methods: &'static [krylov::Solver] = if gmres_first {
             &[krylov::gmres, jacobi]
         } else {
             &[krylov::bicgstab, krylov::gmres, jacobi]
         };
-        // Testing the iteration limit instead of the stop rule would take a user's
-        // max_iters equal to the Newton steps' own limit for a Newton step.
-        let fallbacks = ctx.stop == Stop::Backward;
+        let first_iters = large_psi.then_some(ctx.adjoint_bicgstab_iters);
         let lu_fallback = fallbacks && ctx.range.len() <= ctx.lu_fallback_max;
         match (fallbacks, lu_fallback) {
-            (false, _) => Chain { methods: &methods[..1], max_iters: ctx.max_iters, lu_fallback },
+            (false, _) => {
+                Chain { methods: &methods[..1], max_iters: ctx.max_iters, first_iters, lu_fallback }
+            }
             (true, true) => Chain {
                 methods: &methods[..methods.len() - 1],
                 max_iters: ctx.max_iters.min(LU_FALLBACK_KRYLOV_ITERS),
+                first_iters,
                 lu_fallback,
             },
-            (true, false) => Chain { methods, max_iters: ctx.max_iters, lu_fallback },
+            (true, false) => Chain { methods, max_iters: ctx.max_iters, first_iters, lu_fallback },
         }
     }
 
@@ -125,14 +138,20 @@ impl IterativeBlock {
             if attempt == 1 {
                 counts.fallbacks += 1;
             }
-            x.copy_from_slice(start);
-            let goal = Goal {
-                transpose,
-                tol: ctx.tol,
-                max_iters: chain.max_iters,
-                stop,
-                deadline: ctx.deadline,
+            // From the start, or where a first method with a limit of its own stopped
+            // if its residual is the smaller (`rhs` is free for the products).
+            let go_on = attempt == 1
+                && chain.first_iters.is_some()
+                && m.residual_inf(scaled, x, transpose, rhs)
+                    < m.residual_inf(scaled, start, transpose, rhs);
+            if !go_on {
+                x.copy_from_slice(start);
+            }
+            let max_iters = match chain.first_iters {
+                Some(first) if attempt == 0 => first.min(chain.max_iters),
+                _ => chain.max_iters,
             };
+            let goal = Goal { transpose, tol: ctx.tol, max_iters, stop, deadline: ctx.deadline };
             match method(m, scaled, x, goal, &mut sc.work) {
                 Ok(st) => {
                     x.iter_mut().for_each(|v| *v *= s);

@@ -250,6 +250,14 @@ impl StateSystem {
         }
     }
 
+    /// Gives back the scratch vectors `sc` of this system's solves when the system has at
+    /// least [`KEEP_SCRATCH`] entries and they hold more than that.
+    pub(crate) fn trim_if_large(&self, sc: &mut Scratch) {
+        if self.is_large() {
+            sc.trim(KEEP_SCRATCH);
+        }
+    }
+
     /// Gives back the values of the iterative blocks (A and its ILU factors, about 30
     /// bytes per entry), which their next solve makes again from P_x, and P_x itself
     /// where the system has iterative blocks, when the system has at least

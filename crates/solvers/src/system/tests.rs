@@ -640,3 +640,45 @@ fn transition_slots_as_offsets_or_slots_give_p_x() {
         assert_eq!(got, want, "long rows: {long}, one block");
     }
 }
+
+#[test]
+fn adjoint_blocks_from_the_bicgstab_size_agree_with_lu_and_go_on_from_bicgstab() {
+    // The transposed ȳ system (α = 1) of a grid: GMRES first (the default below
+    // `adjoint_bicgstab_min`), BiCGSTAB first (the minimum at 0), and BiCGSTAB stopped
+    // after two iterations with GMRES going on from its iterate. All agree with the LU,
+    // and GMRES from BiCGSTAB's iterate needs fewer iterations than GMRES from the
+    // right-hand side (it would need as many, had it started over).
+    let mdp = grid(15);
+    let active = non_terminal(&mdp);
+    let pi = policy_like(&mdp);
+    let solve = |opts: SolverOptions| {
+        let mut sys = StateSystem::new(&mdp, &active, 1.0, &opts).unwrap();
+        sys.set_weights(&mdp, &pi).unwrap();
+        let mut z: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
+        sys.solve_transpose(&mut z, Solve::ONE, &mut NoHooks).unwrap();
+        (z, sys.stats().iterations, sys.stats().n_fallbacks)
+    };
+    let iterative = SolverOptions { method: LinearMethod::Iterative, ..Default::default() };
+    let (exact, _, _) =
+        solve(SolverOptions { method: LinearMethod::Direct, band_max: 0, ..Default::default() });
+    let (gmres, its_gmres, fb_gmres) = solve(iterative.clone());
+    let (bicg, _, fb_bicg) = solve(SolverOptions { adjoint_bicgstab_min: 0, ..iterative.clone() });
+    let (cont, its_cont, fb_cont) = solve(SolverOptions {
+        adjoint_bicgstab_min: 0,
+        adjoint_bicgstab_iters: 2,
+        ..iterative.clone()
+    });
+    for (z, name) in [(&gmres, "GMRES"), (&bicg, "BiCGSTAB"), (&cont, "BiCGSTAB then GMRES")] {
+        for (a, b) in exact.iter().zip(z) {
+            assert!((a - b).abs() < 1e-7 * (1.0 + a.abs()), "{name}: {a} vs {b}");
+        }
+    }
+    assert_eq!((fb_gmres, fb_bicg), (0, 0));
+    assert_eq!(fb_cont, 1, "BiCGSTAB stopped at its limit, GMRES after it");
+    assert!(its_gmres > 2, "GMRES took {its_gmres} iterations");
+    assert!(
+        its_cont - 2 < its_gmres,
+        "GMRES after BiCGSTAB: {} iterations, alone {its_gmres}",
+        its_cont - 2
+    );
+}
