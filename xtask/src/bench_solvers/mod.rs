@@ -103,6 +103,10 @@ pub struct Args {
     /// (`SolverOptions::adjoint_bicgstab_min`, default 2¹⁹), to compare in one build.
     #[arg(long)]
     pub adjoint_bicgstab_min: Option<usize>,
+    /// The largest iterative block that falls back to a sparse LU where its Krylov solves
+    /// fail (`SolverOptions::lu_fallback_max`, default 150 000), to compare in one build.
+    #[arg(long)]
+    pub lu_fallback_max: Option<usize>,
     /// Skip (c) and (d) under the maximum causal entropy policy model (measured by
     /// default beside the paper model's, in the same child).
     #[arg(long)]
@@ -138,6 +142,7 @@ struct Variant {
     trail: bool,
     ilu_fill: bool,
     adjoint_bicgstab_min: Option<usize>,
+    lu_fallback_max: Option<usize>,
 }
 
 impl Variant {
@@ -147,6 +152,7 @@ impl Variant {
             trail: !args.no_trail,
             ilu_fill: !args.no_ilu_fill,
             adjoint_bicgstab_min: args.adjoint_bicgstab_min,
+            lu_fallback_max: args.lu_fallback_max,
         }
     }
 
@@ -165,6 +171,9 @@ impl Variant {
         if let Some(n) = self.adjoint_bicgstab_min {
             f.push(format!("--adjoint-bicgstab-min={n}"));
         }
+        if let Some(n) = self.lu_fallback_max {
+            f.push(format!("--lu-fallback-max={n}"));
+        }
         f
     }
 
@@ -176,6 +185,9 @@ impl Variant {
         }
         if let Some(n) = self.adjoint_bicgstab_min {
             opts.linear.adjoint_bicgstab_min = n;
+        }
+        if let Some(n) = self.lu_fallback_max {
+            opts.linear.lu_fallback_max = n;
         }
         opts
     }
@@ -350,7 +362,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             row.q_iterations, row.q_eliminations
         );
         let line = child(n, Phase::Full)?;
-        (_, row.full_mem) = serde_json::from_str::<(f64, f64)>(&line)
+        (_, row.full_mem, _) = serde_json::from_str::<(f64, f64, f64)>(&line)
             .with_context(|| format!("reading the (c) peak of N = {n}: {line:?}"))?;
         let line = child(n, Phase::Query)?;
         let mut q: Query = serde_json::from_str(&line)
@@ -402,7 +414,7 @@ fn peaks_only(
 ) -> anyhow::Result<()> {
     use std::fmt::Write;
     let mut t = String::from(
-        "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J | full peak | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J | mat-vec P_π x | full peak | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let mut full = Vec::new();
     for &n in &args.sizes {
@@ -412,17 +424,18 @@ fn peaks_only(
             .with_context(|| format!("reading the ȳ query of N = {n}"))?;
         let states = q.y.len();
         let line = child(n, Phase::Full)?;
-        let (full_s, full_mem): (f64, f64) = serde_json::from_str(&line)
+        let (full_s, full_mem, matvec_s): (f64, f64, f64) = serde_json::from_str(&line)
             .with_context(|| format!("reading the (c) peak of N = {n}"))?;
-        full.push((n, states, full_s, full_mem));
+        full.push(report::ScaleRow { n, states, full_s, full_mem, matvec_s });
         let per = |b: f64| format!("{:.0}", b / states as f64);
         let _ = writeln!(
             t,
-            "| {n} | {states} | {} | {} | {} | {} | {} | {} |",
+            "| {n} | {states} | {} | {} | {} | {} | {} | {} | {} |",
             fmt_s(q.product_s + q.setup_s + q.solve_s),
             mib(q.mem),
             per(q.mem),
-            fmt_s(full_s),
+            report::secs(full_s, matvec_s),
+            fmt_s(matvec_s),
             mib(full_mem),
             per(full_mem),
         );
@@ -441,8 +454,12 @@ fn peaks_only(
              evaluate --policy uniform` computes it (product, then only the ȳ system; the \
              fastest of three), and one full evaluation of J and ∇J as an optimiser makes it \
              (γ = {GAMMA}, k = 5 features, from a cold Q start; the fastest of two after a \
-             first), with the product and the features it needs. The largest grid the tool \
-             accepts is 1024×1024 (`mdp::limits::MAX_STATES`, 2^20 cells).\n\n{t}",
+             first), with the product and the features it needs; in brackets, the multiple of \
+             one sparse mat-vec P_π x over the transient states of the same chain, timed in \
+             the same process after the evaluations (as in bench-solvers.md): the seconds of \
+             this shared machine vary by a third between runs, the multiples much less. The \
+             largest grid the tool accepts is 1024×1024 (`mdp::limits::MAX_STATES`, 2^20 \
+             cells).\n\n{t}",
             sizes.join(",")
         );
         let path = crate::workspace_root().join("docs/results/bench-scale.md");

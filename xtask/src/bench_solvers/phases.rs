@@ -69,13 +69,16 @@ pub(super) fn query(n: usize) -> anyhow::Result<Query> {
 
 /// [`Phase::Full`]: phase (c) in a process that holds only what it needs (product,
 /// features, one evaluator): the fastest of two evaluations after a first, and the peak
-/// while they ran, the memory of one full evaluation.
+/// while they ran, the memory of one full evaluation; then, in the same process, the
+/// mat-vec baseline over the same chain's transient states (under the uniform policy: its
+/// cost does not depend on π's values), so that the seconds can be read against the
+/// machine's speed of the moment.
 pub(super) fn full_peak(
     n: usize,
     mode: GradientMode,
     theta: [f64; 5],
     variant: Variant,
-) -> anyhow::Result<(f64, f64)> {
+) -> anyhow::Result<(f64, f64, f64)> {
     faer::set_global_parallelism(faer::Par::Seq);
     let product = bench_product(n)?;
     let features = bench_features(&product)?;
@@ -84,12 +87,15 @@ pub(super) fn full_peak(
     let mut ev = Evaluator::new(pm, GAMMA, Some(target), variant.options(false))?;
     let objective = BenchObjective::new(pm, &features, mode, variant);
     let mut step = 0.0;
-    measure(2, || {
+    let (full_s, peak) = measure(2, || {
         step += 1e-9;
         let mut th = theta;
         th[4] += step;
         objective.full(&mut ev, &th)
-    })
+    })?;
+    // After the peak is read: the baseline's own measure resets it.
+    let (matvec_s, _) = matvec_baseline(&product, &mdp::drn::uniform_policy(&product))?;
+    Ok((full_s, peak, matvec_s))
 }
 
 /// [`Phase::Main`]: phases (a)–(d) and the baseline of size `n`, one evaluator built

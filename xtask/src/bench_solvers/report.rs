@@ -146,22 +146,32 @@ pub(super) fn targets(rows: &[Row]) -> String {
     s
 }
 
-/// Issue 32's targets on the `--peaks-only` sizes, from (N, product states, seconds and
-/// peak bytes of one full evaluation): at N = 500 the cost per product state within 1.5×
-/// that at N = 300, at N = 1000 under 30 s and under 1 kB a product state.
-pub(super) fn scale_targets(full: &[(usize, usize, f64, f64)]) -> String {
+/// One size of `--peaks-only`: its product states, one full evaluation's seconds and
+/// peak, and the mat-vec baseline timed in the same process.
+pub(super) struct ScaleRow {
+    pub n: usize,
+    pub states: usize,
+    pub full_s: f64,
+    pub full_mem: f64,
+    pub matvec_s: f64,
+}
+
+/// Issue 32's targets on the `--peaks-only` sizes: at N = 500 the cost per product state
+/// within 1.5× that at N = 300, at N = 1000 under 30 s (with its multiple of the mat-vec
+/// beside) and under 1 kB a product state.
+pub(super) fn scale_targets(full: &[ScaleRow]) -> String {
     let verdict = |ok: bool| if ok { "met" } else { "not met" };
-    let find = |n: usize| full.iter().find(|f| f.0 == n);
+    let find = |n: usize| full.iter().find(|f| f.n == n);
     let mut s = String::from("\nIssue 32 targets:\n\n");
     match (find(300), find(500)) {
         (Some(a), Some(b)) => {
-            let ratio = (b.2 / b.1 as f64) / (a.2 / a.1 as f64);
+            let ratio = (b.full_s / b.states as f64) / (a.full_s / a.states as f64);
             s += &format!(
                 "* N = 500: one full evaluation {} for {} product states, {:.2} µs a state, {ratio:.2} × N = 300's {:.2} µs (≤ 1.5×: {}).\n",
-                fmt_s(b.2),
-                b.1,
-                1e6 * b.2 / b.1 as f64,
-                1e6 * a.2 / a.1 as f64,
+                fmt_s(b.full_s),
+                b.states,
+                1e6 * b.full_s / b.states as f64,
+                1e6 * a.full_s / a.states as f64,
                 verdict(ratio <= 1.5),
             );
         }
@@ -169,12 +179,13 @@ pub(super) fn scale_targets(full: &[(usize, usize, f64, f64)]) -> String {
     }
     match find(1000) {
         Some(c) => {
-            let per = c.3 / c.1 as f64;
+            let per = c.full_mem / c.states as f64;
             s += &format!(
-                "* N = 1000: one full evaluation {} (< 30 s: {}), peak {} = {per:.0} bytes a product state (< 1 kB: {}).\n",
-                fmt_s(c.2),
-                verdict(c.2 < 30.0),
-                mib(c.3),
+                "* N = 1000: one full evaluation {} = {:.0} mat-vecs (< 30 s: {}), peak {} = {per:.0} bytes a product state (< 1 kB: {}).\n",
+                fmt_s(c.full_s),
+                c.full_s / c.matvec_s,
+                verdict(c.full_s < 30.0),
+                mib(c.full_mem),
                 verdict(per < 1000.0),
             );
         }
