@@ -159,10 +159,13 @@ fn default_parallel_min_states() -> usize {
 /// take up to 269).
 pub const LU_FALLBACK_KRYLOV_ITERS: usize = 500;
 
-/// 150 000 states: faer's LU of the generated grids' 81 000-state blocks is affordable in
-/// time and memory; fill grows faster than the block, so much larger blocks go to Jacobi.
+/// 2¹⁸ = 262 144 states: faer's LU of the generated grids' 81 000-state blocks (N = 300)
+/// and 225 000-state blocks (N = 500) is affordable in time and memory, and at N = 500
+/// with θ = (3, 0.5, 0.2, 2, 1) it solves a block where the Krylov methods and Jacobi
+/// fail (with 150 000 that evaluation ended in Jacobi's error); fill grows faster than
+/// the block, so much larger blocks (N = 1000's 0.9 M) go to Jacobi.
 fn default_lu_fallback_max() -> usize {
-    150_000
+    1 << 18
 }
 
 impl Default for SolverOptions {

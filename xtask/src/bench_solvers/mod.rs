@@ -104,7 +104,7 @@ pub struct Args {
     #[arg(long)]
     pub adjoint_bicgstab_min: Option<usize>,
     /// The largest iterative block that falls back to a sparse LU where its Krylov solves
-    /// fail (`SolverOptions::lu_fallback_max`, default 150 000), to compare in one build.
+    /// fail (`SolverOptions::lu_fallback_max`, default 2¹⁸), to compare in one build.
     #[arg(long)]
     pub lu_fallback_max: Option<usize>,
     /// Skip (c) and (d) under the maximum causal entropy policy model (measured by
