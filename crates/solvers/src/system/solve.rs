@@ -200,10 +200,10 @@ impl StateSystem {
             self.n() >= self.opts.parallel_min_states && rayon::current_num_threads() >= 2;
         let (tr, (fwd, next)) = self.two_sweeps(|this, sc, sc_t, counts, counts_t| {
             let mut reporting = Reporting(after_t);
-            // Each sweep gives back its large scratch vectors as it ends (the system's
-            // next solves are those of the next evaluation, after a Q solve that gives
-            // them back anyway): at N = 1000 the forward sweep's were 87 MB held idle
-            // through `then` (φ, on the other system).
+            // Each sweep gives back its large scratch vectors as it ends (in an
+            // optimiser's evaluations the system's next solves follow a Q solve, which
+            // gave them back before): at N = 1000 the forward sweep's were 87 MB held
+            // idle through `then` (φ, on the other system).
             let transposed = move || {
                 let out = this.sweep(zt, 1, true, guess_t, sc_t, counts_t, &mut reporting);
                 drop(reporting);
