@@ -10,7 +10,7 @@
 //! ```
 
 use super::ellpack::{EntryRows, Rows};
-use super::ilu::{self, FILL};
+use super::ilu::{self, FILL, FactorValue};
 use super::kernels::{Stop, norm_inf};
 use std::ops::Range;
 
@@ -58,9 +58,10 @@ pub(crate) struct BlockMatrix {
     /// For each entry, its slot in the global CSR of P.
     src: Vec<u32>,
     pub(super) diag: Vec<u32>,
-    /// The slot of each column of the row being eliminated ([`ilu::factorize`]; kept,
-    /// so that a factorisation allocates nothing).
+    /// The entry of each column of the row being eliminated, and the row's values in
+    /// `f64` ([`ilu::factorize`]; kept, so that a factorisation allocates nothing).
     pos: Vec<u32>,
+    row: Vec<f64>,
     /// Values of A.
     pub(super) a: Vec<f64>,
     /// The layout of the factors by rows in `fv`, L̃ strictly below the diagonal (unit
@@ -68,9 +69,10 @@ pub(crate) struct BlockMatrix {
     /// the slot of each entry; made by the first [`BlockMatrix::refresh`] (a block that
     /// is never solved never holds them).
     pub(super) views: Option<Views>,
-    /// The factors' values, in the slots of `views`, and 1 / Ũ_ii after them; empty until
-    /// the first refresh, and after [`BlockMatrix::release_values`].
-    fv: Vec<f64>,
+    /// The factors' values, in the slots of `views`, and 1 / Ũ_ii after them, in `f32`
+    /// ([`FactorValue`]); empty until the first refresh, and after
+    /// [`BlockMatrix::release_values`].
+    fv: Vec<FactorValue>,
     /// What no longer matches the current P ([`BlockMatrix::mark_stale`],
     /// [`BlockMatrix::update`]).
     stale: Stale,
@@ -101,6 +103,7 @@ impl BlockMatrix {
             src,
             diag,
             pos: Vec::new(),
+            row: Vec::new(),
             a: vec![0.0; nnz],
             views: None,
             fv: Vec::new(),
@@ -139,10 +142,31 @@ impl BlockMatrix {
         self.stale = Stale::All;
     }
 
-    /// Values held: those of A and of the factors.
+    /// Bytes of values held: those of A and of the factors.
     #[cfg(test)]
     pub(crate) fn values_held(&self) -> usize {
-        self.a.capacity() + self.fv.capacity()
+        self.a.capacity() * size_of::<f64>() + self.fv.capacity() * size_of::<FactorValue>()
+    }
+
+    /// The stored factors widened to `f64`, by entries of the pattern in level order:
+    /// (row, column, value), L̃ strictly below the diagonal and Ũ on and above it (Ũ_ii as
+    /// 1 / the stored 1 / Ũ_ii).
+    #[cfg(test)]
+    pub(crate) fn factors(&self) -> Vec<(usize, usize, f64)> {
+        let views = self.views.as_ref().expect("refreshed");
+        let mut out = Vec::with_capacity(self.col.len());
+        for p in 0..self.n {
+            for e in self.row_ptr[p] as usize..self.row_ptr[p + 1] as usize {
+                let c = self.col[e] as usize;
+                let v = if c == p {
+                    1.0 / f64::from(self.fv[views.d0 + p])
+                } else {
+                    f64::from(self.fv[views.slot[e] as usize])
+                };
+                out.push((p, c, v));
+            }
+        }
+        out
     }
 
     /// `internal` = `local` (block order) in level order.
@@ -167,31 +191,41 @@ impl BlockMatrix {
         }
     }
 
-    /// Copies A = I − αP from the global values `p` and computes the ILU(0) factors
+    /// Copies A = I − αP from the global values `p` and computes the ILU(k) factors
     /// (Saad, Algorithm 10.4) of A, or of I − αP' when `p_prec` gives other values P' of
     /// the same pattern (a signed Newton matrix preconditioned by a nearby M-matrix, whose
-    /// ILU(0) is stable where that of the signed matrix is not). A zero pivot is replaced
-    /// by a tiny one: the preconditioner stays usable and the Krylov methods still check
-    /// the true residual.
+    /// ILU(0) is stable where that of the signed matrix is not), in `f64` and stored in
+    /// `f32` ([`ilu::factorize`]). A zero pivot is replaced by a tiny one: the
+    /// preconditioner stays usable and the Krylov methods still check the true residual.
     pub(crate) fn refresh(&mut self, p: Values, p_prec: Option<&[f64]>, alpha: f64) {
         // Makes the storage too.
         self.refresh_keeping_preconditioner(p, alpha);
-        let mut fv = std::mem::take(&mut self.fv);
+        let (mut fv, mut pos, mut row) = (
+            std::mem::take(&mut self.fv),
+            std::mem::take(&mut self.pos),
+            std::mem::take(&mut self.row),
+        );
         if let Some(views) = self.views.as_ref() {
+            let pattern = (&self.row_ptr[..], &self.col[..], &self.diag[..], &views.slot[..]);
+            let work = (&mut pos[..], &mut row);
             match p_prec {
-                Some(pp) => self.fill(&mut fv, (pp, None), alpha, |e| views.slot[e] as usize),
+                // The entries of I − αP' (the diagonal's too from P').
+                Some(pp) => {
+                    let (src, diag) = (&self.src, &self.diag);
+                    let value = |i: usize, e: usize| {
+                        let s = src[e];
+                        let v = if s == FILL { 0.0 } else { -alpha * pp[s as usize] };
+                        if diag[i] as usize == e { v + 1.0 } else { v }
+                    };
+                    ilu::factorize(&mut fv, pattern, views.d0, value, work);
+                }
                 None => {
-                    views.slot.iter().zip(&self.a).for_each(|(&slot, &a)| fv[slot as usize] = a);
+                    let a = &self.a;
+                    ilu::factorize(&mut fv, pattern, views.d0, |_, e| a[e], work);
                 }
             }
-            ilu::factorize(
-                &mut fv,
-                (&self.row_ptr, &self.col, &self.diag, &views.slot),
-                views.d0,
-                &mut self.pos,
-            );
         }
-        self.fv = fv;
+        (self.fv, self.pos, self.row) = (fv, pos, row);
     }
 
     /// As [`BlockMatrix::refresh`] for A alone: the ILU(0) factors stay those of the
@@ -199,7 +233,7 @@ impl BlockMatrix {
     pub(crate) fn refresh_keeping_preconditioner(&mut self, p: Values, alpha: f64) {
         self.make_storage();
         let mut a = std::mem::take(&mut self.a);
-        self.fill(&mut a, (p.p, Some(p.a_diag)), alpha, |e| e);
+        self.fill(&mut a, p, alpha);
         self.a = a;
         self.norm = [None; 2];
         self.stale = Stale::Nothing;
@@ -233,25 +267,15 @@ impl BlockMatrix {
         }
     }
 
-    /// The entries of I − α·`vals` in the block's pattern, entry e into `out[at(e)]`; the
-    /// diagonal ones from `a_diag` (the system's diagonal of A, by the system's index)
-    /// where given, 1 − α·`vals` otherwise.
-    fn fill(
-        &self,
-        out: &mut [f64],
-        (vals, a_diag): (&[f64], Option<&[f64]>),
-        alpha: f64,
-        at: impl Fn(usize) -> usize,
-    ) {
-        for (e, &s) in self.src.iter().enumerate() {
-            out[at(e)] = if s == FILL { 0.0 } else { -alpha * vals[s as usize] };
+    /// The entries of A = I − α·`p` in the block's pattern into `out`, the diagonal ones
+    /// from `a_diag` (the system's diagonal of A, by the system's index).
+    fn fill(&self, out: &mut [f64], p: Values, alpha: f64) {
+        for (o, &s) in out.iter_mut().zip(&self.src) {
+            *o = if s == FILL { 0.0 } else { -alpha * p.p[s as usize] };
         }
-        match a_diag {
-            Some(a_diag) => self.diag.iter().zip(&self.order).for_each(|(&d, &i)| {
-                out[at(d as usize)] = a_diag[self.start + i as usize];
-            }),
-            None => self.diag.iter().for_each(|&d| out[at(d as usize)] += 1.0),
-        }
+        self.diag.iter().zip(&self.order).for_each(|(&d, &i)| {
+            out[d as usize] = p.a_diag[self.start + i as usize];
+        });
     }
 
     /// Makes ready what a solve with A (or Aᵀ) reads beyond the factors: with
@@ -313,6 +337,7 @@ impl BlockMatrix {
         let views = self.views.as_ref().expect("BlockMatrix::refresh makes the factors first");
         let (l, u) = (views.l.of(&self.fv), views.u.of(&self.fv));
         let inv_diag = &self.fv[views.d0..views.d0 + n];
+        let inv_diag = |i: usize| f64::from(inv_diag[i]);
         if transpose {
             // Ũᵀ w = r forward, then L̃ᵀ z = w backward, each by the rows of the factor: an
             // unknown, once final, is scattered into the later ones (a gather by columns
@@ -320,7 +345,7 @@ impl BlockMatrix {
             // the gather's order; L̃ᵀ's in the reverse.
             z[..n].copy_from_slice(&r[..n]);
             for i in 0..n {
-                let wi = z[i] * inv_diag[i];
+                let wi = z[i] * inv_diag(i);
                 z[i] = wi;
                 u.scatter_row(i, wi, z);
             }
@@ -332,9 +357,9 @@ impl BlockMatrix {
             for i in 1..n {
                 z[i] = l.sub_row(i, r[i], z);
             }
-            z[n - 1] *= inv_diag[n - 1];
+            z[n - 1] *= inv_diag(n - 1);
             for i in (0..n - 1).rev() {
-                z[i] = u.sub_row(i, z[i], z) * inv_diag[i];
+                z[i] = u.sub_row(i, z[i], z) * inv_diag(i);
             }
         }
     }

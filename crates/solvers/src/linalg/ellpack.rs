@@ -1,6 +1,8 @@
 //! Sparse rows at a fixed width (ELLPACK) with a compressed-row overflow: the storage of
 //! the iterative blocks' ILU factors for the triangular sweeps.
 
+use super::ilu::FactorValue;
+
 /// The layout of the rows of a sparse matrix (or of one triangle of it) at a fixed
 /// width w (ELLPACK), over a value array held elsewhere: row i's first w entries in the
 /// slots `off + i·w .. off + (i+1)·w`, short rows padded with slots that stay 0, the
@@ -25,8 +27,8 @@ pub(crate) struct Rows {
 /// [`Rows`] with their value array: what the sweeps read.
 pub(crate) struct RowsOf<'a> {
     rows: &'a Rows,
-    val: &'a [f64],
-    ov_val: &'a [f64],
+    val: &'a [FactorValue],
+    ov_val: &'a [FactorValue],
 }
 
 /// Rows of (column, entry) pairs, compressed: row i's are
@@ -127,7 +129,7 @@ impl Rows {
     }
 
     /// The rows with the value array `vals` their slots index.
-    pub(crate) fn of<'a>(&'a self, vals: &'a [f64]) -> RowsOf<'a> {
+    pub(crate) fn of<'a>(&'a self, vals: &'a [FactorValue]) -> RowsOf<'a> {
         RowsOf {
             rows: self,
             val: &vals[self.off..self.off + self.n * self.w],
@@ -137,16 +139,16 @@ impl Rows {
 }
 
 impl RowsOf<'_> {
-    /// acc − Σ_j a_ij·x_j over row i, subtracting in column order.
+    /// acc − Σ_j a_ij·x_j over row i, subtracting in column order (in `f64`).
     #[inline(always)]
     pub(crate) fn sub_row(&self, i: usize, mut acc: f64, x: &[f64]) -> f64 {
         let r = self.rows;
         let w = r.w;
         for (v, &c) in self.val[i * w..i * w + w].iter().zip(&r.col[i * w..i * w + w]) {
-            acc -= v * x[c as usize];
+            acc -= f64::from(*v) * x[c as usize];
         }
         for e in r.ov_ptr[i] as usize..r.ov_ptr[i + 1] as usize {
-            acc -= self.ov_val[e] * x[r.ov_col[e] as usize];
+            acc -= f64::from(self.ov_val[e]) * x[r.ov_col[e] as usize];
         }
         acc
     }
@@ -158,10 +160,10 @@ impl RowsOf<'_> {
         let r = self.rows;
         let w = r.w;
         for (v, &c) in self.val[i * w..i * w + w].iter().zip(&r.col[i * w..i * w + w]) {
-            z[c as usize] -= v * xi;
+            z[c as usize] -= f64::from(*v) * xi;
         }
         for e in r.ov_ptr[i] as usize..r.ov_ptr[i + 1] as usize {
-            z[r.ov_col[e] as usize] -= self.ov_val[e] * xi;
+            z[r.ov_col[e] as usize] -= f64::from(self.ov_val[e]) * xi;
         }
     }
 }

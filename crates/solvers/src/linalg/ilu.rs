@@ -124,51 +124,67 @@ impl Pattern {
     }
 }
 
-/// The numeric ILU elimination in place (Saad, Algorithm 10.4): `fv` holds the values
-/// of the matrix on the pattern (`row_ptr`, `col`, `diag`), entry e at slot `slot[e]`
-/// and row i's diagonal at slot `d0 + i`, and becomes L̃ strictly below the diagonal
-/// and Ũ above it, with 1 / Ũ_ii at slot `d0 + i` (the sweeps multiply: a division on
-/// their dependency chain costs several times a multiplication). Row by row: the
-/// multipliers of the row, each followed by its updates of the row's later entries,
-/// found through `pos` (one value per row of the block, [`NO_SLOT`] on entry and on
-/// return: the slot of each column of the row being eliminated). A list of the updates
-/// made once with the pattern was as large as the factors and saved little time (the
+/// The numeric ILU elimination (Saad, Algorithm 10.4) into `fv`, which becomes L̃
+/// strictly below the diagonal and Ũ above it, entry e at slot `slot[e]`, with 1 / Ũ_ii
+/// at slot `d0 + i` (the sweeps multiply: a division on their dependency chain costs
+/// several times a multiplication). `init(i, e)` is the value of the matrix at entry e,
+/// in row i, of the pattern (`row_ptr`, `col`, `diag`). Row by row, in `f64` in `row`
+/// (kept by the caller, so that a factorisation allocates nothing): the multipliers of the
+/// row, each followed by its updates of the row's later entries, found through `pos` (one
+/// value per row of the block, [`NO_SLOT`] on entry and on return: the entry of each column
+/// of the row being eliminated); the finished row is then stored in `f32`. The factors
+/// are a preconditioner: the Krylov methods check the true residual with A in `f64`, and
+/// the sweeps read half the bytes (see [`FactorValue`]). A list of the updates made once
+/// with the pattern was as large as the factors and saved little time (the
 /// factorisation is a few per cent of a Q solve). A zero pivot is replaced by a tiny
 /// one: the preconditioner stays usable and the Krylov methods still check the true
 /// residual.
 pub(crate) fn factorize(
-    fv: &mut [f64],
+    fv: &mut [FactorValue],
     (row_ptr, col, diag, slot): (&[u32], &[u32], &[u32], &[u32]),
     d0: usize,
-    pos: &mut [u32],
+    init: impl Fn(usize, usize) -> f64,
+    (pos, row): (&mut [u32], &mut Vec<f64>),
 ) {
     for i in 0..diag.len() {
-        let row = row_ptr[i] as usize..row_ptr[i + 1] as usize;
-        for e in row.clone() {
-            pos[col[e] as usize] = slot[e];
+        let (r0, r1) = (row_ptr[i] as usize, row_ptr[i + 1] as usize);
+        row.clear();
+        row.extend((r0..r1).map(|e| init(i, e)));
+        for e in r0..r1 {
+            pos[col[e] as usize] = (e - r0) as u32;
         }
-        for e in row_ptr[i] as usize..diag[i] as usize {
+        for e in r0..diag[i] as usize {
             let k = col[e] as usize;
-            let se = slot[e] as usize;
-            let l_ik = fv[se] * fv[d0 + k];
-            fv[se] = l_ik;
+            let l_ik = row[e - r0] * f64::from(fv[d0 + k]);
+            row[e - r0] = l_ik;
             for f in diag[k] as usize + 1..row_ptr[k + 1] as usize {
                 let target = pos[col[f] as usize];
                 if target != NO_SLOT {
-                    fv[target as usize] -= l_ik * fv[slot[f] as usize];
+                    row[target as usize] -= l_ik * f64::from(fv[slot[f] as usize]);
                 }
             }
         }
-        let d = &mut fv[d0 + i];
+        let di = diag[i] as usize;
+        let mut d = row[di - r0];
         if d.abs() < 1e-14 || !d.is_finite() {
-            *d = if *d < 0.0 { -1e-14 } else { 1e-14 };
+            d = if d < 0.0 { -1e-14 } else { 1e-14 };
         }
-        *d = 1.0 / *d;
-        for e in row {
+        for e in r0..r1 {
             pos[col[e] as usize] = NO_SLOT;
+            if e != di {
+                fv[slot[e] as usize] = row[e - r0] as FactorValue;
+            }
         }
+        fv[d0 + i] = (1.0 / d) as FactorValue;
     }
 }
+
+/// The type the ILU factors are stored in: `f32`. The sweeps are bound by memory traffic,
+/// and the factors were the largest values of a system (at N = 1000 about 240 MB of the
+/// two systems' at the gradient's peak, with their fixed-width padding); the elimination
+/// itself runs in `f64` ([`factorize`]), and so do the sweeps, which widen each value as
+/// they read it.
+pub(crate) type FactorValue = f32;
 
 /// No slot: a column outside the row being eliminated ([`factorize`]).
 pub(crate) const NO_SLOT: u32 = u32::MAX;

@@ -141,9 +141,11 @@ fn reference_ilu0(n: usize, pattern: &[Vec<usize>], a: &[Vec<f64>]) -> Vec<Vec<f
     lu
 }
 
-/// The level order and the fixed-width rows change nothing but the speed: A x and
-/// the ILU(0) solves, forward and transposed, agree with a dense ILU(0) in the
-/// block's own order, on a signed matrix of the given pattern.
+/// The level order and the fixed-width rows change nothing but the speed: A x agrees
+/// with the dense matrix, the stored factors with a dense ILU(0) in the block's own order
+/// (to their `f32` precision), and the ILU(0) solves, forward and transposed, with dense
+/// substitution by the stored factors (to `f64` rounding), on a signed matrix of the given
+/// pattern.
 fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: bool) {
     let n = pattern.len();
     let mut rnd = crate::test_grid::uniform(5);
@@ -170,7 +172,23 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
     // The overflow of both factors' rows is read by the sweeps both ways (the transposed
     // sweeps scatter by the same rows).
     assert_eq!(!view.l.ov_col.is_empty() && !view.u.ov_col.is_empty(), overflow);
-    let lu = reference_ilu0(n, &pattern, &dense);
+    let reference = reference_ilu0(n, &pattern, &dense);
+    // The stored factors, in the block's own order.
+    let mut lu = vec![vec![0.0; n]; n];
+    for (p, c, v) in m.factors() {
+        lu[m.order[p] as usize][m.order[c] as usize] = v;
+    }
+    for i in 0..n {
+        for &j in &pattern[i] {
+            let (got, want) = (lu[i][j], reference[i][j]);
+            // Rounded to f32 once, after an elimination in f64 from earlier rows' f32
+            // values: a few units of f32's last place.
+            assert!(
+                (got - want).abs() <= 1e-6 * want.abs().max(1.0),
+                "factor ({i}, {j}): {got} against {want}"
+            );
+        }
+    }
     let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
     for transpose in [false, true] {
         // The reference: A x, and (L̃Ũ)⁻¹ b or (L̃Ũ)⁻ᵀ b by dense substitution.
@@ -288,7 +306,9 @@ fn ilu0_of_a_tridiagonal_matrix_is_its_exact_lu() {
     for transpose in [false, true] {
         let mut x = vec![0.0; n];
         m.precondition(&b, &mut x, transpose);
-        assert!(dense_residual(&m, &x, &b, transpose) < 1e-12, "transpose {transpose}");
+        // To the precision of the factors, stored in f32 (‖b‖∞ = 6).
+        let r = dense_residual(&m, &x, &b, transpose);
+        assert!(r < 6.0 * 1e-6, "transpose {transpose}: {r}");
     }
 }
 
@@ -465,7 +485,7 @@ fn ilu_bicgstab_solves_discounted_undiscounted_and_signed_grids_both_ways() {
 
 /// ILU(k): with k ≥ n the fill is complete and the factors are A's exact LU (these
 /// rows are diagonally dominant, so no pivoting is needed): the preconditioner inverts
-/// A, both ways. With k = 1 the pattern grows, A x is the same bit for bit (the fill
+/// A, both ways, to the precision of its f32 factors. With k = 1 the pattern grows, A x is the same bit for bit (the fill
 /// holds explicit zeros of A), and on a grid whose chain escapes slowly (α = 0.999)
 /// BiCGSTAB and GMRES need fewer iterations than with ILU(0).
 #[test]
@@ -480,8 +500,9 @@ fn ilu_k_tends_to_the_exact_lu_and_ilu1_needs_fewer_iterations_than_ilu0() {
         let (mut ab, mut back) = (vec![0.0; n], vec![0.0; n]);
         full.apply(&b, &mut ab, transpose);
         full.precondition(&ab, &mut back, transpose);
+        // To the precision of the factors, stored in f32 (|b_i| ≤ 6).
         for (x, y) in back.iter().zip(&b) {
-            assert!((x - y).abs() < 1e-10, "complete fill, transpose {transpose}: {x} vs {y}");
+            assert!((x - y).abs() < 1e-5, "complete fill, transpose {transpose}: {x} vs {y}");
         }
     }
     let (zero, one) = (make(0, 0.999), make(1, 0.999));
