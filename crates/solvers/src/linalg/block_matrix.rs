@@ -5,11 +5,11 @@
 //!
 //! ```text
 //!   block-local CSR (columns sorted, diagonal explicit)
-//!   row i: col[row_ptr[i]..row_ptr[i+1]]   a = A values   entry e of the factors: fv[slot[e]]
+//!   row i: col[row_ptr[i]..row_ptr[i+1]]   a = A values   entry e of the factors: fv[slot(i, e)]
 //!   fv = [ L̃ by rows (fixed width, overflow) | Ũ by rows (the same) | 1/Ũ_ii ]
 //! ```
 
-use super::ellpack::{EntryRows, Rows};
+use super::ellpack::Rows;
 use super::ilu::{self, FILL, FactorValue};
 use super::kernels::{Stop, norm_inf};
 use std::ops::Range;
@@ -65,9 +65,9 @@ pub(crate) struct BlockMatrix {
     /// Values of A.
     pub(super) a: Vec<f64>,
     /// The layout of the factors by rows in `fv`, L̃ strictly below the diagonal (unit
-    /// diagonal implied) and Ũ strictly above, for the sweeps with A and with Aᵀ, with
-    /// the slot of each entry; made by the first [`BlockMatrix::refresh`] (a block that
-    /// is never solved never holds them).
+    /// diagonal implied) and Ũ strictly above, for the sweeps with A and with Aᵀ; made by
+    /// the first [`BlockMatrix::refresh`] (a block that is never solved never holds them)
+    /// and given back with the values.
     pub(super) views: Option<Views>,
     /// The factors' values, in the slots of `views`, and 1 / Ũ_ii after them, in `f32`
     /// ([`FactorValue`]); empty until the first refresh, and after
@@ -132,12 +132,16 @@ impl BlockMatrix {
         }
     }
 
-    /// Gives back the values of A and of its factors, which the next
-    /// [`BlockMatrix::update`] makes again (the block is marked stale): for a system that
-    /// is idle while the other's solves run. The pattern and the views' layout stay.
+    /// Gives back the values of A and of its factors, and the factors' fixed-width layout,
+    /// which the next [`BlockMatrix::update`] makes again (the block is marked stale): for
+    /// a system that is idle while the other's solves run. The pattern stays. (At N = 1000
+    /// the ȳ system's layouts, kept, were 240 MB of the Q solves' peak; made again, they
+    /// cost two passes over the pattern per ȳ solve.)
     pub(crate) fn release_values(&mut self) {
         self.a = Vec::new();
         self.fv = Vec::new();
+        self.views = None;
+        self.pos = Vec::new();
         self.norm = [None; 2];
         self.stale = Stale::All;
     }
@@ -161,7 +165,7 @@ impl BlockMatrix {
                 let v = if c == p {
                     1.0 / f64::from(self.fv[views.d0 + p])
                 } else {
-                    f64::from(self.fv[views.slot[e] as usize])
+                    f64::from(self.fv[views.slot(&self.row_ptr, &self.diag, p, e)])
                 };
                 out.push((p, c, v));
             }
@@ -206,7 +210,8 @@ impl BlockMatrix {
             std::mem::take(&mut self.row),
         );
         if let Some(views) = self.views.as_ref() {
-            let pattern = (&self.row_ptr[..], &self.col[..], &self.diag[..], &views.slot[..]);
+            let pattern = (&self.row_ptr[..], &self.col[..], &self.diag[..]);
+            let slots = (|i, k| views.l.slot(i, k), |i, k| views.u.slot(i, k));
             let work = (&mut pos[..], &mut row);
             match p_prec {
                 // The entries of I − αP' (the diagonal's too from P').
@@ -217,11 +222,11 @@ impl BlockMatrix {
                         let v = if s == FILL { 0.0 } else { -alpha * pp[s as usize] };
                         if diag[i] as usize == e { v + 1.0 } else { v }
                     };
-                    ilu::factorize(&mut fv, pattern, views.d0, value, work);
+                    ilu::factorize(&mut fv, pattern, slots, views.d0, value, work);
                 }
                 None => {
                     let a = &self.a;
-                    ilu::factorize(&mut fv, pattern, views.d0, |_, e| a[e], work);
+                    ilu::factorize(&mut fv, pattern, slots, views.d0, |_, e| a[e], work);
                 }
             }
         }
@@ -426,45 +431,40 @@ fn level_order(range: &Range<usize>, row_ptr: &[usize], col: &[u32]) -> (Vec<u32
 }
 
 /// The fixed-width layout of a block's factors in level order (see
-/// [`BlockMatrix::views`]): L̃ and Ũ (without the diagonal) by rows, then 1 / Ũ_ii, with
-/// the slot of each entry of the compressed rows.
+/// [`BlockMatrix::views`]): L̃ and Ũ (without the diagonal) by rows, then 1 / Ũ_ii; each
+/// entry's slot follows from its place in its row ([`Views::slot`]).
 pub(super) struct Views {
     pub(super) l: Rows,
     pub(super) u: Rows,
     /// The slot of 1 / Ũ_00; the last slot is that of 1 / Ũ_(n−1)(n−1).
     d0: usize,
-    /// The slot of each entry of the pattern (the diagonal's: d0 + i).
-    slot: Vec<u32>,
 }
 
 impl Views {
-    /// The layout of the pattern (`lrp`, `lcol`, `diag`; `n` rows, columns sorted).
+    /// The layout of the pattern (`lrp`, `lcol`, `diag`; `n` rows, columns sorted, the
+    /// diagonal explicit): row p's entries left of `diag[p]` are L̃'s, right of it Ũ's.
     fn new(n: usize, lrp: &[u32], lcol: &[u32], diag: &[u32]) -> Self {
-        let each_of = |keep: fn(usize, usize) -> bool| {
-            move |f: &mut dyn FnMut(usize, u32, u32)| {
-                for p in 0..n {
-                    for e in lrp[p] as usize..lrp[p + 1] as usize {
-                        let c = lcol[e] as usize;
-                        if keep(p, c) {
-                            f(p, c as u32, e as u32);
-                        }
-                    }
-                }
-            }
-        };
-        let mut slot = vec![0u32; lcol.len()];
         // Padding reads (in the sweeps with A) a finite value computed before the row:
         // the first (last) unknown in the forward (backward) sweep, whose own row is
         // computed apart; in the sweeps with Aᵀ it subtracts 0 from that unknown.
         let last = n.saturating_sub(1) as u32;
-        let l = Rows::new(&EntryRows::collect(n, each_of(|p, c| c < p)), |_| 0, 0, &mut slot);
+        let l = Rows::new(n, |p| &lcol[lrp[p] as usize..diag[p] as usize], |_| 0, 0);
         let u =
-            Rows::new(&EntryRows::collect(n, each_of(|p, c| c > p)), |_| last, l.end(), &mut slot);
+            Rows::new(n, |p| &lcol[diag[p] as usize + 1..lrp[p + 1] as usize], |_| last, l.end());
         let d0 = u.end();
-        for (i, &d) in diag.iter().enumerate() {
-            slot[d as usize] = (d0 + i) as u32;
+        Self { l, u, d0 }
+    }
+
+    /// The slot of entry e, in row p, of the pattern (`lrp`, `diag`) the layout was made
+    /// from.
+    #[cfg(test)]
+    fn slot(&self, lrp: &[u32], diag: &[u32], p: usize, e: usize) -> usize {
+        let d = diag[p] as usize;
+        match e.cmp(&d) {
+            std::cmp::Ordering::Less => self.l.slot(p, e - lrp[p] as usize),
+            std::cmp::Ordering::Equal => self.d0 + p,
+            std::cmp::Ordering::Greater => self.u.slot(p, e - d - 1),
         }
-        Self { l, u, d0, slot }
     }
 }
 

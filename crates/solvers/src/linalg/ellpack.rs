@@ -31,59 +31,18 @@ pub(crate) struct RowsOf<'a> {
     ov_val: &'a [FactorValue],
 }
 
-/// Rows of (column, entry) pairs, compressed: row i's are
-/// `entries[ptr[i]..ptr[i + 1]]`, in column order. The input of [`Rows::new`], made in one
-/// allocation per array (a vector per row cost more in allocation and freeing than the
-/// rest of a block's set-up).
-#[derive(Default)]
-pub(crate) struct EntryRows {
-    pub(crate) ptr: Vec<u32>,
-    pub(crate) entries: Vec<(u32, u32)>,
-}
-
-impl EntryRows {
-    /// The rows of `n` rows from (row, column, entry) triples given twice by `each` (a
-    /// count, then a fill: a counting sort), each row's in the order given.
-    pub(crate) fn collect(n: usize, each: impl Fn(&mut dyn FnMut(usize, u32, u32))) -> Self {
-        let mut ptr = vec![0u32; n + 1];
-        each(&mut |i, _, _| ptr[i + 1] += 1);
-        for i in 0..n {
-            ptr[i + 1] += ptr[i];
-        }
-        let mut next: Vec<u32> = ptr[..n].to_vec();
-        let mut entries = vec![(0u32, 0u32); ptr[n] as usize];
-        each(&mut |i, c, entry| {
-            entries[next[i] as usize] = (c, entry);
-            next[i] += 1;
-        });
-        Self { ptr, entries }
-    }
-
-    /// Number of rows.
-    pub(crate) fn n(&self) -> usize {
-        self.ptr.len().saturating_sub(1)
-    }
-
-    /// Row i's (column, entry) pairs.
-    pub(crate) fn row(&self, i: usize) -> &[(u32, u32)] {
-        &self.entries[self.ptr[i] as usize..self.ptr[i + 1] as usize]
-    }
-}
-
 impl Rows {
-    /// The layout of `entries` (row i's (column, entry) pairs in column order) from slot
-    /// `off` of the value array: `slot[entry]` is set to each entry's slot. Padding reads
-    /// column `pad(i)`, which must hold a finite value when row i is computed; its slots
-    /// are never written, so they keep the array's initial 0. The slots used end at
-    /// [`Rows::end`].
-    pub(crate) fn new(
-        entries: &EntryRows,
+    /// The layout of `n` rows (row i's columns, in order, are `row(i)`) from slot `off` of
+    /// the value array; [`Rows::slot`] gives each entry's slot. Padding reads column
+    /// `pad(i)`, which must hold a finite value when row i is computed; its slots are never
+    /// written, so they keep the array's initial 0. The slots used end at [`Rows::end`].
+    pub(crate) fn new<'c>(
+        n: usize,
+        row: impl Fn(usize) -> &'c [u32],
         pad: impl Fn(usize) -> u32,
         off: usize,
-        slot: &mut [u32],
     ) -> Self {
-        let n = entries.n();
-        let len = |i: usize| entries.row(i).len();
+        let len = |i: usize| row(i).len();
         let mut count = vec![0usize; (0..n).map(len).max().unwrap_or(0) + 1];
         (0..n).for_each(|i| count[len(i)] += 1);
         // The smallest w with at most n/32 rows longer.
@@ -103,24 +62,26 @@ impl Rows {
         };
         rows.ov_ptr.push(0);
         for i in 0..n {
-            let e = entries.row(i);
+            let cols = row(i);
             for k in 0..w {
-                rows.col[i * w + k] = match e.get(k) {
-                    Some(&(c, entry)) => {
-                        slot[entry as usize] = (off + i * w + k) as u32;
-                        c
-                    }
-                    None => pad(i),
-                };
+                rows.col[i * w + k] = cols.get(k).copied().unwrap_or_else(|| pad(i));
             }
-            for &(c, entry) in e.iter().skip(w) {
-                slot[entry as usize] = (rows.ov_off + rows.ov_col.len()) as u32;
-                rows.ov_col.push(c);
-            }
+            rows.ov_col.extend_from_slice(cols.get(w..).unwrap_or(&[]));
             rows.ov_ptr.push(rows.ov_col.len() as u32);
         }
         rows.ov_col.shrink_to_fit();
         rows
+    }
+
+    /// The slot of row i's k-th entry: in the fixed width, or in the overflow. (Computed,
+    /// not stored: a slot per entry was as large as the factors' values.)
+    #[inline(always)]
+    pub(crate) fn slot(&self, i: usize, k: usize) -> usize {
+        if k < self.w {
+            self.off + i * self.w + k
+        } else {
+            self.ov_off + self.ov_ptr[i] as usize + (k - self.w)
+        }
     }
 
     /// One past the last slot of the value array these rows use.

@@ -125,8 +125,8 @@ impl Pattern {
 }
 
 /// The numeric ILU elimination (Saad, Algorithm 10.4) into `fv`, which becomes L̃
-/// strictly below the diagonal and Ũ above it, entry e at slot `slot[e]`, with 1 / Ũ_ii
-/// at slot `d0 + i` (the sweeps multiply: a division on their dependency chain costs
+/// strictly below the diagonal and Ũ above it, the k-th entry of row i's L̃ at slot
+/// `slot.0(i, k)` and of its Ũ at `slot.1(i, k)`, with 1 / Ũ_ii at slot `d0 + i` (the sweeps multiply: a division on their dependency chain costs
 /// several times a multiplication). `init(i, e)` is the value of the matrix at entry e,
 /// in row i, of the pattern (`row_ptr`, `col`, `diag`). Row by row, in `f64` in `row`
 /// (kept by the caller, so that a factorisation allocates nothing): the multipliers of the
@@ -141,7 +141,8 @@ impl Pattern {
 /// residual.
 pub(crate) fn factorize(
     fv: &mut [FactorValue],
-    (row_ptr, col, diag, slot): (&[u32], &[u32], &[u32], &[u32]),
+    (row_ptr, col, diag): (&[u32], &[u32], &[u32]),
+    (slot_l, slot_u): (impl Fn(usize, usize) -> usize, impl Fn(usize, usize) -> usize),
     d0: usize,
     init: impl Fn(usize, usize) -> f64,
     (pos, row): (&mut [u32], &mut Vec<f64>),
@@ -157,10 +158,11 @@ pub(crate) fn factorize(
             let k = col[e] as usize;
             let l_ik = row[e - r0] * f64::from(fv[d0 + k]);
             row[e - r0] = l_ik;
-            for f in diag[k] as usize + 1..row_ptr[k + 1] as usize {
+            let dk = diag[k] as usize + 1;
+            for f in dk..row_ptr[k + 1] as usize {
                 let target = pos[col[f] as usize];
                 if target != NO_SLOT {
-                    row[target as usize] -= l_ik * f64::from(fv[slot[f] as usize]);
+                    row[target as usize] -= l_ik * f64::from(fv[slot_u(k, f - dk)]);
                 }
             }
         }
@@ -171,9 +173,12 @@ pub(crate) fn factorize(
         }
         for e in r0..r1 {
             pos[col[e] as usize] = NO_SLOT;
-            if e != di {
-                fv[slot[e] as usize] = row[e - r0] as FactorValue;
-            }
+        }
+        for e in r0..di {
+            fv[slot_l(i, e - r0)] = row[e - r0] as FactorValue;
+        }
+        for e in di + 1..r1 {
+            fv[slot_u(i, e - di - 1)] = row[e - r0] as FactorValue;
         }
         fv[d0 + i] = (1.0 / d) as FactorValue;
     }

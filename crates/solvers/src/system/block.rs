@@ -27,7 +27,7 @@ pub(crate) struct BlockContext<'s> {
     /// The diagonal of I − αP_x per active index (see [`StateSystem::load_diagonal`]).
     pub a_diag: &'s [f64],
     /// Where the weights are a policy (α = 1), the probability of leaving the block per
-    /// active index; NaN elsewhere.
+    /// active index; NaN elsewhere; empty in a discounted system.
     pub a_out: &'s [f64],
     /// The system's compressed rows (columns sorted, diagonal explicit).
     pub row_ptr: &'s [usize],
@@ -185,8 +185,9 @@ impl BlockSolver for BandBlock {
             self.lu.add(k, a);
         }
         let nb = ctx.range.len();
-        let out = &ctx.a_out[ctx.range.clone()];
-        self.gth = out.iter().all(|o| o.is_finite());
+        // No exits held (a discounted system): the plain elimination.
+        let out = ctx.a_out.get(ctx.range.clone()).unwrap_or(&[]);
+        self.gth = out.len() == nb && out.iter().all(|o| o.is_finite());
         let factored = if self.gth {
             // A policy's chain: the elimination of Grassmann, Taksar and Heyman.
             let mut by_pos = vec![0.0; nb];

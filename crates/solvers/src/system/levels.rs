@@ -131,7 +131,9 @@ impl StateSystem {
             let slots = self.row_ptr[range.start]..self.row_ptr[range.end];
             self.p[slots.clone()].copy_from_slice(&copy.p[slots.clone()]);
             self.a_diag[range.clone()].copy_from_slice(&copy.a_diag[range.clone()]);
-            self.a_out[range.clone()].copy_from_slice(&copy.a_out[range.clone()]);
+            if !self.a_out.is_empty() {
+                self.a_out[range.clone()].copy_from_slice(&copy.a_out[range.clone()]);
+            }
             if self.prec_set && copy.prec_set {
                 self.p_prec[slots.clone()].copy_from_slice(&copy.p_prec[slots]);
             }

@@ -143,7 +143,8 @@ pub(crate) struct StateSystem {
     /// every solve reads as A_ii, never 1 − αP_x(i, i) recomputed from `p`.
     a_diag: Vec<f64>,
     /// Where the weights are a policy and α = 1, the probability of leaving each active
-    /// index's block; NaN elsewhere ([`StateSystem::load_diagonal`]).
+    /// index's block; NaN elsewhere ([`StateSystem::load_diagonal`]); empty where α ≠ 1
+    /// (at N = 1000 the Q system's had been 37 MB of NaN).
     a_out: Vec<f64>,
     /// Values of P_x' for the ILU(0) preconditioner of the iterative blocks, when set
     /// apart from P_x by [`StateSystem::set_weights_preconditioned`] (`prec_set`); the

@@ -58,7 +58,8 @@ impl StateSystem {
             col: Arc::new(col),
             p: vec![0.0; nnz],
             a_diag: vec![1.0; n],
-            a_out: vec![f64::NAN; n],
+            // Read by the band blocks of a policy's chain only (α = 1).
+            a_out: if alpha == 1.0 { vec![f64::NAN; n] } else { Vec::new() },
             p_prec: Vec::new(),
             prec_set: false,
             diag: Arc::new(diag),
