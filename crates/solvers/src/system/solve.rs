@@ -312,7 +312,6 @@ impl StateSystem {
                 .collect()
         };
         let (mut here_z, mut there_z) = (copies(true), copies(false));
-        let mut sc_b = self.spare.lock().map(|mut v| v.pop()).ok().flatten().unwrap_or_default();
         let mut counts_b = Counts::default();
         let run = |blocks: &mut [(usize, Vec<f64>)], sc: &mut Scratch, counts: &mut Counts| {
             for (bi, zb) in blocks.iter_mut() {
@@ -321,13 +320,27 @@ impl StateSystem {
             }
             Ok::<(), (usize, SolverError)>(())
         };
-        let (a, b) = rayon::join(
-            || run(&mut here_z, sc, counts),
-            || run(&mut there_z, &mut sc_b, &mut counts_b),
+        // The second share runs in a scratch set from `spare` only where another thread
+        // took it; where none was free (the other sweep of `solve_both_then` on the
+        // other), this thread runs it after its own, in its own set: at N = 1000 the
+        // idle sets of both sweeps' split levels had been 170 MB of the gradient's peak.
+        let sc_here = std::sync::Mutex::new(sc);
+        let lock = || sc_here.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let (a, b) = rayon::join_context(
+            |_| run(&mut here_z, &mut lock(), counts),
+            |ctx| {
+                if !ctx.migrated() {
+                    return run(&mut there_z, &mut lock(), &mut counts_b);
+                }
+                let mut sc_b =
+                    self.spare.lock().map(|mut v| v.pop()).ok().flatten().unwrap_or_default();
+                let out = run(&mut there_z, &mut sc_b, &mut counts_b);
+                if let Ok(mut spare) = self.spare.lock() {
+                    spare.push(sc_b);
+                }
+                out
+            },
         );
-        if let Ok(mut spare) = self.spare.lock() {
-            spare.push(sc_b);
-        }
         counts.merge(counts_b);
         // The first failure in solve order, as one thread would have met it.
         let pos = |bi: usize| order.iter().position(|&b| b == bi).unwrap_or(usize::MAX);
