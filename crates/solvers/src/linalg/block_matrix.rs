@@ -22,6 +22,45 @@ pub(crate) struct Values<'v> {
     pub a_diag: &'v [f64],
 }
 
+/// Where each entry of a block's pattern takes its value in the global CSR of P: the
+/// offset into its row there, one byte an entry, where every row is shorter than 255
+/// entries (a grid's have at most 9), and the slot itself otherwise; none for the fill of
+/// ILU(k). (At four bytes an entry, the two systems' had been 176 MB at N = 1000.)
+enum Sources {
+    /// The global slot where each row (in level order) starts, and the offsets into it;
+    /// [`Sources::NO_OFFSET`] for fill. (The row starts are held, not looked up: in
+    /// level order the global rows are read out of order.)
+    Offset(Vec<u32>, Vec<u8>),
+    /// Slots; [`FILL`] for fill.
+    Slot(Vec<u32>),
+}
+
+impl Sources {
+    const NO_OFFSET: u8 = u8::MAX;
+
+    /// The sources of the entries `src` (slots in the global CSR `row_ptr`, [`FILL`] for
+    /// fill) of the rows `lrp` in level order (`order`, of the block from global row
+    /// `start`).
+    fn new(src: Vec<u32>, lrp: &[u32], order: &[u32], start: usize, row_ptr: &[usize]) -> Self {
+        let mut off = vec![Self::NO_OFFSET; src.len()];
+        let mut bases = Vec::with_capacity(order.len());
+        for (p, &i) in order.iter().enumerate() {
+            let base = row_ptr[start + i as usize];
+            bases.push(base as u32);
+            for e in lrp[p] as usize..lrp[p + 1] as usize {
+                if src[e] == FILL {
+                    continue;
+                }
+                match u8::try_from(src[e] as usize - base) {
+                    Ok(o) if o != Self::NO_OFFSET => off[e] = o,
+                    _ => return Sources::Slot(src),
+                }
+            }
+        }
+        Sources::Offset(bases, off)
+    }
+}
+
 /// What of a [`BlockMatrix`] no longer matches the current P.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 enum Stale {
@@ -55,8 +94,8 @@ pub(crate) struct BlockMatrix {
     order: Vec<u32>,
     row_ptr: Vec<u32>,
     col: Vec<u32>,
-    /// For each entry, its slot in the global CSR of P.
-    src: Vec<u32>,
+    /// For each entry, where its value is in the global CSR of P.
+    src: Sources,
     pub(super) diag: Vec<u32>,
     /// The entry of each column of the row being eliminated, and the row's values in
     /// `f64` ([`ilu::factorize`]; kept, so that a factorisation allocates nothing).
@@ -94,6 +133,7 @@ impl BlockMatrix {
         let pattern = ilu::Pattern::new(&range, row_ptr, col, &order, &inv, fill);
         let ilu::Pattern { row_ptr: lrp, col: lcol, src, diag } = pattern;
         let nnz = lcol.len();
+        let src = Sources::new(src, &lrp, &order, range.start, row_ptr);
         Self {
             n,
             start: range.start,
@@ -216,11 +256,9 @@ impl BlockMatrix {
             match p_prec {
                 // The entries of I − αP' (the diagonal's too from P').
                 Some(pp) => {
-                    let (src, diag) = (&self.src, &self.diag);
                     let value = |i: usize, e: usize| {
-                        let s = src[e];
-                        let v = if s == FILL { 0.0 } else { -alpha * pp[s as usize] };
-                        if diag[i] as usize == e { v + 1.0 } else { v }
+                        let v = self.source(i, e).map_or(0.0, |s| -alpha * pp[s]);
+                        if self.diag[i] as usize == e { v + 1.0 } else { v }
                     };
                     ilu::factorize(&mut fv, pattern, slots, views.d0, value, work);
                 }
@@ -275,12 +313,36 @@ impl BlockMatrix {
     /// The entries of A = I − α·`p` in the block's pattern into `out`, the diagonal ones
     /// from `a_diag` (the system's diagonal of A, by the system's index).
     fn fill(&self, out: &mut [f64], p: Values, alpha: f64) {
-        for (o, &s) in out.iter_mut().zip(&self.src) {
-            *o = if s == FILL { 0.0 } else { -alpha * p.p[s as usize] };
+        match &self.src {
+            Sources::Offset(bases, off) => {
+                for (i, &base) in bases.iter().enumerate() {
+                    let row = &p.p[base as usize..];
+                    let entries = self.row_ptr[i] as usize..self.row_ptr[i + 1] as usize;
+                    for (o, &k) in out[entries.clone()].iter_mut().zip(&off[entries]) {
+                        *o = if k == Sources::NO_OFFSET { 0.0 } else { -alpha * row[k as usize] };
+                    }
+                }
+            }
+            Sources::Slot(slot) => {
+                for (o, &s) in out.iter_mut().zip(slot) {
+                    *o = if s == FILL { 0.0 } else { -alpha * p.p[s as usize] };
+                }
+            }
         }
         self.diag.iter().zip(&self.order).for_each(|(&d, &i)| {
             out[d as usize] = p.a_diag[self.start + i as usize];
         });
+    }
+
+    /// The slot in the global CSR of entry e, in row i, of the pattern; none for fill.
+    #[inline(always)]
+    fn source(&self, i: usize, e: usize) -> Option<usize> {
+        match &self.src {
+            Sources::Offset(bases, off) => {
+                (off[e] != Sources::NO_OFFSET).then(|| bases[i] as usize + off[e] as usize)
+            }
+            Sources::Slot(slot) => (slot[e] != FILL).then_some(slot[e] as usize),
+        }
     }
 
     /// Makes ready what a solve with A (or Aᵀ) reads beyond the factors: with

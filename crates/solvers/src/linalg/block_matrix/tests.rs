@@ -589,3 +589,46 @@ fn jacobi_solves_discounted_and_signed_grids_both_ways() {
         Err(SolverError::NotConverged { .. })
     ));
 }
+
+/// Where a row of P has 255 entries or more, the entries' sources are kept as slots, not
+/// as byte offsets into their rows: A x, forward and transposed, is the dense matrix's
+/// either way (a tridiagonal matrix with a hub row).
+#[test]
+fn a_row_of_255_entries_keeps_its_sources_as_slots() {
+    for n in [200usize, 300] {
+        let (mut row_ptr, mut col, mut p) = (vec![0], Vec::new(), Vec::new());
+        let mut dense = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            // State 0 leads to every state; the others to their neighbours and to 0.
+            let cols: Vec<usize> = if i == 0 {
+                (0..n).collect()
+            } else {
+                let mut c = vec![0, i - 1, i];
+                if i + 1 < n {
+                    c.push(i + 1);
+                }
+                c.dedup();
+                c
+            };
+            for &j in &cols {
+                col.push(j as u32);
+                p.push(1.0 / cols.len() as f64);
+                dense[i][j] = f64::from(u8::from(i == j)) - 0.9 / cols.len() as f64;
+            }
+            row_ptr.push(col.len());
+        }
+        let m = ready(n, (&row_ptr, &col), &p, None, 0.9);
+        assert_eq!(matches!(m.src, Sources::Slot(_)), n >= 255, "n = {n}");
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+        for transpose in [false, true] {
+            let at = |i: usize, j: usize| if transpose { dense[j][i] } else { dense[i][j] };
+            let want: Vec<f64> = (0..n).map(|i| (0..n).map(|j| at(i, j) * b[j]).sum()).collect();
+            let (mut b_int, mut out, mut got) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            m.to_level_order(&b, &mut b_int);
+            m.apply(&b_int, &mut out, transpose);
+            m.to_block_order(&out, &mut got);
+            let err = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-13, "n = {n}, transpose {transpose}: {err}");
+        }
+    }
+}
