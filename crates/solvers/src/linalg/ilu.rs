@@ -125,20 +125,19 @@ impl Pattern {
 }
 
 /// The numeric ILU elimination (Saad, Algorithm 10.4) into `fv`, which becomes L̃
-/// strictly below the diagonal and Ũ above it, the k-th entry of row i's L̃ at slot
-/// `slot.0(i, k)` and of its Ũ at `slot.1(i, k)`, with 1 / Ũ_ii at slot `d0 + i` (the sweeps multiply: a division on their dependency chain costs
-/// several times a multiplication). `init(i, e)` is the value of the matrix at entry e,
-/// in row i, of the pattern (`row_ptr`, `col`, `diag`). Row by row, in `f64` in `row`
-/// (kept by the caller, so that a factorisation allocates nothing): the multipliers of the
-/// row, each followed by its updates of the row's later entries, found through `pos` (one
-/// value per row of the block, [`NO_SLOT`] on entry and on return: the entry of each column
-/// of the row being eliminated); the finished row is then stored in `f32`. The factors
-/// are a preconditioner: the Krylov methods check the true residual with A in `f64`, and
-/// the sweeps read half the bytes (see [`FactorValue`]). A list of the updates made once
-/// with the pattern was as large as the factors and saved little time (the
-/// factorisation is a few per cent of a Q solve). A zero pivot is replaced by a tiny
-/// one: the preconditioner stays usable and the Krylov methods still check the true
-/// residual.
+/// strictly below the diagonal and Ũ above it (the k-th entry of row i's L̃ at slot
+/// `slot.0(i, k)`, of its Ũ at `slot.1(i, k)`), with 1 / Ũ_ii at slot `d0 + i` (the
+/// sweeps multiply: a division on their dependency chain costs several times a
+/// multiplication). `init(i, e)` is the matrix's value at entry e, in row i, of the
+/// pattern (`row_ptr`, `col`, `diag`). Row by row, in `f64` in `row` (kept by the caller,
+/// so that a factorisation allocates nothing): the multipliers of the row, each followed
+/// by its updates of the row's later entries, found through `pos` (one value per row of
+/// the block, [`NO_SLOT`] on entry and on return: the entry of each column of the row
+/// being eliminated); the finished row is then stored in [`FactorValue`]. A list of the
+/// updates made once with the pattern was as large as the factors and saved little time
+/// (the factorisation is a few per cent of a Q solve). A zero pivot is replaced by a tiny
+/// one: the preconditioner stays usable, and the Krylov methods check the true residual
+/// with A in `f64` whatever the factors.
 pub(crate) fn factorize(
     fv: &mut [FactorValue],
     (row_ptr, col, diag): (&[u32], &[u32], &[u32]),
@@ -184,11 +183,11 @@ pub(crate) fn factorize(
     }
 }
 
-/// The type the ILU factors are stored in: `f32`. The sweeps are bound by memory traffic,
-/// and the factors were the largest values of a system (at N = 1000 about 240 MB of the
-/// two systems' at the gradient's peak, with their fixed-width padding); the elimination
-/// itself runs in `f64` ([`factorize`]), and so do the sweeps, which widen each value as
-/// they read it.
+/// The type the ILU factors are stored in: `f32`, for a preconditioner. The sweeps are
+/// bound by memory traffic (8 bytes an entry with its column, not 12), and the factors
+/// were the largest values of a system (in `f64`, about 480 MB of the two systems' at
+/// N = 1000's peak, with their fixed-width padding); the elimination itself runs in `f64`
+/// ([`factorize`]), and so do the sweeps, which widen each value as they read it.
 pub(crate) type FactorValue = f32;
 
 /// No slot: a column outside the row being eliminated ([`factorize`]).
