@@ -320,10 +320,11 @@ impl StateSystem {
             }
             Ok::<(), (usize, SolverError)>(())
         };
-        // The second share runs in a scratch set from `spare` only where another thread
-        // took it; where none was free (the other sweep of `solve_both_then` on the
-        // other), this thread runs it after its own, in its own set: at N = 1000 the
-        // idle sets of both sweeps' split levels had been 170 MB of the gradient's peak.
+        // The second share runs in a spare scratch set only where another thread took it
+        // (rayon's `migrated`); otherwise this thread runs it after the first, in the
+        // first's set. In `solve_both_then` both of rayon's workers are busy with a sweep
+        // each, so that is the usual case there: at N = 1000 the spare sets, idle while
+        // the first shares ran, had been 170 MB of the gradient's peak.
         let sc_here = std::sync::Mutex::new(sc);
         let lock = || sc_here.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         let (a, b) = rayon::join_context(

@@ -196,8 +196,9 @@ impl StateSystem {
     /// where the sum of positive exits keeps every digit. There the probability of
     /// leaving the state's block (for a lower block or a state outside the system) is
     /// kept too, for the band blocks' elimination ([`crate::linalg::band::BandLu::factorize_gth`]);
-    /// NaN elsewhere (a discounted system holds none). The rows are read as summing to 1 (the model's rows do within
-    /// [`mdp::ROW_SUM_TOL`], a policy's within [`mdp::POLICY_SUM_TOL`]).
+    /// NaN elsewhere (a discounted system holds none). The rows are read as summing to 1
+    /// (the model's rows do within [`mdp::ROW_SUM_TOL`], a policy's within
+    /// [`mdp::POLICY_SUM_TOL`]).
     fn load_diagonal(&mut self, mdp: &Mdp, (x, index): (&[f64], RowIndex), range: Range<usize>) {
         if self.alpha != 1.0 {
             // A discounted system (Q, dQ/dθ): no policy's chain, no exits to sum.
