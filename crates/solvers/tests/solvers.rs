@@ -745,9 +745,9 @@ fn a_passed_time_limit_stops_each_solve_with_an_error_naming_the_option() {
 /// eliminated states' equations, the rest held: a positive local minimum of their
 /// residual where the local Jacobian is singular) solves the set by the probability-one
 /// homotopy instead, from the set's current V. On 20×20 generated grids (the paper's
-/// formula, random features) that happens on 16 of these 24 draws, and each of them
-/// converges in fewer steps than without elimination (870 against 1210 in all), to the
-/// same fixed point. (On 576 draws over 20×20 to 60×60 grids, 40,991 steps against
+/// formula, random features) that happens on 18 of these 24 draws: 17 of them converge
+/// in fewer steps than without elimination (908 against 1270 in all) and to the same
+/// fixed point, and the 18th ends at another fixed point (below). (On 576 draws over 20×20 to 60×60 grids, 40,991 steps against
 /// 67,766, none more, and on 2 draws another fixed point: Eq. 3 may have several.)
 #[test]
 fn stalled_eliminations_are_finished_by_the_homotopy_in_fewer_steps() {
@@ -764,10 +764,12 @@ fn stalled_eliminations_are_finished_by_the_homotopy_in_fewer_steps() {
             let what = format!("seed {seed}, scale {scale}");
             assert!(a.homotopy_eliminations <= a.eliminations, "{what}");
             assert!(PolicyModel::Boltzmann.bellman_residual(m, &r, 0.9, &a.q) < 1e-9, "{what}");
-            if a.homotopy_eliminations > 0 {
-                // The fixed point the solve without elimination finds (on one draw of
-                // these, seed 1 at scale 2, elimination by local Newton steps alone ends
-                // at another one, 2.5% away: Eq. 3 has several there).
+            // On one draw, seed 1 at scale 2, the solve with elimination ends at another
+            // fixed point than the one without (up to 1.03 apart, on 237 states; both
+            // with residual 10⁻¹²: Eq. 3 has several there), with or without the homotopy
+            // for its crawling elimination (the same V to 10⁻¹³ both ways).
+            if a.homotopy_eliminations > 0 && (seed, scale) != (1, 2.0) {
+                // The fixed point the solve without elimination finds.
                 let v_scale = a.v.iter().fold(1.0f64, |s, x| s.max(x.abs()));
                 for (x, y) in a.v.iter().zip(&b.v) {
                     assert!((x - y).abs() < 1e-9 * v_scale, "{what}: V {x} vs {y}");
@@ -785,4 +787,39 @@ fn stalled_eliminations_are_finished_by_the_homotopy_in_fewer_steps() {
     }
     assert!(draws >= 12, "only {draws} of 24 draws solved an elimination by the homotopy");
     assert!(10 * steps_on <= 8 * steps_off, "{steps_on} steps against {steps_off}");
+}
+
+/// Local Newton steps of an elimination can also crawl into a ghost instead of stopping
+/// at it: every step accepted at a tiny length, max_B |G| all but unchanged after the
+/// last of them. The homotopy takes those sets too. On these draws (generated grids, the
+/// paper's formula, random features) the solve used no homotopy for them before and took
+/// 59, 54, 143 and 80 steps; now each solves at least one set by the homotopy, in fewer
+/// steps than without elimination, to the same fixed point. (Over 192 draws on 20×20 to
+/// 60×60 grids: 13 911 steps → 13 692, 24 draws faster, one slower by a step, the same
+/// fixed point on all.)
+#[test]
+fn crawling_eliminations_are_finished_by_the_homotopy_too() {
+    let (on, off) = elimination_on_and_off();
+    for (n, draws) in [(20, &[(1u64, 3.0), (13, 3.0)][..]), (30, &[(5, 2.0), (18, 3.0)][..])] {
+        let product = grid_product(n);
+        let m = product.mdp();
+        for &(seed, scale) in draws {
+            let f = random_features(seed, m, 5);
+            let r = f.reward(&random_theta(seed, 5, scale));
+            let a = Evaluator::new(m, 0.9, None, on.clone()).unwrap().solve_q(&r).unwrap();
+            let b = Evaluator::new(m, 0.9, None, off.clone()).unwrap().solve_q(&r).unwrap();
+            let what = format!("{n}×{n}, seed {seed}, scale {scale}");
+            assert!(a.homotopy_eliminations >= 1, "{what}: no set solved by the homotopy");
+            assert!(
+                a.iterations < b.iterations,
+                "{what}: {} against {}",
+                a.iterations,
+                b.iterations
+            );
+            let v_scale = a.v.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+            for (x, y) in a.v.iter().zip(&b.v) {
+                assert!((x - y).abs() < 1e-9 * v_scale, "{what}: V {x} vs {y}");
+            }
+        }
+    }
 }

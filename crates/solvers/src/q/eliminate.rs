@@ -22,7 +22,7 @@ use std::ops::Range;
 pub(crate) enum LocalSolve {
     /// By its local Newton steps.
     Newton,
-    /// By the homotopy, where those stalled.
+    /// By the homotopy, where those ended short (stalled or crawled).
     Homotopy,
 }
 
@@ -35,8 +35,9 @@ impl Newton<'_, '_> {
     /// (I − γP_w) restricted to B (a band LU after reverse Cuthill–McKee) and
     /// backtracking on max_B |G|, until max_B |G| ≤ `target`. V, Q and π change on B
     /// only; Q and π are those of the block's rows (`rows`: the rows of its i-th state at
-    /// `row_off[i]..row_off[i + 1]` of `q` and `pi`). Where those Newton steps stall
-    /// short of that on a B of at most [`HOMOTOPY_MAX_STATES`] states, in a block larger
+    /// `row_off[i]..row_off[i + 1]` of `q` and `pi`). Where those Newton steps end short
+    /// of that (they stall, or crawl to their [`ELIM_MAX_ITERS`]) on a B of at most
+    /// [`HOMOTOPY_MAX_STATES`] states, in a block larger
     /// than that (a smaller block has the homotopy of the whole block as its last
     /// resort), B's equations are solved by the probability-one homotopy instead
     /// ([`Newton::homotopy_on`]). Returns how B was solved (to `target`, or to
@@ -59,7 +60,11 @@ impl Newton<'_, '_> {
     /// were damped from 10⁻⁴ on, its quasi-Newton steps circled between 2·10⁻⁵ and
     /// 7·10⁻⁵ without converging, and the Q solve needed 68 steps on the whole system
     /// (17 s). The homotopy on those 15 states (89 steps) solves the block in 19 steps
-    /// (docs/results/solver-notes.md).
+    /// (docs/results/solver-notes.md). Local Newton steps can also crawl into a ghost
+    /// rather than stop at it: each accepted at a tiny step length, max_B |G| unchanged
+    /// to three digits after all [`ELIM_MAX_ITERS`] of them (at N = 300, on 20 states
+    /// of the fourth large block, 7.90·10⁻³ throughout). That is the same ghost, and the
+    /// homotopy takes it too: that block's solve went from 31 steps to 17.
     pub(crate) fn eliminate(
         &self,
         bi: usize,
@@ -80,8 +85,7 @@ impl Newton<'_, '_> {
         let mut g = vec![0.0; nb];
         let first = self.set_residual(&set, r, v, (q, pi), &mut g);
         let pattern = (&row_ptr[..], &col[..]);
-        let (res, stalled) =
-            self.local_newton(&set, pattern, &mut lu, r, target, first, v, (q, pi), &mut g);
+        let res = self.local_newton(&set, pattern, &mut lu, r, target, first, v, (q, pi), &mut g);
         // Only a solved B helps: a local solve that stalled leaves B's neighbours with
         // the residual and nothing gained (seen at larger θ, where it made things worse).
         let solved = |res: f64| res <= target.max(ELIM_ACCEPT * first);
@@ -91,8 +95,7 @@ impl Newton<'_, '_> {
         // A block of at most HOMOTOPY_MAX_STATES states has the homotopy of the whole
         // block as its last resort (`Newton::run_block`), and keeps the path it had.
         let large = set.n_block > HOMOTOPY_MAX_STATES;
-        let by_homotopy = stalled
-            && large
+        let by_homotopy = large
             && res.is_finite()
             && nb <= HOMOTOPY_MAX_STATES
             && self.set_by_homotopy(&set, r, target, v, (q, pi), &mut g, solved);
@@ -121,9 +124,8 @@ impl Newton<'_, '_> {
     /// The local Newton steps of [`Newton::eliminate`] on B, from max_B |G| = `first`
     /// (G in `g`): the exact Jacobian (I − γP_w)_BB of the `pattern` (rows sorted, with
     /// their diagonals) factorised by `lu`, backtracking on max_B |G|, until it is at most
-    /// `target` or [`ELIM_MAX_ITERS`] steps. Returns the residual reached and whether the
-    /// steps stopped for want of a direction (the Jacobian singular, or no step length
-    /// decreasing max_B |G|) rather than at the target or the limit.
+    /// `target` or [`ELIM_MAX_ITERS`] steps, or until there is no direction (the Jacobian
+    /// singular, or no step length decreasing max_B |G|). Returns the residual reached.
     #[allow(clippy::too_many_arguments)]
     fn local_newton(
         &self,
@@ -136,7 +138,7 @@ impl Newton<'_, '_> {
         v: &mut [f64],
         (q, pi): (&mut [f64], &mut [f64]),
         g: &mut [f64],
-    ) -> (f64, bool) {
+    ) -> f64 {
         let nb = set.len();
         let mut res = first;
         let (mut x, mut vb, mut vals) = (vec![0.0; nb], vec![0.0; nb], vec![0.0; col.len()]);
@@ -162,7 +164,7 @@ impl Newton<'_, '_> {
                 lu.add(e, a);
             }
             if lu.factorize().is_err() {
-                return (res, true);
+                return res;
             }
             for (k, &gk) in g.iter().enumerate() {
                 x[lu.pos[k] as usize] = gk;
@@ -188,15 +190,15 @@ impl Newton<'_, '_> {
                     v[set.state(k)] = b;
                 }
                 self.set_residual(set, r, v, (q, pi), g);
-                return (res, true);
+                return res;
             }
         }
-        (res, false)
+        res
     }
 
     /// B's equations solved by the probability-one homotopy, from B's current V
-    /// ([`Newton::homotopy_on`]), where the local Newton steps stalled at a positive
-    /// minimum of max_B |G|: a ghost of a fixed point of B's equations, the rest held.
+    /// ([`Newton::homotopy_on`]), where the local Newton steps stalled or crawled at a
+    /// positive minimum of max_B |G|: a ghost of a fixed point of B's equations, the rest held.
     /// The curve passes it, to a zero of G_B in the box Φ maps into itself. Whether that
     /// zero counts as `solved`; otherwise V on B is as it was. Q and π of B's rows are
     /// those at V either way (the curve leaves them at its last point).
