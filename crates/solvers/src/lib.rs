@@ -37,7 +37,8 @@ pub use evaluator::Evaluator;
 pub use features::{Features, MAX_FEATURE_ENTRIES};
 pub use model::PolicyModel;
 pub use options::{
-    EvalOptions, GradientMode, LU_FALLBACK_KRYLOV_ITERS, LinearMethod, QMethod, SolverOptions,
+    EvalOptions, GradientMode, IluOrder, LU_FALLBACK_KRYLOV_ITERS, LinearMethod, QMethod,
+    SolverOptions,
 };
 pub use policy::{log_softmax_policy, softmax_policy};
 pub use q::QSolution;

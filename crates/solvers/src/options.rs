@@ -112,6 +112,20 @@ pub struct SolverOptions {
     /// `--no-ilu-fill`; measurements: docs/results/solver-notes.md).
     #[serde(default = "default_ilu_fill_undiscounted")]
     pub ilu_fill_undiscounted: usize,
+    /// The order of the ILU of the iterative blocks of a discounted system (Q, dQ/dθ, φ):
+    /// reverse Cuthill–McKee. At N = 300 the product's numbering had scattered the Q
+    /// system's first large block (89 999 states: 17 levels in its own order, against
+    /// 345–598 for the other large blocks); in RCM order its Krylov iterations in the Q
+    /// solve went from 90 to 64 and its solve from about 0.45 to 0.24 s (measurements:
+    /// docs/results/solver-notes.md).
+    #[serde(default)]
+    pub ilu_order: IluOrder,
+    /// The same for an undiscounted system (ȳ, dȳ/dθ, ψ): the block's own order. RCM took
+    /// ȳ's forward iterations at N = 300 from 81 to 87 and the one-off ȳ query's set-up
+    /// from about 0.8 to about 1.0 times its solve (ILU(1)'s fill is found in the order),
+    /// for fewer iterations of ψ (308 → 283).
+    #[serde(default = "default_ilu_order_undiscounted")]
+    pub ilu_order_undiscounted: IluOrder,
     /// Size from which a transposed block of an undiscounted system (the adjoint ψ of ȳ)
     /// tries BiCGSTAB before GMRES, for at most `adjoint_bicgstab_iters` iterations,
     /// GMRES going on from its iterate where it stops short: 2¹⁹ states. Below it GMRES
@@ -135,6 +149,10 @@ fn default_time_limit() -> f64 {
 
 fn default_ilu_fill_undiscounted() -> usize {
     1
+}
+
+fn default_ilu_order_undiscounted() -> IluOrder {
+    IluOrder::Own
 }
 
 fn default_adjoint_bicgstab_min() -> usize {
@@ -182,6 +200,8 @@ impl Default for SolverOptions {
             parallel_min_states: default_parallel_min_states(),
             ilu_fill: 0,
             ilu_fill_undiscounted: default_ilu_fill_undiscounted(),
+            ilu_order: IluOrder::default(),
+            ilu_order_undiscounted: default_ilu_order_undiscounted(),
             adjoint_bicgstab_min: default_adjoint_bicgstab_min(),
             adjoint_bicgstab_iters: default_adjoint_bicgstab_iters(),
         }
@@ -193,6 +213,21 @@ impl Default for SolverOptions {
 /// Krylov solves are cheaper.
 fn default_band_max() -> usize {
     1_000_000
+}
+
+/// The order an iterative block's ILU factors are made in (the sweeps then run in the
+/// level order of that order, which gives the same factors).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum IluOrder {
+    /// The block's own order: the order of the model's states.
+    Own,
+    /// Reverse Cuthill–McKee on the block's symmetrised pattern: whatever the model's
+    /// numbering, neighbours end up near each other, so the factors and their sweeps
+    /// do not depend on how the model was numbered (a scrambled numbering had weakened
+    /// the preconditioner and the locality of its sweeps and products).
+    #[default]
+    ReverseCuthillMckee,
 }
 
 /// Which derivative of Q to use.

@@ -99,6 +99,11 @@ pub struct Args {
     /// (`SolverOptions::ilu_fill_undiscounted` = 0), to compare in one build.
     #[arg(long)]
     pub no_ilu_fill: bool,
+    /// Make the ILU of the discounted systems' iterative blocks (Q, dQ/dθ, φ) in the
+    /// blocks' own order instead of reverse Cuthill–McKee (`SolverOptions::ilu_order` =
+    /// `IluOrder::Own`), to compare in one build.
+    #[arg(long)]
+    pub own_ilu_order: bool,
     /// The size from which the transposed ȳ blocks (ψ) try BiCGSTAB before GMRES
     /// (`SolverOptions::adjoint_bicgstab_min`, default 2¹⁹), to compare in one build.
     #[arg(long)]
@@ -141,6 +146,7 @@ struct Variant {
     eliminate: bool,
     trail: bool,
     ilu_fill: bool,
+    rcm: bool,
     adjoint_bicgstab_min: Option<usize>,
     lu_fallback_max: Option<usize>,
 }
@@ -151,6 +157,7 @@ impl Variant {
             eliminate: !args.no_eliminate,
             trail: !args.no_trail,
             ilu_fill: !args.no_ilu_fill,
+            rcm: !args.own_ilu_order,
             adjoint_bicgstab_min: args.adjoint_bicgstab_min,
             lu_fallback_max: args.lu_fallback_max,
         }
@@ -168,6 +175,9 @@ impl Variant {
         if !self.ilu_fill {
             f.push("--no-ilu-fill".to_string());
         }
+        if !self.rcm {
+            f.push("--own-ilu-order".to_string());
+        }
         if let Some(n) = self.adjoint_bicgstab_min {
             f.push(format!("--adjoint-bicgstab-min={n}"));
         }
@@ -182,6 +192,9 @@ impl Variant {
         let mut opts = EvalOptions { warm_start, eliminate: self.eliminate, ..Default::default() };
         if !self.ilu_fill {
             opts.linear.ilu_fill_undiscounted = 0;
+        }
+        if !self.rcm {
+            opts.linear.ilu_order = solvers::IluOrder::Own;
         }
         if let Some(n) = self.adjoint_bicgstab_min {
             opts.linear.adjoint_bicgstab_min = n;

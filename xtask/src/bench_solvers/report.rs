@@ -334,7 +334,8 @@ pub(super) fn document(
          features and one evaluator. The Q solve's cost depends much on θ (how often its \
          quasi-Newton steps stall on a block); `--theta` measures at another, `--no-eliminate` \
          without the Q solve's nonlinear elimination, `--no-trail` with φ solved after \
-         ψ instead of trailing it, and `--no-ilu-fill` with ILU(0) for the undiscounted \
-         systems.\n\n{table}"
+         ψ instead of trailing it, `--no-ilu-fill` with ILU(0) for the undiscounted \
+         systems, and `--own-ilu-order` with the discounted systems' ILU in the blocks' \
+         own order instead of reverse Cuthill–McKee.\n\n{table}"
     )
 }

@@ -23,46 +23,102 @@
 //! G. H. Golub and C. F. Van Loan, "Matrix Computations", 4th ed., §4.3 (band LU with
 //! partial pivoting).
 
-use std::collections::VecDeque;
-
 /// A block-local reverse Cuthill–McKee ordering of the pattern `row_ptr`/`col` (local
-/// indices, `n` rows), symmetrised: `order[k]` is the row placed k-th.
+/// indices, `n` rows), symmetrised: `order[k]` is the row placed k-th. Each component
+/// starts at a vertex of least degree (the first such), and each vertex's unplaced
+/// neighbours are queued by degree (ties by index).
 pub(crate) fn rcm_order(n: usize, row_ptr: &[usize], col: &[u32]) -> Vec<usize> {
-    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for i in 0..n {
-        for &j in &col[row_ptr[i]..row_ptr[i + 1]] {
-            let j = j as usize;
-            if j != i {
-                adj[i].push(j as u32);
-                adj[j].push(i as u32);
-            }
-        }
-    }
-    for a in &mut adj {
-        a.sort_unstable();
-        a.dedup();
-    }
+    rcm_order_of_rows(n, |i| col[row_ptr[i]..row_ptr[i + 1]].iter().copied())
+}
+
+/// [`rcm_order`] of the pattern whose row i has the columns `row(i)` (local indices).
+pub(crate) fn rcm_order_of_rows<I: Iterator<Item = u32>>(
+    n: usize,
+    row: impl Fn(usize) -> I,
+) -> Vec<usize> {
+    let (adj_ptr, adj) = symmetrised(n, row);
+    let degree = |v: usize| adj_ptr[v + 1] - adj_ptr[v];
     let mut seen = vec![false; n];
+    // The breadth-first queue is the order itself: vertices are placed as they are queued.
     let mut order = Vec::with_capacity(n);
-    let mut queue = VecDeque::new();
+    let mut next = Vec::new();
+    let mut head = 0;
     while order.len() < n {
-        // Start each component at a vertex of least degree.
-        let start = (0..n).filter(|&v| !seen[v]).min_by_key(|&v| adj[v].len()).unwrap_or(0);
+        let start = (0..n).filter(|&v| !seen[v]).min_by_key(|&v| degree(v)).unwrap_or(0);
         seen[start] = true;
-        queue.push_back(start);
-        while let Some(v) = queue.pop_front() {
-            order.push(v);
-            let mut next: Vec<usize> =
-                adj[v].iter().map(|&u| u as usize).filter(|&u| !seen[u]).collect();
-            next.sort_by_key(|&u| adj[u].len());
-            for u in next {
+        order.push(start);
+        while head < order.len() {
+            let v = order[head];
+            head += 1;
+            next.clear();
+            next.extend(
+                adj[adj_ptr[v]..adj_ptr[v + 1]].iter().map(|&u| u as usize).filter(|&u| !seen[u]),
+            );
+            next.sort_by_key(|&u| degree(u));
+            for &u in &next {
                 seen[u] = true;
-                queue.push_back(u);
+                order.push(u);
             }
         }
     }
     order.reverse();
     order
+}
+
+/// The pattern with rows `row(i)` (`n` rows, local indices) made symmetric, without the
+/// diagonal, as compressed rows with each row's columns sorted and distinct: the rows
+/// (each sorted, where it is not already) merged with their transpose, whose rows come
+/// out sorted.
+fn symmetrised<I: Iterator<Item = u32>>(
+    n: usize,
+    row: impl Fn(usize) -> I,
+) -> (Vec<usize>, Vec<u32>) {
+    let (mut f_ptr, mut f) = (Vec::with_capacity(n + 1), Vec::new());
+    f_ptr.push(0);
+    for i in 0..n {
+        let start = f.len();
+        f.extend(row(i).filter(|&j| j as usize != i));
+        if !f[start..].is_sorted() {
+            f[start..].sort_unstable();
+        }
+        f_ptr.push(f.len());
+    }
+    let mut t_ptr = vec![0usize; n + 1];
+    for &j in &f {
+        t_ptr[j as usize + 1] += 1;
+    }
+    for i in 0..n {
+        t_ptr[i + 1] += t_ptr[i];
+    }
+    let mut at = t_ptr[..n].to_vec();
+    let mut t = vec![0u32; f.len()];
+    for i in 0..n {
+        for &j in &f[f_ptr[i]..f_ptr[i + 1]] {
+            t[at[j as usize]] = i as u32;
+            at[j as usize] += 1;
+        }
+    }
+    let (mut ptr, mut adj) = (Vec::with_capacity(n + 1), Vec::with_capacity(2 * f.len()));
+    ptr.push(0);
+    for i in 0..n {
+        let (a, b) = (&f[f_ptr[i]..f_ptr[i + 1]], &t[t_ptr[i]..t_ptr[i + 1]]);
+        let row_start = adj.len();
+        let (mut x, mut y) = (0, 0);
+        while x < a.len() || y < b.len() {
+            let c = if y == b.len() || (x < a.len() && a[x] <= b[y]) {
+                x += 1;
+                a[x - 1]
+            } else {
+                y += 1;
+                b[y - 1]
+            };
+            if adj.len() == row_start || adj[adj.len() - 1] != c {
+                adj.push(c);
+            }
+        }
+        ptr.push(adj.len());
+    }
+    (ptr, adj)
 }
 
 /// A block as a band matrix in a fixed ordering, with room for its LU factors.
@@ -358,6 +414,81 @@ impl BandLu {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reverse Cuthill–McKee as first written (a vector of neighbours per vertex and a
+    /// queue): the reference for [`rcm_order`] on compressed rows.
+    fn rcm_reference(n: usize, row_ptr: &[usize], col: &[u32]) -> Vec<usize> {
+        let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for i in 0..n {
+            for &j in &col[row_ptr[i]..row_ptr[i + 1]] {
+                let j = j as usize;
+                if j != i {
+                    adj[i].push(j as u32);
+                    adj[j].push(i as u32);
+                }
+            }
+        }
+        for a in &mut adj {
+            a.sort_unstable();
+            a.dedup();
+        }
+        let mut seen = vec![false; n];
+        let mut order = Vec::with_capacity(n);
+        let mut queue = std::collections::VecDeque::new();
+        while order.len() < n {
+            let start = (0..n).filter(|&v| !seen[v]).min_by_key(|&v| adj[v].len()).unwrap_or(0);
+            seen[start] = true;
+            queue.push_back(start);
+            while let Some(v) = queue.pop_front() {
+                order.push(v);
+                let mut next: Vec<usize> =
+                    adj[v].iter().map(|&u| u as usize).filter(|&u| !seen[u]).collect();
+                next.sort_by_key(|&u| adj[u].len());
+                for u in next {
+                    seen[u] = true;
+                    queue.push_back(u);
+                }
+            }
+        }
+        order.reverse();
+        order
+    }
+
+    /// [`rcm_order`] on compressed rows places every vertex as the reference does, on
+    /// random patterns that are not symmetric, repeat entries, hold their diagonals or
+    /// not, and fall into several components (isolated vertices among them).
+    #[test]
+    fn rcm_order_on_compressed_rows_matches_the_reference() {
+        let mut uniform = crate::test_grid::uniform(77);
+        for (n, per_row) in [(1, 1), (7, 0), (30, 1), (60, 2), (200, 3), (500, 5)] {
+            let (mut row_ptr, mut col) = (vec![0], Vec::new());
+            for i in 0..n {
+                col.push(i as u32);
+                for _ in 0..per_row {
+                    // Mostly near neighbours (a band), some far, some repeated.
+                    let j = if uniform() < 0.8 {
+                        (i + 1 + (uniform() * 4.0) as usize).min(n - 1)
+                    } else {
+                        (uniform() * n as f64) as usize % n
+                    };
+                    col.push(j as u32);
+                }
+                row_ptr.push(col.len());
+            }
+            // Drop a third of the rows' entries: several components.
+            let keep: Vec<bool> = (0..col.len()).map(|_| uniform() > 0.33).collect();
+            let (mut rp, mut cl) = (vec![0], Vec::new());
+            for i in 0..n {
+                for e in row_ptr[i]..row_ptr[i + 1] {
+                    if keep[e] {
+                        cl.push(col[e]);
+                    }
+                }
+                rp.push(cl.len());
+            }
+            assert_eq!(rcm_order(n, &rp, &cl), rcm_reference(n, &rp, &cl), "n = {n}");
+        }
+    }
 
     /// A dense random matrix's band part on a scrambled grid pattern, solves checked
     /// against the matrix, both ways: with a weak diagonal (0.05 against off-diagonals up

@@ -9,9 +9,11 @@
 //!   fv = [ L̃ by rows (fixed width, overflow) | Ũ by rows (the same) | 1/Ũ_ii ]
 //! ```
 
+use super::band::rcm_order_of_rows;
 use super::ellpack::Rows;
 use super::ilu::{self, FILL, FactorValue};
 use super::kernels::{Stop, norm_inf};
+use crate::IluOrder;
 use std::ops::Range;
 
 /// The system's current values that A is made from: P (by the global CSR's slots) and
@@ -74,16 +76,24 @@ enum Stale {
 /// factors. The pattern is made once; [`BlockMatrix::refresh`] copies the current values
 /// of P and refactorises.
 ///
-/// The unknowns are held in *level order*, not in the block's own order: level(i) is
-/// one more than the largest level of the neighbours j < i of i in the symmetrised
-/// pattern, and the rows are sorted by (level, index). Every pair of coupled unknowns
-/// keeps its relative order, so L̃ and Ũ are those of the block's own order (the same
-/// elimination, up to the order of independent additions), but the rows of one level
-/// do not depend on each other in the triangular sweeps: the processor overlaps them,
-/// where in grid order each row waited for the one before (on a grid the levels are
-/// anti-diagonals). With the fixed-width [`Rows`] this made the triangular solves on the
-/// generated grids' large blocks much faster and the products a little (the product's
-/// numbering keeps less locality than a grid's). Vectors given to
+/// The ILU is made in the *base order* ([`IluOrder`]): the block's own, or reverse
+/// Cuthill–McKee on its pattern ([`base_order`]), which does not depend on the model's
+/// numbering. That numbering can scatter a block: at N = 300 the Q system's first
+/// large block (89 999 states) had 17 levels (below) where the others had 345–598, and
+/// there the ILU(0) was a weaker preconditioner and its sweeps and products lost
+/// locality (its quasi-Newton solves took three times those of the other blocks, at as
+/// many iterations).
+///
+/// The unknowns are held in *level order*: level(i) is one more than the largest level
+/// of the neighbours of i placed before it in the base order, in the symmetrised
+/// pattern, and the rows are sorted by (level, place in the base order). Every pair of
+/// coupled unknowns keeps its relative order, so L̃ and Ũ are those of the base order
+/// (the same elimination, up to the order of independent additions), but the rows of
+/// one level do not depend on each other in the triangular sweeps: the processor
+/// overlaps them, where in grid order each row waited for the one before (on a grid the
+/// levels are anti-diagonals). With the fixed-width [`Rows`] this made the triangular
+/// solves on the generated grids' large blocks much faster and the products a little
+/// (the product's numbering keeps less locality than a grid's). Vectors given to
 /// [`BlockMatrix::apply`], [`BlockMatrix::precondition`] and the solvers are in level
 /// order: [`BlockMatrix::to_level_order`] and [`BlockMatrix::to_block_order`] convert.
 pub(crate) struct BlockMatrix {
@@ -127,9 +137,15 @@ impl BlockMatrix {
     /// entry of A has level 0, and eliminating with row k gives entry (i, j) the level
     /// lev(i, k) + lev(k, j) + 1), computed in the level order below. A holds explicit
     /// zeros there (its products and norms are unchanged, at the cost of the zeros).
-    pub(crate) fn new(range: Range<usize>, row_ptr: &[usize], col: &[u32], fill: usize) -> Self {
+    pub(crate) fn new(
+        range: Range<usize>,
+        row_ptr: &[usize],
+        col: &[u32],
+        fill: usize,
+        ilu_order: IluOrder,
+    ) -> Self {
         let n = range.len();
-        let (order, inv) = level_order(&range, row_ptr, col);
+        let (order, inv) = level_order(&range, row_ptr, col, ilu_order);
         let pattern = ilu::Pattern::new(&range, row_ptr, col, &order, &inv, fill);
         let ilu::Pattern { row_ptr: lrp, col: lcol, src, diag } = pattern;
         let nnz = lcol.len();
@@ -456,25 +472,55 @@ impl BlockMatrix {
     }
 }
 
+/// The order the block's ILU is made in: reverse Cuthill–McKee on the block's pattern
+/// ([`rcm_order_of_rows`]), block-local indices, `order[k]` the k-th.
+pub(super) fn base_order(range: &Range<usize>, row_ptr: &[usize], col: &[u32]) -> Vec<u32> {
+    let b0 = range.start;
+    let row = |i: usize| {
+        col[row_ptr[b0 + i]..row_ptr[b0 + i + 1]]
+            .iter()
+            .filter(|&&c| range.contains(&(c as usize)))
+            .map(move |&c| c - b0 as u32)
+    };
+    rcm_order_of_rows(range.len(), row).into_iter().map(|i| i as u32).collect()
+}
+
 /// The level order of the block `range` of the global CSR (see [`BlockMatrix`]):
 /// level position → block-local index, and its inverse.
-fn level_order(range: &Range<usize>, row_ptr: &[usize], col: &[u32]) -> (Vec<u32>, Vec<u32>) {
+fn level_order(
+    range: &Range<usize>,
+    row_ptr: &[usize],
+    col: &[u32],
+    ilu_order: IluOrder,
+) -> (Vec<u32>, Vec<u32>) {
     let b0 = range.start;
     let n = range.len();
     let in_block = |e: &usize| range.contains(&(col[*e] as usize));
-    // Levels in the block's own order: a row's level is final once the rows before
-    // it are done (each raises the levels of its later neighbours as it goes).
+    let base = match ilu_order {
+        IluOrder::Own => (0..n as u32).collect(),
+        IluOrder::ReverseCuthillMckee => base_order(range, row_ptr, col),
+    };
+    let mut rank = vec![0u32; n];
+    for (k, &i) in base.iter().enumerate() {
+        rank[i as usize] = k as u32;
+    }
+    // Levels in the base order: a row's level is final once the rows before it are done
+    // (each raises the levels of its later neighbours as it goes).
     let mut level = vec![0u32; n];
-    for i in 0..n {
-        let entries = (row_ptr[b0 + i]..row_ptr[b0 + i + 1]).filter(in_block);
-        let lower = entries.clone().map(|e| col[e] as usize - b0).filter(|&j| j < i);
-        let l = lower.fold(level[i], |l, j| l.max(level[j] + 1));
+    for &i in &base {
+        let i = i as usize;
+        let neighbours =
+            (row_ptr[b0 + i]..row_ptr[b0 + i + 1]).filter(in_block).map(|e| col[e] as usize - b0);
+        let l = neighbours
+            .clone()
+            .filter(|&j| rank[j] < rank[i])
+            .fold(level[i], |l, j| l.max(level[j] + 1));
         level[i] = l;
-        for j in entries.map(|e| col[e] as usize - b0).filter(|&j| j > i) {
+        for j in neighbours.filter(|&j| rank[j] > rank[i]) {
             level[j] = level[j].max(l + 1);
         }
     }
-    // Rows sorted by (level, index): a counting sort.
+    // Rows sorted by (level, place in the base order): a counting sort.
     let n_levels = level.iter().max().map_or(0, |&l| l as usize + 1);
     let mut start = vec![0usize; n_levels + 1];
     level.iter().for_each(|&l| start[l as usize + 1] += 1);
@@ -483,10 +529,10 @@ fn level_order(range: &Range<usize>, row_ptr: &[usize], col: &[u32]) -> (Vec<u32
     }
     let mut order = vec![0u32; n];
     let mut inv = vec![0u32; n];
-    for (i, &l) in level.iter().enumerate() {
-        let p = &mut start[l as usize];
-        order[*p] = i as u32;
-        inv[i] = *p as u32;
+    for &i in &base {
+        let p = &mut start[level[i as usize] as usize];
+        order[*p] = i;
+        inv[i as usize] = *p as u32;
         *p += 1;
     }
     (order, inv)

@@ -320,8 +320,12 @@ impl StateSystem {
             Box::new(SparseLuBlock { lu, entries, diag_at })
         } else {
             self.stats.n_iterative += 1;
-            let fill = if self.alpha == 1.0 { opts.ilu_fill_undiscounted } else { opts.ilu_fill };
-            Box::new(IterativeBlock::new(range.clone(), &self.row_ptr, &self.col, fill))
+            let (fill, order) = if self.alpha == 1.0 {
+                (opts.ilu_fill_undiscounted, opts.ilu_order_undiscounted)
+            } else {
+                (opts.ilu_fill, opts.ilu_order)
+            };
+            Box::new(IterativeBlock::new(range.clone(), &self.row_ptr, &self.col, (fill, order)))
         };
         Block { range, solver }
     }

@@ -9,7 +9,7 @@ use crate::linalg::block_matrix::{BlockMatrix, Values};
 use crate::linalg::kernels::{Goal, IterStats, Stop, pow2_near};
 use crate::linalg::sparse_lu::{ColumnPattern, solve_columns};
 use crate::linalg::{jacobi::jacobi, krylov};
-use crate::{LU_FALLBACK_KRYLOV_ITERS, SolverError};
+use crate::{IluOrder, LU_FALLBACK_KRYLOV_ITERS, SolverError};
 use faer::sparse::linalg::solvers::SymbolicLu;
 use std::ops::Range;
 use std::sync::OnceLock;
@@ -46,9 +46,16 @@ struct Chain {
 }
 
 impl IterativeBlock {
-    /// The block `range` of the compressed rows `row_ptr`/`col`, with the fill of ILU(`fill`).
-    pub(crate) fn new(range: Range<usize>, row_ptr: &[usize], col: &[u32], fill: usize) -> Self {
-        Self { m: BlockMatrix::new(range, row_ptr, col, fill), lu_fallback: OnceLock::new() }
+    /// The block `range` of the compressed rows `row_ptr`/`col`, with the fill of ILU(`fill`)
+    /// made in `order`.
+    pub(crate) fn new(
+        range: Range<usize>,
+        row_ptr: &[usize],
+        col: &[u32],
+        (fill, order): (usize, IluOrder),
+    ) -> Self {
+        let m = BlockMatrix::new(range, row_ptr, col, fill, order);
+        Self { m, lu_fallback: OnceLock::new() }
     }
 
     /// GMRES first for signed weights, where BiCGSTAB was seen to diverge, and for the

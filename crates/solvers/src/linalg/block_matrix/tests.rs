@@ -107,7 +107,7 @@ fn ready_filled(
     alpha: f64,
     fill: usize,
 ) -> BlockMatrix {
-    let mut m = BlockMatrix::new(0..n, row_ptr, col, fill);
+    let mut m = BlockMatrix::new(0..n, row_ptr, col, fill, IluOrder::ReverseCuthillMckee);
     let a_diag = diagonal_of_a(n, (row_ptr, col), p, alpha);
     m.refresh(Values { p, a_diag: &a_diag }, prec, alpha);
     m.prepare(false, Stop::Rhs);
@@ -121,7 +121,7 @@ fn dense_residual(m: &BlockMatrix, x: &[f64], b: &[f64], transpose: bool) -> f64
     ax.iter().zip(b).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
 }
 
-/// ILU(0) in the block's own order, written out densely: the reference for the
+/// ILU(0) in the order of the rows of `a`, written out densely: the reference for the
 /// level-ordered, fixed-width factors.
 fn reference_ilu0(n: usize, pattern: &[Vec<usize>], a: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let mut lu = a.to_vec();
@@ -142,7 +142,7 @@ fn reference_ilu0(n: usize, pattern: &[Vec<usize>], a: &[Vec<f64>]) -> Vec<Vec<f
 }
 
 /// The level order and the fixed-width rows change nothing but the speed: A x agrees
-/// with the dense matrix, the stored factors with a dense ILU(0) in the block's own order
+/// with the dense matrix, the stored factors with a dense ILU(0) in the base order
 /// (to their `f32` precision), and the ILU(0) solves, forward and transposed, with dense
 /// substitution by the stored factors (to `f64` rounding), on a signed matrix of the given
 /// pattern.
@@ -162,7 +162,7 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
         }
         row_ptr.push(col.len());
     }
-    let mut m = BlockMatrix::new(0..n, &row_ptr, &col, 0);
+    let mut m = BlockMatrix::new(0..n, &row_ptr, &col, 0, IluOrder::ReverseCuthillMckee);
     assert!(m.order.iter().enumerate().any(|(p, &i)| p != i as usize), "order unchanged");
     let a_diag = diagonal_of_a(n, (&row_ptr, &col), &p, 0.9);
     m.refresh(Values { p: &p, a_diag: &a_diag }, None, 0.9);
@@ -172,14 +172,27 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
     // The overflow of both factors' rows is read by the sweeps both ways (the transposed
     // sweeps scatter by the same rows).
     assert_eq!(!view.l.ov_col.is_empty() && !view.u.ov_col.is_empty(), overflow);
-    let reference = reference_ilu0(n, &pattern, &dense);
-    // The stored factors, in the block's own order.
+    // Everything below in the base order (reverse Cuthill–McKee), where the ILU is made:
+    // k-th of the base order = block-local index base[k].
+    let base = super::base_order(&(0..n), &row_ptr, &col);
+    let mut rank = vec![0usize; n];
+    for (k, &i) in base.iter().enumerate() {
+        rank[i as usize] = k;
+    }
+    let permuted: Vec<Vec<usize>> =
+        base.iter().map(|&i| pattern[i as usize].iter().map(|&j| rank[j]).collect()).collect();
+    let dense: Vec<Vec<f64>> = base
+        .iter()
+        .map(|&i| base.iter().map(|&j| dense[i as usize][j as usize]).collect())
+        .collect();
+    let reference = reference_ilu0(n, &permuted, &dense);
+    // The stored factors, in the base order.
     let mut lu = vec![vec![0.0; n]; n];
     for (p, c, v) in m.factors() {
-        lu[m.order[p] as usize][m.order[c] as usize] = v;
+        lu[rank[m.order[p] as usize]][rank[m.order[c] as usize]] = v;
     }
     for i in 0..n {
-        for &j in &pattern[i] {
+        for &j in &permuted[i] {
             let (got, want) = (lu[i][j], reference[i][j]);
             // Rounded to f32 once, after an elimination in f64 from earlier rows' f32
             // values: a few units of f32's last place.
@@ -189,7 +202,15 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
             );
         }
     }
+    // b in the base order, and in the block's own order for the matrix.
     let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+    let to_block = |x: &[f64]| -> Vec<f64> {
+        let mut y = vec![0.0; n];
+        for (k, &i) in base.iter().enumerate() {
+            y[i as usize] = x[k];
+        }
+        y
+    };
     for transpose in [false, true] {
         // The reference: A x, and (L̃Ũ)⁻¹ b or (L̃Ũ)⁻ᵀ b by dense substitution.
         let at = |i: usize, j: usize| if transpose { dense[j][i] } else { dense[i][j] };
@@ -223,8 +244,9 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
                 want[i] = (want[i] - (i + 1..n).map(|k| u(i, k) * want[k]).sum::<f64>()) / u(i, i);
             }
         }
+        let (want_ax, want) = (to_block(&want_ax), to_block(&want));
         let mut b_int = vec![0.0; n];
-        m.to_level_order(&b, &mut b_int);
+        m.to_level_order(&to_block(&b), &mut b_int);
         let (mut out, mut got) = (vec![0.0; n], vec![0.0; n]);
         m.apply(&b_int, &mut out, transpose);
         m.to_block_order(&out, &mut got);
@@ -246,7 +268,7 @@ fn check_level_order_against_reference(mut pattern: Vec<Vec<usize>>, overflow: b
 /// to but not back must stay after it, though its own row may put it on an earlier
 /// level).
 #[test]
-fn level_ordered_fixed_width_ilu_matches_the_ilu_of_the_block_order() {
+fn level_ordered_fixed_width_ilu_matches_the_ilu_of_the_base_order() {
     let m_side = 9;
     let cells = m_side * m_side;
     // Cell g gets index perm[g]: odd columns first, then even ones.
@@ -629,6 +651,76 @@ fn a_row_of_255_entries_keeps_its_sources_as_slots() {
             m.to_block_order(&out, &mut got);
             let err = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
             assert!(err < 1e-13, "n = {n}, transpose {transpose}: {err}");
+        }
+    }
+}
+
+/// In reverse Cuthill–McKee order, a block's numbering does not decide how good a
+/// preconditioner its ILU is: a 40×40 grid takes about as many ILU(0)-BiCGSTAB
+/// iterations, forward and transposed, numbered in row order as numbered at random (54
+/// and 56 against 59 and 55), where in the block's own order the random numbering takes
+/// at least a fifth more (81 forward, against 57 in row order).
+#[test]
+fn a_scrambled_numbering_costs_no_iterations_in_rcm_order() {
+    let mut work = Workspace::default();
+    let m_side = 40;
+    let n = m_side * m_side;
+    let (row_ptr, col, p, _) = grid_p(m_side, false, 11);
+    // A random permutation: new index of each state.
+    let mut rnd = crate::test_grid::uniform(3);
+    let mut new_of: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        new_of.swap(i, (rnd() * (i + 1) as f64) as usize % (i + 1));
+    }
+    let mut old_of = vec![0; n];
+    for (i, &k) in new_of.iter().enumerate() {
+        old_of[k] = i;
+    }
+    let (mut rp, mut cl, mut pv) = (vec![0], Vec::new(), Vec::new());
+    for &i in &old_of {
+        let mut row: Vec<(u32, f64)> =
+            (row_ptr[i]..row_ptr[i + 1]).map(|e| (new_of[col[e] as usize] as u32, p[e])).collect();
+        row.sort_unstable_by_key(|x| x.0);
+        cl.extend(row.iter().map(|x| x.0));
+        pv.extend(row.iter().map(|x| x.1));
+        rp.push(cl.len());
+    }
+    let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+    let b_scrambled: Vec<f64> = old_of.iter().map(|&i| b[i]).collect();
+    let mut iterations =
+        |(row_ptr, col, p): (&[usize], &[u32], &[f64]), b: &[f64], order, transpose| {
+            let mut m = BlockMatrix::new(0..n, row_ptr, col, 0, order);
+            let a_diag = diagonal_of_a(n, (row_ptr, col), p, 0.999);
+            m.refresh(Values { p, a_diag: &a_diag }, None, 0.999);
+            m.prepare(transpose, Stop::Rhs);
+            let mut x = vec![0.0; n];
+            let goal = Goal {
+                transpose,
+                tol: 1e-10,
+                max_iters: 5000,
+                stop: Stop::Rhs,
+                deadline: Deadline::NONE,
+            };
+            let st = bicgstab(&m, b, &mut x, goal, &mut work).unwrap();
+            assert!(dense_residual(&m, &x, b, transpose) / 6.0 <= 1e-10);
+            st.iterations
+        };
+    for transpose in [false, true] {
+        let mut count = |order| {
+            let natural = iterations((&row_ptr, &col, &p), &b, order, transpose);
+            (natural, iterations((&rp, &cl, &pv), &b_scrambled, order, transpose))
+        };
+        let (natural, scrambled) = count(IluOrder::ReverseCuthillMckee);
+        assert!(
+            4 * scrambled <= 5 * natural,
+            "RCM, transpose {transpose}: {scrambled} iterations numbered at random, {natural} in row order"
+        );
+        if !transpose {
+            let (natural, scrambled) = count(IluOrder::Own);
+            assert!(
+                5 * scrambled >= 6 * natural,
+                "own order: {scrambled} iterations numbered at random, {natural} in row order"
+            );
         }
     }
 }
