@@ -123,7 +123,7 @@ pub struct SolverOptions {
     /// The same for an undiscounted system (ȳ, dȳ/dθ, ψ): the block's own order. RCM took
     /// ȳ's forward iterations at N = 300 from 81 to 87 and the one-off ȳ query's set-up
     /// from about 0.8 to about 1.0 times its solve (ILU(1)'s fill is found in the order),
-    /// for fewer iterations of ψ (308 → 283).
+    /// for fewer GMRES iterations of ψ (243 → 217).
     #[serde(default = "default_ilu_order_undiscounted")]
     pub ilu_order_undiscounted: IluOrder,
     /// Size from which a transposed block of an undiscounted system (the adjoint ψ of ȳ)
