@@ -792,9 +792,10 @@ fn stalled_eliminations_are_finished_by_the_homotopy_in_fewer_steps() {
 /// Local Newton steps of an elimination can also crawl into a ghost instead of stopping
 /// at it: every step accepted at a tiny length, max_B |G| all but unchanged after the
 /// last of them. The homotopy takes those sets too. On these draws (generated grids, the
-/// paper's formula, random features) the solve used no homotopy for them before and took
-/// 59, 54, 143 and 80 steps; now each solves at least one set by the homotopy, in fewer
-/// steps than without elimination, to the same fixed point. (Over 192 draws on 20×20 to
+/// paper's formula, random features) such a set was given up before, and the solves took
+/// 59, 54, 143 and 80 steps (three of them with no homotopy at all, the third with one,
+/// elsewhere); now each solves at least one set by the homotopy, in fewer steps than
+/// without elimination, to the same fixed point. (Over 192 draws on 20×20 to
 /// 60×60 grids: 13 911 steps → 13 692, 24 draws faster, one slower by a step, the same
 /// fixed point on all.)
 #[test]
