@@ -24,20 +24,7 @@ pub(crate) fn kosaraju(
 ) -> (Vec<usize>, Vec<Range<usize>>) {
     // Predecessors, compressed, each state's in increasing order of source (the order
     // their edges were added).
-    let mut in_ptr = vec![0usize; n + 1];
-    adj.iter().for_each(|&j| in_ptr[j as usize + 1] += 1);
-    for j in 0..n {
-        in_ptr[j + 1] += in_ptr[j];
-    }
-    let mut fill = in_ptr[..n].to_vec();
-    let mut pred = vec![0u32; adj.len()];
-    for i in 0..n {
-        for &j in &adj[adj_ptr[i]..adj_ptr[i + 1]] {
-            pred[fill[j as usize]] = i as u32;
-            fill[j as usize] += 1;
-        }
-    }
-    drop(fill);
+    let (in_ptr, pred) = crate::linalg::transpose_pattern(n, adj_ptr, adj);
     // First pass: petgraph's DfsPostOrder on the reversed graph.
     let mut discovered = vec![false; n];
     let mut finished = vec![false; n];

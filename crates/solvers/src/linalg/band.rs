@@ -83,21 +83,7 @@ fn symmetrised<I: Iterator<Item = u32>>(
         }
         f_ptr.push(f.len());
     }
-    let mut t_ptr = vec![0usize; n + 1];
-    for &j in &f {
-        t_ptr[j as usize + 1] += 1;
-    }
-    for i in 0..n {
-        t_ptr[i + 1] += t_ptr[i];
-    }
-    let mut at = t_ptr[..n].to_vec();
-    let mut t = vec![0u32; f.len()];
-    for i in 0..n {
-        for &j in &f[f_ptr[i]..f_ptr[i + 1]] {
-            t[at[j as usize]] = i as u32;
-            at[j as usize] += 1;
-        }
-    }
+    let (t_ptr, t) = super::transpose_pattern(n, &f_ptr, &f);
     let (mut ptr, mut adj) = (Vec::with_capacity(n + 1), Vec::with_capacity(2 * f.len()));
     ptr.push(0);
     for i in 0..n {

@@ -22,3 +22,25 @@ pub(crate) mod jacobi;
 pub(crate) mod kernels;
 pub(crate) mod krylov;
 pub(crate) mod sparse_lu;
+
+/// The transpose of the pattern `ptr`/`col` (`n` rows and columns, compressed rows): row j
+/// of the result holds the rows i that have column j, in increasing order of i (the order
+/// they are met in). Used for the predecessors of Kosaraju's first pass
+/// ([`crate::scc::kosaraju`]) and the symmetrised pattern of reverse Cuthill–McKee
+/// ([`band::rcm_order`]).
+pub(crate) fn transpose_pattern(n: usize, ptr: &[usize], col: &[u32]) -> (Vec<usize>, Vec<u32>) {
+    let mut t_ptr = vec![0usize; n + 1];
+    col[..ptr[n]].iter().for_each(|&j| t_ptr[j as usize + 1] += 1);
+    for j in 0..n {
+        t_ptr[j + 1] += t_ptr[j];
+    }
+    let mut at = t_ptr[..n].to_vec();
+    let mut t = vec![0u32; ptr[n]];
+    for i in 0..n {
+        for &j in &col[ptr[i]..ptr[i + 1]] {
+            t[at[j as usize]] = i as u32;
+            at[j as usize] += 1;
+        }
+    }
+    (t_ptr, t)
+}
