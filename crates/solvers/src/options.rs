@@ -292,6 +292,14 @@ pub struct EvalOptions {
     /// [`Evaluator::solve_q`]: crate::Evaluator::solve_q
     #[serde(default = "yes")]
     pub eliminate: bool,
+    /// Where the Krylov solve of a Newton step on an iterative block of the Q system does
+    /// not reach a loose forcing term (η ≥ 10⁻², the first steps after the switch) in
+    /// one GMRES(30) cycle, take that cycle's iterate as the step (the line search, and
+    /// where it rejects the step the nonlinear elimination, start from it) instead of
+    /// more cycles: the Jacobian is near-singular there. Off, the solve goes on to its
+    /// forcing term.
+    #[serde(default = "yes")]
+    pub newton_one_cycle: bool,
 }
 
 impl Default for EvalOptions {
@@ -304,6 +312,7 @@ impl Default for EvalOptions {
             warm_start: true,
             max_iters: 100,
             eliminate: true,
+            newton_one_cycle: true,
         }
     }
 }

@@ -824,3 +824,49 @@ fn crawling_eliminations_are_finished_by_the_homotopy_too() {
         }
     }
 }
+
+/// A block's Newton step with a loose forcing term (η ≥ 10⁻²) whose Krylov solve does not
+/// reach it in one GMRES(30) cycle takes that cycle's iterate as the step
+/// (`EvalOptions::newton_one_cycle`): there the Jacobian is near-singular, and more cycles
+/// bought a step that the line search then rejected. On these two draws (a generated
+/// 100×100 grid, iterative blocks) the rule cuts a step, and the solve reaches the same
+/// fixed point in fewer Krylov iterations (502 against 681, 427 against 463) than with
+/// every step's solve taken to its forcing term. (Over 96 cold solves on 60×60, 100×100
+/// and 150×150 grids, θ scales 2 and 3, 16 draws each, a temporary test: it cut steps on
+/// 25 draws, none of them with more Krylov iterations; 43 960 iterations against 45 599
+/// in all, 9 615 steps against 9 624, and the same fixed points to 2.3·10⁻¹¹ of max |V|.)
+#[test]
+fn newton_steps_cut_at_one_gmres_cycle_reach_the_same_fixed_point_in_fewer_iterations() {
+    let product = grid_product(100);
+    let m = product.mdp();
+    let linear = SolverOptions { method: LinearMethod::Iterative, ..Default::default() };
+    let on = EvalOptions { warm_start: false, linear, ..Default::default() };
+    let off = EvalOptions { newton_one_cycle: false, ..on.clone() };
+    for seed in [9u64, 11] {
+        let f = random_features(seed, m, 5);
+        let r = f.reward(&random_theta(seed, 5, 2.0));
+        let (mut ev_on, mut ev_off) = (
+            Evaluator::new(m, 0.9, None, on.clone()).unwrap(),
+            Evaluator::new(m, 0.9, None, off.clone()).unwrap(),
+        );
+        let a = ev_on.solve_q(&r).unwrap();
+        let b = ev_off.solve_q(&r).unwrap();
+        assert!(a.one_cycle_steps >= 1, "seed {seed}: no Newton step was cut at one cycle");
+        assert_eq!(b.one_cycle_steps, 0, "seed {seed}: a step cut while switched off");
+        for sol in [&a, &b] {
+            assert!(
+                PolicyModel::Boltzmann.bellman_residual(m, &r, 0.9, &sol.q) < 1e-9,
+                "seed {seed}"
+            );
+        }
+        let scale = a.v.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+        for (x, y) in a.v.iter().zip(&b.v) {
+            assert!((x - y).abs() < 1e-9 * scale, "seed {seed}: V {x} vs {y}");
+        }
+        let (krylov_on, krylov_off) = (ev_on.stats().0.iterations, ev_off.stats().0.iterations);
+        assert!(
+            krylov_on < krylov_off,
+            "seed {seed}: {krylov_on} Krylov iterations against {krylov_off}"
+        );
+    }
+}

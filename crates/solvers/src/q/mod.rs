@@ -51,6 +51,13 @@ pub struct QSolution {
     /// where its local Newton steps stalled at a ghost of a fixed point.
     #[serde(default)]
     pub homotopy_eliminations: usize,
+    /// Newton steps on a block whose Krylov solve stopped at one GMRES cycle short of a
+    /// loose forcing term, their iterate taken as the step (see
+    /// [`EvalOptions::newton_one_cycle`]).
+    ///
+    /// [`EvalOptions::newton_one_cycle`]: crate::EvalOptions::newton_one_cycle
+    #[serde(default)]
+    pub one_cycle_steps: usize,
 }
 
 /// The iterate of a Q solve: V over states, Q and π over rows, Φ(V) over states.
@@ -196,6 +203,7 @@ impl Evaluator<'_> {
             residual: res,
             eliminations: work.eliminations.made,
             homotopy_eliminations: work.eliminations.by_homotopy,
+            one_cycle_steps: work.eliminations.one_cycle,
         })
     }
 

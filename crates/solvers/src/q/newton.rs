@@ -300,7 +300,9 @@ impl Newton<'_, '_> {
                 self.chord_step(&frame, &mut p, (v, q, pi), phi, v_old, z);
                 continue;
             }
-            let solved = self.linear_step(&frame, &p, newton, rel, (z, w, xq));
+            let step = self.linear_step(&frame, &p, newton, rel, (z, w, xq));
+            p.eliminations.one_cycle += usize::from(step == LinearStep::Partial);
+            let solved = step != LinearStep::Failed;
             if !solved && newton {
                 // Newton's system could not be solved here: quasi-Newton steps first.
                 p.undamped = None;
@@ -415,12 +417,21 @@ impl Newton<'_, '_> {
         newton: bool,
         rel: f64,
         (z, w, xq): (&mut [f64], &[f64], &[f64]),
-    ) -> bool {
+    ) -> LinearStep {
         let (mdp, scope) = (self.bell.mdp, f.scope);
         let lin_tol = self.opts.linear.tol;
-        let solved = if newton {
+        let mut one_cycle = false;
+        let out = if newton {
             let eta = newton_eta(rel, p.res, f.tol, p.scale, lin_tol);
-            self.sys.set_tolerance(Some((eta, NEWTON_MAX_ITERS)));
+            // A block's Newton system that the Krylov method does not solve to a loose
+            // forcing term in one GMRES cycle is near-singular there: its iterate is
+            // tried as the step instead of more cycles ([`NEWTON_ONE_CYCLE_ETA`]).
+            one_cycle = self.opts.newton_one_cycle
+                && eta >= NEWTON_ONE_CYCLE_ETA
+                && !f.exact
+                && matches!(scope, Scope::Block(_));
+            let limit = if one_cycle { NEWTON_ONE_CYCLE_ITERS } else { NEWTON_MAX_ITERS };
+            self.sys.set_tolerance(Some((eta, limit)));
             if p.undamped.is_some() {
                 // The iterate moved little: the last preconditioner serves again.
                 scope.set_weights_keeping_preconditioner(self.sys, mdp, w, xq)
@@ -435,10 +446,16 @@ impl Newton<'_, '_> {
         } else {
             self.sys.set_tolerance(Some((QUASI_TOL.max(lin_tol), NEWTON_MAX_ITERS)));
             scope.set_weights(self.sys, mdp, xq, None).and_then(|()| scope.solve(self.sys, z))
-        }
-        .is_ok();
+        };
         self.sys.set_tolerance(None);
-        solved
+        match out {
+            Ok(()) => LinearStep::Solved,
+            // The block solve leaves the Krylov iterate in `z` where it stops at its limit.
+            Err(SolverError::NotConverged { residual, .. }) if one_cycle && residual < 1.0 => {
+                LinearStep::Partial
+            }
+            Err(_) => LinearStep::Failed,
+        }
     }
 
     /// A quasi-Newton step, taken in full; false where the steps have stalled (no new
@@ -536,6 +553,18 @@ impl Newton<'_, '_> {
     }
 }
 
+/// How a step's linear system ended ([`Newton::linear_step`]).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum LinearStep {
+    /// Solved to its tolerance.
+    Solved,
+    /// A block's Newton system stopped at [`NEWTON_ONE_CYCLE_ITERS`] short of its forcing
+    /// term, its iterate (a smaller residual than δ = 0) in `z`.
+    Partial,
+    /// Not solved.
+    Failed,
+}
+
 /// What one [`Newton::solve`] works on: the scope, its active indices and MDP states,
 /// the rewards, the tolerance (relative to the scale) and whether it is solved exactly.
 struct Frame<'f> {
@@ -574,11 +603,15 @@ struct Progress {
 pub(crate) struct Eliminations {
     pub made: usize,
     pub by_homotopy: usize,
+    /// Not an elimination: the Newton steps whose Krylov solve was cut at one cycle
+    /// ([`NEWTON_ONE_CYCLE_ETA`]), counted beside them for [`crate::QSolution`].
+    pub one_cycle: usize,
 }
 
 impl Eliminations {
     pub(crate) fn add(&mut self, other: Eliminations) {
         self.made += other.made;
         self.by_homotopy += other.by_homotopy;
+        self.one_cycle += other.one_cycle;
     }
 }

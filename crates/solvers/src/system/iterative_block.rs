@@ -43,6 +43,9 @@ struct Chain {
     first_iters: Option<usize>,
     /// Whether the sparse LU follows where they all fail.
     lu_fallback: bool,
+    /// Whether a failed solve leaves its last iterate in the column (an inexact Newton
+    /// step's, which the caller may still try) instead of the right-hand side.
+    keep_iterate: bool,
 }
 
 impl IterativeBlock {
@@ -85,16 +88,27 @@ impl IterativeBlock {
         let first_iters = large_psi.then_some(ctx.adjoint_bicgstab_iters);
         let lu_fallback = fallbacks && ctx.range.len() <= ctx.lu_fallback_max;
         match (fallbacks, lu_fallback) {
-            (false, _) => {
-                Chain { methods: &methods[..1], max_iters: ctx.max_iters, first_iters, lu_fallback }
-            }
+            (false, _) => Chain {
+                methods: &methods[..1],
+                max_iters: ctx.max_iters,
+                first_iters,
+                lu_fallback,
+                keep_iterate: true,
+            },
             (true, true) => Chain {
                 methods: &methods[..methods.len() - 1],
                 max_iters: ctx.max_iters.min(LU_FALLBACK_KRYLOV_ITERS),
                 first_iters,
                 lu_fallback,
+                keep_iterate: false,
             },
-            (true, false) => Chain { methods, max_iters: ctx.max_iters, first_iters, lu_fallback },
+            (true, false) => Chain {
+                methods,
+                max_iters: ctx.max_iters,
+                first_iters,
+                lu_fallback,
+                keep_iterate: false,
+            },
         }
     }
 
@@ -171,6 +185,10 @@ impl IterativeBlock {
                 }
                 Err(e) => return Err(e),
             }
+        }
+        if chain.keep_iterate && last_error.is_some() {
+            x.iter_mut().for_each(|v| *v *= s);
+            m.to_block_order(x, zc);
         }
         match last_error {
             Some(_) if chain.lu_fallback => Ok(None),
