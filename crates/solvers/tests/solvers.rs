@@ -602,6 +602,51 @@ fn iterative_blocks_fall_back_to_an_lu_where_krylov_fails() {
     assert!(fell_back > 0, "no draw needed the LU fallback");
 }
 
+/// `SolverOptions::lu_fallback_max` counts a block's states inclusively: with the Krylov
+/// methods starved (an iteration limit of 1), ȳ's largest block of n states falls back to
+/// the LU at `lu_fallback_max` = n, and ȳ is the dense solution; at n − 1 it does not,
+/// and the solve is a non-convergence error (or, where a starved Krylov solve happened
+/// to converge, still the solution).
+#[test]
+fn the_lu_fallback_takes_blocks_up_to_its_size_limit() {
+    let mut refused = 0;
+    for seed in 0..20 {
+        let (mdp, acc, rch) = random_target_task(seed, 14, 2);
+        let f = random_features(seed, &mdp, 2);
+        let r = f.reward(&random_theta(seed, 2, 2.0));
+        let starved =
+            SolverOptions { method: LinearMethod::Iterative, max_iters: 1, ..Default::default() };
+        let target = Some(Target::new(&acc, &rch));
+        let evaluator = |lu_fallback_max: usize| {
+            let linear = SolverOptions { lu_fallback_max, ..starved.clone() };
+            Evaluator::new(&mdp, 0.9, target, EvalOptions { linear, ..Default::default() }).unwrap()
+        };
+        let mut ev = evaluator(usize::MAX);
+        let sol = ev.solve_q(&r).unwrap();
+        ev.y_bar(&sol.pi).unwrap();
+        let (_, ys) = ev.stats();
+        let ys = ys.expect("ȳ's system was built");
+        if ys.n_fallbacks == 0 || ys.largest_block < 2 {
+            continue;
+        }
+        let n = ys.largest_block;
+        let (tr, a, b) = dense_y_bar_system(&mdp, &sol.pi, &acc, &rch);
+        let x = dense_solve(a, b);
+        let is_solution =
+            |y: &[f64]| tr.iter().enumerate().all(|(i, &s)| (y[s] - x[i]).abs() < 1e-10);
+        let y = evaluator(n).y_bar(&sol.pi).unwrap_or_else(|e| {
+            panic!("seed {seed}: lu_fallback_max = {n}, the block's size: {e}")
+        });
+        assert!(is_solution(&y.y), "seed {seed}: ȳ with lu_fallback_max = {n}");
+        match evaluator(n - 1).y_bar(&sol.pi) {
+            Err(SolverError::NotConverged { .. }) => refused += 1,
+            Ok(y) => assert!(is_solution(&y.y), "seed {seed}: lu_fallback_max = {}", n - 1),
+            Err(e) => panic!("seed {seed}: {e}"),
+        }
+    }
+    assert!(refused > 0, "no draw's largest block was refused the LU one state below its size");
+}
+
 /// A draw (proptest, seed 1900) on which a three-state block of Eq. (3) has one fixed
 /// point and, nearby, a "ghost": a region where Φ(V) − V is small but never 0. From V = 0
 /// the plain iteration, the Anderson-accelerated sweeps and Newton's steps all stall
