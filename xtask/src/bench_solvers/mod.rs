@@ -79,6 +79,11 @@ pub struct Args {
     /// would take long (`--write` writes docs/results/bench-scale.md).
     #[arg(long)]
     pub peaks_only: bool,
+    /// With `--peaks-only`: the full evaluation's child runs this many times per size,
+    /// each timing its own mat-vec, and the table gives the median and every run (this
+    /// shared machine's speed moves by up to 2× within an hour).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=20))]
+    pub runs: u32,
     /// Which derivative: `paper` (Eq. 7, nonnegative weights) or `exact` (signed weights w).
     #[arg(long, value_enum, default_value_t = Gradient::Paper)]
     pub gradient: Gradient,
@@ -90,6 +95,10 @@ pub struct Args {
     /// compare against it in one build.
     #[arg(long)]
     pub no_eliminate: bool,
+    /// Let a block's Newton step with a loose forcing term take more than one GMRES cycle
+    /// (`EvalOptions::newton_one_cycle` off), to compare against it in one build.
+    #[arg(long)]
+    pub no_one_cycle: bool,
     /// In (c) and (d), solve the adjoint φ of Q after ȳ and ψ
     /// (`Assembly::AdjointSideBySide`) instead of trailing ψ level by level
     /// (`Assembly::Adjoint`), to compare in one build.
@@ -144,6 +153,7 @@ impl Phase {
 #[derive(Clone, Copy)]
 struct Variant {
     eliminate: bool,
+    one_cycle: bool,
     trail: bool,
     ilu_fill: bool,
     rcm: bool,
@@ -155,6 +165,7 @@ impl Variant {
     fn of(args: &Args) -> Self {
         Self {
             eliminate: !args.no_eliminate,
+            one_cycle: !args.no_one_cycle,
             trail: !args.no_trail,
             ilu_fill: !args.no_ilu_fill,
             rcm: !args.own_ilu_order,
@@ -168,6 +179,9 @@ impl Variant {
         let mut f = Vec::new();
         if !self.eliminate {
             f.push("--no-eliminate".to_string());
+        }
+        if !self.one_cycle {
+            f.push("--no-one-cycle".to_string());
         }
         if !self.trail {
             f.push("--no-trail".to_string());
@@ -189,7 +203,12 @@ impl Variant {
 
     /// The evaluator's options for this variant (`warm_start` as given).
     fn options(self, warm_start: bool) -> EvalOptions {
-        let mut opts = EvalOptions { warm_start, eliminate: self.eliminate, ..Default::default() };
+        let mut opts = EvalOptions {
+            warm_start,
+            eliminate: self.eliminate,
+            newton_one_cycle: self.one_cycle,
+            ..Default::default()
+        };
         if !self.ilu_fill {
             opts.linear.ilu_fill_undiscounted = 0;
         }
@@ -427,7 +446,7 @@ fn peaks_only(
 ) -> anyhow::Result<()> {
     use std::fmt::Write;
     let mut t = String::from(
-        "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J | mat-vec P_π x | full peak | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J, median | each run (mat-vecs) | mat-vec P_π x, median | full peak, highest | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let mut full = Vec::new();
     for &n in &args.sizes {
@@ -436,22 +455,30 @@ fn peaks_only(
         let q: Query = serde_json::from_str(&line)
             .with_context(|| format!("reading the ȳ query of N = {n}"))?;
         let states = q.y.len();
-        let line = child(n, Phase::Full)?;
-        let (full_s, full_mem, matvec_s): (f64, f64, f64) = serde_json::from_str(&line)
-            .with_context(|| format!("reading the (c) peak of N = {n}"))?;
-        full.push(report::ScaleRow { n, states, full_s, full_mem, matvec_s });
+        let mut runs = Vec::new();
+        for r in 0..args.runs {
+            eprintln!("bench-solvers: N = {n}, full evaluation, run {} of {}", r + 1, args.runs);
+            let line = child(n, Phase::Full)?;
+            let (full_s, full_mem, matvec_s): (f64, f64, f64) = serde_json::from_str(&line)
+                .with_context(|| format!("reading the (c) peak of N = {n}"))?;
+            runs.push(report::FullRun { full_s, full_mem, matvec_s });
+        }
+        let row = report::ScaleRow::new(n, states, runs);
         let per = |b: f64| format!("{:.0}", b / states as f64);
         let _ = writeln!(
             t,
-            "| {n} | {states} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {n} | {states} | {} | {} | {} | {} ({:.0}×) | {} | {} | {} | {} |",
             fmt_s(q.product_s + q.setup_s + q.solve_s),
             mib(q.mem),
             per(q.mem),
-            report::secs(full_s, matvec_s),
-            fmt_s(matvec_s),
-            mib(full_mem),
-            per(full_mem),
+            fmt_s(row.full_s),
+            row.multiple,
+            row.each_run(),
+            fmt_s(row.matvec_s),
+            mib(row.full_mem),
+            per(row.full_mem),
         );
+        full.push(row);
     }
     t += &report::scale_targets(&full);
     print!("{t}");
@@ -459,21 +486,25 @@ fn peaks_only(
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
         let doc = format!(
             "# How large a task fits\n\n\
-             Produced by `cargo xtask bench-solvers --peaks-only --sizes {} --write` (release \
+             Produced by `cargo xtask bench-solvers --peaks-only --sizes {} --runs {} --write` (release \
              build, on the project's 2-core machine). Grids from `GridTaskGen {{ seed: {SEED}, \
              obstacle_fraction: {OBSTACLES} }}` with the paper's φ_cs, as in \
-             [bench-solvers.md](bench-solvers.md). Each column pair is one child process and \
-             its peak resident memory: the ȳ query under the uniform policy as `ltl-irl \
-             evaluate --policy uniform` computes it (product, then only the ȳ system; the \
-             fastest of three), and one full evaluation of J and ∇J as an optimiser makes it \
-             (γ = {GAMMA}, k = 5 features, from a cold Q start; the fastest of two after a \
-             first), with the product and the features it needs; in brackets, the multiple of \
-             one sparse mat-vec P_π x over the transient states of the same chain, timed in \
-             the same process after the evaluations (as in bench-solvers.md): the seconds of \
-             this shared machine vary by a third between runs, the multiples much less. The \
-             largest grid the tool accepts is 1024×1024 (`mdp::limits::MAX_STATES`, 2^20 \
-             cells).\n\n{t}",
-            sizes.join(",")
+             [bench-solvers.md](bench-solvers.md). Each measurement runs in child processes of \
+             its own, with their peak resident memory: the ȳ query under the uniform policy \
+             as `ltl-irl evaluate --policy uniform` computes it (product, then only the ȳ \
+             system; one process, the fastest of three), and one full evaluation of J and ∇J \
+             as an optimiser makes it (γ = {GAMMA}, k = 5 features, from a cold Q start, with \
+             the product and the features it needs; in each process the fastest of two after \
+             a first), in {} processes one after the other. The table gives the median of \
+             their seconds and each run's seconds with, in brackets, its multiple of one \
+             sparse mat-vec P_π x over the transient states of the same chain, timed in the \
+             same process after the evaluations (as in bench-solvers.md), the median of those \
+             multiples, and the highest of their peaks. The seconds of this shared machine move by up to 2× within an \
+             hour, the multiples much less. The largest grid the tool accepts is 1024×1024 \
+             (`mdp::limits::MAX_STATES`, 2^20 cells).\n\n{t}",
+            sizes.join(","),
+            args.runs,
+            args.runs,
         );
         let path = crate::workspace_root().join("docs/results/bench-scale.md");
         crate::ensure_file_contents(

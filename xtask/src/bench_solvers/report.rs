@@ -146,14 +146,56 @@ pub(super) fn targets(rows: &[Row]) -> String {
     s
 }
 
-/// One size of `--peaks-only`: its product states, one full evaluation's seconds and
-/// peak, and the mat-vec baseline timed in the same process.
+/// One run of `--peaks-only`'s full-evaluation child: its seconds, its peak and the
+/// mat-vec baseline it timed after the evaluations.
+pub(super) struct FullRun {
+    pub full_s: f64,
+    pub full_mem: f64,
+    pub matvec_s: f64,
+}
+
+/// One size of `--peaks-only`: its product states and the runs of its full evaluation,
+/// with the medians of their seconds, of their multiples of their own mat-vec and of the
+/// mat-vec, and the highest of their peaks.
 pub(super) struct ScaleRow {
     pub n: usize,
     pub states: usize,
     pub full_s: f64,
+    pub multiple: f64,
     pub full_mem: f64,
     pub matvec_s: f64,
+    pub runs: Vec<FullRun>,
+}
+
+/// The median of `xs` (the mean of the middle two for an even count); NaN for none.
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    match xs.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => xs[n / 2],
+        n => 0.5 * (xs[n / 2 - 1] + xs[n / 2]),
+    }
+}
+
+impl ScaleRow {
+    pub(super) fn new(n: usize, states: usize, runs: Vec<FullRun>) -> Self {
+        ScaleRow {
+            n,
+            states,
+            full_s: median(runs.iter().map(|r| r.full_s).collect()),
+            multiple: median(runs.iter().map(|r| r.full_s / r.matvec_s).collect()),
+            full_mem: runs.iter().map(|r| r.full_mem).fold(f64::NAN, f64::max),
+            matvec_s: median(runs.iter().map(|r| r.matvec_s).collect()),
+            runs,
+        }
+    }
+
+    /// Each run's seconds and, in brackets, its multiple of its own mat-vec, in the order
+    /// they ran.
+    pub(super) fn each_run(&self) -> String {
+        let each: Vec<String> = self.runs.iter().map(|r| secs(r.full_s, r.matvec_s)).collect();
+        each.join(", ")
+    }
 }
 
 /// Issue 32's targets on the `--peaks-only` sizes: at N = 500 the cost per product state
@@ -167,7 +209,7 @@ pub(super) fn scale_targets(full: &[ScaleRow]) -> String {
         (Some(a), Some(b)) => {
             let ratio = (b.full_s / b.states as f64) / (a.full_s / a.states as f64);
             s += &format!(
-                "* N = 500: one full evaluation {} for {} product states, {:.2} µs a state, {ratio:.2} × N = 300's {:.2} µs (≤ 1.5×: {}).\n",
+                "* N = 500: one full evaluation {} (median) for {} product states, {:.2} µs a state, {ratio:.2} × N = 300's {:.2} µs (≤ 1.5×: {}).\n",
                 fmt_s(b.full_s),
                 b.states,
                 1e6 * b.full_s / b.states as f64,
@@ -181,10 +223,12 @@ pub(super) fn scale_targets(full: &[ScaleRow]) -> String {
         Some(c) => {
             let per = c.full_mem / c.states as f64;
             s += &format!(
-                "* N = 1000: one full evaluation {} = {:.0} mat-vecs (< 30 s: {}), peak {} = {per:.0} bytes a product state (< 1 kB: {}).\n",
+                "* N = 1000: one full evaluation {} ({:.0} mat-vecs), the medians of {} runs (< 30 s: {}; {} of the runs under 30 s), peak {} = {per:.0} bytes a product state (< 1 kB: {}).\n",
                 fmt_s(c.full_s),
-                c.full_s / c.matvec_s,
+                c.multiple,
+                c.runs.len(),
                 verdict(c.full_s < 30.0),
+                c.runs.iter().filter(|r| r.full_s < 30.0).count(),
                 mib(c.full_mem),
                 verdict(per < 1000.0),
             );
