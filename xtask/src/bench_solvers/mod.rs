@@ -486,8 +486,8 @@ fn peaks_only(
         let sizes: Vec<String> = args.sizes.iter().map(|n| n.to_string()).collect();
         let doc = format!(
             "# How large a task fits\n\n\
-             Produced by `cargo xtask bench-solvers --peaks-only --sizes {} --runs {} --write` (release \
-             build, on the project's 2-core machine). Grids from `GridTaskGen {{ seed: {SEED}, \
+             Produced by `cargo xtask bench-solvers --peaks-only --sizes {} --runs {} \
+             --write` (release build, on the project's 2-core machine). Grids from `GridTaskGen {{ seed: {SEED}, \
              obstacle_fraction: {OBSTACLES} }}` with the paper's φ_cs, as in \
              [bench-solvers.md](bench-solvers.md). Each measurement runs in child processes of \
              its own, with their peak resident memory: the ȳ query under the uniform policy \
@@ -499,9 +499,11 @@ fn peaks_only(
              their seconds and each run's seconds with, in brackets, its multiple of one \
              sparse mat-vec P_π x over the transient states of the same chain, timed in the \
              same process after the evaluations (as in bench-solvers.md), the median of those \
-             multiples, and the highest of their peaks. The seconds of this shared machine move by up to 2× within an \
-             hour, the multiples much less. The largest grid the tool accepts is 1024×1024 \
-             (`mdp::limits::MAX_STATES`, 2^20 cells).\n\n{t}",
+             multiples, and the highest of their peaks. The seconds of this shared machine \
+             move by up to 2× within an hour, and a run's multiple with them where its \
+             mat-vec met another phase of the machine than its evaluations did. The largest \
+             grid the tool accepts is 1024×1024 (`mdp::limits::MAX_STATES`, 2^20 \
+             cells).\n\n{t}",
             sizes.join(","),
             args.runs,
             args.runs,

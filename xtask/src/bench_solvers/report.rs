@@ -383,3 +383,36 @@ pub(super) fn document(
          own order instead of reverse Cuthill–McKee.\n\n{table}"
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_takes_the_middle_or_the_mean_of_the_middle_two() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median(vec![7.0]), 7.0);
+        assert!(median(Vec::new()).is_nan());
+    }
+
+    /// The row's seconds, multiple and mat-vec are medians over the runs, each multiple
+    /// against its own run's mat-vec, and the peak the highest.
+    #[test]
+    fn a_scale_row_takes_medians_and_the_highest_peak() {
+        let run = |full_s, full_mem, matvec_s| FullRun { full_s, full_mem, matvec_s };
+        let row = ScaleRow::new(
+            1000,
+            4,
+            vec![run(40.0, 3.0e9, 0.02), run(30.0, 4.0e9, 0.05), run(50.0, 2.0e9, 0.1)],
+        );
+        assert_eq!((row.n, row.states), (1000, 4));
+        assert_eq!(row.full_s, 40.0);
+        assert_eq!(row.matvec_s, 0.05);
+        // 2000, 600 and 500 mat-vecs: the median is the second run's 600, not the
+        // median seconds over the median mat-vec (800).
+        assert!((row.multiple - 600.0).abs() < 1e-9, "{}", row.multiple);
+        assert_eq!(row.full_mem, 4.0e9);
+        assert_eq!(row.each_run(), "40.00 s (2000×), 30.00 s (600×), 50.00 s (500×)");
+    }
+}
