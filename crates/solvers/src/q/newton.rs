@@ -409,7 +409,8 @@ impl Newton<'_, '_> {
     /// Newton step with x = w to the forcing term of [`newton_eta`] (keeping the last
     /// preconditioner after an undamped step), for a quasi-Newton step with the clipped
     /// weights to a relative [`QUASI_TOL`], by Gauss–Seidel sweeps first on an exact
-    /// block. Whether it was solved.
+    /// block. How it ended: solved, or (a block's loose Newton step cut at one GMRES
+    /// cycle, [`NEWTON_ONE_CYCLE_ETA`]) its iterate in `z`, or not solved.
     fn linear_step(
         &mut self,
         f: &Frame,
