@@ -467,12 +467,11 @@ fn peaks_only(
         let per = |b: f64| format!("{:.0}", b / states as f64);
         let _ = writeln!(
             t,
-            "| {n} | {states} | {} | {} | {} | {} ({:.0}×) | {} | {} | {} | {} |",
+            "| {n} | {states} | {} | {} | {} | {} | {} | {} | {} | {} |",
             fmt_s(q.product_s + q.setup_s + q.solve_s),
             mib(q.mem),
             per(q.mem),
-            fmt_s(row.full_s),
-            row.multiple,
+            report::with_multiple(row.full_s, row.multiple),
             row.each_run(),
             fmt_s(row.matvec_s),
             mib(row.full_mem),

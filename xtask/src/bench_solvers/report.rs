@@ -298,7 +298,12 @@ pub(super) fn fmt_s(t: f64) -> String {
 }
 
 pub(super) fn secs(t: f64, base: f64) -> String {
-    format!("{} ({:.0}×)", fmt_s(t), t / base)
+    with_multiple(t, t / base)
+}
+
+/// `t` with its multiple of the mat-vec in brackets.
+pub(super) fn with_multiple(t: f64, multiple: f64) -> String {
+    format!("{} ({multiple:.0}×)", fmt_s(t))
 }
 
 pub(super) fn mib(bytes: f64) -> String {

@@ -125,6 +125,9 @@ pub(crate) fn bicgstab(
     })
 }
 
+/// The restart length m of [`gmres`]: a cycle's Krylov basis holds m + 1 vectors.
+pub(crate) const GMRES_RESTART: usize = 30;
+
 /// Restarted GMRES(m) for A x = b (or Aᵀ x = b), right-preconditioned with the block's
 /// ILU(0) factors (A M⁻¹ u = b, x = M⁻¹ u), starting from `x`, to the relative residual
 /// `tol` in the ∞-norm like [`bicgstab`] (the Arnoldi estimate of ‖b − Ax‖₂ bounds the
@@ -139,7 +142,7 @@ pub(crate) fn gmres(
     work: &mut Workspace,
 ) -> Result<IterStats, SolverError> {
     let Goal { transpose, tol, max_iters, stop, deadline } = goal;
-    const RESTART: usize = 30;
+    const RESTART: usize = GMRES_RESTART;
     let n = a.n;
     let what = || format!("ILU(0)-GMRES({RESTART}) on a block of {n} states");
     let b_norm = norm_inf(b).max(1e-300);

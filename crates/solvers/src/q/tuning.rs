@@ -75,14 +75,15 @@ pub(crate) const QUASI_MAX_SWEEPS: usize = 30;
 pub(crate) const MAX_QUASI_STALL: usize = 30;
 
 /// A block's Newton step whose forcing term η is at least this has its Krylov solve
-/// stopped after [`NEWTON_ONE_CYCLE_ITERS`] iterations, one GMRES(30) cycle, and the
-/// iterate is taken as the step (the line search and, where it is rejected, the
-/// nonlinear elimination from it), instead of more cycles. Such a loose η (the first
+/// stopped after [`NEWTON_ONE_CYCLE_ITERS`] iterations, one GMRES(30) cycle
+/// ([`crate::linalg::krylov::GMRES_RESTART`]), and the iterate is taken as the step (the
+/// line search and, where it is rejected, the nonlinear elimination from it), instead
+/// of more cycles. Such a loose η (the first
 /// Newton steps after the switch, η = 100·rel ≥ 10⁻²) takes 6–25 iterations where the
 /// Jacobian is well conditioned; at N = 1000 one took 60 for η = 8.3·10⁻² (the first
 /// cycle ended at 0.19), at a ghost whose step was then rejected.
 pub(crate) const NEWTON_ONE_CYCLE_ETA: f64 = 1e-2;
-pub(crate) const NEWTON_ONE_CYCLE_ITERS: usize = 30;
+pub(crate) const NEWTON_ONE_CYCLE_ITERS: usize = crate::linalg::krylov::GMRES_RESTART;
 
 /// Iteration limit of one iterative block solve inside a (quasi-)Newton step: a system
 /// that the Krylov method cannot solve quickly is abandoned for other steps.

@@ -87,29 +87,14 @@ impl IterativeBlock {
         };
         let first_iters = large_psi.then_some(ctx.adjoint_bicgstab_iters);
         let lu_fallback = fallbacks && ctx.range.len() <= ctx.lu_fallback_max;
-        match (fallbacks, lu_fallback) {
-            (false, _) => Chain {
-                methods: &methods[..1],
-                max_iters: ctx.max_iters,
-                first_iters,
-                lu_fallback,
-                keep_iterate: true,
-            },
-            (true, true) => Chain {
-                methods: &methods[..methods.len() - 1],
-                max_iters: ctx.max_iters.min(LU_FALLBACK_KRYLOV_ITERS),
-                first_iters,
-                lu_fallback,
-                keep_iterate: false,
-            },
-            (true, false) => Chain {
-                methods,
-                max_iters: ctx.max_iters,
-                first_iters,
-                lu_fallback,
-                keep_iterate: false,
-            },
-        }
+        let (methods, max_iters) = match (fallbacks, lu_fallback) {
+            (false, _) => (&methods[..1], ctx.max_iters),
+            (true, true) => {
+                (&methods[..methods.len() - 1], ctx.max_iters.min(LU_FALLBACK_KRYLOV_ITERS))
+            }
+            (true, false) => (methods, ctx.max_iters),
+        };
+        Chain { methods, max_iters, first_iters, lu_fallback, keep_iterate: !fallbacks }
     }
 
     /// One column `zc` (block order) in place: the methods of `chain` in turn, in the
