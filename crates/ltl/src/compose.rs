@@ -15,7 +15,7 @@
 //! state's diagram is the product of its two components' diagrams (one apply with pairs of
 //! successors at the leaves, memoised per pair of nodes). Both semantics compose the same
 //! way: a product state accepts when both components do (co-safe: both have met their
-//! obligation, and stay there; LTLf: both hold at the end of the trace); [`minimise`]
+//! obligation, and stay there; LTLf: both hold at the end of the trace); `minimise`
 //! then applies the semantics' attractor or initial-state rule as for a progression.
 //!
 //! The minimal DFA is unique and numbered breadth-first by letter, so the result is the

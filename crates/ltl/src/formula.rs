@@ -143,7 +143,7 @@ impl Formula {
 /// made of one or more of the letters `F`, `G`, `X` followed by a name that `known`
 /// accepts (`Fa` when `a` is known, `GFa`), each with the formula probably meant
 /// (`F a`, `G F a`). The parser reads a word as one token, so `Fa` is a proposition (see
-/// [`crate::parse`]); this is what a note to the user can point at.
+/// [`crate::parse()`]); this is what a note to the user can point at.
 ///
 /// ```
 /// let aps = ["Fa", "GFa", "Foo", "a"].map(String::from);

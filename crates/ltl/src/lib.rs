@@ -10,7 +10,7 @@
 //! # Ok::<(), ltl::LtlError>(())
 //! ```
 //!
-//! Pipeline: [`parse`] (Spot syntax, byte spans in every [`LtlError`]) → simplification
+//! Pipeline: [`parse()`] (Spot syntax, byte spans in every [`LtlError`]) → simplification
 //! and negation normal form over hash-consed subformulas → syntactic co-safety check →
 //! Bacchus–Kabanza progression over canonical minimal-DNF states, symbolic over the
 //! full alphabet (one decision diagram of distinct successors per state) → acceptance

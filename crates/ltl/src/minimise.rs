@@ -153,7 +153,7 @@ fn attract(rows: &mut impl Rows, accepting: &mut [bool]) {
 }
 
 /// Moore refinement from the partition by acceptance: the class of q in the next round
-/// is (class[q], key of its row). Returns the classes and their number.
+/// is `(class[q], key of its row)`. Returns the classes and their number.
 fn refine(rows: &mut impl Rows, accepting: &[bool]) -> (Vec<u32>, usize) {
     let n = rows.n_states();
     let mut class: Vec<u32> = accepting.iter().map(|&a| u32::from(!a)).collect();

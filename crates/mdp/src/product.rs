@@ -504,7 +504,7 @@ pub fn reach_accepting(mdp: &Mdp, accepting: &[bool]) -> Vec<bool> {
     reach
 }
 
-/// The names of the product states, "<base name>,q<k>" for (s, q), packed; their length
+/// The names of the product states, `"<base name>,q<k>"` for (s, q), packed; their length
 /// is counted first, so that the text is made once at its size (not grown by doubling
 /// and shrunk: 64 MB of text at N = 1000).
 fn product_state_names(base: &Mdp, origin: &[(StateId, DfaState)]) -> crate::Names {

@@ -540,7 +540,7 @@ fn level_order(
 
 /// The fixed-width layout of a block's factors in level order (see
 /// [`BlockMatrix::views`]): L̃ and Ũ (without the diagonal) by rows, then 1 / Ũ_ii; each
-/// entry's slot follows from its place in its row ([`Views::slot`]).
+/// entry's slot follows from its place in its row (`Views::slot`, a test helper).
 pub(super) struct Views {
     pub(super) l: Rows,
     pub(super) u: Rows,

@@ -17,6 +17,8 @@ use crate::budget::LINEAR_ADVICE;
 
 /// The shared signature of [`jacobi`], [`bicgstab`] and [`gmres`]: A x = b (or Aᵀ x = b)
 /// from the start in `x`, to `tol` measured by `stop`, in at most `max_iters` iterations.
+///
+/// [`jacobi`]: super::jacobi::jacobi
 pub(crate) type Solver =
     fn(&BlockMatrix, &[f64], &mut [f64], Goal, &mut Workspace) -> Result<IterStats, SolverError>;
 

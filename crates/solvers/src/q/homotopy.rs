@@ -27,6 +27,8 @@ impl Newton<'_, '_> {
     /// makes hairpin turns), with the dense Jacobian I − γP_w of the block. On success
     /// the block's V is the zero found, to ‖G‖∞ ≤ `tol_abs`; otherwise V is left as it
     /// was. Returns the steps made.
+    ///
+    /// [`Evaluator::solve_q`]: crate::Evaluator::solve_q
     pub(crate) fn homotopy(&self, bi: usize, r: &[f64], tol_abs: f64, v: &mut [f64]) -> usize {
         let mdp = self.bell.mdp;
         let cols = mdp.cols();

@@ -9,6 +9,8 @@
 /// [`NEWTON_ETA_FACTOR`], switching at 10⁻³ made the Q solve faster than at 3·10⁻⁴ at each
 /// of three θ, cold and warm, and 2·10⁻³ and 4·10⁻³ were no better (with the tighter
 /// η = min(rel, 10⁻³), 3·10⁻⁴ had been the faster).
+///
+/// [`Evaluator::solve_q`]: crate::Evaluator::solve_q
 pub(crate) const NEWTON_SWITCH: f64 = 1e-3;
 
 /// Forcing terms of the Newton steps' linear solves: η = min(K·rel, η_max) at the relative
@@ -48,7 +50,7 @@ pub(crate) const DAMPED_OK: f64 = 0.25;
 pub(crate) const CHORD_MARGIN: f64 = 0.1;
 
 /// Largest strongly connected block of the Q system on which a stalled Newton solve is
-/// finished by the homotopy of [`crate::continuation`], and largest set of a nonlinear
+/// finished by the homotopy of [`crate::q::continuation`], and largest set of a nonlinear
 /// elimination whose stalled local Newton steps it replaces: a dense LU of n + 1 unknowns per
 /// corrector iteration, about 1.2·10⁶ flops at 120. The curves seen took 26–80 steps of
 /// a few iterations each; the step limit bounds the worst case near 10¹⁰ flops.
@@ -67,6 +69,8 @@ pub(crate) const QUASI_TOL: f64 = 0.3;
 /// band, the cold Q solve kept its 41 steps, and the full evaluation got faster
 /// (`cargo xtask bench-solvers`, `paper` row); 0.1 gave the same steps and 0.01 no
 /// fewer, both slower, and 0.3 took 48 steps.
+///
+/// [`StateSystem::sweep_diagonal_block`]: crate::system::StateSystem::sweep_diagonal_block
 pub(crate) const QUASI_SWEEP_TOL: f64 = 0.03;
 pub(crate) const QUASI_MAX_SWEEPS: usize = 30;
 
@@ -122,9 +126,11 @@ pub(crate) fn newton_after_stall(bad_newton: usize, switch: &mut f64, best: f64,
     go
 }
 
-/// Nonlinear elimination ([`BlockSteps::eliminate`]): the states of a rejected Newton
+/// Nonlinear elimination ([`Newton::eliminate`]): the states of a rejected Newton
 /// step whose |δ| exceeds this fraction of its largest entry, and their neighbours, are
 /// solved for locally.
+///
+/// [`Newton::eliminate`]: crate::q::newton::Newton::eliminate
 pub(crate) const ELIM_FRACTION: f64 = 0.1;
 
 /// The eliminated set is at most this many states and a quarter of the block (a rejected
@@ -148,6 +154,8 @@ pub(crate) const ELIM_ACCEPT: f64 = 1e-2;
 pub(crate) const MAX_ELIMINATIONS: usize = 3;
 
 /// Gauss–Seidel sweeps before the accelerated sweeps of [`QMethod::Anderson`] at least.
+///
+/// [`QMethod::Anderson`]: crate::QMethod::Anderson
 pub(crate) const ANDERSON_WARMUP: usize = 50;
 
 /// History length of the Anderson acceleration of the sweeps.

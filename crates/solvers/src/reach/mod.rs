@@ -426,7 +426,7 @@ fn reconcile(
 enum PiFailure {
     /// A solve failed, or the policies did not settle.
     Solver(crate::SolverError),
-    /// Rounding can hide improvements worth more than the precision ([`certify`]).
+    /// Rounding can hide improvements worth more than the precision ([`Quotient::certify`]).
     IllConditioned { tau: f64, bound: f64 },
 }
 

@@ -292,6 +292,10 @@ impl StateSystem {
     /// [`SolverOptions::direct_max`] states (discounted systems) or
     /// [`SolverOptions::direct_max_undiscounted`] (α = 1) gets a sparse LU, and a larger
     /// one is iterative. Counts the kinds in the statistics.
+    ///
+    /// [`SolverOptions::band_max`]: crate::SolverOptions::band_max
+    /// [`SolverOptions::direct_max`]: crate::SolverOptions::direct_max
+    /// [`SolverOptions::direct_max_undiscounted`]: crate::SolverOptions::direct_max_undiscounted
     pub(super) fn make_block(&mut self, range: Range<usize>) -> Block {
         let opts = &self.opts;
         let size = range.len();

@@ -46,6 +46,8 @@ impl StateSystem {
     /// large blocks,
     /// largest first, each to the thread with less work so far (the small ones stay
     /// here), and the second thread's share.
+    ///
+    /// [`SolverOptions::parallel_min_states`]: crate::SolverOptions::parallel_min_states
     pub(crate) fn split_level(&self, level: &[usize]) -> Vec<usize> {
         let size = |b: usize| self.blocks[b].range.len();
         let min = self.opts.parallel_min_states;

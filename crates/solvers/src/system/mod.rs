@@ -158,7 +158,7 @@ pub(crate) struct StateSystem {
     blocks: Vec<Block>,
     /// The blocks level by level of the condensation, each level's in solve order: a
     /// block's level is 0 when it has no entries outside itself, otherwise one more than
-    /// the highest level among the blocks its rows reach ([`StateSystem::block_levels`]).
+    /// the highest level among the blocks its rows reach ([`StateSystem::levels`]).
     /// Blocks of one level are independent of each other.
     by_level: Arc<Vec<Vec<usize>>>,
     /// Whether every block is solved exactly (no iterative block).
@@ -328,6 +328,8 @@ impl StateSystem {
 
     /// The active index of the target of MDP transition `t` (an index into
     /// [`Mdp::probs`]) from the state at active index `p`, where the target is active.
+    ///
+    /// [`Mdp::probs`]: mdp::Mdp::probs
     pub(crate) fn transition_target(&self, p: usize, t: usize) -> Option<usize> {
         self.trans_slot.slot(self.row_ptr[p], t).map(|e| self.col[e] as usize)
     }

@@ -85,6 +85,8 @@ impl<'g> Solve<'g> {
 }
 
 /// What a solve adds to [`SystemStats`], counted apart where solves run side by side.
+///
+/// [`SystemStats`]: crate::SystemStats
 #[derive(Default)]
 pub(crate) struct Counts {
     pub iterations: usize,

@@ -11,7 +11,7 @@ use std::ops::Range;
 pub(crate) enum RowIndex {
     /// By MDP row.
     Mdp,
-    /// By the rows of the active indices worked on, in order: x[k] for the k-th row of
+    /// By the rows of the active indices worked on, in order: `x[k]` for the k-th row of
     /// their states (the Newton steps of the Q solve on one block hold the weights of its
     /// rows alone, not a vector over all rows).
     Range,
