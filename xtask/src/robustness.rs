@@ -32,7 +32,7 @@ mod maxent;
 mod plots;
 mod report;
 mod specs;
-mod stats;
+pub(crate) mod stats;
 mod variants;
 mod verdicts;
 mod world;

@@ -167,25 +167,18 @@ pub(super) struct ScaleRow {
     pub runs: Vec<FullRun>,
 }
 
-/// The median of `xs` (the mean of the middle two for an even count); NaN for none.
-fn median(mut xs: Vec<f64>) -> f64 {
-    xs.sort_by(f64::total_cmp);
-    match xs.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => xs[n / 2],
-        n => 0.5 * (xs[n / 2 - 1] + xs[n / 2]),
-    }
-}
-
 impl ScaleRow {
     pub(super) fn new(n: usize, states: usize, runs: Vec<FullRun>) -> Self {
+        let median_of = |f: fn(&FullRun) -> f64| {
+            crate::robustness::stats::median(&runs.iter().map(f).collect::<Vec<_>>())
+        };
         ScaleRow {
             n,
             states,
-            full_s: median(runs.iter().map(|r| r.full_s).collect()),
-            multiple: median(runs.iter().map(|r| r.full_s / r.matvec_s).collect()),
+            full_s: median_of(|r| r.full_s),
+            multiple: median_of(|r| r.full_s / r.matvec_s),
             full_mem: runs.iter().map(|r| r.full_mem).fold(f64::NAN, f64::max),
-            matvec_s: median(runs.iter().map(|r| r.matvec_s).collect()),
+            matvec_s: median_of(|r| r.matvec_s),
             runs,
         }
     }
@@ -392,14 +385,6 @@ pub(super) fn document(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn median_takes_the_middle_or_the_mean_of_the_middle_two() {
-        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.5);
-        assert_eq!(median(vec![7.0]), 7.0);
-        assert!(median(Vec::new()).is_nan());
-    }
 
     /// The row's seconds, multiple and mat-vec are medians over the runs, each multiple
     /// against its own run's mat-vec, and the peak the highest.

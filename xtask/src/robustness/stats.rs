@@ -161,6 +161,14 @@ mod tests {
     }
 
     #[test]
+    fn median_takes_the_middle_or_the_mean_of_the_middle_two() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median(&[7.0]), 7.0);
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
     fn y_is_clamped_and_noise_is_not_printed() {
         assert_eq!(show_y(-1.8e-16), "< 1e-12");
         assert_eq!(show_y(2.3e-322), "< 1e-12");

@@ -100,7 +100,8 @@ impl IterativeBlock {
     /// One column `zc` (block order) in place: the methods of `chain` in turn, in the
     /// block matrix's level order, from the right-hand side or from `guess` where that
     /// leaves the smaller residual. `Ok(None)` where every method failed and the LU is to
-    /// take over (`zc` is then still the right-hand side).
+    /// take over (`zc` is then still the right-hand side); where every method failed and
+    /// `chain.keep_iterate`, the error with the last iterate in `zc`.
     #[allow(clippy::too_many_arguments)]
     fn solve_column(
         &self,
@@ -139,6 +140,11 @@ impl IterativeBlock {
         let s = pow2_near(rhs.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
         scaled.iter_mut().zip(rhs.iter()).for_each(|(v, b)| *v = b / s);
         start.iter_mut().for_each(|v| *v /= s);
+        // The iterate x/s back into the column, unscaled, in block order.
+        let write_back = |x: &mut [f64], zc: &mut [f64]| {
+            x.iter_mut().for_each(|v| *v *= s);
+            m.to_block_order(x, zc);
+        };
         let mut last_error = None;
         for (attempt, method) in chain.methods.iter().enumerate() {
             if attempt == 1 {
@@ -160,8 +166,7 @@ impl IterativeBlock {
             let goal = Goal { transpose, tol: ctx.tol, max_iters, stop, deadline: ctx.deadline };
             match method(m, scaled, x, goal, &mut sc.work) {
                 Ok(st) => {
-                    x.iter_mut().for_each(|v| *v *= s);
-                    m.to_block_order(x, zc);
+                    write_back(x, zc);
                     return Ok(Some(st));
                 }
                 Err(e @ SolverError::NotConverged { iterations, .. }) => {
@@ -172,8 +177,7 @@ impl IterativeBlock {
             }
         }
         if chain.keep_iterate && last_error.is_some() {
-            x.iter_mut().for_each(|v| *v *= s);
-            m.to_block_order(x, zc);
+            write_back(x, zc);
         }
         match last_error {
             Some(_) if chain.lu_fallback => Ok(None),
