@@ -140,8 +140,15 @@ fn q_is_stable_for_rewards_in_the_thousands() {
     assert!(PolicyModel::Boltzmann.bellman_residual(&mdp, &r, 0.9, &sol.q) < 1e-9 * scale);
 }
 
+/// ȳ against a dense solve of Eq. (5), within what the solve promises: an LU to
+/// round-off; an iterative solve to its relative residual ρ = ‖b − Az‖∞ / ‖b‖∞ ≤ `tol`,
+/// which bounds the error by ‖A⁻¹‖∞·ρ·‖b‖∞ (A = I − P_π on the transient states, an
+/// M-matrix, so ‖A⁻¹‖∞ = max A⁻¹1, the longest expected time to absorption).
 #[test]
 fn y_bar_matches_a_dense_solve_of_eq_5() {
+    // Round-off of both solves on these 14-state systems, relative to ‖A⁻¹‖∞.
+    const ROUND_OFF: f64 = 1e-13;
+    let tol = SolverOptions::default().tol;
     for seed in 0..40 {
         let n_acc = 2;
         let (mdp, acc, rch) = random_target_task(seed, 14, n_acc);
@@ -151,15 +158,23 @@ fn y_bar_matches_a_dense_solve_of_eq_5() {
                 Evaluator::new(&mdp, 0.9, Some(Target::new(&acc, &rch)), opts(method)).unwrap();
             let sol = ev.solve_q(&f.reward(&random_theta(seed, 2, 2.0))).unwrap();
             let y = ev.y_bar(&sol.pi).unwrap();
+            assert!(y.residual <= tol, "seed {seed}, {method:?}: residual {}", y.residual);
             // Dense: unknowns are the transient states.
             let (tr, a, b) = dense_y_bar_system(&mdp, &sol.pi, &acc, &rch);
             let idx = |s: usize| tr.iter().position(|&t| t == s);
+            let b_norm = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let inv_norm =
+                dense_solve(a.clone(), vec![1.0; tr.len()]).into_iter().fold(1.0f64, f64::max);
             let x = dense_solve(a, b);
+            let bound = match method {
+                LinearMethod::Direct => ROUND_OFF * inv_norm,
+                _ => inv_norm * (y.residual * b_norm + ROUND_OFF),
+            };
             for s in 0..mdp.n_states() {
                 let want = if acc[s] { 1.0 } else { idx(s).map_or(0.0, |i| x[i]) };
                 assert!(
-                    (y.y[s] - want).abs() < 1e-10,
-                    "seed {seed} state {s}: {} vs {want}",
+                    (y.y[s] - want).abs() <= bound,
+                    "seed {seed} state {s}, {method:?}: {} vs {want} (bound {bound:.1e})",
                     y.y[s]
                 );
             }
