@@ -80,8 +80,8 @@ pub struct Args {
     #[arg(long)]
     pub peaks_only: bool,
     /// With `--peaks-only`: the full evaluation's child runs this many times per size,
-    /// each timing its own mat-vec, and the table gives the median and every run (this
-    /// shared machine's speed moves by up to 2× within an hour).
+    /// each timing its own mat-vec beside its evaluations, and the table gives the median
+    /// and every run (this shared machine's speed moves by up to 2× within an hour).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=20))]
     pub runs: u32,
     /// Which derivative: `paper` (Eq. 7, nonnegative weights) or `exact` (signed weights w).
@@ -132,7 +132,8 @@ pub struct Args {
 pub enum Phase {
     /// Phases (a)–(d) and the baseline, one evaluator built once.
     Main,
-    /// The peak of (c) alone: the product, the features and one evaluator, nothing else.
+    /// (c) alone, in a process with the product, the features and one evaluator, nothing
+    /// else: its peak, then its seconds beside the mat-vec baseline.
     Full,
     /// ȳ under the uniform policy as a one-off query (`ltl-irl evaluate --policy uniform`):
     /// the product, then only the ȳ system (`solvers::YBarSolver`), solved once.
@@ -493,14 +494,17 @@ fn peaks_only(
              as `ltl-irl evaluate --policy uniform` computes it (product, then only the ȳ \
              system; one process, the fastest of three), and one full evaluation of J and ∇J \
              as an optimiser makes it (γ = {GAMMA}, k = 5 features, from a cold Q start, with \
-             the product and the features it needs; in each process the fastest of two after \
-             a first), in {} processes one after the other. The table gives the median of \
-             their seconds and each run's seconds with, in brackets, its multiple of one \
-             sparse mat-vec P_π x over the transient states of the same chain, timed in the \
-             same process after the evaluations (as in bench-solvers.md), the median of those \
-             multiples, and the highest of their peaks. The seconds of this shared machine \
-             move by up to 2× within an hour, and a run's multiple with them where its \
-             mat-vec met another phase of the machine than its evaluations did. The largest \
+             the product and the features it needs; in each process the peak over a first \
+             evaluation and a second, then the faster of two more), in {} processes one after \
+             the other. The table gives the median of their seconds and each run's seconds \
+             with, in brackets, its multiple of one sparse mat-vec P_π x over the transient \
+             states of the same chain, timed in the same process just before and just after \
+             each of the two timed evaluations (the faster of the two timings beside the \
+             faster evaluation), the median of those multiples, and the highest of their \
+             peaks. The seconds of this shared machine move by up to 2× within an hour; a \
+             multiple compares an evaluation with the mat-vec of the same minute, but the two \
+             need not slow alike (the evaluation runs on two threads, the mat-vec on one). The \
+             largest \
              grid the tool accepts is 1024×1024 (`mdp::limits::MAX_STATES`, 2^20 \
              cells).\n\n{t}",
             sizes.join(","),

@@ -68,11 +68,15 @@ pub(super) fn query(n: usize) -> anyhow::Result<Query> {
 }
 
 /// [`Phase::Full`]: phase (c) in a process that holds only what it needs (product,
-/// features, one evaluator): the fastest of two evaluations after a first, and the peak
-/// while they ran, the memory of one full evaluation; then, in the same process, the
-/// mat-vec baseline over the same chain's transient states (under the uniform policy: its
-/// cost does not depend on π's values), so that the seconds can be read against the
-/// machine's speed of the moment.
+/// features, one evaluator). First the peak: a first evaluation and one more, and the
+/// process's peak while they ran, the memory of one full evaluation. Then the seconds:
+/// the faster of two more evaluations, each timed between two timings of the mat-vec
+/// baseline over the same chain's transient states (under the uniform policy: its cost
+/// does not depend on π's values), and the faster of those two baselines beside it, so
+/// that the seconds are read against the machine's speed of the same minutes. (Timed
+/// once after all the evaluations, the baseline had met another phase of this shared
+/// machine than they did: at N = 1000 the three runs' multiples spread from 507 to 915.)
+/// The baseline's vectors are not in the peak: they are made after it is read.
 pub(super) fn full_peak(
     n: usize,
     mode: GradientMode,
@@ -86,15 +90,29 @@ pub(super) fn full_peak(
     let target = solvers::Target::new(product.accepting(), product.reach());
     let mut ev = Evaluator::new(pm, GAMMA, Some(target), variant.options(false))?;
     let objective = BenchObjective::new(pm, &features, mode, variant);
+    // Each evaluation at a θ of its own (the evaluator starts every Q solve cold).
     let mut step = 0.0;
-    let (full_s, peak) = measure(2, || {
+    let mut next_theta = || {
         step += 1e-9;
         let mut th = theta;
         th[4] += step;
-        objective.full(&mut ev, &th)
-    })?;
-    // After the peak is read: the baseline's own measure resets it.
-    let (matvec_s, _) = matvec_baseline(&product, &mdp::drn::uniform_policy(&product))?;
+        th
+    };
+    let (_, peak) = measure(1, || objective.full(&mut ev, &next_theta()))?;
+    let uniform = mdp::drn::uniform_policy(&product);
+    let (mut full_s, mut matvec_s) = (f64::INFINITY, f64::NAN);
+    let (mut before, _) = matvec_baseline(&product, &uniform)?;
+    for _ in 0..2 {
+        let th = next_theta();
+        let t = Instant::now();
+        std::hint::black_box(objective.full(&mut ev, &th)?);
+        let seconds = t.elapsed().as_secs_f64();
+        let (after, _) = matvec_baseline(&product, &uniform)?;
+        if seconds < full_s {
+            (full_s, matvec_s) = (seconds, before.min(after));
+        }
+        before = after;
+    }
     Ok((full_s, peak, matvec_s))
 }
 

@@ -147,7 +147,7 @@ pub(super) fn targets(rows: &[Row]) -> String {
 }
 
 /// One run of `--peaks-only`'s full-evaluation child: its seconds, its peak and the
-/// mat-vec baseline it timed after the evaluations.
+/// mat-vec baseline it timed just before or just after its fastest evaluation.
 pub(super) struct FullRun {
     pub full_s: f64,
     pub full_mem: f64,
