@@ -133,8 +133,11 @@ pub enum Phase {
     /// Phases (a)–(d) and the baseline, one evaluator built once.
     Main,
     /// (c) alone, in a process with the product, the features and one evaluator, nothing
-    /// else: its peak, then its seconds beside the mat-vec baseline.
+    /// else: its peak, then its seconds beside the mat-vec baseline (`--peaks-only`).
     Full,
+    /// The peak of (c) alone, as in [`Phase::Full`], without the seconds: the main
+    /// table's (c) peak column.
+    Peak,
     /// ȳ under the uniform policy as a one-off query (`ltl-irl evaluate --policy uniform`):
     /// the product, then only the ȳ system (`solvers::YBarSolver`), solved once.
     Query,
@@ -145,6 +148,7 @@ impl Phase {
         match self {
             Phase::Main => "main",
             Phase::Full => "full",
+            Phase::Peak => "peak",
             Phase::Query => "query",
         }
     }
@@ -350,7 +354,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Phase::Main => {
                 serde_json::to_string(&phases::one(n, mode, theta, variant, !args.no_maxent)?)?
             }
-            Phase::Full => serde_json::to_string(&phases::full_peak(n, mode, theta, variant)?)?,
+            Phase::Full => {
+                let (peak, timed) = phases::full_peak(n, mode, theta, variant, true)?;
+                let (full_s, matvec_s) = timed.context("the full evaluation was not timed")?;
+                serde_json::to_string(&(full_s, peak, matvec_s))?
+            }
+            Phase::Peak => {
+                serde_json::to_string(&phases::full_peak(n, mode, theta, variant, false)?.0)?
+            }
             Phase::Query => serde_json::to_string(&phases::query(n)?)?,
         };
         println!("{json}");
@@ -394,8 +405,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "bench-solvers: N = {n}: a cold Q solve takes {} steps ({} nonlinear eliminations)",
             row.q_iterations, row.q_eliminations
         );
-        let line = child(n, Phase::Full)?;
-        (_, row.full_mem, _) = serde_json::from_str::<(f64, f64, f64)>(&line)
+        let line = child(n, Phase::Peak)?;
+        row.full_mem = serde_json::from_str(&line)
             .with_context(|| format!("reading the (c) peak of N = {n}: {line:?}"))?;
         let line = child(n, Phase::Query)?;
         let mut q: Query = serde_json::from_str(&line)

@@ -68,21 +68,24 @@ pub(super) fn query(n: usize) -> anyhow::Result<Query> {
 }
 
 /// [`Phase::Full`]: phase (c) in a process that holds only what it needs (product,
-/// features, one evaluator). First the peak: a first evaluation and one more, and the
-/// process's peak while they ran, the memory of one full evaluation. Then the seconds:
-/// the faster of two more evaluations, each timed between two timings of the mat-vec
-/// baseline over the same chain's transient states (under the uniform policy: its cost
-/// does not depend on π's values), and the faster of those two baselines beside it, so
-/// that the seconds are read against the machine's speed of the same minutes. (Timed
-/// once after all the evaluations, the baseline had met another phase of this shared
-/// machine than they did: at N = 1000 the three runs' multiples spread from 507 to 915.)
-/// The baseline's vectors are not in the peak: they are made after it is read.
+/// features, one evaluator). First the peak: a first evaluation (more where one takes
+/// under [`measure`]'s warm-up) and one more, and the process's peak while they ran, the
+/// memory of one full evaluation. Then the seconds: the faster of two more evaluations,
+/// each timed between two timings of the mat-vec baseline over the same chain's
+/// transient states (under the uniform policy: its cost does not depend on π's values),
+/// and the faster of those two baselines beside it, so that the seconds are read against
+/// the machine's speed of the same minutes; timed once after all the evaluations, the
+/// baseline had met other phases of this shared machine than they did (solver-notes,
+/// "The mat-vec beside each evaluation"). The baseline's vectors are not in the peak:
+/// they are made after it is read. Returns the peak, and where `timed` the seconds and
+/// the mat-vec beside them.
 pub(super) fn full_peak(
     n: usize,
     mode: GradientMode,
     theta: [f64; 5],
     variant: Variant,
-) -> anyhow::Result<(f64, f64, f64)> {
+    timed: bool,
+) -> anyhow::Result<(f64, Option<(f64, f64)>)> {
     faer::set_global_parallelism(faer::Par::Seq);
     let product = bench_product(n)?;
     let features = bench_features(&product)?;
@@ -99,6 +102,9 @@ pub(super) fn full_peak(
         th
     };
     let (_, peak) = measure(1, || objective.full(&mut ev, &next_theta()))?;
+    if !timed {
+        return Ok((peak, None));
+    }
     let uniform = mdp::drn::uniform_policy(&product);
     let (mut full_s, mut matvec_s) = (f64::INFINITY, f64::NAN);
     let (mut before, _) = matvec_baseline(&product, &uniform)?;
@@ -113,7 +119,7 @@ pub(super) fn full_peak(
         }
         before = after;
     }
-    Ok((full_s, peak, matvec_s))
+    Ok((peak, Some((full_s, matvec_s))))
 }
 
 /// [`Phase::Main`]: phases (a)–(d) and the baseline of size `n`, one evaluator built
