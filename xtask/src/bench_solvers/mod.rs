@@ -515,8 +515,7 @@ fn peaks_only(
              peaks. The seconds of this shared machine move by up to 2× within an hour; a \
              multiple compares an evaluation with the mat-vec of the same minute, but the two \
              need not slow alike (the evaluation runs on two threads, the mat-vec on one). The \
-             largest \
-             grid the tool accepts is 1024×1024 (`mdp::limits::MAX_STATES`, 2^20 \
+             largest grid the tool accepts is 1024×1024 (`mdp::limits::MAX_STATES`, 2^20 \
              cells).\n\n{t}",
             sizes.join(","),
             args.runs,
