@@ -7,31 +7,46 @@ use super::*;
 use solvers::{DQ, Evaluator, Features, PolicyModel, QSolution};
 use std::time::Instant;
 
-/// The baseline, z ← P_π x over the transient states of the ȳ system: its time, and the
-/// number of transient states.
-fn matvec_baseline(product: &mdp::Product, pi: &[f64]) -> anyhow::Result<(f64, usize)> {
-    let pm = product.mdp();
-    let transient: Vec<usize> = (0..pm.n_states())
-        .filter(|&s| {
-            product.can_reach_accepting(s) && !product.is_accepting(s) && !pm.is_terminal(s)
-        })
-        .collect();
-    let x: Vec<f64> = (0..pm.n_states()).map(|s| (s % 7) as f64 / 7.0).collect();
-    let mut z = vec![0.0; pm.n_states()];
-    let mat_reps = (20_000_000 / pm.n_transitions().max(1)).clamp(5, 2000);
-    let (matvec_s, _) = measure(mat_reps, || {
-        for &s in &transient {
-            let mut acc = 0.0;
-            for row in pm.rows(s) {
-                let (t, p) = pm.transitions(row);
-                let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * x[s2 as usize]).sum();
-                acc += pi[row] * ev;
+/// The baseline, z ← P_π x over the transient states of the ȳ system: the states and
+/// vectors made once, timed as often as [`Baseline::time`] is called.
+struct Baseline<'p> {
+    pm: &'p mdp::Mdp,
+    pi: &'p [f64],
+    transient: Vec<usize>,
+    x: Vec<f64>,
+    z: Vec<f64>,
+}
+
+impl<'p> Baseline<'p> {
+    fn new(product: &'p mdp::Product, pi: &'p [f64]) -> Self {
+        let pm = product.mdp();
+        let transient: Vec<usize> = (0..pm.n_states())
+            .filter(|&s| {
+                product.can_reach_accepting(s) && !product.is_accepting(s) && !pm.is_terminal(s)
+            })
+            .collect();
+        let x: Vec<f64> = (0..pm.n_states()).map(|s| (s % 7) as f64 / 7.0).collect();
+        Baseline { pm, pi, transient, x, z: vec![0.0; pm.n_states()] }
+    }
+
+    /// The time of one product (the fastest of several, [`measure`]).
+    fn time(&mut self) -> anyhow::Result<f64> {
+        let Baseline { pm, pi, transient, x, z } = self;
+        let mat_reps = (20_000_000 / pm.n_transitions().max(1)).clamp(5, 2000);
+        let (matvec_s, _) = measure(mat_reps, || {
+            for &s in transient.iter() {
+                let mut acc = 0.0;
+                for row in pm.rows(s) {
+                    let (t, p) = pm.transitions(row);
+                    let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * x[s2 as usize]).sum();
+                    acc += pi[row] * ev;
+                }
+                z[s] = acc;
             }
-            z[s] = acc;
-        }
-        Ok(z[transient.first().copied().unwrap_or(0)])
-    })?;
-    Ok((matvec_s, transient.len()))
+            Ok(z[transient.first().copied().unwrap_or(0)])
+        })?;
+        Ok(matvec_s)
+    }
 }
 
 /// [`Phase::Query`]: the product, then ȳ under the uniform policy by a fresh
@@ -106,14 +121,15 @@ pub(super) fn full_peak(
         return Ok((peak, None));
     }
     let uniform = mdp::drn::uniform_policy(&product);
+    let mut baseline = Baseline::new(&product, &uniform);
     let (mut full_s, mut matvec_s) = (f64::INFINITY, f64::NAN);
-    let (mut before, _) = matvec_baseline(&product, &uniform)?;
+    let mut before = baseline.time()?;
     for _ in 0..2 {
         let th = next_theta();
         let t = Instant::now();
         std::hint::black_box(objective.full(&mut ev, &th)?);
         let seconds = t.elapsed().as_secs_f64();
-        let (after, _) = matvec_baseline(&product, &uniform)?;
+        let after = baseline.time()?;
         if seconds < full_s {
             (full_s, matvec_s) = (seconds, before.min(after));
         }
@@ -160,7 +176,9 @@ pub(super) fn one(
     drop(dq);
     let objective = BenchObjective::new(pm, &features, mode, variant);
     let (full_s, full_seq_s) = full_phase(&mut ev, &objective, theta, reps)?;
-    let (matvec_s, n_transient) = matvec_baseline(&product, &sol.pi)?;
+    let mut baseline = Baseline::new(&product, &sol.pi);
+    let (matvec_s, n_transient) = (baseline.time()?, baseline.transient.len());
+    drop(baseline);
     let (_, y_stats) = ev.stats();
     let largest_block = y_stats.map_or(0, |s| s.largest_block);
     // A fresh evaluator for (d), the first dropped.
