@@ -47,7 +47,9 @@ mod setup;
 mod storm;
 
 use anyhow::{Context, bail};
-use report::{document, fmt_s, maxent_table, mib, query_table, table, targets, theta_flag};
+use report::{
+    document, fmt_s, maxent_table, mib, query_table, table, targets, theta_flag, work_table,
+};
 use solvers::{EvalOptions, GradientMode};
 use std::path::PathBuf;
 
@@ -300,6 +302,36 @@ struct Row {
     /// (c) and (d) under the maximum causal entropy model, unless `--no-maxent`.
     #[serde(default)]
     maxent: Option<ModelTimes>,
+    /// The products and ILU applications of one cold (c) and one warm (d) evaluation, by
+    /// the systems' counts (`phases::warm_counts` for the warm one).
+    #[serde(default)]
+    cold_work: Option<Work>,
+    #[serde(default)]
+    warm_work: Option<Work>,
+}
+
+/// What one evaluation's iterative block solves did, from the systems' counts
+/// ([`solvers::SystemStats::product_rows`], `precondition_rows`, `iterations`): the
+/// products with the blocks' A or Aᵀ and the ILU applications (a pair of triangular
+/// sweeps each) of the Q system (the Q solve's (quasi-)Newton steps and φ) and of the ȳ
+/// system (ȳ and ψ), each in products of the size of the mat-vec baseline (rows over its
+/// transient states), and the Krylov iterations of both. The same on every run and
+/// machine, unlike the seconds; the Bellman map, the assembly and factorisations, the
+/// orthogonalisation and the direct and band blocks are not in it.
+#[derive(serde::Serialize, serde::Deserialize, Debug, Clone, Copy, Default, PartialEq)]
+struct Work {
+    q_products: f64,
+    q_preconditions: f64,
+    y_products: f64,
+    y_preconditions: f64,
+    iterations: usize,
+}
+
+impl Work {
+    /// Products and ILU applications together, in mat-vecs.
+    fn total(&self) -> f64 {
+        self.q_products + self.q_preconditions + self.y_products + self.y_preconditions
+    }
 }
 
 /// (c) and (d) under one policy model, each on a fresh evaluator, and the steps of a
@@ -356,8 +388,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
             Phase::Full => {
                 let (peak, timed) = phases::full_peak(n, mode, theta, variant, true)?;
-                let (full_s, matvec_s) = timed.context("the full evaluation was not timed")?;
-                serde_json::to_string(&(full_s, peak, matvec_s))?
+                let phases::Timed { full_s, matvec_s, work } =
+                    timed.context("the full evaluation was not timed")?;
+                serde_json::to_string(&(full_s, peak, matvec_s, work))?
             }
             Phase::Peak => {
                 serde_json::to_string(&phases::full_peak(n, mode, theta, variant, false)?.0)?
@@ -428,6 +461,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let table = table(&rows)
         + "\n"
+        + &work_table(&rows)
         + &maxent_table(&rows)
         + &query_table(&rows)
         + "\n"
@@ -458,7 +492,7 @@ fn peaks_only(
 ) -> anyhow::Result<()> {
     use std::fmt::Write;
     let mut t = String::from(
-        "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J, median | each run (mat-vecs) | mat-vec P_π x, median | full peak, highest | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J, median | each run (mat-vecs) | mat-vec P_π x, median | by count (mat-vecs) | full peak, highest | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let mut full = Vec::new();
     for &n in &args.sizes {
@@ -471,21 +505,23 @@ fn peaks_only(
         for r in 0..args.runs {
             eprintln!("bench-solvers: N = {n}, full evaluation, run {} of {}", r + 1, args.runs);
             let line = child(n, Phase::Full)?;
-            let (full_s, full_mem, matvec_s): (f64, f64, f64) = serde_json::from_str(&line)
-                .with_context(|| format!("reading the (c) peak of N = {n}"))?;
-            runs.push(report::FullRun { full_s, full_mem, matvec_s });
+            let (full_s, full_mem, matvec_s, work): (f64, f64, f64, Work) =
+                serde_json::from_str(&line)
+                    .with_context(|| format!("reading the (c) peak of N = {n}"))?;
+            runs.push(report::FullRun { full_s, full_mem, matvec_s, work });
         }
         let row = report::ScaleRow::new(n, states, runs);
         let per = |b: f64| format!("{:.0}", b / states as f64);
         let _ = writeln!(
             t,
-            "| {n} | {states} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {n} | {states} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             fmt_s(q.product_s + q.setup_s + q.solve_s),
             mib(q.mem),
             per(q.mem),
             report::with_multiple(row.full_s, row.multiple),
             row.each_run(),
             fmt_s(row.matvec_s),
+            row.by_count(),
             mib(row.full_mem),
             per(row.full_mem),
         );

@@ -82,6 +82,14 @@ pub(super) fn query(n: usize) -> anyhow::Result<Query> {
     Ok(best)
 }
 
+/// The timed part of a [`Phase::Full`] child: the faster evaluation's seconds, the
+/// mat-vec beside it, and the work of the first timed evaluation by count ([`Work`]).
+pub(super) struct Timed {
+    pub full_s: f64,
+    pub matvec_s: f64,
+    pub work: Work,
+}
+
 /// [`Phase::Full`]: phase (c) in a process that holds only what it needs (product,
 /// features, one evaluator). First the peak: a first evaluation (more where one takes
 /// under [`measure`]'s warm-up) and one more, and the process's peak while they ran, the
@@ -92,15 +100,16 @@ pub(super) fn query(n: usize) -> anyhow::Result<Query> {
 /// the machine's speed of the same minutes; timed once after all the evaluations, the
 /// baseline had met other phases of this shared machine than they did (solver-notes,
 /// "The mat-vec beside each evaluation"). The baseline's vectors are not in the peak:
-/// they are made after it is read. Returns the peak, and where `timed` the seconds and
-/// the mat-vec beside them.
+/// they are made after it is read. Returns the peak, and where `timed` the seconds, the
+/// mat-vec beside them and the work of the first timed evaluation by count (at the θ
+/// of [`Phase::Main`]'s counted cold evaluation).
 pub(super) fn full_peak(
     n: usize,
     mode: GradientMode,
     theta: [f64; 5],
     variant: Variant,
     timed: bool,
-) -> anyhow::Result<(f64, Option<(f64, f64)>)> {
+) -> anyhow::Result<(f64, Option<Timed>)> {
     faer::set_global_parallelism(faer::Par::Seq);
     let product = bench_product(n)?;
     let features = bench_features(&product)?;
@@ -122,20 +131,26 @@ pub(super) fn full_peak(
     }
     let uniform = mdp::drn::uniform_policy(&product);
     let mut baseline = Baseline::new(&product, &uniform);
-    let (mut full_s, mut matvec_s) = (f64::INFINITY, f64::NAN);
+    let (mut full_s, mut matvec_s, mut work) = (f64::INFINITY, f64::NAN, None);
     let mut before = baseline.time()?;
-    for _ in 0..2 {
-        let th = next_theta();
+    for i in 0..2 {
+        // The first at the θ of the main table's counted evaluation.
+        let th = if i == 0 { counted_theta(theta) } else { next_theta() };
+        // Reading the counts is two clones of the systems' statistics, outside the time.
+        let counted_before = counted(&ev);
         let t = Instant::now();
         std::hint::black_box(objective.full(&mut ev, &th)?);
         let seconds = t.elapsed().as_secs_f64();
+        let counted_after = counted(&ev);
+        work.get_or_insert(std::array::from_fn(|i| counted_after[i] - counted_before[i]));
         let after = baseline.time()?;
         if seconds < full_s {
             (full_s, matvec_s) = (seconds, before.min(after));
         }
         before = after;
     }
-    Ok((peak, Some((full_s, matvec_s))))
+    let work = work_in(work.unwrap_or_default(), baseline.transient.len());
+    Ok((peak, Some(Timed { full_s, matvec_s, work })))
 }
 
 /// [`Phase::Main`]: phases (a)–(d) and the baseline of size `n`, one evaluator built
@@ -179,11 +194,15 @@ pub(super) fn one(
     let mut baseline = Baseline::new(&product, &sol.pi);
     let (matvec_s, n_transient) = (baseline.time()?, baseline.transient.len());
     drop(baseline);
+    // One more cold evaluation, at a θ of its own, for its counts.
+    let cold_work =
+        work_in(counts_of(&mut ev, |ev| objective.full(ev, &counted_theta(theta)))?, n_transient);
     let (_, y_stats) = ev.stats();
     let largest_block = y_stats.map_or(0, |s| s.largest_block);
     // A fresh evaluator for (d), the first dropped.
     drop(ev);
     let warm_s = warm_phase(&product, &objective, theta, variant, reps, PolicyModel::Boltzmann)?;
+    let warm_work = work_in(warm_counts(&product, &objective, theta, variant)?, n_transient);
     let maxent = if maxent {
         Some(model_phases(&product, &objective, theta, variant, reps, PolicyModel::MaxEnt)?)
     } else {
@@ -212,7 +231,72 @@ pub(super) fn one(
         query: None,
         storm: None,
         maxent,
+        cold_work: Some(cold_work),
+        warm_work: Some(warm_work),
     })
+}
+
+/// The systems' counts of an evaluator (Q system, ȳ system): products and ILU
+/// applications in rows, and Krylov iterations.
+type Counted = [u64; 5];
+
+fn counted(ev: &Evaluator<'_>) -> Counted {
+    let (q, y) = ev.stats();
+    let y = y.unwrap_or_default();
+    [
+        q.product_rows,
+        q.precondition_rows,
+        y.product_rows,
+        y.precondition_rows,
+        (q.iterations + y.iterations) as u64,
+    ]
+}
+
+/// The θ of the evaluations counted cold: below θ, where the timed ones, each a little
+/// above the last, never come, so that no factorisation of theirs is reused.
+fn counted_theta(theta: [f64; 5]) -> [f64; 5] {
+    let mut th = theta;
+    th[4] -= 1e-6;
+    th
+}
+
+/// The counts of one evaluation of (d): on a fresh warm-started evaluator, one
+/// evaluation at θ − 0.005 (cold), then the one counted at θ + 0.005, which starts from
+/// its solutions. (Those of [`warm_phase`]'s timed calls depend on how many calls its
+/// warm-up made.)
+fn warm_counts(
+    product: &mdp::Product,
+    objective: &BenchObjective<'_>,
+    theta: [f64; 5],
+    variant: Variant,
+) -> anyhow::Result<Counted> {
+    let mut ev = evaluator(product, variant, true, PolicyModel::Boltzmann)?;
+    let at = |d: f64| theta.map(|t| t + d);
+    objective.full(&mut ev, &at(-0.005))?;
+    counts_of(&mut ev, |ev| objective.full(ev, &at(0.005)))
+}
+
+/// What `eval` adds to the counts of `ev`'s systems.
+fn counts_of<T>(
+    ev: &mut Evaluator<'_>,
+    eval: impl FnOnce(&mut Evaluator<'_>) -> anyhow::Result<T>,
+) -> anyhow::Result<Counted> {
+    let before = counted(ev);
+    eval(ev)?;
+    let after = counted(ev);
+    Ok(std::array::from_fn(|i| after[i] - before[i]))
+}
+
+/// Counts as [`Work`], the rows in products over `rows` states.
+fn work_in(c: Counted, rows: usize) -> Work {
+    let per = |r: u64| r as f64 / rows.max(1) as f64;
+    Work {
+        q_products: per(c[0]),
+        q_preconditions: per(c[1]),
+        y_products: per(c[2]),
+        y_preconditions: per(c[3]),
+        iterations: c[4] as usize,
+    }
 }
 
 /// (c) and (d) under `model`, each on a fresh evaluator, and the steps of a cold Q solve

@@ -138,7 +138,14 @@ pub(super) fn targets(rows: &[Row]) -> String {
                 verdict(cold <= 350.0),
                 fmt_s(r.warm_s),
                 verdict(warm <= 200.0),
-            )
+            );
+            if let (Some(c), Some(w)) = (&r.cold_work, &r.warm_work) {
+                s += &format!(
+                    "* N = 300 by count (the table of work above; not the targets' measure, which is the seconds): the Krylov solves' products and ILU applications of one cold evaluation {:.0} mat-vecs, of one warm {:.0}.\n",
+                    c.total(),
+                    w.total(),
+                );
+            }
         }
         None => s += "* N = 300 was not run: the mat-vec targets are not checked.\n",
     }
@@ -146,12 +153,14 @@ pub(super) fn targets(rows: &[Row]) -> String {
     s
 }
 
-/// One run of `--peaks-only`'s full-evaluation child: its seconds, its peak and the
-/// mat-vec baseline it timed just before or just after its fastest evaluation.
+/// One run of `--peaks-only`'s full-evaluation child: its seconds, its peak, the
+/// mat-vec baseline it timed just before or just after its fastest evaluation, and the
+/// work of its first timed evaluation by count.
 pub(super) struct FullRun {
     pub full_s: f64,
     pub full_mem: f64,
     pub matvec_s: f64,
+    pub work: Work,
 }
 
 /// One size of `--peaks-only`: its product states and the runs of its full evaluation,
@@ -180,6 +189,17 @@ impl ScaleRow {
             full_mem: runs.iter().map(|r| r.full_mem).fold(f64::NAN, f64::max),
             matvec_s: median_of(|r| r.matvec_s),
             runs,
+        }
+    }
+
+    /// The runs' work by count, in mat-vecs: one figure where the runs agree (they make
+    /// the same arithmetic), else each run's.
+    pub(super) fn by_count(&self) -> String {
+        let each: Vec<String> =
+            self.runs.iter().map(|r| format!("{:.0}", r.work.total())).collect();
+        match each.first() {
+            Some(first) if each.iter().all(|e| e == first) => first.clone(),
+            _ => each.join(", "),
         }
     }
 
@@ -227,6 +247,14 @@ pub(super) fn scale_targets(full: &[ScaleRow]) -> String {
             );
         }
         None => s += "* N = 1000 was not run.\n",
+    }
+    let counted: Vec<String> =
+        full.iter().map(|f| format!("N = {}: {}", f.n, f.by_count())).collect();
+    if !counted.is_empty() {
+        s += &format!(
+            "* By count (not the targets' measure, which is the seconds): the Krylov solves' products and ILU applications of one full evaluation, in mat-vecs (work per state, so equal figures mean a cost that grows with the states alone), {}.\n",
+            counted.join("; ")
+        );
     }
     s
 }
@@ -310,6 +338,49 @@ pub(super) fn theta_flag(theta: [f64; 5]) -> String {
 
 /// (c) and (d) under the maximum causal entropy model beside the paper model's (empty
 /// when no row has them, `--no-maxent`).
+/// The work of one cold (c) and one warm (d) evaluation by count ([`Work`]), beside
+/// their seconds' multiples of the mat-vec.
+pub(super) fn work_table(rows: &[Row]) -> String {
+    if rows.iter().all(|r| r.cold_work.is_none()) {
+        return String::new();
+    }
+    let mut s = String::from(
+        "The work of (c) and (d) by count, the same on every run: one more cold evaluation at \
+         a θ of its own, and on a fresh warm-started evaluator the one at θ + 0.005 after one \
+         at θ − 0.005, with the Q system's and the ȳ system's products with their \
+         iterative blocks' A or Aᵀ and ILU applications (a pair of triangular sweeps each), in \
+         products of the mat-vec's size (their rows over its transient states), as products + \
+         applications; the Q system's are the Q solve's (quasi-)Newton steps and φ, the ȳ \
+         system's ȳ and ψ. Not counted: the Bellman map, the assembly and factorisations, \
+         GMRES's orthogonalisation, and the direct and band blocks. Beside them, the Krylov \
+         iterations and the seconds' multiples of the mat-vec from the table above.\n\n\
+         | N | product states | (c) Q system | (c) ȳ system | (c) in all | (c) Krylov iterations | (c) seconds, in mat-vecs | (d) Q system | (d) ȳ system | (d) in all | (d) Krylov iterations | (d) seconds, in mat-vecs |\n\
+         |---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let pair = |a: f64, b: f64| format!("{a:.0} + {b:.0}");
+    for r in rows {
+        let (Some(c), Some(w)) = (&r.cold_work, &r.warm_work) else { continue };
+        let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} | {} | {:.0} | {} | {:.0} | {} | {} | {:.0} | {} | {:.0} |",
+            r.states,
+            pair(c.q_products, c.q_preconditions),
+            pair(c.y_products, c.y_preconditions),
+            c.total(),
+            c.iterations,
+            r.full_s / r.matvec_s,
+            pair(w.q_products, w.q_preconditions),
+            pair(w.y_products, w.y_preconditions),
+            w.total(),
+            w.iterations,
+            r.warm_s / r.matvec_s,
+        );
+    }
+    s.push('\n');
+    s
+}
+
 pub(super) fn maxent_table(rows: &[Row]) -> String {
     if rows.iter().all(|r| r.maxent.is_none()) {
         return String::new();
@@ -390,7 +461,12 @@ mod tests {
     /// against its own run's mat-vec, and the peak the highest.
     #[test]
     fn a_scale_row_takes_medians_and_the_highest_peak() {
-        let run = |full_s, full_mem, matvec_s| FullRun { full_s, full_mem, matvec_s };
+        let run = |full_s, full_mem, matvec_s| FullRun {
+            full_s,
+            full_mem,
+            matvec_s,
+            work: Work::default(),
+        };
         let row = ScaleRow::new(
             1000,
             4,

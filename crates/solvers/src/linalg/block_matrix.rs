@@ -14,6 +14,7 @@ use super::ellpack::Rows;
 use super::ilu::{self, FILL, FactorValue};
 use super::kernels::{Stop, norm_inf};
 use crate::IluOrder;
+use std::cell::Cell;
 use std::ops::Range;
 
 /// The system's current values that A is made from: P (by the global CSR's slots) and
@@ -128,6 +129,30 @@ pub(crate) struct BlockMatrix {
     /// ‖A‖∞ and ‖Aᵀ‖∞ (largest absolute row and column sums), for [`Stop::Backward`],
     /// once computed.
     norm: [Option<f64>; 2],
+}
+
+/// Products ([`BlockMatrix::apply`]) and preconditioner applications
+/// ([`BlockMatrix::precondition`]) made on one thread, of any block, since it started
+/// ([`calls`]).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Calls {
+    pub products: u64,
+    pub preconditions: u64,
+}
+
+thread_local! {
+    /// This thread's [`Calls`]. Per thread, not per block: ȳ and ψ are solved side by
+    /// side on one system, on two threads reading the same blocks. A Krylov solve runs on
+    /// one thread from start to end and calls into no thread pool (where a pool thread
+    /// waits, it may run another task, another test's too, but not inside such a solve),
+    /// so the difference of two readings around it is its own.
+    static CALLS: Cell<Calls> = const { Cell::new(Calls { products: 0, preconditions: 0 }) };
+}
+
+/// The products and preconditioner applications made on this thread so far, for the
+/// systems' work counts ([`crate::SystemStats::product_rows`]).
+pub(crate) fn calls() -> Calls {
+    CALLS.with(Cell::get)
 }
 
 impl BlockMatrix {
@@ -391,6 +416,7 @@ impl BlockMatrix {
     /// two products were as large as the rest of the block and gained little: a product
     /// is a small part of an iteration beside the two triangular sweeps.)
     pub(crate) fn apply(&self, x: &[f64], y: &mut [f64], transpose: bool) {
+        CALLS.with(|c| c.set(Calls { products: c.get().products + 1, ..c.get() }));
         let (n, rp, col, a) = (self.n, &self.row_ptr, &self.col, &self.a);
         if transpose {
             y[..n].iter_mut().for_each(|v| *v = 0.0);
@@ -413,6 +439,7 @@ impl BlockMatrix {
 
     /// z = (L̃Ũ)⁻¹ r, or (L̃Ũ)⁻ᵀ r (level order); `z` may not alias `r`.
     pub(crate) fn precondition(&self, r: &[f64], z: &mut [f64], transpose: bool) {
+        CALLS.with(|c| c.set(Calls { preconditions: c.get().preconditions + 1, ..c.get() }));
         let n = self.n;
         if n == 0 {
             return;

@@ -5,7 +5,7 @@
 
 use super::block::{BlockContext, BlockJob, BlockSolver, block_entries};
 use super::solve::{Counts, Scratch};
-use crate::linalg::block_matrix::{BlockMatrix, Values};
+use crate::linalg::block_matrix::{self, BlockMatrix, Values};
 use crate::linalg::kernels::{Goal, IterStats, Stop, pow2_near};
 use crate::linalg::sparse_lu::{ColumnPattern, solve_columns};
 use crate::linalg::{jacobi::jacobi, krylov};
@@ -262,7 +262,13 @@ impl BlockSolver for IterativeBlock {
         for c in 0..k {
             let zc = &mut zb[c * nb..(c + 1) * nb];
             let guess = guess.filter(|_| c == 0);
-            match self.solve_column(ctx, &chain, zc, transpose, guess, scratch, counts)? {
+            // This thread's products and applications around the column's solve: its own.
+            let before = block_matrix::calls();
+            let solved = self.solve_column(ctx, &chain, zc, transpose, guess, scratch, counts);
+            let after = block_matrix::calls();
+            counts.product_rows += (after.products - before.products) * nb as u64;
+            counts.precondition_rows += (after.preconditions - before.preconditions) * nb as u64;
+            match solved? {
                 Some(st) => {
                     counts.iterations += st.iterations;
                     counts.max_residual = counts.max_residual.max(st.residual);

@@ -146,6 +146,8 @@ impl StateSystem {
             max_residual: c.max_residual,
             fallbacks: c.n_fallbacks,
             factorizations: c.n_factorizations,
+            product_rows: c.product_rows,
+            precondition_rows: c.precondition_rows,
         });
         self.scratch_t = copy.scratch;
     }

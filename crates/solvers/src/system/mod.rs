@@ -125,6 +125,18 @@ pub struct SystemStats {
     /// Iterative block solves where the first Krylov method failed and a fallback
     /// (GMRES, then Jacobi) took over.
     pub n_fallbacks: usize,
+    /// Rows of the products with an iterative block's A or Aᵀ made by its solves (the
+    /// Krylov methods' and the residual checks'), summed: a product reads each row of the
+    /// block once, so this over the rows of the whole system counts the products in
+    /// whole-system products, the same on every run and machine. Direct and band blocks,
+    /// and the Q solve's Bellman map, are not counted.
+    #[serde(default)]
+    pub product_rows: u64,
+    /// Rows of the iterative blocks' preconditioner applications (one pair of triangular
+    /// sweeps with the ILU factors, or their transposes, each), summed like
+    /// [`SystemStats::product_rows`].
+    #[serde(default)]
+    pub precondition_rows: u64,
 }
 
 /// A block-triangular sparse system (I − α P_x) over the active states of an MDP.

@@ -93,6 +93,9 @@ pub(crate) struct Counts {
     pub max_residual: f64,
     pub fallbacks: usize,
     pub factorizations: usize,
+    /// Rows of the iterative blocks' products, and of their preconditioner applications.
+    pub product_rows: u64,
+    pub precondition_rows: u64,
 }
 
 impl Counts {
@@ -101,6 +104,8 @@ impl Counts {
         self.max_residual = self.max_residual.max(c.max_residual);
         self.fallbacks += c.fallbacks;
         self.factorizations += c.factorizations;
+        self.product_rows += c.product_rows;
+        self.precondition_rows += c.precondition_rows;
     }
 }
 
@@ -238,6 +243,8 @@ impl StateSystem {
         self.stats.max_residual = self.stats.max_residual.max(c.max_residual);
         self.stats.n_fallbacks += c.fallbacks;
         self.stats.n_factorizations += c.factorizations;
+        self.stats.product_rows += c.product_rows;
+        self.stats.precondition_rows += c.precondition_rows;
     }
 
     /// The block sweep of a ready system, level by level of the condensation: upwards

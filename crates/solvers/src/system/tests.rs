@@ -682,3 +682,53 @@ fn adjoint_blocks_from_the_bicgstab_size_agree_with_lu_and_go_on_from_bicgstab()
         its_cont - 2
     );
 }
+
+#[test]
+fn work_counts_are_the_krylov_methods_products_and_preconditioner_applications() {
+    // One iterative block of n = 224 states: GMRES(30) on the transposed ȳ system (one
+    // cycle: a product for its residual, then a preconditioner application and a product
+    // an iteration, the update's application and the final residual's product), and
+    // BiCGSTAB forward on the discounted one (two of each an iteration, the last maybe
+    // half, beside the first residual and the confirmations). The counts are rows, the
+    // same in a second identical solve; a direct block counts none.
+    let mdp = grid(15);
+    let active = non_terminal(&mdp);
+    let pi = policy_like(&mdp);
+    let solve = |method: LinearMethod, alpha: f64, transpose: bool| {
+        let opts = SolverOptions { method, band_max: 0, ..Default::default() };
+        let mut sys = StateSystem::new(&mdp, &active, alpha, &opts).unwrap();
+        sys.set_weights(&mdp, &pi).unwrap();
+        let mut z: Vec<f64> = (0..sys.n()).map(|i| ((i * 31) % 7) as f64 * 0.1).collect();
+        if transpose {
+            sys.solve_transpose(&mut z, Solve::ONE, &mut NoHooks).unwrap();
+        } else {
+            sys.solve(&mut z, Solve::ONE).unwrap();
+        }
+        let st = sys.stats().clone();
+        (st.n_iterative, st.largest_block as u64, st.iterations as u64, st)
+    };
+    let (blocks, n, its, st) = solve(LinearMethod::Iterative, 1.0, true);
+    assert_eq!((blocks, n), (1, 224));
+    assert!((1..30).contains(&its), "GMRES took {its} iterations, not one cycle");
+    assert_eq!(st.product_rows, (its + 2) * n, "GMRES products after {its} iterations");
+    assert_eq!(st.precondition_rows, (its + 1) * n, "GMRES applications after {its} iterations");
+    let again = solve(LinearMethod::Iterative, 1.0, true).3;
+    assert_eq!(
+        (again.product_rows, again.precondition_rows),
+        (st.product_rows, st.precondition_rows)
+    );
+
+    let (blocks, n, its, st) = solve(LinearMethod::Iterative, 0.9, false);
+    assert_eq!((blocks, n), (1, 224));
+    assert!(its >= 1, "BiCGSTAB took {its} iterations");
+    let (products, applications) = (st.product_rows / n, st.precondition_rows / n);
+    assert_eq!(st.product_rows % n, 0);
+    assert!((2 * its..=2 * its + 2).contains(&products), "{products} products in {its} iterations");
+    assert!(
+        (2 * its - 1..=2 * its).contains(&applications),
+        "{applications} applications in {its} iterations"
+    );
+
+    let direct = solve(LinearMethod::Direct, 0.9, false).3;
+    assert_eq!((direct.n_iterative, direct.product_rows, direct.precondition_rows), (0, 0, 0));
+}
