@@ -28,6 +28,9 @@ pub struct Evaluator<'a> {
     /// V of the last converged Q solve, the start of the next one
     /// ([`EvalOptions::warm_start`]).
     pub(crate) last_v: Option<Vec<f64>>,
+    /// φ of the last adjoint gradient, the start of the next one's (per block, where its
+    /// residual is the smaller; [`EvalOptions::warm_start`]).
+    pub(crate) last_phi: Option<Vec<f64>>,
     /// Made on the first [`Evaluator::y_bar_adjoint_and_gradient`].
     pub(crate) trail_plan: Option<Arc<TrailPlan>>,
 }
@@ -59,6 +62,7 @@ impl<'a> Evaluator<'a> {
             q_sys,
             y,
             last_v: None,
+            last_phi: None,
             trail_plan: None,
         })
     }

@@ -277,9 +277,9 @@ pub struct EvalOptions {
     /// little between evaluations, and the quasi-Newton phase is then mostly skipped. The
     /// result is a fixed point to `q_tol` either way; where Eq. (3) has several (large θ,
     /// paper notes), a warm start follows the one of the previous θ. Likewise the
-    /// iterative solves of ȳ and of its adjoint start, block by block, from the
-    /// last solution where its residual is smaller than that of the default start; they
-    /// still stop at their tolerance.
+    /// iterative solves of ȳ, of its adjoint ψ and of the Q system's adjoint φ start,
+    /// block by block, from the last solution where its residual is smaller than that of
+    /// the default start; they still stop at their tolerance.
     #[serde(default = "yes")]
     pub warm_start: bool,
     /// Iteration limit of the quasi-Newton and Newton steps together (of the fixed-point

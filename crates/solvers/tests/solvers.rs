@@ -930,3 +930,50 @@ fn newton_steps_cut_at_one_gmres_cycle_reach_the_same_fixed_point_in_fewer_itera
         );
     }
 }
+
+/// With `warm_start`, φ (the Q system's adjoint) starts from the last gradient's φ:
+/// on the paper's task with iterative blocks, two evaluators solve Q at θ₁ and then at
+/// θ₂ = θ₁ + 0.005; the one that also took the gradient at θ₁ needs fewer Krylov
+/// iterations for φ at θ₂ (the Q system's only solve in the gradient) than the one that
+/// did not, and both gradients agree with a cold evaluator's, in both adjoint assemblies.
+#[test]
+fn phi_starts_from_the_last_gradients_phi() {
+    let product = paper_product();
+    let m = product.mdp();
+    let f = random_features(4, m, 5);
+    let target = Some(Target::new(product.accepting(), product.reach()));
+    let mut dj_dy = vec![0.0; m.n_states()];
+    m.initial().for_each(|s| dj_dy[s] = -0.5);
+    let dj_dq = random_theta(9, m.n_rows(), 1.0);
+    let linear = SolverOptions { method: LinearMethod::Iterative, ..Default::default() };
+    let warm = EvalOptions { linear: linear.clone(), ..Default::default() };
+    let cold = EvalOptions { linear, warm_start: false, ..Default::default() };
+    let theta_1 = random_theta(3, 5, 2.0);
+    let theta_2: Vec<f64> = theta_1.iter().map(|t| t + 0.005).collect();
+    for assembly in [Assembly::Adjoint, Assembly::AdjointSideBySide] {
+        // The iterations of φ at θ₂, and the gradient, after the gradient at θ₁ or not.
+        let at_theta_2 = |o: &EvalOptions, gradient_first: bool| {
+            let mut ev = Evaluator::new(m, 0.9, target, o.clone()).unwrap();
+            let sol_1 = ev.solve_q(&f.reward(&theta_1)).unwrap();
+            if gradient_first {
+                let at = (&sol_1, &f, GradientMode::Exact);
+                gradient_by(&mut ev, at, &dj_dq, Some(&dj_dy), assembly).unwrap();
+            }
+            let sol_2 = ev.solve_q(&f.reward(&theta_2)).unwrap();
+            let before = ev.stats().0.iterations;
+            let at = (&sol_2, &f, GradientMode::Exact);
+            let (_, g) = gradient_by(&mut ev, at, &dj_dq, Some(&dj_dy), assembly).unwrap();
+            (ev.stats().0.iterations - before, g)
+        };
+        let (its_started, g_started) = at_theta_2(&warm, true);
+        let (its_fresh, g_fresh) = at_theta_2(&warm, false);
+        let (_, g_cold) = at_theta_2(&cold, true);
+        assert!(
+            its_started < its_fresh,
+            "{assembly:?}: φ took {its_started} iterations from the last φ, {its_fresh} without"
+        );
+        for (g, name) in [(&g_started, "from the last φ"), (&g_fresh, "without")] {
+            assert!(rel_err(g, &g_cold) < 1e-8, "{assembly:?}, {name}: {}", rel_err(g, &g_cold));
+        }
+    }
+}

@@ -321,7 +321,14 @@ impl Evaluator<'_> {
         let mut beta = vec![0.0; mdp.n_states()];
         add_gamma_t_alpha(mdp, self.gamma, 0..nr, |r| alpha[r], &mut beta);
         let mut phi: Vec<f64> = (0..n).map(|p| beta[self.q_sys.state(p)]).collect();
-        self.q_sys.solve_transpose(&mut phi, Solve::ONE, &mut NoHooks)?;
+        self.q_sys.solve_transpose(
+            &mut phi,
+            Solve::from(self.last_phi.as_deref()),
+            &mut NoHooks,
+        )?;
+        if self.opts.warm_start {
+            remember(&mut self.last_phi, &phi);
+        }
         Ok(adjoint_total(mdp, &self.q_sys, features, |r| alpha[r], &x, &phi))
     }
 }

@@ -182,7 +182,7 @@ impl Evaluator<'_> {
                 plan
             }
         };
-        let q_sys = &mut self.q_sys;
+        let (q_sys, last_phi) = (&mut self.q_sys, &mut self.last_phi);
         let YPart { accepting, sys: y_sys, last_y, last_psi, .. } = yp;
         let accepting: &[bool] = accepting;
         let (tx, rx) = std::sync::mpsc::channel::<Vec<f64>>();
@@ -219,7 +219,10 @@ impl Evaluator<'_> {
                 }
             }
             let mut phi = vec![0.0; q_sys.n()];
-            q_sys.solve_transpose(&mut phi, Solve::ONE, &mut hooks)?;
+            q_sys.solve_transpose(&mut phi, Solve::from(last_phi.as_deref()), &mut hooks)?;
+            if warm {
+                remember(last_phi, &phi);
+            }
             Ok(adjoint_total(mdp, q_sys, features, |r| hooks.alpha(r), &x, &phi))
         };
         let mut z = b.clone();
