@@ -236,10 +236,11 @@ pub(super) fn one(
     })
 }
 
-/// The systems' counts of an evaluator (Q system, ȳ system): products and ILU
-/// applications in rows, and Krylov iterations.
+/// The systems' counts of an evaluator: the Q system's products and ILU applications in
+/// rows, the ȳ system's, and the Krylov iterations of both.
 type Counted = [u64; 5];
 
+/// `ev`'s counts so far (the ȳ system's zero where it has none).
 fn counted(ev: &Evaluator<'_>) -> Counted {
     let (q, y) = ev.stats();
     let y = y.unwrap_or_default();

@@ -336,10 +336,8 @@ pub(super) fn theta_flag(theta: [f64; 5]) -> String {
     theta.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(",")
 }
 
-/// (c) and (d) under the maximum causal entropy model beside the paper model's (empty
-/// when no row has them, `--no-maxent`).
 /// The work of one cold (c) and one warm (d) evaluation by count ([`Work`]), beside
-/// their seconds' multiples of the mat-vec.
+/// their seconds' multiples of the mat-vec (empty when no row has them).
 pub(super) fn work_table(rows: &[Row]) -> String {
     if rows.iter().all(|r| r.cold_work.is_none()) {
         return String::new();
@@ -381,6 +379,8 @@ pub(super) fn work_table(rows: &[Row]) -> String {
     s
 }
 
+/// (c) and (d) under the maximum causal entropy model beside the paper model's (empty
+/// when no row has them, `--no-maxent`).
 pub(super) fn maxent_table(rows: &[Row]) -> String {
     if rows.iter().all(|r| r.maxent.is_none()) {
         return String::new();
