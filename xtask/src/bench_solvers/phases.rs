@@ -131,25 +131,29 @@ pub(super) fn full_peak(
     }
     let uniform = mdp::drn::uniform_policy(&product);
     let mut baseline = Baseline::new(&product, &uniform);
-    let (mut full_s, mut matvec_s, mut work) = (f64::INFINITY, f64::NAN, None);
+    let (mut full_s, mut matvec_s, mut work) = (f64::INFINITY, f64::NAN, Counted::default());
     let mut before = baseline.time()?;
     for i in 0..2 {
-        // The first at the θ of the main table's counted evaluation.
+        // The first at the θ of the main table's counted evaluation, and its counts kept.
         let th = if i == 0 { counted_theta(theta) } else { next_theta() };
-        // Reading the counts is two clones of the systems' statistics, outside the time.
-        let counted_before = counted(&ev);
-        let t = Instant::now();
-        std::hint::black_box(objective.full(&mut ev, &th)?);
-        let seconds = t.elapsed().as_secs_f64();
-        let counted_after = counted(&ev);
-        work.get_or_insert(std::array::from_fn(|i| counted_after[i] - counted_before[i]));
+        // The counts are read outside the time (two clones of the systems' statistics).
+        let mut seconds = f64::INFINITY;
+        let counts = counts_of(&mut ev, |ev| {
+            let t = Instant::now();
+            std::hint::black_box(objective.full(ev, &th)?);
+            seconds = t.elapsed().as_secs_f64();
+            Ok(())
+        })?;
+        if i == 0 {
+            work = counts;
+        }
         let after = baseline.time()?;
         if seconds < full_s {
             (full_s, matvec_s) = (seconds, before.min(after));
         }
         before = after;
     }
-    let work = work_in(work.unwrap_or_default(), baseline.transient.len());
+    let work = work_in(work, baseline.transient.len());
     Ok((peak, Some(Timed { full_s, matvec_s, work })))
 }
 
