@@ -42,7 +42,7 @@ pub use options::{
 };
 pub use policy::{log_softmax_policy, softmax_policy};
 pub use q::QSolution;
-pub use system::SystemStats;
+pub use system::{Passes, SystemStats};
 pub use y_bar::{FORWARD_TOL, Target, YBar, YBarSolver};
 
 /// How far outside [0, 1] a computed probability may fall by round-off: it is then

@@ -8,7 +8,7 @@ use common::*;
 use mdp::{ActionId, MdpBuilder, StateId};
 use proptest::prelude::*;
 use solvers::{
-    Assembly, DjDy, EvalOptions, Evaluator, GradientMode, GradientRequest, LinearMethod,
+    Assembly, DjDy, EvalOptions, Evaluator, GradientMode, GradientRequest, LinearMethod, Passes,
     PolicyModel, QMethod, QSolution, SolverError, SolverOptions, Target, YBar, YBarSolver,
 };
 
@@ -974,6 +974,42 @@ fn phi_starts_from_the_last_gradients_phi() {
         );
         for (g, name) in [(&g_started, "from the last φ"), (&g_fresh, "without")] {
             assert!(rel_err(g, &g_cold) < 1e-8, "{assembly:?}, {name}: {}", rel_err(g, &g_cold));
+        }
+    }
+}
+
+/// A Q solve's passes, split by the kind of step, are all of the Krylov passes its
+/// solve made on the Q system: none escapes the tally, and none is counted twice.
+#[test]
+fn the_q_solves_passes_are_those_of_its_quasi_newton_and_newton_steps() {
+    let product = paper_product();
+    let m = product.mdp();
+    let f = random_features(4, m, 5);
+    let theta = random_theta(3, 5, 2.0);
+    for method in [LinearMethod::Iterative, LinearMethod::Direct] {
+        let linear = SolverOptions { method, ..Default::default() };
+        let mut ev =
+            Evaluator::new(m, 0.9, None, EvalOptions { linear, ..Default::default() }).unwrap();
+        // A cold solve, then a warm one at a nearby θ: each tallies its own steps.
+        for d in [0.0, 0.01] {
+            let th: Vec<f64> = theta.iter().map(|t| t + d).collect();
+            let before = Passes::of(&ev.stats().0);
+            let sol = ev.solve_q(&f.reward(&th)).unwrap();
+            let made = Passes::of(&ev.stats().0) - before;
+            let mut tallied = sol.quasi_newton_passes;
+            tallied += sol.newton_passes;
+            assert_eq!(tallied, made, "{method:?}, θ + {d}");
+            if method == LinearMethod::Direct {
+                assert_eq!(made, Passes::default(), "direct blocks make no Krylov passes");
+                continue;
+            }
+            for (kind, p) in
+                [("quasi-Newton", sol.quasi_newton_passes), ("Newton", sol.newton_passes)]
+            {
+                // Each solve's products are its applications and more (the residuals).
+                assert!(p.product_rows > p.precondition_rows, "{method:?}, θ + {d}, {kind}: {p:?}");
+                assert!(p.precondition_rows > 0, "{method:?}, θ + {d}, {kind}: {p:?}");
+            }
         }
     }
 }

@@ -325,12 +325,24 @@ struct Work {
     y_products: f64,
     y_preconditions: f64,
     iterations: usize,
+    /// Of the Q system's products and applications, the Q solve's quasi-Newton steps'
+    /// (the others not the Newton steps' are φ's, [`Work::phi`]).
+    #[serde(default)]
+    quasi_newton: f64,
+    /// Of the Q system's products and applications, the Q solve's Newton steps'.
+    #[serde(default)]
+    newton: f64,
 }
 
 impl Work {
     /// Products and ILU applications together, in mat-vecs.
     fn total(&self) -> f64 {
         self.q_products + self.q_preconditions + self.y_products + self.y_preconditions
+    }
+
+    /// The Q system's products and applications other than the Q solve's: φ's.
+    fn phi(&self) -> f64 {
+        self.q_products + self.q_preconditions - self.quasi_newton - self.newton
     }
 }
 

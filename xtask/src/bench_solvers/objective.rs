@@ -2,7 +2,18 @@
 
 use super::setup::demonstrated_rows;
 use super::*;
-use solvers::{Assembly, DjDy, Evaluator, Features, GradientRequest, QSolution, YBar};
+use solvers::{Assembly, DjDy, Evaluator, Features, GradientRequest, Passes, QSolution, YBar};
+
+/// One evaluation's J and ∇J, and its Q solve's Krylov passes.
+pub(super) type Evaluation = (f64, Vec<f64>, QPasses);
+
+/// The Krylov passes of a Q solve's quasi-Newton steps and of its Newton steps
+/// (`QSolution::quasi_newton_passes`, `newton_passes`).
+#[derive(Copy, Clone, Debug, Default)]
+pub(super) struct QPasses {
+    pub quasi_newton: Passes,
+    pub newton: Passes,
+}
 
 /// The J of phases (c) and (d), −Σ_{(s̄,a)∈D} log π(s̄,a) − μ Σ_{s̄∈S̄_I} ȳ(s̄), and its
 /// gradient.
@@ -39,12 +50,8 @@ impl<'a> BenchObjective<'a> {
     }
 
     /// One J and ∇J at θ: Q, then ȳ beside its adjoint ψ, and the adjoint φ of Q trailing
-    /// ψ (as `irl` evaluates J_mle + μ·sum ȳ).
-    pub(super) fn full(
-        &self,
-        ev: &mut Evaluator<'_>,
-        theta: &[f64],
-    ) -> anyhow::Result<(f64, Vec<f64>)> {
+    /// ψ (as `irl` evaluates J_mle + μ·sum ȳ); beside them, the Q solve's Krylov passes.
+    pub(super) fn full(&self, ev: &mut Evaluator<'_>, theta: &[f64]) -> anyhow::Result<Evaluation> {
         let pm = ev.mdp();
         let sol = ev.solve_q(&self.features.reward(theta))?;
         let mut dj_dq = vec![0.0; pm.n_rows()];
@@ -60,7 +67,7 @@ impl<'a> BenchObjective<'a> {
         for &s in &self.initial {
             j -= MU * y.y[s];
         }
-        Ok((j, grad))
+        Ok((j, grad, QPasses { quasi_newton: sol.quasi_newton_passes, newton: sol.newton_passes }))
     }
 
     /// ȳ and ∇J from Q's solution and ∂J/∂Q: ȳ beside its adjoint ψ with the adjoint φ of

@@ -1,10 +1,10 @@
 //! What a child process measures ([`Phase`]): the timed phases (a)–(d) and the mat-vec
 //! baseline, one full evaluation alone for its peak, and the one-off ȳ query.
 
-use super::objective::BenchObjective;
+use super::objective::{BenchObjective, Evaluation};
 use super::setup::{bench_features, bench_product, measure};
 use super::*;
-use solvers::{DQ, Evaluator, Features, PolicyModel, QSolution};
+use solvers::{DQ, Evaluator, Features, Passes, PolicyModel, QSolution};
 use std::time::Instant;
 
 /// The baseline, z ← P_π x over the transient states of the ȳ system: the states and
@@ -140,9 +140,9 @@ pub(super) fn full_peak(
         let mut seconds = f64::INFINITY;
         let counts = counts_of(&mut ev, |ev| {
             let t = Instant::now();
-            std::hint::black_box(objective.full(ev, &th)?);
+            let evaluation = std::hint::black_box(objective.full(ev, &th)?);
             seconds = t.elapsed().as_secs_f64();
-            Ok(())
+            Ok(evaluation)
         })?;
         if i == 0 {
             work = counts;
@@ -240,21 +240,29 @@ pub(super) fn one(
     })
 }
 
-/// The systems' counts of an evaluator: the Q system's products and ILU applications in
-/// rows, the ȳ system's, and the Krylov iterations of both.
-type Counted = [u64; 5];
+/// The counts of one or more evaluations: the Q system's Krylov passes (products and ILU
+/// applications, in rows), the ȳ system's, and the Krylov iterations of both; and of the
+/// Q system's, those of the Q solve's quasi-Newton and Newton steps (the rest are φ's).
+#[derive(Copy, Clone, Default)]
+struct Counted {
+    q: Passes,
+    y: Passes,
+    iterations: u64,
+    quasi_newton: Passes,
+    newton: Passes,
+}
 
-/// `ev`'s counts so far (the ȳ system's zero where it has none).
+/// `ev`'s counts so far (the ȳ system's zero where it has none); the steps' are the
+/// evaluations' own ([`counts_of`]).
 fn counted(ev: &Evaluator<'_>) -> Counted {
     let (q, y) = ev.stats();
     let y = y.unwrap_or_default();
-    [
-        q.product_rows,
-        q.precondition_rows,
-        y.product_rows,
-        y.precondition_rows,
-        (q.iterations + y.iterations) as u64,
-    ]
+    Counted {
+        q: Passes::of(&q),
+        y: Passes::of(&y),
+        iterations: (q.iterations + y.iterations) as u64,
+        ..Counted::default()
+    }
 }
 
 /// The θ of the evaluations counted cold: below θ, where the timed ones, each a little
@@ -281,26 +289,34 @@ fn warm_counts(
     counts_of(&mut ev, |ev| objective.full(ev, &at(0.005)))
 }
 
-/// What `eval` adds to the counts of `ev`'s systems.
-fn counts_of<T>(
+/// What the evaluation `eval` adds to the counts of `ev`'s systems, with its Q solve's.
+fn counts_of(
     ev: &mut Evaluator<'_>,
-    eval: impl FnOnce(&mut Evaluator<'_>) -> anyhow::Result<T>,
+    eval: impl FnOnce(&mut Evaluator<'_>) -> anyhow::Result<Evaluation>,
 ) -> anyhow::Result<Counted> {
     let before = counted(ev);
-    eval(ev)?;
+    let (_, _, steps) = eval(ev)?;
     let after = counted(ev);
-    Ok(std::array::from_fn(|i| after[i] - before[i]))
+    Ok(Counted {
+        q: after.q - before.q,
+        y: after.y - before.y,
+        iterations: after.iterations - before.iterations,
+        quasi_newton: steps.quasi_newton,
+        newton: steps.newton,
+    })
 }
 
 /// Counts as [`Work`], the rows in products over `rows` states.
 fn work_in(c: Counted, rows: usize) -> Work {
     let per = |r: u64| r as f64 / rows.max(1) as f64;
     Work {
-        q_products: per(c[0]),
-        q_preconditions: per(c[1]),
-        y_products: per(c[2]),
-        y_preconditions: per(c[3]),
-        iterations: c[4] as usize,
+        q_products: per(c.q.product_rows),
+        q_preconditions: per(c.q.precondition_rows),
+        y_products: per(c.y.product_rows),
+        y_preconditions: per(c.y.precondition_rows),
+        iterations: c.iterations as usize,
+        quasi_newton: per(c.quasi_newton.rows()),
+        newton: per(c.newton.rows()),
     }
 }
 

@@ -141,9 +141,11 @@ pub(super) fn targets(rows: &[Row]) -> String {
             );
             if let (Some(c), Some(w)) = (&r.cold_work, &r.warm_work) {
                 s += &format!(
-                    "* N = 300 by count (the table of work above; not the targets' measure, which is the seconds): the Krylov solves' products and ILU applications of one cold evaluation {:.0} mat-vecs, of one warm {:.0}.\n",
+                    "* N = 300 by count (the table of work above; not the targets' measure, which is the seconds): the Krylov solves' products and ILU applications of one cold evaluation {:.0} mat-vecs ({:.0} of them the Q system's), of one warm {:.0} ({:.0} of them its Q solve's Newton steps).\n",
                     c.total(),
+                    c.q_products + c.q_preconditions,
                     w.total(),
+                    w.newton,
                 );
             }
         }
@@ -345,35 +347,35 @@ pub(super) fn work_table(rows: &[Row]) -> String {
     let mut s = String::from(
         "The work of (c) and (d) by count, the same on every run: one more cold evaluation at \
          a θ of its own, and on a fresh warm-started evaluator the one at θ + 0.005 after one \
-         at θ − 0.005, with the Q system's and the ȳ system's products with their \
-         iterative blocks' A or Aᵀ and ILU applications (a pair of triangular sweeps each), in \
-         products of the mat-vec's size (their rows over its transient states), as products + \
-         applications; the Q system's are the Q solve's (quasi-)Newton steps and φ, the ȳ \
-         system's ȳ and ψ. Not counted: the Bellman map, the assembly and factorisations, \
-         GMRES's orthogonalisation, and the direct and band blocks. Beside them, the Krylov \
+         at θ − 0.005. Each figure is products with iterative blocks' A or Aᵀ plus ILU \
+         applications (a pair of triangular sweeps each), in products of the mat-vec's size \
+         (their rows over its transient states): of the Q solve's quasi-Newton steps, of its \
+         Newton steps, of φ (the Q system's adjoint), and of the ȳ system (ȳ and ψ). Not \
+         counted: the Bellman map, the assembly and factorisations, GMRES's \
+         orthogonalisation, and the direct and band blocks. Beside them, the Krylov \
          iterations and the seconds' multiples of the mat-vec from the table above.\n\n\
-         | N | product states | (c) Q system | (c) ȳ system | (c) in all | (c) Krylov iterations | (c) seconds, in mat-vecs | (d) Q system | (d) ȳ system | (d) in all | (d) Krylov iterations | (d) seconds, in mat-vecs |\n\
-         |---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+         | N | product states | evaluation | Q solve, quasi-Newton | Q solve, Newton | φ | ȳ and ψ | in all (products + applications) | Krylov iterations | seconds, in mat-vecs |\n\
+         |---:|---:|---|---:|---:|---:|---:|---:|---:|---:|\n",
     );
-    let pair = |a: f64, b: f64| format!("{a:.0} + {b:.0}");
     for r in rows {
         let (Some(c), Some(w)) = (&r.cold_work, &r.warm_work) else { continue };
         let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
-        let _ = writeln!(
-            s,
-            "| {name} | {} | {} | {} | {:.0} | {} | {:.0} | {} | {} | {:.0} | {} | {:.0} |",
-            r.states,
-            pair(c.q_products, c.q_preconditions),
-            pair(c.y_products, c.y_preconditions),
-            c.total(),
-            c.iterations,
-            r.full_s / r.matvec_s,
-            pair(w.q_products, w.q_preconditions),
-            pair(w.y_products, w.y_preconditions),
-            w.total(),
-            w.iterations,
-            r.warm_s / r.matvec_s,
-        );
+        for (kind, work, seconds) in [("(c) cold", c, r.full_s), ("(d) warm", w, r.warm_s)] {
+            let _ = writeln!(
+                s,
+                "| {name} | {} | {kind} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} ({:.0} + {:.0}) | {} | {:.0} |",
+                r.states,
+                work.quasi_newton,
+                work.newton,
+                work.phi(),
+                work.y_products + work.y_preconditions,
+                work.total(),
+                work.q_products + work.y_products,
+                work.q_preconditions + work.y_preconditions,
+                work.iterations,
+                seconds / r.matvec_s,
+            );
+        }
     }
     s.push('\n');
     s

@@ -7,8 +7,8 @@ use rand_chacha::ChaCha8Rng;
 use solvers::Features;
 use std::time::Instant;
 
-/// Fastest of `reps` runs of `f` and the peak memory while they ran; the first call is
-/// made before (it may build caches) and not counted.
+/// Fastest of `reps` runs of `f` and the peak memory while they ran, after an even number
+/// of untimed calls over at least 0.3 s (the first may build caches).
 pub(super) fn measure<T>(
     reps: usize,
     mut f: impl FnMut() -> anyhow::Result<T>,
@@ -16,11 +16,15 @@ pub(super) fn measure<T>(
     crate::reset_peak();
     // Untimed calls for at least 0.3 s first: the first phase measured in a process (the
     // paper's Q with dQ/dθ) came out 1.2–1.3 ms in three table runs against 0.75–0.85 ms
-    // alone, as if the machine took that long to come up to speed.
+    // alone, as if the machine took that long to come up to speed. An even number of
+    // them, so that a closure alternating between two calls (phase (d)'s θ ± 0.005)
+    // begins its timed calls with the same one on every run.
     let warm_up = Instant::now();
     f()?;
-    while warm_up.elapsed().as_secs_f64() < 0.3 {
+    let mut calls = 1;
+    while warm_up.elapsed().as_secs_f64() < 0.3 || calls % 2 == 1 {
         f()?;
+        calls += 1;
     }
     let mut best = f64::INFINITY;
     for _ in 0..reps {

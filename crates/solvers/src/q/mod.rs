@@ -21,10 +21,10 @@ pub(crate) mod tuning;
 use crate::bellman::gap;
 use crate::budget::{Deadline, Q_ADVICE};
 use crate::evaluator::{check_finite, remember};
-use crate::system::StateSystem;
+use crate::system::{Passes, StateSystem};
 use crate::{Evaluator, QMethod, SolverError};
 use anderson::Anderson;
-use newton::{Buffers, Eliminations, Newton, Scope};
+use newton::{Buffers, Newton, Scope, StepTally};
 use serde::{Deserialize, Serialize};
 use tuning::{ANDERSON_DEPTH, ANDERSON_WARMUP};
 
@@ -58,6 +58,14 @@ pub struct QSolution {
     /// [`EvalOptions::newton_one_cycle`]: crate::EvalOptions::newton_one_cycle
     #[serde(default)]
     pub one_cycle_steps: usize,
+    /// The Krylov passes of the quasi-Newton steps' linear systems: the iterative blocks'
+    /// products and ILU applications, counted as [`crate::SystemStats::product_rows`] and
+    /// [`crate::SystemStats::precondition_rows`] are.
+    #[serde(default)]
+    pub quasi_newton_passes: Passes,
+    /// The same for the Newton steps' systems (the block steps' and the whole system's).
+    #[serde(default)]
+    pub newton_passes: Passes,
 }
 
 /// The iterate of a Q solve: V over states, Q and π over rows, Φ(V) over states.
@@ -69,12 +77,12 @@ struct Iterate {
 }
 
 /// What a Q solve has done so far: iterations (sweeps plus steps), plain or accelerated
-/// sweeps, eliminations; and when it must stop ([`crate::SolverOptions::time_limit`]).
+/// sweeps, what the Newton steps did; and when it must stop ([`crate::SolverOptions::time_limit`]).
 #[derive(Default)]
 struct Work {
     iterations: usize,
     sweeps: usize,
-    eliminations: Eliminations,
+    tally: StepTally,
     deadline: Deadline,
 }
 
@@ -201,9 +209,11 @@ impl Evaluator<'_> {
             pi,
             iterations: work.iterations,
             residual: res,
-            eliminations: work.eliminations.made,
-            homotopy_eliminations: work.eliminations.by_homotopy,
-            one_cycle_steps: work.eliminations.one_cycle,
+            eliminations: work.tally.made,
+            homotopy_eliminations: work.tally.by_homotopy,
+            one_cycle_steps: work.tally.one_cycle,
+            quasi_newton_passes: work.tally.quasi_newton,
+            newton_passes: work.tally.newton,
         })
     }
 
@@ -294,20 +304,20 @@ impl Evaluator<'_> {
             let opts = &self.opts;
             let deadline = work.deadline;
             // `blocks` of the level on `sys`, in the iterate `it` with the buffers `bufs`;
-            // (steps, max of the blocks' scales, eliminations).
+            // (steps, max of the blocks' scales, what the steps did).
             let run_all =
                 |blocks: &[usize], sys: &mut StateSystem, it: &mut Iterate, b: &mut Buffers| {
-                    let eliminations = Eliminations::default();
-                    let mut newton = Newton { bell, opts, sys, eliminations, deadline };
+                    let tally = StepTally::default();
+                    let mut newton = Newton { bell, opts, sys, tally, deadline };
                     let (mut total, mut scale) = (0, floor);
                     for &bi in blocks {
                         let (st, sc) = newton.run_block(bi, r, floor, &mut it.v, b);
                         total += st;
                         scale = scale.max(sc);
                     }
-                    (total, scale, newton.eliminations)
+                    (total, scale, newton.tally)
                 };
-            let (steps, scale, eliminations) = if there.is_empty() {
+            let (steps, scale, tally) = if there.is_empty() {
                 run_all(level, &mut self.q_sys, it, bufs)
             } else {
                 // The other thread works on a copy of V (its blocks' Q and π are in its
@@ -323,7 +333,7 @@ impl Evaluator<'_> {
                 bufs.reserve(&self.q_sys, self.mdp, &here);
                 bufs2.reserve(&copy, self.mdp, &there);
                 let sys = &mut self.q_sys;
-                let ((st_a, sc_a, mut el_a), (st_b, sc_b, el_b)) = rayon::join(
+                let ((st_a, sc_a, mut tally_a), (st_b, sc_b, tally_b)) = rayon::join(
                     || run_all(&here, sys, it, bufs),
                     || run_all(&there, &mut copy, &mut it2, &mut bufs2),
                 );
@@ -336,11 +346,11 @@ impl Evaluator<'_> {
                     }
                 }
                 self.q_sys.attach(copy, &there);
-                el_a.add(el_b);
-                (st_a + st_b, sc_a.max(sc_b), el_a)
+                tally_a.add(tally_b);
+                (st_a + st_b, sc_a.max(sc_b), tally_a)
             };
             work.iterations += steps;
-            work.eliminations.add(eliminations);
+            work.tally.add(tally);
             floor = scale;
         }
     }
@@ -353,11 +363,12 @@ impl Evaluator<'_> {
             bell,
             opts: &self.opts,
             sys: &mut self.q_sys,
-            eliminations: Eliminations::default(),
+            tally: StepTally::default(),
             deadline: work.deadline,
         };
         let (steps, _, _) = newton.solve(Scope::Whole, r, 1.0, &mut it.v, bufs);
         work.iterations += steps;
+        work.tally.add(newton.tally);
     }
 
     /// A plain sweep V ← Φ(V); the new residual and scale.

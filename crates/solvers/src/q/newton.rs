@@ -18,7 +18,7 @@ use super::line_search::{halvings, sufficient_decrease};
 use super::tuning::*;
 use crate::bellman::Bellman;
 use crate::budget::Deadline;
-use crate::system::{RowIndex, Solve, StateSystem};
+use crate::system::{Passes, RowIndex, Solve, StateSystem};
 use crate::{EvalOptions, SolverError};
 use mdp::Mdp;
 use std::ops::Range;
@@ -106,8 +106,8 @@ pub(crate) struct Newton<'e, 'a> {
     pub bell: Bellman<'a>,
     pub opts: &'e EvalOptions,
     pub sys: &'e mut StateSystem,
-    /// Nonlinear eliminations made, summed over the scopes solved.
-    pub eliminations: Eliminations,
+    /// What the steps did, summed over the scopes solved.
+    pub tally: StepTally,
     /// When the Q solve must stop.
     pub deadline: Deadline,
 }
@@ -274,7 +274,7 @@ impl Newton<'_, '_> {
             steps: 0,
             switch,
             undamped: None,
-            eliminations: Eliminations::default(),
+            tally: StepTally::default(),
         };
         let mut converged = false;
         loop {
@@ -300,8 +300,11 @@ impl Newton<'_, '_> {
                 self.chord_step(&frame, &mut p, (v, q, pi), phi, v_old, z);
                 continue;
             }
+            let before = Passes::of(self.sys.stats());
             let step = self.linear_step(&frame, &p, newton, rel, (z, w, xq));
-            p.eliminations.one_cycle += usize::from(step == LinearStep::Partial);
+            let passes = Passes::of(self.sys.stats()) - before;
+            *(if newton { &mut p.tally.newton } else { &mut p.tally.quasi_newton }) += passes;
+            p.tally.one_cycle += usize::from(step == LinearStep::Partial);
             let solved = step != LinearStep::Failed;
             if !solved && newton {
                 // Newton's system could not be solved here: quasi-Newton steps first.
@@ -331,7 +334,7 @@ impl Newton<'_, '_> {
         for (i, &s) in frame.states.iter().enumerate() {
             v[s] = phi[i];
         }
-        self.eliminations.add(p.eliminations);
+        self.tally.add(p.tally);
         (p.steps, converged, p.scale)
     }
 
@@ -518,7 +521,7 @@ impl Newton<'_, '_> {
                 break;
             }
             let Scope::Block(bi) = f.scope else { continue };
-            if attempt == 0 && self.opts.eliminate && p.eliminations.made < MAX_ELIMINATIONS {
+            if attempt == 0 && self.opts.eliminate && p.tally.made < MAX_ELIMINATIONS {
                 // The full step failed: solve for the states it moves most first.
                 for (i, &s) in f.states.iter().enumerate() {
                     v[s] = v_old[i];
@@ -526,8 +529,8 @@ impl Newton<'_, '_> {
                 let target = (ELIM_TARGET * p.res).max(f.tol * p.scale);
                 let rows = (f.row_off, &mut *q, &mut *pi);
                 if let Some(how) = self.eliminate(bi, f.r, delta, target, &mut *v, rows) {
-                    p.eliminations.made += 1;
-                    p.eliminations.by_homotopy += usize::from(how == LocalSolve::Homotopy);
+                    p.tally.made += 1;
+                    p.tally.by_homotopy += usize::from(how == LocalSolve::Homotopy);
                     let (res3, sc3) = self.eval(f, v, q, pi, phi);
                     if res3.is_finite() {
                         // Accepted even where the block's residual rose (it does, on the
@@ -595,24 +598,33 @@ struct Progress {
     /// After an undamped Newton step, its contraction ‖G‖ after / before (for a chord
     /// step to finish, and to keep the preconditioner); `None` after any other step.
     undamped: Option<f64>,
-    eliminations: Eliminations,
+    tally: StepTally,
 }
 
-/// Nonlinear eliminations made ([`Newton::eliminate`]), and how many of them solved
-/// their set by the homotopy.
+/// What the Newton steps of a scope did beside their number: the nonlinear eliminations
+/// made ([`Newton::eliminate`]) and how many of them solved their set by the homotopy, the
+/// Newton steps cut at one GMRES cycle, and the Krylov passes of each kind of step's
+/// linear systems.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
-pub(crate) struct Eliminations {
+pub(crate) struct StepTally {
     pub made: usize,
     pub by_homotopy: usize,
-    /// Not an elimination: the Newton steps whose Krylov solve was cut at one cycle
-    /// ([`NEWTON_ONE_CYCLE_ETA`]), counted beside them for [`crate::QSolution`].
+    /// The Newton steps whose Krylov solve was cut at one cycle
+    /// ([`NEWTON_ONE_CYCLE_ETA`]).
     pub one_cycle: usize,
+    /// The iterative blocks' products and ILU applications of the quasi-Newton steps'
+    /// systems ([`crate::QSolution::quasi_newton_passes`]).
+    pub quasi_newton: Passes,
+    /// The same of the Newton steps' systems ([`crate::QSolution::newton_passes`]).
+    pub newton: Passes,
 }
 
-impl Eliminations {
-    pub(crate) fn add(&mut self, other: Eliminations) {
+impl StepTally {
+    pub(crate) fn add(&mut self, other: StepTally) {
         self.made += other.made;
         self.by_homotopy += other.by_homotopy;
         self.one_cycle += other.one_cycle;
+        self.quasi_newton += other.quasi_newton;
+        self.newton += other.newton;
     }
 }

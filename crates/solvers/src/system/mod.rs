@@ -139,6 +139,46 @@ pub struct SystemStats {
     pub precondition_rows: u64,
 }
 
+/// Krylov passes: rows of the iterative blocks' products and of their ILU applications,
+/// counted as [`SystemStats::product_rows`] and [`SystemStats::precondition_rows`] are
+/// (over the rows of a whole-system product, they count whole-system passes).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Passes {
+    /// Rows of the products with an iterative block's A or Aᵀ.
+    pub product_rows: u64,
+    /// Rows of the ILU applications (a pair of triangular sweeps each).
+    pub precondition_rows: u64,
+}
+
+impl Passes {
+    /// The passes a system's solves have made since it was built.
+    pub fn of(stats: &SystemStats) -> Self {
+        Passes { product_rows: stats.product_rows, precondition_rows: stats.precondition_rows }
+    }
+
+    /// Products and applications together.
+    pub fn rows(self) -> u64 {
+        self.product_rows + self.precondition_rows
+    }
+}
+
+impl std::ops::Sub for Passes {
+    type Output = Passes;
+    fn sub(self, before: Passes) -> Passes {
+        Passes {
+            product_rows: self.product_rows - before.product_rows,
+            precondition_rows: self.precondition_rows - before.precondition_rows,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Passes {
+    fn add_assign(&mut self, other: Passes) {
+        self.product_rows += other.product_rows;
+        self.precondition_rows += other.precondition_rows;
+    }
+}
+
 /// A block-triangular sparse system (I − α P_x) over the active states of an MDP.
 pub(crate) struct StateSystem {
     alpha: f64,
