@@ -399,14 +399,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 serde_json::to_string(&phases::one(n, mode, theta, variant, !args.no_maxent)?)?
             }
             Phase::Full => {
-                let (peak, timed) = phases::full_peak(n, mode, theta, variant, true)?;
-                let phases::Timed { full_s, matvec_s, work } =
-                    timed.context("the full evaluation was not timed")?;
+                let (peak, timed) = phases::full_timed(n, mode, theta, variant)?;
+                let phases::Timed { full_s, matvec_s, work } = timed;
                 serde_json::to_string(&(full_s, peak, matvec_s, work))?
             }
-            Phase::Peak => {
-                serde_json::to_string(&phases::full_peak(n, mode, theta, variant, false)?.0)?
-            }
+            Phase::Peak => serde_json::to_string(&phases::full_peak(n, mode, theta, variant)?)?,
             Phase::Query => serde_json::to_string(&phases::query(n)?)?,
         };
         println!("{json}");

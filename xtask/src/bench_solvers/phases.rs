@@ -90,6 +90,17 @@ pub(super) struct Timed {
     pub work: Work,
 }
 
+/// [`Phase::Peak`]: the peak of one full evaluation, as [`full_timed`] reads it, without
+/// the timed evaluations after it.
+pub(super) fn full_peak(
+    n: usize,
+    mode: GradientMode,
+    theta: [f64; 5],
+    variant: Variant,
+) -> anyhow::Result<f64> {
+    Ok(full_child(n, mode, theta, variant, |_, _, _, _| Ok(()))?.0)
+}
+
 /// [`Phase::Full`]: phase (c) in a process that holds only what it needs (product,
 /// features, one evaluator). First the peak: a first evaluation (more where one takes
 /// under [`measure`]'s warm-up) and one more, and the process's peak while they ran, the
@@ -100,16 +111,62 @@ pub(super) struct Timed {
 /// the machine's speed of the same minutes; timed once after all the evaluations, the
 /// baseline had met other phases of this shared machine than they did (solver-notes,
 /// "The mat-vec beside each evaluation"). The baseline's vectors are not in the peak:
-/// they are made after it is read. Returns the peak, and where `timed` the seconds, the
-/// mat-vec beside them and the work of the first timed evaluation by count (at the θ
-/// of [`Phase::Main`]'s counted cold evaluation).
-pub(super) fn full_peak(
+/// they are made after it is read. Returns the peak, and the seconds, the mat-vec beside
+/// them and the work of the first timed evaluation by count (at the θ of
+/// [`Phase::Main`]'s counted cold evaluation).
+pub(super) fn full_timed(
     n: usize,
     mode: GradientMode,
     theta: [f64; 5],
     variant: Variant,
-    timed: bool,
-) -> anyhow::Result<(f64, Option<Timed>)> {
+) -> anyhow::Result<(f64, Timed)> {
+    full_child(n, mode, theta, variant, |product, ev, objective, next_theta| {
+        let uniform = mdp::drn::uniform_policy(product);
+        let mut baseline = Baseline::new(product, &uniform);
+        let (mut full_s, mut matvec_s, mut work) = (f64::INFINITY, f64::NAN, Counted::default());
+        let mut before = baseline.time()?;
+        for i in 0..2 {
+            // The first at the θ of the main table's counted evaluation, and its counts
+            // kept.
+            let th = if i == 0 { counted_theta(theta) } else { next_theta() };
+            // The counts are read outside the time (two clones of the systems' statistics).
+            let mut seconds = f64::INFINITY;
+            let counts = counts_of(ev, |ev| {
+                let t = Instant::now();
+                let evaluation = std::hint::black_box(objective.full(ev, &th)?);
+                seconds = t.elapsed().as_secs_f64();
+                Ok(evaluation)
+            })?;
+            if i == 0 {
+                work = counts;
+            }
+            let after = baseline.time()?;
+            if seconds < full_s {
+                (full_s, matvec_s) = (seconds, before.min(after));
+            }
+            before = after;
+        }
+        let work = work_in(work, baseline.transient.len());
+        Ok(Timed { full_s, matvec_s, work })
+    })
+}
+
+/// A [`Phase::Full`] or [`Phase::Peak`] child: the product of size `n`, its features and
+/// one evaluator; the peak of the first evaluations ([`full_timed`]), then `after` with
+/// the product, the evaluator, the objective and the next θ of the child's own (each
+/// evaluation at a θ of its own: the evaluator starts every Q solve cold).
+fn full_child<T>(
+    n: usize,
+    mode: GradientMode,
+    theta: [f64; 5],
+    variant: Variant,
+    after: impl FnOnce(
+        &mdp::Product,
+        &mut Evaluator<'_>,
+        &BenchObjective<'_>,
+        &mut dyn FnMut() -> [f64; 5],
+    ) -> anyhow::Result<T>,
+) -> anyhow::Result<(f64, T)> {
     faer::set_global_parallelism(faer::Par::Seq);
     let product = bench_product(n)?;
     let features = bench_features(&product)?;
@@ -117,7 +174,6 @@ pub(super) fn full_peak(
     let target = solvers::Target::new(product.accepting(), product.reach());
     let mut ev = Evaluator::new(pm, GAMMA, Some(target), variant.options(false))?;
     let objective = BenchObjective::new(pm, &features, mode, variant);
-    // Each evaluation at a θ of its own (the evaluator starts every Q solve cold).
     let mut step = 0.0;
     let mut next_theta = || {
         step += 1e-9;
@@ -126,35 +182,7 @@ pub(super) fn full_peak(
         th
     };
     let (_, peak) = measure(1, || objective.full(&mut ev, &next_theta()))?;
-    if !timed {
-        return Ok((peak, None));
-    }
-    let uniform = mdp::drn::uniform_policy(&product);
-    let mut baseline = Baseline::new(&product, &uniform);
-    let (mut full_s, mut matvec_s, mut work) = (f64::INFINITY, f64::NAN, Counted::default());
-    let mut before = baseline.time()?;
-    for i in 0..2 {
-        // The first at the θ of the main table's counted evaluation, and its counts kept.
-        let th = if i == 0 { counted_theta(theta) } else { next_theta() };
-        // The counts are read outside the time (two clones of the systems' statistics).
-        let mut seconds = f64::INFINITY;
-        let counts = counts_of(&mut ev, |ev| {
-            let t = Instant::now();
-            let evaluation = std::hint::black_box(objective.full(ev, &th)?);
-            seconds = t.elapsed().as_secs_f64();
-            Ok(evaluation)
-        })?;
-        if i == 0 {
-            work = counts;
-        }
-        let after = baseline.time()?;
-        if seconds < full_s {
-            (full_s, matvec_s) = (seconds, before.min(after));
-        }
-        before = after;
-    }
-    let work = work_in(work, baseline.transient.len());
-    Ok((peak, Some(Timed { full_s, matvec_s, work })))
+    Ok((peak, after(&product, &mut ev, &objective, &mut next_theta)?))
 }
 
 /// [`Phase::Main`]: phases (a)–(d) and the baseline of size `n`, one evaluator built
