@@ -353,7 +353,9 @@ pub(super) fn work_table(rows: &[Row]) -> String {
          Newton steps, of φ (the Q system's adjoint), and of the ȳ system (ȳ and ψ). Not \
          counted: the Bellman map, the assembly and factorisations, GMRES's \
          orthogonalisation, and the direct and band blocks. Beside them, the Krylov \
-         iterations and the seconds' multiples of the mat-vec from the table above.\n\n\
+         iterations and the seconds' multiples of the mat-vec from the table above. A pass \
+         of the mat-vec's size is not a mat-vec's time: at N = 300 one took about half of it \
+         (solver-notes, \"What a pass costs\").\n\n\
          | N | product states | evaluation | Q solve, quasi-Newton | Q solve, Newton | φ | ȳ and ψ | in all (products + applications) | Krylov iterations | seconds, in mat-vecs |\n\
          |---:|---:|---|---:|---:|---:|---:|---:|---:|---:|\n",
     );
