@@ -1,7 +1,7 @@
 //! What a child process measures ([`Phase`]): the timed phases (a)–(d) and the mat-vec
 //! baseline, one full evaluation alone for its peak, and the one-off ȳ query.
 
-use super::objective::{BenchObjective, Evaluation};
+use super::objective::{BenchObjective, Evaluation, QPasses};
 use super::setup::{bench_features, bench_product, measure};
 use super::*;
 use solvers::{DQ, Evaluator, Features, Passes, PolicyModel, QSolution};
@@ -276,8 +276,7 @@ struct Counted {
     q: Passes,
     y: Passes,
     iterations: u64,
-    quasi_newton: Passes,
-    newton: Passes,
+    steps: QPasses,
 }
 
 /// `ev`'s counts so far (the ȳ system's zero where it has none); the steps' are the
@@ -329,8 +328,7 @@ fn counts_of(
         q: after.q - before.q,
         y: after.y - before.y,
         iterations: after.iterations - before.iterations,
-        quasi_newton: steps.quasi_newton,
-        newton: steps.newton,
+        steps,
     })
 }
 
@@ -343,8 +341,8 @@ fn work_in(c: Counted, rows: usize) -> Work {
         y_products: per(c.y.product_rows),
         y_preconditions: per(c.y.precondition_rows),
         iterations: c.iterations as usize,
-        quasi_newton: per(c.quasi_newton.rows()),
-        newton: per(c.newton.rows()),
+        quasi_newton: per(c.steps.quasi_newton.rows()),
+        newton: per(c.steps.newton.rows()),
     }
 }
 

@@ -77,7 +77,8 @@ struct Iterate {
 }
 
 /// What a Q solve has done so far: iterations (sweeps plus steps), plain or accelerated
-/// sweeps, what the Newton steps did; and when it must stop ([`crate::SolverOptions::time_limit`]).
+/// sweeps, what the Newton steps did; and when it must stop
+/// ([`crate::SolverOptions::time_limit`]).
 #[derive(Default)]
 struct Work {
     iterations: usize,

@@ -3,6 +3,7 @@
 //! GMRES first, then GMRES, then faer's sparse LU of the block (up to
 //! [`crate::SolverOptions::lu_fallback_max`] states) or Jacobi.
 
+use super::Passes;
 use super::block::{BlockContext, BlockJob, BlockSolver, block_entries};
 use super::solve::{Counts, Scratch};
 use crate::linalg::block_matrix::{self, BlockMatrix, Values};
@@ -266,8 +267,10 @@ impl BlockSolver for IterativeBlock {
             let before = block_matrix::calls();
             let solved = self.solve_column(ctx, &chain, zc, transpose, guess, scratch, counts);
             let after = block_matrix::calls();
-            counts.product_rows += (after.products - before.products) * nb as u64;
-            counts.precondition_rows += (after.preconditions - before.preconditions) * nb as u64;
+            counts.passes += Passes {
+                product_rows: (after.products - before.products) * nb as u64,
+                precondition_rows: (after.preconditions - before.preconditions) * nb as u64,
+            };
             match solved? {
                 Some(st) => {
                     counts.iterations += st.iterations;

@@ -5,7 +5,7 @@
 
 use super::block::Block;
 use super::solve::Counts;
-use super::{StateSystem, SystemStats};
+use super::{Passes, StateSystem, SystemStats};
 use std::sync::Arc;
 
 impl StateSystem {
@@ -146,8 +146,7 @@ impl StateSystem {
             max_residual: c.max_residual,
             fallbacks: c.n_fallbacks,
             factorizations: c.n_factorizations,
-            product_rows: c.product_rows,
-            precondition_rows: c.precondition_rows,
+            passes: Passes::of(&c),
         });
         self.scratch_t = copy.scratch;
     }

@@ -4,8 +4,8 @@
 //! blocks); one forward and one transposed solve side by side on two threads; and
 //! [`LevelHooks`] around each level, for a solve that trails another.
 
-use super::StateSystem;
 use super::block::BlockJob;
+use super::{Passes, StateSystem};
 use crate::SolverError;
 use crate::budget::Deadline;
 use crate::linalg::kernels::Workspace;
@@ -93,9 +93,8 @@ pub(crate) struct Counts {
     pub max_residual: f64,
     pub fallbacks: usize,
     pub factorizations: usize,
-    /// Rows of the iterative blocks' products, and of their preconditioner applications.
-    pub product_rows: u64,
-    pub precondition_rows: u64,
+    /// Rows of the iterative blocks' products and of their preconditioner applications.
+    pub passes: Passes,
 }
 
 impl Counts {
@@ -104,8 +103,7 @@ impl Counts {
         self.max_residual = self.max_residual.max(c.max_residual);
         self.fallbacks += c.fallbacks;
         self.factorizations += c.factorizations;
-        self.product_rows += c.product_rows;
-        self.precondition_rows += c.precondition_rows;
+        self.passes += c.passes;
     }
 }
 
@@ -243,8 +241,8 @@ impl StateSystem {
         self.stats.max_residual = self.stats.max_residual.max(c.max_residual);
         self.stats.n_fallbacks += c.fallbacks;
         self.stats.n_factorizations += c.factorizations;
-        self.stats.product_rows += c.product_rows;
-        self.stats.precondition_rows += c.precondition_rows;
+        self.stats.product_rows += c.passes.product_rows;
+        self.stats.precondition_rows += c.passes.precondition_rows;
     }
 
     /// The block sweep of a ready system, level by level of the condensation: upwards
