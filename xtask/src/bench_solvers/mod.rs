@@ -310,6 +310,13 @@ struct Row {
     warm_work: Option<Work>,
 }
 
+impl Row {
+    /// The row's name in the tables: the paper's task (n = 0) or its grid size.
+    fn name(&self) -> String {
+        if self.n == 0 { "paper".to_string() } else { self.n.to_string() }
+    }
+}
+
 /// What one evaluation's iterative block solves did, from the systems' counts
 /// ([`solvers::SystemStats::product_rows`], `precondition_rows`, `iterations`): the
 /// products with the blocks' A or Aᵀ and the ILU applications (a pair of triangular

@@ -12,7 +12,7 @@ pub(super) fn table(rows: &[Row]) -> String {
     );
     let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
-        let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
+        let name = r.name();
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -361,7 +361,7 @@ pub(super) fn work_table(rows: &[Row]) -> String {
     );
     for r in rows {
         let (Some(c), Some(w)) = (&r.cold_work, &r.warm_work) else { continue };
-        let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
+        let name = r.name();
         for (kind, work, seconds) in [("(c) cold", c, r.full_s), ("(d) warm", w, r.warm_s)] {
             let _ = writeln!(
                 s,
@@ -399,7 +399,7 @@ pub(super) fn maxent_table(rows: &[Row]) -> String {
     );
     for r in rows {
         let Some(m) = &r.maxent else { continue };
-        let name = if r.n == 0 { "paper".to_string() } else { r.n.to_string() };
+        let name = r.name();
         let _ = writeln!(
             s,
             "| {name} | {} | {} | {} | {:.2} | {} | {} | {:.2} | {} / {} |",
