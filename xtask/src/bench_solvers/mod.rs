@@ -508,7 +508,7 @@ fn peaks_only(
 ) -> anyhow::Result<()> {
     use std::fmt::Write;
     let mut t = String::from(
-        "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J, median | each run (mat-vecs) | mat-vec P_π x, median | by count (mat-vecs) | full peak, highest | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| N | product states | ȳ query: product + set-up + solve | ȳ query peak | bytes / state | full J + ∇J, median | each run (mat-vecs) | mat-vec P_π x, median | by count (passes) | full peak, highest | bytes / state |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let mut full = Vec::new();
     for &n in &args.sizes {

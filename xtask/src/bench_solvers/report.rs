@@ -254,7 +254,7 @@ pub(super) fn scale_targets(full: &[ScaleRow]) -> String {
         full.iter().map(|f| format!("N = {}: {}", f.n, f.by_count())).collect();
     if !counted.is_empty() {
         s += &format!(
-            "* By count (not the targets' measure, which is the seconds): the Krylov solves' products and ILU applications of one full evaluation, in mat-vecs (work per state, so equal figures mean a cost that grows with the states alone), {}.\n",
+            "* By count (not the targets' measure, which is the seconds): the Krylov solves' products and ILU applications of one full evaluation, in passes of the mat-vec's size (their rows over its transient states: work per state, so equal figures mean a cost that grows with the states alone; a pass is not a mat-vec's time), {}.\n",
             counted.join("; ")
         );
     }
