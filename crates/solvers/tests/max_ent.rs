@@ -160,16 +160,12 @@ proptest! {
 /// and the forward and adjoint gradients of J = ⟨cq, Q⟩ − Σ_{S_I} ȳ agree.
 #[test]
 fn the_paper_product_solves_and_its_gradients_agree() {
-    let task =
-        mdp::Task::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper/task.ron"))
-            .expect("the fixture loads");
-    let product = task.product(&ltl::BuildOptions::default()).expect("the product builds");
+    let product = paper_product();
     let m = product.mdp();
     let f = random_features(3, m, 5);
-    let target = Some(Target::new(product.accepting(), product.reach()));
+    let target = Some(target_of(&product));
     let mut ev = evaluator(m, target, EvalOptions::default());
-    let mut dj_dy = vec![0.0; m.n_states()];
-    m.initial().for_each(|s| dj_dy[s] = -1.0);
+    let dj_dy = dj_dy_initial(m, -1.0);
     let dj_dq = random_theta(11, m.n_rows(), 1.0);
     for (seed, size) in [(0, 0.5), (1, 2.0), (2, 8.0)] {
         let r = f.reward(&random_theta(seed, 5, size));

@@ -3,6 +3,9 @@
 //! random MDPs (reachability has memoryless deterministic optimal policies), on random
 //! policies of the imported fixtures, on the paper's task and on a slippery grid.
 
+mod common;
+
+use common::{target_of, task_product};
 use mdp::{ActionId, Mdp, MdpBuilder, Product, StateId};
 use proptest::prelude::*;
 use solvers::reach::{
@@ -18,13 +21,7 @@ fn reach(product: &Product, e: Extremum) -> Reachability {
 /// ȳ(π) on the product, by the linear solver.
 fn y_bar(product: &Product, pi: &[f64]) -> Vec<f64> {
     let pm = product.mdp();
-    let mut ev = Evaluator::new(
-        pm,
-        0.9,
-        Some(solvers::Target::new(product.accepting(), product.reach())),
-        EvalOptions::default(),
-    )
-    .unwrap();
+    let mut ev = Evaluator::new(pm, 0.9, Some(target_of(product)), EvalOptions::default()).unwrap();
     ev.y_bar(pi).unwrap().y
 }
 
@@ -102,12 +99,6 @@ fn chain_solve(product: &Product, pi: &[f64], steps: bool) -> Vec<f64> {
         x[s] = a[i][k] / a[i][i];
     }
     x
-}
-
-fn task_product(rel: &str) -> Product {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel);
-    let task = mdp::Task::load(&path).unwrap();
-    task.product(&ltl::BuildOptions::default()).unwrap()
 }
 
 /// A policy from per-row weights in (0, 1]: normalised per state.

@@ -35,14 +35,6 @@ impl Objective {
     }
 }
 
-/// The product of the paper's task (fixtures/paper/task.ron).
-fn paper_product() -> mdp::Product {
-    let task =
-        mdp::Task::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper/task.ron"))
-            .expect("the fixture loads");
-    task.product(&ltl::BuildOptions::default()).expect("the product builds")
-}
-
 /// dJ/dθ of J with ∂J/∂Q = `dj_dq` and ∂J/∂ȳ = `dj_dy` (`None`: J does not depend on ȳ)
 /// through the one entry point, [`Evaluator::gradient`], assembled by `assembly`; and ȳ.
 fn gradient_by(
@@ -444,11 +436,9 @@ fn two_threads_give_the_results_of_one() {
     let product = paper_product();
     let m = product.mdp();
     let f = random_features(3, m, 5);
-    let target = Some(Target::new(product.accepting(), product.reach()));
+    let target = Some(target_of(&product));
     let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let initial: Vec<usize> = m.initial().collect();
-    let mut dj_dy = vec![0.0; m.n_states()];
-    initial.iter().for_each(|&s| dj_dy[s] = -0.5);
+    let dj_dy = dj_dy_initial(m, -0.5);
     let dj_dq = random_theta(11, m.n_rows(), 1.0);
     for method in [LinearMethod::Auto, LinearMethod::Direct, LinearMethod::Iterative] {
         let run = |parallel_min_states: usize| {
@@ -491,13 +481,12 @@ fn phi_trailing_psi_reports_a_failed_solve() {
     let product = paper_product();
     let m = product.mdp();
     let f = random_features(5, m, 5);
-    let target = Some(Target::new(product.accepting(), product.reach()));
+    let target = Some(target_of(&product));
     let sol = Evaluator::new(m, 0.9, target, EvalOptions::default())
         .unwrap()
         .solve_q(&f.reward(&random_theta(2, 5, 2.0)))
         .unwrap();
-    let mut dj_dy = vec![0.0; m.n_states()];
-    m.initial().for_each(|s| dj_dy[s] = -0.5);
+    let dj_dy = dj_dy_initial(m, -0.5);
     let dj_dq = random_theta(7, m.n_rows(), 1.0);
     let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     for parallel_min_states in [usize::MAX, 1] {
@@ -692,7 +681,7 @@ fn paper_task_q_and_y_bar_agree_across_methods_with_small_residuals() {
     let product = paper_product();
     let m = product.mdp();
     let f = random_features(42, m, 5);
-    let target = Some(Target::new(product.accepting(), product.reach()));
+    let target = Some(target_of(&product));
     for seed in 0..4 {
         let theta = random_theta(seed, 5, 3.0);
         let r = f.reward(&theta);
@@ -780,7 +769,7 @@ fn a_passed_time_limit_stops_each_solve_with_an_error_naming_the_option() {
     let product = paper_product();
     let m = product.mdp();
     let f = random_features(5, m, 5);
-    let target = Some(Target::new(product.accepting(), product.reach()));
+    let target = Some(target_of(&product));
     let r = f.reward(&random_theta(2, 5, 2.0));
     let opts = |time_limit| EvalOptions {
         linear: SolverOptions { method: LinearMethod::Iterative, time_limit, ..Default::default() },
@@ -941,9 +930,8 @@ fn phi_starts_from_the_last_gradients_phi() {
     let product = paper_product();
     let m = product.mdp();
     let f = random_features(4, m, 5);
-    let target = Some(Target::new(product.accepting(), product.reach()));
-    let mut dj_dy = vec![0.0; m.n_states()];
-    m.initial().for_each(|s| dj_dy[s] = -0.5);
+    let target = Some(target_of(&product));
+    let dj_dy = dj_dy_initial(m, -0.5);
     let dj_dq = random_theta(9, m.n_rows(), 1.0);
     let linear = SolverOptions { method: LinearMethod::Iterative, ..Default::default() };
     let warm = EvalOptions { linear: linear.clone(), ..Default::default() };

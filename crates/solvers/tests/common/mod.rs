@@ -206,3 +206,28 @@ pub fn dense_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
     }
     x
 }
+
+/// The product of a fixture task, `rel` from the repository's root (such as
+/// `fixtures/paper/task.ron`), with the default DFA options.
+pub fn task_product(rel: &str) -> mdp::Product {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel);
+    let task = mdp::Task::load(&path).expect("the fixture loads");
+    task.product(&ltl::BuildOptions::default()).expect("the product builds")
+}
+
+/// The product of the paper's task (fixtures/paper/task.ron).
+pub fn paper_product() -> mdp::Product {
+    task_product("fixtures/paper/task.ron")
+}
+
+/// The target of ȳ on a product: its accepting states, and the states that reach them.
+pub fn target_of(product: &mdp::Product) -> solvers::Target<'_> {
+    solvers::Target::new(product.accepting(), product.reach())
+}
+
+/// ∂J/∂ȳ of J = w·Σ_{s ∈ S_I} ȳ(s): `w` on the initial states of `mdp`, 0 elsewhere.
+pub fn dj_dy_initial(mdp: &Mdp, w: f64) -> Vec<f64> {
+    let mut dj_dy = vec![0.0; mdp.n_states()];
+    mdp.initial().for_each(|s| dj_dy[s] = w);
+    dj_dy
+}
