@@ -220,6 +220,19 @@ fn every_kind_of_error_exits_by_one_policy() {
             "left the region",
         ),
         (&["objective", &task, "--case", "2", "--theta", "1e300,0,0,0,0"], 1, "singular system"),
+        // A step or a θ beyond double precision: the values overflow, not bad input.
+        (
+            &["learn", &task, "--case", "2", "--optimizer", "gd", "--step", "1.7e308"],
+            1,
+            "left the region",
+        ),
+        (
+            &["learn", &task, "--case", "1", "--optimizer", "gd", "--step", "1e200"],
+            1,
+            "left the region",
+        ),
+        (&["evaluate", &task, "--case", "2", "--theta=5e307,0,0,0,0"], 1, "lower |θ|"),
+        (&["objective", &task, "--case", "2", "--theta=1e308,0,0,0,0"], 1, "lower |θ|"),
         (&["dfa", "F a & F b & F c", "--max-states", "2"], 1, "stopped at its budget"),
         (&["product", over_budget], 1, "stopped at its budget"),
         (&["evaluate", over_budget], 1, "stopped at its budget"),

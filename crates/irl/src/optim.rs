@@ -210,8 +210,13 @@ impl<O: Objective> Run<'_, O> {
     /// Evaluates; a failed solve (e.g. a θ so large that Eq. 3 has no unique fixed point)
     /// is an infinitely bad point for the line search, not an abort. A solve that ran out
     /// of time is an abort: the budget is the user's, and a line search that went on
-    /// trying points would spend it again at each.
+    /// trying points would spend it again at each. A step that overflowed θ itself (a
+    /// huge step or gradient) is such a point too, and is not evaluated: a θ that is not
+    /// finite is bad input only where the caller gave it.
     fn try_eval(&mut self, theta: &[f64]) -> Result<Option<Evaluation>, IrlError> {
+        if theta.iter().any(|t| !t.is_finite()) {
+            return Ok(None);
+        }
         self.evals += 1;
         match self.obj.eval(theta) {
             Ok(e)
@@ -509,11 +514,11 @@ pub fn minimize_until(
 }
 
 /// The error of a fixed gradient step that reached a θ (`xn`) where the objective cannot
-/// be evaluated.
+/// be evaluated: Eq. (3) not solved there, or θ or the values beyond double precision.
 fn left_the_region(step: f64, xn: &[f64]) -> IrlError {
     IrlError::Numerical(format!(
-        "gradient descent with step {} left the region where Eq. (3) can be solved at θ = \
-         [{}]: use a smaller step",
+        "gradient descent with step {} left the region where Eq. (3) can be solved in double \
+         precision, at θ = [{}]: use a smaller step",
         mdp::Short(step),
         xn.iter().map(|t| mdp::Short(*t).to_string()).collect::<Vec<_>>().join(", ")
     ))

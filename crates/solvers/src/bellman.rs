@@ -3,6 +3,7 @@
 //! π = softmax(Q)), and the rows of its Jacobian that Newton's method needs.
 
 use crate::PolicyModel;
+use crate::linalg::kernels::{max_abs_diff, nan_max};
 use crate::model::softmax_into;
 use mdp::Mdp;
 
@@ -101,7 +102,7 @@ impl Bellman<'_> {
 
 /// ‖Φ(V) − V‖∞ and max(1, ‖V‖∞).
 pub(crate) fn gap(v: &[f64], phi: &[f64]) -> (f64, f64) {
-    let res = v.iter().zip(phi).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let scale = v.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let res = max_abs_diff(v, phi);
+    let scale = v.iter().fold(1.0f64, |m, x| nan_max(m, x.abs()));
     (res, scale)
 }

@@ -144,11 +144,18 @@ impl<'a> Evaluator<'a> {
 }
 
 /// Every entry of `x` (`what`, indexed by `unit`) is finite; the error names the first
-/// that is not.
-pub(crate) fn check_finite(x: &[f64], what: &str, unit: &str) -> Result<(), SolverError> {
+/// that is not, and what to change (`advice`).
+pub(crate) fn check_finite(
+    x: &[f64],
+    what: &str,
+    unit: &str,
+    advice: &str,
+) -> Result<(), SolverError> {
     match x.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) => Err(SolverError::NonFinite(format!("{what} is {} at {unit} {i}", x[i]))),
+        Some(i) => {
+            Err(SolverError::NonFinite(format!("{what} is {} at {unit} {i}: {advice}", x[i])))
+        }
     }
 }
 

@@ -524,7 +524,9 @@ fn non_finite_inputs_are_errors_naming_the_entry() {
     r[3] = f64::NAN;
     assert_eq!(
         ev.solve_q(&r).map(|_| ()).map_err(message),
-        Err("not a finite number: the reward r = Fθ is NaN at row 3".into())
+        Err("not a finite number: the reward r = Fθ is NaN at row 3: θ or the features are too \
+             large for double precision; lower |θ| or rescale the features"
+            .into())
     );
     let (mut dj_dq, mut dj_dy) = (vec![0.0; mdp.n_rows()], vec![0.0; mdp.n_states()]);
     dj_dy[5] = f64::INFINITY;
@@ -532,7 +534,8 @@ fn non_finite_inputs_are_errors_naming_the_entry() {
     for assembly in [Assembly::Adjoint, Assembly::AdjointSequential, Assembly::Forward] {
         assert_eq!(
             gradient_by(&mut ev, at, &dj_dq, Some(&dj_dy), assembly).map(|_| ()).map_err(message),
-            Err("not a finite number: ∂J/∂ȳ is inf at state 5".into()),
+            Err("not a finite number: ∂J/∂ȳ is inf at state 5: give a finite derivative of J"
+                .into()),
             "{assembly:?}"
         );
     }
@@ -542,10 +545,45 @@ fn non_finite_inputs_are_errors_naming_the_entry() {
         for assembly in [Assembly::Adjoint, Assembly::AdjointSequential, Assembly::Forward] {
             assert_eq!(
                 gradient_by(&mut ev, at, &dj_dq, dj_dy, assembly).map(|_| ()).map_err(message),
-                Err("not a finite number: ∂J/∂Q is NaN at row 1".into()),
+                Err("not a finite number: ∂J/∂Q is NaN at row 1: give a finite derivative of J"
+                    .into()),
                 "{assembly:?}, ∂J/∂ȳ given: {}",
                 dj_dy.is_some()
             );
+        }
+    }
+}
+
+/// A finite reward whose values overflow (max |r| / (1 − γ) beyond double precision, or a
+/// softmax of infinities) is an error naming the first entry that is not finite and
+/// `lower |θ|`, by every linear method and cold or warm, never a solution of NaNs (the
+/// residual's maximum had dropped the NaN and read 0). A reward just within range
+/// solves to finite values.
+#[test]
+fn values_that_overflow_are_an_error_not_a_solution_of_nans() {
+    let product = paper_product();
+    let m = product.mdp();
+    for method in [LinearMethod::Auto, LinearMethod::Direct, LinearMethod::Iterative] {
+        for warm_start in [false, true] {
+            let o = EvalOptions { warm_start, ..opts(method) };
+            let mut ev = Evaluator::new(m, 0.9, Some(target_of(&product)), o).unwrap();
+            for (big, rows) in [(5e307, 1), (1e308, m.n_rows()), (1e307, 1), (1e300, m.n_rows())] {
+                let mut r = vec![0.0; m.n_rows()];
+                r[..rows].fill(big);
+                let at = format!("{method:?}, warm {warm_start}, {big:e} on {rows} rows");
+                match ev.solve_q(&r) {
+                    Ok(sol) => {
+                        assert!(big <= 1e307, "{at}: solved");
+                        let finite = |x: &[f64]| x.iter().all(|v| v.is_finite());
+                        assert!(finite(&sol.q) && finite(&sol.v) && finite(&sol.pi), "{at}");
+                    }
+                    Err(e) => {
+                        assert!(big > 1e307, "{at}: {e}");
+                        assert!(matches!(e, SolverError::NonFinite(_)), "{at}: {e:?}");
+                        assert!(e.to_string().contains("lower |θ|"), "{at}: {e}");
+                    }
+                }
+            }
         }
     }
 }

@@ -91,7 +91,7 @@ pub(crate) fn check_dj_dq(dj_dq: &[f64], nr: usize) -> Result<(), SolverError> {
             dj_dq.len()
         )));
     }
-    check_finite(dj_dq, "∂J/∂Q", "row")
+    check_finite(dj_dq, "∂J/∂Q", "row", "give a finite derivative of J")
 }
 
 /// ∂J/∂ȳ has one finite entry per state.
@@ -102,7 +102,7 @@ fn check_dj_dy(dj_dy: &[f64], ns: usize) -> Result<(), SolverError> {
             dj_dy.len()
         )));
     }
-    check_finite(dj_dy, "∂J/∂ȳ", "state")
+    check_finite(dj_dy, "∂J/∂ȳ", "state", "give a finite derivative of J")
 }
 
 /// β += γ Tᵀα over the rows `rows`: the right-hand side of φ's system

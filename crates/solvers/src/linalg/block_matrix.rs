@@ -12,7 +12,7 @@
 use super::band::rcm_order_of_rows;
 use super::ellpack::Rows;
 use super::ilu::{self, FILL, FactorValue};
-use super::kernels::{Stop, norm_inf};
+use super::kernels::{Stop, max_abs_diff, norm_inf};
 use crate::IluOrder;
 use std::cell::Cell;
 use std::ops::Range;
@@ -495,7 +495,7 @@ impl BlockMatrix {
         scale: f64,
     ) -> f64 {
         self.apply(x, work, transpose);
-        b.iter().zip(work.iter()).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max) / scale
+        max_abs_diff(b, work) / scale
     }
 }
 

@@ -2,7 +2,7 @@
 //! fail and no sparse LU is allowed.
 
 use super::block_matrix::BlockMatrix;
-use super::kernels::{Goal, IterStats, Workspace, norm_inf};
+use super::kernels::{Goal, IterStats, Workspace, max_abs_diff, norm_inf};
 use crate::SolverError;
 use crate::budget::LINEAR_ADVICE;
 
@@ -29,8 +29,7 @@ pub(crate) fn jacobi(
     let mut res = f64::INFINITY;
     for it in 0..=max_iters {
         a.apply(x, ax, transpose);
-        res = b.iter().zip(ax.iter()).map(|(bi, ai)| (bi - ai).abs()).fold(0.0, f64::max)
-            / a.scale(b_norm, x, transpose, stop);
+        res = max_abs_diff(b, ax) / a.scale(b_norm, x, transpose, stop);
         if res <= tol {
             return Ok(IterStats { iterations: it, residual: res });
         }

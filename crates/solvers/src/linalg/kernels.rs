@@ -17,11 +17,22 @@ pub(crate) struct IterStats {
 /// differ from a left-to-right sum.
 const LANES: usize = 8;
 
+/// The larger of `m` and `v`, NaN once either is: a NaN, once picked, stays (`v > NaN`
+/// is false). Not `f64::max`, which drops a NaN (max(0, NaN) = 0: a residual of NaN
+/// would read as converged) and whose NaN rule blocks vectorisation.
+#[inline]
+pub(crate) fn nan_max(m: f64, v: f64) -> f64 {
+    if v > m || v.is_nan() { v } else { m }
+}
+
+/// max |a_i − b_i| (‖a − b‖∞ of a residual or a change), NaN if any difference is NaN.
+pub(crate) fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |m, (x, y)| nan_max(m, (x - y).abs()))
+}
+
 /// max |x_i|, NaN if any x_i is NaN.
 pub(crate) fn norm_inf(x: &[f64]) -> f64 {
-    // Not f64::max, whose NaN rule blocks vectorisation: `v > m` is false for a NaN, so
-    // NaNs are caught by the explicit test.
-    let pick = |m: f64, v: f64| if v > m || v.is_nan() { v } else { m };
+    let pick = nan_max;
     let mut m = [0.0f64; LANES];
     let chunks = x.chunks_exact(LANES);
     let tail = chunks.remainder().iter().fold(0.0, |a, v| pick(a, v.abs()));

@@ -144,7 +144,13 @@ impl Evaluator<'_> {
                 mdp.n_rows()
             )));
         }
-        check_finite(r, "the reward r = Fθ", "row")?;
+        check_finite(
+            r,
+            "the reward r = Fθ",
+            "row",
+            "θ or the features are too large for double precision; lower |θ| or rescale the \
+             features",
+        )?;
         // The ȳ system's large scratch vectors and the values of its factors are made
         // again by its next solve, which refactorises for the new π
         // ([`Evaluator::factor_y`] gives back the Q system's scratch).
@@ -183,6 +189,11 @@ impl Evaluator<'_> {
             }
         } else if res > tol * scale && res.is_finite() {
             (res, scale) = self.accelerated_sweeps(r, &mut it, &mut work, sweep_budget);
+        }
+        // A reward within double precision can still give values beyond it (V up to
+        // max |r| / (1 − γ)): an overflow is its own error, not a residual of NaN.
+        if let Some(e) = overflow(r, &it) {
+            return Err(e);
         }
         if res.is_nan() || res > tol * scale || !scale.is_finite() {
             let what = format!("the softmax fixed point of Eq. (3) ({:?})", self.opts.q_method);
@@ -420,4 +431,23 @@ impl Evaluator<'_> {
         }
         (res, scale)
     }
+}
+
+/// The error where the Q solve's iterate is not finite (V, Q or π: an overflow of the
+/// values, or of the softmax, at a reward too large for double precision), naming the
+/// first such entry, the largest |r| and what to change; `None` where all are finite.
+fn overflow(r: &[f64], it: &Iterate) -> Option<SolverError> {
+    let r_max = crate::linalg::kernels::norm_inf(r);
+    [(&it.phi, "V", "state"), (&it.q, "Q", "row"), (&it.pi, "π", "row")].into_iter().find_map(
+        |(x, what, unit)| {
+            let i = x.iter().position(|v| !v.is_finite())?;
+            Some(SolverError::NonFinite(format!(
+                "{what} of the softmax fixed point (Eq. 3) is {} at {unit} {i}, with max |r| = \
+                 {} (values reach max |r| / (1 − γ)): the reward r = Fθ is too large for \
+                 double precision; lower |θ| or rescale the features",
+                x[i],
+                mdp::Short(r_max)
+            )))
+        },
+    )
 }

@@ -6,6 +6,7 @@ use super::{
     Extremum, NONE, POLICY_ITERATION_MAX_STEPS, PiFailure, Preds, Quotient, ReachOptions, TIE,
     VERIFY_SLACK,
 };
+use crate::linalg::kernels::max_abs_diff;
 use mdp::Mdp;
 
 impl Quotient {
@@ -64,7 +65,7 @@ impl Quotient {
                     next[k] = y[s];
                 }
             }
-            moved = next.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            moved = max_abs_diff(&next, &x);
             x = next;
             let size = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if moved <= VERIFY_SLACK * size && last.is_some() {
