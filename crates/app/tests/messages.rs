@@ -187,6 +187,49 @@ fn every_advice_names_what_the_command_accepts() {
     }
 }
 
+/// Demonstrations that give no (state, action) pair in the MDP learned in (a trajectory
+/// of one state; in the product, demonstrations that end at their first state, as every
+/// one does under `--formula true`) are refused with exit 2 by every case, on the default
+/// features (which include f1_demo) and without them, instead of a "learned" θ = 0 from
+/// J_mle = 0 with exit 0; a policy of a given θ is still judged.
+#[test]
+fn demonstrations_without_a_step_are_refused_by_learning() {
+    let dir = scratch("advice-no-steps");
+    let text = std::fs::read_to_string(fixture("task.ron")).unwrap();
+    std::fs::copy(fixture("map.txt"), dir.join("map.txt")).unwrap();
+    let one_state = dir.join("task.ron");
+    std::fs::write(&one_state, text.replace("\"demos.ron\"", "\"still.ron\"")).unwrap();
+    std::fs::write(dir.join("still.ron"), "[(name: \"d\", states: [\"r2c1\"], actions: [])]")
+        .unwrap();
+    let one_state = one_state.to_str().unwrap();
+    let paper = fixture("task.ron");
+    let paper = paper.to_str().unwrap();
+    let table1 = "f2_accept,f3_progress,f4_red,f5_step";
+    let only = "the only demonstration of the task";
+    let product = "has no step in the product with φ";
+    for (args, needle) in [
+        (&["learn", one_state, "--case", "1", "--features", "f5_step"][..], "has no step (each is"),
+        (&["learn", one_state, "--case", "1"], "has no step (each is"),
+        (&["learn", one_state, "--case", "2", "--features", table1], product),
+        (&["learn", one_state, "--case", "3"], product),
+        (&["objective", one_state, "--case", "2", "--theta", "0,0,0,0,0"], product),
+        (&["learn", paper, "--case", "3", "--formula", "true"], "none of the 4 demonstrations"),
+        (&["learn", paper, "--case", "2", "--formula", "true", "--features", "f5_step"], "'true'"),
+    ] {
+        let out = run(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(err.contains("give demonstrations that act before φ is decided"), "{err}");
+        if args[1] == one_state {
+            assert!(err.contains(only), "{args:?}: {err}");
+        }
+    }
+    let out =
+        run(&["evaluate", one_state, "--case", "2", "--features", table1, "--theta", "1,1,1,1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
 /// Numbers a user controls are printed in short form wherever they are echoed (issue
 /// 27, item 13): no run of 20 digits in a summary, a note or a message.
 #[test]

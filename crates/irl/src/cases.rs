@@ -290,6 +290,12 @@ impl<'t> Learner<'t> {
                 }
                 let demonstrated: BTreeSet<usize> =
                     (0..mdp.n_rows()).filter(|&r| counts[r] > 0.0).collect();
+                if demonstrated.is_empty()
+                    && !task.demonstrations.is_empty()
+                    && wants_demo_feature(&names)
+                {
+                    return Err(no_demonstrated_step(task, None));
+                }
                 let ctx = FeatureContext { mdp, product: None, demonstrated: &demonstrated };
                 let features = features::build(&names, &ctx)?;
                 let eval = Product::build(mdp, &eval_formula, &opts)?;
@@ -317,6 +323,12 @@ impl<'t> Learner<'t> {
                 }
                 let demonstrated: BTreeSet<usize> =
                     (0..counts.len()).filter(|&r| counts[r] > 0.0).collect();
+                if demonstrated.is_empty()
+                    && !task.demonstrations.is_empty()
+                    && wants_demo_feature(&names)
+                {
+                    return Err(no_demonstrated_step(task, Some(lf)));
+                }
                 let ctx = FeatureContext {
                     mdp: product.mdp(),
                     product: Some(&product),
@@ -357,14 +369,20 @@ impl<'t> Learner<'t> {
         }
     }
 
-    /// Checks that the task has demonstrations, which the objective (J_mle, paper Eq. 4)
-    /// and the exported problem need; a policy of a given θ does not.
+    /// Checks that the task has demonstrations with at least one step in the MDP learned
+    /// in, which the objective (J_mle, paper Eq. 4) and the exported problem need; a
+    /// policy of a given θ does not. Demonstrations of one state each, or that all end at
+    /// their first product state (where φ is decided at once), would make J_mle = 0 at
+    /// every θ, and a "learned" θ of zero.
     pub fn check_demonstrations(&self) -> Result<(), IrlError> {
         if self.task.demonstrations.is_empty() {
             return Err(IrlError::Demonstrations(format!(
                 "the task {} has no demonstrations: learning needs at least one",
                 self.task.path.display()
             )));
+        }
+        if self.counts.iter().all(|&c| c == 0.0) {
+            return Err(no_demonstrated_step(self.task, self.learn_formula.as_deref()));
         }
         Ok(())
     }
@@ -605,4 +623,32 @@ impl<'t> Learner<'t> {
             p_max,
         })
     }
+}
+
+/// Whether the features asked for include the indicator of demonstrated pairs.
+fn wants_demo_feature(names: &[String]) -> bool {
+    names.iter().any(|n| n == "f1_demo" || n == "demo")
+}
+
+/// The error where a task's demonstrations give no (state, action) pair in the MDP learned
+/// in: M (`learn_formula` `None`, Case 1) or the product with that formula.
+fn no_demonstrated_step(task: &LoadedTask, learn_formula: Option<&str>) -> IrlError {
+    let n = task.demonstrations.len();
+    let where_ = match learn_formula {
+        None => "(each is a single state, with no action)".to_string(),
+        Some(f) => format!(
+            "in the product with φ = '{f}' (a demonstration of one state has none, and in the \
+             product a demonstration ends at its first state where φ is satisfied or can no \
+             longer be)"
+        ),
+    };
+    let (which, has) = match n {
+        1 => ("the only demonstration".to_string(), "has no step"),
+        n => (format!("none of the {n} demonstrations"), "has a step"),
+    };
+    IrlError::Demonstrations(format!(
+        "{which} of the task {} {has} {where_}: learning needs at least one demonstrated \
+         action; give demonstrations that act before φ is decided",
+        task.path.display()
+    ))
 }
