@@ -169,15 +169,21 @@ pub enum LtlError {
         limit: usize,
     },
     /// An export ([`crate::Dfa::write_to`]) with more edges and guard literals than the
-    /// budget of [`crate::Dfa::check_export`] allows; nothing was written.
-    #[error("the DFA's output has {edges} edges with {literals} guard literals, {} entries, more than the budget max_output = {limit}: raise it (`--max-output`) or simplify the formula", edges.saturating_add(*literals))]
+    /// budget of [`crate::Dfa::check_export`] allows; nothing was written. The count
+    /// stops at the first state that takes it over the budget: the figures are then
+    /// those of the first `measured` of the `states`.
+    #[error("the DFA's output has {}, more than the budget max_output = {limit}: raise it (`--max-output`) or simplify the formula", output_text(*edges, *literals, *measured, *states))]
     OutputTooLarge {
-        /// Merged edges of the export.
+        /// Merged edges of the export (of its first `measured` states).
         edges: u64,
-        /// Literals of their guards.
+        /// Literals of their guards (of its first `measured` states).
         literals: u64,
         /// The budget of entries (edges plus literals).
         limit: u64,
+        /// The states whose edges were counted, in order.
+        measured: usize,
+        /// The automaton's states.
+        states: usize,
     },
     /// Too many atomic propositions for the requested alphabet.
     #[error("the formula has {n_aps} atomic propositions, more than {limit} for {what}: {fix}")]
@@ -206,6 +212,20 @@ fn at_opt(span: &Option<Range<usize>>) -> String {
     match span {
         Some(s) => format!("at {} ", s.start),
         None => String::new(),
+    }
+}
+
+/// The size of an export in [`LtlError::OutputTooLarge`]: all of it, or what its first
+/// states already have.
+fn output_text(edges: u64, literals: u64, measured: usize, states: usize) -> String {
+    let entries = edges.saturating_add(literals);
+    if measured >= states {
+        format!("{edges} edges with {literals} guard literals, {entries} entries")
+    } else {
+        format!(
+            "{edges} edges with {literals} guard literals, {entries} entries, in its first \
+             {measured} of {states} states alone (counting stopped there)"
+        )
     }
 }
 

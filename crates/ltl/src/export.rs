@@ -129,7 +129,7 @@ impl Rows<'_> {
     fn edges(&mut self, dfa: &Dfa, q: usize, exact: bool) -> (&Row, Range<usize>) {
         match self {
             Rows::Made(scratch) => {
-                dfa.row_covers(q, exact, scratch);
+                dfa.row_covers(q, exact, scratch, u64::MAX);
                 (&scratch.row, 0..scratch.row.n_edges())
             }
             Rows::Kept { row, ends } => (row, if q == 0 { 0 } else { ends[q - 1] }..ends[q]),
@@ -146,12 +146,22 @@ impl Dfa {
     }
 
     /// Targets of `q` in order of first letter, with their covers, in `scratch.row`;
-    /// `exact` disables don't-cares outside a restricted alphabet.
-    fn row_covers(&self, q: usize, exact: bool, scratch: &mut Scratch) {
+    /// `exact` disables don't-cares outside a restricted alphabet. Where the row's
+    /// entries (edges plus literals) pass `max_entries`, it may stop there, short of its
+    /// last edges: a measurement against a budget needs no more (one state of a large
+    /// automaton can have millions of guard literals).
+    fn row_covers(&self, q: usize, exact: bool, scratch: &mut Scratch, max_entries: u64) {
         match &self.table {
             Table::Diagrams { nodes, roots } => {
                 nodes.leaves(roots[q], &mut scratch.marks, q as u32, &mut scratch.leaves);
-                scratch.guards.covers(nodes, roots[q], &scratch.leaves, &mut scratch.row);
+                if scratch.leaves.len() as u64 > max_entries {
+                    // Every edge is an entry: over the budget before any guard is made.
+                    scratch.row.clear();
+                    scratch.row.push_edges_only(&scratch.leaves);
+                    return;
+                }
+                let row = &mut scratch.row;
+                scratch.guards.covers(nodes, roots[q], &scratch.leaves, row, max_entries);
             }
             Table::Dense(delta) => {
                 scratch.row.clear();
@@ -245,7 +255,7 @@ impl Dfa {
         let mut scratch = Scratch::default();
         let aps = rendered_aps(&self.aps);
         for q in 0..self.n_states() {
-            self.row_covers(q, false, &mut scratch);
+            self.row_covers(q, false, &mut scratch, u64::MAX);
             for (t, cover) in scratch.row.iter() {
                 let mut g = String::new();
                 show(&mut g, &cover, &aps);
@@ -259,19 +269,30 @@ impl Dfa {
     /// guards [`Dfa::write_to`] writes (computed state by state and dropped, so the
     /// memory is one state's).
     pub fn export_size(&self, format: ExportFormat) -> ExportSize {
-        self.measure(format, None).0
+        self.measure(format, None, u64::MAX).0
     }
 
     /// The export's size, with all states' rows one after another and the end of each
-    /// state's edges while they have at most `keep` literals (none kept for `None`).
-    fn measure(&self, format: ExportFormat, keep: Option<usize>) -> (ExportSize, Option<Kept>) {
+    /// state's edges while they have at most `keep` literals (none kept for `None`); the
+    /// states measured, all of them unless the size passed `max_entries` before the last
+    /// (the measurement stops there: the guards of an export far over its budget cost
+    /// as much to make as to write).
+    fn measure(
+        &self,
+        format: ExportFormat,
+        keep: Option<usize>,
+        max_entries: u64,
+    ) -> (ExportSize, Option<Kept>, usize) {
         let mut size = ExportSize::default();
         let mut scratch = Scratch::default();
         let mut kept = keep.map(|_| (Row::default(), Vec::with_capacity(self.n_states())));
         for q in 0..self.n_states() {
-            self.row_covers(q, format.exact(), &mut scratch);
+            self.row_covers(q, format.exact(), &mut scratch, max_entries - size.entries());
             size.edges += scratch.row.n_edges() as u64;
             size.literals += scratch.row.n_literals() as u64;
+            if size.entries() > max_entries {
+                return (size, None, q + 1);
+            }
             if let (Some((row, ends)), Some(keep)) = (&mut kept, keep) {
                 if row.n_literals() + scratch.row.n_literals() > keep {
                     kept = None;
@@ -281,7 +302,7 @@ impl Dfa {
                 }
             }
         }
-        (size, kept)
+        (size, kept, self.n_states())
     }
 
     /// [`Dfa::export_size`], refused with [`LtlError::OutputTooLarge`] (naming the size
@@ -314,12 +335,14 @@ impl Dfa {
         max_entries: u64,
         keep: usize,
     ) -> Result<Export<'_>, LtlError> {
-        let (size, kept) = self.measure(format, Some(keep));
+        let (size, kept, measured) = self.measure(format, Some(keep), max_entries);
         if size.entries() > max_entries {
             return Err(LtlError::OutputTooLarge {
                 edges: size.edges,
                 literals: size.literals,
                 limit: max_entries,
+                measured,
+                states: self.n_states(),
             });
         }
         Ok(Export { dfa: self, format, size, kept })
@@ -589,7 +612,7 @@ impl Serialize for JsonEdges<'_> {
         let mut guard = String::new();
         let mut seq = ser.serialize_seq(None)?;
         for q in 0..dfa.n_states() {
-            dfa.row_covers(q, false, &mut scratch);
+            dfa.row_covers(q, false, &mut scratch, u64::MAX);
             for (t, cover) in scratch.row.iter() {
                 guard.clear();
                 show(&mut guard, &cover, &aps);

@@ -113,8 +113,16 @@ pub(crate) struct Guards {
 impl Guards {
     /// The targets of `root` (a state's diagram in `nodes`) in order of first letter
     /// (`order`), each with its irredundant cover (cubes sorted as [`cover`] sorts them),
-    /// written to `row`.
-    pub fn covers(&mut self, nodes: &Diagrams, root: Ref, order: &[u32], row: &mut Row) {
+    /// written to `row`; once the row's edges and literals pass `max_entries`, the rest
+    /// of its edges are left out.
+    pub fn covers(
+        &mut self,
+        nodes: &Diagrams,
+        root: Ref,
+        order: &[u32],
+        row: &mut Row,
+        max_entries: u64,
+    ) {
         if single_paths(nodes, root, order, row) {
             return;
         }
@@ -130,6 +138,9 @@ impl Guards {
             }
             sort_cover(&mut cubes);
             row.push(t, &cubes);
+            if (row.n_edges() + row.n_literals()) as u64 > max_entries {
+                return;
+            }
         }
     }
 
@@ -328,6 +339,13 @@ impl Row {
             self.cubes.push(self.lits.len() as u32);
         }
         self.edges.push((t, self.cubes.len() as u32));
+    }
+
+    /// Appends edges to `targets` without their covers: only for a row measured against a
+    /// budget that its edges alone pass ([`crate::Dfa::check_export`]), which is never
+    /// written.
+    pub fn push_edges_only(&mut self, targets: &[u32]) {
+        self.edges.extend(targets.iter().map(|&t| (t, self.cubes.len() as u32)));
     }
 
     /// The edges in order: (target, its cover).

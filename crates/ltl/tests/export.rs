@@ -267,13 +267,41 @@ fn the_export_budget_counts_edges_and_guard_literals() {
         edges + literals
     );
     let err = dfa.check_export(ExportFormat::Json, edges + literals - 1).unwrap_err();
-    assert_eq!(err, LtlError::OutputTooLarge { edges, literals, limit: edges + literals - 1 });
+    let states = dfa.n_states();
+    let limit = edges + literals - 1;
+    assert_eq!(err, LtlError::OutputTooLarge { edges, literals, limit, measured: states, states });
     assert!(err.is_budget());
     let msg = err.to_string();
     assert!(
-        msg.contains("59049 edges with 393660 guard literals") && msg.contains("--max-output"),
+        msg.contains("59049 edges with 393660 guard literals, 452709 entries, more")
+            && msg.contains("--max-output"),
         "{msg}"
     );
+    // Far over the budget, the count stops at the first state that passes it: the initial
+    // state alone has 2^10 edges, each of 10 literals; where its edges alone pass the
+    // budget, before any guard is made.
+    for (limit, literals) in [(5000, 10 * 1024), (1000, 0)] {
+        let err = dfa.check_export(ExportFormat::Hoa, limit).unwrap_err();
+        assert_eq!(
+            err,
+            LtlError::OutputTooLarge { edges: 1024, literals, limit, measured: 1, states },
+            "budget {limit}"
+        );
+        let msg = err.to_string();
+        assert!(msg.contains("in its first 1 of 1024 states alone"), "{msg}");
+    }
+    // A state whose guards are made by the general ISOP stops within its row: the
+    // initial state of (F p0 | F q0) & … & (F p5 | F q5) has 64 edges, the one where j of
+    // the six pairs are seen with a cover of 2^j cubes of 12 − j literals.
+    let dfa = build(
+        &(0..6).map(|i| format!("(F p{i} | F q{i})")).collect::<Vec<_>>().join(" & "),
+        &BuildOptions::default(),
+    );
+    let first = dfa.check_export(ExportFormat::Hoa, 100).unwrap_err();
+    let LtlError::OutputTooLarge { edges, literals, measured: 1, .. } = first else {
+        panic!("{first:?}")
+    };
+    assert!(edges < 64 && edges + literals > 100, "{first:?}");
 }
 
 #[test]
