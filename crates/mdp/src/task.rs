@@ -689,6 +689,20 @@ fn load_grid(
 ) -> Result<Grid, MdpError> {
     let GridSpec { map, rows, legend, terminal, slip } = spec;
     crate::grid::check_slip(slip).map_err(|message| invalid("model.slip", message))?;
+    // A terminal label no legend entry gives (a typo, `Y` for `y`) would leave every cell
+    // non-terminal without a word.
+    let known: std::collections::BTreeSet<&str> =
+        legend.values().flatten().map(String::as_str).collect();
+    if let Some(label) = terminal.iter().find(|l| !known.contains(l.as_str())) {
+        let known: Vec<&str> = known.into_iter().collect();
+        return Err(invalid(
+            "model.terminal",
+            format!(
+                "terminal label `{label}` is not a label of the legend ({}): use one of those",
+                known.join(", ")
+            ),
+        ));
+    }
     let grid = match (map, rows) {
         (Some(file), None) => {
             let p = dir.join(file);

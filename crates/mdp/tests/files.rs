@@ -128,6 +128,11 @@ fn file_and_slip_errors_name_the_task_field() {
             "field `model.slip`: slip probability 1 is not in [0, 1)",
         ),
         (task.replace("\"demos.ron\"", "\"nowhere.ron\""), "field `demonstrations`"),
+        (
+            task.replace("terminal: [\"y\"]", "terminal: [\"Y\"]"),
+            "field `model.terminal`: terminal label `Y` is not a label of the legend (b, g1, \
+             g2, r, w, y)",
+        ),
     ];
     for (text, needle) in cases {
         let p = dir.join("task.ron");
