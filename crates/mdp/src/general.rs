@@ -75,6 +75,16 @@ impl MdpFile {
             field: field.to_string(),
             message,
         };
+        // An action named twice: a transition naming it would take the first, and the
+        // second could never be used.
+        for (k, a) in self.actions.iter().enumerate() {
+            if let Some(j) = self.actions[..k].iter().position(|b| b == a) {
+                return Err(invalid(
+                    &format!("actions[{k}]"),
+                    format!("action `{a}` is listed twice (also actions[{j}]); name each once"),
+                ));
+            }
+        }
         let mut b = MdpBuilder::new(self.actions.clone());
         if let Some(aps) = &self.aps {
             b = b.with_aps(aps.clone());

@@ -48,6 +48,14 @@ fn general_mdp_file_round_trip_and_errors() {
     let bad = text.replace("(\"s1\", 0.5)", "(\"s9\", 0.5)");
     let e = mdp::general::parse_mdp(&bad, Path::new("m.ron")).expect_err("unknown");
     assert!(e.to_string().contains("field `transitions[0].to`: unknown state `s9`"), "{e}");
+    let bad = text.replace("actions: [\"go\"]", "actions: [\"go\", \"stay\", \"go\"]");
+    let e = mdp::general::parse_mdp(&bad, Path::new("m.ron")).expect_err("twice");
+    assert!(
+        e.to_string().contains(
+            "field `actions[2]`: action `go` is listed twice (also actions[0]); name each once"
+        ),
+        "{e}"
+    );
     let bad = text.replace("labels: [\"a\"]", "lables: [\"a\"]");
     let e = mdp::general::parse_mdp(&bad, Path::new("m.ron")).expect_err("field");
     assert!(matches!(&e, MdpError::Parse { line: 3, .. }), "{e}");

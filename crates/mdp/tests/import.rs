@@ -293,6 +293,22 @@ const BAD_PRISM: &[(&str, &str, &str, &str, usize, &str)] = &[
         "is not a label declaration",
     ),
     ("bad header", "2 x 2\n", LAB, "m.tra", 1, "is not `states [choices] transitions`"),
+    (
+        "a label index declared twice",
+        "2 2 2\n0 0 1 1 a\n1 0 1 1\n",
+        "0=\"init\" 1=\"a\" 1=\"b\"\n0: 0\n1: 1\n",
+        "m.lab",
+        1,
+        "label index 1 is declared twice (`1=\"a\"` and `1=\"b\"`)",
+    ),
+    (
+        "a state listed twice",
+        "2 2 2\n0 0 1 1 a\n1 0 1 1\n",
+        "0=\"init\" 1=\"goal\"\n0: 0\n1: 1\n0: 1\n",
+        "m.lab",
+        4,
+        "state 0 is listed twice (first on line 2)",
+    ),
 ];
 
 #[test]

@@ -245,7 +245,16 @@ fn parse_lab((text, path): (&str, &Path), m: &mut ImportedModel) -> Result<(), M
         });
         match parsed {
             Some((i, name)) if !name.is_empty() => {
-                names.insert(i, name);
+                if let Some(first) = names.insert(i, name) {
+                    return Err(at_line(
+                        path,
+                        hl,
+                        format!(
+                            "label index {i} is declared twice (`{i}=\"{first}\"` and \
+                             `{decl}`); give each label its own index"
+                        ),
+                    ));
+                }
             }
             _ => {
                 return Err(at_line(
@@ -256,11 +265,21 @@ fn parse_lab((text, path): (&str, &Path), m: &mut ImportedModel) -> Result<(), M
             }
         }
     }
+    // The line each state's labels are on: a state listed twice would have its labels
+    // merged (or, read by another tool, overwritten).
+    let mut listed: Vec<Option<usize>> = vec![None; n];
     for (l, line) in lines {
         let Some((s, rest)) = line.split_once(':') else {
             return Err(at_line(path, l, format!("`{}` is not `state: label …`", line.trim())));
         };
         let s = parse_state(s, n, "state", path, l)?;
+        if let Some(first) = listed[s].replace(l) {
+            return Err(at_line(
+                path,
+                l,
+                format!("state {s} is listed twice (first on line {first}); list its labels once"),
+            ));
+        }
         for w in rest.split_whitespace() {
             let name = w.parse::<usize>().ok().and_then(|i| names.get(&i)).ok_or_else(|| {
                 at_line(
