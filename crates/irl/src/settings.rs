@@ -104,7 +104,7 @@ impl LearningSettings {
     }
 }
 
-/// Largest μ and λ: 1e150, so that μ·g(ȳ), λ‖θ‖² and the adjoint of ȳ (μ times expected
+/// Largest μ, λ and soft-min τ: 1e150, so that μ·g(ȳ), λ‖θ‖² (τ·log |S_I| in g) and the adjoint of ȳ (μ times expected
 /// numbers of visits) stay far from overflow (μ = 1e308 made the adjoint's band LU give
 /// non-finite values). Far above any useful weight: the side term dominates J_mle on the
 /// paper's task from μ of order one.
@@ -138,6 +138,18 @@ impl LearningSection for LearningSettings {
         if let Aggregate::SoftMin { tau } = self.g {
             if !(tau > 0.0 && tau.is_finite()) {
                 return bad("g.tau", format!("τ = {} is not > 0", Short(tau)));
+            }
+            if tau > MAX_WEIGHT {
+                return bad(
+                    "g.tau",
+                    format!(
+                        "τ = {} is above {}: the soft minimum −τ·log Σ exp(−ȳ/τ) is about \
+                         −τ·log |S_I| and would overflow; use a smaller τ (a τ well below 1 \
+                         weighs the worst initial states most)",
+                        Short(tau),
+                        Short(MAX_WEIGHT)
+                    ),
+                );
             }
         }
         if let Aggregate::LogSum { eps } = self.g {

@@ -98,6 +98,7 @@ fn setting_errors_name_file_line_and_field() {
         ("gamma: 1e20", "field `learning.gamma`: γ = 1e20 is not in (0, 1)"),
         // Weights so large that the objective would overflow.
         ("gamma: 0.9, mu: 1e308", "field `learning.mu`: μ = 1e308 is above 1e150"),
+        ("g: SoftMin(tau: 1e308)", "field `learning.g.tau`: τ = 1e308 is above 1e150"),
         ("gamma: 0.9, lambda: 1e200", "field `learning.lambda`: λ = 1e200 is above 1e150"),
     ] {
         let e = error_of("gamma: 0.9", to);
