@@ -246,6 +246,12 @@ fn every_kind_of_error_exits_by_one_policy() {
         (&["gen-grid", "--size", "5000", "--output", "-"], 2, "over the limit"),
         (&["learn", &task, "--case", "3", "--mu", "-1"], 2, "--mu"),
         (&["learn", &task, "--case", "3", "--mu", "1e308"], 2, "above 1e150"),
+        (&["learn", &task, "--case", "2", "--features", ","], 2, "feature 1 of the list is empty"),
+        (
+            &["objective", &task, "--case", "2", "--features", "f5_step,", "--theta", "1"],
+            2,
+            "empty",
+        ),
     ];
     for (args, code, needle) in rows {
         let out = run(args);

@@ -256,8 +256,19 @@ impl LearnerArgs {
                 format!("preparing Case {} of {}", self.case, task.path.display())
             })?;
         }
-        let features: Vec<String> =
-            self.features.iter().map(|f| f.trim().to_string()).filter(|f| !f.is_empty()).collect();
+        let features: Vec<String> = self.features.iter().map(|f| f.trim().to_string()).collect();
+        // `--features ,` or `--features a,,b` is a slip, not a request for the defaults.
+        if let Some(k) = features.iter().position(String::is_empty) {
+            return Err(bad_input(
+                format!("--features {}", self.features.join(",")),
+                format!(
+                    "feature {} of the list is empty: give names separated by commas, such \
+                     as f2_accept,f5_step (or leave out --features for the task's or the \
+                     case's)",
+                    k + 1
+                ),
+            ));
+        }
         let features = (!features.is_empty()).then_some(features);
         let formula = self.formula.as_deref();
         irl::Learner::new_as(task, case, features.as_deref(), formula, None, terminal).map_err(
