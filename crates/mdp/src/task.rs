@@ -32,6 +32,17 @@ use std::path::{Path, PathBuf};
 /// Deserialize RON with the `implicit_some` extension, mapping errors to
 /// [`MdpError::Parse`] with the file, line and column.
 pub(crate) fn ron_from_str<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T, MdpError> {
+    if text.trim().is_empty() {
+        // RON's own message ("Expected opening `(`…") would not say that nothing is there.
+        return Err(MdpError::Parse {
+            path: path.to_path_buf(),
+            line: 1,
+            col: 1,
+            message: "the file is empty: write its RON value (docs/task-format.md gives the \
+                      task, MDP and demonstration files)"
+                .into(),
+        });
+    }
     ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .from_str(text)

@@ -136,6 +136,7 @@ fn file_and_slip_errors_name_the_task_field() {
             "field `model.slip`: slip probability 1 is not in [0, 1)",
         ),
         (task.replace("\"demos.ron\"", "\"nowhere.ron\""), "field `demonstrations`"),
+        (" \n\n".to_string(), ":1:1: the file is empty: write its RON value"),
         (
             task.replace("terminal: [\"y\"]", "terminal: [\"Y\"]"),
             "field `model.terminal`: terminal label `Y` is not a label of the legend (b, g1, \

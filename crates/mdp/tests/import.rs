@@ -211,6 +211,12 @@ fn malformed_drn_inputs_name_the_line_and_the_fix() {
 const BAD_DRN_HEADER: &[(&str, &str, usize, &str)] = &[
     ("unsupported type", "@type: CTMC\n@model\n", 1, "model type `CTMC` is not supported"),
     (
+        "a count beyond any integer",
+        "@type: MDP\n@nr_states\n99999999999999999999\n",
+        3,
+        "`99999999999999999999` is too large a count (a model has at most 1048576 states)",
+    ),
+    (
         "unknown section",
         "@type: MDP\n@observations\n",
         2,
@@ -293,6 +299,7 @@ const BAD_PRISM: &[(&str, &str, &str, &str, usize, &str)] = &[
         "is not a label declaration",
     ),
     ("bad header", "2 x 2\n", LAB, "m.tra", 1, "is not `states [choices] transitions`"),
+    ("no states", "0 0 0\n", LAB, "m.tra", 1, "`0 0 0` declares no states"),
     (
         "a label index declared twice",
         "2 2 2\n0 0 1 1 a\n1 0 1 1\n",

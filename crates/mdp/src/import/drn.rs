@@ -71,12 +71,16 @@ fn parse_count(
     path: &Path,
 ) -> Result<(usize, usize), MdpError> {
     match text {
-        Some((l, t)) => t.trim().parse::<usize>().map(|n| (n, l)).map_err(|_| {
-            at_line(
-                path,
-                l,
-                format!("`{}` is not a number; {what} takes a count on the next line", t.trim()),
-            )
+        Some((l, t)) => t.trim().parse::<usize>().map(|n| (n, l)).map_err(|e| {
+            let why = match e.kind() {
+                std::num::IntErrorKind::PosOverflow => format!(
+                    "`{}` is too large a count (a model has at most {} states)",
+                    t.trim(),
+                    crate::limits::MAX_STATES
+                ),
+                _ => format!("`{}` is not a number", t.trim()),
+            };
+            at_line(path, l, format!("{why}; {what} takes a count on the next line"))
         }),
         None => Err(at_line(path, at, format!("the file ends after {what}; it is truncated"))),
     }

@@ -164,6 +164,13 @@ fn tra_header(
             },
         )?;
     if let Some(&n) = counts.first() {
+        if n == 0 {
+            return Err(at_line(
+                path,
+                hl,
+                format!("`{head}` declares no states; a model needs at least one (its initial)"),
+            ));
+        }
         crate::limits::check_states(n as u128).map_err(|e| {
             at_line(path, hl, format!("the header declares {e}; use a smaller model"))
         })?;
