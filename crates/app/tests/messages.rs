@@ -245,7 +245,7 @@ fn huge_and_tiny_numbers_are_printed_short() {
         std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
         path.to_str().unwrap().to_string()
     };
-    let tau = task("tau.ron", "g: Sum,", "g: SoftMin(tau: 1e300),");
+    let tau = task("tau.ron", "g: Sum,", "g: SoftMin(tau: 1e150),");
     let slip = task("slip.ron", "slip: 0.0,", "slip: 1e-300,");
     let paper = paper_task();
     let out = dir.join("g.ron");
