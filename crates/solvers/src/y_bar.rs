@@ -181,7 +181,7 @@ impl YPart {
     ) -> Result<YBar, SolverError> {
         let (z, b) = self.solve_y(mdp, pi)?;
         if self.sys.n() > 0 && !self.sys.keeps_exits() {
-            let size = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let size = crate::linalg::kernels::norm_inf;
             let r = self.sys.residual(&z, &b) * size(&b).max(1e-300);
             let ones = vec![1.0; self.sys.n()];
             let mut t = ones.clone();

@@ -514,6 +514,7 @@ fn phi_trailing_psi_reports_a_failed_solve() {
 /// A NaN or infinite input is an error naming the entry, before any solve.
 #[test]
 fn non_finite_inputs_are_errors_naming_the_entry() {
+    const DJ: &str = "give a finite derivative of J (from an objective of θ: lower |θ|, μ or λ)";
     let (mdp, acc, rch) = random_target_task(4, 12, 2);
     let f = random_features(4, &mdp, 2);
     let mut ev =
@@ -524,8 +525,8 @@ fn non_finite_inputs_are_errors_naming_the_entry() {
     r[3] = f64::NAN;
     assert_eq!(
         ev.solve_q(&r).map(|_| ()).map_err(message),
-        Err("not a finite number: the reward r = Fθ is NaN at row 3: θ or the features are too \
-             large for double precision; lower |θ| or rescale the features"
+        Err("not a finite number: the reward r = Fθ is NaN at row 3: θ or the features are not \
+             finite, or too large for double precision; lower |θ| or rescale the features"
             .into())
     );
     let (mut dj_dq, mut dj_dy) = (vec![0.0; mdp.n_rows()], vec![0.0; mdp.n_states()]);
@@ -534,8 +535,7 @@ fn non_finite_inputs_are_errors_naming_the_entry() {
     for assembly in [Assembly::Adjoint, Assembly::AdjointSequential, Assembly::Forward] {
         assert_eq!(
             gradient_by(&mut ev, at, &dj_dq, Some(&dj_dy), assembly).map(|_| ()).map_err(message),
-            Err("not a finite number: ∂J/∂ȳ is inf at state 5: give a finite derivative of J"
-                .into()),
+            Err(format!("not a finite number: ∂J/∂ȳ is inf at state 5: {DJ}")),
             "{assembly:?}"
         );
     }
@@ -545,8 +545,7 @@ fn non_finite_inputs_are_errors_naming_the_entry() {
         for assembly in [Assembly::Adjoint, Assembly::AdjointSequential, Assembly::Forward] {
             assert_eq!(
                 gradient_by(&mut ev, at, &dj_dq, dj_dy, assembly).map(|_| ()).map_err(message),
-                Err("not a finite number: ∂J/∂Q is NaN at row 1: give a finite derivative of J"
-                    .into()),
+                Err(format!("not a finite number: ∂J/∂Q is NaN at row 1: {DJ}")),
                 "{assembly:?}, ∂J/∂ȳ given: {}",
                 dj_dy.is_some()
             );
@@ -556,21 +555,29 @@ fn non_finite_inputs_are_errors_naming_the_entry() {
 
 /// A finite reward whose values overflow (max |r| / (1 − γ) beyond double precision, or a
 /// softmax of infinities) is an error naming the first entry that is not finite and
-/// `lower |θ|`, by every linear method and cold or warm, never a solution of NaNs (the
-/// residual's maximum had dropped the NaN and read 0). A reward just within range
-/// solves to finite values.
+/// `lower |θ|`, by every linear method, by Newton's method and by the plain fixed-point
+/// iteration, cold or warm (after a solve within range), never a solution of NaNs (the
+/// residual's maximum had dropped the NaN and read 0). Rewards just within range solve
+/// to finite values.
 #[test]
 fn values_that_overflow_are_an_error_not_a_solution_of_nans() {
     let product = paper_product();
     let m = product.mdp();
-    for method in [LinearMethod::Auto, LinearMethod::Direct, LinearMethod::Iterative] {
+    let methods = [
+        (LinearMethod::Auto, QMethod::Newton),
+        (LinearMethod::Direct, QMethod::Newton),
+        (LinearMethod::Iterative, QMethod::Newton),
+        (LinearMethod::Auto, QMethod::FixedPoint),
+    ];
+    for (method, q_method) in methods {
         for warm_start in [false, true] {
-            let o = EvalOptions { warm_start, ..opts(method) };
+            let o = EvalOptions { warm_start, q_method, ..opts(method) };
             let mut ev = Evaluator::new(m, 0.9, Some(target_of(&product)), o).unwrap();
-            for (big, rows) in [(5e307, 1), (1e308, m.n_rows()), (1e307, 1), (1e300, m.n_rows())] {
+            for (big, rows) in [(1e300, m.n_rows()), (1e307, 1), (5e307, 1), (1e308, m.n_rows())] {
                 let mut r = vec![0.0; m.n_rows()];
                 r[..rows].fill(big);
-                let at = format!("{method:?}, warm {warm_start}, {big:e} on {rows} rows");
+                let at =
+                    format!("{method:?}, {q_method:?}, warm {warm_start}, {big:e} on {rows} rows");
                 match ev.solve_q(&r) {
                     Ok(sol) => {
                         assert!(big <= 1e307, "{at}: solved");

@@ -83,6 +83,10 @@ pub struct GradientRequest<'r> {
     pub assembly: Assembly,
 }
 
+/// What to change where ∂J/∂Q or ∂J/∂ȳ is not finite: the caller's derivative, or, from
+/// an objective of θ (the command line's), the θ, μ or λ it came from.
+const DJ_ADVICE: &str = "give a finite derivative of J (from an objective of θ: lower |θ|, μ or λ)";
+
 /// ∂J/∂Q has one finite entry per row.
 pub(crate) fn check_dj_dq(dj_dq: &[f64], nr: usize) -> Result<(), SolverError> {
     if dj_dq.len() != nr {
@@ -91,7 +95,7 @@ pub(crate) fn check_dj_dq(dj_dq: &[f64], nr: usize) -> Result<(), SolverError> {
             dj_dq.len()
         )));
     }
-    check_finite(dj_dq, "∂J/∂Q", "row", "give a finite derivative of J")
+    check_finite(dj_dq, "∂J/∂Q", "row", DJ_ADVICE)
 }
 
 /// ∂J/∂ȳ has one finite entry per state.
@@ -102,7 +106,7 @@ fn check_dj_dy(dj_dy: &[f64], ns: usize) -> Result<(), SolverError> {
             dj_dy.len()
         )));
     }
-    check_finite(dj_dy, "∂J/∂ȳ", "state", "give a finite derivative of J")
+    check_finite(dj_dy, "∂J/∂ȳ", "state", DJ_ADVICE)
 }
 
 /// β += γ Tᵀα over the rows `rows`: the right-hand side of φ's system

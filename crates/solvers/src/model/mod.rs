@@ -141,7 +141,7 @@ impl PolicyModel {
                 let ev: f64 = t.iter().zip(p).map(|(&s2, &pr)| pr * v[s2 as usize]).sum();
                 (q[row] - r[row] - gamma * ev).abs()
             })
-            .fold(0.0, f64::max)
+            .fold(0.0, crate::linalg::kernels::nan_max)
     }
 }
 

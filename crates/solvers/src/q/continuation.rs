@@ -24,6 +24,7 @@
 //! 31, 1989.
 
 use crate::linalg::dense::lu_solve;
+use crate::linalg::kernels::norm_inf;
 
 /// Largest number of predictor–corrector steps along the curve (the curves seen took
 /// 26–80).
@@ -87,7 +88,7 @@ pub(crate) fn track(
             rhs[i] = (1.0 - lam) * (x[i] - a[i]) + lam * gx[i];
         }
         aug[n * m..].copy_from_slice(t);
-        gx.iter().fold(0.0f64, |mx, v| mx.max(v.abs()))
+        norm_inf(&gx)
     };
     // The tangent at y, oriented along `prev`: [H_x H_λ; prevᵀ] t = (0, 1).
     let tangent = |aug: &mut [f64], rhs: &mut [f64]| -> Option<Vec<f64>> {
@@ -104,7 +105,7 @@ pub(crate) fn track(
         Some(t0) => t = t0,
         None => return Tracked { x: a.to_vec(), converged: false, steps: 0, turns: 0 },
     }
-    let scale = 1.0 + a.iter().fold(0.0f64, |mx, v| mx.max(v.abs()));
+    let scale = 1.0 + norm_inf(a);
     let (h_min, h_max) = (1e-10 * scale, scale);
     let mut h = 0.05 * scale;
     let mut steps = 0;
@@ -227,7 +228,7 @@ fn end_game(
     let mut b = vec![0.0; n];
     for _ in 0..MAX_END_GAME {
         g(&x, &mut b, jac);
-        let res = b.iter().fold(0.0f64, |mx, v| mx.max(v.abs()));
+        let res = norm_inf(&b);
         if res <= tol {
             return Tracked { x, converged: true, steps, turns };
         }
@@ -240,7 +241,7 @@ fn end_game(
         }
     }
     g(&x, &mut b, jac);
-    let converged = b.iter().fold(0.0f64, |mx, v| mx.max(v.abs())) <= tol;
+    let converged = norm_inf(&b) <= tol;
     Tracked { x, converged, steps, turns }
 }
 

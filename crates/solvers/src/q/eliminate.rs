@@ -13,6 +13,7 @@ use super::line_search::{halvings, sufficient_decrease};
 use super::newton::Newton;
 use super::tuning::*;
 use crate::linalg::band::{BandLu, rcm_order};
+use crate::linalg::kernels::nan_max;
 use crate::system::StateSystem;
 use mdp::Mdp;
 use std::ops::Range;
@@ -116,7 +117,7 @@ impl Newton<'_, '_> {
             let s = set.state(k);
             let rows = set.rows(k);
             *gk = self.bell.state_update_rows(r, v, s, &mut q[rows.clone()], &mut pi[rows]) - v[s];
-            m = m.max(gk.abs());
+            m = nan_max(m, gk.abs());
         }
         m
     }
@@ -325,7 +326,7 @@ impl<'s> Set<'s> {
 fn elimination_set(sys: &StateSystem, bi: usize, delta: &[f64]) -> Option<Vec<usize>> {
     let range = sys.block_range(bi);
     let (start, n_block) = (range.start, range.len());
-    let dmax = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+    let dmax = crate::linalg::kernels::norm_inf(delta);
     if !dmax.is_finite() || dmax == 0.0 {
         return None;
     }

@@ -21,6 +21,7 @@ pub(crate) mod tuning;
 use crate::bellman::gap;
 use crate::budget::{Deadline, Q_ADVICE};
 use crate::evaluator::{check_finite, remember};
+use crate::linalg::kernels::nan_max;
 use crate::system::{Passes, StateSystem};
 use crate::{Evaluator, QMethod, SolverError};
 use anderson::Anderson;
@@ -148,8 +149,8 @@ impl Evaluator<'_> {
             r,
             "the reward r = Fθ",
             "row",
-            "θ or the features are too large for double precision; lower |θ| or rescale the \
-             features",
+            "θ or the features are not finite, or too large for double precision; lower |θ| or \
+             rescale the features",
         )?;
         // The ȳ system's large scratch vectors and the values of its factors are made
         // again by its next solve, which refactorises for the new π
@@ -290,8 +291,8 @@ impl Evaluator<'_> {
         for p in 0..self.q_sys.n() {
             let s = self.q_sys.state(p);
             let new = bell.state_update(r, v, s, q, pi);
-            change = change.max((new - v[s]).abs());
-            scale = scale.max(new.abs());
+            change = nan_max(change, (new - v[s]).abs());
+            scale = nan_max(scale, new.abs());
             v[s] = new;
         }
         (change, scale)

@@ -18,6 +18,7 @@ use super::line_search::{halvings, sufficient_decrease};
 use super::tuning::*;
 use crate::bellman::Bellman;
 use crate::budget::Deadline;
+use crate::linalg::kernels::nan_max;
 use crate::system::{Passes, RowIndex, Solve, StateSystem};
 use crate::{EvalOptions, SolverError};
 use mdp::Mdp;
@@ -352,8 +353,8 @@ impl Newton<'_, '_> {
         for (i, &s) in f.states.iter().enumerate() {
             let rows = f.row_off[i]..f.row_off[i + 1];
             phi[i] = self.bell.state_update_rows(f.r, v, s, &mut q[rows.clone()], &mut pi[rows]);
-            res = res.max((phi[i] - v[s]).abs());
-            sc = sc.max(phi[i].abs());
+            res = nan_max(res, (phi[i] - v[s]).abs());
+            sc = nan_max(sc, phi[i].abs());
         }
         (res, sc)
     }

@@ -3,6 +3,7 @@
 
 use super::{Bounds, Extremum, Quotient, ReachError, ReachOptions, VERIFY_SLACK};
 use crate::budget::Deadline;
+use crate::linalg::kernels::nan_max;
 use mdp::Mdp;
 
 impl Quotient {
@@ -41,7 +42,7 @@ impl Quotient {
             Extremum::Max => f64::NEG_INFINITY,
             Extremum::Min => f64::INFINITY,
         };
-        let mut gap = order.iter().map(|&k| hi[k as usize] - lo[k as usize]).fold(0.0, f64::max);
+        let mut gap = order.iter().map(|&k| hi[k as usize] - lo[k as usize]).fold(0.0, nan_max);
         let mut iterations = 0;
         // Optimistic verification: tried when a sweep moves the lower bound by less than
         // this; halved after each failed attempt.
@@ -102,8 +103,7 @@ impl Quotient {
                 });
                 if holds {
                     std::mem::swap(&mut hi, &mut candidate);
-                    gap =
-                        order.iter().map(|&k| hi[k as usize] - lo[k as usize]).fold(0.0, f64::max);
+                    gap = order.iter().map(|&k| hi[k as usize] - lo[k as usize]).fold(0.0, nan_max);
                 } else {
                     verify_below *= 0.5;
                 }

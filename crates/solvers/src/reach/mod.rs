@@ -365,7 +365,7 @@ pub fn reach_probability(
         })?;
     let (mid, method) = reconcile(extremum, &mut bounds, (mid, x), want)?;
     let Bounds { lo, hi, .. } = bounds;
-    let gap = (0..q.n_nodes).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let gap = (0..q.n_nodes).map(|k| hi[k] - lo[k]).fold(0.0, crate::linalg::kernels::nan_max);
     let lower: Vec<f64> = (0..n).map(|s| lo[q.node_of[s] as usize]).collect();
     let upper: Vec<f64> = (0..n).map(|s| hi[q.node_of[s] as usize]).collect();
     let value: Vec<f64> = (0..n).map(|s| mid[q.node_of[s] as usize]).collect();

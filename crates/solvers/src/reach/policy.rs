@@ -6,7 +6,7 @@ use super::{
     Extremum, NONE, POLICY_ITERATION_MAX_STEPS, PiFailure, Preds, Quotient, ReachOptions, TIE,
     VERIFY_SLACK,
 };
-use crate::linalg::kernels::max_abs_diff;
+use crate::linalg::kernels::{max_abs_diff, nan_max};
 use mdp::Mdp;
 
 impl Quotient {
@@ -168,7 +168,7 @@ impl Quotient {
         let mut longest = pi.clone();
         for _ in 0..POLICY_ITERATION_MAX_STEPS {
             let moves = ev.expected_moves(&longest, &counted)?;
-            let tau = moves.iter().copied().fold(0.0, f64::max);
+            let tau = moves.iter().copied().fold(0.0, nan_max);
             let bound = tau * tie_scale;
             if bound.is_nan() || bound > precision {
                 return Err(PiFailure::IllConditioned { tau, bound });

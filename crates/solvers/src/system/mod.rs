@@ -46,6 +46,7 @@ pub(crate) use weights::RowIndex;
 use crate::SolverOptions;
 use crate::budget::Deadline;
 use crate::linalg::kernels::Stop;
+use crate::linalg::kernels::nan_max;
 use block::Block;
 use serde::{Deserialize, Serialize};
 use solve::Scratch;
@@ -402,8 +403,8 @@ impl StateSystem {
                     az -= self.alpha * self.p[e] * z[self.col[e] as usize];
                 }
             }
-            worst = worst.max((b[i] - az).abs());
-            scale = scale.max(b[i].abs());
+            worst = nan_max(worst, (b[i] - az).abs());
+            scale = nan_max(scale, b[i].abs());
         }
         worst / scale
     }

@@ -3,6 +3,7 @@
 
 use super::{StateSystem, TransSlots};
 use crate::SolverError;
+use crate::linalg::kernels::nan_max;
 use mdp::Mdp;
 use std::ops::Range;
 
@@ -291,8 +292,8 @@ impl StateSystem {
                     }
                 }
                 let new = acc * inv_diag[i - b0];
-                change = change.max((new - zb[i - b0]).abs());
-                size = size.max(new.abs());
+                change = nan_max(change, (new - zb[i - b0]).abs());
+                size = nan_max(size, new.abs());
                 zb[i - b0] = new;
             }
             if !(change.is_finite() && size.is_finite()) {
