@@ -170,20 +170,23 @@ pub enum LtlError {
     },
     /// An export ([`crate::Dfa::write_to`]) with more edges and guard literals than the
     /// budget of [`crate::Dfa::check_export`] allows; nothing was written. The count
-    /// stops at the first state that takes it over the budget: the figures are then
-    /// those of the first `measured` of the `states`.
-    #[error("the DFA's output has {}, more than the budget max_output = {limit}: raise it (`--max-output`) or simplify the formula", output_text(*edges, *literals, *measured, *states))]
+    /// stops where it passes the budget, possibly within a state's edges: unless `whole`,
+    /// the figures are a lower bound, what the count had reached in state `measured`
+    /// (from 1) of the `states`.
+    #[error("the DFA's output has {}, more than the budget max_output = {limit}: raise it (`--max-output`) or simplify the formula", output_text(*edges, *literals, *measured, *states, *whole))]
     OutputTooLarge {
-        /// Merged edges of the export (of its first `measured` states).
+        /// Merged edges counted.
         edges: u64,
-        /// Literals of their guards (of its first `measured` states).
+        /// Literals of their guards counted.
         literals: u64,
         /// The budget of entries (edges plus literals).
         limit: u64,
-        /// The states whose edges were counted, in order.
+        /// The state the count stopped in (from 1; `states` where it went through).
         measured: usize,
         /// The automaton's states.
         states: usize,
+        /// Whether the figures are the whole export's.
+        whole: bool,
     },
     /// Too many atomic propositions for the requested alphabet.
     #[error("the formula has {n_aps} atomic propositions, more than {limit} for {what}: {fix}")]
@@ -215,16 +218,16 @@ fn at_opt(span: &Option<Range<usize>>) -> String {
     }
 }
 
-/// The size of an export in [`LtlError::OutputTooLarge`]: all of it, or what its first
-/// states already have.
-fn output_text(edges: u64, literals: u64, measured: usize, states: usize) -> String {
+/// The size of an export in [`LtlError::OutputTooLarge`]: all of it, or what the count
+/// had reached where it stopped.
+fn output_text(edges: u64, literals: u64, measured: usize, states: usize, whole: bool) -> String {
     let entries = edges.saturating_add(literals);
-    if measured >= states {
+    if whole {
         format!("{edges} edges with {literals} guard literals, {entries} entries")
     } else {
         format!(
-            "{edges} edges with {literals} guard literals, {entries} entries, in its first \
-             {measured} of {states} states alone (counting stopped there)"
+            "at least {edges} edges with {literals} guard literals, {entries} entries (counting \
+             stopped in state {measured} of {states})"
         )
     }
 }

@@ -148,26 +148,22 @@ impl Dfa {
     /// Targets of `q` in order of first letter, with their covers, in `scratch.row`;
     /// `exact` disables don't-cares outside a restricted alphabet. Where the row's
     /// entries (edges plus literals) pass `max_entries`, it may stop there, short of its
-    /// last edges: a measurement against a budget needs no more (one state of a large
-    /// automaton can have millions of guard literals).
-    fn row_covers(&self, q: usize, exact: bool, scratch: &mut Scratch, max_entries: u64) {
+    /// last edges or of all its covers: a measurement against a budget needs no more
+    /// (one state of a large automaton can have millions of guard literals). Whether the
+    /// row is whole.
+    fn row_covers(&self, q: usize, exact: bool, scratch: &mut Scratch, max_entries: u64) -> bool {
         match &self.table {
             Table::Diagrams { nodes, roots } => {
                 nodes.leaves(roots[q], &mut scratch.marks, q as u32, &mut scratch.leaves);
-                if scratch.leaves.len() as u64 > max_entries {
-                    // Every edge is an entry: over the budget before any guard is made.
-                    scratch.row.clear();
-                    scratch.row.push_edges_only(&scratch.leaves);
-                    return;
-                }
                 let row = &mut scratch.row;
-                scratch.guards.covers(nodes, roots[q], &scratch.leaves, row, max_entries);
+                scratch.guards.covers(nodes, roots[q], &scratch.leaves, row, max_entries)
             }
             Table::Dense(delta) => {
                 scratch.row.clear();
                 for (t, cubes) in self.dense_row_covers(delta, q, exact) {
                     scratch.row.push(t, &cubes);
                 }
+                true
             }
         }
     }
@@ -274,24 +270,26 @@ impl Dfa {
 
     /// The export's size, with all states' rows one after another and the end of each
     /// state's edges while they have at most `keep` literals (none kept for `None`); the
-    /// states measured, all of them unless the size passed `max_entries` before the last
-    /// (the measurement stops there: the guards of an export far over its budget cost
-    /// as much to make as to write).
+    /// states measured, all of them unless the size passed `max_entries` before the
+    /// last; and whether the size is all of those states' (the measurement stops where
+    /// it passes `max_entries`, possibly within a state's row: the guards of an export far
+    /// over its budget cost as much to make as to write).
     fn measure(
         &self,
         format: ExportFormat,
         keep: Option<usize>,
         max_entries: u64,
-    ) -> (ExportSize, Option<Kept>, usize) {
+    ) -> (ExportSize, Option<Kept>, usize, bool) {
         let mut size = ExportSize::default();
         let mut scratch = Scratch::default();
         let mut kept = keep.map(|_| (Row::default(), Vec::with_capacity(self.n_states())));
         for q in 0..self.n_states() {
-            self.row_covers(q, format.exact(), &mut scratch, max_entries - size.entries());
+            let whole =
+                self.row_covers(q, format.exact(), &mut scratch, max_entries - size.entries());
             size.edges += scratch.row.n_edges() as u64;
             size.literals += scratch.row.n_literals() as u64;
             if size.entries() > max_entries {
-                return (size, None, q + 1);
+                return (size, None, q + 1, whole && q + 1 == self.n_states());
             }
             if let (Some((row, ends)), Some(keep)) = (&mut kept, keep) {
                 if row.n_literals() + scratch.row.n_literals() > keep {
@@ -302,7 +300,7 @@ impl Dfa {
                 }
             }
         }
-        (size, kept, self.n_states())
+        (size, kept, self.n_states(), true)
     }
 
     /// [`Dfa::export_size`], refused with [`LtlError::OutputTooLarge`] (naming the size
@@ -335,7 +333,7 @@ impl Dfa {
         max_entries: u64,
         keep: usize,
     ) -> Result<Export<'_>, LtlError> {
-        let (size, kept, measured) = self.measure(format, Some(keep), max_entries);
+        let (size, kept, measured, whole) = self.measure(format, Some(keep), max_entries);
         if size.entries() > max_entries {
             return Err(LtlError::OutputTooLarge {
                 edges: size.edges,
@@ -343,6 +341,7 @@ impl Dfa {
                 limit: max_entries,
                 measured,
                 states: self.n_states(),
+                whole,
             });
         }
         Ok(Export { dfa: self, format, size, kept })

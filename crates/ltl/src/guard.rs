@@ -114,7 +114,7 @@ impl Guards {
     /// The targets of `root` (a state's diagram in `nodes`) in order of first letter
     /// (`order`), each with its irredundant cover (cubes sorted as [`cover`] sorts them),
     /// written to `row`; once the row's edges and literals pass `max_entries`, the rest
-    /// of its edges are left out.
+    /// of its edges are left out. Whether every edge is in the row.
     pub fn covers(
         &mut self,
         nodes: &Diagrams,
@@ -122,9 +122,9 @@ impl Guards {
         order: &[u32],
         row: &mut Row,
         max_entries: u64,
-    ) {
+    ) -> bool {
         if single_paths(nodes, root, order, row) {
-            return;
+            return true;
         }
         self.bdd.clear();
         self.ops.clear();
@@ -139,9 +139,10 @@ impl Guards {
             sort_cover(&mut cubes);
             row.push(t, &cubes);
             if (row.n_edges() + row.n_literals()) as u64 > max_entries {
-                return;
+                return row.n_edges() == order.len();
             }
         }
+        true
     }
 
     /// For each leaf value under `r`, the BDD of the letters leading to it.
@@ -339,13 +340,6 @@ impl Row {
             self.cubes.push(self.lits.len() as u32);
         }
         self.edges.push((t, self.cubes.len() as u32));
-    }
-
-    /// Appends edges to `targets` without their covers: only for a row measured against a
-    /// budget that its edges alone pass ([`crate::Dfa::check_export`]), which is never
-    /// written.
-    pub fn push_edges_only(&mut self, targets: &[u32]) {
-        self.edges.extend(targets.iter().map(|&t| (t, self.cubes.len() as u32)));
     }
 
     /// The edges in order: (target, its cover).

@@ -269,7 +269,10 @@ fn the_export_budget_counts_edges_and_guard_literals() {
     let err = dfa.check_export(ExportFormat::Json, edges + literals - 1).unwrap_err();
     let states = dfa.n_states();
     let limit = edges + literals - 1;
-    assert_eq!(err, LtlError::OutputTooLarge { edges, literals, limit, measured: states, states });
+    assert_eq!(
+        err,
+        LtlError::OutputTooLarge { edges, literals, limit, measured: states, states, whole: true }
+    );
     assert!(err.is_budget());
     let msg = err.to_string();
     assert!(
@@ -278,17 +281,27 @@ fn the_export_budget_counts_edges_and_guard_literals() {
         "{msg}"
     );
     // Far over the budget, the count stops at the first state that passes it: the initial
-    // state alone has 2^10 edges, each of 10 literals; where its edges alone pass the
-    // budget, before any guard is made.
-    for (limit, literals) in [(5000, 10 * 1024), (1000, 0)] {
+    // state alone has 2^10 edges, each of 10 literals (one path of the diagram each, made
+    // whole).
+    for limit in [5000, 1000] {
         let err = dfa.check_export(ExportFormat::Hoa, limit).unwrap_err();
         assert_eq!(
             err,
-            LtlError::OutputTooLarge { edges: 1024, literals, limit, measured: 1, states },
+            LtlError::OutputTooLarge {
+                edges: 1024,
+                literals: 10 * 1024,
+                limit,
+                measured: 1,
+                states,
+                whole: false
+            },
             "budget {limit}"
         );
         let msg = err.to_string();
-        assert!(msg.contains("in its first 1 of 1024 states alone"), "{msg}");
+        assert!(
+            msg.contains("at least 1024 edges") && msg.contains("stopped in state 1 of 1024"),
+            "{msg}"
+        );
     }
     // A state whose guards are made by the general ISOP stops within its row: the
     // initial state of (F p0 | F q0) & … & (F p5 | F q5) has 64 edges, the one where j of
@@ -298,7 +311,7 @@ fn the_export_budget_counts_edges_and_guard_literals() {
         &BuildOptions::default(),
     );
     let first = dfa.check_export(ExportFormat::Hoa, 100).unwrap_err();
-    let LtlError::OutputTooLarge { edges, literals, measured: 1, .. } = first else {
+    let LtlError::OutputTooLarge { edges, literals, measured: 1, whole: false, .. } = first else {
         panic!("{first:?}")
     };
     assert!(edges < 64 && edges + literals > 100, "{first:?}");
