@@ -189,9 +189,10 @@ fn every_advice_names_what_the_command_accepts() {
 
 /// Demonstrations that give no (state, action) pair in the MDP learned in (a trajectory
 /// of one state; in the product, demonstrations that end at their first state, as every
-/// one does under `--formula true`) are refused with exit 2 by every case, on the default
-/// features (which include f1_demo) and without them, instead of a "learned" θ = 0 from
-/// J_mle = 0 with exit 0; a policy of a given θ is still judged.
+/// one does under `--formula true`) are refused with exit 2 by every case: learning
+/// without f1_demo says learning needs an action, and f1_demo (among the default
+/// features) says it needs a pair, wherever it is used; instead of a "learned" θ = 0 from
+/// J_mle = 0 with exit 0. A policy of a given θ on other features is still judged.
 #[test]
 fn demonstrations_without_a_step_are_refused_by_learning() {
     let dir = scratch("advice-no-steps");
@@ -206,21 +207,34 @@ fn demonstrations_without_a_step_are_refused_by_learning() {
     let paper = paper.to_str().unwrap();
     let table1 = "f2_accept,f3_progress,f4_red,f5_step";
     let only = "the only demonstration of the task";
+    let m = "has no step (it is a single state, with no action)";
     let product = "has no step in the product with φ";
-    for (args, needle) in [
-        (&["learn", one_state, "--case", "1", "--features", "f5_step"][..], "has no step (each is"),
-        (&["learn", one_state, "--case", "1"], "has no step (each is"),
-        (&["learn", one_state, "--case", "2", "--features", table1], product),
-        (&["learn", one_state, "--case", "3"], product),
-        (&["objective", one_state, "--case", "2", "--theta", "0,0,0,0,0"], product),
-        (&["learn", paper, "--case", "3", "--formula", "true"], "none of the 4 demonstrations"),
-        (&["learn", paper, "--case", "2", "--formula", "true", "--features", "f5_step"], "'true'"),
+    let learning = "learning needs at least one demonstrated action";
+    let f1 = "feature 'f1_demo': is 1 on the demonstrated pairs, and";
+    let (act, before) =
+        ("give demonstrations with at least one action", "give demonstrations that act before φ");
+    for (args, needles) in [
+        (&["learn", one_state, "--case", "1", "--features", "f5_step"][..], [m, learning, act]),
+        (&["learn", one_state, "--case", "1"], [f1, m, act]),
+        (&["learn", one_state, "--case", "2", "--features", table1], [product, learning, before]),
+        (&["learn", one_state, "--case", "3"], [f1, product, before]),
+        (&["objective", one_state, "--case", "2", "--theta", "0,0,0,0,0"], [f1, product, before]),
+        (&["evaluate", one_state, "--case", "2", "--theta", "0,0,0,0,0"], [f1, "drop it", before]),
+        (
+            &["learn", paper, "--case", "3", "--formula", "true"],
+            [f1, "none of the 4 demonstrations of the task", "has a step in the product"],
+        ),
+        (
+            &["learn", paper, "--case", "2", "--formula", "true", "--features", "f5_step"],
+            [learning, "φ = 'true'", before],
+        ),
     ] {
         let out = run(args);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: {err}");
-        assert!(err.contains("give demonstrations that act before φ is decided"), "{err}");
+        for needle in needles {
+            assert!(err.contains(needle), "{args:?}: no {needle:?} in {err}");
+        }
         if args[1] == one_state {
             assert!(err.contains(only), "{args:?}: {err}");
         }

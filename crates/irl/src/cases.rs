@@ -290,11 +290,8 @@ impl<'t> Learner<'t> {
                 }
                 let demonstrated: BTreeSet<usize> =
                     (0..mdp.n_rows()).filter(|&r| counts[r] > 0.0).collect();
-                if demonstrated.is_empty()
-                    && !task.demonstrations.is_empty()
-                    && wants_demo_feature(&names)
-                {
-                    return Err(no_demonstrated_step(task, None));
+                if let Some(name) = demo_feature_without_pairs(task, &demonstrated, &names) {
+                    return Err(no_demonstrated_pair(name, task, None));
                 }
                 let ctx = FeatureContext { mdp, product: None, demonstrated: &demonstrated };
                 let features = features::build(&names, &ctx)?;
@@ -323,11 +320,8 @@ impl<'t> Learner<'t> {
                 }
                 let demonstrated: BTreeSet<usize> =
                     (0..counts.len()).filter(|&r| counts[r] > 0.0).collect();
-                if demonstrated.is_empty()
-                    && !task.demonstrations.is_empty()
-                    && wants_demo_feature(&names)
-                {
-                    return Err(no_demonstrated_step(task, Some(lf)));
+                if let Some(name) = demo_feature_without_pairs(task, &demonstrated, &names) {
+                    return Err(no_demonstrated_pair(name, task, Some(lf)));
                 }
                 let ctx = FeatureContext {
                     mdp: product.mdp(),
@@ -625,30 +619,59 @@ impl<'t> Learner<'t> {
     }
 }
 
-/// Whether the features asked for include the indicator of demonstrated pairs.
-fn wants_demo_feature(names: &[String]) -> bool {
-    names.iter().any(|n| n == "f1_demo" || n == "demo")
+/// The indicator of demonstrated pairs among the features asked for (`f1_demo` or
+/// `demo`), where the task has demonstrations but none gives a pair (a task without any
+/// is [`features::build`]'s to refuse).
+fn demo_feature_without_pairs<'n>(
+    task: &LoadedTask,
+    demonstrated: &BTreeSet<usize>,
+    names: &'n [String],
+) -> Option<&'n str> {
+    if !demonstrated.is_empty() || task.demonstrations.is_empty() {
+        return None;
+    }
+    names.iter().map(String::as_str).find(|&n| n == "f1_demo" || n == "demo")
 }
 
-/// The error where a task's demonstrations give no (state, action) pair in the MDP learned
-/// in: M (`learn_formula` `None`, Case 1) or the product with that formula.
-fn no_demonstrated_step(task: &LoadedTask, learn_formula: Option<&str>) -> IrlError {
+/// Why a task's demonstrations give no (state, action) pair in the MDP learned in: M
+/// (`learn_formula` `None`, Case 1) or the product with that formula; and the fix.
+fn no_step_reason(task: &LoadedTask, learn_formula: Option<&str>) -> (String, &'static str) {
     let n = task.demonstrations.len();
-    let where_ = match learn_formula {
-        None => "(each is a single state, with no action)".to_string(),
-        Some(f) => format!(
-            "in the product with φ = '{f}' (a demonstration of one state has none, and in the \
-             product a demonstration ends at its first state where φ is satisfied or can no \
-             longer be)"
+    let (which, has, each) = match n {
+        1 => ("the only demonstration".to_string(), "has no step", "it is"),
+        n => (format!("none of the {n} demonstrations"), "has a step", "each is"),
+    };
+    let (where_, fix) = match learn_formula {
+        None => (
+            format!("({each} a single state, with no action)"),
+            "give demonstrations with at least one action",
+        ),
+        Some(f) => (
+            format!(
+                "in the product with φ = '{f}' (a demonstration of one state has none, and in \
+                 the product a demonstration ends at its first state where φ is satisfied or \
+                 can no longer be)"
+            ),
+            "give demonstrations that act before φ is decided",
         ),
     };
-    let (which, has) = match n {
-        1 => ("the only demonstration".to_string(), "has no step"),
-        n => (format!("none of the {n} demonstrations"), "has a step"),
-    };
+    (format!("{which} of the task {} {has} {where_}", task.path.display()), fix)
+}
+
+/// The error of learning where no demonstration has a step ([`no_step_reason`]).
+fn no_demonstrated_step(task: &LoadedTask, learn_formula: Option<&str>) -> IrlError {
+    let (why, fix) = no_step_reason(task, learn_formula);
     IrlError::Demonstrations(format!(
-        "{which} of the task {} {has} {where_}: learning needs at least one demonstrated \
-         action; give demonstrations that act before φ is decided",
-        task.path.display()
+        "{why}: learning needs at least one demonstrated action; {fix}"
     ))
+}
+
+/// The error of the feature `name` (f1_demo) where no demonstration has a step: any use of
+/// the learner, learning or a policy of a given θ, needs its column.
+fn no_demonstrated_pair(name: &str, task: &LoadedTask, learn_formula: Option<&str>) -> IrlError {
+    let (why, fix) = no_step_reason(task, learn_formula);
+    IrlError::Feature {
+        name: name.to_string(),
+        message: format!("is 1 on the demonstrated pairs, and {why}: drop it, or {fix}"),
+    }
 }

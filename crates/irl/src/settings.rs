@@ -104,10 +104,10 @@ impl LearningSettings {
     }
 }
 
-/// Largest μ, λ and soft-min τ: 1e150, so that μ·g(ȳ), λ‖θ‖² (τ·log |S_I| in g) and the adjoint of ȳ (μ times expected
-/// numbers of visits) stay far from overflow (μ = 1e308 made the adjoint's band LU give
-/// non-finite values). Far above any useful weight: the side term dominates J_mle on the
-/// paper's task from μ of order one.
+/// Largest μ, λ and soft-min τ: 1e150, so that μ·g(ȳ), λ‖θ‖² (τ·log |S_I| in g) and the
+/// adjoint of ȳ (μ times expected numbers of visits) stay far from overflow (μ = 1e308
+/// made the adjoint's band LU give non-finite values). Far above any useful weight: the
+/// side term dominates J_mle on the paper's task from μ of order one.
 pub const MAX_WEIGHT: f64 = 1e150;
 
 impl LearningSection for LearningSettings {
