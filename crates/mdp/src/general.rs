@@ -77,8 +77,9 @@ impl MdpFile {
         };
         // An action named twice: a transition naming it would take the first, and the
         // second could never be used.
+        let mut action_index: HashMap<&str, usize> = HashMap::with_capacity(self.actions.len());
         for (k, a) in self.actions.iter().enumerate() {
-            if let Some(j) = self.actions[..k].iter().position(|b| b == a) {
+            if let Some(j) = action_index.insert(a.as_str(), k) {
                 return Err(invalid(
                     &format!("actions[{k}]"),
                     format!("action `{a}` is listed twice (also actions[{j}]); name each once"),
@@ -111,7 +112,7 @@ impl MdpFile {
         for (k, tr) in self.transitions.iter().enumerate() {
             let field = format!("transitions[{k}]");
             let s = state(&tr.from, &format!("{field}.from"))?;
-            let a = self.actions.iter().position(|a| *a == tr.action).ok_or_else(|| {
+            let a = action_index.get(tr.action.as_str()).copied().ok_or_else(|| {
                 invalid(
                     &format!("{field}.action"),
                     format!(

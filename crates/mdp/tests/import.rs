@@ -214,7 +214,7 @@ const BAD_DRN_HEADER: &[(&str, &str, usize, &str)] = &[
         "a count beyond any integer",
         "@type: MDP\n@nr_states\n99999999999999999999\n",
         3,
-        "`99999999999999999999` is too large a count (a model has at most 1048576 states)",
+        "`99999999999999999999` is too large a count for an integer; @nr_states takes a count",
     ),
     (
         "unknown section",

@@ -73,11 +73,9 @@ fn parse_count(
     match text {
         Some((l, t)) => t.trim().parse::<usize>().map(|n| (n, l)).map_err(|e| {
             let why = match e.kind() {
-                std::num::IntErrorKind::PosOverflow => format!(
-                    "`{}` is too large a count (a model has at most {} states)",
-                    t.trim(),
-                    crate::limits::MAX_STATES
-                ),
+                std::num::IntErrorKind::PosOverflow => {
+                    format!("`{}` is too large a count for an integer", t.trim())
+                }
                 _ => format!("`{}` is not a number", t.trim()),
             };
             at_line(path, l, format!("{why}; {what} takes a count on the next line"))
