@@ -288,13 +288,7 @@ impl<'t> Learner<'t> {
                         counts[r] += 1.0;
                     }
                 }
-                let demonstrated: BTreeSet<usize> =
-                    (0..mdp.n_rows()).filter(|&r| counts[r] > 0.0).collect();
-                if let Some(name) = demo_feature_without_pairs(task, &demonstrated, &names) {
-                    return Err(no_demonstrated_pair(name, task, None));
-                }
-                let ctx = FeatureContext { mdp, product: None, demonstrated: &demonstrated };
-                let features = features::build(&names, &ctx)?;
+                let features = features_of(task, &names, mdp, None, &counts)?;
                 let eval = Product::build(mdp, &eval_formula, &opts)?;
                 Ok(Self {
                     task,
@@ -318,17 +312,8 @@ impl<'t> Learner<'t> {
                         counts[r] += 1.0;
                     }
                 }
-                let demonstrated: BTreeSet<usize> =
-                    (0..counts.len()).filter(|&r| counts[r] > 0.0).collect();
-                if let Some(name) = demo_feature_without_pairs(task, &demonstrated, &names) {
-                    return Err(no_demonstrated_pair(name, task, Some(lf)));
-                }
-                let ctx = FeatureContext {
-                    mdp: product.mdp(),
-                    product: Some(&product),
-                    demonstrated: &demonstrated,
-                };
-                let features = features::build(&names, &ctx)?;
+                let features =
+                    features_of(task, &names, product.mdp(), Some((&product, lf)), &counts)?;
                 let eval = if lf == eval_formula {
                     EvalKind::Same
                 } else if terminal == Terminal::Absorb
@@ -619,18 +604,27 @@ impl<'t> Learner<'t> {
     }
 }
 
-/// The indicator of demonstrated pairs among the features asked for (`f1_demo` or
-/// `demo`), where the task has demonstrations but none gives a pair (a task without any
-/// is [`features::build`]'s to refuse).
-fn demo_feature_without_pairs<'n>(
+/// The features `names` of the MDP learned in, `mdp` (M, or the product with the
+/// formula learned with), whose rows the demonstrations visit `counts` times. Where the
+/// task has demonstrations but none gives a pair, the indicator of demonstrated pairs
+/// (`f1_demo` or `demo`) is refused with the reason (a task without any is
+/// [`features::build`]'s to refuse).
+fn features_of(
     task: &LoadedTask,
-    demonstrated: &BTreeSet<usize>,
-    names: &'n [String],
-) -> Option<&'n str> {
-    if !demonstrated.is_empty() || task.demonstrations.is_empty() {
-        return None;
+    names: &[String],
+    mdp: &Mdp,
+    product: Option<(&Product, &str)>,
+    counts: &[f64],
+) -> Result<Features, IrlError> {
+    let demonstrated: BTreeSet<usize> = (0..counts.len()).filter(|&r| counts[r] > 0.0).collect();
+    let learn_formula = product.map(|(_, f)| f);
+    if demonstrated.is_empty() && !task.demonstrations.is_empty() {
+        if let Some(name) = names.iter().find(|n| *n == "f1_demo" || *n == "demo") {
+            return Err(no_demonstrated_pair(name, task, learn_formula));
+        }
     }
-    names.iter().map(String::as_str).find(|&n| n == "f1_demo" || n == "demo")
+    let ctx = FeatureContext { mdp, product: product.map(|(p, _)| p), demonstrated: &demonstrated };
+    features::build(names, &ctx)
 }
 
 /// Why a task's demonstrations give no (state, action) pair in the MDP learned in: M
