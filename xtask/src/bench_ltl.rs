@@ -223,7 +223,10 @@ impl Child {
 
 /// Runs `cmd` in its own process group, stopped (the whole group) after `limit`:
 /// (wall seconds, success, stdout, stderr).
-fn run_limited(cmd: &mut Command, limit: Duration) -> Result<(f64, bool, String, String), String> {
+pub(crate) fn run_limited(
+    cmd: &mut Command,
+    limit: Duration,
+) -> Result<(f64, bool, String, String), String> {
     use std::os::unix::process::CommandExt;
     let t = Instant::now();
     let mut child = cmd
@@ -468,7 +471,7 @@ fn fol(f: &Formula, x: &str, fresh: &mut usize) -> String {
     }
 }
 
-fn secs(s: f64) -> String {
+pub(crate) fn secs(s: f64) -> String {
     if s >= 10.0 {
         format!("{s:.1} s")
     } else if s >= 0.1 {

@@ -1,11 +1,12 @@
 //! Project chores: `cargo xtask gen-demos`, `gen-sequence-grid`, `reproduce-paper`, `bench-solvers`,
-//! `bench-ltl`, `bench-pmax`, `bench-exports`, `robustness`.
+//! `bench-ltl`, `bench-guards`, `bench-pmax`, `bench-exports`, `robustness`.
 //! One module per subcommand; each exposes `Args` (clap) and `run`.
 
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
 mod bench_exports;
+mod bench_guards;
 mod bench_ltl;
 mod bench_pmax;
 mod bench_solvers;
@@ -37,6 +38,9 @@ enum Command {
     /// Time the DFA construction (and peak memory) on three formula families beside MONA
     /// and print (or write) the table of docs/results/bench-ltl.md.
     BenchLtl(bench_ltl::Args),
+    /// Time `ltl-irl dfa --format hoa` with sums of products and with factored guards on
+    /// formula families and print (or write) docs/results/bench-guards.md.
+    BenchGuards(bench_guards::Args),
     /// Time P_max and P_min (interval iteration) next to ȳ on generated grids and print
     /// (or write) docs/results/bench-pmax.md.
     BenchPmax(bench_pmax::Args),
@@ -64,6 +68,7 @@ fn main() -> anyhow::Result<()> {
         Command::GenSequenceGrid(args) => gen_sequence_grid::run(args),
         Command::BenchSolvers(args) => bench_solvers::run(args),
         Command::BenchLtl(args) => bench_ltl::run(args),
+        Command::BenchGuards(args) => bench_guards::run(args),
         Command::BenchPmax(args) => bench_pmax::run(args),
         Command::ReproducePaper(args) => reproduce::run(args),
         Command::BenchExports(args) => bench_exports::run(args),

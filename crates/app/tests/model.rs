@@ -189,6 +189,34 @@ fn dfa_over_its_budget_fails_with_code_1_naming_the_option_and_prints_nothing() 
 }
 
 #[test]
+fn dfa_writes_factored_guards_where_sums_of_products_pass_the_budget() {
+    // (F p0a | F p0b) & … & (F p5a | F p5b): the covers have 24 576 literals (the count
+    // stops in the second state), the factored guards 5 832 (24 · 3^5) over 729 edges.
+    let f = (0..6).map(|i| format!("(F p{i}a | F p{i}b)")).collect::<Vec<_>>().join(" & ");
+    let budget = (729 + 5832).to_string();
+    let out = run(&["dfa", &f, "--format", "hoa", "--max-output", &budget]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("output has at least") && err.contains("--guards factored"), "{err}");
+    let args = ["dfa", &f, "--guards", "factored", "--max-output", &budget];
+    let hoa = stdout(&[&args[..], &["--format", "hoa"]].concat());
+    assert!(hoa.contains("States: 64\n"), "{hoa}");
+    let all = (0..6).map(|i| format!("({} | {})", 2 * i, 2 * i + 1)).collect::<Vec<_>>();
+    assert!(hoa.contains(&format!("\n[{}] 63\n", all.join("&"))), "{hoa}");
+    let json: serde_json::Value =
+        serde_json::from_str(&stdout(&[&args[..], &["--format", "json"]].concat())).unwrap();
+    assert_eq!(json["guards"], "factored");
+    assert_eq!(json["edges"].as_array().unwrap().len(), 729);
+    let shorter = (729 + 5831).to_string();
+    let out = run(&["dfa", &f, "--guards", "factored", "--max-output", &shorter]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("5832 guard literals") && !err.contains("--guards"), "{err}");
+    let out = run(&["dfa", "a", "--guards", "bdd"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
 fn dfa_points_at_propositions_that_read_like_operators() {
     let help = stdout(&["dfa", "--help"]);
     assert!(help.contains("`GF a` and `Fa` are read as propositions"), "{help}");

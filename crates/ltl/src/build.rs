@@ -63,8 +63,37 @@ fn check_table(states: usize, letters: u128, opts: &BuildOptions) -> Result<(), 
     Ok(())
 }
 
-/// The whole construction from a spanned tree.
+/// Appends to `out` the indices (in the sorted `aps`) of the APs of `t` not `seen` yet,
+/// in order of first appearance, left to right.
+fn appearance(t: &Spanned, aps: &[String], seen: &mut [bool], out: &mut Vec<u32>) {
+    if let Kind::Ap(a) = &t.kind {
+        if let Ok(i) = aps.binary_search(a) {
+            if !seen[i] {
+                seen[i] = true;
+                out.push(i as u32);
+            }
+        }
+    }
+    for k in &t.kids {
+        appearance(k, aps, seen, out);
+    }
+}
+
+/// The whole construction from a spanned tree, with the APs' order of first appearance
+/// for factored guards ([`Dfa::guard_order`]).
 pub(crate) fn build_spanned(
+    t: &Spanned,
+    semantics: Semantics,
+    opts: &BuildOptions,
+) -> Result<Dfa, LtlError> {
+    let mut dfa = build_unordered(t, semantics, opts)?;
+    let mut seen = vec![false; dfa.aps.len()];
+    appearance(t, &dfa.aps, &mut seen, &mut dfa.guard_order.0);
+    Ok(dfa)
+}
+
+/// The construction from a spanned tree.
+fn build_unordered(
     t: &Spanned,
     semantics: Semantics,
     opts: &BuildOptions,

@@ -134,6 +134,26 @@ pub struct Dfa {
     pub(crate) dist: Vec<u32>,
     /// How acceptance is read.
     pub(crate) semantics: Semantics,
+    /// The variable order of factored guards' BDDs ([`crate::GuardForm::Factored`]): AP
+    /// indices in their order of first appearance in the formula, a classic BDD order
+    /// that keeps the APs of one subformula together where the AP order (sorted by name)
+    /// may not. The first is tested last, as the diagrams test the highest AP index
+    /// first: where the names sort in the order they appear (`a`, `b`, …; `p1`, `p2`,
+    /// …), it is the AP order and no diagram is converted. Empty for the AP order (a
+    /// hand-built automaton).
+    pub(crate) guard_order: GuardOrder,
+}
+
+/// [`Dfa::guard_order`]: how factored guards are written, not part of the automaton, so
+/// two automata that differ only in it are equal (the same formula with its APs named
+/// in another order, say).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct GuardOrder(pub Vec<u32>);
+
+impl PartialEq for GuardOrder {
+    fn eq(&self, _: &GuardOrder) -> bool {
+        true
+    }
 }
 
 /// Options of [`Dfa::build`], with its budget.
@@ -547,6 +567,7 @@ impl Dfa {
             state_names,
             dist,
             semantics: Semantics::CoSafe,
+            guard_order: GuardOrder::default(),
         }
     }
 }

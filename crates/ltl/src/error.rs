@@ -173,7 +173,7 @@ pub enum LtlError {
     /// stops where it passes the budget, possibly within a state's edges: unless `whole`,
     /// the figures are a lower bound, what the count had reached in state `measured`
     /// (from 1) of the `states`.
-    #[error("the DFA's output has {}, more than the budget max_output = {limit}: raise it (`--max-output`) or simplify the formula", output_text(*edges, *literals, *measured, *states, *whole))]
+    #[error("the DFA's output has {}, more than the budget max_output = {limit}: {}", output_text(*edges, *literals, *measured, *states, *whole), output_fix(*form))]
     OutputTooLarge {
         /// Merged edges counted.
         edges: u64,
@@ -187,6 +187,8 @@ pub enum LtlError {
         states: usize,
         /// Whether the figures are the whole export's.
         whole: bool,
+        /// The form of the guards counted.
+        form: crate::GuardForm,
     },
     /// Too many atomic propositions for the requested alphabet.
     #[error("the formula has {n_aps} atomic propositions, more than {limit} for {what}: {fix}")]
@@ -229,6 +231,17 @@ fn output_text(edges: u64, literals: u64, measured: usize, states: usize, whole:
             "at least {edges} edges with {literals} guard literals, {entries} entries (counting \
              stopped in state {measured} of {states})"
         )
+    }
+}
+
+/// How to get an export of guards in `form` under its budget.
+fn output_fix(form: crate::GuardForm) -> &'static str {
+    match form {
+        crate::GuardForm::Sop => {
+            "raise it (`--max-output`), try factored guards (`--guards factored`, far shorter \
+             for some formulas whose sums of products are long), or simplify the formula"
+        }
+        crate::GuardForm::Factored => "raise it (`--max-output`) or simplify the formula",
     }
 }
 

@@ -2,8 +2,10 @@
 //!
 //! Guards are read from the automaton's own representation, one state at a time: over
 //! the full alphabet from the state's decision diagram (ISOP on BDDs, [`crate::guard`]),
-//! so the cost follows the diagram and the edges, never the 2^|AP| letters; over a
-//! restricted alphabet from its dense row. Every format is written as it is made
+//! so the cost follows the diagram and the edges, never the 2^|AP| letters (factored
+//! guards convert a diagram to another variable order only where it is no larger there
+//! and the conversion takes at most about twice its nodes per AP); over a restricted
+//! alphabet from its dense row. Every format is written as it is made
 //! ([`Dfa::write_to`], through any `io::Write`), and [`Dfa::export_size`] measures an
 //! export (edges and guard literals) before a byte of it is written, for a budget
 //! ([`Dfa::check_export`], [`LtlError::OutputTooLarge`]).
@@ -14,6 +16,10 @@
 //! given letters, and may overlap elsewhere); HOA output uses exact guards instead (each
 //! edge holds exactly its letters), so it stays deterministic, and it does not claim
 //! `complete`.
+//!
+//! Guards are irredundant sums of products by default; [`GuardForm::Factored`] writes
+//! the same functions as nested `&` and `|` ([`crate::guard`]), which is far shorter
+//! where sums of products are exponential (`docs/results/bench-guards.md`).
 //!
 //! A DFA of finite traces ([`Semantics::Finite`]) says so in each format: JSON has
 //! `"semantics": "ltlf"` (co-safe automata have no such field, so their bytes are as
@@ -46,6 +52,47 @@ impl ExportFormat {
     /// alphabet as don't-cares (DOT, JSON).
     fn exact(self) -> bool {
         self == ExportFormat::Hoa
+    }
+}
+
+/// How an export writes its guards.
+///
+/// A sum of products is what a reader expects, and for most automata it is also the
+/// shortest form; but some functions have only exponentially long ones: the edge that
+/// sees pairs J of (F p1 | F q1) & … & (F pn | F qn) needs 2^|J| cubes, so the export of
+/// n pairs has about 4^n literals. A factored guard is read off the decision diagram
+/// instead and has 2n literals there.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub enum GuardForm {
+    /// Irredundant sums of products (Minato–Morreale ISOP): `(a & !b) | c`.
+    #[default]
+    Sop,
+    /// Nested `&` and `|` over literals, from each guard's BDD by its dominators (a node
+    /// on every path to `true` or to `false` splits the guard into a conjunction or a
+    /// disjunction) and Shannon expansion where there is none: `(a | b) & (c | d)`.
+    /// The BDDs order the APs by their first appearance in the formula (a state's
+    /// decision diagram, ordered by AP name, is converted first where that differs), so that
+    /// `(F p0 | F q0) & (F p1 | F q1)` keeps each pair together; an automaton handed
+    /// its table ([`Dfa::from_parts`]) uses the AP order. Over a restricted alphabet
+    /// (whose other letters are don't-cares for DOT and JSON) the guards are the
+    /// covers, written as expressions. A guard that is a single cube is written as the
+    /// cube, so many automata export the same bytes either way; JSON says `"guards":
+    /// "factored"`.
+    Factored,
+}
+
+impl GuardForm {
+    /// The form's name on the command line and in JSON: `sop`, `factored`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GuardForm::Sop => "sop",
+            GuardForm::Factored => "factored",
+        }
+    }
+
+    /// The form named `name` ([`GuardForm::name`]).
+    pub fn from_name(name: &str) -> Option<GuardForm> {
+        [GuardForm::Sop, GuardForm::Factored].into_iter().find(|g| g.name() == name)
     }
 }
 
@@ -96,6 +143,7 @@ type Kept = (Row, Vec<usize>);
 pub struct Export<'a> {
     dfa: &'a Dfa,
     format: ExportFormat,
+    form: GuardForm,
     size: ExportSize,
     /// All states' rows one after another, and the end of each state's edges.
     kept: Option<Kept>,
@@ -111,16 +159,16 @@ impl Export<'_> {
     pub fn write_to(&self, out: &mut dyn Write) -> io::Result<()> {
         let mut rows = match &self.kept {
             Some((row, ends)) => Rows::Kept { row, ends },
-            None => Rows::Made(Box::default()),
+            None => Rows::Made(Box::default(), self.form),
         };
-        self.dfa.write_with(self.format, out, &mut rows)
+        self.dfa.write_with(self.format, self.form, out, &mut rows)
     }
 }
 
 /// Where a writer reads a state's row from: made as it is needed, or kept by
 /// [`Dfa::prepare_export`].
 enum Rows<'c> {
-    Made(Box<Scratch>),
+    Made(Box<Scratch>, GuardForm),
     Kept { row: &'c Row, ends: &'c [usize] },
 }
 
@@ -128,8 +176,8 @@ impl Rows<'_> {
     /// The row holding `q`'s edges, and their range in it.
     fn edges(&mut self, dfa: &Dfa, q: usize, exact: bool) -> (&Row, Range<usize>) {
         match self {
-            Rows::Made(scratch) => {
-                dfa.row_covers(q, exact, scratch, u64::MAX);
+            Rows::Made(scratch, form) => {
+                dfa.row_covers(q, exact, *form, scratch, u64::MAX);
                 (&scratch.row, 0..scratch.row.n_edges())
             }
             Rows::Kept { row, ends } => (row, if q == 0 { 0 } else { ends[q - 1] }..ends[q]),
@@ -145,21 +193,40 @@ impl Dfa {
         }
     }
 
-    /// Targets of `q` in order of first letter, with their covers, in `scratch.row`;
-    /// `exact` disables don't-cares outside a restricted alphabet. Where the row's
+    /// Targets of `q` in order of first letter, with their guards in `form`, in
+    /// `scratch.row`; `exact` disables don't-cares outside a restricted alphabet. Where the row's
     /// entries (edges plus literals) pass `max_entries`, it may stop there, short of its
-    /// last edges or of all its covers: a measurement against a budget needs no more
+    /// last edges, of all its covers or of the rest of a factored guard: a measurement
+    /// against a budget needs no more
     /// (one state of a large automaton can have millions of guard literals). Whether the
     /// row is whole.
-    fn row_covers(&self, q: usize, exact: bool, scratch: &mut Scratch, max_entries: u64) -> bool {
+    fn row_covers(
+        &self,
+        q: usize,
+        exact: bool,
+        form: GuardForm,
+        scratch: &mut Scratch,
+        max_entries: u64,
+    ) -> bool {
+        let factored = form == GuardForm::Factored;
+        scratch.row.reset(factored);
         match &self.table {
             Table::Diagrams { nodes, roots } => {
                 nodes.leaves(roots[q], &mut scratch.marks, q as u32, &mut scratch.leaves);
                 let row = &mut scratch.row;
-                scratch.guards.covers(nodes, roots[q], &scratch.leaves, row, max_entries)
+                // A permutation of the APs, or the AP order.
+                let order: &[u32] = match self.guard_order.0.len() == self.aps.len() {
+                    true => &self.guard_order.0,
+                    false => &[],
+                };
+                scratch.guards.covers(nodes, roots[q], &scratch.leaves, order, row, max_entries)
+            }
+            Table::Dense(delta) if factored && self.letters.is_none() => {
+                let (row, targets) = self.dense_row(delta, q);
+                scratch.guards.factor_table(self.aps.len(), row, &targets, &mut scratch.row);
+                true
             }
             Table::Dense(delta) => {
-                scratch.row.clear();
                 for (t, cubes) in self.dense_row_covers(delta, q, exact) {
                     scratch.row.push(t, &cubes);
                 }
@@ -168,9 +235,9 @@ impl Dfa {
         }
     }
 
-    /// [`Dfa::row_covers`] of a dense row, by ISOP on its truth table over the APs it
-    /// reads.
-    fn dense_row_covers(&self, delta: &[u32], q: usize, exact: bool) -> Vec<(u32, Vec<Cube>)> {
+    /// The row of `q` in the dense table `delta`, and its targets in order of first
+    /// letter.
+    fn dense_row<'d>(&self, delta: &'d [u32], q: usize) -> (&'d [u32], Vec<u32>) {
         let m = self.n_letters();
         let row = &delta[q * m..(q + 1) * m];
         let mut targets: Vec<u32> = Vec::new();
@@ -179,6 +246,14 @@ impl Dfa {
                 targets.push(s);
             }
         }
+        (row, targets)
+    }
+
+    /// [`Dfa::row_covers`] of a dense row, by ISOP on its truth table over the APs it
+    /// reads.
+    fn dense_row_covers(&self, delta: &[u32], q: usize, exact: bool) -> Vec<(u32, Vec<Cube>)> {
+        let m = self.n_letters();
+        let (row, targets) = self.dense_row(delta, q);
         let n = self.aps.len();
         let vars: Vec<usize> = match (&self.letters, exact) {
             (None, _) => (0..n).filter(|&i| (0..m).any(|l| row[l] != row[l ^ (1 << i)])).collect(),
@@ -247,14 +322,19 @@ impl Dfa {
     /// parentheses, AP names quoted with `"` where not identifiers, `true`), ordered by
     /// source state and then by the first letter leading to the target.
     pub fn edges(&self) -> Vec<(DfaState, DfaState, String)> {
+        self.edges_as(GuardForm::Sop)
+    }
+
+    /// [`Dfa::edges`] with guards in `form`.
+    pub fn edges_as(&self, form: GuardForm) -> Vec<(DfaState, DfaState, String)> {
         let mut out = Vec::new();
         let mut scratch = Scratch::default();
         let aps = rendered_aps(&self.aps);
         for q in 0..self.n_states() {
-            self.row_covers(q, false, &mut scratch, u64::MAX);
-            for (t, cover) in scratch.row.iter() {
+            self.row_covers(q, false, form, &mut scratch, u64::MAX);
+            for (t, guard) in scratch.row.iter() {
                 let mut g = String::new();
-                show(&mut g, &cover, &aps);
+                show(&mut g, &guard, &aps);
                 out.push((DfaState(q as u32), DfaState(t), g));
             }
         }
@@ -265,7 +345,12 @@ impl Dfa {
     /// guards [`Dfa::write_to`] writes (computed state by state and dropped, so the
     /// memory is one state's).
     pub fn export_size(&self, format: ExportFormat) -> ExportSize {
-        self.measure(format, None, u64::MAX).0
+        self.export_size_as(format, GuardForm::Sop)
+    }
+
+    /// [`Dfa::export_size`] with guards in `form`.
+    pub fn export_size_as(&self, format: ExportFormat, form: GuardForm) -> ExportSize {
+        self.measure(format, form, None, u64::MAX).0
     }
 
     /// The export's size, with all states' rows one after another and the end of each
@@ -277,15 +362,20 @@ impl Dfa {
     fn measure(
         &self,
         format: ExportFormat,
+        form: GuardForm,
         keep: Option<usize>,
         max_entries: u64,
     ) -> (ExportSize, Option<Kept>, usize, bool) {
         let mut size = ExportSize::default();
         let mut scratch = Scratch::default();
-        let mut kept = keep.map(|_| (Row::default(), Vec::with_capacity(self.n_states())));
+        let mut kept = keep.map(|_| {
+            let mut row = Row::default();
+            row.reset(form == GuardForm::Factored);
+            (row, Vec::with_capacity(self.n_states()))
+        });
         for q in 0..self.n_states() {
-            let whole =
-                self.row_covers(q, format.exact(), &mut scratch, max_entries - size.entries());
+            let left = max_entries - size.entries();
+            let whole = self.row_covers(q, format.exact(), form, &mut scratch, left);
             size.edges += scratch.row.n_edges() as u64;
             size.literals += scratch.row.n_literals() as u64;
             if size.entries() > max_entries {
@@ -314,6 +404,16 @@ impl Dfa {
         self.prepare_export(format, max_entries).map(|e| e.size())
     }
 
+    /// [`Dfa::check_export`] with guards in `form`.
+    pub fn check_export_as(
+        &self,
+        format: ExportFormat,
+        form: GuardForm,
+        max_entries: u64,
+    ) -> Result<ExportSize, LtlError> {
+        self.prepare_export_as(format, form, max_entries).map(|e| e.size())
+    }
+
     /// [`Dfa::check_export`], and the export ready to write: the rows it measured are
     /// kept where they have at most about a million guard literals, so that
     /// [`Export::write_to`] does not make them again.
@@ -322,18 +422,29 @@ impl Dfa {
         format: ExportFormat,
         max_entries: u64,
     ) -> Result<Export<'_>, LtlError> {
-        self.prepare_export_keeping(format, max_entries, KEEP_MAX_LITERALS)
+        self.prepare_export_as(format, GuardForm::Sop, max_entries)
     }
 
-    /// [`Dfa::prepare_export`], keeping the rows while they have at most `keep`
+    /// [`Dfa::prepare_export`] with guards in `form`.
+    pub fn prepare_export_as(
+        &self,
+        format: ExportFormat,
+        form: GuardForm,
+        max_entries: u64,
+    ) -> Result<Export<'_>, LtlError> {
+        self.prepare_export_keeping(format, form, max_entries, KEEP_MAX_LITERALS)
+    }
+
+    /// [`Dfa::prepare_export_as`], keeping the rows while they have at most `keep`
     /// literals.
     fn prepare_export_keeping(
         &self,
         format: ExportFormat,
+        form: GuardForm,
         max_entries: u64,
         keep: usize,
     ) -> Result<Export<'_>, LtlError> {
-        let (size, kept, measured, whole) = self.measure(format, Some(keep), max_entries);
+        let (size, kept, measured, whole) = self.measure(format, form, Some(keep), max_entries);
         if size.entries() > max_entries {
             return Err(LtlError::OutputTooLarge {
                 edges: size.edges,
@@ -342,9 +453,10 @@ impl Dfa {
                 measured,
                 states: self.n_states(),
                 whole,
+                form,
             });
         }
-        Ok(Export { dfa: self, format, size, kept })
+        Ok(Export { dfa: self, format, form, size, kept })
     }
 
     /// Writes the automaton in `format` to `out` as it is made, a state at a time (no
@@ -352,19 +464,30 @@ impl Dfa {
     /// [`Dfa::to_json`] pretty-printed with a final newline. Wrap a file in a
     /// `BufWriter`.
     pub fn write_to(&self, format: ExportFormat, out: &mut dyn Write) -> io::Result<()> {
-        self.write_with(format, out, &mut Rows::Made(Box::default()))
+        self.write_to_as(format, GuardForm::Sop, out)
+    }
+
+    /// [`Dfa::write_to`] with guards in `form`.
+    pub fn write_to_as(
+        &self,
+        format: ExportFormat,
+        form: GuardForm,
+        out: &mut dyn Write,
+    ) -> io::Result<()> {
+        self.write_with(format, form, out, &mut Rows::Made(Box::default(), form))
     }
 
     fn write_with(
         &self,
         format: ExportFormat,
+        form: GuardForm,
         out: &mut dyn Write,
         rows: &mut Rows,
     ) -> io::Result<()> {
         match format {
             ExportFormat::Hoa => self.write_hoa(out, rows),
             ExportFormat::Dot => self.write_dot(out, rows),
-            ExportFormat::Json => self.write_json(out, rows),
+            ExportFormat::Json => self.write_json(out, form, rows),
         }
     }
 
@@ -373,7 +496,9 @@ impl Dfa {
     /// "edges": [{"from": q, "to": q', "guard": "a & !b"}, ...]}`; `rejecting` lists the
     /// trap (empty when there is none). A DFA of [`Semantics::Finite`] also has
     /// `"semantics": "ltlf"` (a trace is accepted when it ends in an accepting state);
-    /// without the field the automaton is co-safe (accepting states absorbing). Keys are
+    /// without the field the automaton is co-safe (accepting states absorbing). Factored
+    /// guards ([`Dfa::write_to_as`] with [`GuardForm::Factored`]) add `"guards":
+    /// "factored"`; without the field guards are sums of products. Keys are
     /// written in alphabetical order; for a large automaton, [`Dfa::write_to`] streams
     /// the same text instead of building the value.
     pub fn to_json(&self) -> serde_json::Value {
@@ -454,9 +579,9 @@ impl Dfa {
             text.push_str(acc);
             text.push('\n');
             let (row, edges) = rows.edges(self, q, true);
-            for (t, cover) in row.iter_edges(edges) {
+            for (t, guard) in row.iter_edges(edges) {
                 text.push('[');
-                show_hoa(&mut text, &cover);
+                show_hoa(&mut text, &guard);
                 text.push_str("] ");
                 push_int(&mut text, u64::from(t));
                 text.push('\n');
@@ -493,9 +618,9 @@ impl Dfa {
         let (mut text, mut g) = (String::new(), String::new());
         for q in 0..self.n_states() {
             let (row, edges) = rows.edges(self, q, false);
-            for (t, cover) in row.iter_edges(edges) {
+            for (t, guard) in row.iter_edges(edges) {
                 g.clear();
-                show(&mut g, &cover, &aps);
+                show(&mut g, &guard, &aps);
                 text.push_str("  ");
                 push_int(&mut text, q as u64);
                 text.push_str(" -> ");
@@ -514,7 +639,7 @@ impl Dfa {
     /// with a final newline, written by hand a state at a time: serde's pretty
     /// printer spent most of a large export formatting and escaping. A test compares
     /// both on every automaton of the export tests.
-    fn write_json(&self, s: &mut dyn Write, rows: &mut Rows) -> io::Result<()> {
+    fn write_json(&self, s: &mut dyn Write, form: GuardForm, rows: &mut Rows) -> io::Result<()> {
         let mut text = String::from("{\n");
         let accepting = (0..self.n_states()).filter(|&q| self.accepting[q]).map(|q| q as u64);
         json_ints(&mut text, "accepting", accepting);
@@ -535,9 +660,9 @@ impl Dfa {
         let mut first = true;
         for q in 0..self.n_states() {
             let (row, edges) = rows.edges(self, q, false);
-            for (t, cover) in row.iter_edges(edges) {
+            for (t, guard) in row.iter_edges(edges) {
                 g.clear();
-                show(&mut g, &cover, &aps);
+                show(&mut g, &guard, &aps);
                 text.push_str(if first {
                     "\n    {\n      \"from\": "
                 } else {
@@ -554,6 +679,11 @@ impl Dfa {
             flush_if_large(s, &mut text)?;
         }
         text.push_str(if first { "],\n" } else { "\n  ],\n" });
+        if form == GuardForm::Factored {
+            text.push_str("  \"guards\": ");
+            json_str(&mut text, form.name());
+            text.push_str(",\n");
+        }
         text.push_str("  \"initial\": ");
         push_int(&mut text, u64::from(self.initial));
         text.push_str(",\n");
@@ -611,10 +741,10 @@ impl Serialize for JsonEdges<'_> {
         let mut guard = String::new();
         let mut seq = ser.serialize_seq(None)?;
         for q in 0..dfa.n_states() {
-            dfa.row_covers(q, false, &mut scratch, u64::MAX);
-            for (t, cover) in scratch.row.iter() {
+            dfa.row_covers(q, false, GuardForm::Sop, &mut scratch, u64::MAX);
+            for (t, g) in scratch.row.iter() {
                 guard.clear();
-                show(&mut guard, &cover, &aps);
+                show(&mut guard, &g, &aps);
                 seq.serialize_element(&JsonEdge { from: q, to: t, guard: &guard })?;
             }
         }
@@ -722,21 +852,25 @@ mod tests {
         ];
         for (f, semantics) in cases {
             let dfa = Dfa::build_as(f, semantics, &BuildOptions::default()).unwrap();
-            for format in [ExportFormat::Hoa, ExportFormat::Dot, ExportFormat::Json] {
+            let formats = [ExportFormat::Hoa, ExportFormat::Dot, ExportFormat::Json];
+            for (format, form) in
+                formats.into_iter().flat_map(|f| [(f, GuardForm::Sop), (f, GuardForm::Factored)])
+            {
                 let mut direct = Vec::new();
-                dfa.write_to(format, &mut direct).unwrap();
-                if format == ExportFormat::Json {
+                dfa.write_to_as(format, form, &mut direct).unwrap();
+                if format == ExportFormat::Json && form == GuardForm::Sop {
                     let serde = serde_json::to_string_pretty(&dfa.to_json()).unwrap() + "\n";
                     assert_eq!(String::from_utf8(direct.clone()).unwrap(), serde, "{f}");
                 }
-                let all = dfa.export_size(format).literals as usize;
+                let all = dfa.export_size_as(format, form).literals as usize;
                 for keep in [0, all / 2, all, usize::MAX] {
-                    let export = dfa.prepare_export_keeping(format, u64::MAX, keep).unwrap();
-                    assert_eq!(export.kept.is_some(), keep >= all, "{f} {format:?} keep {keep}");
-                    assert_eq!(export.size(), dfa.export_size(format));
+                    let export = dfa.prepare_export_keeping(format, form, u64::MAX, keep).unwrap();
+                    let what = format!("{f} {format:?} {form:?} keep {keep}");
+                    assert_eq!(export.kept.is_some(), keep >= all, "{what}");
+                    assert_eq!(export.size(), dfa.export_size_as(format, form));
                     let mut out = Vec::new();
                     export.write_to(&mut out).unwrap();
-                    assert_eq!(out, direct, "{f} {format:?} keep {keep}");
+                    assert_eq!(out, direct, "{what}");
                 }
             }
         }

@@ -40,6 +40,6 @@ pub use dfa::{
     BuildOptions, Dfa, DfaState, Letter, STEPS_PER_STATE, STORE_BYTES_PER_STATE, Semantics,
 };
 pub use error::{ErrorKind, LtlError, MAX_ECHO};
-pub use export::{DEFAULT_MAX_OUTPUT, Export, ExportFormat, ExportSize};
+pub use export::{DEFAULT_MAX_OUTPUT, Export, ExportFormat, ExportSize, GuardForm};
 pub use formula::{Formula, operator_lookalikes};
 pub use parse::{MAX_DEPTH, parse};

@@ -7,7 +7,7 @@
 
 mod common;
 
-use ltl::{BuildOptions, Dfa, DfaState, ExportFormat, Letter, LtlError, parse};
+use ltl::{BuildOptions, Dfa, DfaState, ExportFormat, GuardForm, Letter, LtlError, parse};
 use proptest::prelude::*;
 
 fn build(f: &str, opts: &BuildOptions) -> Dfa {
@@ -79,19 +79,7 @@ fn json_guards_are_disjoint_complete_and_agree_with_delta() {
         let rejecting: Vec<u64> =
             j["rejecting"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
         assert_eq!(rejecting, dfa.trap().map(|t| t.0 as u64).into_iter().collect::<Vec<_>>());
-        let edges: Vec<(DfaState, DfaState, String)> = j["edges"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|e| {
-                (
-                    DfaState(e["from"].as_u64().unwrap() as u32),
-                    DfaState(e["to"].as_u64().unwrap() as u32),
-                    e["guard"].as_str().unwrap().to_string(),
-                )
-            })
-            .collect();
-        check_edges(&dfa, &edges);
+        check_edges(&dfa, &json_edges(&j));
     }
 }
 
@@ -190,8 +178,13 @@ fn dense_copy(dfa: &Dfa) -> Dfa {
 
 /// `format` streamed through `Dfa::write_to`.
 fn streamed(dfa: &Dfa, format: ExportFormat) -> String {
+    streamed_as(dfa, format, GuardForm::Sop)
+}
+
+/// `format` with guards in `form`, streamed through `Dfa::write_to_as`.
+fn streamed_as(dfa: &Dfa, format: ExportFormat, form: GuardForm) -> String {
     let mut out = Vec::new();
-    dfa.write_to(format, &mut out).unwrap();
+    dfa.write_to_as(format, form, &mut out).unwrap();
     String::from_utf8(out).unwrap()
 }
 
@@ -207,6 +200,201 @@ fn assert_same_exports(dfa: &Dfa, reference: &Dfa, what: &str) {
     for format in [ExportFormat::Hoa, ExportFormat::Dot, ExportFormat::Json] {
         assert_eq!(dfa.export_size(format), reference.export_size(format), "{what}: size");
     }
+    // Factored guards test the APs in the formula's order of appearance where the
+    // automaton was built from one, and in the AP order where it was handed its table:
+    // both are the functions of δ.
+    check_factored(dfa, what);
+    check_factored(reference, what);
+}
+
+#[test]
+fn factored_guards_from_the_diagrams_are_those_of_the_dense_table_in_the_same_order() {
+    // The APs appear in name order, the AP order that a hand-built automaton's factored
+    // guards use: each guard is then the same BDD made from the diagrams or from the
+    // table, and the same expression.
+    for f in ["(a U b) | F c", "(a | F b) & (X c | F d)", "F (a & X (b | X c))", "(a & !b) U b"] {
+        let dfa = build(f, &BuildOptions::default());
+        let dense = dense_copy(&dfa);
+        let form = GuardForm::Factored;
+        for format in [ExportFormat::Hoa, ExportFormat::Dot, ExportFormat::Json] {
+            let (a, b) = (streamed_as(&dfa, format, form), streamed_as(&dense, format, form));
+            assert_eq!(a, b, "{f} {format:?}");
+        }
+        assert_eq!(dfa.edges_as(form), dense.edges_as(form), "{f}");
+    }
+    // In the formula's order of appearance (pairs together) they differ from the AP
+    // order's (all `p`s before all `q`s), and are shorter.
+    let f = "(F p0 | F q0) & (F p1 | F q1) & (F p2 | F q2) & (F p3 | F q3)";
+    let dfa = build(f, &BuildOptions::default());
+    let form = GuardForm::Factored;
+    let (ours, table) = (
+        dfa.export_size_as(ExportFormat::Hoa, form),
+        dense_copy(&dfa).export_size_as(ExportFormat::Hoa, form),
+    );
+    assert_eq!(ours.edges, table.edges);
+    assert!(ours.literals < table.literals, "{ours:?} against {table:?}");
+}
+
+/// The edges of a JSON export: (from, to, guard).
+fn json_edges(j: &serde_json::Value) -> Vec<(DfaState, DfaState, String)> {
+    j["edges"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                DfaState(e["from"].as_u64().unwrap() as u32),
+                DfaState(e["to"].as_u64().unwrap() as u32),
+                e["guard"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
+
+/// Factored guards in every format are disjoint, complete and agree with δ; JSON says
+/// its form; guards that are single cubes are the covers' own text.
+fn check_factored(dfa: &Dfa, what: &str) {
+    let form = GuardForm::Factored;
+    let edges = dfa.edges_as(form);
+    check_edges(dfa, &edges);
+    for ((f, t, g), (f2, t2, c)) in edges.iter().zip(dfa.edges()) {
+        assert_eq!((f, t), (&f2, &t2), "{what}: the same edges in the same order");
+        if !c.contains('|') {
+            assert_eq!(g, &c, "{what}: a cube is written as its cover");
+        }
+    }
+    check_edges(dfa, &hoa_edges(dfa, &streamed_as(dfa, ExportFormat::Hoa, form)));
+    let j: serde_json::Value =
+        serde_json::from_str(&streamed_as(dfa, ExportFormat::Json, form)).unwrap();
+    assert_eq!(j["guards"], "factored", "{what}");
+    assert_eq!(j["states"], dfa.n_states());
+    assert_eq!(json_edges(&j), edges, "{what}: JSON");
+    let dot = streamed_as(dfa, ExportFormat::Dot, form);
+    for (f, t, g) in &edges {
+        let line = format!("  {} -> {} [label=\"{}\"];", f.0, t.0, g.replace('"', "\\\""));
+        assert!(dot.contains(&line), "{what}: {line} in {dot}");
+    }
+    let size = dfa.export_size_as(ExportFormat::Hoa, form);
+    assert_eq!(size.edges as usize, edges.len(), "{what}");
+}
+
+#[test]
+fn factored_guards_are_disjoint_complete_and_agree_with_delta() {
+    let pairs = |n: usize, name: &dyn Fn(usize, char) -> String| -> String {
+        (0..n)
+            .map(|i| format!("(F {} | F {})", name(i, 'a'), name(i, 'b')))
+            .collect::<Vec<_>>()
+            .join(" & ")
+    };
+    let adjacent = pairs(3, &|i, c| format!("p{i}{c}"));
+    let apart = pairs(3, &|i, c| format!("{c}{i}"));
+    for f in
+        FORMULAS.iter().copied().chain([adjacent.as_str(), apart.as_str(), "F (a xor b xor c)"])
+    {
+        check_factored(&build(f, &BuildOptions::default()), f);
+        let finite = Dfa::build_as(f, ltl::Semantics::Finite, &BuildOptions::default()).unwrap();
+        check_factored(&finite, f);
+    }
+    let sets = vec![vec![], vec!["a".to_string()], vec!["a".to_string(), "b".to_string()]];
+    let restricted =
+        build("a U (b & X c)", &BuildOptions { alphabet: Some(sets), ..Default::default() });
+    check_factored(&restricted, "restricted");
+}
+
+#[test]
+fn factored_guards_keep_the_ap_order_where_the_order_of_appearance_is_worse() {
+    // A multiplexer whose data bits appear before its selects: in the order of appearance
+    // a state's diagram tests 2^k − 1 data bits before the k selects and needs about
+    // 2^(2^k) nodes; in the AP order (`s…` after `a…`, so the selects first) it is small.
+    // The conversion gives up and the guards are the AP order's.
+    let mux = |k: usize| -> String {
+        let clause = |i: usize| {
+            let sel: Vec<String> = (0..k)
+                .map(|j| if i >> j & 1 == 1 { format!("s{j}") } else { format!("!s{j}") })
+                .collect();
+            format!("(a{i:02} & {})", sel.join(" & "))
+        };
+        format!("F({})", (0..1 << k).map(clause).collect::<Vec<_>>().join(" | "))
+    };
+    let dfa = build(&mux(3), &BuildOptions::default());
+    check_factored(&dfa, "3-select multiplexer");
+    for k in [3, 5] {
+        let dfa = build(&mux(k), &BuildOptions::default());
+        let sop = dfa.export_size(ExportFormat::Hoa);
+        let factored = dfa.export_size_as(ExportFormat::Hoa, GuardForm::Factored);
+        assert!(factored.literals <= 2 * sop.literals, "k = {k}: {factored:?} against {sop:?}");
+    }
+}
+
+#[test]
+fn a_factored_export_over_its_budget_is_whole_only_where_it_was_counted_whole() {
+    // The count may stop within a factored guard, the last one included: the figures are
+    // then a lower bound (`whole: false`), else the export's own.
+    for f in ["G F ((a | b) & (c | d))", "(F p0 | F q0) & (F p1 | F q1) & (F p2 | F q2)"] {
+        let dfa = Dfa::build_as(f, ltl::Semantics::Finite, &BuildOptions::default()).unwrap();
+        let size = dfa.export_size_as(ExportFormat::Hoa, GuardForm::Factored);
+        for limit in 1..size.entries() {
+            let err = dfa.check_export_as(ExportFormat::Hoa, GuardForm::Factored, limit);
+            let Err(LtlError::OutputTooLarge { edges, literals, whole, .. }) = err else {
+                panic!("{f}, budget {limit}: {err:?}")
+            };
+            assert!(edges + literals > limit, "{f}, budget {limit}");
+            if whole {
+                assert_eq!((edges, literals), (size.edges, size.literals), "{f}, budget {limit}");
+            } else {
+                assert!(edges + literals <= size.entries(), "{f}, budget {limit}");
+            }
+        }
+    }
+}
+
+#[test]
+fn factored_guards_of_independent_pairs_are_linear_where_covers_are_exponential() {
+    // (F p0a | F p0b) & … & (F p5a | F p5b), each pair's APs adjacent in the AP order:
+    // from a state with k pairs unseen, 2^k edges, each guard a conjunction of k
+    // factors of 2 literals ((pia | pib) or !pia & !pib): Σ C(6, k) 2^k 2k = 24 · 3^5
+    // literals. A sum of products needs 2^j cubes for an edge that sees j pairs.
+    let n = 6;
+    let f = (0..n).map(|i| format!("(F p{i}a | F p{i}b)")).collect::<Vec<_>>().join(" & ");
+    let dfa = build(&f, &BuildOptions::default());
+    let size = dfa.export_size_as(ExportFormat::Hoa, GuardForm::Factored);
+    assert_eq!((size.edges, size.literals), (3u64.pow(6), 24 * 3u64.pow(5)));
+    // So with each pair's APs apart in the AP order (all `p`s before all `q`s), the
+    // order of appearance putting them together again, and with more pairs.
+    for n in [6, 9] {
+        let apart = (0..n).map(|i| format!("(F p{i} | F q{i})")).collect::<Vec<_>>().join(" & ");
+        let dfa = build(&apart, &BuildOptions::default());
+        let size = dfa.export_size_as(ExportFormat::Hoa, GuardForm::Factored);
+        let lits = 4 * n as u64 * 3u64.pow(n - 1);
+        assert_eq!((size.edges, size.literals), (3u64.pow(n), lits), "{n} pairs apart");
+    }
+    // The covers: an edge seeing j of k unseen pairs has 2^j cubes of 2k − j literals
+    // (one AP of each pair seen, both negated of each other pair).
+    let c = |n: u64, k: u64| (1..=k).fold(1, |a, i| a * (n + 1 - i) / i);
+    let sop: u64 = (0..=n as u64)
+        .map(|k| c(n as u64, k) * (0..=k).map(|j| c(k, j) * (1 << j) * (2 * k - j)).sum::<u64>())
+        .sum();
+    assert_eq!(dfa.export_size(ExportFormat::Hoa).literals, sop);
+    assert_eq!(sop, 24576);
+    let all_seen = (0..n).map(|i| format!("(p{i}a | p{i}b)")).collect::<Vec<_>>().join(" & ");
+    assert!(dfa.edges_as(GuardForm::Factored).iter().any(|e| e.2 == all_seen), "{all_seen}");
+    // Its budget error names the flag that raises it, and not the form it already is;
+    // the count stops within the first state's row.
+    let err = dfa.check_export_as(ExportFormat::Hoa, GuardForm::Factored, 100).unwrap_err();
+    let LtlError::OutputTooLarge { edges, literals, measured: 1, whole: false, form, .. } = err
+    else {
+        panic!("{err:?}")
+    };
+    assert_eq!(form, GuardForm::Factored);
+    assert!(edges < 64 && edges + literals > 100, "{err:?}");
+    let msg = err.to_string();
+    assert!(msg.contains("--max-output") && !msg.contains("--guards"), "{msg}");
+    for limit in [size.entries() - 1, size.entries() / 2, 1] {
+        let err = dfa.check_export_as(ExportFormat::Json, GuardForm::Factored, limit);
+        assert!(err.is_err(), "budget {limit}");
+    }
+    let fits = dfa.check_export_as(ExportFormat::Json, GuardForm::Factored, size.entries());
+    assert_eq!(fits, Ok(size));
 }
 
 proptest! {
@@ -271,13 +459,22 @@ fn the_export_budget_counts_edges_and_guard_literals() {
     let limit = edges + literals - 1;
     assert_eq!(
         err,
-        LtlError::OutputTooLarge { edges, literals, limit, measured: states, states, whole: true }
+        LtlError::OutputTooLarge {
+            edges,
+            literals,
+            limit,
+            measured: states,
+            states,
+            whole: true,
+            form: GuardForm::Sop
+        }
     );
     assert!(err.is_budget());
     let msg = err.to_string();
     assert!(
         msg.contains("59049 edges with 393660 guard literals, 452709 entries, more")
-            && msg.contains("--max-output"),
+            && msg.contains("--max-output")
+            && msg.contains("--guards factored"),
         "{msg}"
     );
     // Far over the budget, the count stops at the first state that passes it: the initial
@@ -293,7 +490,8 @@ fn the_export_budget_counts_edges_and_guard_literals() {
                 limit,
                 measured: 1,
                 states,
-                whole: false
+                whole: false,
+                form: GuardForm::Sop
             },
             "budget {limit}"
         );

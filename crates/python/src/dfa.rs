@@ -56,6 +56,23 @@ pub(crate) fn semantics_named(name: &str) -> PyResult<ltl::Semantics> {
     })
 }
 
+/// The guard form named `sop` or `factored`, or a [`TaskError`](crate::errors::TaskError).
+fn guard_form_named(name: &str) -> PyResult<ltl::GuardForm> {
+    ltl::GuardForm::from_name(name).ok_or_else(|| {
+        bad_input("guards", format!("`{name}` is not a guard form: use \"sop\" or \"factored\""))
+    })
+}
+
+impl PyDfa {
+    /// The export in `format` with guards named `guards`, as text.
+    fn text(&self, format: ltl::ExportFormat, guards: &str) -> PyResult<String> {
+        let mut bytes = Vec::new();
+        // Writing to a vector fails only when out of memory; the text is UTF-8.
+        let _ = self.dfa.write_to_as(format, guard_form_named(guards)?, &mut bytes);
+        Ok(String::from_utf8(bytes).unwrap_or_default())
+    }
+}
+
 /// The format of a DFA's byte form.
 const DFA_FORMAT: &str = "ltl-irl-dfa";
 
@@ -196,22 +213,31 @@ impl PyDfa {
         Ok(self.dfa.is_accepting(q))
     }
 
-    /// The automaton in HOA v1 (``ltl-irl dfa --format hoa``).
-    fn to_hoa(&self) -> String {
-        self.dfa.to_hoa()
+    /// The automaton in HOA v1 (``ltl-irl dfa --format hoa``); ``guards="factored"``
+    /// writes factored guards instead of sums of products (``--guards``).
+    ///
+    /// Raises
+    /// ------
+    /// TaskError
+    ///     ``guards`` is neither ``"sop"`` nor ``"factored"``.
+    #[pyo3(signature = (guards = "sop"))]
+    fn to_hoa(&self, guards: &str) -> PyResult<String> {
+        self.text(ltl::ExportFormat::Hoa, guards)
     }
 
-    /// The automaton in Graphviz DOT (``ltl-irl dfa``).
-    fn to_dot(&self) -> String {
-        self.dfa.to_dot()
+    /// The automaton in Graphviz DOT (``ltl-irl dfa``); ``guards`` as for
+    /// :meth:`to_hoa`.
+    #[pyo3(signature = (guards = "sop"))]
+    fn to_dot(&self, guards: &str) -> PyResult<String> {
+        self.text(ltl::ExportFormat::Dot, guards)
     }
 
     /// The automaton as JSON text (``ltl-irl dfa --format json``): aps, states, initial,
-    /// accepting, rejecting, edges with guards.
-    fn to_json(&self) -> String {
-        let mut s = serde_json::to_string_pretty(&self.dfa.to_json()).unwrap_or_default();
-        s.push('\n');
-        s
+    /// accepting, rejecting, edges with guards (and ``"guards": "factored"`` with
+    /// ``guards="factored"``, as for :meth:`to_hoa`).
+    #[pyo3(signature = (guards = "sop"))]
+    fn to_json(&self, guards: &str) -> PyResult<String> {
+        self.text(ltl::ExportFormat::Json, guards)
     }
 
     fn __repr__(&self) -> String {

@@ -42,6 +42,22 @@ def test_exports_match_the_cli(tmp_path):
     assert d.to_dot() == run_cli("dfa", PAPER_PHI)
     assert json.loads(d.to_json()) == json.loads(run_cli("dfa", PAPER_PHI, "--format", "json"))
     assert d.to_hoa().startswith("HOA: v1")
+    assert d.to_json() == run_cli("dfa", PAPER_PHI, "--format", "json")
+
+
+def test_factored_guards_match_the_cli():
+    from conftest import run_cli
+
+    pairs = " & ".join(f"(F p{i}a | F p{i}b)" for i in range(3))
+    d = ltl_irl.Dfa(pairs)
+    for fmt in ["hoa", "dot", "json"]:
+        cli = run_cli("dfa", pairs, "--format", fmt, "--guards", "factored")
+        assert getattr(d, f"to_{fmt}")(guards="factored") == cli
+    assert "[(0 | 1)&(2 | 3)&(4 | 5)] 7" in d.to_hoa(guards="factored")
+    assert json.loads(d.to_json(guards="factored"))["guards"] == "factored"
+    assert "guards" not in json.loads(d.to_json())
+    with pytest.raises(ltl_irl.TaskError, match="not a guard form"):
+        d.to_hoa(guards="bdd")
 
 
 def test_restricted_alphabet_and_a_letter_outside_it():

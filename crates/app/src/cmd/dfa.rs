@@ -18,6 +18,27 @@ pub enum Format {
     Json,
 }
 
+/// How `ltl-irl dfa` writes guards (`--guards`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GuardsArg {
+    /// Irredundant sums of products: `(a & !b) | c`.
+    Sop,
+    /// Nested `&` and `|` read off each guard's decision diagram: `(a | b) & (c | d)`;
+    /// far shorter where sums of products are exponential (JSON says `"guards":
+    /// "factored"`).
+    Factored,
+}
+
+impl GuardsArg {
+    /// The library's guard form.
+    fn form(self) -> ltl::GuardForm {
+        match self {
+            GuardsArg::Sop => ltl::GuardForm::Sop,
+            GuardsArg::Factored => ltl::GuardForm::Factored,
+        }
+    }
+}
+
 /// How `ltl-irl dfa` reads the formula (`--semantics`).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SemanticsArg {
@@ -60,6 +81,7 @@ impl SemanticsArg {
     ltl-irl dfa '(r | y) | ((!r U y) & (!y U g1) & (!y U g2))'\n  \
     ltl-irl dfa 'F a & F b' --format hoa\n  \
     ltl-irl dfa 'a U (b & X c)' --format json | jq .edges\n  \
+    ltl-irl dfa '(F p0 | F q0) & (F p1 | F q1)' --format hoa --guards factored\n  \
     ltl-irl dfa 'G (a -> WX b)' --semantics ltlf"
 )]
 pub struct Args {
@@ -69,6 +91,10 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Dot)]
     pub format: Format,
+    /// How guards are written: sums of products, or factored expressions (a guard that
+    /// is one cube is the same in both).
+    #[arg(long, value_enum, default_value_t = GuardsArg::Sop)]
+    pub guards: GuardsArg,
     /// Infinite words and good prefixes of a co-safe formula, or finite traces (LTLf:
     /// every operator, acceptance at the end of the trace, `docs/ltlf.md`).
     #[arg(long, value_enum, default_value_t = SemanticsArg::CoSafe)]
@@ -129,7 +155,9 @@ pub fn run(args: Args, verbosity: super::Verbosity) -> anyhow::Result<()> {
     let dfa = Dfa::build_as(&args.formula, args.semantics.semantics(), &opts)
         .map_err(|e| bad_formula(&e, &args.formula))?;
     let format = args.format.export();
-    let export = dfa.prepare_export(format, args.max_output as u64).map_err(|e| too_large(&e))?;
+    let export = dfa
+        .prepare_export_as(format, args.guards.form(), args.max_output as u64)
+        .map_err(|e| too_large(&e))?;
     super::output::write_output_with(&args.output, |out| export.write_to(out))?;
     if !verbosity.is_quiet() {
         let aps = dfa.aps();
