@@ -177,7 +177,7 @@ impl Rows<'_> {
     fn edges(&mut self, dfa: &Dfa, q: usize, exact: bool) -> (&Row, Range<usize>) {
         match self {
             Rows::Made(scratch, form) => {
-                dfa.row_covers(q, exact, *form, scratch, u64::MAX);
+                dfa.row(q, exact, *form, scratch);
                 (&scratch.row, 0..scratch.row.n_edges())
             }
             Rows::Kept { row, ends } => (row, if q == 0 { 0 } else { ends[q - 1] }..ends[q]),
@@ -191,6 +191,11 @@ impl Dfa {
             None => l as u64,
             Some(ls) => ls[l].0,
         }
+    }
+
+    /// [`Dfa::row_covers`] without a budget: the whole row, to be written.
+    fn row(&self, q: usize, exact: bool, form: GuardForm, scratch: &mut Scratch) {
+        self.row_covers(q, exact, form, scratch, u64::MAX);
     }
 
     /// Targets of `q` in order of first letter, with their guards in `form`, in
@@ -331,7 +336,7 @@ impl Dfa {
         let mut scratch = Scratch::default();
         let aps = rendered_aps(&self.aps);
         for q in 0..self.n_states() {
-            self.row_covers(q, false, form, &mut scratch, u64::MAX);
+            self.row(q, false, form, &mut scratch);
             for (t, guard) in scratch.row.iter() {
                 let mut g = String::new();
                 show(&mut g, &guard, &aps);
@@ -741,7 +746,7 @@ impl Serialize for JsonEdges<'_> {
         let mut guard = String::new();
         let mut seq = ser.serialize_seq(None)?;
         for q in 0..dfa.n_states() {
-            dfa.row_covers(q, false, GuardForm::Sop, &mut scratch, u64::MAX);
+            dfa.row(q, false, GuardForm::Sop, &mut scratch);
             for (t, g) in scratch.row.iter() {
                 guard.clear();
                 show(&mut guard, &g, &aps);

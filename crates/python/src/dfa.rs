@@ -189,6 +189,19 @@ impl PyDfa {
         self.dfa.edges().into_iter().map(|(f, t, g)| (f.0, t.0, g)).collect()
     }
 
+    /// :attr:`edges` with guards in the form named ``guards``: ``"sop"`` (sums of
+    /// products, as :attr:`edges`) or ``"factored"`` (``ltl-irl dfa --guards``).
+    ///
+    /// Raises
+    /// ------
+    /// TaskError
+    ///     ``guards`` is neither ``"sop"`` nor ``"factored"``.
+    #[pyo3(signature = (guards = "sop"))]
+    fn edges_as(&self, guards: &str) -> PyResult<Vec<(u32, u32, String)>> {
+        let form = guard_form_named(guards)?;
+        Ok(self.dfa.edges_as(form).into_iter().map(|(f, t, g)| (f.0, t.0, g)).collect())
+    }
+
     /// Whether the finite word ``word`` (a list of label sets, the propositions true at
     /// each step) leads from the initial state to an accepting one.
     ///

@@ -55,6 +55,12 @@ def test_factored_guards_match_the_cli():
         assert getattr(d, f"to_{fmt}")(guards="factored") == cli
     assert "[(0 | 1)&(2 | 3)&(4 | 5)] 7" in d.to_hoa(guards="factored")
     assert json.loads(d.to_json(guards="factored"))["guards"] == "factored"
+    edges = d.edges_as(guards="factored")
+    assert (0, 7, "(p0a | p0b) & (p1a | p1b) & (p2a | p2b)") in edges
+    assert [e[:2] for e in edges] == [e[:2] for e in d.edges]
+    assert d.edges_as() == d.edges
+    with pytest.raises(ltl_irl.TaskError, match="not a guard form"):
+        d.edges_as(guards="bdd")
     assert "guards" not in json.loads(d.to_json())
     with pytest.raises(ltl_irl.TaskError, match="not a guard form"):
         d.to_hoa(guards="bdd")
