@@ -71,13 +71,13 @@ pub enum GuardForm {
     /// on every path to `true` or to `false` splits the guard into a conjunction or a
     /// disjunction) and Shannon expansion where there is none: `(a | b) & (c | d)`.
     /// The BDDs order the APs by their first appearance in the formula (a state's
-    /// decision diagram, ordered by AP name, is converted first where that differs), so that
-    /// `(F p0 | F q0) & (F p1 | F q1)` keeps each pair together; an automaton handed
-    /// its table ([`Dfa::from_parts`]) uses the AP order. Over a restricted alphabet
-    /// (whose other letters are don't-cares for DOT and JSON) the guards are the
-    /// covers, written as expressions. A guard that is a single cube is written as the
-    /// cube, so many automata export the same bytes either way; JSON says `"guards":
-    /// "factored"`.
+    /// decision diagram, ordered by AP name, is converted first where that differs and
+    /// is no larger), so that `(F p0 | F q0) & (F p1 | F q1)` keeps each pair together;
+    /// an automaton handed its table ([`Dfa::from_parts`]) uses the AP order. Over a
+    /// restricted alphabet (whose other letters are don't-cares for DOT and JSON) the
+    /// guards are the covers, written as expressions. A guard that is a single cube is
+    /// written as the cube, so many automata export the same bytes either way; JSON
+    /// says `"guards": "factored"`.
     Factored,
 }
 
@@ -199,12 +199,11 @@ impl Dfa {
     }
 
     /// Targets of `q` in order of first letter, with their guards in `form`, in
-    /// `scratch.row`; `exact` disables don't-cares outside a restricted alphabet. Where the row's
-    /// entries (edges plus literals) pass `max_entries`, it may stop there, short of its
-    /// last edges, of all its covers or of the rest of a factored guard: a measurement
-    /// against a budget needs no more
-    /// (one state of a large automaton can have millions of guard literals). Whether the
-    /// row is whole.
+    /// `scratch.row`; `exact` disables don't-cares outside a restricted alphabet. Where
+    /// the row's entries (edges plus literals) pass `max_entries`, it may stop there,
+    /// short of its last edges, of all its covers or of the rest of a factored guard: a
+    /// measurement against a budget needs no more (one state of a large automaton can
+    /// have millions of guard literals). Whether the row is whole.
     fn row_covers(
         &self,
         q: usize,
